@@ -1,0 +1,201 @@
+//! Node components owned by the universe: geometries and appearances, shared between nodes by handle.
+
+use std::ops::Range;
+
+use super::{AppearanceId, Capability, GeometryId, NodeId, VirtualUniverse};
+use crate::appearance::Appearance;
+use crate::error::{Result, SceneGraphError};
+use crate::geometry::array::{GeometryArray, GeometryUpdater};
+
+impl VirtualUniverse {
+    /// Adds a geometry; shapes and morphs then share it by handle.
+    pub fn add_geometry(&mut self, g: GeometryArray) -> GeometryId {
+        let id = self.geometries.insert(g);
+        self.geometry_users.insert(id, Vec::new());
+        id
+    }
+
+    /// A geometry.
+    pub fn geometry(&self, id: GeometryId) -> Result<&GeometryArray> {
+        self.geometries.get(id).ok_or(SceneGraphError::StaleHandle { kind: "geometry" })
+    }
+
+    /// The nodes (Shape3D, Morph) that use a geometry.
+    pub fn geometry_users(&self, id: GeometryId) -> Result<&[NodeId]> {
+        self.geometry_users.get(id).map(Vec::as_slice).ok_or(SceneGraphError::StaleHandle { kind: "geometry" })
+    }
+
+    /// Removes a geometry no node uses, giving it back.
+    pub fn remove_geometry(&mut self, id: GeometryId) -> Result<GeometryArray> {
+        let users = self.geometry_users(id)?.len();
+        if users > 0 {
+            return Err(SceneGraphError::InUse { kind: "geometry", users });
+        }
+        self.geometry_users.remove(id);
+        Ok(self.geometries.remove(id).expect("checked above"))
+    }
+
+    fn geometry_mut(&mut self, id: GeometryId) -> Result<&mut GeometryArray> {
+        self.geometries.get_mut(id).ok_or(SceneGraphError::StaleHandle { kind: "geometry" })
+    }
+
+    /// Sets a geometry capability; refused once the geometry is live or compiled.
+    pub fn set_geometry_capability(&mut self, id: GeometryId, c: Capability) -> Result<()> {
+        self.geometry_mut(id)?.set_capability(c)
+    }
+
+    /// Java3D `GeometryArray.updateData`: runs `updater` on the by-reference buffers in place and records the
+    /// changed vertex range; the bounds of every node using the geometry are refreshed lazily.
+    pub fn update_geometry<U: GeometryUpdater + ?Sized>(
+        &mut self,
+        id: GeometryId,
+        updater: &mut U,
+    ) -> Result<Range<usize>> {
+        let result = self.geometry_mut(id)?.update_data(updater);
+        // Even a NonFinite report means the data changed: the bounds must follow.
+        if !matches!(result, Err(SceneGraphError::ByReference(_) | SceneGraphError::CapabilityNotSet { .. })) {
+            self.geometry_changed(id);
+        }
+        result
+    }
+
+    /// Copies coordinates into copied (not by-reference) geometry from vertex `start` (Java3D `setCoordinates`).
+    pub fn set_coordinates(&mut self, id: GeometryId, start: usize, coords: &[f32]) -> Result<()> {
+        self.geometry_mut(id)?.set_coordinates(start, coords)?;
+        self.geometry_changed(id);
+        Ok(())
+    }
+
+    /// Copies normals into copied geometry from vertex `start`.
+    pub fn set_normals(&mut self, id: GeometryId, start: usize, normals: &[f32]) -> Result<()> {
+        self.geometry_mut(id)?.set_normals(start, normals)
+    }
+
+    /// Copies colours into copied geometry from vertex `start`.
+    pub fn set_colors(&mut self, id: GeometryId, start: usize, colors: &[f32]) -> Result<()> {
+        self.geometry_mut(id)?.set_colors(start, colors)
+    }
+
+    /// Draws only the first `count` vertices (or indices) of a geometry.
+    pub fn set_valid_count(&mut self, id: GeometryId, count: usize) -> Result<()> {
+        self.geometry_mut(id)?.set_valid_count(count)?;
+        self.geometry_changed(id);
+        Ok(())
+    }
+
+    pub(crate) fn geometry_changed(&mut self, id: GeometryId) {
+        let users = self.geometry_users.get(id).cloned().unwrap_or_default();
+        for n in users {
+            self.mark_bounds_dirty(n);
+        }
+    }
+
+    /// Adds an appearance; shapes then share it by handle.
+    pub fn add_appearance(&mut self, a: Appearance) -> AppearanceId {
+        let mut a = a;
+        a.live_users = 0;
+        a.compiled = false;
+        let id = self.appearances.insert(a);
+        self.appearance_users.insert(id, Vec::new());
+        id
+    }
+
+    /// An appearance.
+    pub fn appearance(&self, id: AppearanceId) -> Result<&Appearance> {
+        self.appearances.get(id).ok_or(SceneGraphError::StaleHandle { kind: "appearance" })
+    }
+
+    /// Removes an appearance no node uses, giving it back.
+    pub fn remove_appearance(&mut self, id: AppearanceId) -> Result<Appearance> {
+        let users = self.appearance_users.get(id).ok_or(SceneGraphError::StaleHandle { kind: "appearance" })?.len();
+        if users > 0 {
+            return Err(SceneGraphError::InUse { kind: "appearance", users });
+        }
+        self.appearance_users.remove(id);
+        Ok(self.appearances.remove(id).expect("checked above"))
+    }
+
+    /// Changes an appearance through `f`. While the appearance is live or compiled, every component that `f`
+    /// changed needs its `ALLOW_*_WRITE` capability; otherwise the appearance is left exactly as it was and the
+    /// first missing capability is reported. Capabilities themselves cannot be changed here.
+    pub fn update_appearance(&mut self, id: AppearanceId, f: impl FnOnce(&mut Appearance)) -> Result<()> {
+        let a = self.appearances.get_mut(id).ok_or(SceneGraphError::StaleHandle { kind: "appearance" })?;
+        let mut new = a.clone();
+        f(&mut new);
+        new.capabilities = a.capabilities;
+        new.live_users = a.live_users;
+        new.compiled = a.compiled;
+        if (a.live_users > 0 || a.compiled)
+            && let Some(c) = a.capabilities_to_become(&new).into_iter().find(|c| !a.capabilities.contains(*c))
+        {
+            return Err(SceneGraphError::CapabilityNotSet { capability: c, kind: "appearance" });
+        }
+        *a = new;
+        Ok(())
+    }
+
+    /// Sets an appearance capability; refused once it is live or compiled.
+    pub fn set_appearance_capability(&mut self, id: AppearanceId, c: Capability) -> Result<()> {
+        let a = self.appearances.get_mut(id).ok_or(SceneGraphError::StaleHandle { kind: "appearance" })?;
+        if a.live_users > 0 || a.compiled {
+            return Err(SceneGraphError::RestrictedAccess(
+                "capabilities cannot change on a live or compiled appearance",
+            ));
+        }
+        a.capabilities.insert(c);
+        Ok(())
+    }
+
+    pub(crate) fn register_users(&mut self, node: NodeId, geometries: &[GeometryId], appearance: Option<AppearanceId>) {
+        for &g in geometries {
+            if let Some(u) = self.geometry_users.get_mut(g) {
+                u.push(node);
+            }
+        }
+        if let Some(a) = appearance
+            && let Some(u) = self.appearance_users.get_mut(a)
+        {
+            u.push(node);
+        }
+    }
+
+    pub(crate) fn unregister_users(
+        &mut self,
+        node: NodeId,
+        geometries: &[GeometryId],
+        appearance: Option<AppearanceId>,
+    ) {
+        for &g in geometries {
+            if let Some(u) = self.geometry_users.get_mut(g)
+                && let Some(pos) = u.iter().position(|n| *n == node)
+            {
+                u.swap_remove(pos);
+            }
+        }
+        if let Some(a) = appearance
+            && let Some(u) = self.appearance_users.get_mut(a)
+            && let Some(pos) = u.iter().position(|n| *n == node)
+        {
+            u.swap_remove(pos);
+        }
+    }
+
+    /// Counts a live (or un-live, `delta` −1) user on components.
+    pub(crate) fn component_liveness(
+        &mut self,
+        geometries: &[GeometryId],
+        appearance: Option<AppearanceId>,
+        delta: i32,
+    ) {
+        for &g in geometries {
+            if let Some(geom) = self.geometries.get_mut(g) {
+                geom.live_users = geom.live_users.saturating_add_signed(delta);
+            }
+        }
+        if let Some(a) = appearance
+            && let Some(app) = self.appearances.get_mut(a)
+        {
+            app.live_users = app.live_users.saturating_add_signed(delta);
+        }
+    }
+}

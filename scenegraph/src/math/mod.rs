@@ -1,0 +1,4 @@
+//! Transforms and bounding volumes.
+
+pub mod bounds;
+pub mod transform;

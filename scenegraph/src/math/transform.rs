@@ -1,0 +1,401 @@
+//! [`Transform3D`]: a 4×4 transform with Java3D's operations, over glam.
+
+use std::ops::Mul;
+
+use glam::{Mat3, Mat4, Quat, Vec3, Vec4};
+
+use crate::error::{Result, SceneGraphError};
+
+/// A 4×4 transformation matrix, as Java3D's `Transform3D`.
+///
+/// Constructors build the common transforms; setters change one aspect (translation, scale, rotation) and keep the
+/// others, as Java3D's `setTranslation`/`setScale`/`setRotation` do. Values are always finite: every fallible entry
+/// point refuses NaN and infinity.
+///
+/// ```
+/// use scenegraph::Transform3D;
+/// use glam::Vec3;
+///
+/// let mut t = Transform3D::rot_y(std::f32::consts::FRAC_PI_2);
+/// t.set_translation(Vec3::new(0.0, 0.0, -3.0));
+/// let p = t.transform_point(Vec3::X);
+/// assert!((p - Vec3::new(0.0, 0.0, -4.0)).length() < 1e-6);
+/// let back = t.invert().unwrap().transform_point(p);
+/// assert!((back - Vec3::X).length() < 1e-6);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform3D {
+    m: Mat4,
+}
+
+impl Default for Transform3D {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Transform3D {
+    /// The identity transform.
+    pub const IDENTITY: Self = Self { m: Mat4::IDENTITY };
+
+    /// Wraps a matrix, refusing NaN or infinite entries.
+    pub fn from_mat4(m: Mat4) -> Result<Self> {
+        if m.is_finite() { Ok(Self { m }) } else { Err(SceneGraphError::NonFinite { what: "transform" }) }
+    }
+
+    /// The matrix (column-major, glam's convention).
+    pub fn matrix(&self) -> Mat4 {
+        self.m
+    }
+
+    /// A rotation about the x axis by `angle` radians (Java3D `rotX`).
+    pub fn rot_x(angle: f32) -> Self {
+        Self { m: Mat4::from_rotation_x(angle) }
+    }
+
+    /// A rotation about the y axis by `angle` radians (Java3D `rotY`).
+    pub fn rot_y(angle: f32) -> Self {
+        Self { m: Mat4::from_rotation_y(angle) }
+    }
+
+    /// A rotation about the z axis by `angle` radians (Java3D `rotZ`).
+    pub fn rot_z(angle: f32) -> Self {
+        Self { m: Mat4::from_rotation_z(angle) }
+    }
+
+    /// A rotation of `angle` radians about `axis` (Java3D's `AxisAngle4f`); the axis need not be unit length.
+    pub fn from_axis_angle(axis: Vec3, angle: f32) -> Result<Self> {
+        if !axis.is_finite() || !angle.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "axis-angle rotation" });
+        }
+        let axis = axis.try_normalize().ok_or_else(|| SceneGraphError::InvalidParameter {
+            name: "axis",
+            reason: "the rotation axis has zero length".into(),
+        })?;
+        Ok(Self { m: Mat4::from_axis_angle(axis, angle) })
+    }
+
+    /// A rotation by a unit quaternion.
+    pub fn from_quat(q: Quat) -> Result<Self> {
+        if !q.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "quaternion" });
+        }
+        Ok(Self { m: Mat4::from_quat(q.normalize()) })
+    }
+
+    /// A pure translation.
+    pub fn from_translation(v: Vec3) -> Result<Self> {
+        Self::from_mat4(Mat4::from_translation(v))
+    }
+
+    /// A uniform scale.
+    pub fn from_scale(s: f32) -> Result<Self> {
+        Self::from_mat4(Mat4::from_scale(Vec3::splat(s)))
+    }
+
+    /// A non-uniform scale along x, y, z.
+    pub fn from_scale_non_uniform(s: Vec3) -> Result<Self> {
+        Self::from_mat4(Mat4::from_scale(s))
+    }
+
+    /// Scale, then rotate, then translate.
+    pub fn from_scale_rotation_translation(scale: Vec3, rotation: Quat, translation: Vec3) -> Result<Self> {
+        Self::from_mat4(Mat4::from_scale_rotation_translation(scale, rotation.normalize(), translation))
+    }
+
+    /// The translation component.
+    pub fn translation(&self) -> Vec3 {
+        self.m.w_axis.truncate()
+    }
+
+    /// Replaces the translation component, keeping rotation and scale (Java3D `setTranslation`).
+    pub fn set_translation(&mut self, v: Vec3) -> Result<()> {
+        if !v.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "translation" });
+        }
+        self.m.w_axis = v.extend(self.m.w_axis.w);
+        Ok(())
+    }
+
+    /// The scale along each axis (the lengths of the upper 3×3's columns).
+    pub fn scale(&self) -> Vec3 {
+        Vec3::new(
+            self.m.x_axis.truncate().length(),
+            self.m.y_axis.truncate().length(),
+            self.m.z_axis.truncate().length(),
+        )
+    }
+
+    /// Replaces the scale with a uniform one, keeping rotation and translation (Java3D `setScale(double)`).
+    pub fn set_scale(&mut self, s: f32) -> Result<()> {
+        self.set_scale_non_uniform(Vec3::splat(s))
+    }
+
+    /// Replaces the scale with a per-axis one, keeping rotation and translation (Java3D `setScale(Vector3d)`).
+    pub fn set_scale_non_uniform(&mut self, s: Vec3) -> Result<()> {
+        if !s.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "scale" });
+        }
+        let rotation = self.rotation();
+        let t = self.translation();
+        self.m = Mat4::from_scale_rotation_translation(s, rotation, t);
+        Ok(())
+    }
+
+    /// The rotation component, with scale removed.
+    pub fn rotation(&self) -> Quat {
+        let (_, r, _) = self.m.to_scale_rotation_translation();
+        if r.is_finite() { r.normalize() } else { Quat::IDENTITY }
+    }
+
+    /// Replaces the rotation, keeping scale and translation (Java3D `setRotation`).
+    pub fn set_rotation(&mut self, q: Quat) -> Result<()> {
+        if !q.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "rotation" });
+        }
+        let s = self.scale();
+        let t = self.translation();
+        self.m = Mat4::from_scale_rotation_translation(s, q.normalize(), t);
+        Ok(())
+    }
+
+    /// The inverse, or an error where the matrix is singular.
+    pub fn invert(&self) -> Result<Transform3D> {
+        let det = self.m.determinant();
+        if det.abs() <= f32::EPSILON * f32::EPSILON || !det.is_finite() {
+            return Err(SceneGraphError::SingularTransform);
+        }
+        let inv = self.m.inverse();
+        if inv.is_finite() { Ok(Transform3D { m: inv }) } else { Err(SceneGraphError::SingularTransform) }
+    }
+
+    /// Whether the last row is (0, 0, 0, 1), as Java3D requires of a TransformGroup's transform.
+    pub fn is_affine(&self) -> bool {
+        let r = self.m.row(3);
+        (r - Vec4::W).abs().max_element() <= 1e-6
+    }
+
+    /// Whether every entry is finite (always true for a value built through the public API).
+    pub fn is_finite(&self) -> bool {
+        self.m.is_finite()
+    }
+
+    /// Whether the upper 3×3 is a rotation times a uniform scale (no shear, no non-uniform scale).
+    pub fn is_congruent(&self) -> bool {
+        let s = self.scale();
+        let m3 = Mat3::from_mat4(self.m);
+        let tol = 1e-5 * s.max_element().max(1.0);
+        (s.x - s.y).abs() <= tol
+            && (s.y - s.z).abs() <= tol
+            && m3.x_axis.dot(m3.y_axis).abs() <= tol * s.x
+            && m3.y_axis.dot(m3.z_axis).abs() <= tol * s.x
+            && m3.x_axis.dot(m3.z_axis).abs() <= tol * s.x
+    }
+
+    /// A viewing transform from world to eye space, the camera at `eye` looking at `center` (Java3D `lookAt`).
+    pub fn look_at(eye: Vec3, center: Vec3, up: Vec3) -> Result<Transform3D> {
+        if !(eye.is_finite() && center.is_finite() && up.is_finite()) {
+            return Err(SceneGraphError::NonFinite { what: "look_at" });
+        }
+        let dir = center - eye;
+        if dir.length_squared() == 0.0 || dir.cross(up).length_squared() == 0.0 {
+            return Err(SceneGraphError::InvalidParameter {
+                name: "look_at",
+                reason: "eye equals center, or up is parallel to the view direction".into(),
+            });
+        }
+        Ok(Transform3D { m: glam::camera::rh::view::look_at_mat4(eye, center, up) })
+    }
+
+    /// A perspective projection with a horizontal field of view `fovx` (radians), as Java3D's `perspective`.
+    /// Clip-space depth runs from −1 (near) to 1 (far), OpenGL's convention, as in Java3D.
+    pub fn perspective(fovx: f32, aspect: f32, near: f32, far: f32) -> Result<Transform3D> {
+        check_projection(near, far)?;
+        if !(fovx > 0.0 && fovx < std::f32::consts::PI && aspect > 0.0 && aspect.is_finite()) {
+            return Err(SceneGraphError::InvalidParameter {
+                name: "perspective",
+                reason: format!("field of view {fovx} must lie in (0, π) and aspect {aspect} must be positive"),
+            });
+        }
+        let fovy = 2.0 * ((fovx * 0.5).tan() / aspect).atan();
+        Ok(Transform3D { m: glam::camera::rh::proj::opengl::perspective(fovy, aspect, near, far) })
+    }
+
+    /// A perspective projection from the near plane's rectangle (Java3D `frustum`), OpenGL depth.
+    pub fn frustum(left: f32, right: f32, bottom: f32, top: f32, near: f32, far: f32) -> Result<Transform3D> {
+        check_projection(near, far)?;
+        check_rect(left, right, bottom, top)?;
+        let (n, f) = (near, far);
+        let m = Mat4::from_cols(
+            Vec4::new(2.0 * n / (right - left), 0.0, 0.0, 0.0),
+            Vec4::new(0.0, 2.0 * n / (top - bottom), 0.0, 0.0),
+            Vec4::new((right + left) / (right - left), (top + bottom) / (top - bottom), -(f + n) / (f - n), -1.0),
+            Vec4::new(0.0, 0.0, -2.0 * f * n / (f - n), 0.0),
+        );
+        Transform3D::from_mat4(m)
+    }
+
+    /// A parallel projection of the given box (Java3D `ortho`), OpenGL depth.
+    pub fn ortho(left: f32, right: f32, bottom: f32, top: f32, near: f32, far: f32) -> Result<Transform3D> {
+        check_rect(left, right, bottom, top)?;
+        if !(near.is_finite() && far.is_finite()) || near == far {
+            return Err(SceneGraphError::InvalidParameter {
+                name: "ortho",
+                reason: "near and far must be finite and differ".into(),
+            });
+        }
+        Ok(Transform3D { m: glam::camera::rh::proj::opengl::orthographic(left, right, bottom, top, near, far) })
+    }
+
+    /// Transforms a point (w = 1, with the perspective divide where the matrix is projective).
+    pub fn transform_point(&self, p: Vec3) -> Vec3 {
+        self.m.project_point3(p)
+    }
+
+    /// Transforms a direction (w = 0).
+    pub fn transform_vector(&self, v: Vec3) -> Vec3 {
+        self.m.transform_vector3(v)
+    }
+
+    /// Transforms a surface normal by the inverse transpose, normalised; `None` where the matrix is singular.
+    pub fn transform_normal(&self, n: Vec3) -> Option<Vec3> {
+        normal_matrix(self.m).map(|nm| (nm * n).normalize_or_zero())
+    }
+}
+
+/// The inverse transpose of the upper 3×3, for normals; `None` where it is singular.
+pub(crate) fn normal_matrix(m: Mat4) -> Option<Mat3> {
+    let m3 = Mat3::from_mat4(m);
+    let det = m3.determinant();
+    if det == 0.0 || !det.is_finite() { None } else { Some(m3.inverse().transpose()) }
+}
+
+fn check_projection(near: f32, far: f32) -> Result<()> {
+    if near > 0.0 && far > near && far.is_finite() {
+        Ok(())
+    } else {
+        Err(SceneGraphError::InvalidParameter {
+            name: "near/far",
+            reason: format!("need 0 < near < far, got near {near}, far {far}"),
+        })
+    }
+}
+
+fn check_rect(left: f32, right: f32, bottom: f32, top: f32) -> Result<()> {
+    let finite = left.is_finite() && right.is_finite() && bottom.is_finite() && top.is_finite();
+    if finite && left != right && bottom != top {
+        Ok(())
+    } else {
+        Err(SceneGraphError::InvalidParameter {
+            name: "projection rectangle",
+            reason: "left/right and bottom/top must be finite and differ".into(),
+        })
+    }
+}
+
+/// `a * b` (or `a.mul(b)`, Java3D's `mul`): `b` is applied first.
+impl Mul for Transform3D {
+    type Output = Transform3D;
+    fn mul(self, rhs: Transform3D) -> Transform3D {
+        Transform3D { m: self.m * rhs.m }
+    }
+}
+
+impl TryFrom<Mat4> for Transform3D {
+    type Error = SceneGraphError;
+    fn try_from(m: Mat4) -> Result<Self> {
+        Self::from_mat4(m)
+    }
+}
+
+impl From<Transform3D> for Mat4 {
+    fn from(t: Transform3D) -> Mat4 {
+        t.m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f32::consts::{FRAC_PI_2, PI};
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-5
+    }
+
+    #[test]
+    fn rotations_follow_the_right_hand_rule() {
+        assert!(close(Transform3D::rot_x(FRAC_PI_2).transform_point(Vec3::Y), Vec3::Z));
+        assert!(close(Transform3D::rot_y(FRAC_PI_2).transform_point(Vec3::Z), Vec3::X));
+        assert!(close(Transform3D::rot_z(FRAC_PI_2).transform_point(Vec3::X), Vec3::Y));
+        let aa = Transform3D::from_axis_angle(Vec3::new(0.0, 0.0, 2.0), FRAC_PI_2).unwrap();
+        assert!(close(aa.transform_point(Vec3::X), Vec3::Y));
+    }
+
+    #[test]
+    fn setters_keep_the_other_components() {
+        let mut t = Transform3D::rot_z(FRAC_PI_2);
+        t.set_translation(Vec3::new(1.0, 2.0, 3.0)).unwrap();
+        t.set_scale(2.0).unwrap();
+        assert!(close(t.translation(), Vec3::new(1.0, 2.0, 3.0)));
+        assert!(close(t.scale(), Vec3::splat(2.0)));
+        assert!(close(t.transform_point(Vec3::X), Vec3::new(1.0, 4.0, 3.0)));
+        t.set_scale_non_uniform(Vec3::new(1.0, 2.0, 3.0)).unwrap();
+        assert!(close(t.scale(), Vec3::new(1.0, 2.0, 3.0)));
+        assert!(!t.is_congruent());
+        t.set_rotation(Quat::IDENTITY).unwrap();
+        assert!(close(t.transform_point(Vec3::ONE), Vec3::new(2.0, 4.0, 6.0)));
+    }
+
+    #[test]
+    fn mul_applies_the_right_operand_first() {
+        let r = Transform3D::rot_z(FRAC_PI_2);
+        let t = Transform3D::from_translation(Vec3::X).unwrap();
+        assert!(close((t * r).transform_point(Vec3::X), Vec3::new(1.0, 1.0, 0.0)));
+        assert!(close(r.mul(t).transform_point(Vec3::X), Vec3::new(0.0, 2.0, 0.0)));
+    }
+
+    #[test]
+    fn invert_round_trips_and_refuses_singular() {
+        let t = Transform3D::from_scale_rotation_translation(
+            Vec3::new(1.0, 2.0, 0.5),
+            Quat::from_rotation_y(0.3),
+            Vec3::new(4.0, -1.0, 2.0),
+        )
+        .unwrap();
+        let p = Vec3::new(0.3, -7.0, 2.5);
+        assert!(close(t.invert().unwrap().transform_point(t.transform_point(p)), p));
+        let flat = Transform3D::from_scale_non_uniform(Vec3::new(1.0, 0.0, 1.0)).unwrap();
+        assert!(matches!(flat.invert(), Err(SceneGraphError::SingularTransform)));
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        assert!(Transform3D::from_mat4(Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0))).is_err());
+        assert!(Transform3D::from_axis_angle(Vec3::ZERO, 1.0).is_err());
+        assert!(Transform3D::perspective(PI, 1.0, 0.1, 10.0).is_err());
+        assert!(Transform3D::perspective(1.0, 1.0, 0.0, 10.0).is_err());
+        assert!(Transform3D::look_at(Vec3::ZERO, Vec3::ZERO, Vec3::Y).is_err());
+        assert!(Transform3D::IDENTITY.clone().set_translation(Vec3::splat(f32::INFINITY)).is_err());
+    }
+
+    #[test]
+    fn projections_map_the_view_volume_to_clip_space() {
+        let p = Transform3D::perspective(FRAC_PI_2, 1.0, 1.0, 10.0).unwrap();
+        // A point on the right edge of the near plane (fovx = 90°: x = near).
+        assert!(close(p.transform_point(Vec3::new(1.0, 0.0, -1.0)), Vec3::new(1.0, 0.0, -1.0)));
+        assert!((p.transform_point(Vec3::new(0.0, 0.0, -10.0)).z - 1.0).abs() < 1e-5);
+        let f = Transform3D::frustum(-1.0, 1.0, -1.0, 1.0, 1.0, 10.0).unwrap();
+        assert!((f.matrix() - p.matrix()).abs().to_cols_array().iter().all(|d| *d < 1e-5));
+        let o = Transform3D::ortho(-2.0, 2.0, -1.0, 1.0, 1.0, 3.0).unwrap();
+        assert!(close(o.transform_point(Vec3::new(2.0, 1.0, -3.0)), Vec3::new(1.0, 1.0, 1.0)));
+        let v = Transform3D::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y).unwrap();
+        assert!(close(v.transform_point(Vec3::ZERO), Vec3::new(0.0, 0.0, -5.0)));
+    }
+
+    #[test]
+    fn affine_check() {
+        assert!(Transform3D::rot_x(0.4).is_affine());
+        assert!(!Transform3D::perspective(1.0, 1.0, 1.0, 2.0).unwrap().is_affine());
+    }
+}
