@@ -50,6 +50,7 @@ pub mod geometry;
 pub mod graph;
 pub mod math;
 pub mod node;
+pub mod pick;
 pub mod shapes;
 pub mod traverse;
 

@@ -82,6 +82,7 @@ impl VirtualUniverse {
     }
 
     fn attach(&mut self, parent: NodeId, index: usize, child: NodeId) {
+        self.structure_version += 1;
         let p = &mut self.nodes[parent];
         p.children.insert(index, child);
         if let NodeKind::OrderedGroup(Some(order)) = &mut p.kind {
@@ -120,6 +121,7 @@ impl VirtualUniverse {
     }
 
     fn detach_child(&mut self, parent: NodeId, index: usize) -> NodeId {
+        self.structure_version += 1;
         let p = &mut self.nodes[parent];
         let child = p.children.remove(index);
         if let NodeKind::OrderedGroup(Some(order)) = &mut p.kind {
@@ -208,6 +210,7 @@ impl VirtualUniverse {
         if n.parent.is_some() || n.locale.is_some() {
             return Err(SceneGraphError::MultipleParent);
         }
+        self.structure_version += 1;
         self.nodes[bg].locale = Some(locale);
         self.locales[locale].branch_graphs.push(bg);
         self.set_live_subtree(bg, true);
@@ -225,6 +228,7 @@ impl VirtualUniverse {
             let index = self.nodes[p].children.iter().position(|c| *c == bg).expect("child of its parent");
             self.detach_child(p, index);
         } else if let Some(l) = n.locale {
+            self.structure_version += 1;
             self.locales[l].branch_graphs.retain(|b| *b != bg);
             self.nodes[bg].locale = None;
             self.set_live_subtree(bg, false);
@@ -272,6 +276,7 @@ impl VirtualUniverse {
                 self.set_live_subtree(o, false);
             }
         }
+        self.structure_version += 1;
         self.nodes[link].kind = NodeKind::Link(shared);
         if let Some(sg) = shared {
             self.shared_data_mut(sg)?.links.push(link);

@@ -137,6 +137,10 @@ pub struct VirtualUniverse {
     pub(crate) locales: SlotMap<LocaleId, Locale>,
     pub(crate) views: SlotMap<ViewId, View>,
     default_locale: LocaleId,
+    /// Bumped when what the traversal meets changes (edges, Links, Switch selections, pickable flags, geometry lists).
+    pub(crate) structure_version: u64,
+    /// Bumped when a transform, bounds or geometry changes.
+    pub(crate) change_version: u64,
 }
 
 impl Default for VirtualUniverse {
@@ -162,6 +166,8 @@ impl VirtualUniverse {
             locales,
             views: SlotMap::with_key(),
             default_locale,
+            structure_version: 0,
+            change_version: 0,
         }
     }
 
@@ -186,6 +192,18 @@ impl VirtualUniverse {
     /// Every locale.
     pub fn locales(&self) -> impl Iterator<Item = (LocaleId, &Locale)> {
         self.locales.iter()
+    }
+
+    /// A counter bumped whenever the set of instances a traversal meets may have changed (children, Links, Switch
+    /// selections, pickable and collidable flags, a shape's geometry list). Caches such as picking's top-level BVH
+    /// rebuild when it moves.
+    pub fn structure_version(&self) -> u64 {
+        self.structure_version
+    }
+
+    /// A counter bumped whenever transforms, bounds or geometry change; caches refit when it moves.
+    pub fn change_version(&self) -> u64 {
+        self.change_version
     }
 
     /// The number of nodes in the arena.

@@ -69,6 +69,7 @@ impl VirtualUniverse {
     pub fn set_which_child(&mut self, id: NodeId, which: WhichChild) -> Result<()> {
         self.expect_kind(id, "Switch", |k| matches!(k, NodeKind::Switch(_)))?;
         self.check_node_capability(id, Capability::AllowSwitchWrite)?;
+        self.structure_version += 1;
         self.nodes[id].kind = NodeKind::Switch(which);
         self.mark_bounds_dirty(id);
         Ok(())
@@ -98,6 +99,7 @@ impl VirtualUniverse {
             }
         }
         self.check_node_capability(id, Capability::AllowChildIndexOrderWrite)?;
+        self.structure_version += 1;
         self.nodes[id].kind = NodeKind::OrderedGroup(order);
         Ok(())
     }
@@ -140,6 +142,7 @@ impl VirtualUniverse {
     /// Makes a node (and its subgraph) pickable or not; needs `ALLOW_PICKABLE_WRITE` when live or compiled.
     pub fn set_pickable(&mut self, id: NodeId, pickable: bool) -> Result<()> {
         self.check_node_capability(id, Capability::AllowPickableWrite)?;
+        self.structure_version += 1;
         self.nodes[id].pickable = pickable;
         Ok(())
     }
@@ -147,6 +150,7 @@ impl VirtualUniverse {
     /// Makes a node (and its subgraph) collidable or not; needs `ALLOW_COLLIDABLE_WRITE` when live or compiled.
     pub fn set_collidable(&mut self, id: NodeId, collidable: bool) -> Result<()> {
         self.check_node_capability(id, Capability::AllowCollidableWrite)?;
+        self.structure_version += 1;
         self.nodes[id].collidable = collidable;
         Ok(())
     }
@@ -193,6 +197,7 @@ impl VirtualUniverse {
         let new_g = geometries.map_or_else(|| old_g.clone(), <[GeometryId]>::to_vec);
         let new_a = appearance.unwrap_or(old_a);
         let live = self.nodes[id].live;
+        self.structure_version += 1;
         self.unregister_users(id, &old_g, old_a);
         if live {
             self.component_liveness(&old_g, old_a, -1);

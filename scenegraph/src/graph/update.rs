@@ -24,6 +24,7 @@ impl VirtualUniverse {
 
     /// Flags `n` and everything whose bounds contain it: ancestors, and through a SharedGroup every Link to it.
     pub(crate) fn mark_bounds_dirty(&mut self, n: NodeId) {
+        self.change_version += 1;
         let mut stack = vec![n];
         while let Some(start) = stack.pop() {
             let mut cur = start;

@@ -135,6 +135,11 @@ impl BoundingBox {
         BoundingBox { lower: c - r, upper: c + r }
     }
 
+    /// The overlap of two boxes (empty when they do not meet).
+    pub fn intersection(&self, o: &BoundingBox) -> BoundingBox {
+        BoundingBox { lower: self.lower.max(o.lower), upper: self.upper.min(o.upper) }
+    }
+
     /// Whether the boxes overlap (touching counts).
     pub fn intersects_box(&self, o: &BoundingBox) -> bool {
         !self.is_empty() && !o.is_empty() && self.lower.cmple(o.upper).all() && o.lower.cmple(self.upper).all()

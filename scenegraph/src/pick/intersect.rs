@@ -1,0 +1,378 @@
+//! Exact primitive tests: the watertight ray–triangle test with one tie rule, closest points, and the separating
+//! axis tests used by bounds picks and collision.
+
+use glam::{Vec3, Vec3Swizzles};
+
+/// A ray prepared for the watertight test of Woop, Benthin and Wald (JCGT 2013): the axes are permuted so that the
+/// direction's largest component is z, and a shear maps the ray onto the z axis.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WatertightRay {
+    pub(crate) origin: Vec3,
+    k: [usize; 3],
+    shear: Vec3,
+}
+
+/// A ray–triangle hit: the ray parameter and the barycentric weights of the three vertices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TriangleHit {
+    pub(crate) t: f32,
+    pub(crate) weights: [f32; 3],
+}
+
+impl WatertightRay {
+    /// `dir` must be finite and non-zero.
+    pub(crate) fn new(origin: Vec3, dir: Vec3) -> Self {
+        let a = dir.abs();
+        let kz = if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let shear = Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]);
+        Self { origin, k: [kx, ky, kz], shear }
+    }
+
+    /// The sheared, projected position of a vertex relative to the ray (x, y in the ray's plane, z along it).
+    #[inline(always)]
+    fn project(&self, v: Vec3) -> Vec3 {
+        let p = v - self.origin;
+        let [kx, ky, kz] = self.k;
+        Vec3::new(p[kx] - self.shear.x * p[kz], p[ky] - self.shear.y * p[kz], self.shear.z * p[kz])
+    }
+
+    /// Two-sided watertight intersection with `t` in `[t_min, t_max]`.
+    ///
+    /// The edge functions are evaluated in f64 from the f32 projected vertices, so their signs are exact and a shared
+    /// edge has exactly opposite values in its two triangles: a ray never slips between them. A ray exactly through
+    /// an edge or a vertex (an edge function exactly zero) counts as inside every triangle it touches; picking then
+    /// reports that crossing once (see the tool's tie rule). Degenerate triangles (zero projected area) never hit.
+    #[inline(always)]
+    pub(crate) fn intersect(&self, v0: Vec3, v1: Vec3, v2: Vec3, t_min: f32, t_max: f32) -> Option<TriangleHit> {
+        let (a, b, c) = (self.project(v0), self.project(v1), self.project(v2));
+        // Weight of v0 from edge v1→v2, of v1 from v2→v0, of v2 from v0→v1. In f32 first; where a value is within
+        // its rounding bound of zero, all three are recomputed in f64, whose products of f32 values are exact, so
+        // every sign used below is the exact sign.
+        let (p0, q0) = (c.x * b.y, c.y * b.x);
+        let (p1, q1) = (a.x * c.y, a.y * c.x);
+        let (p2, q2) = (b.x * a.y, b.y * a.x);
+        let (mut u, mut v, mut w) = ((p0 - q0) as f64, (p1 - q1) as f64, (p2 - q2) as f64);
+        const BOUND: f32 = 4.0 * f32::EPSILON;
+        if (u as f32).abs() <= BOUND * (p0.abs() + q0.abs())
+            || (v as f32).abs() <= BOUND * (p1.abs() + q1.abs())
+            || (w as f32).abs() <= BOUND * (p2.abs() + q2.abs())
+        {
+            let (a2, b2, c2) = (a.xy().as_dvec2(), b.xy().as_dvec2(), c.xy().as_dvec2());
+            u = c2.x * b2.y - c2.y * b2.x;
+            v = a2.x * c2.y - a2.y * c2.x;
+            w = b2.x * a2.y - b2.y * a2.x;
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return None;
+        }
+        let t = (u * a.z as f64 + v * b.z as f64 + w * c.z as f64) / det;
+        let t = t as f32;
+        if !(t >= t_min && t <= t_max) {
+            return None;
+        }
+        Some(TriangleHit { t, weights: [(u / det) as f32, (v / det) as f32, (w / det) as f32] })
+    }
+}
+
+/// Closest points between segments `p0 + s·d0` and `p1 + t·d1`, with `s`, `t` in `[0, s_max]`, `[0, t_max]`
+/// (infinite maxima give rays). Returns `(s, t)`.
+pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, d1: Vec3, t_max: f32) -> (f32, f32) {
+    let r = p0 - p1;
+    let a = d0.dot(d0);
+    let e = d1.dot(d1);
+    let f = d1.dot(r);
+    let clamp_t = |t: f32| t.clamp(0.0, t_max);
+    let clamp_s = |s: f32| s.clamp(0.0, s_max);
+    if a <= f32::EPSILON && e <= f32::EPSILON {
+        return (0.0, 0.0);
+    }
+    if a <= f32::EPSILON {
+        return (0.0, clamp_t(f / e));
+    }
+    let c = d0.dot(r);
+    if e <= f32::EPSILON {
+        return (clamp_s(-c / a), 0.0);
+    }
+    let b = d0.dot(d1);
+    let denom = a * e - b * b;
+    let mut s = if denom > 0.0 { clamp_s((b * f - c * e) / denom) } else { 0.0 };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = clamp_s(-c / a);
+    } else if t > t_max {
+        t = t_max;
+        s = clamp_s((b * t_max - c) / a);
+    }
+    (s, t)
+}
+
+/// The point of triangle `abc` closest to `p`, with its barycentric weights (Ericson, Real-Time Collision Detection).
+pub(crate) fn closest_point_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> (Vec3, [f32; 3]) {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, [1.0, 0.0, 0.0]);
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, [0.0, 1.0, 0.0]);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (a + ab * v, [1.0 - v, v, 0.0]);
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, [0.0, 0.0, 1.0]);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (a + ac * w, [1.0 - w, 0.0, w]);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (c - b) * w, [0.0, 1.0 - w, w]);
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (a + ab * v + ac * w, [1.0 - v - w, v, w])
+}
+
+/// Closest points between the segment `p + s·d` (`s` in `[0, s_max]`) and triangle `abc`: `(s, point on triangle,
+/// weights)`. Exact where the segment crosses the triangle (distance 0).
+pub(crate) fn closest_segment_triangle(p: Vec3, d: Vec3, s_max: f32, tri: [Vec3; 3]) -> (f32, Vec3, [f32; 3]) {
+    let [a, b, c] = tri;
+    if d.length_squared() > 0.0 {
+        let wr = WatertightRay::new(p, d);
+        if let Some(h) = wr.intersect(a, b, c, 0.0, s_max) {
+            let q = a * h.weights[0] + b * h.weights[1] + c * h.weights[2];
+            return (h.t, q, h.weights);
+        }
+    }
+    let mut best = (f32::INFINITY, 0.0, Vec3::ZERO, [1.0, 0.0, 0.0]);
+    let mut consider = |s: f32, q: Vec3, wts: [f32; 3]| {
+        let dist = (p + d * s - q).length_squared();
+        if dist < best.0 {
+            best = (dist, s, q, wts);
+        }
+    };
+    for (i, (e0, e1)) in [(a, b), (b, c), (c, a)].into_iter().enumerate() {
+        let (s, t) = closest_segment_segment(p, d, s_max, e0, e1 - e0, 1.0);
+        let mut wts = [0.0; 3];
+        wts[i] = 1.0 - t;
+        wts[(i + 1) % 3] = t;
+        consider(s, e0 + (e1 - e0) * t, wts);
+    }
+    for s in [0.0, s_max] {
+        if s.is_finite() {
+            let (q, wts) = closest_point_triangle(p + d * s, a, b, c);
+            consider(s, q, wts);
+        }
+    }
+    (best.1, best.2, best.3)
+}
+
+fn project_interval(axis: Vec3, pts: &[Vec3]) -> (f32, f32) {
+    pts.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+        let d = axis.dot(*p);
+        (lo.min(d), hi.max(d))
+    })
+}
+
+fn separated_on(axis: Vec3, a: &[Vec3], b: &[Vec3]) -> bool {
+    if axis.length_squared() <= 1e-20 {
+        return false;
+    }
+    let (a0, a1) = project_interval(axis, a);
+    let (b0, b1) = project_interval(axis, b);
+    a1 < b0 || b1 < a0
+}
+
+/// Whether two triangles share a point (separating axis test over both normals and the nine edge cross products).
+pub(crate) fn triangles_intersect(t0: [Vec3; 3], t1: [Vec3; 3]) -> bool {
+    let e0 = [t0[1] - t0[0], t0[2] - t0[1], t0[0] - t0[2]];
+    let e1 = [t1[1] - t1[0], t1[2] - t1[1], t1[0] - t1[2]];
+    let n0 = e0[0].cross(e0[1]);
+    let n1 = e1[0].cross(e1[1]);
+    if n0.length_squared() == 0.0 || n1.length_squared() == 0.0 {
+        return false;
+    }
+    if separated_on(n0, &t0, &t1) || separated_on(n1, &t0, &t1) {
+        return false;
+    }
+    for a in e0 {
+        for b in e1 {
+            if separated_on(a.cross(b), &t0, &t1) {
+                return false;
+            }
+        }
+    }
+    // Coplanar triangles: the in-plane edge normals decide.
+    if n0.cross(n1).length_squared() <= 1e-12 * n0.length_squared() * n1.length_squared() {
+        for e in e0.iter().chain(e1.iter()) {
+            if separated_on(n0.cross(*e), &t0, &t1) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether triangle `tri` overlaps the box `[lo, hi]` (Akenine-Möller's separating axis test).
+pub(crate) fn triangle_box_overlap(tri: [Vec3; 3], lo: Vec3, hi: Vec3) -> bool {
+    let corners = [
+        Vec3::new(lo.x, lo.y, lo.z),
+        Vec3::new(hi.x, lo.y, lo.z),
+        Vec3::new(lo.x, hi.y, lo.z),
+        Vec3::new(hi.x, hi.y, lo.z),
+        Vec3::new(lo.x, lo.y, hi.z),
+        Vec3::new(hi.x, lo.y, hi.z),
+        Vec3::new(lo.x, hi.y, hi.z),
+        Vec3::new(hi.x, hi.y, hi.z),
+    ];
+    for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+        if separated_on(axis, &tri, &corners) {
+            return false;
+        }
+    }
+    let e = [tri[1] - tri[0], tri[2] - tri[1], tri[0] - tri[2]];
+    let n = e[0].cross(e[1]);
+    if n.length_squared() > 0.0 && separated_on(n, &tri, &corners) {
+        return false;
+    }
+    for edge in e {
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            if separated_on(edge.cross(axis), &tri, &corners) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether the segment `p + s·d`, `s` in `[0, s_max]`, meets the box; returns the entry parameter.
+pub(crate) fn segment_box(p: Vec3, d: Vec3, s_max: f32, lo: Vec3, hi: Vec3) -> Option<f32> {
+    let mut t0 = 0.0f32;
+    let mut t1 = s_max;
+    for k in 0..3 {
+        if d[k] == 0.0 {
+            if p[k] < lo[k] || p[k] > hi[k] {
+                return None;
+            }
+        } else {
+            let inv = 1.0 / d[k];
+            let (mut a, mut b) = ((lo[k] - p[k]) * inv, (hi[k] - p[k]) * inv);
+            if a > b {
+                std::mem::swap(&mut a, &mut b);
+            }
+            t0 = t0.max(a);
+            t1 = t1.min(b);
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some(t0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn watertight_hits_inside_and_misses_outside() {
+        let r = WatertightRay::new(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z);
+        let h = r.intersect(Vec3::ZERO, Vec3::X, Vec3::Y, 0.0, f32::INFINITY).unwrap();
+        assert!((h.t - 1.0).abs() < 1e-6);
+        assert!((h.weights[0] - 0.5).abs() < 1e-6 && (h.weights[1] - 0.25).abs() < 1e-6);
+        // Back face too (two-sided).
+        assert!(r.intersect(Vec3::ZERO, Vec3::Y, Vec3::X, 0.0, f32::INFINITY).is_some());
+        let miss = WatertightRay::new(Vec3::new(0.75, 0.75, 1.0), -Vec3::Z);
+        assert!(miss.intersect(Vec3::ZERO, Vec3::X, Vec3::Y, 0.0, f32::INFINITY).is_none());
+        // Degenerate triangle never hits.
+        assert!(r.intersect(Vec3::ZERO, Vec3::X, Vec3::X * 2.0, 0.0, f32::INFINITY).is_none());
+        // t range.
+        assert!(r.intersect(Vec3::ZERO, Vec3::X, Vec3::Y, 0.0, 0.5).is_none());
+    }
+
+    #[test]
+    fn a_ray_through_a_shared_edge_or_vertex_never_slips_through() {
+        // A fan of 6 triangles around the origin, and a square split along its diagonal.
+        let mut fan = Vec::new();
+        for i in 0..6 {
+            let a0 = i as f32 * std::f32::consts::TAU / 6.0;
+            let a1 = (i + 1) as f32 * std::f32::consts::TAU / 6.0;
+            fan.push([Vec3::ZERO, Vec3::new(a0.cos(), a0.sin(), 0.0), Vec3::new(a1.cos(), a1.sin(), 0.0)]);
+        }
+        let square = [[Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0)], [Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0), Vec3::Y]];
+        for dir in [-Vec3::Z, Vec3::Z, Vec3::new(0.3, -0.2, -1.0), Vec3::new(-0.5, 0.7, 1.0)] {
+            for (tris, target) in [(&fan[..], Vec3::ZERO), (&square[..], Vec3::splat(0.5).with_z(0.0))] {
+                let origin = target - dir * 2.0;
+                let r = WatertightRay::new(origin, dir);
+                let hits: Vec<TriangleHit> =
+                    tris.iter().filter_map(|t| r.intersect(t[0], t[1], t[2], 0.0, f32::INFINITY)).collect();
+                // Never a crack. A ray exactly through the point (axis-aligned here, so the origin is exact) is
+                // reported by every triangle touching it, with a zero weight (the tool merges them into one
+                // crossing); a slanted ray's rounded origin passes just beside it, through exactly one triangle.
+                let exact = dir.x == 0.0 && dir.y == 0.0;
+                let touching = if target == Vec3::ZERO { 6 } else { 2 };
+                if exact {
+                    assert_eq!(hits.len(), touching, "dir {dir:?} target {target:?}");
+                    assert!(hits.iter().all(|h| h.weights.contains(&0.0)));
+                } else {
+                    assert!(!hits.is_empty(), "dir {dir:?} target {target:?}");
+                    assert!(hits.len() == 1 || hits.iter().all(|h| h.weights.contains(&0.0)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closest_points_and_sat() {
+        let (s, t) =
+            closest_segment_segment(Vec3::new(0.0, 0.0, 1.0), Vec3::X, 2.0, Vec3::new(1.0, -1.0, 0.0), Vec3::Y, 2.0);
+        assert!((s - 1.0).abs() < 1e-6 && (t - 1.0).abs() < 1e-6);
+        let (q, w) = closest_point_triangle(Vec3::new(0.2, 0.2, 3.0), Vec3::ZERO, Vec3::X, Vec3::Y);
+        assert!((q - Vec3::new(0.2, 0.2, 0.0)).length() < 1e-6 && (w[0] - 0.6).abs() < 1e-6);
+        let t0 = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        assert!(triangles_intersect(
+            t0,
+            [Vec3::new(0.2, 0.2, -1.0), Vec3::new(0.2, 0.2, 1.0), Vec3::new(0.3, 0.9, 1.0)]
+        ));
+        assert!(!triangles_intersect(
+            t0,
+            [Vec3::new(0.2, 0.2, 0.1), Vec3::new(0.9, 0.2, 1.0), Vec3::new(0.3, 0.9, 1.0)]
+        ));
+        assert!(triangle_box_overlap(t0, Vec3::new(0.1, 0.1, -0.1), Vec3::new(0.2, 0.2, 0.1)));
+        assert!(!triangle_box_overlap(t0, Vec3::splat(0.1), Vec3::splat(0.2)));
+        assert!(!triangle_box_overlap(t0, Vec3::splat(0.6), Vec3::splat(0.7)));
+        assert_eq!(segment_box(Vec3::new(-1.0, 0.5, 0.5), Vec3::X, 5.0, Vec3::ZERO, Vec3::ONE), Some(1.0));
+    }
+}

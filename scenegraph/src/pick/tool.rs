@@ -1,0 +1,882 @@
+//! [`PickTool`]: Java3D's picking queries (any, closest, all, all sorted) in BOUNDS or GEOMETRY mode, returning
+//! [`PickInfo`]s, over BVHs cached per geometry and a top-level BVH over instance world bounds.
+
+use std::collections::HashMap;
+
+use glam::{Mat3, Mat4, Vec3, Vec4};
+use obvhs::aabb::Aabb;
+
+use super::bvh::{PrimitiveBvh, SlabRay, aabb_of};
+use super::intersect::{
+    WatertightRay, closest_point_triangle, closest_segment_segment, closest_segment_triangle, segment_box,
+    triangle_box_overlap,
+};
+use super::shape::{Axis, PickShape};
+use crate::error::{Result, SceneGraphError};
+use crate::geometry::array::{GeometryArray, PrimitiveClass};
+use crate::graph::{GeometryId, LocaleId, NodeId, VirtualUniverse};
+use crate::math::bounds::{BoundingBox, Bounds};
+use crate::node::NodeKind;
+use crate::traverse::{LeafKind, ScenePath};
+
+/// Whether picking tests bounds only or the geometry itself (Java3D `PickInfo.PICK_BOUNDS` / `PICK_GEOMETRY`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PickMode {
+    /// The instances' world bounds.
+    Bounds,
+    /// The primitives (default).
+    #[default]
+    Geometry,
+}
+
+/// Which parts of a [`PickInfo`] to fill (Java3D's `PickInfo` flags). All on by default, but
+/// `all_geometry_info`, which lists every intersection instead of only the closest.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PickFlags {
+    /// `SCENEGRAPHPATH`.
+    pub scene_graph_path: bool,
+    /// `NODE`.
+    pub node: bool,
+    /// `LOCAL_TO_VWORLD`.
+    pub local_to_vworld: bool,
+    /// `CLOSEST_INTERSECTION_POINT`.
+    pub closest_intersection_point: bool,
+    /// `CLOSEST_DISTANCE`.
+    pub closest_distance: bool,
+    /// `CLOSEST_GEOM_INFO`.
+    pub closest_geometry_info: bool,
+    /// `ALL_GEOM_INFO`.
+    pub all_geometry_info: bool,
+}
+
+impl Default for PickFlags {
+    fn default() -> Self {
+        Self {
+            scene_graph_path: true,
+            node: true,
+            local_to_vworld: true,
+            closest_intersection_point: true,
+            closest_distance: true,
+            closest_geometry_info: true,
+            all_geometry_info: false,
+        }
+    }
+}
+
+impl PickFlags {
+    /// Every flag, all intersections included.
+    pub const ALL: PickFlags = PickFlags {
+        scene_graph_path: true,
+        node: true,
+        local_to_vworld: true,
+        closest_intersection_point: true,
+        closest_distance: true,
+        closest_geometry_info: true,
+        all_geometry_info: true,
+    };
+}
+
+/// One intersection with a primitive (Java3D `PickInfo.IntersectionInfo`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IntersectionInfo {
+    /// Which of the shape's geometries (index in its list).
+    pub geometry_index: usize,
+    /// The geometry (`None` for a Morph's blended geometry).
+    pub geometry: Option<GeometryId>,
+    /// The primitive's index in drawing order (triangles as `GeometryArray::for_each_triangle` yields them).
+    pub primitive_index: usize,
+    /// The primitive's vertex indices (3 for a triangle, 2 for a segment, 1 for a point).
+    pub vertex_indices: Vec<u32>,
+    /// Barycentric weights of those vertices at the intersection.
+    pub weights: Vec<f32>,
+    /// The intersection point in world coordinates.
+    pub point: Vec3,
+    /// Distance from the pick shape's origin (the start of a ray or segment, the apex of a cone, the centre of
+    /// bounds or the pick point).
+    pub distance: f32,
+    /// The interpolated normal in world coordinates, if the geometry has normals.
+    pub normal: Option<Vec3>,
+    /// The interpolated colour, if the geometry has colours.
+    pub color: Option<Vec4>,
+    /// The interpolated first texture coordinate, if the geometry has one.
+    pub tex_coord: Option<Vec3>,
+}
+
+/// What a pick found on one instance of a node (Java3D `PickInfo`); fields the flags leave out are `None`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PickInfo {
+    /// The path to the instance, through its Links.
+    pub path: Option<ScenePath>,
+    /// The picked node.
+    pub node: Option<NodeId>,
+    /// The instance's local-to-world transform.
+    pub local_to_vworld: Option<Mat4>,
+    /// The closest intersection point, in world coordinates.
+    pub closest_point: Option<Vec3>,
+    /// The distance to it.
+    pub closest_distance: Option<f32>,
+    /// The closest intersection, or all of them (sorted by distance) with `all_geometry_info`.
+    pub intersections: Vec<IntersectionInfo>,
+}
+
+/// Where a pick looks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PickRoot {
+    /// Everything live in the universe.
+    Universe,
+    /// The BranchGroups attached to one locale.
+    Locale(LocaleId),
+    /// Instances below one BranchGroup (or any group).
+    Branch(NodeId),
+}
+
+#[derive(Clone)]
+pub(crate) struct GeometryBvh {
+    version: u64,
+    topology: u64,
+    pub(crate) class: PrimitiveClass,
+    pub(crate) prims: Vec<u32>,
+    pub(crate) bvh: PrimitiveBvh,
+    /// Triangle corners in BVH slot order, so a leaf's triangles sit side by side in memory.
+    slot_triangles: Vec<[Vec3; 3]>,
+}
+
+impl GeometryBvh {
+    fn arity(&self) -> usize {
+        match self.class {
+            PrimitiveClass::Triangles => 3,
+            PrimitiveClass::Lines => 2,
+            PrimitiveClass::Points => 1,
+        }
+    }
+
+    pub(crate) fn build(g: &GeometryArray) -> Self {
+        let class = g.primitive().class();
+        let prims = primitive_indices(g, class);
+        let boxes = primitive_boxes(g, &prims, class);
+        let mut me = Self {
+            version: g.version(),
+            topology: g.topology_version(),
+            class,
+            bvh: PrimitiveBvh::build(&boxes),
+            prims,
+            slot_triangles: Vec::new(),
+        };
+        me.fill_slots(g);
+        me
+    }
+
+    fn fill_slots(&mut self, g: &GeometryArray) {
+        if self.class != PrimitiveClass::Triangles {
+            return;
+        }
+        let d = g.data();
+        let prims = &self.prims;
+        self.slot_triangles = self
+            .bvh
+            .slot_primitives()
+            .iter()
+            .map(|&p| {
+                let v = &prims[3 * p as usize..3 * p as usize + 3];
+                [d.coordinate(v[0] as usize), d.coordinate(v[1] as usize), d.coordinate(v[2] as usize)]
+            })
+            .collect();
+    }
+
+    /// Brings the BVH in step with the geometry: nothing, a refit (vertices moved), or a rebuild.
+    pub(crate) fn refresh(&mut self, g: &GeometryArray) {
+        if g.topology_version() != self.topology || g.primitive().class() != self.class {
+            *self = Self::build(g);
+        } else if g.version() != self.version {
+            let boxes = primitive_boxes(g, &self.prims, self.class);
+            self.bvh.refit(&boxes);
+            self.fill_slots(g);
+            self.version = g.version();
+        }
+    }
+}
+
+fn primitive_indices(g: &GeometryArray, class: PrimitiveClass) -> Vec<u32> {
+    let mut v = Vec::new();
+    match class {
+        PrimitiveClass::Triangles => g.for_each_triangle(|t| v.extend_from_slice(&t)),
+        PrimitiveClass::Lines => g.for_each_line(|l| v.extend_from_slice(&l)),
+        PrimitiveClass::Points => g.for_each_point(|p| v.push(p)),
+    }
+    v
+}
+
+fn primitive_boxes(g: &GeometryArray, prims: &[u32], class: PrimitiveClass) -> Vec<Aabb> {
+    let n = match class {
+        PrimitiveClass::Triangles => 3,
+        PrimitiveClass::Lines => 2,
+        PrimitiveClass::Points => 1,
+    };
+    let d = g.data();
+    prims
+        .chunks_exact(n)
+        .map(|p| {
+            let pts: Vec<Vec3> = p.iter().map(|i| d.coordinate(*i as usize)).collect();
+            aabb_of(&pts)
+        })
+        .collect()
+}
+
+/// A candidate instance for the narrow phase.
+#[derive(Clone, Debug)]
+pub(crate) struct Candidate {
+    pub(crate) node: NodeId,
+    pub(crate) locale: LocaleId,
+    pub(crate) links: Vec<NodeId>,
+    pub(crate) world: Mat4,
+    pub(crate) inverse: Option<Mat4>,
+    pub(crate) world_box: BoundingBox,
+}
+
+#[derive(Default)]
+pub(crate) struct InstanceCache {
+    structure: u64,
+    change: u64,
+    root: Option<PickRoot>,
+    pub(crate) candidates: Vec<Candidate>,
+    pub(crate) bvh: Option<PrimitiveBvh>,
+}
+
+/// Java3D `PickTool`: a pick shape, a mode, flags and a root, plus the BVH caches that make repeated picks fast.
+/// Keep one tool per universe and reuse it.
+///
+/// ```
+/// use scenegraph::*;
+/// use scenegraph::pick::{PickShape, PickTool};
+/// use glam::Vec3;
+///
+/// let mut u = VirtualUniverse::new();
+/// let root = u.new_branch_group();
+/// let cube = u.add_geometry(color_cube(1.0));
+/// let shape = u.new_shape(&[cube], None)?;
+/// u.add_child(root, shape)?;
+/// u.add_branch_graph(u.default_locale(), root)?;
+///
+/// let mut tool = PickTool::new(PickShape::ray(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z)?);
+/// let hit = tool.pick_closest(&u)?.expect("the ray meets the cube");
+/// assert_eq!(hit.node, Some(shape));
+/// assert!((hit.closest_distance.unwrap() - 4.0).abs() < 1e-6);
+/// # Ok::<(), SceneGraphError>(())
+/// ```
+pub struct PickTool {
+    shape: PickShape,
+    mode: PickMode,
+    flags: PickFlags,
+    root: PickRoot,
+    tolerance: f32,
+    pub(crate) geometry: HashMap<GeometryId, GeometryBvh>,
+    pub(crate) instances: InstanceCache,
+    /// Collision detection filters on the collidable flags instead of the pickable ones.
+    pub(crate) collision: bool,
+}
+
+impl PickTool {
+    /// A tool picking with `shape` in GEOMETRY mode over the whole universe.
+    pub fn new(shape: PickShape) -> Self {
+        Self {
+            shape,
+            mode: PickMode::Geometry,
+            flags: PickFlags::default(),
+            root: PickRoot::Universe,
+            tolerance: 1e-3,
+            geometry: HashMap::new(),
+            instances: InstanceCache::default(),
+            collision: false,
+        }
+    }
+
+    /// Replaces the pick shape (the caches stay).
+    pub fn set_shape(&mut self, shape: PickShape) {
+        self.shape = shape;
+    }
+
+    /// The pick shape.
+    pub fn shape(&self) -> &PickShape {
+        &self.shape
+    }
+
+    /// BOUNDS or GEOMETRY.
+    pub fn set_mode(&mut self, mode: PickMode) {
+        self.mode = mode;
+    }
+
+    /// What to report.
+    pub fn set_flags(&mut self, flags: PickFlags) {
+        self.flags = flags;
+    }
+
+    /// Where to look.
+    pub fn set_root(&mut self, root: PickRoot) {
+        self.root = root;
+    }
+
+    /// How close (world units) a ray, segment or point must pass to a line or point primitive to pick it, and how
+    /// close a point pick must be to a surface (default 0.001). Triangles are hit by rays and segments exactly.
+    pub fn set_tolerance(&mut self, tolerance: f32) -> Result<()> {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(SceneGraphError::InvalidParameter {
+                name: "tolerance",
+                reason: format!("{tolerance} is not a finite non-negative distance"),
+            });
+        }
+        self.tolerance = tolerance;
+        Ok(())
+    }
+
+    /// Java3D `pickAny`: some instance the shape meets.
+    pub fn pick_any(&mut self, u: &VirtualUniverse) -> Result<Option<PickInfo>> {
+        Ok(self.run(u, Query::Any)?.into_iter().next())
+    }
+
+    /// Java3D `pickClosest`: the instance with the closest intersection.
+    pub fn pick_closest(&mut self, u: &VirtualUniverse) -> Result<Option<PickInfo>> {
+        Ok(self.run(u, Query::Closest)?.into_iter().next())
+    }
+
+    /// Java3D `pickAll`: every instance the shape meets, in traversal order.
+    pub fn pick_all(&mut self, u: &VirtualUniverse) -> Result<Vec<PickInfo>> {
+        self.run(u, Query::All)
+    }
+
+    /// Java3D `pickAllSorted`: every instance, closest first.
+    pub fn pick_all_sorted(&mut self, u: &VirtualUniverse) -> Result<Vec<PickInfo>> {
+        let mut v = self.run(u, Query::All)?;
+        v.sort_by(|a, b| a.closest_distance.unwrap_or(0.0).total_cmp(&b.closest_distance.unwrap_or(0.0)));
+        Ok(v)
+    }
+
+    pub(crate) fn refresh_instances(&mut self, u: &VirtualUniverse) -> Result<()> {
+        let c = &mut self.instances;
+        let same_structure = c.structure == u.structure_version() && c.root == Some(self.root) && c.bvh.is_some();
+        if same_structure && c.change == u.change_version() {
+            return Ok(());
+        }
+        let mut cands = Vec::new();
+        let root = self.root;
+        let collision = self.collision;
+        if let PickRoot::Branch(b) = root {
+            u.node_kind(b)?;
+        }
+        if let PickRoot::Locale(l) = root {
+            u.locale(l)?;
+        }
+        u.for_each_instance(|i| {
+            let selected = if collision { i.collidable } else { i.pickable };
+            if !selected || !matches!(i.leaf, LeafKind::Shape | LeafKind::Morph) {
+                return;
+            }
+            let inside = match root {
+                PickRoot::Universe => true,
+                PickRoot::Locale(l) => i.locale == l,
+                PickRoot::Branch(b) => path_contains(u, i.node, i.links, b),
+            };
+            if !inside {
+                return;
+            }
+            let local = u.bounds(i.node).map(|b| b.to_box()).unwrap_or(BoundingBox::EMPTY);
+            if local.is_empty() {
+                return;
+            }
+            cands.push(Candidate {
+                node: i.node,
+                locale: i.locale,
+                links: i.links.to_vec(),
+                world: i.local_to_vworld,
+                inverse: crate::Transform3D::from_mat4(i.local_to_vworld)
+                    .ok()
+                    .and_then(|t| t.invert().ok())
+                    .map(|t| t.matrix()),
+                world_box: local.transformed(&i.local_to_vworld),
+            });
+        });
+        let boxes: Vec<Aabb> = cands.iter().map(|c| aabb_of(&[c.world_box.lower, c.world_box.upper])).collect();
+        let same_list = same_structure && c.candidates.len() == cands.len();
+        match (&mut c.bvh, same_list) {
+            (Some(bvh), true) => bvh.refit(&boxes),
+            _ => c.bvh = Some(PrimitiveBvh::build(&boxes)),
+        }
+        c.candidates = cands;
+        c.structure = u.structure_version();
+        c.change = u.change_version();
+        c.root = Some(root);
+        Ok(())
+    }
+
+    /// Candidate instances whose world box the shape may meet, with a lower bound of the distance to them.
+    fn broad_phase(&self) -> Vec<(usize, f32)> {
+        let Some(bvh) = &self.instances.bvh else { return Vec::new() };
+        let mut out = Vec::new();
+        if let Some(axis) = self.shape.axis(self.tolerance) {
+            bvh.query(
+                |lo, hi| axis_meets_box(&axis, lo, hi).is_some(),
+                |i| {
+                    let b = &self.instances.candidates[i].world_box;
+                    if let Some(t) = axis_meets_box(&axis, b.lower, b.upper) {
+                        out.push((i, t));
+                    }
+                    true
+                },
+            );
+        } else {
+            let q = self.shape.volume_box(self.tolerance).unwrap_or(BoundingBox::EMPTY);
+            let exact = self.volume_bounds();
+            bvh.query(
+                |lo, hi| q.intersects_box(&BoundingBox { lower: lo, upper: hi }),
+                |i| {
+                    let b = &self.instances.candidates[i].world_box;
+                    if exact.intersects(&Bounds::Box(*b)) {
+                        out.push((i, exact.distance_to_point(b.center()).min(0.0)));
+                    }
+                    true
+                },
+            );
+        }
+        out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        out
+    }
+
+    fn volume_bounds(&self) -> Bounds {
+        match &self.shape {
+            PickShape::Bounds(b) => b.clone(),
+            PickShape::Point { point } => {
+                Bounds::Sphere(crate::math::bounds::BoundingSphere { center: *point, radius: self.tolerance })
+            }
+            _ => Bounds::Box(BoundingBox::EMPTY),
+        }
+    }
+
+    fn run(&mut self, u: &VirtualUniverse, query: Query) -> Result<Vec<PickInfo>> {
+        self.refresh_instances(u)?;
+        let cands = self.broad_phase();
+        let mut found: Vec<(usize, Vec<IntersectionInfo>)> = Vec::new();
+        let mut best = f32::INFINITY;
+        for (ci, lower_bound) in cands {
+            if query == Query::Closest && lower_bound > best {
+                break;
+            }
+            let hits = match self.mode {
+                PickMode::Bounds => self.bounds_hit(ci).into_iter().collect::<Vec<_>>(),
+                PickMode::Geometry => self.geometry_hits(u, ci, query)?,
+            };
+            if hits.is_empty() {
+                continue;
+            }
+            let d = hits.iter().map(|h| h.distance).fold(f32::INFINITY, f32::min);
+            if query == Query::Closest {
+                if d < best {
+                    best = d;
+                    found.clear();
+                    found.push((ci, hits));
+                }
+            } else {
+                found.push((ci, hits));
+                if query == Query::Any {
+                    break;
+                }
+            }
+        }
+        if query == Query::All {
+            found.sort_by_key(|(ci, _)| *ci);
+        }
+        Ok(found.into_iter().map(|(ci, hits)| self.info(ci, hits)).collect())
+    }
+
+    fn info(&self, ci: usize, mut hits: Vec<IntersectionInfo>) -> PickInfo {
+        let c = &self.instances.candidates[ci];
+        hits.sort_by(|a, b| a.distance.total_cmp(&b.distance));
+        let f = self.flags;
+        let closest = hits.first().cloned();
+        let intersections = if f.all_geometry_info {
+            hits
+        } else if f.closest_geometry_info {
+            closest.clone().into_iter().collect()
+        } else {
+            Vec::new()
+        };
+        PickInfo {
+            path: f.scene_graph_path.then(|| ScenePath {
+                locale: Some(c.locale),
+                links: c.links.clone(),
+                node: c.node,
+            }),
+            node: f.node.then_some(c.node),
+            local_to_vworld: f.local_to_vworld.then_some(c.world),
+            closest_point: closest.as_ref().filter(|_| f.closest_intersection_point).map(|h| h.point),
+            closest_distance: closest.as_ref().filter(|_| f.closest_distance).map(|h| h.distance),
+            intersections,
+        }
+    }
+
+    fn bounds_hit(&self, ci: usize) -> Option<IntersectionInfo> {
+        let b = self.instances.candidates[ci].world_box;
+        let (point, distance) = match self.shape.axis(self.tolerance) {
+            Some(axis) => {
+                let s = axis_meets_box(&axis, b.lower, b.upper)?;
+                (axis.at(s), s)
+            }
+            None => {
+                let v = self.volume_bounds();
+                let c = v.center();
+                let p = c.clamp(b.lower, b.upper);
+                (p, (p - c).length())
+            }
+        };
+        Some(IntersectionInfo {
+            geometry_index: 0,
+            geometry: None,
+            primitive_index: 0,
+            vertex_indices: Vec::new(),
+            weights: Vec::new(),
+            point,
+            distance,
+            normal: None,
+            color: None,
+            tex_coord: None,
+        })
+    }
+
+    fn geometry_hits(&mut self, u: &VirtualUniverse, ci: usize, query: Query) -> Result<Vec<IntersectionInfo>> {
+        let c = &self.instances.candidates[ci];
+        let (node, world) = (c.node, c.world);
+        let Some(inverse) = c.inverse else { return Ok(Vec::new()) };
+        let all = query == Query::All || self.flags.all_geometry_info;
+        let mut out = Vec::new();
+        match u.node_kind(node)? {
+            NodeKind::Shape3D(s) => {
+                for &id in &s.geometries {
+                    let g = u.geometry(id)?;
+                    self.geometry.entry(id).or_insert_with(|| GeometryBvh::build(g)).refresh(g);
+                }
+                for (gi, &id) in s.geometries.iter().enumerate() {
+                    let mut hits = narrow_phase(
+                        &self.shape,
+                        self.tolerance,
+                        &world,
+                        &inverse,
+                        u.geometry(id)?,
+                        &self.geometry[&id],
+                        all,
+                    );
+                    for h in &mut hits {
+                        h.geometry_index = gi;
+                        h.geometry = Some(id);
+                    }
+                    out.append(&mut hits);
+                }
+            }
+            NodeKind::Morph(_) => {
+                let g = u.blended_geometry(node)?;
+                out = narrow_phase(&self.shape, self.tolerance, &world, &inverse, &g, &GeometryBvh::build(&g), all);
+            }
+            _ => {}
+        }
+        Ok(out)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Query {
+    Any,
+    Closest,
+    All,
+}
+
+pub(crate) fn path_contains(u: &VirtualUniverse, node: NodeId, links: &[NodeId], target: NodeId) -> bool {
+    let mut cur = Some(node);
+    let mut links = links.iter().rev();
+    while let Some(n) = cur {
+        if n == target {
+            return true;
+        }
+        cur = match u.parent(n) {
+            Ok(Some(p)) => Some(p),
+            _ => links.next().copied(),
+        };
+    }
+    false
+}
+
+/// The smallest axis parameter at which the axis's radius tube may reach the box (conservative), if it may.
+fn axis_meets_box(axis: &Axis, lo: Vec3, hi: Vec3) -> Option<f32> {
+    let far = if axis.len.is_finite() { axis.len } else { far_param(axis, lo, hi) };
+    let grow = axis.radius_at(far.max(0.0));
+    let g = Vec3::splat(grow * 1.0001 + 1e-6 * (lo.abs().max(hi.abs()).max_element() + 1.0));
+    segment_box(axis.origin, axis.dir, axis.len, lo - g, hi + g)
+}
+
+/// The largest axis parameter of the box's corners (how far along the axis it reaches).
+fn far_param(axis: &Axis, lo: Vec3, hi: Vec3) -> f32 {
+    let c = (lo + hi) * 0.5;
+    let e = (hi - lo) * 0.5;
+    (c - axis.origin).dot(axis.dir) + e.dot(axis.dir.abs())
+}
+
+/// Every primitive hit of one geometry of one instance.
+fn narrow_phase(
+    shape: &PickShape,
+    tolerance: f32,
+    world: &Mat4,
+    inverse: &Mat4,
+    g: &GeometryArray,
+    bvh: &GeometryBvh,
+    all: bool,
+) -> Vec<IntersectionInfo> {
+    let mut out = Vec::new();
+    let inv = *inverse;
+    let d = g.data();
+    let n = bvh.arity();
+    let to_world = |i: u32| world.transform_point3(d.coordinate(i as usize));
+    let normal_m = if d.format().normals { crate::math::transform::normal_matrix(*world) } else { None };
+    let mut push = |prim: usize, weights: Vec<f32>, point: Vec3, distance: f32| {
+        let idx: Vec<u32> = bvh.prims[prim * n..prim * n + n].to_vec();
+        let lerp3 = |f: &dyn Fn(usize) -> Option<Vec4>| -> Option<Vec4> {
+            let mut acc = Vec4::ZERO;
+            for (k, &i) in idx.iter().enumerate() {
+                acc += f(i as usize)? * weights[k];
+            }
+            Some(acc)
+        };
+        let normal = lerp3(&|i| d.normal(i).map(|v| v.extend(0.0)))
+            .map(|v| normal_m.map_or(v.truncate(), |m: Mat3| m * v.truncate()).normalize_or_zero());
+        let color = lerp3(&|i| d.color(i));
+        let tex_coord = lerp3(&|i| d.tex_coord(0, i).map(|v| v.extend(0.0))).map(|v| v.truncate());
+        out.push(IntersectionInfo {
+            geometry_index: 0,
+            geometry: None,
+            primitive_index: prim,
+            vertex_indices: idx,
+            weights,
+            point,
+            distance,
+            normal,
+            color,
+            tex_coord,
+        });
+    };
+    if let Some(axis) = shape.axis(tolerance) {
+        if axis.exact && bvh.class == PrimitiveClass::Triangles {
+            // Ray or segment against triangles: the watertight test in local space. The local direction keeps the
+            // world's parameter, so t is the world distance.
+            let o = inv.transform_point3(axis.origin);
+            let dir = inv.transform_vector3(axis.dir);
+            let wr = WatertightRay::new(o, dir);
+            let slab = SlabRay::new(o, dir);
+            let mut t_max = axis.len;
+            let mut found: Vec<(usize, f32, [f32; 3])> = Vec::new();
+            let slots = bvh.bvh.slot_primitives();
+            bvh.bvh.ray(&slab, 0.0, &mut t_max, |slot, t_max| {
+                let [a, b, c] = bvh.slot_triangles[slot];
+                if let Some(h) = wr.intersect(a, b, c, 0.0, *t_max) {
+                    if !all {
+                        // Closest hit: the range shrinks, so the last one found is the closest.
+                        *t_max = h.t;
+                        found.clear();
+                    }
+                    found.push((slots[slot] as usize, h.t, h.weights));
+                }
+                true
+            });
+            for (prim, t, w) in found {
+                push(prim, w.to_vec(), axis.at(t), t);
+            }
+            if all {
+                dedupe_crossings(&mut out, d);
+            }
+            return out;
+        }
+        // Tubes and cones (and rays against lines and points): world-space tests on the candidates of a local box
+        // query, the box grown by a bound of the local radius.
+        let o = inv.transform_point3(axis.origin);
+        let dir = inv.transform_vector3(axis.dir);
+        let local_axis = Axis { origin: o, dir, ..axis };
+        let scale = Mat3::from_mat4(inv).to_cols_array().iter().map(|x| x * x).sum::<f32>().sqrt();
+        let mut cand = Vec::new();
+        bvh.bvh.query(
+            |lo, hi| {
+                let far = if axis.len.is_finite() {
+                    axis.len
+                } else {
+                    far_param(&axis, world_box(world, lo, hi).0, world_box(world, lo, hi).1)
+                };
+                let r = axis.radius_at(far.max(0.0)) * scale;
+                let g = Vec3::splat(r * 1.0001 + 1e-6 * (lo.abs().max(hi.abs()).max_element() + 1.0));
+                segment_box(local_axis.origin, local_axis.dir, axis.len, lo - g, hi + g).is_some()
+            },
+            |prim| {
+                cand.push(prim);
+                true
+            },
+        );
+        for prim in cand {
+            let v = &bvh.prims[prim * n..prim * n + n];
+            match bvh.class {
+                PrimitiveClass::Triangles => {
+                    let tri = [to_world(v[0]), to_world(v[1]), to_world(v[2])];
+                    let (s, q, w) = closest_segment_triangle(axis.origin, axis.dir, axis.len, tri);
+                    if (axis.at(s) - q).length() <= axis.radius_at(s) {
+                        push(prim, w.to_vec(), q, s);
+                    }
+                }
+                PrimitiveClass::Lines => {
+                    let (a, b) = (to_world(v[0]), to_world(v[1]));
+                    let (s, t) = closest_segment_segment(axis.origin, axis.dir, axis.len, a, b - a, 1.0);
+                    let q = a + (b - a) * t;
+                    if (axis.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
+                        push(prim, vec![1.0 - t, t], q, s);
+                    }
+                }
+                PrimitiveClass::Points => {
+                    let q = to_world(v[0]);
+                    let s = (q - axis.origin).dot(axis.dir).clamp(0.0, axis.len);
+                    if (axis.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
+                        push(prim, vec![1.0], q, s);
+                    }
+                }
+            }
+        }
+        return out;
+    }
+    // Volumes: a box query in local space, exact tests in world space.
+    let Some(q) = shape.volume_box(tolerance) else { return out };
+    let vol = match shape {
+        PickShape::Bounds(b) => b.clone(),
+        PickShape::Point { point } => {
+            Bounds::Sphere(crate::math::bounds::BoundingSphere { center: *point, radius: tolerance })
+        }
+        _ => unreachable!("axis shapes handled above"),
+    };
+    let center = vol.center();
+    let local_q = q.transformed(&inv);
+    let mut cand = Vec::new();
+    bvh.bvh.query(
+        |lo, hi| local_q.intersects_box(&BoundingBox { lower: lo, upper: hi }),
+        |prim| {
+            cand.push(prim);
+            true
+        },
+    );
+    for prim in cand {
+        let v = &bvh.prims[prim * n..prim * n + n];
+        match bvh.class {
+            PrimitiveClass::Triangles => {
+                let tri = [to_world(v[0]), to_world(v[1]), to_world(v[2])];
+                if volume_meets_triangle(&vol, tri) {
+                    let (p, w) = closest_point_triangle(center, tri[0], tri[1], tri[2]);
+                    push(prim, w.to_vec(), p, (p - center).length());
+                }
+            }
+            PrimitiveClass::Lines => {
+                let (a, b) = (to_world(v[0]), to_world(v[1]));
+                if let Some(t) = volume_meets_segment(&vol, a, b) {
+                    let (_, t_closest) = closest_segment_segment(center, Vec3::ZERO, 0.0, a, b - a, 1.0);
+                    let t = if vol.contains_point(a + (b - a) * t_closest) { t_closest } else { t };
+                    let p = a + (b - a) * t;
+                    push(prim, vec![1.0 - t, t], p, (p - center).length());
+                }
+            }
+            PrimitiveClass::Points => {
+                let p = to_world(v[0]);
+                if vol.contains_point(p) {
+                    push(prim, vec![1.0], p, (p - center).length());
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The tie rule: a ray exactly through an edge or a vertex is accepted by every triangle there (so it never slips
+/// through a crack, also on a mesh's border), and those reports name the same edge or vertex. A ray meets one edge or
+/// vertex at most once, so hits whose non-zero-weight vertices have the same positions are one crossing: keep the
+/// first. Positions, not indices, so meshes with split vertices (per-face normals) count once too.
+fn dedupe_crossings(hits: &mut Vec<IntersectionInfo>, d: &crate::geometry::vertex_data::VertexData) {
+    let mut seen: Vec<Vec<[u32; 3]>> = Vec::new();
+    hits.retain(|h| {
+        if !h.weights.contains(&0.0) {
+            return true;
+        }
+        let mut key: Vec<[u32; 3]> = h
+            .vertex_indices
+            .iter()
+            .zip(&h.weights)
+            .filter(|(_, w)| **w != 0.0)
+            .map(|(i, _)| d.coordinate(*i as usize).to_array().map(f32::to_bits))
+            .collect();
+        key.sort_unstable();
+        if seen.contains(&key) {
+            false
+        } else {
+            seen.push(key);
+            true
+        }
+    });
+}
+
+fn world_box(world: &Mat4, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
+    let b = BoundingBox { lower: lo, upper: hi }.transformed(world);
+    (b.lower, b.upper)
+}
+
+/// Whether a bounding volume meets a triangle: exact for boxes and spheres, conservative for polytopes (no plane
+/// of the polytope has the triangle wholly outside, and the triangle's plane does not have the polytope wholly on
+/// one side).
+fn volume_meets_triangle(vol: &Bounds, tri: [Vec3; 3]) -> bool {
+    match vol {
+        Bounds::Box(b) => !b.is_empty() && triangle_box_overlap(tri, b.lower, b.upper),
+        Bounds::Sphere(s) => {
+            !s.is_empty()
+                && (closest_point_triangle(s.center, tri[0], tri[1], tri[2]).0 - s.center).length() <= s.radius
+        }
+        Bounds::Polytope(p) => {
+            if p.is_empty() {
+                return false;
+            }
+            let outside = p.planes().iter().any(|pl| tri.iter().all(|v| pl.truncate().dot(*v) + pl.w > 0.0));
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
+            let side = |v: &Vec3| n.dot(*v - tri[0]);
+            let all_pos = p.vertices().iter().all(|v| side(v) > 0.0);
+            let all_neg = p.vertices().iter().all(|v| side(v) < 0.0);
+            !outside && !all_pos && !all_neg
+        }
+    }
+}
+
+/// The parameter where a segment enters a bounding volume, if it does.
+fn volume_meets_segment(vol: &Bounds, a: Vec3, b: Vec3) -> Option<f32> {
+    match vol {
+        Bounds::Box(bx) => segment_box(a, b - a, 1.0, bx.lower, bx.upper),
+        Bounds::Sphere(s) => {
+            let (_, t) = closest_segment_segment(s.center, Vec3::ZERO, 0.0, a, b - a, 1.0);
+            ((a + (b - a) * t - s.center).length() <= s.radius).then_some(t)
+        }
+        Bounds::Polytope(p) => {
+            let (mut t0, mut t1) = (0.0f32, 1.0f32);
+            let d = b - a;
+            for pl in p.planes() {
+                let n = pl.truncate();
+                let (da, dd) = (n.dot(a) + pl.w, n.dot(d));
+                if dd == 0.0 {
+                    if da > 0.0 {
+                        return None;
+                    }
+                } else {
+                    let t = -da / dd;
+                    if dd > 0.0 {
+                        t1 = t1.min(t);
+                    } else {
+                        t0 = t0.max(t);
+                    }
+                }
+                if t0 > t1 {
+                    return None;
+                }
+            }
+            Some(t0)
+        }
+    }
+}
