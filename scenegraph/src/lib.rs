@@ -44,10 +44,12 @@
 //! ```
 
 pub mod appearance;
+pub mod behavior;
 pub mod compile;
 pub mod error;
 pub mod geometry;
 pub mod graph;
+pub mod interpolate;
 pub mod math;
 pub mod node;
 pub mod pick;
@@ -58,6 +60,7 @@ pub use appearance::{
     Appearance, ColoringAttributes, CullFace, Material, PolygonAttributes, PolygonMode, RenderingAttributes,
     ShadeModel, Texture2D, TextureAttributes, TextureMode, TransparencyAttributes, TransparencyMode,
 };
+pub use behavior::{Behavior, BehaviorContext};
 pub use compile::CompileStats;
 pub use error::{Result, SceneGraphError};
 pub use geometry::array::{GeometryArray, GeometryBuilder, GeometryUpdater, Primitive, PrimitiveClass};

@@ -318,6 +318,10 @@ impl VirtualUniverse {
                 NodeKind::TransformGroup(_) => {
                     self.frames.remove(id);
                 }
+                NodeKind::Behavior(_) => {
+                    self.behaviors.slots.remove(&id);
+                    self.behaviors.order.retain(|b| *b != id);
+                }
                 _ => {}
             }
         }

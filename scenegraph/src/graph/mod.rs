@@ -82,6 +82,8 @@ pub(crate) struct Frame {
     /// TransformGroups whose nearest TransformGroup above is this one (Java3D's `childTransformLinks`).
     pub(crate) children: Vec<NodeId>,
     pub(crate) dirty: bool,
+    /// `change_version` when the transform was last set (for transform-change wakeups).
+    pub(crate) stamp: u64,
 }
 
 /// Java3D `Locale`: a high-resolution origin and the BranchGroups attached there.
@@ -141,6 +143,8 @@ pub struct VirtualUniverse {
     pub(crate) structure_version: u64,
     /// Bumped when a transform, bounds or geometry changes.
     pub(crate) change_version: u64,
+    /// Behavior code, armed wakeups and the clock.
+    pub(crate) behaviors: crate::behavior::scheduler::Behaviors,
 }
 
 impl Default for VirtualUniverse {
@@ -168,6 +172,7 @@ impl VirtualUniverse {
             default_locale,
             structure_version: 0,
             change_version: 0,
+            behaviors: Default::default(),
         }
     }
 
@@ -226,6 +231,10 @@ impl VirtualUniverse {
 
     // ---- creation -------------------------------------------------------------------------------------------------
 
+    pub(crate) fn insert_node(&mut self, kind: NodeKind) -> NodeId {
+        self.insert(kind)
+    }
+
     fn insert(&mut self, kind: NodeKind) -> NodeId {
         let is_tg = matches!(kind, NodeKind::TransformGroup(_));
         let local = match &kind {
@@ -236,8 +245,10 @@ impl VirtualUniverse {
         // A new node is a root with bounds still to compute.
         self.dirty_bounds.push(id);
         if is_tg {
-            self.frames
-                .insert(id, Frame { local, child_world: local, parent: None, children: Vec::new(), dirty: false });
+            self.frames.insert(
+                id,
+                Frame { local, child_world: local, parent: None, children: Vec::new(), dirty: false, stamp: 0 },
+            );
         }
         id
     }

@@ -62,6 +62,7 @@ impl VirtualUniverse {
         self.frames[id].local = t.matrix();
         self.mark_frame_dirty(id);
         self.mark_bounds_dirty(id);
+        self.frames[id].stamp = self.change_version;
         Ok(())
     }
 

@@ -60,6 +60,11 @@ pub enum NodeKind {
     Fog(Fog),
     /// Java3D `ViewPlatform`.
     ViewPlatform(ViewPlatform),
+    /// Java3D `Behavior` (its code lives in the universe's scheduler).
+    Behavior(crate::behavior::BehaviorNode),
+    /// Java3D `BoundingLeaf`: a region in its own local coordinates that moves with the graph, for scheduling
+    /// bounds that follow an object.
+    BoundingLeaf(crate::math::bounds::Bounds),
 }
 
 impl NodeKind {
@@ -87,6 +92,8 @@ impl NodeKind {
                 FogKind::Exponential { .. } => "ExponentialFog",
             },
             NodeKind::ViewPlatform(_) => "ViewPlatform",
+            NodeKind::Behavior(_) => "Behavior",
+            NodeKind::BoundingLeaf(_) => "BoundingLeaf",
         }
     }
 
@@ -105,6 +112,13 @@ impl NodeKind {
 
     /// Whether Java3D refuses it below a SharedGroup.
     pub fn illegal_in_shared_group(&self) -> bool {
-        matches!(self, NodeKind::Background(_) | NodeKind::Fog(_) | NodeKind::ViewPlatform(_))
+        matches!(
+            self,
+            NodeKind::Background(_)
+                | NodeKind::Fog(_)
+                | NodeKind::ViewPlatform(_)
+                | NodeKind::Behavior(_)
+                | NodeKind::BoundingLeaf(_)
+        )
     }
 }
