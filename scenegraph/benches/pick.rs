@@ -128,6 +128,13 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
         }
     }
     let ours = t.elapsed();
+    // The API's fixed cost: rays that miss the whole scene (pointing away from it).
+    let t = Instant::now();
+    for &(o, d) in rays {
+        tool.set_shape(PickShape::ray(o + Vec3::Y * 1000.0, Vec3::Y + d * 0.01).unwrap());
+        black_box(tool.pick_closest(&u).unwrap());
+    }
+    let overhead = t.elapsed();
 
     // (b) obvhs with its own Möller–Trumbore test (on the same, moved, vertices).
     let moved: Vec<Vec3> = verts.iter().map(|v| *v + Vec3::Y * 0.01).collect();
@@ -191,6 +198,7 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
         per_sec(n, ours),
         sum_a / hits_a.max(1) as f64
     );
+    println!("  (a) fixed cost per pick (rays missing everything): {:.0} ns", overhead.as_secs_f64() * 1e9 / n as f64);
     println!("  (b) obvhs + Möller–Trumbore:   {:>12.0} rays/s  hits {hits_b}", per_sec(n, theirs));
     println!("  (c) parry3d TriMesh:           {:>12.0} rays/s  hits {hits_c}", per_sec(n, parry));
     println!(
