@@ -1,2 +1,16 @@
-//! Height maps and what is computed on them: fractal generation, height-map I/O, grey-scale morphology, watershed,
-//! depressions and terrain following, plus turning a map into a `Shape3D` — not built yet (issue 6).
+//! Height maps and what is computed on them: fractal generation, height-map I/O, grey-scale morphology, and the grid
+//! triangle split shared by the mesh and terrain following. Built on the `scenegraph` core; the algorithms work on
+//! plain grids and need no scene.
+//!
+//! Not yet built here (issue 6): watershed segmentation, depressions and flow, the command-line tool and the
+//! benchmarks against the Python libraries.
+
+pub mod error;
+pub mod generate;
+pub mod heightmap;
+pub mod io;
+pub mod morphology;
+
+pub use error::{Result, TerrainError};
+pub use generate::{FractalMethod, FractalParams, generate};
+pub use heightmap::HeightMap;

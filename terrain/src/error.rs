@@ -1,0 +1,68 @@
+//! The terrain crate's error type.
+
+use std::path::PathBuf;
+
+/// Everything the terrain crate refuses, with what went wrong; no panic on user input.
+#[derive(Debug, thiserror::Error)]
+pub enum TerrainError {
+    /// A map with no cell.
+    #[error("the height map is empty ({width}×{height})")]
+    Empty {
+        /// Width in cells.
+        width: usize,
+        /// Height in cells.
+        height: usize,
+    },
+    /// A NaN or infinite height.
+    #[error("non-finite height at column {x}, row {y}")]
+    NonFinite {
+        /// Column.
+        x: usize,
+        /// Row.
+        y: usize,
+    },
+    /// Data whose length does not match the dimensions.
+    #[error("{len} heights do not fill a {width}×{height} map")]
+    SizeMismatch {
+        /// Values given.
+        len: usize,
+        /// Width.
+        width: usize,
+        /// Height.
+        height: usize,
+    },
+    /// A parameter outside its range.
+    #[error("invalid parameter {name}: {reason}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// A file that cannot be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The system error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file whose contents are not what its extension promises.
+    #[error("{path}: {reason}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// An extension we do not read or write.
+    #[error("{path}: unknown file type (use .png, .r32, .npy, .tif or .json)")]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T, E = TerrainError> = std::result::Result<T, E>;

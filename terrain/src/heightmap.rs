@@ -1,0 +1,148 @@
+//! [`HeightMap`]: a grid of f32 heights with a cell size.
+
+use crate::error::{Result, TerrainError};
+
+/// A grid of heights, row-major: `height(x, y)` is column `x`, row `y`. Any width × height, not only 2ⁿ + 1.
+/// Cells may be masked out as nodata (from a GeoTIFF); their heights are kept as read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightMap {
+    width: usize,
+    height: usize,
+    cell_size: f32,
+    data: Vec<f32>,
+    nodata: Option<Vec<bool>>,
+}
+
+impl HeightMap {
+    /// A map from row-major heights; refuses empty maps, a length that does not match, non-finite heights and a
+    /// non-positive cell size.
+    pub fn new(width: usize, height: usize, data: Vec<f32>, cell_size: f32) -> Result<Self> {
+        if width == 0 || height == 0 {
+            return Err(TerrainError::Empty { width, height });
+        }
+        if data.len() != width * height {
+            return Err(TerrainError::SizeMismatch { len: data.len(), width, height });
+        }
+        if !(cell_size.is_finite() && cell_size > 0.0) {
+            return Err(TerrainError::InvalidParameter {
+                name: "cell_size",
+                reason: format!("{cell_size} is not a positive size"),
+            });
+        }
+        if let Some(i) = data.iter().position(|h| !h.is_finite()) {
+            return Err(TerrainError::NonFinite { x: i % width, y: i / width });
+        }
+        Ok(Self { width, height, cell_size, data, nodata: None })
+    }
+
+    /// A flat map.
+    pub fn flat(width: usize, height: usize, value: f32) -> Result<Self> {
+        Self::new(width, height, vec![value; width * height], 1.0)
+    }
+
+    /// Marks nodata cells (`true` = no data); the mask must cover the map.
+    pub fn with_nodata(mut self, mask: Vec<bool>) -> Result<Self> {
+        if mask.len() != self.data.len() {
+            return Err(TerrainError::SizeMismatch { len: mask.len(), width: self.width, height: self.height });
+        }
+        self.nodata = mask.iter().any(|m| *m).then_some(mask);
+        Ok(self)
+    }
+
+    /// Columns.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Rows.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Distance between neighbouring cells.
+    pub fn cell_size(&self) -> f32 {
+        self.cell_size
+    }
+
+    /// Row-major heights.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// Gives the heights back.
+    pub fn into_data(self) -> Vec<f32> {
+        self.data
+    }
+
+    /// The nodata mask, if any cell has no data.
+    pub fn nodata(&self) -> Option<&[bool]> {
+        self.nodata.as_deref()
+    }
+
+    /// Height at column `x`, row `y` (panics out of range, like slice indexing; use [`get`](Self::get) otherwise).
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.width + x]
+    }
+
+    /// Height at column `x`, row `y`, if inside.
+    pub fn get(&self, x: usize, y: usize) -> Option<f32> {
+        (x < self.width && y < self.height).then(|| self.data[y * self.width + x])
+    }
+
+    /// Sets one height (refusing non-finite values).
+    pub fn set(&mut self, x: usize, y: usize, h: f32) -> Result<()> {
+        if !h.is_finite() {
+            return Err(TerrainError::NonFinite { x, y });
+        }
+        if x >= self.width || y >= self.height {
+            return Err(TerrainError::InvalidParameter {
+                name: "cell",
+                reason: format!("({x}, {y}) is outside the {}×{} map", self.width, self.height),
+            });
+        }
+        self.data[y * self.width + x] = h;
+        Ok(())
+    }
+
+    /// The lowest and highest heights (of cells with data).
+    pub fn min_max(&self) -> (f32, f32) {
+        let mut lo = f32::INFINITY;
+        let mut hi = f32::NEG_INFINITY;
+        for (i, h) in self.data.iter().enumerate() {
+            if self.nodata.as_ref().is_some_and(|m| m[i]) {
+                continue;
+            }
+            lo = lo.min(*h);
+            hi = hi.max(*h);
+        }
+        (lo, hi)
+    }
+
+    /// A map of the same size and cell size with other heights (length checked).
+    pub fn with_data(&self, data: Vec<f32>) -> Result<HeightMap> {
+        let mut m = HeightMap::new(self.width, self.height, data, self.cell_size)?;
+        m.nodata = self.nodata.clone();
+        Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn construction_checks() {
+        assert!(matches!(HeightMap::new(0, 3, vec![], 1.0), Err(TerrainError::Empty { .. })));
+        assert!(matches!(HeightMap::new(2, 2, vec![0.0; 3], 1.0), Err(TerrainError::SizeMismatch { .. })));
+        assert!(matches!(HeightMap::new(2, 1, vec![0.0, f32::NAN], 1.0), Err(TerrainError::NonFinite { x: 1, y: 0 })));
+        assert!(HeightMap::new(1, 1, vec![0.0], 0.0).is_err());
+        let mut m = HeightMap::new(3, 2, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0], 2.0).unwrap();
+        assert_eq!(m.at(2, 1), 6.0);
+        assert_eq!(m.get(3, 0), None);
+        assert_eq!(m.min_max(), (1.0, 6.0));
+        assert!(m.set(0, 0, f32::INFINITY).is_err());
+        let m = m.clone().with_nodata(vec![false, false, false, false, false, true]).unwrap();
+        assert_eq!(m.min_max(), (1.0, 5.0));
+    }
+}

@@ -1,0 +1,287 @@
+//! Height-map files, chosen by extension: 16-bit greyscale PNG (default; the height range rides in text chunks so a
+//! round trip is exact to 1/65535 of it), 8-bit PNG, any image (colour → luminance), raw little-endian f32 `.r32`
+//! (square), NumPy `.npy` (2-D f32 or f64), GeoTIFF DEMs (float32 or int16, with the GDAL nodata value kept as a
+//! mask), and the generator's parameters as `.json`.
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::path::Path;
+
+use crate::error::{Result, TerrainError};
+use crate::generate::{FractalParams, generate};
+use crate::heightmap::HeightMap;
+
+const KEY_MIN: &str = "terrain:min";
+const KEY_MAX: &str = "terrain:max";
+const KEY_CELL: &str = "terrain:cell-size";
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> TerrainError + '_ {
+    move |source| TerrainError::Io { path: path.to_path_buf(), source }
+}
+
+fn format_err(path: &Path, reason: impl Into<String>) -> TerrainError {
+    TerrainError::Format { path: path.to_path_buf(), reason: reason.into() }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+}
+
+/// Loads a height map; the format follows the extension (`.png` and other images, `.r32`, `.npy`, `.tif`/`.tiff`,
+/// `.json` parameters).
+pub fn load(path: impl AsRef<Path>) -> Result<HeightMap> {
+    let path = path.as_ref();
+    match extension(path).as_str() {
+        "png" => load_png(path),
+        "jpg" | "jpeg" => load_image(path),
+        "r32" => load_r32(path),
+        "npy" => load_npy(path),
+        "tif" | "tiff" => load_geotiff(path),
+        "json" => generate(&load_params(path)?),
+        _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf() }),
+    }
+}
+
+/// Saves a height map; `.png` is 16-bit with the range stored, `.r32` needs a square map, `.npy` is f32.
+pub fn save(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    match extension(path).as_str() {
+        "png" => save_png16(map, path),
+        "r32" => save_r32(map, path),
+        "npy" => save_npy(map, path),
+        _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf() }),
+    }
+}
+
+/// Writes a 16-bit greyscale PNG: heights scaled to 0..65535 over their range, which text chunks record.
+pub fn save_png16(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    let (lo, hi) = map.min_max();
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let mut bytes = Vec::with_capacity(map.data().len() * 2);
+    for h in map.data() {
+        let v = (((h - lo) / span) * 65535.0).round().clamp(0.0, 65535.0) as u16;
+        bytes.extend_from_slice(&v.to_be_bytes());
+    }
+    let file = File::create(path).map_err(io_err(path))?;
+    let mut enc = png::Encoder::new(BufWriter::new(file), map.width() as u32, map.height() as u32);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Sixteen);
+    let png_err = |e: png::EncodingError| format_err(path, e.to_string());
+    // Full precision of the range: 9 significant digits round-trip any f32.
+    enc.add_text_chunk(KEY_MIN.into(), format!("{lo:.9e}")).map_err(png_err)?;
+    enc.add_text_chunk(KEY_MAX.into(), format!("{hi:.9e}")).map_err(png_err)?;
+    enc.add_text_chunk(KEY_CELL.into(), format!("{:.9e}", map.cell_size())).map_err(png_err)?;
+    let mut w = enc.write_header().map_err(png_err)?;
+    w.write_image_data(&bytes).map_err(png_err)?;
+    w.finish().map_err(png_err)
+}
+
+/// Writes an 8-bit greyscale PNG over the height range (the thesis's height-map images); lossy, no range stored.
+pub fn save_png8(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    let (lo, hi) = map.min_max();
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let px: Vec<u8> = map.data().iter().map(|h| (((h - lo) / span) * 255.0).round().clamp(0.0, 255.0) as u8).collect();
+    let img = image::GrayImage::from_raw(map.width() as u32, map.height() as u32, px).expect("sized to the map");
+    img.save(path).map_err(|e| format_err(path, e.to_string()))
+}
+
+fn load_png(path: &Path) -> Result<HeightMap> {
+    let file = File::open(path).map_err(io_err(path))?;
+    let dec = png::Decoder::new(BufReader::new(file));
+    let reader = dec.read_info().map_err(|e| format_err(path, e.to_string()))?;
+    let info = reader.info();
+    let text = |k: &str| {
+        info.uncompressed_latin1_text.iter().find(|t| t.keyword == k).and_then(|t| t.text.trim().parse::<f32>().ok())
+    };
+    let (lo, hi, cell) = (text(KEY_MIN), text(KEY_MAX), text(KEY_CELL));
+    let ours = info.color_type == png::ColorType::Grayscale
+        && info.bit_depth == png::BitDepth::Sixteen
+        && lo.is_some()
+        && hi.is_some();
+    if !ours {
+        drop(reader);
+        return load_image(path);
+    }
+    let (w, h) = (info.width as usize, info.height as usize);
+    let mut reader = reader;
+    let mut buf = vec![0u8; reader.output_buffer_size().ok_or_else(|| format_err(path, "image too large"))?];
+    reader.next_frame(&mut buf).map_err(|e| format_err(path, e.to_string()))?;
+    let (lo, hi) = (lo.unwrap_or(0.0), hi.unwrap_or(1.0));
+    let span = if hi > lo { hi - lo } else { 0.0 };
+    let data: Vec<f32> = buf
+        .chunks_exact(2)
+        .take(w * h)
+        .map(|b| lo + u16::from_be_bytes([b[0], b[1]]) as f32 / 65535.0 * span)
+        .collect();
+    HeightMap::new(w, h, data, cell.filter(|c| *c > 0.0).unwrap_or(1.0))
+}
+
+/// Any image the `image` crate decodes: converted to 16-bit luminance, heights in 0..1.
+fn load_image(path: &Path) -> Result<HeightMap> {
+    let img = image::open(path).map_err(|e| format_err(path, format!("not a readable image: {e}")))?;
+    let luma = img.to_luma16();
+    let (w, h) = (luma.width() as usize, luma.height() as usize);
+    let data = luma.into_raw().into_iter().map(|v| v as f32 / 65535.0).collect();
+    HeightMap::new(w, h, data, 1.0)
+}
+
+fn load_r32(path: &Path) -> Result<HeightMap> {
+    let mut bytes = Vec::new();
+    File::open(path).map_err(io_err(path))?.read_to_end(&mut bytes).map_err(io_err(path))?;
+    if bytes.len() % 4 != 0 {
+        return Err(format_err(path, format!("{} bytes is not a whole number of f32 values", bytes.len())));
+    }
+    let n = bytes.len() / 4;
+    let side = (n as f64).sqrt().round() as usize;
+    if side * side != n || n == 0 {
+        return Err(format_err(path, format!("{n} values is not a square map")));
+    }
+    let data = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    HeightMap::new(side, side, data, 1.0)
+}
+
+fn save_r32(map: &HeightMap, path: &Path) -> Result<()> {
+    if map.width() != map.height() {
+        return Err(TerrainError::InvalidParameter {
+            name: "map",
+            reason: format!(".r32 holds square maps only, this one is {}×{}", map.width(), map.height()),
+        });
+    }
+    let mut w = BufWriter::new(File::create(path).map_err(io_err(path))?);
+    for h in map.data() {
+        w.write_all(&h.to_le_bytes()).map_err(io_err(path))?;
+    }
+    w.flush().map_err(io_err(path))
+}
+
+fn load_npy(path: &Path) -> Result<HeightMap> {
+    let bytes = std::fs::read(path).map_err(io_err(path))?;
+    let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| format_err(path, e.to_string()))?;
+    let shape = npy.shape().to_vec();
+    let [rows, cols] = shape[..] else {
+        return Err(format_err(path, format!("expected a 2-D array, got shape {shape:?}")));
+    };
+    let fortran = npy.order() == npyz::Order::Fortran;
+    let type_str = npy.dtype().descr();
+    let data: Vec<f32> = if type_str.contains("f4") {
+        npy.into_vec::<f32>().map_err(|e| format_err(path, e.to_string()))?
+    } else if type_str.contains("f8") {
+        npy.into_vec::<f64>().map_err(|e| format_err(path, e.to_string()))?.into_iter().map(|v| v as f32).collect()
+    } else {
+        return Err(format_err(path, format!("dtype {type_str} is not float32 or float64")));
+    };
+    let (rows, cols) = (rows as usize, cols as usize);
+    let data = if fortran { (0..rows * cols).map(|i| data[(i % cols) * rows + i / cols]).collect() } else { data };
+    HeightMap::new(cols, rows, data, 1.0)
+}
+
+fn save_npy(map: &HeightMap, path: &Path) -> Result<()> {
+    use npyz::WriterBuilder;
+    let file = BufWriter::new(File::create(path).map_err(io_err(path))?);
+    let shape = [map.height() as u64, map.width() as u64];
+    let mut w =
+        npyz::WriteOptions::new().default_dtype().shape(&shape).writer(file).begin_nd().map_err(io_err(path))?;
+    w.extend(map.data().iter().copied()).map_err(io_err(path))?;
+    w.finish().map_err(io_err(path))
+}
+
+fn load_geotiff(path: &Path) -> Result<HeightMap> {
+    use tiff::decoder::{Decoder, DecodingResult};
+    use tiff::tags::Tag;
+    let terr = |e: tiff::TiffError| format_err(path, e.to_string());
+    let file = File::open(path).map_err(io_err(path))?;
+    let mut dec = Decoder::new(BufReader::new(file)).map_err(terr)?;
+    let (w, h) = dec.dimensions().map_err(terr)?;
+    let nodata: Option<f64> =
+        dec.get_tag_ascii_string(Tag::GdalNodata).ok().and_then(|s| s.trim().trim_end_matches('\0').parse().ok());
+    let cell = match dec.find_tag(Tag::ModelPixelScaleTag) {
+        Ok(Some(v)) => v.into_f64_vec().ok().and_then(|v| v.first().copied()).unwrap_or(1.0) as f32,
+        _ => 1.0,
+    };
+    let values: Vec<f64> = match dec.read_image().map_err(terr)? {
+        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::F64(v) => v,
+        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
+        _ => return Err(format_err(path, "unsupported sample type (float32, float64, int16, uint16, int32)")),
+    };
+    let (w, h) = (w as usize, h as usize);
+    if values.len() != w * h {
+        return Err(format_err(path, "only single-band DEMs are read"));
+    }
+    let mask: Vec<bool> = values.iter().map(|v| nodata.is_some_and(|n| *v == n) || !v.is_finite()).collect();
+    let data: Vec<f32> = values.iter().zip(&mask).map(|(v, m)| if *m { 0.0 } else { *v as f32 }).collect();
+    HeightMap::new(w, h, data, if cell > 0.0 && cell.is_finite() { cell } else { 1.0 })?.with_nodata(mask)
+}
+
+/// Reads generator parameters from JSON.
+pub fn load_params(path: impl AsRef<Path>) -> Result<FractalParams> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    serde_json::from_str(&text).map_err(|e| format_err(path, format!("bad parameters: {e}")))
+}
+
+/// Writes generator parameters as JSON (they rebuild the same terrain).
+pub fn save_params(params: &FractalParams, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    let text = serde_json::to_string_pretty(params).expect("parameters serialise");
+    std::fs::write(path, text).map_err(io_err(path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::FractalParams;
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("terrain-io-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d.join(name)
+    }
+
+    #[test]
+    fn round_trips() {
+        let m = generate(&FractalParams { amplitude: 50.0, ..FractalParams::new(5, 3) }).unwrap();
+        let (lo, hi) = m.min_max();
+        let p = tmp("a.png");
+        save(&m, &p).unwrap();
+        let back = load(&p).unwrap();
+        let tol = (hi - lo) / 65535.0 * 0.5 + 1e-4;
+        assert!(m.data().iter().zip(back.data()).all(|(a, b)| (a - b).abs() <= tol));
+        for ext in ["r32", "npy"] {
+            let p = tmp(&format!("a.{ext}"));
+            save(&m, &p).unwrap();
+            assert_eq!(load(&p).unwrap().data(), m.data(), "{ext} is exact");
+        }
+        let params = FractalParams::new(4, 11);
+        let p = tmp("p.json");
+        save_params(&params, &p).unwrap();
+        assert_eq!(load(&p).unwrap(), generate(&params).unwrap());
+        let p8 = tmp("a8.png");
+        save_png8(&m, &p8).unwrap();
+        let l = load(&p8).unwrap();
+        assert_eq!((l.width(), l.height()), (33, 33));
+        assert!(l.data().iter().all(|v| (0.0..=1.0).contains(v)));
+    }
+
+    #[test]
+    fn bad_files_are_typed_errors() {
+        let p = tmp("bad.r32");
+        std::fs::write(&p, [0u8; 12]).unwrap();
+        assert!(matches!(load(&p), Err(TerrainError::Format { .. })), "3 values is not a square");
+        let p = tmp("bad.png");
+        std::fs::write(&p, b"not a png").unwrap();
+        let e = load(&p).unwrap_err();
+        assert!(e.to_string().contains("bad.png"), "{e}");
+        assert!(matches!(load(tmp("x.xyz")), Err(TerrainError::UnknownFormat { .. })));
+        assert!(matches!(load(tmp("missing.npy")), Err(TerrainError::Io { .. })));
+        let rect = HeightMap::flat(3, 2, 0.0).unwrap();
+        assert!(save(&rect, tmp("rect.r32")).is_err());
+        let p = tmp("bad.json");
+        std::fs::write(&p, "{\"iterations\": 3}").unwrap();
+        assert!(matches!(load(&p), Err(TerrainError::Format { .. })));
+    }
+}

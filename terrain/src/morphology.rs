@@ -1,0 +1,361 @@
+//! Grey-scale morphology on height maps: erosion, dilation, opening, closing, white and black top-hat and the
+//! morphological gradient, with flat structuring elements (disc, square, any boolean footprint) and a non-flat ball.
+//!
+//! Cells outside the map are ignored, which for flat elements equals scipy.ndimage's `mode='nearest'`. Results equal
+//! scipy.ndimage's `grey_erosion`, `grey_dilation`, `grey_opening`, `grey_closing`, `white_tophat`, `black_tophat` and
+//! `morphological_gradient` (footprint for flat elements, structure for the ball) bit for bit; the tests compare with
+//! fixtures a committed script made with scipy. Flat elements run in O(1) per cell per distinct row run (van Herk /
+//! Gil-Werman running extrema over the element's row runs: a square is one run, a disc of radius r at most r + 1),
+//! rows in parallel with rayon; the result never depends on the thread count. The ball is applied directly, O(k)
+//! per cell, in f32 as scipy computes for float32 maps.
+
+use rayon::prelude::*;
+
+use crate::error::{Result, TerrainError};
+use crate::heightmap::HeightMap;
+
+/// A structuring element.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StructuringElement {
+    /// Flat: the offsets with dx² + dy² ≤ r² (radius 1.5 covers the 8 neighbours, as in the thesis).
+    Disc(f32),
+    /// Flat: an n×n square (centred at n/2, as scipy centres even sizes).
+    Square(usize),
+    /// Flat: any boolean footprint, `width × height` row-major, centred at (width/2, height/2).
+    Footprint {
+        /// Columns.
+        width: usize,
+        /// Rows.
+        height: usize,
+        /// `true` where the element is.
+        mask: Vec<bool>,
+    },
+    /// Non-flat: the disc of radius r with heights √(r² − dx² − dy²) (the thesis's "sphere").
+    Ball(f32),
+}
+
+/// A morphological operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MorphOp {
+    /// Minimum over the element (minus its heights).
+    Erosion,
+    /// Maximum over the reflected element (plus its heights).
+    Dilation,
+    /// Dilation of the erosion.
+    Opening,
+    /// Erosion of the dilation.
+    Closing,
+    /// Original minus opening.
+    WhiteTopHat,
+    /// Closing minus original.
+    BlackTopHat,
+    /// Dilation minus erosion.
+    Gradient,
+}
+
+impl std::str::FromStr for MorphOp {
+    type Err = TerrainError;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "erosion" | "erode" => MorphOp::Erosion,
+            "dilation" | "dilate" => MorphOp::Dilation,
+            "opening" | "open" => MorphOp::Opening,
+            "closing" | "close" => MorphOp::Closing,
+            "white-tophat" | "white_tophat" => MorphOp::WhiteTopHat,
+            "black-tophat" | "black_tophat" => MorphOp::BlackTopHat,
+            "gradient" => MorphOp::Gradient,
+            _ => {
+                return Err(TerrainError::InvalidParameter {
+                    name: "operation",
+                    reason: format!(
+                        "{s:?} (use erosion, dilation, opening, closing, white-tophat, black-tophat, gradient)"
+                    ),
+                });
+            }
+        })
+    }
+}
+
+impl std::str::FromStr for StructuringElement {
+    type Err = TerrainError;
+    /// `disc:R`, `square:N` or `ball:R`.
+    fn from_str(s: &str) -> Result<Self> {
+        let bad = || TerrainError::InvalidParameter {
+            name: "structuring element",
+            reason: format!("{s:?} (use disc:R, square:N, ball:R)"),
+        };
+        let (kind, value) = s.split_once(':').ok_or_else(bad)?;
+        let se = match kind {
+            "disc" => StructuringElement::Disc(value.parse().map_err(|_| bad())?),
+            "ball" => StructuringElement::Ball(value.parse().map_err(|_| bad())?),
+            "square" => StructuringElement::Square(value.parse().map_err(|_| bad())?),
+            _ => return Err(bad()),
+        };
+        se.offsets()?;
+        Ok(se)
+    }
+}
+
+/// One element offset: (dx, dy, height).
+type Offset = (isize, isize, f64);
+
+impl StructuringElement {
+    /// The offsets and heights, checked: a radius must be positive and finite, a square at least 1, a footprint
+    /// non-empty and of the stated size.
+    pub fn offsets(&self) -> Result<Vec<Offset>> {
+        let bad = |reason: String| Err(TerrainError::InvalidParameter { name: "structuring element", reason });
+        match self {
+            StructuringElement::Disc(r) | StructuringElement::Ball(r) => {
+                if !(r.is_finite() && *r > 0.0) {
+                    return bad(format!("radius {r} must be positive"));
+                }
+                let r = *r as f64;
+                let k = r.floor() as isize;
+                let mut v = Vec::new();
+                for dy in -k..=k {
+                    for dx in -k..=k {
+                        let d2 = (dx * dx + dy * dy) as f64;
+                        if d2 <= r * r {
+                            let h = if matches!(self, StructuringElement::Ball(_)) { (r * r - d2).sqrt() } else { 0.0 };
+                            v.push((dx, dy, h));
+                        }
+                    }
+                }
+                Ok(v)
+            }
+            StructuringElement::Square(n) => {
+                if *n == 0 {
+                    return bad("a square needs a side of at least 1".into());
+                }
+                let c = (*n / 2) as isize;
+                Ok((0..*n as isize).flat_map(|y| (0..*n as isize).map(move |x| (x - c, y - c, 0.0))).collect())
+            }
+            StructuringElement::Footprint { width, height, mask } => {
+                if mask.len() != width * height || !mask.iter().any(|m| *m) {
+                    return bad(format!("a {width}×{height} footprint needs {} cells, some set", width * height));
+                }
+                let (cx, cy) = ((*width / 2) as isize, (*height / 2) as isize);
+                Ok((0..*height)
+                    .flat_map(|y| (0..*width).map(move |x| (x, y)))
+                    .filter(|(x, y)| mask[y * width + x])
+                    .map(|(x, y)| (x as isize - cx, y as isize - cy, 0.0))
+                    .collect())
+            }
+        }
+    }
+
+    /// Whether every height is zero.
+    pub fn is_flat(&self) -> bool {
+        !matches!(self, StructuringElement::Ball(_))
+    }
+}
+
+/// Applies an operation.
+///
+/// ```
+/// use terrain::HeightMap;
+/// use terrain::morphology::{apply, MorphOp, StructuringElement};
+///
+/// let m = HeightMap::new(3, 3, vec![1.0, 2.0, 3.0, 4.0, 9.0, 6.0, 7.0, 8.0, 5.0], 1.0).unwrap();
+/// let e = apply(&m, MorphOp::Erosion, &StructuringElement::Disc(1.5)).unwrap();
+/// assert_eq!(e.at(1, 1), 1.0);
+/// let d = apply(&m, MorphOp::Dilation, &StructuringElement::Disc(1.0)).unwrap();
+/// assert_eq!(d.at(0, 0), 4.0, "the corner sees itself, its right and its lower neighbour");
+/// ```
+pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<HeightMap> {
+    let offsets = se.offsets()?;
+    let flat = se.is_flat();
+    let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
+    let f = map.data();
+    let out: Vec<f32> = match op {
+        MorphOp::Erosion => run(f, true),
+        MorphOp::Dilation => run(f, false),
+        MorphOp::Opening => run(&run(f, true), false),
+        MorphOp::Closing => run(&run(f, false), true),
+        MorphOp::WhiteTopHat => {
+            let o = run(&run(f, true), false);
+            f.iter().zip(&o).map(|(a, b)| a - b).collect()
+        }
+        MorphOp::BlackTopHat => {
+            let c = run(&run(f, false), true);
+            c.iter().zip(f).map(|(a, b)| a - b).collect()
+        }
+        MorphOp::Gradient => {
+            let (d, e) = (run(f, false), run(f, true));
+            d.iter().zip(&e).map(|(a, b)| a - b).collect()
+        }
+    };
+    map.with_data(out)
+}
+
+/// Erosion (`min`) or dilation over the offsets. Dilation uses the reflected element, as scipy does.
+fn extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], flat: bool, min: bool) -> Vec<f32> {
+    let offsets: Vec<Offset> =
+        if min { offsets.to_vec() } else { offsets.iter().map(|&(x, y, s)| (-x, -y, s)).collect() };
+    if flat { flat_extremum(f, w, h, &offsets, min) } else { direct_extremum(f, w, h, &offsets, min) }
+}
+
+/// Non-flat: O(k) per cell, in the map's f32 with the heights rounded to f32 (`value ∓ height`), as scipy computes
+/// for a float32 input.
+fn direct_extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], min: bool) -> Vec<f32> {
+    let offsets: Vec<(isize, isize, f32)> = offsets.iter().map(|&(x, y, s)| (x, y, s as f32)).collect();
+    let mut out = vec![0.0f32; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            let mut best = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+            for &(dx, dy, s) in &offsets {
+                let (xx, yy) = (x as isize + dx, y as isize + dy);
+                if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                    continue;
+                }
+                let v = f[yy as usize * w + xx as usize];
+                best = if min { best.min(v - s) } else { best.max(v + s) };
+            }
+            *o = best;
+        }
+    });
+    out
+}
+
+/// Flat: split the element into row runs (dy, x0..=x1); compute each distinct window's running extremum along
+/// every row once (van Herk / Gil-Werman), then take the extremum over the element's rows.
+fn flat_extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], min: bool) -> Vec<f32> {
+    let mut runs: Vec<(isize, isize, isize)> = Vec::new();
+    let mut sorted: Vec<(isize, isize)> = offsets.iter().map(|&(x, y, _)| (y, x)).collect();
+    sorted.sort_unstable();
+    for (y, x) in sorted {
+        match runs.last_mut() {
+            Some((ry, _, x1)) if *ry == y && *x1 + 1 == x => *x1 = x,
+            _ => runs.push((y, x, x)),
+        }
+    }
+    let mut windows: Vec<(isize, isize)> = runs.iter().map(|&(_, a, b)| (a, b)).collect();
+    windows.sort_unstable();
+    windows.dedup();
+    // For each window, every row's running extremum.
+    let filtered: Vec<Vec<f32>> = windows
+        .iter()
+        .map(|&(a, b)| {
+            let mut out = vec![0.0f32; w * h];
+            out.par_chunks_mut(w).zip(f.par_chunks(w)).for_each(|(o, row)| running_extremum(row, a, b, min, o));
+            out
+        })
+        .collect();
+    let idx: Vec<(isize, usize)> =
+        runs.iter().map(|&(dy, a, b)| (dy, windows.binary_search(&(a, b)).expect("listed"))).collect();
+    let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+    let mut out = vec![identity; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
+        for &(dy, k) in &idx {
+            let yy = y as isize + dy;
+            if yy < 0 || yy >= h as isize {
+                continue;
+            }
+            let src = &filtered[k][yy as usize * w..yy as usize * w + w];
+            if min {
+                for (a, b) in o.iter_mut().zip(src) {
+                    *a = a.min(*b);
+                }
+            } else {
+                for (a, b) in o.iter_mut().zip(src) {
+                    *a = a.max(*b);
+                }
+            }
+        }
+    });
+    out
+}
+
+/// `out[i] = extremum of row[i + a ..= i + b]` (cells outside ignored), in O(1) per cell (van Herk / Gil-Werman):
+/// blocks of the window's length, prefix extrema forward and suffix extrema backward.
+fn running_extremum(row: &[f32], a: isize, b: isize, min: bool, out: &mut [f32]) {
+    let n = row.len() as isize;
+    let k = (b - a + 1) as usize;
+    let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+    let pick = |x: f32, y: f32| if min { x.min(y) } else { x.max(y) };
+    if k == 1 {
+        for i in 0..n {
+            let j = i + a;
+            out[i as usize] = if j >= 0 && j < n { row[j as usize] } else { identity };
+        }
+        return;
+    }
+    // Padded index p = j − a: covers j from a to n − 1 + b.
+    let len = (n + b - a) as usize;
+    let get = |p: usize| {
+        let j = p as isize + a;
+        if j >= 0 && j < n { row[j as usize] } else { identity }
+    };
+    let mut g = vec![identity; len];
+    let mut hh = vec![identity; len];
+    for p in 0..len {
+        g[p] = if p % k == 0 { get(p) } else { pick(g[p - 1], get(p)) };
+    }
+    for p in (0..len).rev() {
+        hh[p] = if p % k == k - 1 || p == len - 1 { get(p) } else { pick(hh[p + 1], get(p)) };
+    }
+    // Window of output i covers padded p = i .. i + k − 1.
+    for i in 0..n as usize {
+        out[i] = pick(hh[i], g[i + k - 1]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(f: &[f32], w: usize, h: usize, offsets: &[Offset], min: bool) -> Vec<f32> {
+        let offs: Vec<Offset> =
+            if min { offsets.to_vec() } else { offsets.iter().map(|&(x, y, s)| (-x, -y, s)).collect() };
+        direct_extremum(f, w, h, &offs, min)
+    }
+
+    #[test]
+    fn fast_flat_equals_brute_force() {
+        let (w, h) = (23, 17);
+        let f: Vec<f32> = (0..w * h).map(|i| ((i * 7919) % 101) as f32 * 0.37 - 5.0).collect();
+        let mask = vec![true, false, true, true, true, false, false, true, true, false, true, true];
+        for se in [
+            StructuringElement::Disc(1.5),
+            StructuringElement::Disc(4.2),
+            StructuringElement::Square(1),
+            StructuringElement::Square(4),
+            StructuringElement::Square(5),
+            StructuringElement::Footprint { width: 4, height: 3, mask },
+        ] {
+            let offs = se.offsets().unwrap();
+            for min in [true, false] {
+                assert_eq!(extremum(&f, w, h, &offs, true, min), brute(&f, w, h, &offs, min), "{se:?} min={min}");
+            }
+        }
+    }
+
+    #[test]
+    fn disc_radius_one_and_a_half_is_the_eight_neighbourhood() {
+        assert_eq!(StructuringElement::Disc(1.5).offsets().unwrap().len(), 9);
+        assert_eq!(StructuringElement::Disc(1.0).offsets().unwrap().len(), 5);
+        assert!(StructuringElement::Disc(0.0).offsets().is_err());
+        assert!(StructuringElement::Ball(-1.0).offsets().is_err());
+        assert!(StructuringElement::Square(0).offsets().is_err());
+        assert!("disc:0".parse::<StructuringElement>().is_err());
+        assert_eq!("square:3".parse::<StructuringElement>().unwrap(), StructuringElement::Square(3));
+        assert!("closing".parse::<MorphOp>().is_ok() && "smudge".parse::<MorphOp>().is_err());
+    }
+
+    #[test]
+    fn derived_operations_follow_their_definitions() {
+        let m = crate::generate(&crate::FractalParams { amplitude: 5.0, ..crate::FractalParams::new(4, 2) }).unwrap();
+        let se = StructuringElement::Disc(2.0);
+        let get = |op| apply(&m, op, &se).unwrap().into_data();
+        let (e, d, o, c) =
+            (get(MorphOp::Erosion), get(MorphOp::Dilation), get(MorphOp::Opening), get(MorphOp::Closing));
+        for i in 0..m.data().len() {
+            let f = m.data()[i];
+            assert!(e[i] <= o[i] && o[i] <= f && f <= c[i] && c[i] <= d[i]);
+        }
+        let wt = get(MorphOp::WhiteTopHat);
+        assert!(wt.iter().zip(m.data()).zip(&o).all(|((t, f), o)| *t == f - o));
+        let g = get(MorphOp::Gradient);
+        assert!(g.iter().zip(&d).zip(&e).all(|((g, d), e)| *g == d - e));
+    }
+}
