@@ -7,8 +7,10 @@
 
 pub mod error;
 pub mod generate;
+pub mod grid;
 pub mod heightmap;
 pub mod io;
+pub mod mesh;
 pub mod morphology;
 
 pub use error::{Result, TerrainError};
