@@ -1,0 +1,174 @@
+//! `terrain`: generate, filter, inspect and mesh height maps from the command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use terrain::grid::ColorRamp;
+use terrain::morphology::{MorphOp, StructuringElement, apply};
+use terrain::{FractalMethod, FractalParams, HeightMap, TerrainError, generate, io};
+
+#[derive(Parser)]
+#[command(name = "terrain", version, about = "Fractal terrains, height-map files and grey-scale morphology")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Method {
+    Midpoint,
+    DiamondSquare,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate a fractal terrain (size 2^n + 1) and save it (.png 16-bit, .r32, .npy) or its parameters (.json).
+    Generate {
+        /// Side of the map: 2^n + 1 (5, 9, 17, ..., 16385).
+        #[arg(long)]
+        size: usize,
+        /// Seed of the ChaCha8 stream.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Perturbation factor per iteration, in (0, 1].
+        #[arg(long, default_value_t = 0.5)]
+        roughness: f32,
+        /// Perturbation of the first iteration.
+        #[arg(long, default_value_t = 1.0)]
+        amplitude: f32,
+        /// Subdivision method.
+        #[arg(long, value_enum, default_value_t = Method::Midpoint)]
+        method: Method,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Apply a morphological operation: erosion, dilation, opening, closing, white-tophat, black-tophat, gradient.
+    Filter {
+        /// The operation.
+        op: String,
+        /// Structuring element: disc:R, square:N or ball:R.
+        #[arg(long)]
+        se: String,
+        /// Input map.
+        input: PathBuf,
+        /// Output map.
+        output: PathBuf,
+    },
+    /// Print a map's size, cell size, height range and nodata count.
+    Info {
+        /// The map.
+        input: PathBuf,
+    },
+    /// Write the terrain mesh (the grid's triangle split, normals, height colours) as Wavefront .obj.
+    Mesh {
+        /// The map.
+        input: PathBuf,
+        /// Output .obj file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn spinner(msg: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_message(msg.to_string());
+    pb.enable_steady_tick(Duration::from_millis(100));
+    pb
+}
+
+fn run(cli: Cli) -> Result<String, TerrainError> {
+    match cli.command {
+        Command::Generate { size, seed, roughness, amplitude, method, out } => {
+            let n = size.checked_sub(1).filter(|n| n.is_power_of_two()).ok_or_else(|| {
+                TerrainError::InvalidParameter { name: "size", reason: format!("{size} is not 2^n + 1") }
+            })?;
+            let method = match method {
+                Method::Midpoint => FractalMethod::Midpoint,
+                Method::DiamondSquare => FractalMethod::DiamondSquare,
+            };
+            let params = FractalParams { method, roughness, amplitude, ..FractalParams::new(n.trailing_zeros(), seed) };
+            if out.extension().is_some_and(|e| e == "json") {
+                generate(&params)?;
+                io::save_params(&params, &out)?;
+            } else {
+                let pb = spinner("generating");
+                let map = generate(&params)?;
+                pb.finish_and_clear();
+                io::save(&map, &out)?;
+            }
+            Ok(format!("wrote {} ({size}×{size})", out.display()))
+        }
+        Command::Filter { op, se, input, output } => {
+            let op: MorphOp = op.parse()?;
+            let se: StructuringElement = se.parse()?;
+            let map = io::load(&input)?;
+            let pb = spinner("filtering");
+            let out = apply(&map, op, &se)?;
+            pb.finish_and_clear();
+            io::save(&out, &output)?;
+            Ok(format!("wrote {}", output.display()))
+        }
+        Command::Info { input } => {
+            let m = io::load(&input)?;
+            Ok(describe(&input, &m))
+        }
+        Command::Mesh { input, out } => {
+            let m = io::load(&input)?;
+            if !out.extension().is_some_and(|e| e == "obj") {
+                return Err(TerrainError::UnknownFormat { path: out });
+            }
+            write_obj(&m, &out)?;
+            Ok(format!("wrote {}", out.display()))
+        }
+    }
+}
+
+fn describe(path: &std::path::Path, m: &HeightMap) -> String {
+    let (lo, hi) = m.min_max();
+    let mean = m.data().iter().map(|v| *v as f64).sum::<f64>() / m.data().len() as f64;
+    let nodata = m.nodata().map_or(0, |n| n.iter().filter(|b| **b).count());
+    format!(
+        "{}: {}×{} cells, cell size {}, heights {lo} .. {hi} (mean {mean:.4}), {nodata} nodata cells",
+        path.display(),
+        m.width(),
+        m.height(),
+        m.cell_size()
+    )
+}
+
+fn write_obj(m: &HeightMap, path: &std::path::Path) -> Result<(), TerrainError> {
+    use std::io::Write;
+    let g = terrain::mesh::terrain_geometry(m, &ColorRamp::default())?;
+    let file = std::fs::File::create(path).map_err(|source| TerrainError::Io { path: path.to_path_buf(), source })?;
+    let mut w = std::io::BufWriter::new(file);
+    let err = |source| TerrainError::Io { path: path.to_path_buf(), source };
+    let d = g.data();
+    for i in 0..g.vertex_count() {
+        let (p, c) = (d.coordinate(i), d.color(i).unwrap_or_default());
+        writeln!(w, "v {} {} {} {} {} {}", p.x, p.y, p.z, c.x, c.y, c.z).map_err(err)?;
+    }
+    for i in 0..g.vertex_count() {
+        let n = d.normal(i).unwrap_or_default();
+        writeln!(w, "vn {} {} {}", n.x, n.y, n.z).map_err(err)?;
+    }
+    for [a, b, c] in g.triangles() {
+        writeln!(w, "f {0}//{0} {1}//{1} {2}//{2}", a + 1, b + 1, c + 1).map_err(err)?;
+    }
+    w.flush().map_err(err)
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(msg) => {
+            println!("{msg}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("terrain: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
