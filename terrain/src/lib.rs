@@ -2,9 +2,10 @@
 //! triangle split shared by the mesh and terrain following. Built on the `scenegraph` core; the algorithms work on
 //! plain grids and need no scene.
 //!
-//! Not yet built here (issue 6): watershed segmentation, depressions and flow, the command-line tool and the
-//! benchmarks against the Python libraries.
+//! Not yet built here (issue 6): the merge tree of depressions, `.glb` mesh export, and the benchmarks against the
+//! Python libraries.
 
+pub mod depressions;
 pub mod error;
 pub mod generate;
 pub mod grid;
@@ -12,6 +13,7 @@ pub mod heightmap;
 pub mod io;
 pub mod mesh;
 pub mod morphology;
+pub mod watershed;
 
 pub use error::{Result, TerrainError};
 pub use generate::{FractalMethod, FractalParams, generate};

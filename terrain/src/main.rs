@@ -57,6 +57,32 @@ enum Command {
         /// Output map.
         output: PathBuf,
     },
+    /// Segment into basins: by rain (each cell drains to its lowest neighbour, or steepest with --steepest) or by
+    /// flooding (Meyer, as scikit-image). Writes the labels as a map (.npy keeps them exact).
+    Watershed {
+        /// The map.
+        input: PathBuf,
+        /// Output labels.
+        #[arg(long)]
+        out: PathBuf,
+        /// rain or flood.
+        #[arg(long, default_value = "rain")]
+        method: String,
+        /// Rain: drain to the steepest drop per distance (D8) instead of the lowest neighbour.
+        #[arg(long)]
+        steepest: bool,
+        /// Also write the watershed lines (1 on a line, 0 elsewhere).
+        #[arg(long)]
+        lines: Option<PathBuf>,
+    },
+    /// Fill depressions (priority flood, as richdem.FillDepressions) and list the lakes.
+    Fill {
+        /// The map.
+        input: PathBuf,
+        /// Output filled map.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print a map's size, cell size, height range and nodata count.
     Info {
         /// The map.
@@ -111,13 +137,44 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             io::save(&out, &output)?;
             Ok(format!("wrote {}", output.display()))
         }
+        Command::Watershed { input, out, method, steepest, lines } => {
+            use terrain::watershed::{Connectivity, Drain, flood_watershed, rain_watershed, watershed_lines};
+            let m = io::load(&input)?;
+            let pb = spinner("segmenting");
+            let labels = match method.as_str() {
+                "rain" => rain_watershed(&m, if steepest { Drain::Steepest } else { Drain::Lowest }).0,
+                "flood" => flood_watershed(&m, None, Connectivity::Eight)?,
+                other => {
+                    return Err(TerrainError::InvalidParameter {
+                        name: "method",
+                        reason: format!("{other:?} (use rain or flood)"),
+                    });
+                }
+            };
+            pb.finish_and_clear();
+            let basins = labels.iter().max().copied().unwrap_or(0);
+            io::save(&m.with_data(labels.iter().map(|l| *l as f32).collect())?, &out)?;
+            if let Some(path) = lines {
+                let l = watershed_lines(&labels, m.width());
+                io::save(&m.with_data(l.iter().map(|b| *b as u8 as f32).collect())?, &path)?;
+            }
+            Ok(format!("{basins} basins; wrote {}", out.display()))
+        }
+        Command::Fill { input, out } => {
+            let m = io::load(&input)?;
+            let filled = terrain::depressions::fill_depressions(&m);
+            let lakes = terrain::depressions::depressions(&m);
+            io::save(&filled, &out)?;
+            let volume: f64 = lakes.iter().map(|d| d.volume).sum();
+            Ok(format!("{} depressions, {volume:.3} of water when full; wrote {}", lakes.len(), out.display()))
+        }
         Command::Info { input } => {
             let m = io::load(&input)?;
             Ok(describe(&input, &m))
         }
         Command::Mesh { input, out } => {
             let m = io::load(&input)?;
-            if !out.extension().is_some_and(|e| e == "obj") {
+            if out.extension().is_none_or(|e| e != "obj") {
                 return Err(TerrainError::UnknownFormat { path: out });
             }
             write_obj(&m, &out)?;

@@ -61,6 +61,20 @@ fn the_command_line_tool() {
     .unwrap();
     assert_eq!(g.data(), want.data());
     ok(&["mesh", map.to_str().unwrap(), "--out", dir.join("m.obj").to_str().unwrap()]);
+    let ws = ok(&[
+        "watershed",
+        map.to_str().unwrap(),
+        "--out",
+        dir.join("w.npy").to_str().unwrap(),
+        "--lines",
+        dir.join("l.npy").to_str().unwrap(),
+    ]);
+    assert!(ws.contains("basins"), "{ws}");
+    let flood =
+        ok(&["watershed", map.to_str().unwrap(), "--method", "flood", "--out", dir.join("f.npy").to_str().unwrap()]);
+    assert!(flood.contains("basins"), "{flood}");
+    let fill = ok(&["fill", map.to_str().unwrap(), "--out", dir.join("filled.npy").to_str().unwrap()]);
+    assert!(fill.contains("depressions"), "{fill}");
     let out = Command::new(bin)
         .args(["filter", "erosion", "--se", "disc:-1", map.to_str().unwrap(), "x.npy"])
         .output()

@@ -1,0 +1,188 @@
+//! Depressions, for the lakes the water module fills: priority-flood depression filling (Barnes, Lehman, Mulla
+//! 2014; equal to `richdem.FillDepressions`), every depression's level, spill point, area and volume, and D8 flow
+//! directions and accumulation.
+
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, VecDeque};
+
+use crate::heightmap::HeightMap;
+use crate::watershed::{Connectivity, Drain, drainage_to, neighbours};
+
+/// An order-preserving key for f32 heights.
+fn key(v: f32) -> u32 {
+    let b = v.to_bits();
+    if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
+}
+
+/// Fills every depression to its spill level (priority flood from the border, 8-connected, no epsilon gradient):
+/// the lowest surface above the map that drains every cell to the border. Nodata cells are left as they are and
+/// count as border.
+///
+/// ```
+/// use terrain::{HeightMap, depressions::fill_depressions};
+///
+/// let m = HeightMap::new(3, 3, vec![5.0, 5.0, 5.0, 5.0, 1.0, 4.0, 5.0, 5.0, 5.0], 1.0).unwrap();
+/// assert_eq!(fill_depressions(&m).at(1, 1), 4.0, "the pit fills to its spill point");
+/// ```
+pub fn fill_depressions(map: &HeightMap) -> HeightMap {
+    let (w, h) = (map.width(), map.height());
+    let nodata = map.nodata();
+    let mut z = map.data().to_vec();
+    let mut done = vec![false; w * h];
+    let mut heap: BinaryHeap<Reverse<(u32, u64, usize)>> = BinaryHeap::new();
+    let mut order = 0u64;
+    for i in 0..w * h {
+        let (x, y) = (i % w, i / w);
+        let edge = x == 0
+            || y == 0
+            || x == w - 1
+            || y == h - 1
+            || neighbours(w, h, i, Connectivity::Eight).any(|j| nodata.is_some_and(|m| m[j]));
+        if nodata.is_some_and(|m| m[i]) {
+            done[i] = true;
+        } else if edge {
+            done[i] = true;
+            heap.push(Reverse((key(z[i]), order, i)));
+            order += 1;
+        }
+    }
+    while let Some(Reverse((_, _, i))) = heap.pop() {
+        for j in neighbours(w, h, i, Connectivity::Eight) {
+            if done[j] {
+                continue;
+            }
+            done[j] = true;
+            if z[j] < z[i] {
+                z[j] = z[i];
+            }
+            heap.push(Reverse((key(z[j]), order, j)));
+            order += 1;
+        }
+    }
+    map.with_data(z).expect("same size, finite heights")
+}
+
+/// One depression: a connected (8-neighbour) region that filling raises, with its lake.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Depression {
+    /// The water level when full (the spill elevation).
+    pub level: f32,
+    /// The lowest original height inside.
+    pub bottom: f32,
+    /// The cells, (column, row), raster order.
+    pub cells: Vec<(usize, usize)>,
+    /// The cell next to the lake, at the spill level, over which it overflows (first in raster order).
+    pub spill_point: (usize, usize),
+    /// Area in squared map units.
+    pub area: f64,
+    /// Volume of water when full, in cubic map units.
+    pub volume: f64,
+}
+
+/// Every depression of the map (as [`fill_depressions`] finds them), in raster order of their first cell.
+pub fn depressions(map: &HeightMap) -> Vec<Depression> {
+    let filled = fill_depressions(map);
+    let (w, h) = (map.width(), map.height());
+    let (f, z) = (map.data(), filled.data());
+    let cell_area = (map.cell_size() as f64).powi(2);
+    let mut seen = vec![false; w * h];
+    let mut out = Vec::new();
+    for start in 0..w * h {
+        if seen[start] || z[start] <= f[start] {
+            continue;
+        }
+        let level = z[start];
+        let mut cells = vec![start];
+        let mut queue = VecDeque::from([start]);
+        seen[start] = true;
+        while let Some(i) = queue.pop_front() {
+            for j in neighbours(w, h, i, Connectivity::Eight) {
+                if !seen[j] && z[j] > f[j] && z[j] == level {
+                    seen[j] = true;
+                    cells.push(j);
+                    queue.push_back(j);
+                }
+            }
+        }
+        cells.sort_unstable();
+        let spill = cells
+            .iter()
+            .flat_map(|&i| neighbours(w, h, i, Connectivity::Eight))
+            .filter(|&j| !(z[j] > f[j] && z[j] == level) && f[j] == level)
+            .min()
+            .unwrap_or(cells[0]);
+        let volume: f64 = cells.iter().map(|&i| (z[i] - f[i]) as f64).sum::<f64>() * cell_area;
+        let bottom = cells.iter().map(|&i| f[i]).fold(f32::INFINITY, f32::min);
+        out.push(Depression {
+            level,
+            bottom,
+            spill_point: (spill % w, spill / w),
+            area: cells.len() as f64 * cell_area,
+            volume,
+            cells: cells.iter().map(|&i| (i % w, i / w)).collect(),
+        });
+    }
+    out
+}
+
+/// D8 flow directions of a map (run it on a filled map so every cell reaches the border): for each cell the index it
+/// drains to (steepest drop per distance; flats drain towards their lower border or the map's border by distance),
+/// itself where water leaves the map or stops.
+pub fn d8_directions(map: &HeightMap) -> Vec<usize> {
+    drainage_to(map, Drain::Steepest, true)
+}
+
+/// Flow accumulation over D8 directions: how many cells (itself included) drain through each cell.
+pub fn flow_accumulation(map: &HeightMap) -> Vec<u32> {
+    let to = d8_directions(map);
+    let n = to.len();
+    let mut indegree = vec![0u32; n];
+    for (i, &t) in to.iter().enumerate() {
+        if t != i {
+            indegree[t] += 1;
+        }
+    }
+    let mut acc = vec![1u32; n];
+    let mut queue: VecDeque<usize> = (0..n).filter(|&i| indegree[i] == 0).collect();
+    while let Some(i) = queue.pop_front() {
+        let t = to[i];
+        if t != i {
+            acc[t] += acc[i];
+            indegree[t] -= 1;
+            if indegree[t] == 0 {
+                queue.push_back(t);
+            }
+        }
+    }
+    acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pit_and_its_lake() {
+        #[rustfmt::skip]
+        let m = HeightMap::new(5, 4, vec![
+            9.0, 9.0, 9.0, 9.0, 9.0,
+            9.0, 2.0, 3.0, 6.0, 9.0,
+            9.0, 4.0, 5.0, 9.0, 9.0,
+            9.0, 9.0, 9.0, 9.0, 9.0,
+        ], 2.0).unwrap();
+        let mut m = m;
+        m.set(3, 0, 6.0).unwrap(); // the outlet at the border
+        let d = depressions(&m);
+        assert_eq!(d.len(), 1);
+        let lake = &d[0];
+        assert_eq!(lake.level, 6.0);
+        assert_eq!(lake.bottom, 2.0);
+        assert_eq!(lake.cells, vec![(1, 1), (2, 1), (1, 2), (2, 2)]);
+        assert_eq!(lake.area, 16.0);
+        assert_eq!(lake.volume, ((6.0 - 2.0) + (6.0 - 3.0) + (6.0 - 4.0) + (6.0 - 5.0)) * 4.0);
+        assert_eq!(lake.spill_point, (3, 0));
+        let filled = fill_depressions(&m);
+        let acc = flow_accumulation(&filled);
+        assert_eq!(acc.iter().copied().max(), Some(acc[3]), "everything inside leaves through the outlet");
+    }
+}

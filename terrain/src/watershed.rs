@@ -1,0 +1,313 @@
+//! Regional minima, the thesis's watershed by rain simulation (arrowing), watershed lines, and Meyer's flooding
+//! watershed (equal to `skimage.segmentation.watershed`).
+
+use std::collections::VecDeque;
+
+use crate::error::{Result, TerrainError};
+use crate::heightmap::HeightMap;
+
+/// Neighbourhoods.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Connectivity {
+    /// The 4 edge neighbours.
+    Four,
+    /// The 8 edge and corner neighbours (default).
+    #[default]
+    Eight,
+}
+
+/// Neighbour offsets (dx, dy) in the fixed order every algorithm here uses for ties: N, W, E, S, then NW, NE, SW, SE
+/// (skimage's order: by distance, then raster order).
+pub const NEIGHBOURS: [(isize, isize); 8] = [(0, -1), (-1, 0), (1, 0), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
+
+impl Connectivity {
+    fn offsets(self) -> &'static [(isize, isize)] {
+        match self {
+            Connectivity::Four => &NEIGHBOURS[..4],
+            Connectivity::Eight => &NEIGHBOURS,
+        }
+    }
+}
+
+pub(crate) fn neighbours(w: usize, h: usize, i: usize, c: Connectivity) -> impl Iterator<Item = usize> {
+    let (x, y) = ((i % w) as isize, (i / w) as isize);
+    c.offsets().iter().filter_map(move |&(dx, dy)| {
+        let (xx, yy) = (x + dx, y + dy);
+        (xx >= 0 && yy >= 0 && xx < w as isize && yy < h as isize).then(|| yy as usize * w + xx as usize)
+    })
+}
+
+/// A regional minimum: a connected flat region with no lower neighbour.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Minimum {
+    /// Its height.
+    pub height: f32,
+    /// Its cells as (column, row), in raster order.
+    pub cells: Vec<(usize, usize)>,
+}
+
+/// Every regional minimum (connectivity `c` both for the flat region and its neighbours), numbered in raster order of
+/// their first cell, and the label image (0 outside minima, minimum `k` labelled `k + 1`).
+pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u32>) {
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let mut seen = vec![false; w * h];
+    let mut labels = vec![0u32; w * h];
+    let mut minima = Vec::new();
+    for start in 0..w * h {
+        if seen[start] {
+            continue;
+        }
+        // Flood the flat region of `start`, noting whether any neighbour is lower.
+        let v = f[start];
+        let mut region = vec![start];
+        let mut queue = VecDeque::from([start]);
+        seen[start] = true;
+        let mut minimum = true;
+        while let Some(i) = queue.pop_front() {
+            for j in neighbours(w, h, i, c) {
+                if f[j] < v {
+                    minimum = false;
+                } else if f[j] == v && !seen[j] {
+                    seen[j] = true;
+                    region.push(j);
+                    queue.push_back(j);
+                }
+            }
+        }
+        if minimum {
+            region.sort_unstable();
+            let k = minima.len() as u32 + 1;
+            for &i in &region {
+                labels[i] = k;
+            }
+            minima.push(Minimum { height: v, cells: region.iter().map(|i| (i % w, i / w)).collect() });
+        }
+    }
+    (minima, labels)
+}
+
+/// How a cell picks where rain runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Drain {
+    /// To its lowest neighbour (the thesis's rule).
+    #[default]
+    Lowest,
+    /// To the steepest drop per distance (D8: diagonal neighbours are √2 cells away).
+    Steepest,
+}
+
+/// Where each cell's rain runs: the index of the neighbour it drains to, or itself for cells of a regional minimum.
+/// Ties go to the first neighbour in [`NEIGHBOURS`] order. Cells of a flat region that is not a minimum drain towards
+/// the region's lower border by distance (breadth first from the cells that have a lower neighbour), never by scan
+/// order.
+pub fn drainage(map: &HeightMap, rule: Drain) -> Vec<usize> {
+    drainage_to(map, rule, false)
+}
+
+/// [`drainage`], optionally with the map's border as an outlet: border cells with no lower neighbour drain off the
+/// map (they point to themselves) and the flats around them drain towards them.
+pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) -> Vec<usize> {
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let mut to: Vec<usize> = (0..w * h).collect();
+    let mut resolved = vec![false; w * h];
+    let mut queue = VecDeque::new();
+    for i in 0..w * h {
+        let (x, y) = ((i % w) as isize, (i / w) as isize);
+        let mut best: Option<(f32, usize)> = None;
+        for &(dx, dy) in &NEIGHBOURS {
+            let (xx, yy) = (x + dx, y + dy);
+            if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                continue;
+            }
+            let j = yy as usize * w + xx as usize;
+            if f[j] >= f[i] {
+                continue;
+            }
+            let score = match rule {
+                Drain::Lowest => f[j],
+                Drain::Steepest => -(f[i] - f[j]) / if dx != 0 && dy != 0 { std::f32::consts::SQRT_2 } else { 1.0 },
+            };
+            if best.is_none_or(|b| score < b.0) {
+                best = Some((score, j));
+            }
+        }
+        if let Some((_, j)) = best {
+            to[i] = j;
+            resolved[i] = true;
+            queue.push_back(i);
+        } else if border_outlets && (x == 0 || y == 0 || x == w as isize - 1 || y == h as isize - 1) {
+            resolved[i] = true;
+            queue.push_back(i);
+        }
+    }
+    // Flats: breadth first from resolved cells into equal-height unresolved neighbours.
+    while let Some(i) = queue.pop_front() {
+        for j in neighbours(w, h, i, Connectivity::Eight) {
+            if !resolved[j] && f[j] == f[i] {
+                resolved[j] = true;
+                to[j] = i;
+                queue.push_back(j);
+            }
+        }
+    }
+    to
+}
+
+/// The watershed by rain simulation: every cell gets the label (1-based) of the regional minimum (8-connected) its
+/// rain reaches by following [`drainage`]. Returns the labels and the minima.
+pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) {
+    let (minima, min_labels) = regional_minima(map, Connectivity::Eight);
+    let to = drainage(map, rule);
+    let n = to.len();
+    let mut label = min_labels.clone();
+    let mut path = Vec::new();
+    for start in 0..n {
+        let mut i = start;
+        while label[i] == 0 {
+            path.push(i);
+            i = to[i];
+            if path.len() > n {
+                break; // cannot happen: drainage strictly descends or crosses a flat towards its outlet
+            }
+        }
+        let l = label[i];
+        for p in path.drain(..) {
+            label[p] = l;
+        }
+    }
+    (label, minima)
+}
+
+/// Watershed lines: cells with a 4-neighbour of a smaller label (one cell thick, on the higher-labelled side).
+pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
+    let h = labels.len() / width.max(1);
+    (0..labels.len()).map(|i| neighbours(width, h, i, Connectivity::Four).any(|j| labels[j] < labels[i])).collect()
+}
+
+/// Meyer's flooding watershed, equal to `skimage.segmentation.watershed(image, markers, connectivity)`: a priority
+/// queue by (height, arrival order), seeded with the markers in raster order, labelling each cell as it is first
+/// reached. Without markers, the regional minima of the same connectivity are the markers. The queue is the same
+/// binary heap as scikit-image's (same sift rules), so even ties between markers resolve identically.
+pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity) -> Result<Vec<u32>> {
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let mut out = match markers {
+        Some(m) if m.len() == w * h => m.to_vec(),
+        Some(m) => return Err(TerrainError::SizeMismatch { len: m.len(), width: w, height: h }),
+        None => regional_minima(map, c).1,
+    };
+    if out.iter().all(|l| *l == 0) {
+        return Err(TerrainError::InvalidParameter { name: "markers", reason: "no marker to flood from".into() });
+    }
+    let mut heap = SkHeap::default();
+    for (i, l) in out.iter().enumerate() {
+        if *l != 0 {
+            heap.push(Item { value: f[i] as f64, age: 0, index: i });
+        }
+    }
+    let mut age = 1u64;
+    while let Some(e) = heap.pop() {
+        for j in neighbours(w, h, e.index, c) {
+            if out[j] != 0 {
+                continue;
+            }
+            age += 1;
+            out[j] = out[e.index];
+            heap.push(Item { value: (f[j] as f64).max(e.value), age, index: j });
+        }
+    }
+    Ok(out)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    value: f64,
+    age: u64,
+    index: usize,
+}
+
+impl Item {
+    fn smaller(&self, o: &Item) -> bool {
+        if self.value != o.value { self.value < o.value } else { self.age < o.age }
+    }
+}
+
+/// scikit-image's watershed heap: push sifts up while strictly smaller than the parent; pop moves the last item to
+/// the root and sifts down to the smaller child (left first).
+#[derive(Default)]
+struct SkHeap {
+    data: Vec<Item>,
+}
+
+impl SkHeap {
+    fn push(&mut self, item: Item) {
+        let mut child = self.data.len();
+        self.data.push(item);
+        while child > 0 {
+            let parent = child.div_ceil(2) - 1;
+            if self.data[child].smaller(&self.data[parent]) {
+                self.data.swap(parent, child);
+                child = parent;
+            } else {
+                break;
+            }
+        }
+    }
+
+    fn pop(&mut self) -> Option<Item> {
+        if self.data.is_empty() {
+            return None;
+        }
+        let top = self.data[0];
+        let last = self.data.pop().expect("non-empty");
+        if self.data.is_empty() {
+            return Some(top);
+        }
+        self.data[0] = last;
+        let n = self.data.len();
+        let mut i = 0;
+        loop {
+            let (l, r) = (2 * i + 1, 2 * i + 2);
+            let mut smallest = i;
+            if l < n {
+                if self.data[l].smaller(&self.data[i]) {
+                    smallest = l;
+                }
+                if r < n && self.data[r].smaller(&self.data[smallest]) {
+                    smallest = r;
+                }
+            } else {
+                break;
+            }
+            if smallest == i {
+                break;
+            }
+            self.data.swap(i, smallest);
+            i = smallest;
+        }
+        Some(top)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_valleys_split_at_the_ridge() {
+        // Two pits at x = 1 and x = 5 with a ridge at x = 3, and a plateau at x = 6..7 draining west.
+        let row = [3.0, 1.0, 2.0, 4.0, 2.0, 0.5, 2.0, 2.0];
+        let data: Vec<f32> = (0..3).flat_map(|_| row).collect();
+        let m = HeightMap::new(8, 3, data, 1.0).unwrap();
+        let (minima, _) = regional_minima(&m, Connectivity::Eight);
+        assert_eq!(minima.len(), 2);
+        assert_eq!(minima[0].cells.len(), 3, "a 1-wide valley 3 rows long is one minimum");
+        let (labels, _) = rain_watershed(&m, Drain::Lowest);
+        assert_eq!(&labels[..8], &[1, 1, 1, labels[3], 2, 2, 2, 2]);
+        let flood = flood_watershed(&m, None, Connectivity::Eight).unwrap();
+        assert_eq!(flood[0], 1);
+        assert_eq!(flood[7], 2);
+        let lines = watershed_lines(&labels, 8);
+        assert!(lines.iter().any(|l| *l));
+        assert!(flood_watershed(&m, Some(&[0; 24]), Connectivity::Four).is_err());
+    }
+}
