@@ -186,3 +186,130 @@ mod tests {
         assert_eq!(acc.iter().copied().max(), Some(acc[3]), "everything inside leaves through the outlet");
     }
 }
+
+/// A node of the depression merge tree.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MergeNode {
+    /// A pit: the basin of regional minimum `minimum` (index into the minima of [`merge_tree`]).
+    Pit {
+        /// The minimum's index.
+        minimum: usize,
+    },
+    /// Two depressions that fill up to `level` and join into one lake.
+    Merge {
+        /// The node indices joined.
+        children: [usize; 2],
+        /// The saddle height where their waters meet.
+        level: f32,
+    },
+}
+
+/// The merge tree of depressions: which lake overflows into which, at which level. Leaves are the pits (one per
+/// regional minimum); a `Merge` joins two lakes when the water reaches the saddle between them; a tree's root spills
+/// off the map at `spill_level` (the level its water escapes at, over the border).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MergeTree {
+    /// The regional minima (8-connected), the pits' order.
+    pub minima: Vec<crate::watershed::Minimum>,
+    /// Nodes: the pits first (node `k` is minimum `k`), then merges in rising level.
+    pub nodes: Vec<MergeNode>,
+    /// Each node's parent (`None` for a root).
+    pub parent: Vec<Option<usize>>,
+    /// For each root, the level at which it spills out of its lake: over the border, or into a neighbouring lake
+    /// that already drains off the map.
+    pub spill_level: Vec<Option<f32>>,
+    /// For each root, the pit (minimum index) whose basin its water overflows into; `None` when it leaves the map
+    /// directly.
+    pub spills_into: Vec<Option<usize>>,
+}
+
+impl MergeTree {
+    /// The level at which pit `minimum`'s water leaves the map: its filled height.
+    pub fn drain_level(&self, minimum: usize) -> f32 {
+        let mut n = minimum;
+        while let Some(p) = self.parent[n] {
+            n = p;
+        }
+        self.spill_level[n].expect("every root spills off the map")
+    }
+}
+
+/// Builds the merge tree: basins by rain (lowest neighbour), saddles between neighbouring basins (the lowest pass
+/// `max(a, b)` over adjacent cells of two basins) and off the map at border cells, then Kruskal's order of saddles.
+pub fn merge_tree(map: &HeightMap) -> MergeTree {
+    use crate::watershed::rain_watershed;
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let (labels, minima) = rain_watershed(map, Drain::Lowest);
+    let pits = minima.len();
+    let ocean = pits; // a virtual basin outside the map
+    // Lowest saddle for each pair of basins.
+    let mut saddles: std::collections::HashMap<(usize, usize), f32> = std::collections::HashMap::new();
+    let mut note = |a: usize, b: usize, s: f32| {
+        let k = (a.min(b), a.max(b));
+        let e = saddles.entry(k).or_insert(s);
+        if s < *e {
+            *e = s;
+        }
+    };
+    for i in 0..w * h {
+        let a = labels[i] as usize - 1;
+        let (x, y) = (i % w, i / w);
+        if x == 0 || y == 0 || x == w - 1 || y == h - 1 {
+            note(a, ocean, f[i]);
+        }
+        for j in neighbours(w, h, i, Connectivity::Eight) {
+            let b = labels[j] as usize - 1;
+            if a != b {
+                note(a, b, f[i].max(f[j]));
+            }
+        }
+    }
+    let mut edges: Vec<((usize, usize), f32)> = saddles.into_iter().collect();
+    edges.sort_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+    // Union-find over basins; each set remembers its tree node and whether it reaches the ocean.
+    let mut uf: Vec<usize> = (0..=pits).collect();
+    fn find(uf: &mut [usize], mut i: usize) -> usize {
+        while uf[i] != i {
+            uf[i] = uf[uf[i]];
+            i = uf[i];
+        }
+        i
+    }
+    let mut node_of: Vec<usize> = (0..=pits).collect();
+    let mut nodes: Vec<MergeNode> = (0..pits).map(|m| MergeNode::Pit { minimum: m }).collect();
+    let mut parent: Vec<Option<usize>> = vec![None; pits];
+    let mut spill: Vec<Option<f32>> = vec![None; pits];
+    let mut into: Vec<Option<usize>> = vec![None; pits];
+    for ((a, b), s) in edges {
+        let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
+        if ra == rb {
+            continue;
+        }
+        let (ro, other) = if find(&mut uf, ocean) == ra {
+            (ra, rb)
+        } else if find(&mut uf, ocean) == rb {
+            (rb, ra)
+        } else {
+            (usize::MAX, 0)
+        };
+        if ro != usize::MAX {
+            // A lake reaches the ocean: it spills off the map at this level.
+            let n = node_of[other];
+            spill[n] = Some(s);
+            let far = if find(&mut uf, a) == ro { a } else { b };
+            into[n] = (far != ocean).then_some(far);
+            uf[other] = ro;
+            continue;
+        }
+        let m = nodes.len();
+        nodes.push(MergeNode::Merge { children: [node_of[ra], node_of[rb]], level: s });
+        parent.push(None);
+        spill.push(None);
+        into.push(None);
+        parent[node_of[ra]] = Some(m);
+        parent[node_of[rb]] = Some(m);
+        uf[rb] = ra;
+        node_of[ra] = m;
+    }
+    MergeTree { minima, nodes, parent, spill_level: spill, spills_into: into }
+}

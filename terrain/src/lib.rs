@@ -2,8 +2,7 @@
 //! triangle split shared by the mesh and terrain following. Built on the `scenegraph` core; the algorithms work on
 //! plain grids and need no scene.
 //!
-//! Not yet built here (issue 6): the merge tree of depressions, `.glb` mesh export, and the benchmarks against the
-//! Python libraries.
+//! Not yet built here (issue 6): `.glb` mesh export and the benchmarks against the Python libraries.
 
 pub mod depressions;
 pub mod error;

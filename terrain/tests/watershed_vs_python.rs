@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use terrain::depressions::{depressions, fill_depressions, flow_accumulation};
+use terrain::depressions::{MergeNode, depressions, fill_depressions, flow_accumulation, merge_tree};
 use terrain::watershed::{Connectivity, Drain, flood_watershed, rain_watershed, regional_minima, watershed_lines};
 
 fn load(name: &str) -> terrain::HeightMap {
@@ -74,4 +74,26 @@ fn rain_basins_depressions_and_flow_are_consistent() {
     let to = terrain::depressions::d8_directions(&filled);
     let out: u64 = (0..to.len()).filter(|&i| to[i] == i).map(|i| acc[i] as u64).sum();
     assert_eq!(out, to.len() as u64);
+}
+
+#[test]
+fn the_merge_tree_agrees_with_priority_flood() {
+    for input in ["dem", "rnd"] {
+        let map = load(&format!("{input}.input.npy"));
+        let filled = fill_depressions(&map);
+        let tree = merge_tree(&map);
+        // Each pit's water leaves the map at exactly the height priority flood fills its minimum to.
+        for (k, m) in tree.minima.iter().enumerate() {
+            let (x, y) = m.cells[0];
+            assert_eq!(tree.drain_level(k), filled.at(x, y), "{input}: pit {k}");
+        }
+        // Merges happen at or above their children's floors, and rise towards the root.
+        for (n, node) in tree.nodes.iter().enumerate() {
+            if let (MergeNode::Merge { level, .. }, Some(p)) = (node, tree.parent[n])
+                && let MergeNode::Merge { level: pl, .. } = &tree.nodes[p]
+            {
+                assert!(pl >= level);
+            }
+        }
+    }
 }
