@@ -29,8 +29,11 @@ pub fn fill_depressions(map: &HeightMap) -> HeightMap {
     let nodata = map.nodata();
     let mut z = map.data().to_vec();
     let mut done = vec![false; w * h];
-    let mut heap: BinaryHeap<Reverse<(u32, u64, usize)>> = BinaryHeap::new();
-    let mut order = 0u64;
+    // Barnes et al.'s improved priority flood: raised cells go through a plain queue, only the rest through the heap.
+    // Heap entries pack (height order key, index) into one u64.
+    let mut open: BinaryHeap<Reverse<u64>> = BinaryHeap::new();
+    let mut pit: VecDeque<usize> = VecDeque::new();
+    let entry = |v: f32, i: usize| ((key(v) as u64) << 32) | i as u64;
     for i in 0..w * h {
         let (x, y) = (i % w, i / w);
         let edge = x == 0
@@ -42,21 +45,40 @@ pub fn fill_depressions(map: &HeightMap) -> HeightMap {
             done[i] = true;
         } else if edge {
             done[i] = true;
-            heap.push(Reverse((key(z[i]), order, i)));
-            order += 1;
+            open.push(Reverse(entry(z[i], i)));
         }
     }
-    while let Some(Reverse((_, _, i))) = heap.pop() {
-        for j in neighbours(w, h, i, Connectivity::Eight) {
+    let offsets: [isize; 8] = crate::watershed::NEIGHBOURS.map(|(dx, dy)| dy * w as isize + dx);
+    loop {
+        let i = match pit.pop_front() {
+            Some(i) => i,
+            None => match open.pop() {
+                Some(Reverse(e)) => (e & 0xffff_ffff) as usize,
+                None => break,
+            },
+        };
+        let zi = z[i];
+        let (x, y) = (i % w, i / w);
+        let mut visit = |j: usize| {
             if done[j] {
-                continue;
+                return;
             }
             done[j] = true;
-            if z[j] < z[i] {
-                z[j] = z[i];
+            if z[j] <= zi {
+                z[j] = zi;
+                pit.push_back(j);
+            } else {
+                open.push(Reverse(entry(z[j], j)));
             }
-            heap.push(Reverse((key(z[j]), order, j)));
-            order += 1;
+        };
+        if x > 0 && y > 0 && x + 1 < w && y + 1 < h {
+            for o in offsets {
+                visit((i as isize + o) as usize);
+            }
+        } else {
+            for j in neighbours(w, h, i, Connectivity::Eight) {
+                visit(j);
+            }
         }
     }
     map.with_data(z).expect("same size, finite heights")

@@ -119,6 +119,18 @@ impl HeightMap {
         (lo, hi)
     }
 
+    /// Same size and cell size, heights known to be finite (extrema of finite heights): no scan.
+    pub(crate) fn with_finite_data(&self, data: Vec<f32>) -> HeightMap {
+        debug_assert_eq!(data.len(), self.data.len());
+        HeightMap {
+            width: self.width,
+            height: self.height,
+            cell_size: self.cell_size,
+            data,
+            nodata: self.nodata.clone(),
+        }
+    }
+
     /// A map of the same size and cell size with other heights (length checked).
     pub fn with_data(&self, data: Vec<f32>) -> Result<HeightMap> {
         let mut m = HeightMap::new(self.width, self.height, data, self.cell_size)?;

@@ -167,11 +167,14 @@ pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<He
     let flat = se.is_flat();
     let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
     let f = map.data();
+    // Extrema of finite heights are finite (flat elements); the ball adds finite offsets, and differences can
+    // overflow, so those results are checked.
+    let plain = |v: Vec<f32>| if flat { Ok(map.with_finite_data(v)) } else { map.with_data(v) };
     let out: Vec<f32> = match op {
-        MorphOp::Erosion => run(f, true),
-        MorphOp::Dilation => run(f, false),
-        MorphOp::Opening => run(&run(f, true), false),
-        MorphOp::Closing => run(&run(f, false), true),
+        MorphOp::Erosion => return plain(run(f, true)),
+        MorphOp::Dilation => return plain(run(f, false)),
+        MorphOp::Opening => return plain(run(&run(f, true), false)),
+        MorphOp::Closing => return plain(run(&run(f, false), true)),
         MorphOp::WhiteTopHat => {
             let o = run(&run(f, true), false);
             f.iter().zip(&o).map(|(a, b)| a - b).collect()
@@ -232,51 +235,78 @@ fn flat_extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], min: bool) -
     let mut windows: Vec<(isize, isize)> = runs.iter().map(|&(_, a, b)| (a, b)).collect();
     windows.sort_unstable();
     windows.dedup();
-    // For each window, every row's running extremum.
-    let filtered: Vec<Vec<f32>> = windows
-        .iter()
-        .map(|&(a, b)| {
-            let mut out = vec![0.0f32; w * h];
-            out.par_chunks_mut(w).zip(f.par_chunks(w)).for_each(|(o, row)| running_extremum(row, a, b, min, o));
-            out
-        })
-        .collect();
     let idx: Vec<(isize, usize)> =
         runs.iter().map(|&(dy, a, b)| (dy, windows.binary_search(&(a, b)).expect("listed"))).collect();
+    let (dy_min, dy_max) = (idx.iter().map(|r| r.0).min().unwrap_or(0), idx.iter().map(|r| r.0).max().unwrap_or(0));
+    let span = (dy_max - dy_min + 1) as usize;
     let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
     let mut out = vec![identity; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
-        for &(dy, k) in &idx {
-            let yy = y as isize + dy;
-            if yy < 0 || yy >= h as isize {
-                continue;
-            }
-            let src = &filtered[k][yy as usize * w..yy as usize * w + w];
-            if min {
-                for (a, b) in o.iter_mut().zip(src) {
-                    *a = a.min(*b);
+    // Bands of rows in parallel; in each, a ring of the element's rows holds every window's running extremum of an
+    // input row, computed once per band.
+    let band = h.div_ceil(rayon::current_num_threads() * 4).max(16);
+    out.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
+        let y0 = b * band;
+        let rows = chunk.len() / w;
+        let nwin = windows.len();
+        let mut ring = vec![identity; span * nwin * w];
+        let mut ring_row = vec![isize::MIN; span];
+        let mut scratch = Scratch::default();
+        for (r, o) in chunk.chunks_mut(w).enumerate() {
+            let y = (y0 + r) as isize;
+            for &(dy, k) in &idx {
+                let yy = y + dy;
+                if yy < 0 || yy >= h as isize {
+                    continue;
                 }
-            } else {
-                for (a, b) in o.iter_mut().zip(src) {
-                    *a = a.max(*b);
+                let slot = yy.rem_euclid(span as isize) as usize;
+                if ring_row[slot] != yy {
+                    ring_row[slot] = yy;
+                    let src = &f[yy as usize * w..yy as usize * w + w];
+                    for (wi, &(a, bb)) in windows.iter().enumerate() {
+                        let dst = &mut ring[(slot * nwin + wi) * w..(slot * nwin + wi + 1) * w];
+                        running_extremum(src, a, bb, min, dst, &mut scratch);
+                    }
+                }
+                let src = &ring[(slot * nwin + k) * w..(slot * nwin + k + 1) * w];
+                if min {
+                    for (a, v) in o.iter_mut().zip(src) {
+                        *a = a.min(*v);
+                    }
+                } else {
+                    for (a, v) in o.iter_mut().zip(src) {
+                        *a = a.max(*v);
+                    }
                 }
             }
         }
+        let _ = rows;
     });
     out
 }
 
+/// Buffers reused across rows.
+#[derive(Default)]
+struct Scratch {
+    g: Vec<f32>,
+    h: Vec<f32>,
+}
+
 /// `out[i] = extremum of row[i + a ..= i + b]` (cells outside ignored), in O(1) per cell (van Herk / Gil-Werman):
 /// blocks of the window's length, prefix extrema forward and suffix extrema backward.
-fn running_extremum(row: &[f32], a: isize, b: isize, min: bool, out: &mut [f32]) {
+fn running_extremum(row: &[f32], a: isize, b: isize, min: bool, out: &mut [f32], scratch: &mut Scratch) {
     let n = row.len() as isize;
     let k = (b - a + 1) as usize;
     let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
     let pick = |x: f32, y: f32| if min { x.min(y) } else { x.max(y) };
-    if k == 1 {
+    if k <= 4 {
+        // Short windows: directly, cheaper than the two sweeps.
         for i in 0..n {
-            let j = i + a;
-            out[i as usize] = if j >= 0 && j < n { row[j as usize] } else { identity };
+            let (lo, hi) = ((i + a).max(0), (i + b).min(n - 1));
+            let mut v = identity;
+            for j in lo..=hi {
+                v = pick(v, row[j as usize]);
+            }
+            out[i as usize] = v;
         }
         return;
     }
@@ -286,8 +316,11 @@ fn running_extremum(row: &[f32], a: isize, b: isize, min: bool, out: &mut [f32])
         let j = p as isize + a;
         if j >= 0 && j < n { row[j as usize] } else { identity }
     };
-    let mut g = vec![identity; len];
-    let mut hh = vec![identity; len];
+    let (g, hh) = (&mut scratch.g, &mut scratch.h);
+    g.clear();
+    g.resize(len, identity);
+    hh.clear();
+    hh.resize(len, identity);
     for p in 0..len {
         g[p] = if p % k == 0 { get(p) } else { pick(g[p - 1], get(p)) };
     }

@@ -201,33 +201,64 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
     let mut heap = SkHeap::default();
     for (i, l) in out.iter().enumerate() {
         if *l != 0 {
-            heap.push(Item { value: f[i] as f64, age: 0, index: i });
+            heap.push(Item::new(f[i], 0, i));
         }
     }
-    let mut age = 1u64;
+    let offsets: Vec<isize> = c.offsets().iter().map(|&(dx, dy)| dy * w as isize + dx).collect();
+    let mut age = 1u32;
     while let Some(e) = heap.pop() {
-        for j in neighbours(w, h, e.index, c) {
-            if out[j] != 0 {
-                continue;
+        let i = e.index as usize;
+        let (x, y) = (i % w, i / w);
+        let value = e.height();
+        let mut visit = |j: usize, out: &mut Vec<u32>, heap: &mut SkHeap| {
+            if out[j] == 0 {
+                age += 1;
+                out[j] = out[i];
+                heap.push(Item::new(f[j].max(value), age, j));
             }
-            age += 1;
-            out[j] = out[e.index];
-            heap.push(Item { value: (f[j] as f64).max(e.value), age, index: j });
+        };
+        if x > 0 && y > 0 && x + 1 < w && y + 1 < h {
+            for &o in &offsets {
+                visit((i as isize + o) as usize, &mut out, &mut heap);
+            }
+        } else {
+            for j in neighbours(w, h, i, c) {
+                visit(j, &mut out, &mut heap);
+            }
         }
     }
     Ok(out)
 }
 
+/// A heap entry: height and arrival order packed into one key (the height's order-preserving bits high, the age
+/// low), so comparing two entries is one integer comparison, exactly scikit-image's (value, age) order.
 #[derive(Clone, Copy, Debug)]
 struct Item {
-    value: f64,
-    age: u64,
-    index: usize,
+    key: u64,
+    index: u32,
+}
+
+fn order_key(v: f32) -> u32 {
+    let b = v.to_bits();
+    if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
+}
+
+fn from_order_key(k: u32) -> f32 {
+    f32::from_bits(if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k })
 }
 
 impl Item {
+    fn new(height: f32, age: u32, index: usize) -> Self {
+        Self { key: ((order_key(height) as u64) << 32) | age as u64, index: index as u32 }
+    }
+
+    fn height(&self) -> f32 {
+        from_order_key((self.key >> 32) as u32)
+    }
+
+    #[inline(always)]
     fn smaller(&self, o: &Item) -> bool {
-        if self.value != o.value { self.value < o.value } else { self.age < o.age }
+        self.key < o.key
     }
 }
 
