@@ -1,8 +1,6 @@
 //! Height maps and what is computed on them: fractal generation, height-map I/O, grey-scale morphology, and the grid
 //! triangle split shared by the mesh and terrain following. Built on the `scenegraph` core; the algorithms work on
 //! plain grids and need no scene.
-//!
-//! Not yet built here (issue 6): `.glb` mesh export and the benchmarks against the Python libraries.
 
 pub mod depressions;
 pub mod error;

@@ -88,11 +88,11 @@ enum Command {
         /// The map.
         input: PathBuf,
     },
-    /// Write the terrain mesh (the grid's triangle split, normals, height colours) as Wavefront .obj.
+    /// Write the terrain mesh (the grid's triangle split, normals, height colours) as Wavefront .obj or binary glTF .glb.
     Mesh {
         /// The map.
         input: PathBuf,
-        /// Output .obj file.
+        /// Output .obj or .glb file.
         #[arg(long)]
         out: PathBuf,
     },
@@ -174,10 +174,13 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         }
         Command::Mesh { input, out } => {
             let m = io::load(&input)?;
-            if out.extension().is_none_or(|e| e != "obj") {
-                return Err(TerrainError::UnknownFormat { path: out });
+            match out.extension().and_then(|e| e.to_str()) {
+                Some("obj") => write_obj(&m, &out)?,
+                Some("glb") => {
+                    terrain::mesh::write_glb(&terrain::mesh::terrain_geometry(&m, &ColorRamp::default())?, &out)?
+                }
+                _ => return Err(TerrainError::UnknownFormat { path: out }),
             }
-            write_obj(&m, &out)?;
             Ok(format!("wrote {}", out.display()))
         }
     }

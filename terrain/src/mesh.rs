@@ -94,3 +94,115 @@ pub fn terrain_morph(
     u.new_morph(&[ga, gb], &[1.0, 0.0], appearance)
         .map_err(|e| TerrainError::InvalidParameter { name: "morph", reason: e.to_string() })
 }
+
+/// Writes a terrain geometry (or any indexed triangle geometry with normals and RGB colours) as binary glTF: one
+/// buffer holding positions, normals, colours and u32 indices, one mesh, one node, one scene.
+pub fn write_glb(g: &GeometryArray, path: &std::path::Path) -> Result<()> {
+    use gltf::json;
+    use json::validation::Checked::Valid;
+    use json::validation::USize64;
+
+    let d = g.data();
+    let n = g.vertex_count();
+    let tris = g.triangles();
+    let mut bin: Vec<u8> = Vec::new();
+    let mut lo = [f32::MAX; 3];
+    let mut hi = [f32::MIN; 3];
+    // Sections: (bytes start, count, components, is_index)
+    let put = |bin: &mut Vec<u8>, values: &mut dyn Iterator<Item = [u8; 4]>| -> (usize, usize) {
+        let start = bin.len();
+        for v in values {
+            bin.extend_from_slice(&v);
+        }
+        (start, bin.len() - start)
+    };
+    let pos = put(
+        &mut bin,
+        &mut (0..n).flat_map(|i| {
+            let p = d.coordinate(i);
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+            p.to_array().map(f32::to_le_bytes)
+        }),
+    );
+    let nrm = put(&mut bin, &mut (0..n).flat_map(|i| d.normal(i).unwrap_or(Vec3::Y).to_array().map(f32::to_le_bytes)));
+    let col = put(
+        &mut bin,
+        &mut (0..n).flat_map(|i| d.color(i).unwrap_or(glam::Vec4::ONE).truncate().to_array().map(f32::to_le_bytes)),
+    );
+    let idx = put(&mut bin, &mut tris.iter().flatten().map(|i| i.to_le_bytes()));
+    let mut root = json::Root::default();
+    let buffer = root.push(json::Buffer {
+        byte_length: USize64::from(bin.len()),
+        extensions: Default::default(),
+        extras: Default::default(),
+        uri: None,
+    });
+    let accessor = |root: &mut json::Root,
+                    (offset, len): (usize, usize),
+                    count: usize,
+                    ty,
+                    comp,
+                    target,
+                    bounds: Option<([f32; 3], [f32; 3])>| {
+        let view = root.push(json::buffer::View {
+            buffer,
+            byte_length: USize64::from(len),
+            byte_offset: Some(USize64::from(offset)),
+            byte_stride: None,
+            extensions: Default::default(),
+            extras: Default::default(),
+            target: Some(Valid(target)),
+        });
+        root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(comp)),
+            extensions: Default::default(),
+            extras: Default::default(),
+            type_: Valid(ty),
+            min: bounds.map(|b| json::Value::from(b.0.to_vec())),
+            max: bounds.map(|b| json::Value::from(b.1.to_vec())),
+            normalized: false,
+            sparse: None,
+        })
+    };
+    use json::accessor::{ComponentType as C, Type as T};
+    use json::buffer::Target;
+    let positions = accessor(&mut root, pos, n, T::Vec3, C::F32, Target::ArrayBuffer, Some((lo, hi)));
+    let normals = accessor(&mut root, nrm, n, T::Vec3, C::F32, Target::ArrayBuffer, None);
+    let colors = accessor(&mut root, col, n, T::Vec3, C::F32, Target::ArrayBuffer, None);
+    let indices = accessor(&mut root, idx, tris.len() * 3, T::Scalar, C::U32, Target::ElementArrayBuffer, None);
+    let mut attributes = std::collections::BTreeMap::new();
+    attributes.insert(Valid(json::mesh::Semantic::Positions), positions);
+    attributes.insert(Valid(json::mesh::Semantic::Normals), normals);
+    attributes.insert(Valid(json::mesh::Semantic::Colors(0)), colors);
+    let mesh = root.push(json::Mesh {
+        extensions: Default::default(),
+        extras: Default::default(),
+        primitives: vec![json::mesh::Primitive {
+            attributes,
+            extensions: Default::default(),
+            extras: Default::default(),
+            indices: Some(indices),
+            material: None,
+            mode: Valid(json::mesh::Mode::Triangles),
+            targets: None,
+        }],
+        weights: None,
+    });
+    let node = root.push(json::Node { mesh: Some(mesh), ..Default::default() });
+    root.push(json::Scene { extensions: Default::default(), extras: Default::default(), nodes: vec![node] });
+    let text = json::serialize::to_string(&root)
+        .map_err(|e| TerrainError::InvalidParameter { name: "glb", reason: e.to_string() })?;
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+        json: std::borrow::Cow::Owned(text.into_bytes()),
+        bin: Some(std::borrow::Cow::Owned(bin)),
+    };
+    let bytes = glb.to_vec().map_err(|e| TerrainError::InvalidParameter { name: "glb", reason: e.to_string() })?;
+    std::fs::write(path, bytes).map_err(|source| TerrainError::Io { path: path.to_path_buf(), source })
+}

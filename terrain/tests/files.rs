@@ -61,6 +61,19 @@ fn the_command_line_tool() {
     .unwrap();
     assert_eq!(g.data(), want.data());
     ok(&["mesh", map.to_str().unwrap(), "--out", dir.join("m.obj").to_str().unwrap()]);
+    let glb = dir.join("m.glb");
+    ok(&["mesh", map.to_str().unwrap(), "--out", glb.to_str().unwrap()]);
+    let bytes = std::fs::read(&glb).unwrap();
+    let doc = gltf::Gltf::from_slice(&bytes).unwrap();
+    let blob = doc.blob.clone().unwrap();
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = prim.reader(|_| Some(&blob[..]));
+    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    assert_eq!(positions.len(), 33 * 33);
+    let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+    assert_eq!(indices.len(), 32 * 32 * 6);
+    let src = terrain::io::load(&map).unwrap();
+    assert_eq!(positions[34][1], src.at(1, 1), "heights survive the round trip");
     let ws = ok(&[
         "watershed",
         map.to_str().unwrap(),
