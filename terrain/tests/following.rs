@@ -117,3 +117,22 @@ fn grid_ray_cast_agrees_with_picking() {
     }
     assert!(hits > 300);
 }
+
+#[test]
+fn a_morph_between_two_terrains() {
+    use scenegraph::interpolate::{Alpha, MorphInterpolator};
+    let a = generate(&FractalParams::new(4, 1)).unwrap();
+    let b = generate(&FractalParams::new(4, 2)).unwrap();
+    let mut u = VirtualUniverse::new();
+    let morph = terrain::mesh::terrain_morph(&mut u, &a, &b, &ColorRamp::default(), None).unwrap();
+    let interp =
+        MorphInterpolator::new(&u, Alpha::builder().loop_count(1).increasing(1000, 0).build().unwrap(), morph).unwrap();
+    assert_eq!(interp.weights_at(0.5), vec![0.5, 0.5]);
+    u.set_morph_weights(morph, &[0.5, 0.5]).unwrap();
+    let g = u.blended_geometry(morph).unwrap();
+    for (i, (ha, hb)) in a.data().iter().zip(b.data()).enumerate() {
+        assert!((g.data().coordinate(i).y - 0.5 * (ha + hb)).abs() < 1e-5);
+    }
+    let small = generate(&FractalParams::new(3, 1)).unwrap();
+    assert!(terrain::mesh::terrain_morph(&mut u, &a, &small, &ColorRamp::default(), None).is_err());
+}

@@ -97,3 +97,19 @@ fn the_merge_tree_agrees_with_priority_flood() {
         }
     }
 }
+
+#[test]
+fn watersheds_run_on_filtered_maps_as_in_the_thesis() {
+    use terrain::morphology::{MorphOp, StructuringElement, apply};
+    // The thesis's Figure 3.10: the watershed of the morphological gradient outlines the terrain's features.
+    let map = load("dem.input.npy");
+    let gradient = apply(&map, MorphOp::Gradient, &StructuringElement::Disc(1.5)).unwrap();
+    let (labels, minima) = rain_watershed(&gradient, Drain::Lowest);
+    assert!(minima.len() > 1 && labels.iter().all(|l| *l >= 1));
+    let flooded = flood_watershed(&gradient, None, Connectivity::Eight).unwrap();
+    assert!(flooded.iter().all(|l| *l >= 1));
+    let tophat = apply(&map, MorphOp::WhiteTopHat, &StructuringElement::Disc(3.0)).unwrap();
+    assert!(tophat.data().iter().all(|v| *v >= 0.0));
+    let (tl, _) = rain_watershed(&tophat, Drain::Steepest);
+    assert_eq!(tl.len(), map.data().len());
+}
