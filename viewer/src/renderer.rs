@@ -1,0 +1,581 @@
+//! A headless wgpu renderer of any scene graph of the core: every visible Shape3D instance with its world transform,
+//! materials and vertex colours, ambient, directional and point lights, FLAT, GOURAUD and per-pixel PHONG shading,
+//! FILL, LINE and POINT polygon modes, blended transparency drawn back to front after opaque shapes, back-face
+//! culling, the background colour, and Switch masks (through the core's traversal).
+
+use std::collections::HashMap;
+
+use glam::{Mat4, Vec3, Vec4};
+use scenegraph::{
+    CullFace, GeometryArray, GeometryId, LeafKind, LightKind, NodeKind, PolygonMode, PrimitiveClass, ShadeModel,
+    TransparencyMode, ViewId, VirtualUniverse,
+};
+
+use crate::error::ViewerError;
+
+const MAX_LIGHTS: usize = 8;
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuLight {
+    position: [f32; 4],
+    color: [f32; 4],
+    attenuation: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    ambient: [f32; 4],
+    counts: [u32; 4],
+    lights: [GpuLight; MAX_LIGHTS],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Object {
+    model: [[f32; 4]; 4],
+    normal_matrix: [[f32; 4]; 4],
+    ambient: [f32; 4],
+    diffuse: [f32; 4],
+    specular: [f32; 4],
+    emissive: [f32; 4],
+    flags: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    color: [f32; 4],
+}
+
+/// What the last frame cost, for tests and the FPS overlay.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    /// Draw calls issued.
+    pub draw_calls: usize,
+    /// Triangles drawn.
+    pub triangles: usize,
+    /// Bytes of vertex data uploaded to the GPU this frame.
+    pub bytes_uploaded: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Topology {
+    Triangles,
+    Lines,
+    Points,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    topology: Topology,
+    cull: CullFace,
+    blend: bool,
+    depth_test: bool,
+    depth_write: bool,
+}
+
+struct GpuMesh {
+    version: u64,
+    buffer: wgpu::Buffer,
+    count: u32,
+}
+
+/// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    width: u32,
+    height: u32,
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
+    shader: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    globals: wgpu::Buffer,
+    globals_group: wgpu::BindGroup,
+    object_layout: wgpu::BindGroupLayout,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    meshes: HashMap<(GeometryId, Topology), GpuMesh>,
+    /// Statistics of the last frame.
+    pub stats: RenderStats,
+    warned_no_view: bool,
+    /// Describes the adapter in use.
+    pub adapter_info: String,
+}
+
+impl Renderer {
+    /// A renderer drawing into an offscreen `width × height` target, on any adapter (a software one included).
+    pub fn new_headless(width: u32, height: u32) -> Result<Self, ViewerError> {
+        if width == 0 || height == 0 || width > 8192 || height > 8192 {
+            return Err(ViewerError::Size(width, height));
+        }
+        // Vulkan, Metal or DX12 (Mesa's llvmpipe serves Vulkan on machines without a GPU).
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::PRIMARY,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| ViewerError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let adapter_info = format!("{} ({:?})", info.name, info.backend);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("viewer"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| ViewerError::Device(e.to_string()))?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shape shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(ViewerError::Pipeline(e.to_string()));
+        }
+        let uniform_entry = |visibility| wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let stages = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[uniform_entry(stages)],
+        });
+        let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("object"),
+            entries: &[uniform_entry(stages)],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shapes"),
+            bind_group_layouts: &[Some(&globals_layout), Some(&object_layout)],
+            immediate_size: 0,
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let globals_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &globals_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+        });
+        let target = |format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: None,
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = target(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let depth = target(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        Ok(Self {
+            device,
+            queue,
+            width,
+            height,
+            color,
+            depth,
+            shader,
+            layout,
+            globals,
+            globals_group,
+            object_layout,
+            pipelines: HashMap::new(),
+            meshes: HashMap::new(),
+            stats: RenderStats::default(),
+            warned_no_view: false,
+            adapter_info,
+        })
+    }
+
+    fn pipeline(&mut self, key: PipelineKey) -> Result<&wgpu::RenderPipeline, ViewerError> {
+        if !self.pipelines.contains_key(&key) {
+            let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+            let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("shape"),
+                layout: Some(&self.layout),
+                vertex: wgpu::VertexState {
+                    module: &self.shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: match key.topology {
+                        Topology::Triangles => wgpu::PrimitiveTopology::TriangleList,
+                        Topology::Lines => wgpu::PrimitiveTopology::LineList,
+                        Topology::Points => wgpu::PrimitiveTopology::PointList,
+                    },
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: match (key.topology, key.cull) {
+                        (Topology::Triangles, CullFace::Back) => Some(wgpu::Face::Back),
+                        (Topology::Triangles, CullFace::Front) => Some(wgpu::Face::Front),
+                        _ => None,
+                    },
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(key.depth_write),
+                    depth_compare: Some(if key.depth_test {
+                        wgpu::CompareFunction::LessEqual
+                    } else {
+                        wgpu::CompareFunction::Always
+                    }),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.shader,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR_FORMAT,
+                        blend: key.blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            if let Some(e) = pollster::block_on(scope.pop()) {
+                return Err(ViewerError::Pipeline(e.to_string()));
+            }
+            self.pipelines.insert(key, p);
+        }
+        Ok(&self.pipelines[&key])
+    }
+
+    /// Uploads (or reuses) a geometry as vertices of the given topology; only geometry whose version changed is
+    /// uploaded again.
+    fn mesh(&mut self, id: GeometryId, g: &GeometryArray, topology: Topology) -> Option<(u32, usize)> {
+        let fresh = self.meshes.get(&(id, topology)).is_none_or(|m| m.version != g.version());
+        if fresh {
+            let verts = expand(g, topology);
+            if verts.is_empty() {
+                return None;
+            }
+            let bytes: &[u8] = bytemuck::cast_slice(&verts);
+            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("geometry"),
+                size: bytes.len() as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.queue.write_buffer(&buffer, 0, bytes);
+            self.stats.bytes_uploaded += bytes.len();
+            self.meshes.insert((id, topology), GpuMesh { version: g.version(), buffer, count: verts.len() as u32 });
+        }
+        self.meshes.get(&(id, topology)).map(|m| (m.count, 0))
+    }
+
+    /// Renders a frame of the universe through `view` (the first view when `None`; a default view, with a
+    /// warning, when the universe has none) and returns it.
+    pub fn render(&mut self, u: &mut VirtualUniverse, view: Option<ViewId>) -> Result<image::RgbaImage, ViewerError> {
+        self.stats = RenderStats::default();
+        u.update();
+        let aspect = self.width as f32 / self.height as f32;
+        let view = view.or_else(|| u.views().next().map(|(id, _)| id));
+        let (view_m, proj) = match view {
+            Some(v) => (u.view_matrix(v)?, u.view(v)?.projection_matrix(aspect)),
+            None => {
+                if !self.warned_no_view {
+                    eprintln!("viewer: warning: the scene has no view; rendering from a default view");
+                    self.warned_no_view = true;
+                }
+                let v = scenegraph::View { back_clip_distance: 100.0, ..Default::default() };
+                (
+                    glam::camera::rh::view::look_at_mat4(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y),
+                    v.projection_matrix(aspect),
+                )
+            }
+        };
+        let eye = view_m.inverse().transform_point3(Vec3::ZERO);
+        // Lights and background.
+        let mut lights = Vec::new();
+        let mut ambient = Vec3::ZERO;
+        let mut background = Vec3::ZERO;
+        let mut shapes = Vec::new();
+        u.for_each_instance(|i| match i.leaf {
+            LeafKind::Light => {
+                if let Ok(NodeKind::Light(l)) = u.node_kind(i.node)
+                    && l.enabled
+                {
+                    let m = i.local_to_vworld;
+                    match l.kind {
+                        LightKind::Ambient => ambient += l.color,
+                        LightKind::Directional { direction } => lights.push(GpuLight {
+                            position: m.transform_vector3(direction).normalize_or_zero().extend(0.0).to_array(),
+                            color: l.color.extend(1.0).to_array(),
+                            attenuation: [1.0, 0.0, 0.0, 0.0],
+                        }),
+                        LightKind::Point { position, attenuation } | LightKind::Spot { position, attenuation, .. } => {
+                            lights.push(GpuLight {
+                                position: m.transform_point3(position).extend(1.0).to_array(),
+                                color: l.color.extend(1.0).to_array(),
+                                attenuation: attenuation.extend(0.0).to_array(),
+                            })
+                        }
+                    }
+                }
+            }
+            LeafKind::Background => {
+                if let Ok(NodeKind::Background(b)) = u.node_kind(i.node) {
+                    background = b.color;
+                }
+            }
+            LeafKind::Shape => shapes.push((i.node, i.local_to_vworld)),
+            _ => {}
+        });
+        lights.truncate(MAX_LIGHTS);
+        let mut globals = Globals {
+            view_proj: (proj * view_m).to_cols_array_2d(),
+            eye: eye.extend(1.0).to_array(),
+            ambient: ambient.extend(1.0).to_array(),
+            counts: [lights.len() as u32, 0, 0, 0],
+            lights: [GpuLight { position: [0.0; 4], color: [0.0; 4], attenuation: [1.0, 0.0, 0.0, 0.0] }; MAX_LIGHTS],
+        };
+        globals.lights[..lights.len()].copy_from_slice(&lights);
+        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+
+        // Draw list: opaque first, blended ones back to front.
+        struct Draw {
+            key: PipelineKey,
+            object: Object,
+            mesh: (GeometryId, Topology),
+            depth: f32,
+            count: u32,
+        }
+        let mut draws: Vec<Draw> = Vec::new();
+        for (node, world) in shapes {
+            let NodeKind::Shape3D(s) = u.node_kind(node)?.clone() else { continue };
+            let app = s.appearance.map(|a| u.appearance(a)).transpose()?.cloned().unwrap_or_default();
+            if app.rendering.is_some_and(|r| !r.visible) {
+                continue;
+            }
+            let poly = app.polygon.unwrap_or_default();
+            let transparency = app.transparency.filter(|t| t.mode != TransparencyMode::None);
+            let alpha = 1.0 - transparency.map_or(0.0, |t| t.transparency);
+            let blend = transparency.is_some_and(|t| t.mode != TransparencyMode::ScreenDoor) && alpha < 1.0;
+            let coloring = app.coloring.unwrap_or_default();
+            let shade = match coloring.shade_model {
+                ShadeModel::Flat => 0,
+                ShadeModel::Gouraud => 1,
+                ShadeModel::Phong => 2,
+            };
+            let (ambient_r, diffuse, specular, emissive, lit) = match app.material {
+                Some(m) if m.lighting_enable => (m.ambient, m.diffuse, m.specular, m.emissive, 1),
+                _ => (Vec3::ZERO, coloring.color, Vec3::ZERO, Vec3::ZERO, 0),
+            };
+            let shininess = app.material.map_or(64.0, |m| m.shininess);
+            let normal_matrix = Mat4::from_mat3(glam::Mat3::from_mat4(world).inverse().transpose());
+            let rendering = app.rendering.unwrap_or_default();
+            let centre = world.transform_point3(u.bounds(node)?.center());
+            for gid in &s.geometries {
+                let g = u.geometry(*gid)?;
+                let topology = match (g.primitive().class(), poly.mode) {
+                    (PrimitiveClass::Triangles, PolygonMode::Fill) => Topology::Triangles,
+                    (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
+                    _ => Topology::Points,
+                };
+                let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
+                let Some((count, _)) = self.mesh(*gid, g, topology) else { continue };
+                if topology == Topology::Triangles {
+                    self.stats.triangles += count as usize / 3;
+                }
+                draws.push(Draw {
+                    key: PipelineKey {
+                        topology,
+                        cull: poly.cull_face,
+                        blend,
+                        depth_test: rendering.depth_test,
+                        depth_write: rendering.depth_write && !blend,
+                    },
+                    object: Object {
+                        model: world.to_cols_array_2d(),
+                        normal_matrix: normal_matrix.to_cols_array_2d(),
+                        ambient: ambient_r.extend(1.0).to_array(),
+                        diffuse: diffuse.extend(alpha).to_array(),
+                        specular: specular.extend(shininess).to_array(),
+                        emissive: emissive.extend(0.0).to_array(),
+                        flags: [shade, lit, use_colors as u32, 0],
+                    },
+                    mesh: (*gid, topology),
+                    depth: (view_m.transform_point3(centre)).z,
+                    count,
+                });
+            }
+        }
+        // Opaque in list order; blended back to front (most negative eye-space z first).
+        draws.sort_by(|a, b| {
+            a.key.blend.cmp(&b.key.blend).then(if a.key.blend {
+                a.depth.total_cmp(&b.depth)
+            } else {
+                std::cmp::Ordering::Equal
+            })
+        });
+        for d in &draws {
+            self.pipeline(d.key)?;
+        }
+        let groups: Vec<wgpu::BindGroup> = draws
+            .iter()
+            .map(|d| {
+                let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("object"),
+                    size: std::mem::size_of::<Object>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                self.queue.write_buffer(&buf, 0, bytemuck::bytes_of(&d.object));
+                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("object"),
+                    layout: &self.object_layout,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() }],
+                })
+            })
+            .collect();
+        let color_view = self.color.create_view(&Default::default());
+        let depth_view = self.depth.create_view(&Default::default());
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shapes"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: background.x as f64,
+                            g: background.y as f64,
+                            b: background.z as f64,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.globals_group, &[]);
+            for (d, group) in draws.iter().zip(&groups) {
+                pass.set_pipeline(&self.pipelines[&d.key]);
+                pass.set_bind_group(1, group, &[]);
+                pass.set_vertex_buffer(0, self.meshes[&d.mesh].buffer.slice(..));
+                pass.draw(0..d.count, 0..1);
+                self.stats.draw_calls += 1;
+            }
+        }
+        self.read_back(encoder)
+    }
+
+    fn read_back(&mut self, mut encoder: wgpu::CommandEncoder) -> Result<image::RgbaImage, ViewerError> {
+        let (w, h) = (self.width, self.height);
+        let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: (row * h) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        self.queue.submit([encoder.finish()]);
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
+            .map_err(|e| ViewerError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| ViewerError::Readback(e.to_string()))?
+            .map_err(|e| ViewerError::Readback(e.to_string()))?;
+        let data = slice.get_mapped_range().map_err(|e| ViewerError::Readback(format!("{e:?}")))?;
+        let mut pixels = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h as usize {
+            pixels.extend_from_slice(&data[y * row as usize..y * row as usize + (w * 4) as usize]);
+        }
+        drop(data);
+        buffer.unmap();
+        image::RgbaImage::from_raw(w, h, pixels).ok_or_else(|| ViewerError::Readback("short frame".into()))
+    }
+}
+
+/// The vertices drawn for a geometry in a topology: its triangles, their edges, or its points (lines of line
+/// geometry, points of point geometry).
+fn expand(g: &GeometryArray, topology: Topology) -> Vec<Vertex> {
+    let d = g.data();
+    let vertex = |i: u32| {
+        let i = i as usize;
+        Vertex {
+            position: d.coordinate(i).to_array(),
+            normal: d.normal(i).unwrap_or(Vec3::Z).to_array(),
+            color: d.color(i).unwrap_or(Vec4::ONE).to_array(),
+        }
+    };
+    let mut out = Vec::new();
+    match (g.primitive().class(), topology) {
+        (PrimitiveClass::Triangles, Topology::Triangles) => g.for_each_triangle(|t| out.extend(t.map(vertex))),
+        (PrimitiveClass::Triangles, Topology::Lines) => g.for_each_triangle(|[a, b, c]| {
+            for (p, q) in [(a, b), (b, c), (c, a)] {
+                out.push(vertex(p));
+                out.push(vertex(q));
+            }
+        }),
+        (PrimitiveClass::Triangles, Topology::Points) => g.for_each_triangle(|t| out.extend(t.map(vertex))),
+        (PrimitiveClass::Lines, _) => g.for_each_line(|l| out.extend(l.map(vertex))),
+        (PrimitiveClass::Points, _) => g.for_each_point(|p| out.push(vertex(p))),
+    }
+    out
+}

@@ -1,0 +1,118 @@
+// One shader for every shape: Java3D's lighting model (emissive + ambient + Σ diffuse and specular) evaluated per
+// vertex (GOURAUD), per face (FLAT) or per pixel (PHONG, our extension).
+
+struct Light {
+    // xyz: direction the light travels (directional, w = 0) or position (point, w = 1).
+    position: vec4<f32>,
+    color: vec4<f32>,
+    // constant, linear, quadratic attenuation.
+    attenuation: vec4<f32>,
+};
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    ambient: vec4<f32>,
+    // x: number of lights.
+    counts: vec4<u32>,
+    lights: array<Light, 8>,
+};
+
+struct Object {
+    model: mat4x4<f32>,
+    normal_matrix: mat4x4<f32>,
+    // rgb: ambient reflectance.
+    ambient: vec4<f32>,
+    // rgb: diffuse reflectance (or the unlit colour), a: 1 − transparency.
+    diffuse: vec4<f32>,
+    // rgb: specular, w: shininess.
+    specular: vec4<f32>,
+    emissive: vec4<f32>,
+    // x: shade model (0 flat, 1 gouraud, 2 phong), y: lighting on, z: use vertex colours.
+    flags: vec4<u32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(1) @binding(0) var<uniform> object: Object;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) base: vec4<f32>,
+    @location(3) lit: vec4<f32>,
+};
+
+fn base_color(vertex_color: vec4<f32>) -> vec4<f32> {
+    if (object.flags.z != 0u) {
+        return vec4<f32>(vertex_color.rgb, vertex_color.a * object.diffuse.a);
+    }
+    return object.diffuse;
+}
+
+fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
+    if (object.flags.y == 0u) {
+        return base;
+    }
+    let n = normalize(n_in);
+    let v = normalize(globals.eye.xyz - world);
+    var color = object.emissive.rgb + globals.ambient.rgb * object.ambient.rgb * select(vec3<f32>(1.0), base.rgb, object.flags.z != 0u);
+    for (var i = 0u; i < globals.counts.x; i = i + 1u) {
+        let light = globals.lights[i];
+        var l: vec3<f32>;
+        var attenuation = 1.0;
+        if (light.position.w == 0.0) {
+            l = normalize(-light.position.xyz);
+        } else {
+            let d = light.position.xyz - world;
+            let dist = length(d);
+            l = d / max(dist, 1e-6);
+            attenuation = 1.0 / max(light.attenuation.x + light.attenuation.y * dist + light.attenuation.z * dist * dist, 1e-6);
+        }
+        let ndl = max(dot(n, l), 0.0);
+        var spec = 0.0;
+        if (ndl > 0.0) {
+            let h = normalize(l + v);
+            spec = pow(max(dot(n, h), 0.0), object.specular.w);
+        }
+        color = color + attenuation * light.color.rgb * (base.rgb * ndl + object.specular.rgb * spec);
+    }
+    return vec4<f32>(color, base.a);
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    let world = object.model * vec4<f32>(in.position, 1.0);
+    out.clip = globals.view_proj * world;
+    out.world = world.xyz;
+    out.normal = (object.normal_matrix * vec4<f32>(in.normal, 0.0)).xyz;
+    out.base = base_color(in.color);
+    out.lit = vec4<f32>(0.0);
+    if (object.flags.x == 1u) {
+        out.lit = shade(out.world, out.normal, out.base);
+    }
+    return out;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    if (object.flags.x == 1u) {
+        return in.lit;
+    }
+    if (object.flags.x == 0u) {
+        // One normal per face, from the screen-space derivatives of the position, turned towards the normal given.
+        var n = normalize(cross(dpdx(in.world), dpdy(in.world)));
+        if (dot(n, in.normal) < 0.0) {
+            n = -n;
+        }
+        return shade(in.world, n, in.base);
+    }
+    return shade(in.world, in.normal, in.base);
+}

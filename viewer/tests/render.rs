@@ -1,0 +1,205 @@
+//! Pixel probes on real frames (the software Vulkan driver in CI).
+
+use glam::Vec3;
+use scenegraph::*;
+use viewer::Renderer;
+
+const SIZE: u32 = 64;
+
+/// A universe with a camera 3 units back on +z looking at the origin, and a black background.
+fn world() -> (VirtualUniverse, NodeId) {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let eye = u.new_transform_group(Transform3D::from_translation(Vec3::new(0.0, 0.0, 3.0)).unwrap());
+    let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
+    u.add_child(eye, vp).unwrap();
+    u.add_child(root, eye).unwrap();
+    u.add_view(View { view_platform: Some(vp), ..View::default() }).unwrap();
+    (u, root)
+}
+
+fn triangle(u: &mut VirtualUniverse, z: f32) -> GeometryId {
+    u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles)
+            .coordinates(vec![-1.0, -1.0, z, 1.0, -1.0, z, 0.0, 1.0, z])
+            .normals([0.0, 0.0, 1.0].repeat(3))
+            .build()
+            .unwrap(),
+    )
+}
+
+fn unlit(u: &mut VirtualUniverse, color: Vec3) -> AppearanceId {
+    u.add_appearance(Appearance::new().with_coloring(ColoringAttributes { color, shade_model: ShadeModel::Gouraud }))
+}
+
+fn render(u: &mut VirtualUniverse, root: NodeId) -> image::RgbaImage {
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = match Renderer::new_headless(SIZE, SIZE) {
+        Ok(r) => r,
+        Err(e) => panic!("{e}"),
+    };
+    r.render(u, None).unwrap()
+}
+
+fn centre(img: &image::RgbaImage) -> [u8; 4] {
+    img.get_pixel(SIZE / 2, SIZE / 2).0
+}
+
+#[test]
+fn a_red_triangle_covers_the_centre() {
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    let s = u.new_shape(&[g], Some(red)).unwrap();
+    u.add_child(root, s).unwrap();
+    let img = render(&mut u, root);
+    assert_eq!(centre(&img), [255, 0, 0, 255]);
+    assert_eq!(img.get_pixel(1, 1).0, [0, 0, 0, 255], "outside it: the background");
+}
+
+#[test]
+fn line_mode_leaves_the_interior_at_the_background() {
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Gouraud })
+            .with_polygon(PolygonAttributes { mode: PolygonMode::Line, ..Default::default() }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    let bg = u
+        .new_background(
+            Background::color(Vec3::new(0.0, 0.0, 1.0))
+                .with_application_bounds(BoundingSphere::new(Vec3::ZERO, 100.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_child(root, bg).unwrap();
+    let img = render(&mut u, root);
+    assert_eq!(centre(&img), [0, 0, 255, 255], "the interior shows the background");
+    assert!(img.pixels().any(|p| p.0 == [255, 255, 255, 255]), "the edges are drawn");
+}
+
+#[test]
+fn a_switch_hides_its_child() {
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    let s = u.new_shape(&[g], Some(red)).unwrap();
+    let sw = u.new_switch(WhichChild::None);
+    u.add_child(sw, s).unwrap();
+    u.add_child(root, sw).unwrap();
+    let img = render(&mut u, root);
+    assert_eq!(centre(&img), [0, 0, 0, 255]);
+}
+
+#[test]
+fn a_half_transparent_quad_blends() {
+    let (mut u, root) = world();
+    let g = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0])
+            .build()
+            .unwrap(),
+    );
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Gouraud })
+            .with_transparency(TransparencyAttributes { mode: TransparencyMode::Blended, transparency: 0.5 }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    u.add_child(root, s).unwrap();
+    let img = render(&mut u, root);
+    let c = centre(&img);
+    for k in 0..3 {
+        assert!((c[k] as i32 - 128).abs() <= 2, "{c:?}");
+    }
+}
+
+fn sphere(u: &mut VirtualUniverse, stacks: usize) -> GeometryId {
+    let (mut coords, mut normals) = (Vec::new(), Vec::new());
+    let p = |i: usize, j: usize| {
+        let (th, ph) =
+            (std::f32::consts::PI * i as f32 / stacks as f32, std::f32::consts::TAU * j as f32 / (2 * stacks) as f32);
+        Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin())
+    };
+    for i in 0..stacks {
+        for j in 0..2 * stacks {
+            let q = [p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)];
+            for k in [0, 1, 2, 0, 2, 3] {
+                coords.extend_from_slice(&q[k].to_array());
+                normals.extend_from_slice(&q[k].to_array());
+            }
+        }
+    }
+    // Quads were listed clockwise seen from outside in this parametrisation: flip the winding.
+    let mut c2 = Vec::new();
+    let mut n2 = Vec::new();
+    for t in 0..coords.len() / 9 {
+        for k in [0usize, 2, 1] {
+            c2.extend_from_slice(&coords[9 * t + 3 * k..9 * t + 3 * k + 3]);
+            n2.extend_from_slice(&normals[9 * t + 3 * k..9 * t + 3 * k + 3]);
+        }
+    }
+    u.add_geometry(GeometryBuilder::new(Primitive::Triangles).coordinates(c2).normals(n2).build().unwrap())
+}
+
+fn lit_sphere(model: ShadeModel) -> image::RgbaImage {
+    let (mut u, root) = world();
+    let g = sphere(&mut u, 6);
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_material(Material {
+                diffuse: Vec3::splat(0.3),
+                specular: Vec3::ONE,
+                shininess: 60.0,
+                ..Material::default()
+            })
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: model })
+            .with_polygon(PolygonAttributes { cull_face: CullFace::None, ..Default::default() }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    let light = u
+        .new_light(
+            Light::directional(Vec3::ONE, Vec3::new(-0.3, -0.3, -1.0))
+                .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 100.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_child(root, light).unwrap();
+    render(&mut u, root)
+}
+
+#[test]
+fn gouraud_and_phong_differ_where_the_highlight_falls() {
+    let g = lit_sphere(ShadeModel::Gouraud);
+    let p = lit_sphere(ShadeModel::Phong);
+    let f = lit_sphere(ShadeModel::Flat);
+    let brightest =
+        |img: &image::RgbaImage| img.pixels().map(|p| p.0[0] as u32 + p.0[1] as u32 + p.0[2] as u32).max().unwrap();
+    let diff = g.pixels().zip(p.pixels()).filter(|(a, b)| (a.0[0] as i32 - b.0[0] as i32).abs() > 8).count();
+    assert!(diff > 20, "{diff} pixels differ");
+    assert!(brightest(&p) > 600, "Phong keeps a sharp highlight");
+    assert!(f.pixels().zip(g.pixels()).any(|(a, b)| a != b));
+}
+
+#[test]
+fn a_scene_without_a_view_renders_from_a_default_one() {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    let s = u.new_shape(&[g], Some(red)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    assert_eq!(centre(&img), [255, 0, 0, 255]);
+    assert_eq!(r.stats.draw_calls, 1);
+    assert_eq!(r.stats.triangles, 1);
+    let uploaded = r.stats.bytes_uploaded;
+    assert!(uploaded > 0);
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 0, "unchanged geometry is not uploaded again");
+    assert!(Renderer::new_headless(0, 10).is_err());
+}
