@@ -265,6 +265,16 @@ impl PrimitiveBvh {
         }
     }
 
+    /// The primitives of every leaf whose box passes `test`.
+    pub(crate) fn collect(&self, test: impl FnMut(Vec3, Vec3) -> bool) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.query(test, |p| {
+            out.push(p);
+            true
+        });
+        out
+    }
+
     /// Visits the primitives of every leaf whose box passes `test`; the visitor returns `false` to stop.
     pub(crate) fn query(&self, mut test: impl FnMut(Vec3, Vec3) -> bool, mut visit: impl FnMut(usize) -> bool) {
         let nodes = &self.bvh.nodes;

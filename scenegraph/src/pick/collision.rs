@@ -150,14 +150,8 @@ impl CollisionDetector {
                 continue;
             }
             let local_overlap_a = overlap.transformed(&inv_a);
-            let mut tris_a = Vec::new();
-            bvh_a.bvh.query(
-                |lo, hi| local_overlap_a.intersects_box(&BoundingBox { lower: lo, upper: hi }),
-                |p| {
-                    tris_a.push(p);
-                    true
-                },
-            );
+            let tris_a =
+                bvh_a.bvh.collect(|lo, hi| local_overlap_a.intersects_box(&BoundingBox { lower: lo, upper: hi }));
             for y in &gb {
                 let (geom_b, bvh_b) = y.get(self, u)?;
                 if bvh_b.class != PrimitiveClass::Triangles {

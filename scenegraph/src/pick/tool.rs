@@ -695,23 +695,17 @@ fn narrow_phase(
         let dir = inv.transform_vector3(axis.dir);
         let local_axis = Axis { origin: o, dir, ..axis };
         let scale = Mat3::from_mat4(inv).to_cols_array().iter().map(|x| x * x).sum::<f32>().sqrt();
-        let mut cand = Vec::new();
-        bvh.bvh.query(
-            |lo, hi| {
-                let far = if axis.len.is_finite() {
-                    axis.len
-                } else {
-                    far_param(&axis, world_box(world, lo, hi).0, world_box(world, lo, hi).1)
-                };
-                let r = axis.radius_at(far.max(0.0)) * scale;
-                let g = Vec3::splat(r * 1.0001 + 1e-6 * (lo.abs().max(hi.abs()).max_element() + 1.0));
-                segment_box(local_axis.origin, local_axis.dir, axis.len, lo - g, hi + g).is_some()
-            },
-            |prim| {
-                cand.push(prim);
-                true
-            },
-        );
+        let cand = bvh.bvh.collect(|lo, hi| {
+            let far = if axis.len.is_finite() {
+                axis.len
+            } else {
+                let (wlo, whi) = world_box(world, lo, hi);
+                far_param(&axis, wlo, whi)
+            };
+            let r = axis.radius_at(far.max(0.0)) * scale;
+            let g = Vec3::splat(r * 1.0001 + 1e-6 * (lo.abs().max(hi.abs()).max_element() + 1.0));
+            segment_box(local_axis.origin, local_axis.dir, axis.len, lo - g, hi + g).is_some()
+        });
         for prim in cand {
             let v = &bvh.prims[prim * n..prim * n + n];
             match bvh.class {
@@ -752,14 +746,7 @@ fn narrow_phase(
     };
     let center = vol.center();
     let local_q = q.transformed(&inv);
-    let mut cand = Vec::new();
-    bvh.bvh.query(
-        |lo, hi| local_q.intersects_box(&BoundingBox { lower: lo, upper: hi }),
-        |prim| {
-            cand.push(prim);
-            true
-        },
-    );
+    let cand = bvh.bvh.collect(|lo, hi| local_q.intersects_box(&BoundingBox { lower: lo, upper: hi }));
     for prim in cand {
         let v = &bvh.prims[prim * n..prim * n + n];
         match bvh.class {
