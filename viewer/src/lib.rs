@@ -1,7 +1,8 @@
 //! The wgpu renderer of any scene graph of the core, headless for now (issue 5): it draws what the core's traversal
-//! yields, lit, with FLAT, GOURAUD and PHONG shading, FILL, LINE and POINT modes and blended transparency, and reads the
-//! frame back. Not yet here: the window (winit) and egui panel, textures, fog, screen-door transparency, spot cones,
-//! instanced drawing, recording, and the demo's water.
+//! yields, culled by the view frustum, lit by ambient, directional, point and spot lights within their influencing
+//! bounds and scopes, with FLAT, GOURAUD and PHONG shading, FILL, LINE and POINT modes, blended and screen-door
+//! transparency and linear or exponential fog, and reads the frame back. Not yet here: the window (winit) and egui
+//! panel, textures, background images, instanced drawing, recording, and the demo's water.
 
 pub mod demo;
 pub mod error;

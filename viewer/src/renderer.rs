@@ -23,6 +23,8 @@ struct GpuLight {
     position: [f32; 4],
     color: [f32; 4],
     attenuation: [f32; 4],
+    spot: [f32; 4],
+    spot_extra: [f32; 4],
 }
 
 #[repr(C)]
@@ -32,6 +34,8 @@ struct Globals {
     eye: [f32; 4],
     ambient: [f32; 4],
     counts: [u32; 4],
+    fog_color: [f32; 4],
+    fog_params: [f32; 4],
     lights: [GpuLight; MAX_LIGHTS],
 }
 
@@ -45,6 +49,7 @@ struct Object {
     specular: [f32; 4],
     emissive: [f32; 4],
     flags: [u32; 4],
+    extra: [u32; 4],
 }
 
 #[repr(C)]
@@ -64,6 +69,8 @@ pub struct RenderStats {
     pub triangles: usize,
     /// Bytes of vertex data uploaded to the GPU this frame.
     pub bytes_uploaded: usize,
+    /// Shape instances left out because their bounds are outside the view frustum.
+    pub culled: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -323,10 +330,16 @@ impl Renderer {
             }
         };
         let eye = view_m.inverse().transform_point3(Vec3::ZERO);
-        // Lights and background.
-        let mut lights = Vec::new();
-        let mut ambient = Vec3::ZERO;
+        // Lights (with their world influencing bounds and scopes), fog and background.
+        struct SceneLight {
+            gpu: Option<GpuLight>,
+            ambient: Vec3,
+            bounds: Option<scenegraph::Bounds>,
+            scope: Vec<scenegraph::NodeId>,
+        }
+        let mut lights: Vec<SceneLight> = Vec::new();
         let mut background = Vec3::ZERO;
+        let mut fog: Option<(scenegraph::Fog, Option<scenegraph::Bounds>)> = None;
         let mut shapes = Vec::new();
         u.for_each_instance(|i| match i.leaf {
             LeafKind::Light => {
@@ -334,21 +347,45 @@ impl Renderer {
                     && l.enabled
                 {
                     let m = i.local_to_vworld;
-                    match l.kind {
-                        LightKind::Ambient => ambient += l.color,
-                        LightKind::Directional { direction } => lights.push(GpuLight {
-                            position: m.transform_vector3(direction).normalize_or_zero().extend(0.0).to_array(),
-                            color: l.color.extend(1.0).to_array(),
-                            attenuation: [1.0, 0.0, 0.0, 0.0],
-                        }),
-                        LightKind::Point { position, attenuation } | LightKind::Spot { position, attenuation, .. } => {
-                            lights.push(GpuLight {
-                                position: m.transform_point3(position).extend(1.0).to_array(),
-                                color: l.color.extend(1.0).to_array(),
-                                attenuation: attenuation.extend(0.0).to_array(),
-                            })
-                        }
-                    }
+                    let bounds = l.influencing_bounds.as_ref().map(|b| b.transformed(&m));
+                    let spot = |direction: Vec3, spread: f32, concentration: f32| {
+                        [
+                            m.transform_vector3(direction).normalize_or_zero().extend(spread.cos()).to_array(),
+                            [concentration, 0.0, 0.0, 0.0],
+                        ]
+                    };
+                    let none = [[0.0, 0.0, -1.0, -2.0], [0.0; 4]];
+                    let gpu = |position: [f32; 4], attenuation: Vec3, spot: [[f32; 4]; 2]| GpuLight {
+                        position,
+                        color: l.color.extend(1.0).to_array(),
+                        attenuation: attenuation.extend(0.0).to_array(),
+                        spot: spot[0],
+                        spot_extra: spot[1],
+                    };
+                    let (g, ambient) = match l.kind {
+                        LightKind::Ambient => (None, l.color),
+                        LightKind::Directional { direction } => (
+                            Some(gpu(
+                                m.transform_vector3(direction).normalize_or_zero().extend(0.0).to_array(),
+                                Vec3::X,
+                                none,
+                            )),
+                            Vec3::ZERO,
+                        ),
+                        LightKind::Point { position, attenuation } => (
+                            Some(gpu(m.transform_point3(position).extend(1.0).to_array(), attenuation, none)),
+                            Vec3::ZERO,
+                        ),
+                        LightKind::Spot { position, attenuation, direction, spread_angle, concentration } => (
+                            Some(gpu(
+                                m.transform_point3(position).extend(1.0).to_array(),
+                                attenuation,
+                                spot(direction, spread_angle, concentration),
+                            )),
+                            Vec3::ZERO,
+                        ),
+                    };
+                    lights.push(SceneLight { gpu: g, ambient, bounds, scope: l.scope.clone() });
                 }
             }
             LeafKind::Background => {
@@ -356,19 +393,43 @@ impl Renderer {
                     background = b.color;
                 }
             }
-            LeafKind::Shape => shapes.push((i.node, i.local_to_vworld)),
+            LeafKind::Fog => {
+                if let Ok(NodeKind::Fog(f)) = u.node_kind(i.node)
+                    && fog.is_none()
+                {
+                    fog = Some((f.clone(), f.influencing_bounds.as_ref().map(|b| b.transformed(&i.local_to_vworld))));
+                }
+            }
+            LeafKind::Shape => shapes.push((i.node, i.links.to_vec(), i.local_to_vworld)),
             _ => {}
         });
-        lights.truncate(MAX_LIGHTS);
+        let directional: Vec<usize> = (0..lights.len()).filter(|&k| lights[k].gpu.is_some()).take(MAX_LIGHTS).collect();
+        let (fog_kind, fog_params) = match fog.as_ref().map(|f| f.0.kind) {
+            Some(scenegraph::FogKind::Linear { front, back }) => (1, [front, back, 0.0, 0.0]),
+            Some(scenegraph::FogKind::Exponential { density }) => (2, [density, 0.0, 0.0, 0.0]),
+            None => (0, [0.0; 4]),
+        };
         let mut globals = Globals {
             view_proj: (proj * view_m).to_cols_array_2d(),
             eye: eye.extend(1.0).to_array(),
-            ambient: ambient.extend(1.0).to_array(),
-            counts: [lights.len() as u32, 0, 0, 0],
-            lights: [GpuLight { position: [0.0; 4], color: [0.0; 4], attenuation: [1.0, 0.0, 0.0, 0.0] }; MAX_LIGHTS],
+            ambient: [1.0; 4],
+            counts: [directional.len() as u32, fog_kind, 0, 0],
+            fog_color: fog.as_ref().map_or(Vec3::ZERO, |f| f.0.color).extend(1.0).to_array(),
+            fog_params,
+            lights: [GpuLight {
+                position: [0.0; 4],
+                color: [0.0; 4],
+                attenuation: [1.0, 0.0, 0.0, 0.0],
+                spot: [0.0, 0.0, -1.0, -2.0],
+                spot_extra: [0.0; 4],
+            }; MAX_LIGHTS],
         };
-        globals.lights[..lights.len()].copy_from_slice(&lights);
+        for (slot, &k) in directional.iter().enumerate() {
+            globals.lights[slot] = lights[k].gpu.expect("listed lights have a GPU form");
+        }
         self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let frustum = frustum_planes(proj * view_m);
+        let any_scope = lights.iter().any(|l| !l.scope.is_empty());
 
         // Draw list: opaque first, blended ones back to front.
         struct Draw {
@@ -379,8 +440,31 @@ impl Renderer {
             count: u32,
         }
         let mut draws: Vec<Draw> = Vec::new();
-        for (node, world) in shapes {
+        for (node, links, world) in shapes {
             let NodeKind::Shape3D(s) = u.node_kind(node)?.clone() else { continue };
+            let world_bounds = u.bounds(node)?.transformed(&world);
+            if outside(&frustum, &world_bounds.to_box()) {
+                self.stats.culled += 1;
+                continue;
+            }
+            let path = if any_scope {
+                scenegraph::ScenePath { locale: None, links, node }.nodes(u).unwrap_or_default()
+            } else {
+                Vec::new()
+            };
+            // Java3D: a light lights what its influencing bounds meet (nothing without bounds), within its scope.
+            let influences = |l: &SceneLight| {
+                l.bounds.as_ref().is_some_and(|b| b.intersects(&world_bounds))
+                    && (l.scope.is_empty() || l.scope.iter().any(|g| path.contains(g)))
+            };
+            let light_mask = directional
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| influences(&lights[**k]))
+                .fold(0u32, |m, (slot, _)| m | (1 << slot));
+            let ambient_light: Vec3 =
+                lights.iter().filter(|l| l.gpu.is_none() && influences(l)).map(|l| l.ambient).sum();
+            let fogged = fog.as_ref().is_some_and(|(_, b)| b.as_ref().is_some_and(|b| b.intersects(&world_bounds)));
             let app = s.appearance.map(|a| u.appearance(a)).transpose()?.cloned().unwrap_or_default();
             if app.rendering.is_some_and(|r| !r.visible) {
                 continue;
@@ -389,6 +473,7 @@ impl Renderer {
             let transparency = app.transparency.filter(|t| t.mode != TransparencyMode::None);
             let alpha = 1.0 - transparency.map_or(0.0, |t| t.transparency);
             let blend = transparency.is_some_and(|t| t.mode != TransparencyMode::ScreenDoor) && alpha < 1.0;
+            let screen_door = transparency.is_some_and(|t| t.mode == TransparencyMode::ScreenDoor);
             let coloring = app.coloring.unwrap_or_default();
             let shade = match coloring.shade_model {
                 ShadeModel::Flat => 0,
@@ -426,11 +511,12 @@ impl Renderer {
                     object: Object {
                         model: world.to_cols_array_2d(),
                         normal_matrix: normal_matrix.to_cols_array_2d(),
-                        ambient: ambient_r.extend(1.0).to_array(),
+                        ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
                         diffuse: diffuse.extend(alpha).to_array(),
                         specular: specular.extend(shininess).to_array(),
                         emissive: emissive.extend(0.0).to_array(),
-                        flags: [shade, lit, use_colors as u32, 0],
+                        flags: [shade, lit, use_colors as u32, light_mask],
+                        extra: [screen_door as u32, fogged as u32, 0, 0],
                     },
                     mesh: (*gid, topology),
                     depth: (view_m.transform_point3(centre)).z,
@@ -550,6 +636,28 @@ impl Renderer {
         buffer.unmap();
         image::RgbaImage::from_raw(w, h, pixels).ok_or_else(|| ViewerError::Readback("short frame".into()))
     }
+}
+
+/// The six planes (a, b, c, d; inside where ax + by + cz + d ≥ 0) of a view-projection with depth 0..1.
+fn frustum_planes(m: Mat4) -> [Vec4; 6] {
+    let (r0, r1, r2, r3) = (m.row(0), m.row(1), m.row(2), m.row(3));
+    [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2]
+}
+
+/// Whether a box lies wholly outside one of the planes.
+fn outside(planes: &[Vec4; 6], b: &scenegraph::BoundingBox) -> bool {
+    if b.is_empty() {
+        return true;
+    }
+    planes.iter().any(|p| {
+        // The corner furthest along the plane's normal.
+        let c = Vec3::new(
+            if p.x >= 0.0 { b.upper.x } else { b.lower.x },
+            if p.y >= 0.0 { b.upper.y } else { b.lower.y },
+            if p.z >= 0.0 { b.upper.z } else { b.lower.z },
+        );
+        p.truncate().dot(c) + p.w < 0.0
+    })
 }
 
 /// The vertices drawn for a geometry in a topology: its triangles, their edges, or its points (lines of line

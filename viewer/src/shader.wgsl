@@ -2,19 +2,27 @@
 // vertex (GOURAUD), per face (FLAT) or per pixel (PHONG, our extension).
 
 struct Light {
-    // xyz: direction the light travels (directional, w = 0) or position (point, w = 1).
+    // xyz: direction the light travels (directional, w = 0) or position (point and spot, w = 1).
     position: vec4<f32>,
     color: vec4<f32>,
     // constant, linear, quadratic attenuation.
     attenuation: vec4<f32>,
+    // Spot lights: xyz axis, w cos(spread angle) (−2 for no cone).
+    spot: vec4<f32>,
+    // x: concentration.
+    spot_extra: vec4<f32>,
 };
 
 struct Globals {
     view_proj: mat4x4<f32>,
     eye: vec4<f32>,
     ambient: vec4<f32>,
-    // x: number of lights.
+    // x: number of lights; y: fog kind (0 none, 1 linear, 2 exponential).
     counts: vec4<u32>,
+    // rgb fog colour.
+    fog_color: vec4<f32>,
+    // x: front or density, y: back.
+    fog_params: vec4<f32>,
     lights: array<Light, 8>,
 };
 
@@ -28,8 +36,11 @@ struct Object {
     // rgb: specular, w: shininess.
     specular: vec4<f32>,
     emissive: vec4<f32>,
-    // x: shade model (0 flat, 1 gouraud, 2 phong), y: lighting on, z: use vertex colours.
+    // x: shade model (0 flat, 1 gouraud, 2 phong), y: lighting on, z: use vertex colours, w: lights that
+    // influence this shape (bit mask).
     flags: vec4<u32>,
+    // x: 1 for screen-door transparency.
+    extra: vec4<u32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -64,6 +75,9 @@ fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
     let v = normalize(globals.eye.xyz - world);
     var color = object.emissive.rgb + globals.ambient.rgb * object.ambient.rgb * select(vec3<f32>(1.0), base.rgb, object.flags.z != 0u);
     for (var i = 0u; i < globals.counts.x; i = i + 1u) {
+        if ((object.flags.w & (1u << i)) == 0u) {
+            continue;
+        }
         let light = globals.lights[i];
         var l: vec3<f32>;
         var attenuation = 1.0;
@@ -74,6 +88,15 @@ fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
             let dist = length(d);
             l = d / max(dist, 1e-6);
             attenuation = 1.0 / max(light.attenuation.x + light.attenuation.y * dist + light.attenuation.z * dist * dist, 1e-6);
+            if (light.spot.w > -1.5) {
+                // Java3D's spot: nothing outside the cone, cos^concentration of the angle inside it.
+                let c = dot(-l, normalize(light.spot.xyz));
+                if (c < light.spot.w) {
+                    attenuation = 0.0;
+                } else {
+                    attenuation = attenuation * pow(max(c, 0.0), light.spot_extra.x);
+                }
+            }
         }
         let ndl = max(dot(n, l), 0.0);
         var spec = 0.0;
@@ -101,8 +124,7 @@ fn vs_main(in: VertexIn) -> VertexOut {
     return out;
 }
 
-@fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+fn surface(in: VertexOut) -> vec4<f32> {
     if (object.flags.x == 1u) {
         return in.lit;
     }
@@ -115,4 +137,34 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         return shade(in.world, n, in.base);
     }
     return shade(in.world, in.normal, in.base);
+}
+
+// A 4×4 ordered-dither threshold for screen-door transparency.
+fn dither(p: vec2<f32>) -> f32 {
+    let m = array<f32, 16>(0.0, 8.0, 2.0, 10.0, 12.0, 4.0, 14.0, 6.0, 3.0, 11.0, 1.0, 9.0, 15.0, 7.0, 13.0, 5.0);
+    let x = u32(p.x) % 4u;
+    let y = u32(p.y) % 4u;
+    return (m[y * 4u + x] + 0.5) / 16.0;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    var c = surface(in);
+    if (object.extra.x == 1u) {
+        if (c.a <= dither(in.clip.xy)) {
+            discard;
+        }
+        c.a = 1.0;
+    }
+    if (globals.counts.y != 0u && object.extra.y != 0u) {
+        let z = length(in.world - globals.eye.xyz);
+        var f = 1.0;
+        if (globals.counts.y == 1u) {
+            f = clamp((globals.fog_params.y - z) / max(globals.fog_params.y - globals.fog_params.x, 1e-6), 0.0, 1.0);
+        } else {
+            f = exp(-globals.fog_params.x * z);
+        }
+        c = vec4<f32>(mix(globals.fog_color.rgb, c.rgb, f), c.a);
+    }
+    return c;
 }

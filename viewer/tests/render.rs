@@ -203,3 +203,132 @@ fn a_scene_without_a_view_renders_from_a_default_one() {
     assert_eq!(r.stats.bytes_uploaded, 0, "unchanged geometry is not uploaded again");
     assert!(Renderer::new_headless(0, 10).is_err());
 }
+
+/// A white lit quad, shaded per pixel (Gouraud would light only at its four corners).
+fn lit_quad(u: &mut VirtualUniverse, root: NodeId, z: f32) -> NodeId {
+    let g = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-1.0, -1.0, z, 1.0, -1.0, z, 1.0, 1.0, z, -1.0, 1.0, z])
+            .normals([0.0, 0.0, 1.0].repeat(4))
+            .build()
+            .unwrap(),
+    );
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_material(Material { specular: Vec3::ZERO, ..Material::with_diffuse(Vec3::ONE) })
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    u.add_child(root, s).unwrap();
+    s
+}
+
+#[test]
+fn lights_reach_only_their_influencing_bounds() {
+    // One light without bounds (lights nothing, as in Java3D) and one whose bounds miss the quad.
+    let (mut u, root) = world();
+    lit_quad(&mut u, root, 0.0);
+    let unbounded = u.new_light(Light::directional(Vec3::ONE, -Vec3::Z)).unwrap();
+    let far = u
+        .new_light(
+            Light::directional(Vec3::ONE, -Vec3::Z)
+                .with_influencing_bounds(BoundingSphere::new(Vec3::new(50.0, 0.0, 0.0), 1.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, unbounded).unwrap();
+    u.add_child(root, far).unwrap();
+    assert_eq!(centre(&render(&mut u, root)), [0, 0, 0, 255]);
+    let (mut u, root) = world();
+    lit_quad(&mut u, root, 0.0);
+    let near = u
+        .new_light(
+            Light::directional(Vec3::ONE, -Vec3::Z)
+                .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 5.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, near).unwrap();
+    assert!(centre(&render(&mut u, root))[0] > 240);
+}
+
+#[test]
+fn a_spot_lights_only_its_cone() {
+    let (mut u, root) = world();
+    lit_quad(&mut u, root, 0.0);
+    let spot = u
+        .new_light(
+            Light::spot(Vec3::ONE, Vec3::new(0.0, 0.0, 2.0), -Vec3::Z, 0.2, 0.0)
+                .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 10.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, spot).unwrap();
+    let img = render(&mut u, root);
+    assert!(centre(&img)[0] > 200, "inside the cone: {:?}", centre(&img));
+    // The cone's radius at the quad is 2·tan(0.2) ≈ 0.4; a pixel 0.8 off the axis is outside.
+    let off = img
+        .get_pixel(SIZE / 2 + (SIZE as f32 * 0.8 / (2.0 * 3.0 * (std::f32::consts::FRAC_PI_8).tan())) as u32, SIZE / 2)
+        .0;
+    assert!(off[0] < 10, "outside the cone: {off:?}");
+}
+
+#[test]
+fn shapes_outside_the_frustum_are_culled() {
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    let visible = u.new_shape(&[g], Some(red)).unwrap();
+    u.add_child(root, visible).unwrap();
+    let behind = u.new_transform_group(Transform3D::from_translation(Vec3::new(0.0, 0.0, 10.0)).unwrap());
+    let s = u.new_shape(&[g], Some(red)).unwrap();
+    u.add_child(behind, s).unwrap();
+    u.add_child(root, behind).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    r.render(&mut u, None).unwrap();
+    assert_eq!((r.stats.draw_calls, r.stats.culled), (1, 1));
+}
+
+#[test]
+fn fog_and_screen_door() {
+    // Linear fog from 1 to 3: a quad 3 units away is all fog colour.
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    let s = u.new_shape(&[g], Some(red)).unwrap();
+    let fog = u
+        .new_fog(
+            Fog::linear(Vec3::new(0.0, 1.0, 0.0), 1.0, 3.0)
+                .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 10.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_child(root, fog).unwrap();
+    let c = centre(&render(&mut u, root));
+    assert!(c[1] > 250 && c[0] < 5, "{c:?}");
+    // Screen door at 50%: about half the pixels of the quad are drawn, each fully.
+    let (mut u, root) = world();
+    let q = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0])
+            .build()
+            .unwrap(),
+    );
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Gouraud })
+            .with_transparency(TransparencyAttributes { mode: TransparencyMode::ScreenDoor, transparency: 0.5 }),
+    );
+    let s = u.new_shape(&[q], Some(app)).unwrap();
+    u.add_child(root, s).unwrap();
+    let img = render(&mut u, root);
+    let (mut on, mut off) = (0, 0);
+    for y in 28..36 {
+        for x in 28..36 {
+            match img.get_pixel(x, y).0 {
+                [255, 255, 255, 255] => on += 1,
+                [0, 0, 0, 255] => off += 1,
+                p => panic!("a screen-door pixel is either drawn or not: {p:?}"),
+            }
+        }
+    }
+    assert_eq!((on, off), (32, 32));
+}
