@@ -42,14 +42,19 @@ struct Globals {
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Object {
-    model: [[f32; 4]; 4],
-    normal_matrix: [[f32; 4]; 4],
     ambient: [f32; 4],
     diffuse: [f32; 4],
     specular: [f32; 4],
     emissive: [f32; 4],
     flags: [u32; 4],
     extra: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct InstanceData {
+    model: [[f32; 4]; 4],
+    normal: [[f32; 4]; 3],
 }
 
 #[repr(C)]
@@ -225,6 +230,9 @@ impl Renderer {
         if !self.pipelines.contains_key(&key) {
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+            let instance_attributes = wgpu::vertex_attr_array![
+                3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4
+            ];
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
                 layout: Some(&self.layout),
@@ -232,11 +240,18 @@ impl Renderer {
                     module: &self.shader,
                     entry_point: Some("vs_main"),
                     compilation_options: Default::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Vertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &attributes,
-                    })],
+                    buffers: &[
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<Vertex>() as u64,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &attributes,
+                        }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<InstanceData>() as u64,
+                            step_mode: wgpu::VertexStepMode::Instance,
+                            attributes: &instance_attributes,
+                        }),
+                    ],
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: match key.topology {
@@ -438,6 +453,7 @@ impl Renderer {
             mesh: (GeometryId, Topology),
             depth: f32,
             count: u32,
+            instances: Vec<InstanceData>,
         }
         let mut draws: Vec<Draw> = Vec::new();
         for (node, links, world) in shapes {
@@ -485,7 +501,15 @@ impl Renderer {
                 _ => (Vec3::ZERO, coloring.color, Vec3::ZERO, Vec3::ZERO, 0),
             };
             let shininess = app.material.map_or(64.0, |m| m.shininess);
-            let normal_matrix = Mat4::from_mat3(glam::Mat3::from_mat4(world).inverse().transpose());
+            let nm = glam::Mat3::from_mat4(world).inverse().transpose();
+            let instance = InstanceData {
+                model: world.to_cols_array_2d(),
+                normal: [
+                    nm.x_axis.extend(0.0).to_array(),
+                    nm.y_axis.extend(0.0).to_array(),
+                    nm.z_axis.extend(0.0).to_array(),
+                ],
+            };
             let rendering = app.rendering.unwrap_or_default();
             let centre = world.transform_point3(u.bounds(node)?.center());
             for gid in &s.geometries {
@@ -509,8 +533,6 @@ impl Renderer {
                         depth_write: rendering.depth_write && !blend,
                     },
                     object: Object {
-                        model: world.to_cols_array_2d(),
-                        normal_matrix: normal_matrix.to_cols_array_2d(),
                         ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
                         diffuse: diffuse.extend(alpha).to_array(),
                         specular: specular.extend(shininess).to_array(),
@@ -521,6 +543,7 @@ impl Renderer {
                     mesh: (*gid, topology),
                     depth: (view_m.transform_point3(centre)).z,
                     count,
+                    instances: vec![instance],
                 });
             }
         }
@@ -532,9 +555,43 @@ impl Renderer {
                 std::cmp::Ordering::Equal
             })
         });
+        // Opaque shapes that share geometry, pipeline and material become one instanced draw (at the place of the
+        // first; only depth-tested, depth-writing opaque draws, whose order does not change the picture).
+        let mut merged: Vec<Draw> = Vec::with_capacity(draws.len());
+        type BatchKey = (PipelineKey, (GeometryId, Topology), Vec<u8>);
+        let mut slot: HashMap<BatchKey, usize> = HashMap::new();
+        for d in draws {
+            if d.key.blend || !d.key.depth_test || !d.key.depth_write {
+                merged.push(d);
+                continue;
+            }
+            let k = (d.key, d.mesh, bytemuck::bytes_of(&d.object).to_vec());
+            match slot.get(&k) {
+                Some(&i) => merged[i].instances.extend(d.instances),
+                None => {
+                    slot.insert(k, merged.len());
+                    merged.push(d);
+                }
+            }
+        }
+        let draws = merged;
         for d in &draws {
             self.pipeline(d.key)?;
         }
+        let instance_buffers: Vec<wgpu::Buffer> = draws
+            .iter()
+            .map(|d| {
+                let bytes: &[u8] = bytemuck::cast_slice(&d.instances);
+                let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("instances"),
+                    size: bytes.len() as u64,
+                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                self.queue.write_buffer(&buf, 0, bytes);
+                buf
+            })
+            .collect();
         let groups: Vec<wgpu::BindGroup> = draws
             .iter()
             .map(|d| {
@@ -582,11 +639,12 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.globals_group, &[]);
-            for (d, group) in draws.iter().zip(&groups) {
+            for ((d, group), inst) in draws.iter().zip(&groups).zip(&instance_buffers) {
                 pass.set_pipeline(&self.pipelines[&d.key]);
                 pass.set_bind_group(1, group, &[]);
                 pass.set_vertex_buffer(0, self.meshes[&d.mesh].buffer.slice(..));
-                pass.draw(0..d.count, 0..1);
+                pass.set_vertex_buffer(1, inst.slice(..));
+                pass.draw(0..d.count, 0..d.instances.len() as u32);
                 self.stats.draw_calls += 1;
             }
         }

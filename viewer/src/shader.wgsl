@@ -27,9 +27,7 @@ struct Globals {
 };
 
 struct Object {
-    model: mat4x4<f32>,
-    normal_matrix: mat4x4<f32>,
-    // rgb: ambient reflectance.
+    // rgb: ambient reflectance (times the ambient light reaching the shape).
     ambient: vec4<f32>,
     // rgb: diffuse reflectance (or the unlit colour), a: 1 − transparency.
     diffuse: vec4<f32>,
@@ -50,6 +48,18 @@ struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
+};
+
+// Per instance: the local-to-world matrix and the normal matrix (shapes that share geometry and appearance are drawn
+// in one instanced call).
+struct InstanceIn {
+    @location(3) m0: vec4<f32>,
+    @location(4) m1: vec4<f32>,
+    @location(5) m2: vec4<f32>,
+    @location(6) m3: vec4<f32>,
+    @location(7) n0: vec4<f32>,
+    @location(8) n1: vec4<f32>,
+    @location(9) n2: vec4<f32>,
 };
 
 struct VertexOut {
@@ -110,12 +120,14 @@ fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
 }
 
 @vertex
-fn vs_main(in: VertexIn) -> VertexOut {
+fn vs_main(in: VertexIn, inst: InstanceIn) -> VertexOut {
     var out: VertexOut;
-    let world = object.model * vec4<f32>(in.position, 1.0);
+    let model = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
+    let normal_matrix = mat3x3<f32>(inst.n0.xyz, inst.n1.xyz, inst.n2.xyz);
+    let world = model * vec4<f32>(in.position, 1.0);
     out.clip = globals.view_proj * world;
     out.world = world.xyz;
-    out.normal = (object.normal_matrix * vec4<f32>(in.normal, 0.0)).xyz;
+    out.normal = normal_matrix * in.normal;
     out.base = base_color(in.color);
     out.lit = vec4<f32>(0.0);
     if (object.flags.x == 1u) {

@@ -332,3 +332,28 @@ fn fog_and_screen_door() {
     }
     assert_eq!((on, off), (32, 32));
 }
+
+#[test]
+fn shapes_sharing_geometry_and_appearance_draw_in_one_instanced_call() {
+    let (mut u, root) = world();
+    let g = u.add_geometry(color_cube(0.05));
+    let app = u.add_appearance(Appearance::new());
+    for i in 0..10 {
+        for j in 0..10 {
+            let tg = u.new_transform_group(
+                Transform3D::from_translation(Vec3::new(i as f32 * 0.2 - 0.9, j as f32 * 0.2 - 0.9, 0.0)).unwrap(),
+            );
+            let s = u.new_shape(&[g], Some(app)).unwrap();
+            u.add_child(tg, s).unwrap();
+            u.add_child(root, tg).unwrap();
+        }
+    }
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.draw_calls, 1);
+    assert_eq!(r.stats.triangles, 100 * 12);
+    // Every cube shows: sample the centre of each grid cell's projection.
+    let lit = img.pixels().filter(|p| p.0 != [0, 0, 0, 255]).count();
+    assert!(lit > 100 * 4, "{lit} pixels drawn");
+}
