@@ -651,6 +651,92 @@ impl Renderer {
         self.read_back(encoder)
     }
 
+    /// A bare draw, for the benchmark: the geometry's uploaded triangles, one instance at the identity, default
+    /// material, one pipeline, no traversal or draw-list work — what wgpu alone costs for the same vertex buffer.
+    #[doc(hidden)]
+    pub fn bare_frame(
+        &mut self,
+        u: &VirtualUniverse,
+        geometry: GeometryId,
+        instances: u32,
+    ) -> Result<image::RgbaImage, ViewerError> {
+        let g = u.geometry(geometry)?;
+        self.mesh(geometry, g, Topology::Triangles);
+        let key = PipelineKey {
+            topology: Topology::Triangles,
+            cull: CullFace::Back,
+            blend: false,
+            depth_test: true,
+            depth_write: true,
+        };
+        self.pipeline(key)?;
+        let object = Object {
+            ambient: [0.2; 4],
+            diffuse: [1.0; 4],
+            specular: [0.0; 4],
+            emissive: [0.0; 4],
+            flags: [1, 0, 0, 0],
+            extra: [0; 4],
+        };
+        let ident = InstanceData {
+            model: Mat4::IDENTITY.to_cols_array_2d(),
+            normal: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+        };
+        let data = vec![ident; instances as usize];
+        let ib = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: (data.len() * std::mem::size_of::<InstanceData>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.queue.write_buffer(&ib, 0, bytemuck::cast_slice(&data));
+        let ob = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: std::mem::size_of::<Object>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.queue.write_buffer(&ob, 0, bytemuck::bytes_of(&object));
+        let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &self.object_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: ob.as_entire_binding() }],
+        });
+        let (color_view, depth_view) =
+            (self.color.create_view(&Default::default()), self.depth.create_view(&Default::default()));
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: None,
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipelines[&key]);
+            pass.set_bind_group(0, &self.globals_group, &[]);
+            pass.set_bind_group(1, &group, &[]);
+            let mesh = &self.meshes[&(geometry, Topology::Triangles)];
+            pass.set_vertex_buffer(0, mesh.buffer.slice(..));
+            pass.set_vertex_buffer(1, ib.slice(..));
+            pass.draw(0..mesh.count, 0..instances);
+        }
+        self.read_back(encoder)
+    }
+
     fn read_back(&mut self, mut encoder: wgpu::CommandEncoder) -> Result<image::RgbaImage, ViewerError> {
         let (w, h) = (self.width, self.height);
         let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
