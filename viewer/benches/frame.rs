@@ -1,6 +1,6 @@
 //! Renderer benchmark on whatever adapter is present (Mesa's llvmpipe on machines without a GPU): frame time of the
-//! demo terrain (513×513), triangles per second, and the ratio to a bare wgpu draw of the same vertex buffer in the
-//! same run (the renderer's own overhead).
+//! demo terrain (513×513), of 100k and of 1M instances of a small shape, triangles per second, and the ratio to a
+//! bare wgpu draw of the same vertex buffer in the same run (the renderer's own overhead).
 //!
 //! `cargo bench -p viewer --bench frame`
 
@@ -47,6 +47,34 @@ fn main() {
         full / bare
     );
 
-    // Many-instance frames (100k, 1M) are not measured yet: a scene of 1k separate instanced cubes without a View
-    // did not finish a frame in this benchmark on llvmpipe (the tests' 100 cubes do); to investigate next.
+    for n in [100_000usize, 1_000_000] {
+        let mut u = VirtualUniverse::new();
+        let root = u.new_branch_group();
+        let g = u.add_geometry(color_cube(0.002));
+        let app = u.add_appearance(Appearance::new().with_coloring(ColoringAttributes {
+            color: glam::Vec3::new(0.3, 0.5, 1.0),
+            shade_model: ShadeModel::Flat,
+        }));
+        let side = (n as f32).sqrt().ceil() as usize;
+        for k in 0..n {
+            let (i, j) = (k % side, k / side);
+            let at = glam::Vec3::new(i as f32 / side as f32 * 2.0 - 1.0, j as f32 / side as f32 * 2.0 - 1.0, 0.0);
+            let tg = u.new_transform_group(Transform3D::from_translation(at).unwrap());
+            let s = u.new_shape(&[g], Some(app)).unwrap();
+            u.add_child(tg, s).unwrap();
+            u.add_child(root, tg).unwrap();
+        }
+        u.add_branch_graph(u.default_locale(), root).unwrap();
+        r.render(&mut u, None).unwrap();
+        let full = time(3, || drop(r.render(&mut u, None).unwrap()));
+        let (tris, calls) = (r.stats.triangles, r.stats.draw_calls);
+        let bare = time(3, || drop(r.bare_frame(&u, g, n as u32).unwrap()));
+        println!(
+            "  {n} instances: {:.1} ms/frame ({calls} draw call(s), {tris} triangles, {:.1} M triangles/s); bare instanced draw {:.1} ms: overhead {:.2}x",
+            full * 1e3,
+            tris as f64 / full / 1e6,
+            bare * 1e3,
+            full / bare
+        );
+    }
 }

@@ -115,6 +115,8 @@ pub struct Renderer {
     object_layout: wgpu::BindGroupLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     meshes: HashMap<(GeometryId, Topology), GpuMesh>,
+    /// The universe the mesh cache belongs to (handles of two universes can be equal).
+    universe: u64,
     /// Statistics of the last frame.
     pub stats: RenderStats,
     warned_no_view: bool,
@@ -220,6 +222,7 @@ impl Renderer {
             object_layout,
             pipelines: HashMap::new(),
             meshes: HashMap::new(),
+            universe: 0,
             stats: RenderStats::default(),
             warned_no_view: false,
             adapter_info,
@@ -302,6 +305,14 @@ impl Renderer {
 
     /// Uploads (or reuses) a geometry as vertices of the given topology; only geometry whose version changed is
     /// uploaded again.
+    /// Drops the geometry cache when another universe is drawn.
+    fn use_universe(&mut self, u: &VirtualUniverse) {
+        if self.universe != u.id() {
+            self.meshes.clear();
+            self.universe = u.id();
+        }
+    }
+
     fn mesh(&mut self, id: GeometryId, g: &GeometryArray, topology: Topology) -> Option<(u32, usize)> {
         let fresh = self.meshes.get(&(id, topology)).is_none_or(|m| m.version != g.version());
         if fresh {
@@ -327,6 +338,7 @@ impl Renderer {
     /// warning, when the universe has none) and returns it.
     pub fn render(&mut self, u: &mut VirtualUniverse, view: Option<ViewId>) -> Result<image::RgbaImage, ViewerError> {
         self.stats = RenderStats::default();
+        self.use_universe(u);
         u.update();
         let aspect = self.width as f32 / self.height as f32;
         let view = view.or_else(|| u.views().next().map(|(id, _)| id));
@@ -660,6 +672,7 @@ impl Renderer {
         geometry: GeometryId,
         instances: u32,
     ) -> Result<image::RgbaImage, ViewerError> {
+        self.use_universe(u);
         let g = u.geometry(geometry)?;
         self.mesh(geometry, g, Topology::Triangles);
         let key = PipelineKey {

@@ -357,3 +357,25 @@ fn shapes_sharing_geometry_and_appearance_draw_in_one_instanced_call() {
     let lit = img.pixels().filter(|p| p.0 != [0, 0, 0, 255]).count();
     assert!(lit > 100 * 4, "{lit} pixels drawn");
 }
+
+#[test]
+fn one_renderer_draws_two_universes_without_mixing_their_geometry() {
+    // Geometry handles of two universes can be equal; the renderer must not reuse one's buffers for the other.
+    let (mut a, ra) = world();
+    let big = a.add_geometry(color_cube(0.9));
+    let red = unlit(&mut a, Vec3::X);
+    let s = a.new_shape(&[big], Some(red)).unwrap();
+    a.add_child(ra, s).unwrap();
+    a.add_branch_graph(a.default_locale(), ra).unwrap();
+    let (mut b, rb) = world();
+    let small = b.add_geometry(color_cube(0.01));
+    let blue = unlit(&mut b, Vec3::Z);
+    let s = b.new_shape(&[small], Some(blue)).unwrap();
+    b.add_child(rb, s).unwrap();
+    b.add_branch_graph(b.default_locale(), rb).unwrap();
+    assert_eq!(big, small, "the handles coincide");
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    r.render(&mut a, None).unwrap();
+    let img = r.render(&mut b, None).unwrap();
+    assert_eq!(img.get_pixel(5, SIZE / 2).0, [0, 0, 0, 255], "b's cube is tiny: the big one's buffer was not reused");
+}

@@ -145,7 +145,11 @@ pub struct VirtualUniverse {
     pub(crate) change_version: u64,
     /// Behavior code, armed wakeups and the clock.
     pub(crate) behaviors: crate::behavior::scheduler::Behaviors,
+    /// Distinguishes universes, so caches keyed by handles (a renderer's, a pick tool's) never mix two of them.
+    id: u64,
 }
+
+static NEXT_UNIVERSE_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl Default for VirtualUniverse {
     fn default() -> Self {
@@ -173,7 +177,14 @@ impl VirtualUniverse {
             structure_version: 0,
             change_version: 0,
             behaviors: Default::default(),
+            id: NEXT_UNIVERSE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
+    }
+
+    /// A number unique to this universe in the process: handles of two universes can be equal, so caches keyed by
+    /// handles also key (or reset) by this.
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// The locale made with the universe.

@@ -243,7 +243,7 @@ pub(crate) struct InstanceCache {
 }
 
 /// Java3D `PickTool`: a pick shape, a mode, flags and a root, plus the BVH caches that make repeated picks fast.
-/// Keep one tool per universe and reuse it.
+/// Reuse it: the caches persist across picks (and start afresh when it is used on another universe).
 ///
 /// ```
 /// use scenegraph::*;
@@ -273,6 +273,8 @@ pub struct PickTool {
     pub(crate) instances: InstanceCache,
     /// Collision detection filters on the collidable flags instead of the pickable ones.
     pub(crate) collision: bool,
+    /// The universe the caches belong to.
+    universe: u64,
 }
 
 impl PickTool {
@@ -287,6 +289,7 @@ impl PickTool {
             geometry: HashMap::new(),
             instances: InstanceCache::default(),
             collision: false,
+            universe: 0,
         }
     }
 
@@ -351,6 +354,12 @@ impl PickTool {
     }
 
     pub(crate) fn refresh_instances(&mut self, u: &VirtualUniverse) -> Result<()> {
+        if self.universe != u.id() {
+            // Handles of two universes can be equal: start the caches afresh.
+            self.geometry.clear();
+            self.instances = InstanceCache::default();
+            self.universe = u.id();
+        }
         let c = &mut self.instances;
         let same_structure = c.structure == u.structure_version() && c.root == Some(self.root) && c.bvh.is_some();
         if same_structure && c.change == u.change_version() {
