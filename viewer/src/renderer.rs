@@ -305,6 +305,67 @@ impl Renderer {
 
     /// Uploads (or reuses) a geometry as vertices of the given topology; only geometry whose version changed is
     /// uploaded again.
+    /// A GPU buffer holding `bytes`.
+    fn buffer_with(&self, label: &str, usage: wgpu::BufferUsages, bytes: &[u8]) -> wgpu::Buffer {
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: bytes.len() as u64,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.queue.write_buffer(&buffer, 0, bytes);
+        buffer
+    }
+
+    /// The bind group of one draw's material uniforms.
+    fn object_group(&self, object: &Object) -> wgpu::BindGroup {
+        let buf = self.buffer_with("object", wgpu::BufferUsages::UNIFORM, bytemuck::bytes_of(object));
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("object"),
+            layout: &self.object_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() }],
+        })
+    }
+
+    /// Records one render pass into the offscreen target, cleared to `clear`, with the globals bound, and lets `draw`
+    /// issue the draws.
+    fn record_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        clear: Vec3,
+        draw: impl FnOnce(&mut wgpu::RenderPass<'_>),
+    ) {
+        let color_view = self.color.create_view(&Default::default());
+        let depth_view = self.depth.create_view(&Default::default());
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shapes"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: clear.x as f64,
+                        g: clear.y as f64,
+                        b: clear.z as f64,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth_view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.globals_group, &[]);
+        draw(&mut pass);
+    }
+
     /// Drops the geometry cache when another universe is drawn.
     fn use_universe(&mut self, u: &VirtualUniverse) {
         if self.universe != u.id() {
@@ -321,13 +382,7 @@ impl Renderer {
                 return None;
             }
             let bytes: &[u8] = bytemuck::cast_slice(&verts);
-            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("geometry"),
-                size: bytes.len() as u64,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            self.queue.write_buffer(&buffer, 0, bytes);
+            let buffer = self.buffer_with("geometry", wgpu::BufferUsages::VERTEX, bytes);
             self.stats.bytes_uploaded += bytes.len();
             self.meshes.insert((id, topology), GpuMesh { version: g.version(), buffer, count: verts.len() as u32 });
         }
@@ -470,7 +525,8 @@ impl Renderer {
         let mut draws: Vec<Draw> = Vec::new();
         for (node, links, world) in shapes {
             let NodeKind::Shape3D(s) = u.node_kind(node)?.clone() else { continue };
-            let world_bounds = u.bounds(node)?.transformed(&world);
+            let local_bounds = u.bounds(node)?;
+            let world_bounds = local_bounds.transformed(&world);
             if outside(&frustum, &world_bounds.to_box()) {
                 self.stats.culled += 1;
                 continue;
@@ -523,7 +579,7 @@ impl Renderer {
                 ],
             };
             let rendering = app.rendering.unwrap_or_default();
-            let centre = world.transform_point3(u.bounds(node)?.center());
+            let centre = world.transform_point3(local_bounds.center());
             for gid in &s.geometries {
                 let g = u.geometry(*gid)?;
                 let topology = match (g.primitive().class(), poly.mode) {
@@ -592,74 +648,22 @@ impl Renderer {
         }
         let instance_buffers: Vec<wgpu::Buffer> = draws
             .iter()
-            .map(|d| {
-                let bytes: &[u8] = bytemuck::cast_slice(&d.instances);
-                let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("instances"),
-                    size: bytes.len() as u64,
-                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                self.queue.write_buffer(&buf, 0, bytes);
-                buf
-            })
+            .map(|d| self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)))
             .collect();
-        let groups: Vec<wgpu::BindGroup> = draws
-            .iter()
-            .map(|d| {
-                let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("object"),
-                    size: std::mem::size_of::<Object>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                self.queue.write_buffer(&buf, 0, bytemuck::bytes_of(&d.object));
-                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("object"),
-                    layout: &self.object_layout,
-                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() }],
-                })
-            })
-            .collect();
-        let color_view = self.color.create_view(&Default::default());
-        let depth_view = self.depth.create_view(&Default::default());
+        let groups: Vec<wgpu::BindGroup> = draws.iter().map(|d| self.object_group(&d.object)).collect();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shapes"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &color_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: background.x as f64,
-                            g: background.y as f64,
-                            b: background.z as f64,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_bind_group(0, &self.globals_group, &[]);
+        let mut calls = 0;
+        self.record_pass(&mut encoder, background, |pass| {
             for ((d, group), inst) in draws.iter().zip(&groups).zip(&instance_buffers) {
                 pass.set_pipeline(&self.pipelines[&d.key]);
                 pass.set_bind_group(1, group, &[]);
                 pass.set_vertex_buffer(0, self.meshes[&d.mesh].buffer.slice(..));
                 pass.set_vertex_buffer(1, inst.slice(..));
                 pass.draw(0..d.count, 0..d.instances.len() as u32);
-                self.stats.draw_calls += 1;
+                calls += 1;
             }
-        }
+        });
+        self.stats.draw_calls += calls;
         self.read_back(encoder)
     }
 
@@ -696,57 +700,17 @@ impl Renderer {
             normal: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
         };
         let data = vec![ident; instances as usize];
-        let ib = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size: (data.len() * std::mem::size_of::<InstanceData>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        self.queue.write_buffer(&ib, 0, bytemuck::cast_slice(&data));
-        let ob = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size: std::mem::size_of::<Object>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        self.queue.write_buffer(&ob, 0, bytemuck::bytes_of(&object));
-        let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &self.object_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: ob.as_entire_binding() }],
-        });
-        let (color_view, depth_view) =
-            (self.color.create_view(&Default::default()), self.depth.create_view(&Default::default()));
+        let ib = self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&data));
+        let group = self.object_group(&object);
         let mut encoder = self.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: None,
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &color_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+        self.record_pass(&mut encoder, Vec3::ZERO, |pass| {
             pass.set_pipeline(&self.pipelines[&key]);
-            pass.set_bind_group(0, &self.globals_group, &[]);
             pass.set_bind_group(1, &group, &[]);
             let mesh = &self.meshes[&(geometry, Topology::Triangles)];
             pass.set_vertex_buffer(0, mesh.buffer.slice(..));
             pass.set_vertex_buffer(1, ib.slice(..));
             pass.draw(0..mesh.count, 0..instances);
-        }
+        });
         self.read_back(encoder)
     }
 

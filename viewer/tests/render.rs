@@ -93,9 +93,8 @@ fn a_switch_hides_its_child() {
     assert_eq!(centre(&img), [0, 0, 0, 255]);
 }
 
-#[test]
-fn a_half_transparent_quad_blends() {
-    let (mut u, root) = world();
+/// A white unlit 2×2 quad at z = 0, 50% transparent in `mode`.
+fn half_transparent_quad(u: &mut VirtualUniverse, root: NodeId, mode: TransparencyMode) {
     let g = u.add_geometry(
         GeometryBuilder::new(Primitive::Quads)
             .coordinates(vec![-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0])
@@ -105,10 +104,16 @@ fn a_half_transparent_quad_blends() {
     let app = u.add_appearance(
         Appearance::new()
             .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Gouraud })
-            .with_transparency(TransparencyAttributes { mode: TransparencyMode::Blended, transparency: 0.5 }),
+            .with_transparency(TransparencyAttributes { mode, transparency: 0.5 }),
     );
     let s = u.new_shape(&[g], Some(app)).unwrap();
     u.add_child(root, s).unwrap();
+}
+
+#[test]
+fn a_half_transparent_quad_blends() {
+    let (mut u, root) = world();
+    half_transparent_quad(&mut u, root, TransparencyMode::Blended);
     let img = render(&mut u, root);
     let c = centre(&img);
     for k in 0..3 {
@@ -306,19 +311,7 @@ fn fog_and_screen_door() {
     assert!(c[1] > 250 && c[0] < 5, "{c:?}");
     // Screen door at 50%: about half the pixels of the quad are drawn, each fully.
     let (mut u, root) = world();
-    let q = u.add_geometry(
-        GeometryBuilder::new(Primitive::Quads)
-            .coordinates(vec![-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0])
-            .build()
-            .unwrap(),
-    );
-    let app = u.add_appearance(
-        Appearance::new()
-            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Gouraud })
-            .with_transparency(TransparencyAttributes { mode: TransparencyMode::ScreenDoor, transparency: 0.5 }),
-    );
-    let s = u.new_shape(&[q], Some(app)).unwrap();
-    u.add_child(root, s).unwrap();
+    half_transparent_quad(&mut u, root, TransparencyMode::ScreenDoor);
     let img = render(&mut u, root);
     let (mut on, mut off) = (0, 0);
     for y in 28..36 {
