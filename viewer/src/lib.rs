@@ -6,7 +6,9 @@
 
 pub mod demo;
 pub mod error;
+mod mesh;
 pub mod renderer;
+mod textures;
 
 pub use error::ViewerError;
 pub use renderer::{RenderStats, Renderer};

@@ -1,17 +1,21 @@
 //! A headless wgpu renderer of any scene graph of the core: every visible Shape3D instance with its world transform,
 //! materials and vertex colours, ambient, directional and point lights, FLAT, GOURAUD and per-pixel PHONG shading,
 //! FILL, LINE and POINT polygon modes, blended transparency drawn back to front after opaque shapes, back-face
-//! culling, the background colour, and Switch masks (through the core's traversal).
+//! culling, textures (MODULATE, REPLACE, DECAL, BLEND), fog, the background colour or image, and Switch masks
+//! (through the core's traversal).
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use glam::{Mat4, Vec3, Vec4};
 use scenegraph::{
     CullFace, GeometryArray, GeometryId, LeafKind, LightKind, NodeKind, PolygonMode, PrimitiveClass, ShadeModel,
-    TransparencyMode, ViewId, VirtualUniverse,
+    Texture2D, TextureMode, TransparencyMode, ViewId, VirtualUniverse,
 };
 
 use crate::error::ViewerError;
+use crate::mesh::{self, GpuMesh, Topology, Vertex};
+use crate::textures::TextureCache;
 
 const MAX_LIGHTS: usize = 8;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -48,6 +52,24 @@ struct Object {
     emissive: [f32; 4],
     flags: [u32; 4],
     extra: [u32; 4],
+    blend_color: [f32; 4],
+    tex_transform: [[f32; 4]; 4],
+}
+
+impl Object {
+    /// A material-less, texture-less object of one colour.
+    fn plain(color: [f32; 4]) -> Self {
+        Self {
+            ambient: [0.0; 4],
+            diffuse: color,
+            specular: [0.0; 4],
+            emissive: [0.0; 4],
+            flags: [1, 0, 0, 0],
+            extra: [0; 4],
+            blend_color: [0.0; 4],
+            tex_transform: Mat4::IDENTITY.to_cols_array_2d(),
+        }
+    }
 }
 
 #[repr(C)]
@@ -57,14 +79,6 @@ struct InstanceData {
     normal: [[f32; 4]; 3],
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Vertex {
-    position: [f32; 3],
-    normal: [f32; 3],
-    color: [f32; 4],
-}
-
 /// What the last frame cost, for tests and the FPS overlay.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RenderStats {
@@ -72,17 +86,10 @@ pub struct RenderStats {
     pub draw_calls: usize,
     /// Triangles drawn.
     pub triangles: usize,
-    /// Bytes of vertex data uploaded to the GPU this frame.
+    /// Bytes of vertex, index and texture data uploaded to the GPU this frame.
     pub bytes_uploaded: usize,
     /// Shape instances left out because their bounds are outside the view frustum.
     pub culled: usize,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum Topology {
-    Triangles,
-    Lines,
-    Points,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -92,12 +99,8 @@ struct PipelineKey {
     blend: bool,
     depth_test: bool,
     depth_write: bool,
-}
-
-struct GpuMesh {
-    version: u64,
-    buffer: wgpu::Buffer,
-    count: u32,
+    /// A full-screen background image rather than a shape.
+    background: bool,
 }
 
 /// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
@@ -115,6 +118,7 @@ pub struct Renderer {
     object_layout: wgpu::BindGroupLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     meshes: HashMap<(GeometryId, Topology), GpuMesh>,
+    textures: TextureCache,
     /// The universe the mesh cache belongs to (handles of two universes can be equal).
     universe: u64,
     /// Statistics of the last frame.
@@ -176,7 +180,25 @@ impl Renderer {
         });
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("object"),
-            entries: &[uniform_entry(stages)],
+            entries: &[
+                uniform_entry(stages),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shapes"),
@@ -208,6 +230,7 @@ impl Renderer {
         };
         let color = target(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
         let depth = target(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let textures = TextureCache::new(&device, &queue);
         Ok(Self {
             device,
             queue,
@@ -222,6 +245,7 @@ impl Renderer {
             object_layout,
             pipelines: HashMap::new(),
             meshes: HashMap::new(),
+            textures,
             universe: 0,
             stats: RenderStats::default(),
             warned_no_view: false,
@@ -232,29 +256,30 @@ impl Renderer {
     fn pipeline(&mut self, key: PipelineKey) -> Result<&wgpu::RenderPipeline, ViewerError> {
         if !self.pipelines.contains_key(&key) {
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 10 => Float32x2];
             let instance_attributes = wgpu::vertex_attr_array![
                 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4
+            ];
+            let vertex_buffers = [
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<InstanceData>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &instance_attributes,
+                }),
             ];
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
                 layout: Some(&self.layout),
                 vertex: wgpu::VertexState {
                     module: &self.shader,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(if key.background { "vs_background" } else { "vs_main" }),
                     compilation_options: Default::default(),
-                    buffers: &[
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<Vertex>() as u64,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &attributes,
-                        }),
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<InstanceData>() as u64,
-                            step_mode: wgpu::VertexStepMode::Instance,
-                            attributes: &instance_attributes,
-                        }),
-                    ],
+                    buffers: if key.background { &[] } else { &vertex_buffers },
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: match key.topology {
@@ -284,7 +309,7 @@ impl Renderer {
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &self.shader,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(if key.background { "fs_background" } else { "fs_main" }),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
@@ -303,8 +328,6 @@ impl Renderer {
         Ok(&self.pipelines[&key])
     }
 
-    /// Uploads (or reuses) a geometry as vertices of the given topology; only geometry whose version changed is
-    /// uploaded again.
     /// A GPU buffer holding `bytes`.
     fn buffer_with(&self, label: &str, usage: wgpu::BufferUsages, bytes: &[u8]) -> wgpu::Buffer {
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -317,13 +340,27 @@ impl Renderer {
         buffer
     }
 
-    /// The bind group of one draw's material uniforms.
-    fn object_group(&self, object: &Object) -> wgpu::BindGroup {
+    /// The bind group of one draw's material uniforms and texture (a white texel when it has none); counts the
+    /// texture's bytes when it is uploaded now.
+    fn object_group(&mut self, object: &Object, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
         let buf = self.buffer_with("object", wgpu::BufferUsages::UNIFORM, bytemuck::bytes_of(object));
+        let view = match texture {
+            Some(t) => {
+                let (view, bytes) = self.textures.view(&self.device, &self.queue, t);
+                self.stats.bytes_uploaded += bytes;
+                view
+            }
+            None => self.textures.white.clone(),
+        };
+        let sampler = self.textures.sampler(&self.device, texture.map(|t| &**t));
         self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("object"),
             layout: &self.object_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() }],
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+            ],
         })
     }
 
@@ -374,19 +411,48 @@ impl Renderer {
         }
     }
 
-    fn mesh(&mut self, id: GeometryId, g: &GeometryArray, topology: Topology) -> Option<(u32, usize)> {
-        let fresh = self.meshes.get(&(id, topology)).is_none_or(|m| m.version != g.version());
-        if fresh {
-            let verts = expand(g, topology);
-            if verts.is_empty() {
-                return None;
+    /// Uploads (or reuses) a geometry for a topology and returns its index count. Unchanged geometry uploads
+    /// nothing; a vertex change under the same topology writes only the changed vertex range; a topology change
+    /// (or a consumer older than the change log) uploads everything.
+    fn mesh(&mut self, id: GeometryId, g: &GeometryArray, topology: Topology) -> Option<u32> {
+        let key = (id, topology);
+        match self.meshes.get(&key) {
+            Some(m) if m.version == g.version() && m.topology_version == g.topology_version() => {}
+            Some(m) if m.topology_version == g.topology_version() && m.vertex_count == g.vertex_count() => {
+                let range = g.changes_since(m.version).unwrap_or(0..0);
+                let verts = mesh::vertices(g, range.clone());
+                let bytes: &[u8] = bytemuck::cast_slice(&verts);
+                let offset = (range.start * std::mem::size_of::<Vertex>()) as u64;
+                self.queue.write_buffer(&m.vertices, offset, bytes);
+                self.stats.bytes_uploaded += bytes.len();
+                self.meshes.get_mut(&key).expect("present").version = g.version();
             }
-            let bytes: &[u8] = bytemuck::cast_slice(&verts);
-            let buffer = self.buffer_with("geometry", wgpu::BufferUsages::VERTEX, bytes);
-            self.stats.bytes_uploaded += bytes.len();
-            self.meshes.insert((id, topology), GpuMesh { version: g.version(), buffer, count: verts.len() as u32 });
+            _ => {
+                let indices = mesh::indices(g, topology);
+                if indices.is_empty() || g.vertex_count() == 0 {
+                    self.meshes.remove(&key);
+                    return None;
+                }
+                let verts = mesh::vertices(g, 0..g.vertex_count());
+                let vbytes: &[u8] = bytemuck::cast_slice(&verts);
+                let ibytes: &[u8] = bytemuck::cast_slice(&indices);
+                let vertices = self.buffer_with("vertices", wgpu::BufferUsages::VERTEX, vbytes);
+                let index_buffer = self.buffer_with("indices", wgpu::BufferUsages::INDEX, ibytes);
+                self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
+                self.meshes.insert(
+                    key,
+                    GpuMesh {
+                        version: g.version(),
+                        topology_version: g.topology_version(),
+                        vertices,
+                        vertex_count: g.vertex_count(),
+                        indices: index_buffer,
+                        index_count: indices.len() as u32,
+                    },
+                );
+            }
         }
-        self.meshes.get(&(id, topology)).map(|m| (m.count, 0))
+        self.meshes.get(&key).map(|m| m.index_count)
     }
 
     /// Renders a frame of the universe through `view` (the first view when `None`; a default view, with a
@@ -420,7 +486,7 @@ impl Renderer {
             scope: Vec<scenegraph::NodeId>,
         }
         let mut lights: Vec<SceneLight> = Vec::new();
-        let mut background = Vec3::ZERO;
+        let mut backgrounds: Vec<(Vec3, Option<Arc<Texture2D>>, scenegraph::Bounds)> = Vec::new();
         let mut fog: Option<(scenegraph::Fog, Option<scenegraph::Bounds>)> = None;
         let mut shapes = Vec::new();
         u.for_each_instance(|i| match i.leaf {
@@ -471,8 +537,10 @@ impl Renderer {
                 }
             }
             LeafKind::Background => {
-                if let Ok(NodeKind::Background(b)) = u.node_kind(i.node) {
-                    background = b.color;
+                if let Ok(NodeKind::Background(b)) = u.node_kind(i.node)
+                    && let Some(bounds) = &b.application_bounds
+                {
+                    backgrounds.push((b.color, b.image.clone(), bounds.transformed(&i.local_to_vworld)));
                 }
             }
             LeafKind::Fog => {
@@ -485,6 +553,12 @@ impl Renderer {
             LeafKind::Shape => shapes.push((i.node, i.links.to_vec(), i.local_to_vworld)),
             _ => {}
         });
+        // Java3D: the background whose application bounds hold the viewer, the one centred nearest when several do.
+        let (background, background_image) = backgrounds
+            .into_iter()
+            .filter(|b| b.2.contains_point(eye))
+            .min_by(|a, b| a.2.center().distance(eye).total_cmp(&b.2.center().distance(eye)))
+            .map_or((Vec3::ZERO, None), |b| (b.0, b.1));
         let directional: Vec<usize> = (0..lights.len()).filter(|&k| lights[k].gpu.is_some()).take(MAX_LIGHTS).collect();
         let (fog_kind, fog_params) = match fog.as_ref().map(|f| f.0.kind) {
             Some(scenegraph::FogKind::Linear { front, back }) => (1, [front, back, 0.0, 0.0]),
@@ -518,6 +592,7 @@ impl Renderer {
             key: PipelineKey,
             object: Object,
             mesh: (GeometryId, Topology),
+            texture: Option<Arc<Texture2D>>,
             depth: f32,
             count: u32,
             instances: Vec<InstanceData>,
@@ -569,6 +644,14 @@ impl Renderer {
                 _ => (Vec3::ZERO, coloring.color, Vec3::ZERO, Vec3::ZERO, 0),
             };
             let shininess = app.material.map_or(64.0, |m| m.shininess);
+            let tex_attrs = app.texture_attributes.unwrap_or_default();
+            let tex_mode = match (&app.texture, tex_attrs.mode) {
+                (None, _) => 0,
+                (Some(_), TextureMode::Modulate) => 1,
+                (Some(_), TextureMode::Replace) => 2,
+                (Some(_), TextureMode::Decal) => 3,
+                (Some(_), TextureMode::Blend) => 4,
+            };
             let nm = glam::Mat3::from_mat4(world).inverse().transpose();
             let instance = InstanceData {
                 model: world.to_cols_array_2d(),
@@ -588,7 +671,7 @@ impl Renderer {
                     _ => Topology::Points,
                 };
                 let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
-                let Some((count, _)) = self.mesh(*gid, g, topology) else { continue };
+                let Some(count) = self.mesh(*gid, g, topology) else { continue };
                 if topology == Topology::Triangles {
                     self.stats.triangles += count as usize / 3;
                 }
@@ -599,6 +682,7 @@ impl Renderer {
                         blend,
                         depth_test: rendering.depth_test,
                         depth_write: rendering.depth_write && !blend,
+                        background: false,
                     },
                     object: Object {
                         ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
@@ -606,9 +690,12 @@ impl Renderer {
                         specular: specular.extend(shininess).to_array(),
                         emissive: emissive.extend(0.0).to_array(),
                         flags: [shade, lit, use_colors as u32, light_mask],
-                        extra: [screen_door as u32, fogged as u32, 0, 0],
+                        extra: [screen_door as u32, fogged as u32, tex_mode, 0],
+                        blend_color: tex_attrs.blend_color.to_array(),
+                        tex_transform: tex_attrs.transform.to_cols_array_2d(),
                     },
                     mesh: (*gid, topology),
+                    texture: app.texture.clone(),
                     depth: (view_m.transform_point3(centre)).z,
                     count,
                     instances: vec![instance],
@@ -626,14 +713,15 @@ impl Renderer {
         // Opaque shapes that share geometry, pipeline and material become one instanced draw (at the place of the
         // first; only depth-tested, depth-writing opaque draws, whose order does not change the picture).
         let mut merged: Vec<Draw> = Vec::with_capacity(draws.len());
-        type BatchKey = (PipelineKey, (GeometryId, Topology), Vec<u8>);
+        type BatchKey = (PipelineKey, (GeometryId, Topology), Vec<u8>, usize);
         let mut slot: HashMap<BatchKey, usize> = HashMap::new();
         for d in draws {
             if d.key.blend || !d.key.depth_test || !d.key.depth_write {
                 merged.push(d);
                 continue;
             }
-            let k = (d.key, d.mesh, bytemuck::bytes_of(&d.object).to_vec());
+            let texture = d.texture.as_ref().map_or(0, |t| Arc::as_ptr(t) as usize);
+            let k = (d.key, d.mesh, bytemuck::bytes_of(&d.object).to_vec(), texture);
             match slot.get(&k) {
                 Some(&i) => merged[i].instances.extend(d.instances),
                 None => {
@@ -650,16 +738,42 @@ impl Renderer {
             .iter()
             .map(|d| self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)))
             .collect();
-        let groups: Vec<wgpu::BindGroup> = draws.iter().map(|d| self.object_group(&d.object)).collect();
+        let groups: Vec<wgpu::BindGroup> =
+            draws.iter().map(|d| self.object_group(&d.object, d.texture.as_ref())).collect();
+        // A background image covers the viewport (stretched to it) before any shape.
+        let background_draw = match &background_image {
+            Some(image) => {
+                let key = PipelineKey {
+                    topology: Topology::Triangles,
+                    cull: CullFace::None,
+                    blend: false,
+                    depth_test: false,
+                    depth_write: false,
+                    background: true,
+                };
+                self.pipeline(key)?;
+                Some((key, self.object_group(&Object::plain([1.0; 4]), Some(image))))
+            }
+            None => None,
+        };
+        self.textures.prune();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut calls = 0;
         self.record_pass(&mut encoder, background, |pass| {
+            if let Some((key, group)) = &background_draw {
+                pass.set_pipeline(&self.pipelines[key]);
+                pass.set_bind_group(1, group, &[]);
+                pass.draw(0..3, 0..1);
+                calls += 1;
+            }
             for ((d, group), inst) in draws.iter().zip(&groups).zip(&instance_buffers) {
+                let mesh = &self.meshes[&d.mesh];
                 pass.set_pipeline(&self.pipelines[&d.key]);
                 pass.set_bind_group(1, group, &[]);
-                pass.set_vertex_buffer(0, self.meshes[&d.mesh].buffer.slice(..));
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 pass.set_vertex_buffer(1, inst.slice(..));
-                pass.draw(0..d.count, 0..d.instances.len() as u32);
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..d.count, 0, 0..d.instances.len() as u32);
                 calls += 1;
             }
         });
@@ -685,31 +799,26 @@ impl Renderer {
             blend: false,
             depth_test: true,
             depth_write: true,
+            background: false,
         };
         self.pipeline(key)?;
-        let object = Object {
-            ambient: [0.2; 4],
-            diffuse: [1.0; 4],
-            specular: [0.0; 4],
-            emissive: [0.0; 4],
-            flags: [1, 0, 0, 0],
-            extra: [0; 4],
-        };
+        let object = Object::plain([1.0; 4]);
         let ident = InstanceData {
             model: Mat4::IDENTITY.to_cols_array_2d(),
             normal: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
         };
         let data = vec![ident; instances as usize];
         let ib = self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&data));
-        let group = self.object_group(&object);
+        let group = self.object_group(&object, None);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         self.record_pass(&mut encoder, Vec3::ZERO, |pass| {
             pass.set_pipeline(&self.pipelines[&key]);
             pass.set_bind_group(1, &group, &[]);
             let mesh = &self.meshes[&(geometry, Topology::Triangles)];
-            pass.set_vertex_buffer(0, mesh.buffer.slice(..));
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_vertex_buffer(1, ib.slice(..));
-            pass.draw(0..mesh.count, 0..instances);
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, 0..instances);
         });
         self.read_back(encoder)
     }
@@ -779,32 +888,4 @@ fn outside(planes: &[Vec4; 6], b: &scenegraph::BoundingBox) -> bool {
         );
         p.truncate().dot(c) + p.w < 0.0
     })
-}
-
-/// The vertices drawn for a geometry in a topology: its triangles, their edges, or its points (lines of line
-/// geometry, points of point geometry).
-fn expand(g: &GeometryArray, topology: Topology) -> Vec<Vertex> {
-    let d = g.data();
-    let vertex = |i: u32| {
-        let i = i as usize;
-        Vertex {
-            position: d.coordinate(i).to_array(),
-            normal: d.normal(i).unwrap_or(Vec3::Z).to_array(),
-            color: d.color(i).unwrap_or(Vec4::ONE).to_array(),
-        }
-    };
-    let mut out = Vec::new();
-    match (g.primitive().class(), topology) {
-        (PrimitiveClass::Triangles, Topology::Triangles) => g.for_each_triangle(|t| out.extend(t.map(vertex))),
-        (PrimitiveClass::Triangles, Topology::Lines) => g.for_each_triangle(|[a, b, c]| {
-            for (p, q) in [(a, b), (b, c), (c, a)] {
-                out.push(vertex(p));
-                out.push(vertex(q));
-            }
-        }),
-        (PrimitiveClass::Triangles, Topology::Points) => g.for_each_triangle(|t| out.extend(t.map(vertex))),
-        (PrimitiveClass::Lines, _) => g.for_each_line(|l| out.extend(l.map(vertex))),
-        (PrimitiveClass::Points, _) => g.for_each_point(|p| out.push(vertex(p))),
-    }
-    out
 }

@@ -37,17 +37,25 @@ struct Object {
     // x: shade model (0 flat, 1 gouraud, 2 phong), y: lighting on, z: use vertex colours, w: lights that
     // influence this shape (bit mask).
     flags: vec4<u32>,
-    // x: 1 for screen-door transparency.
+    // x: 1 for screen-door transparency, y: 1 when fogged, z: texture mode (0 none, 1 MODULATE, 2 REPLACE,
+    // 3 DECAL, 4 BLEND).
     extra: vec4<u32>,
+    // The BLEND mode's colour.
+    blend_color: vec4<f32>,
+    // Java3D's texture transform, applied to (s, t, 0, 1).
+    tex_transform: mat4x4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
 @group(1) @binding(0) var<uniform> object: Object;
+@group(1) @binding(1) var tex: texture_2d<f32>;
+@group(1) @binding(2) var tex_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
+    @location(10) uv: vec2<f32>,
 };
 
 // Per instance: the local-to-world matrix and the normal matrix (shapes that share geometry and appearance are drawn
@@ -68,6 +76,7 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) base: vec4<f32>,
     @location(3) lit: vec4<f32>,
+    @location(4) uv: vec2<f32>,
 };
 
 fn base_color(vertex_color: vec4<f32>) -> vec4<f32> {
@@ -129,6 +138,7 @@ fn vs_main(in: VertexIn, inst: InstanceIn) -> VertexOut {
     out.world = world.xyz;
     out.normal = normal_matrix * in.normal;
     out.base = base_color(in.color);
+    out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
     out.lit = vec4<f32>(0.0);
     if (object.flags.x == 1u) {
         out.lit = shade(out.world, out.normal, out.base);
@@ -159,9 +169,22 @@ fn dither(p: vec2<f32>) -> f32 {
     return (m[y * 4u + x] + 0.5) / 16.0;
 }
 
+// Java3D's texture modes on the lit colour `c` (OpenGL's fixed-function table). Texture coordinate t grows upwards
+// in the image, as in Java3D, while wgpu's v grows downwards.
+fn textured(c: vec4<f32>, uv: vec2<f32>) -> vec4<f32> {
+    let t = textureSample(tex, tex_sampler, vec2<f32>(uv.x, 1.0 - uv.y));
+    switch object.extra.z {
+        case 1u: { return c * t; }
+        case 2u: { return t; }
+        case 3u: { return vec4<f32>(mix(c.rgb, t.rgb, t.a), c.a); }
+        case 4u: { return vec4<f32>(mix(c.rgb, object.blend_color.rgb, t.rgb), c.a * t.a); }
+        default: { return c; }
+    }
+}
+
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    var c = surface(in);
+    var c = textured(surface(in), in.uv);
     if (object.extra.x == 1u) {
         if (c.a <= dither(in.clip.xy)) {
             discard;
@@ -179,4 +202,24 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         c = vec4<f32>(mix(globals.fog_color.rgb, c.rgb, f), c.a);
     }
     return c;
+}
+
+// The background image: one triangle covering the viewport, the image stretched over it.
+struct BackgroundOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+};
+
+@vertex
+fn vs_background(@builtin(vertex_index) i: u32) -> BackgroundOut {
+    let p = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    var out: BackgroundOut;
+    out.clip = vec4<f32>(p * 2.0 - 1.0, 1.0, 1.0);
+    out.uv = vec2<f32>(p.x, 1.0 - p.y);
+    return out;
+}
+
+@fragment
+fn fs_background(in: BackgroundOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(textureSample(tex, tex_sampler, in.uv).rgb, 1.0);
 }

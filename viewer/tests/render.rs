@@ -4,19 +4,9 @@ use glam::Vec3;
 use scenegraph::*;
 use viewer::Renderer;
 
-const SIZE: u32 = 64;
+mod common;
 
-/// A universe with a camera 3 units back on +z looking at the origin, and a black background.
-fn world() -> (VirtualUniverse, NodeId) {
-    let mut u = VirtualUniverse::new();
-    let root = u.new_branch_group();
-    let eye = u.new_transform_group(Transform3D::from_translation(Vec3::new(0.0, 0.0, 3.0)).unwrap());
-    let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
-    u.add_child(eye, vp).unwrap();
-    u.add_child(root, eye).unwrap();
-    u.add_view(View { view_platform: Some(vp), ..View::default() }).unwrap();
-    (u, root)
-}
+use common::*;
 
 fn triangle(u: &mut VirtualUniverse, z: f32) -> GeometryId {
     u.add_geometry(
@@ -26,23 +16,6 @@ fn triangle(u: &mut VirtualUniverse, z: f32) -> GeometryId {
             .build()
             .unwrap(),
     )
-}
-
-fn unlit(u: &mut VirtualUniverse, color: Vec3) -> AppearanceId {
-    u.add_appearance(Appearance::new().with_coloring(ColoringAttributes { color, shade_model: ShadeModel::Gouraud }))
-}
-
-fn render(u: &mut VirtualUniverse, root: NodeId) -> image::RgbaImage {
-    u.add_branch_graph(u.default_locale(), root).unwrap();
-    let mut r = match Renderer::new_headless(SIZE, SIZE) {
-        Ok(r) => r,
-        Err(e) => panic!("{e}"),
-    };
-    r.render(u, None).unwrap()
-}
-
-fn centre(img: &image::RgbaImage) -> [u8; 4] {
-    img.get_pixel(SIZE / 2, SIZE / 2).0
 }
 
 #[test]
