@@ -1,94 +1,368 @@
-//! The demo scene: a generated fractal terrain coloured by height, lit by a sun and the sky, drawn with Phong shading,
-//! seen from an orbiting view. The water module's rain and lakes will plug in at [`DemoScene::water_root`].
+//! The demo scene: a generated fractal terrain coloured by height (or by watershed basin), optionally filtered by a
+//! grey-scale morphology operation, lit by a sun and the sky, drawn with Phong shading, seen from an orbiting view.
+//! The water module's rain and lakes will plug in at [`DemoScene::water_root`].
+//!
+//! [`DemoScene::apply`] changes a built scene to new [`DemoParams`] in place, as the window's panel does: appearance
+//! changes go through the live appearance's capabilities, terrain changes swap the terrain's BranchGroup.
+//!
+//! ```no_run
+//! use viewer::demo::{DemoParams, DemoScene};
+//! let mut scene = DemoScene::build(&DemoParams::default())?;
+//! scene.apply(&DemoParams { roughness: 0.7, ..DemoParams::default() })?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use glam::Vec3;
 use scenegraph::behavior::OrbitBehavior;
+use scenegraph::interpolate::{Alpha, RotationInterpolator};
 use scenegraph::*;
 use terrain::grid::ColorRamp;
+use terrain::morphology::{MorphOp, StructuringElement};
+use terrain::watershed::{Drain, rain_watershed, watershed_lines};
 use terrain::{FractalParams, HeightMap, generate};
+
+/// The terrain's width in world units, whatever its resolution.
+pub const WORLD_SIZE: f32 = 512.0;
+
+/// What the demo shows; every field is one control of the window's panel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemoParams {
+    /// Terrain subdivisions: the map is 2ⁿ + 1 samples square.
+    pub iterations: u32,
+    /// Roughness of the fractal (0..1: smooth to rough).
+    pub roughness: f32,
+    /// Seed.
+    pub seed: u64,
+    /// A morphology operation applied to the generated terrain.
+    pub morphology: Option<MorphOp>,
+    /// Its structuring element.
+    pub element: StructuringElement,
+    /// Colour the terrain by rain-watershed basin (with the watershed lines) instead of by height.
+    pub basins: bool,
+    /// Faces, wireframe or points.
+    pub polygon_mode: PolygonMode,
+    /// Shading model.
+    pub shading: ShadeModel,
+    /// Transparency of the terrain (0 opaque).
+    pub transparency: f32,
+    /// Turn the terrain slowly (one turn a minute).
+    pub spin: bool,
+}
+
+impl Default for DemoParams {
+    fn default() -> Self {
+        Self {
+            iterations: 9,
+            roughness: 0.55,
+            seed: 2008,
+            morphology: None,
+            element: StructuringElement::Disc(1.5),
+            basins: false,
+            polygon_mode: PolygonMode::Fill,
+            shading: ShadeModel::Phong,
+            transparency: 0.0,
+            spin: false,
+        }
+    }
+}
+
+impl DemoParams {
+    fn terrain_differs(&self, o: &DemoParams) -> bool {
+        (self.iterations, self.roughness, self.seed, self.morphology, &self.element, self.basins)
+            != (o.iterations, o.roughness, o.seed, o.morphology, &o.element, o.basins)
+    }
+}
 
 /// What the demo builds.
 pub struct DemoScene {
     /// The universe.
     pub universe: VirtualUniverse,
-    /// The terrain.
+    /// The terrain's height map (after the morphology operation).
     pub map: HeightMap,
     /// The terrain's shape.
     pub terrain: NodeId,
     /// The TransformGroup above the view platform (the orbit behavior drives it).
     pub eye: NodeId,
-    /// An empty, extendable group where the water module's rain and lakes will attach.
+    /// An empty, extendable group where the water module's rain and lakes will attach (in the terrain's grid
+    /// coordinates: x and z in cells, y in height units).
     pub water_root: NodeId,
+    /// The parameters the scene shows.
+    pub params: DemoParams,
+    place: NodeId,
+    terrain_branch: NodeId,
+    appearance: AppearanceId,
+    spin: NodeId,
 }
 
-/// Demo parameters.
-#[derive(Clone, Debug)]
-pub struct DemoParams {
-    /// Terrain subdivisions: the map is 2ⁿ + 1 square.
-    pub iterations: u32,
-    /// Roughness of the fractal.
-    pub roughness: f32,
-    /// Seed.
-    pub seed: u64,
+/// Builds the demo scene (shorthand for [`DemoScene::build`]).
+pub fn build(params: &DemoParams) -> Result<DemoScene, Box<dyn std::error::Error>> {
+    DemoScene::build(params)
 }
 
-impl Default for DemoParams {
-    fn default() -> Self {
-        Self { iterations: 9, roughness: 0.55, seed: 2008 }
+impl DemoScene {
+    /// Builds the demo scene.
+    pub fn build(params: &DemoParams) -> Result<DemoScene, Box<dyn std::error::Error>> {
+        let mut u = VirtualUniverse::new();
+        let root = u.new_branch_group();
+        let appearance = u.add_appearance(appearance_for(params));
+        for c in [
+            Capability::AllowPolygonAttributesWrite,
+            Capability::AllowColoringAttributesWrite,
+            Capability::AllowTransparencyAttributesWrite,
+        ] {
+            u.set_appearance_capability(appearance, c)?;
+        }
+        let (map, terrain_branch, terrain) = terrain_branch(&mut u, params, appearance)?;
+        let turntable = u.new_transform_group(Transform3D::IDENTITY);
+        u.set_capability(turntable, Capability::AllowTransformWrite)?;
+        let place = u.new_transform_group(placement(&map)?);
+        for c in [Capability::AllowTransformWrite, Capability::AllowChildrenWrite, Capability::AllowChildrenExtend] {
+            u.set_capability(place, c)?;
+        }
+        u.add_child(place, terrain_branch)?;
+        u.add_child(turntable, place)?;
+        u.add_child(root, turntable)?;
+        let water_root = u.new_group();
+        u.set_capability(water_root, Capability::AllowChildrenExtend)?;
+        u.add_child(place, water_root)?;
+        let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, WORLD_SIZE * 10.0)?.into();
+        let sun = u.new_light(
+            Light::directional(Vec3::splat(0.9), Vec3::new(-0.5, -0.8, -0.3))
+                .with_influencing_bounds(everywhere.clone()),
+        )?;
+        let sky = u.new_light(Light::ambient(Vec3::splat(0.35)).with_influencing_bounds(everywhere.clone()))?;
+        let background =
+            u.new_background(Background::color(Vec3::new(0.55, 0.7, 0.9)).with_application_bounds(everywhere.clone()))?;
+        for n in [sun, sky, background] {
+            u.add_child(root, n)?;
+        }
+        let eye = u.new_transform_group(Transform3D::IDENTITY);
+        u.set_capability(eye, Capability::AllowTransformWrite)?;
+        let vp = u.new_view_platform(ViewPlatform { activation_radius: WORLD_SIZE * 10.0 })?;
+        u.add_child(eye, vp)?;
+        u.add_child(root, eye)?;
+        let mut orbit = OrbitBehavior::new(eye, Vec3::new(0.0, WORLD_SIZE * 0.02, 0.0), WORLD_SIZE * 1.7);
+        orbit.pitch = -0.6;
+        orbit.yaw = 0.6;
+        let b = u.new_behavior(Box::new(orbit), Some(everywhere.clone()))?;
+        u.add_child(root, b)?;
+        let turn = RotationInterpolator::new(
+            Alpha::new(-1, 60_000)?,
+            turntable,
+            Transform3D::IDENTITY,
+            0.0,
+            std::f32::consts::TAU,
+        )?;
+        let spin = u.new_behavior(Box::new(turn), Some(everywhere))?;
+        u.set_behavior_enable(spin, params.spin)?;
+        u.add_child(root, spin)?;
+        u.add_view(View {
+            view_platform: Some(vp),
+            front_clip_distance: WORLD_SIZE * 0.01,
+            back_clip_distance: WORLD_SIZE * 10.0,
+            ..View::default()
+        })?;
+        u.add_branch_graph(u.default_locale(), root)?;
+        Ok(DemoScene {
+            universe: u,
+            map,
+            terrain,
+            eye,
+            water_root,
+            params: params.clone(),
+            place,
+            terrain_branch,
+            appearance,
+            spin,
+        })
+    }
+
+    /// Changes the live scene to `params`: the terrain is rebuilt only when its own parameters changed (the old
+    /// geometry is freed), appearance and spin changes are applied in place.
+    pub fn apply(&mut self, params: &DemoParams) -> Result<(), Box<dyn std::error::Error>> {
+        let u = &mut self.universe;
+        if params.terrain_differs(&self.params) {
+            let (map, branch, shape) = terrain_branch(u, params, self.appearance)?;
+            let old_geometries = match u.node_kind(self.terrain)? {
+                NodeKind::Shape3D(s) => s.geometries.clone(),
+                _ => Vec::new(),
+            };
+            u.delete_subgraph(self.terrain_branch)?;
+            for g in old_geometries {
+                u.remove_geometry(g)?;
+            }
+            u.add_child(self.place, branch)?;
+            u.set_transform(self.place, placement(&map)?)?;
+            self.map = map;
+            self.terrain_branch = branch;
+            self.terrain = shape;
+        }
+        let app = appearance_for(params);
+        u.update_appearance(self.appearance, |a| {
+            a.polygon = app.polygon;
+            a.coloring = app.coloring;
+            a.transparency = app.transparency;
+        })?;
+        u.set_behavior_enable(self.spin, params.spin)?;
+        self.params = params.clone();
+        Ok(())
     }
 }
 
-/// Builds the demo scene.
-pub fn build(params: &DemoParams) -> Result<DemoScene, Box<dyn std::error::Error>> {
-    let size = (1usize << params.iterations) as f32;
+/// The terrain appearance of some parameters.
+fn appearance_for(p: &DemoParams) -> Appearance {
+    let mut a = Appearance::new()
+        .with_material(Material { specular: Vec3::splat(0.15), shininess: 24.0, ..Material::default() })
+        .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: p.shading })
+        .with_polygon(PolygonAttributes { mode: p.polygon_mode, cull_face: CullFace::None, ..Default::default() });
+    a.transparency = Some(TransparencyAttributes {
+        mode: if p.transparency > 0.0 { TransparencyMode::Blended } else { TransparencyMode::None },
+        transparency: p.transparency.clamp(0.0, 1.0),
+    });
+    a
+}
+
+/// Centres the terrain on the origin and scales it to [`WORLD_SIZE`] across.
+fn placement(map: &HeightMap) -> scenegraph::Result<Transform3D> {
+    let cells = (map.width() - 1) as f32 * map.cell_size();
+    let s = WORLD_SIZE / cells;
+    Transform3D::from_mat4(
+        glam::Mat4::from_scale(Vec3::splat(s))
+            * glam::Mat4::from_translation(Vec3::new(-cells / 2.0, 0.0, -cells / 2.0)),
+    )
+}
+
+/// Generates the terrain of `p` and a detachable BranchGroup holding its shape.
+fn terrain_branch(
+    u: &mut VirtualUniverse,
+    p: &DemoParams,
+    appearance: AppearanceId,
+) -> Result<(HeightMap, NodeId, NodeId), Box<dyn std::error::Error>> {
+    let size = (1usize << p.iterations.clamp(1, 12)) as f32;
     let fp = FractalParams {
-        roughness: params.roughness,
+        roughness: p.roughness,
         amplitude: size * 0.12,
         cell_size: 1.0,
-        ..FractalParams::new(params.iterations, params.seed)
+        ..FractalParams::new(p.iterations, p.seed)
     };
-    let map = generate(&fp)?;
-    let mut u = VirtualUniverse::new();
-    let root = u.new_branch_group();
-    let app = u.add_appearance(
-        Appearance::new()
-            .with_material(Material { specular: Vec3::splat(0.15), shininess: 24.0, ..Material::default() })
-            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong }),
-    );
-    let (terrain, _) = terrain::mesh::terrain_shape(&mut u, &map, &ColorRamp::default(), Some(app))?;
-    // Centre the terrain on the origin.
-    let place = u.new_transform_group(Transform3D::from_translation(Vec3::new(-size / 2.0, 0.0, -size / 2.0))?);
-    u.add_child(place, terrain)?;
-    u.add_child(root, place)?;
-    let water_root = u.new_group();
-    u.set_capability(water_root, Capability::AllowChildrenExtend)?;
-    u.add_child(place, water_root)?;
-    let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, size * 10.0)?.into();
-    let sun = u.new_light(
-        Light::directional(Vec3::splat(0.9), Vec3::new(-0.5, -0.8, -0.3)).with_influencing_bounds(everywhere.clone()),
-    )?;
-    let sky = u.new_light(Light::ambient(Vec3::splat(0.35)).with_influencing_bounds(everywhere.clone()))?;
-    let background =
-        u.new_background(Background::color(Vec3::new(0.55, 0.7, 0.9)).with_application_bounds(everywhere.clone()))?;
-    for n in [sun, sky, background] {
-        u.add_child(root, n)?;
+    let mut map = generate(&fp)?;
+    if let Some(op) = p.morphology {
+        map = terrain::morphology::apply(&map, op, &p.element)?;
     }
-    let eye = u.new_transform_group(Transform3D::IDENTITY);
-    u.set_capability(eye, Capability::AllowTransformWrite)?;
-    let vp = u.new_view_platform(ViewPlatform { activation_radius: size * 10.0 })?;
-    u.add_child(eye, vp)?;
-    u.add_child(root, eye)?;
-    let mut orbit = OrbitBehavior::new(eye, Vec3::new(0.0, size * 0.02, 0.0), size * 1.7);
-    orbit.pitch = -0.6;
-    orbit.yaw = 0.6;
-    let b = u.new_behavior(Box::new(orbit), Some(everywhere))?;
-    u.add_child(root, b)?;
-    u.add_view(View {
-        view_platform: Some(vp),
-        front_clip_distance: size * 0.01,
-        back_clip_distance: size * 10.0,
-        ..View::default()
-    })?;
-    u.add_branch_graph(u.default_locale(), root)?;
-    Ok(DemoScene { universe: u, map, terrain, eye, water_root })
+    let mut g = terrain::mesh::terrain_geometry(&map, &ColorRamp::default())?;
+    if p.basins {
+        g.set_colors(0, &basin_colors(&map))?;
+    }
+    let g = u.add_geometry(g);
+    let shape = u.new_shape(&[g], Some(appearance))?;
+    let branch = u.new_branch_group();
+    u.set_capability(branch, Capability::AllowDetach)?;
+    u.add_child(branch, shape)?;
+    Ok((map, branch, shape))
+}
+
+/// Per-vertex RGB colours of the rain-watershed basins: one hue per basin, shaded by height, watershed lines dark.
+fn basin_colors(map: &HeightMap) -> Vec<f32> {
+    let (labels, _) = rain_watershed(map, Drain::Lowest);
+    let lines = watershed_lines(&labels, map.width());
+    let (lo, hi) = map.min_max();
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    labels
+        .iter()
+        .zip(&lines)
+        .zip(map.data())
+        .flat_map(|((&l, &line), &h)| {
+            let c = if line { Vec3::splat(0.08) } else { hue(l) * (0.55 + 0.45 * (h - lo) / span) };
+            c.to_array()
+        })
+        .collect()
+}
+
+/// A well-spread colour for a label (golden-ratio hues at full saturation).
+fn hue(label: u32) -> Vec3 {
+    let h = (label as f32 * 0.618_034).fract() * 6.0;
+    let x = 1.0 - (h % 2.0 - 1.0).abs();
+    match h as u32 {
+        0 => Vec3::new(1.0, x, 0.0),
+        1 => Vec3::new(x, 1.0, 0.0),
+        2 => Vec3::new(0.0, 1.0, x),
+        3 => Vec3::new(0.0, x, 1.0),
+        4 => Vec3::new(x, 0.0, 1.0),
+        _ => Vec3::new(1.0, 0.0, x),
+    }
+    .lerp(Vec3::ONE, 0.25)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> DemoParams {
+        DemoParams { iterations: 5, ..DemoParams::default() }
+    }
+
+    fn terrain_geometry(s: &DemoScene) -> &GeometryArray {
+        let NodeKind::Shape3D(shape) = s.universe.node_kind(s.terrain).unwrap() else { panic!("not a shape") };
+        s.universe.geometry(shape.geometries[0]).unwrap()
+    }
+
+    #[test]
+    fn appearance_changes_apply_in_place() {
+        let mut s = DemoScene::build(&small()).unwrap();
+        let before = s.terrain;
+        let p = DemoParams {
+            polygon_mode: PolygonMode::Line,
+            shading: ShadeModel::Gouraud,
+            transparency: 0.4,
+            spin: true,
+            ..small()
+        };
+        s.apply(&p).unwrap();
+        assert_eq!(s.terrain, before, "the terrain is kept");
+        let a = s.universe.appearance(s.appearance).unwrap();
+        assert_eq!(a.polygon.unwrap().mode, PolygonMode::Line);
+        assert_eq!(a.coloring.unwrap().shade_model, ShadeModel::Gouraud);
+        assert_eq!(a.transparency.unwrap().transparency, 0.4);
+    }
+
+    #[test]
+    fn terrain_changes_swap_the_terrain_and_free_the_old_geometry() {
+        let mut s = DemoScene::build(&small()).unwrap();
+        let NodeKind::Shape3D(old) = s.universe.node_kind(s.terrain).unwrap().clone() else { panic!() };
+        let heights = s.map.data().to_vec();
+        s.apply(&DemoParams { iterations: 6, ..small() }).unwrap();
+        assert_eq!(s.map.width(), 65);
+        assert_eq!(terrain_geometry(&s).vertex_count(), 65 * 65);
+        assert!(s.universe.geometry(old.geometries[0]).is_err(), "the old geometry was removed");
+        s.universe.check_invariants().unwrap();
+        s.apply(&DemoParams { morphology: Some(MorphOp::Erosion), ..small() }).unwrap();
+        assert!(s.map.data().iter().zip(&heights).all(|(e, h)| e <= h), "erosion lowers or keeps every height");
+        assert!(s.map.data() != heights.as_slice());
+    }
+
+    #[test]
+    fn basin_colouring_paints_basins_and_lines() {
+        let s = DemoScene::build(&DemoParams { basins: true, ..small() }).unwrap();
+        let g = terrain_geometry(&s);
+        let colors: std::collections::HashSet<[u32; 3]> =
+            (0..g.vertex_count()).map(|i| g.data().color(i).unwrap().truncate().to_array().map(f32::to_bits)).collect();
+        let (labels, minima) = rain_watershed(&s.map, Drain::Lowest);
+        assert!(minima.len() > 1, "a fractal has several basins");
+        assert!(colors.len() > minima.len(), "shaded hues per basin");
+        let lines = watershed_lines(&labels, s.map.width());
+        let i = lines.iter().position(|l| *l).unwrap();
+        assert_eq!(g.data().color(i).unwrap().truncate(), Vec3::splat(0.08));
+    }
+
+    #[test]
+    fn the_terrain_is_world_sized_at_every_resolution() {
+        for it in [4, 6] {
+            let s = DemoScene::build(&DemoParams { iterations: it, ..DemoParams::default() }).unwrap();
+            let mut u = s.universe;
+            u.update();
+            let b = u.bounds(s.terrain).unwrap();
+            let world = b.transformed(&u.local_to_vworld(s.terrain).unwrap()).to_box();
+            assert!((world.upper.x - world.lower.x - WORLD_SIZE).abs() < 1e-2, "{world:?}");
+        }
+    }
 }

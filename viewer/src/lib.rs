@@ -4,9 +4,14 @@
 //! transparency and linear or exponential fog, and reads the frame back. Not yet here: the window (winit) and egui
 //! panel, textures, background images, instanced drawing, recording, and the demo's water.
 
+pub mod app;
 pub mod demo;
 pub mod error;
 mod mesh;
+pub mod overlay;
+pub mod panel;
+mod present;
+pub mod record;
 pub mod renderer;
 mod textures;
 

@@ -131,14 +131,8 @@ pub struct Renderer {
 impl Renderer {
     /// A renderer drawing into an offscreen `width × height` target, on any adapter (a software one included).
     pub fn new_headless(width: u32, height: u32) -> Result<Self, ViewerError> {
-        if width == 0 || height == 0 || width > 8192 || height > 8192 {
-            return Err(ViewerError::Size(width, height));
-        }
-        // Vulkan, Metal or DX12 (Mesa's llvmpipe serves Vulkan on machines without a GPU).
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::PRIMARY,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
+        check_size(width, height)?;
+        let instance = wgpu::Instance::new(instance_descriptor());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             force_fallback_adapter: false,
@@ -146,6 +140,12 @@ impl Renderer {
             apply_limit_buckets: false,
         }))
         .map_err(|e| ViewerError::NoAdapter(e.to_string()))?;
+        Self::from_adapter(&adapter, width, height)
+    }
+
+    /// A renderer on a given adapter (the window's, which can present to its surface).
+    pub fn from_adapter(adapter: &wgpu::Adapter, width: u32, height: u32) -> Result<Self, ViewerError> {
+        check_size(width, height)?;
         let info = adapter.get_info();
         let adapter_info = format!("{} ({:?})", info.name, info.backend);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -216,20 +216,7 @@ impl Renderer {
             layout: &globals_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
         });
-        let target = |format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: None,
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let color = target(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-        let depth = target(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let (color, depth) = targets(&device, width, height);
         let textures = TextureCache::new(&device, &queue);
         Ok(Self {
             device,
@@ -251,6 +238,36 @@ impl Renderer {
             warned_no_view: false,
             adapter_info,
         })
+    }
+
+    /// The device (shared with the window's surface and overlay).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// The frame size.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// The offscreen colour target (RGBA8, linear), which a window presents.
+    pub fn color_texture(&self) -> &wgpu::Texture {
+        &self.color
+    }
+
+    /// Changes the frame size.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<(), ViewerError> {
+        check_size(width, height)?;
+        if (width, height) != (self.width, self.height) {
+            (self.color, self.depth) = targets(&self.device, width, height);
+            (self.width, self.height) = (width, height);
+        }
+        Ok(())
     }
 
     fn pipeline(&mut self, key: PipelineKey) -> Result<&wgpu::RenderPipeline, ViewerError> {
@@ -458,6 +475,12 @@ impl Renderer {
     /// Renders a frame of the universe through `view` (the first view when `None`; a default view, with a
     /// warning, when the universe has none) and returns it.
     pub fn render(&mut self, u: &mut VirtualUniverse, view: Option<ViewId>) -> Result<image::RgbaImage, ViewerError> {
+        self.draw(u, view)?;
+        self.read_frame()
+    }
+
+    /// Renders a frame into the offscreen target without reading it back (a window presents it from there).
+    pub fn draw(&mut self, u: &mut VirtualUniverse, view: Option<ViewId>) -> Result<(), ViewerError> {
         self.stats = RenderStats::default();
         self.use_universe(u);
         u.update();
@@ -778,7 +801,8 @@ impl Renderer {
             }
         });
         self.stats.draw_calls += calls;
-        self.read_back(encoder)
+        self.queue.submit([encoder.finish()]);
+        Ok(())
     }
 
     /// A bare draw, for the benchmark: the geometry's uploaded triangles, one instance at the identity, default
@@ -820,10 +844,14 @@ impl Renderer {
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, 0..instances);
         });
-        self.read_back(encoder)
+        self.queue.submit([encoder.finish()]);
+        self.read_frame()
     }
 
-    fn read_back(&mut self, mut encoder: wgpu::CommandEncoder) -> Result<image::RgbaImage, ViewerError> {
+    /// Reads the last frame back from the offscreen target.
+    pub fn read_frame(&mut self) -> Result<image::RgbaImage, ViewerError> {
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
         let (w, h) = (self.width, self.height);
         let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -866,6 +894,40 @@ impl Renderer {
         buffer.unmap();
         image::RgbaImage::from_raw(w, h, pixels).ok_or_else(|| ViewerError::Readback("short frame".into()))
     }
+}
+
+/// Vulkan, Metal or DX12 (Mesa's llvmpipe serves Vulkan on machines without a GPU).
+pub(crate) fn instance_descriptor() -> wgpu::InstanceDescriptor {
+    wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::PRIMARY,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    }
+}
+
+fn check_size(width: u32, height: u32) -> Result<(), ViewerError> {
+    if width == 0 || height == 0 || width > 8192 || height > 8192 {
+        return Err(ViewerError::Size(width, height));
+    }
+    Ok(())
+}
+
+/// The offscreen colour (also sampled when a window presents it) and depth targets.
+fn targets(device: &wgpu::Device, width: u32, height: u32) -> (wgpu::Texture, wgpu::Texture) {
+    let target = |format, usage| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let usage =
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING;
+    (target(COLOR_FORMAT, usage), target(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT))
 }
 
 /// The six planes (a, b, c, d; inside where ax + by + cz + d ≥ 0) of a view-projection with depth 0..1.

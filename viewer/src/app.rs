@@ -1,0 +1,400 @@
+//! The window: a winit event loop showing the demo, orbit navigation through the core's `OrbitBehavior` (the
+//! window's mouse and keys become the core's input events, delivered by `universe.tick`), the egui panel, an FPS
+//! counter, a screenshot key (S or F12) and a recording key (R).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use scenegraph::behavior::input::{InputEvent, Key, MouseButton};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{Key as WinitKey, NamedKey};
+use winit::window::{Window, WindowId};
+
+use crate::demo::{DemoParams, DemoScene};
+use crate::error::ViewerError;
+use crate::overlay::Overlay;
+use crate::panel::{PanelStatus, demo_panel};
+use crate::present::Present;
+use crate::record::{RecordTarget, Recorder};
+use crate::renderer::Renderer;
+
+/// How the window runs.
+pub struct WindowOptions {
+    /// Inner size in pixels.
+    pub width: u32,
+    /// Inner size in pixels.
+    pub height: u32,
+    /// Stop after this many frames (and write `out`); run until closed when `None`.
+    pub frames: Option<u32>,
+    /// Where the last frame goes when the window stops by itself.
+    pub out: Option<PathBuf>,
+    /// Record from the first frame.
+    pub record: Option<RecordTarget>,
+    /// Where the R key records to.
+    pub record_dir: PathBuf,
+    /// The demo's starting parameters.
+    pub params: DemoParams,
+}
+
+/// Why the window did not run.
+#[derive(Debug, thiserror::Error)]
+pub enum WindowError {
+    /// There is no display to open a window on (the caller renders headless instead).
+    #[error("no display available ({0})")]
+    NoDisplay(String),
+    /// The window ran and failed.
+    #[error(transparent)]
+    Failed(Box<dyn std::error::Error>),
+}
+
+/// Opens the window and runs the demo until it is closed (or `frames` have been drawn); returns a summary line.
+pub fn run_window(options: WindowOptions) -> Result<String, WindowError> {
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() && cfg!(unix) {
+        return Err(WindowError::NoDisplay("neither DISPLAY nor WAYLAND_DISPLAY is set".into()));
+    }
+    let event_loop = EventLoop::new().map_err(|e| WindowError::NoDisplay(e.to_string()))?;
+    let mut app = App { options, running: None, outcome: None };
+    event_loop.run_app(&mut app).map_err(|e| WindowError::Failed(e.into()))?;
+    app.outcome.unwrap_or_else(|| Ok("window closed".into()))
+}
+
+struct App {
+    options: WindowOptions,
+    running: Option<Running>,
+    outcome: Option<Result<String, WindowError>>,
+}
+
+struct Running {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    renderer: Renderer,
+    present: Present,
+    overlay: Overlay,
+    egui: egui_winit::State,
+    scene: DemoScene,
+    params: DemoParams,
+    status: PanelStatus,
+    events: Vec<InputEvent>,
+    cursor: (f32, f32),
+    start: Instant,
+    frames: u32,
+    fps_window: (Instant, u32),
+    recorder: Option<Recorder>,
+    screenshot: bool,
+    screenshots: u32,
+}
+
+impl Running {
+    fn new(event_loop: &ActiveEventLoop, o: &WindowOptions) -> Result<Self, WindowError> {
+        let no_display = |e: &dyn std::fmt::Display| WindowError::NoDisplay(e.to_string());
+        let attributes = Window::default_attributes()
+            .with_title("viewer — terrain and water")
+            .with_inner_size(winit::dpi::PhysicalSize::new(o.width, o.height));
+        let window = Arc::new(event_loop.create_window(attributes).map_err(|e| no_display(&e))?);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::PRIMARY,
+            ..wgpu::InstanceDescriptor::new_with_display_handle(Box::new(event_loop.owned_display_handle()))
+        });
+        let surface = instance.create_surface(window.clone()).map_err(|e| no_display(&e))?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: Some(&surface),
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| no_display(&e))?;
+        let size = window.inner_size();
+        let (w, h) = (size.width.max(1), size.height.max(1));
+        let renderer = Renderer::from_adapter(&adapter, w, h).map_err(|e| WindowError::Failed(e.into()))?;
+        let caps = surface.get_capabilities(&adapter);
+        // A linear (non-sRGB) format shows the offscreen RGBA8 values as they are, like headless frames.
+        let format = caps.formats.iter().copied().find(|f| !f.is_srgb()).or(caps.formats.first().copied());
+        let mut config = surface
+            .get_default_config(&adapter, w, h)
+            .ok_or_else(|| no_display(&"the surface is not supported by the adapter"))?;
+        config.format = format.unwrap_or(config.format);
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        surface.configure(renderer.device(), &config);
+        let failed = |e: ViewerError| WindowError::Failed(e.into());
+        let present = Present::new(renderer.device(), config.format).map_err(failed)?;
+        let overlay = Overlay::new(renderer.device(), config.format);
+        let egui = egui_winit::State::new(
+            overlay.ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(renderer.device().limits().max_texture_dimension_2d as usize),
+        );
+        let scene = DemoScene::build(&o.params).map_err(WindowError::Failed)?;
+        let recorder = o.record.as_ref().map(|t| t.open(16)).transpose().map_err(failed)?;
+        let now = Instant::now();
+        Ok(Self {
+            window,
+            surface,
+            config,
+            renderer,
+            present,
+            overlay,
+            egui,
+            params: o.params.clone(),
+            scene,
+            status: PanelStatus::default(),
+            events: Vec::new(),
+            cursor: (0.0, 0.0),
+            start: now,
+            frames: 0,
+            fps_window: (now, 0),
+            recorder,
+            screenshot: false,
+            screenshots: 0,
+        })
+    }
+
+    fn resize(&mut self, w: u32, h: u32) -> Result<(), ViewerError> {
+        if w == 0 || h == 0 {
+            return Ok(());
+        }
+        self.renderer.resize(w, h)?;
+        self.config.width = w;
+        self.config.height = h;
+        self.surface.configure(self.renderer.device(), &self.config);
+        Ok(())
+    }
+
+    /// A window event that egui did not take, as the core's input (and the viewer's own keys).
+    fn input(&mut self, event: &WindowEvent, record_dir: &std::path::Path) {
+        let (x, y) = self.cursor;
+        let e = match event {
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor = (position.x as f32, position.y as f32);
+                Some(InputEvent::MouseMoved { x: self.cursor.0, y: self.cursor.1 })
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let button = match button {
+                    winit::event::MouseButton::Left => Some(MouseButton::Left),
+                    winit::event::MouseButton::Right => Some(MouseButton::Right),
+                    winit::event::MouseButton::Middle => Some(MouseButton::Middle),
+                    _ => None,
+                };
+                button.map(|button| InputEvent::MouseButton { button, pressed: *state == ElementState::Pressed, x, y })
+            }
+            WindowEvent::MouseWheel { delta, .. } => Some(InputEvent::MouseWheel {
+                delta: match delta {
+                    MouseScrollDelta::LineDelta(_, y) => *y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                },
+            }),
+            WindowEvent::KeyboardInput { event, .. } => {
+                let key = core_key(&event.logical_key);
+                let pressed = event.state == ElementState::Pressed;
+                if pressed && !event.repeat {
+                    match key {
+                        Key::Char('s') | Key::Other(KEY_F12) => self.screenshot = true,
+                        Key::Char('r') => self.toggle_recording(record_dir),
+                        _ => {}
+                    }
+                }
+                Some(if pressed { InputEvent::KeyPressed(key) } else { InputEvent::KeyReleased(key) })
+            }
+            _ => None,
+        };
+        self.events.extend(e);
+    }
+
+    fn toggle_recording(&mut self, dir: &std::path::Path) {
+        match self.recorder.take() {
+            Some(r) => self.status.message = format!("recorded {} frames to {}", r.frames(), r.target().display()),
+            None => match Recorder::directory(dir) {
+                Ok(r) => self.recorder = Some(r),
+                Err(e) => self.status.message = e.to_string(),
+            },
+        }
+    }
+
+    /// Advances the behaviors, draws, presents with the panel on top; returns the frame when it was read back.
+    fn frame(&mut self, read_back: bool) -> Result<Option<image::RgbaImage>, Box<dyn std::error::Error>> {
+        let now = self.start.elapsed().as_millis() as i64;
+        let events = std::mem::take(&mut self.events);
+        self.scene.universe.tick(now, &events)?;
+        self.renderer.draw(&mut self.scene.universe, None)?;
+        let mut frame = None;
+        if read_back || self.screenshot || self.recorder.is_some() {
+            let img = self.renderer.read_frame()?;
+            if self.screenshot {
+                self.screenshot = false;
+                self.screenshots += 1;
+                let path = PathBuf::from(format!("screenshot-{:03}.png", self.screenshots));
+                img.save(&path)?;
+                self.status.message = format!("wrote {}", path.display());
+            }
+            if let Some(r) = &mut self.recorder {
+                r.push(&img)?;
+            }
+            frame = Some(img);
+        }
+        self.status.triangles = self.renderer.stats.triangles;
+        self.status.draw_calls = self.renderer.stats.draw_calls;
+        self.status.recording = self.recorder.as_ref().map(|r| r.target().display().to_string());
+        let surface_texture = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(self.renderer.device(), &self.config);
+                None
+            }
+            _ => None,
+        };
+        if let Some(t) = surface_texture {
+            let view = t.texture.create_view(&Default::default());
+            self.present.copy(self.renderer.device(), self.renderer.queue(), self.renderer.color_texture(), &view);
+            let input = self.egui.take_egui_input(&self.window);
+            let (params, status) = (&mut self.params, &self.status);
+            let output = self.overlay.paint(
+                self.renderer.device(),
+                self.renderer.queue(),
+                &view,
+                [self.config.width, self.config.height],
+                self.window.scale_factor() as f32,
+                input,
+                |ctx| demo_panel(ctx, params, status),
+            )?;
+            self.egui.handle_platform_output(&self.window, output);
+            self.window.pre_present_notify();
+            self.renderer.queue().present(t);
+        }
+        // Apply the panel's changes once a drag is over (a terrain rebuild per slider step would stall).
+        if self.params != self.scene.params && !self.overlay.ctx.input(|i| i.pointer.any_down()) {
+            let params = self.params.clone();
+            if let Err(e) = self.scene.apply(&params) {
+                self.status.message = format!("cannot apply: {e}");
+                self.params = self.scene.params.clone();
+            }
+        }
+        self.frames += 1;
+        self.fps_window.1 += 1;
+        let elapsed = self.fps_window.0.elapsed().as_secs_f32();
+        if elapsed >= 1.0 {
+            self.status.fps = self.fps_window.1 as f32 / elapsed;
+            self.fps_window = (Instant::now(), 0);
+        }
+        Ok(frame)
+    }
+}
+
+/// winit's code for F12, kept in the core's `Key::Other`.
+const KEY_F12: u32 = 0xF12;
+
+fn core_key(k: &WinitKey) -> Key {
+    match k {
+        WinitKey::Named(n) => match n {
+            NamedKey::ArrowUp => Key::Up,
+            NamedKey::ArrowDown => Key::Down,
+            NamedKey::ArrowLeft => Key::Left,
+            NamedKey::ArrowRight => Key::Right,
+            NamedKey::PageUp => Key::PageUp,
+            NamedKey::PageDown => Key::PageDown,
+            NamedKey::Home => Key::Home,
+            NamedKey::End => Key::End,
+            NamedKey::Shift => Key::Shift,
+            NamedKey::Control => Key::Control,
+            NamedKey::Alt => Key::Alt,
+            NamedKey::Escape => Key::Escape,
+            NamedKey::Space => Key::Space,
+            NamedKey::Enter => Key::Enter,
+            NamedKey::F12 => Key::Other(KEY_F12),
+            _ => Key::Other(0),
+        },
+        WinitKey::Character(s) => s.chars().next().map_or(Key::Other(0), |c| Key::Char(c.to_ascii_lowercase())),
+        _ => Key::Other(0),
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.running.is_none() {
+            match Running::new(event_loop, &self.options) {
+                Ok(r) => {
+                    r.window.request_redraw();
+                    self.running = Some(r);
+                }
+                Err(e) => {
+                    self.outcome = Some(Err(e));
+                    event_loop.exit();
+                }
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        let Some(r) = &mut self.running else { return };
+        let response = r.egui.on_window_event(&r.window, &event);
+        match &event {
+            WindowEvent::CloseRequested => {
+                let frames = r.frames;
+                self.outcome = Some(Ok(format!("window closed after {frames} frames")));
+                event_loop.exit();
+                return;
+            }
+            WindowEvent::KeyboardInput { event: k, .. }
+                if k.logical_key == WinitKey::Named(NamedKey::Escape) && k.state == ElementState::Pressed =>
+            {
+                self.outcome = Some(Ok(format!("window closed after {} frames", r.frames)));
+                event_loop.exit();
+                return;
+            }
+            WindowEvent::Resized(size) => {
+                if let Err(e) = r.resize(size.width, size.height) {
+                    r.status.message = e.to_string();
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                let last = self.options.frames.is_some_and(|n| r.frames + 1 >= n);
+                match r.frame(last) {
+                    Ok(Some(img)) if last => {
+                        let summary = match &self.options.out {
+                            Some(out) => match img.save(out) {
+                                Ok(()) => Ok(format!(
+                                    "window: {} frames, last written to {} ({}×{}, {} triangles) on {}",
+                                    r.frames,
+                                    out.display(),
+                                    img.width(),
+                                    img.height(),
+                                    r.status.triangles,
+                                    r.renderer.adapter_info
+                                )),
+                                Err(e) => Err(WindowError::Failed(
+                                    ViewerError::Write { path: out.clone(), reason: e.to_string() }.into(),
+                                )),
+                            },
+                            None => Ok(format!("window: {} frames", r.frames)),
+                        };
+                        self.outcome = Some(summary);
+                        event_loop.exit();
+                    }
+                    Ok(_) => r.window.request_redraw(),
+                    Err(e) => {
+                        self.outcome = Some(Err(WindowError::Failed(e)));
+                        event_loop.exit();
+                    }
+                }
+                return;
+            }
+            _ => {}
+        }
+        let pointer = matches!(
+            event,
+            WindowEvent::CursorMoved { .. } | WindowEvent::MouseInput { .. } | WindowEvent::MouseWheel { .. }
+        );
+        // egui keeps what it uses (a drag on the panel); cursor moves always reach the orbit so drags end cleanly.
+        if !response.consumed || matches!(event, WindowEvent::CursorMoved { .. }) {
+            let dir = self.options.record_dir.clone();
+            r.input(&event, &dir);
+        } else if pointer {
+            r.window.request_redraw();
+        }
+    }
+}
