@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every test of the workspace. Does its own set-up on a fresh Debian machine: where no Vulkan driver is
-# installed and it runs as root, it installs Mesa's software Vulkan driver (llvmpipe) for the rendering tests.
+# Runs every test of the workspace. Does its own set-up on a fresh Debian machine, as root: where no Vulkan driver
+# is installed it installs Mesa's software Vulkan driver (llvmpipe) for the rendering tests, and it installs Xvfb,
+# xdotool and the X client libraries winit loads, for the window tests.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -8,14 +9,23 @@ have_vulkan_driver() {
     compgen -G "/usr/share/vulkan/icd.d/*.json" >/dev/null || compgen -G "/etc/vulkan/icd.d/*.json" >/dev/null
 }
 
+missing=()
 if ! have_vulkan_driver; then
+    missing+=(mesa-vulkan-drivers libvulkan1)
+fi
+if command -v dpkg >/dev/null; then
+    for p in xvfb xdotool libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0; do
+        dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+    done
+fi
+if [ ${#missing[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        echo "test.sh: no Vulkan driver found; installing mesa-vulkan-drivers (software rendering)"
+        echo "test.sh: installing ${missing[*]}"
         export DEBIAN_FRONTEND=noninteractive
         apt-get update -qq
-        apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers libvulkan1 >/dev/null
+        apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
     else
-        echo "test.sh: no Vulkan driver found and not root: GPU tests will report no adapter" >&2
+        echo "test.sh: missing ${missing[*]} and not root: rendering or window tests will fail" >&2
     fi
 fi
 

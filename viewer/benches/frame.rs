@@ -1,6 +1,7 @@
 //! Renderer benchmark on whatever adapter is present (Mesa's llvmpipe on machines without a GPU): frame time of the
 //! demo terrain (513×513), of 100k and of 1M instances of a small shape, triangles per second, and the ratio to a
-//! bare wgpu draw of the same vertex buffer in the same run (the renderer's own overhead).
+//! bare replay of the same frame's wgpu calls (same buffers, pipelines, uniforms and instance data) in the same run:
+//! the renderer's own overhead.
 //!
 //! `cargo bench -p viewer --bench frame`
 
@@ -37,8 +38,7 @@ fn main() {
     r.render(&mut demo.universe, None).unwrap();
     let full = time(5, || drop(r.render(&mut demo.universe, None).unwrap()));
     let tris = r.stats.triangles;
-    let NodeKind::Shape3D(s) = demo.universe.node_kind(demo.terrain).unwrap().clone() else { unreachable!() };
-    let bare = time(5, || drop(r.bare_frame(&demo.universe, s.geometries[0], 1).unwrap()));
+    let bare = time(5, || drop(r.bare_frame().unwrap()));
     println!(
         "  demo terrain 513²: {:.1} ms/frame ({tris} triangles, {:.1} M triangles/s); bare wgpu draw {:.1} ms: renderer overhead {:.2}x",
         full * 1e3,
@@ -68,7 +68,7 @@ fn main() {
         r.render(&mut u, None).unwrap();
         let full = time(3, || drop(r.render(&mut u, None).unwrap()));
         let (tris, calls) = (r.stats.triangles, r.stats.draw_calls);
-        let bare = time(3, || drop(r.bare_frame(&u, g, n as u32).unwrap()));
+        let bare = time(3, || drop(r.bare_frame().unwrap()));
         println!(
             "  {n} instances: {:.1} ms/frame ({calls} draw call(s), {tris} triangles, {:.1} M triangles/s); bare instanced draw {:.1} ms: overhead {:.2}x",
             full * 1e3,

@@ -92,6 +92,8 @@ pub struct DemoScene {
     terrain_branch: NodeId,
     appearance: AppearanceId,
     spin: NodeId,
+    /// The TransformGroup above the terrain that the spin interpolator turns.
+    pub turntable: NodeId,
 }
 
 /// Builds the demo scene (shorthand for [`DemoScene::build`]).
@@ -174,6 +176,7 @@ impl DemoScene {
             terrain_branch,
             appearance,
             spin,
+            turntable,
         })
     }
 
@@ -352,6 +355,19 @@ mod tests {
         let lines = watershed_lines(&labels, s.map.width());
         let i = lines.iter().position(|l| *l).unwrap();
         assert_eq!(g.data().color(i).unwrap().truncate(), Vec3::splat(0.08));
+    }
+
+    #[test]
+    fn spin_turns_the_terrain_a_quarter_in_fifteen_seconds() {
+        let mut s = DemoScene::build(&DemoParams { spin: true, ..small() }).unwrap();
+        s.universe.tick(0, &[]).unwrap();
+        s.universe.tick(15_000, &[]).unwrap();
+        let x = s.universe.transform(s.turntable).unwrap().matrix().transform_vector3(Vec3::X);
+        assert!((x - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-3, "x axis turned to {x}");
+        s.apply(&small()).unwrap();
+        s.universe.tick(30_000, &[]).unwrap();
+        let y = s.universe.transform(s.turntable).unwrap().matrix().transform_vector3(Vec3::X);
+        assert!((y - x).length() < 1e-6, "stopped spinning when switched off");
     }
 
     #[test]

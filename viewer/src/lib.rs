@@ -1,8 +1,12 @@
-//! The wgpu renderer of any scene graph of the core, headless for now (issue 5): it draws what the core's traversal
-//! yields, culled by the view frustum, lit by ambient, directional, point and spot lights within their influencing
-//! bounds and scopes, with FLAT, GOURAUD and PHONG shading, FILL, LINE and POINT modes, blended and screen-door
-//! transparency and linear or exponential fog, and reads the frame back. Not yet here: the window (winit) and egui
-//! panel, textures, background images, instanced drawing, recording, and the demo's water.
+//! The wgpu viewer of the scene graph (issue 5).
+//!
+//! - [`Renderer`] draws any universe of the core, headless or for a window: the traversal's visible instances
+//!   culled by the view frustum, lights within their influencing bounds and scopes, FLAT/GOURAUD/PHONG shading,
+//!   FILL/LINE/POINT, blended and screen-door transparency, textures (MODULATE, REPLACE, DECAL, BLEND), fog,
+//!   background colour or image, automatic instancing, and by-reference geometry re-uploaded by changed range.
+//! - [`app`] is the winit window: orbit through the core's `OrbitBehavior`, the egui [`panel`], screenshots and
+//!   recording ([`record`]); [`overlay`] paints egui over windowed or headless frames.
+//! - [`demo`] is the default scene: a fractal terrain, lit and Phong-shaded, with a place for the water module.
 
 pub mod app;
 pub mod demo;

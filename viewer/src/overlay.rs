@@ -42,14 +42,14 @@ impl Overlay {
             // egui measures windows on their first pass and shows them from the second: run that pass first, so
             // that even a single headless frame has its panel.
             self.primed = true;
-            let first = self.ctx.run_pass(input.clone(), |ctx| ui(ctx));
-            self.upload_textures(device, queue, &first.textures_delta);
-            self.free_textures(&first.textures_delta);
+            let mut first = self.ctx.run_pass(input.clone(), |ctx| ui(ctx));
+            self.upload_textures(device, queue, &mut first.textures_delta);
+            self.free_textures(&mut first.textures_delta);
         }
-        let output = self.ctx.run_pass(input, |ctx| ui(ctx));
+        let mut output = self.ctx.run_pass(input, |ctx| ui(ctx));
         let jobs = self.ctx.tessellate(output.shapes, pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: size, pixels_per_point };
-        self.upload_textures(device, queue, &output.textures_delta);
+        self.upload_textures(device, queue, &mut output.textures_delta);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("egui") });
         let extra = self.painter.update_buffers(device, queue, &mut encoder, &jobs, &screen);
@@ -73,21 +73,21 @@ impl Overlay {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(ViewerError::Pipeline(e.to_string()));
         }
-        self.free_textures(&output.textures_delta);
+        self.free_textures(&mut output.textures_delta);
         Ok(output.platform_output)
     }
 
-    fn upload_textures(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, delta: &egui::TexturesDelta) {
-        for (id, deltas) in &delta.set {
-            for d in deltas {
-                self.painter.update_texture(device, queue, *id, d);
+    fn upload_textures(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, delta: &mut egui::TexturesDelta) {
+        for (id, deltas) in delta.set.drain() {
+            for d in &deltas {
+                self.painter.update_texture(device, queue, id, d);
             }
         }
     }
 
-    fn free_textures(&mut self, delta: &egui::TexturesDelta) {
-        for id in &delta.free {
-            self.painter.free_texture(id);
+    fn free_textures(&mut self, delta: &mut egui::TexturesDelta) {
+        for id in delta.free.drain() {
+            self.painter.free_texture(&id);
         }
     }
 }

@@ -103,6 +103,17 @@ struct PipelineKey {
     background: bool,
 }
 
+/// One draw call of a frame.
+struct Draw {
+    key: PipelineKey,
+    object: Object,
+    mesh: (GeometryId, Topology),
+    texture: Option<Arc<Texture2D>>,
+    depth: f32,
+    count: u32,
+    instances: Vec<InstanceData>,
+}
+
 /// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
 pub struct Renderer {
     device: wgpu::Device,
@@ -123,6 +134,11 @@ pub struct Renderer {
     universe: u64,
     /// Statistics of the last frame.
     pub stats: RenderStats,
+    /// The last frame's draw list (replayed by the benchmark's bare frame).
+    last_draws: Vec<Draw>,
+    last_background: Vec3,
+    /// Shape instances of the last frame (the next frame's list starts that large).
+    last_shapes: usize,
     warned_no_view: bool,
     /// Describes the adapter in use.
     pub adapter_info: String,
@@ -235,6 +251,9 @@ impl Renderer {
             textures,
             universe: 0,
             stats: RenderStats::default(),
+            last_draws: Vec::new(),
+            last_background: Vec3::ZERO,
+            last_shapes: 0,
             warned_no_view: false,
             adapter_info,
         })
@@ -511,7 +530,7 @@ impl Renderer {
         let mut lights: Vec<SceneLight> = Vec::new();
         let mut backgrounds: Vec<(Vec3, Option<Arc<Texture2D>>, scenegraph::Bounds)> = Vec::new();
         let mut fog: Option<(scenegraph::Fog, Option<scenegraph::Bounds>)> = None;
-        let mut shapes = Vec::new();
+        let mut shapes = Vec::with_capacity(self.last_shapes);
         u.for_each_instance(|i| match i.leaf {
             LeafKind::Light => {
                 if let Ok(NodeKind::Light(l)) = u.node_kind(i.node)
@@ -582,6 +601,7 @@ impl Renderer {
             .filter(|b| b.2.contains_point(eye))
             .min_by(|a, b| a.2.center().distance(eye).total_cmp(&b.2.center().distance(eye)))
             .map_or((Vec3::ZERO, None), |b| (b.0, b.1));
+        self.last_shapes = shapes.len();
         let directional: Vec<usize> = (0..lights.len()).filter(|&k| lights[k].gpu.is_some()).take(MAX_LIGHTS).collect();
         let (fog_kind, fog_params) = match fog.as_ref().map(|f| f.0.kind) {
             Some(scenegraph::FogKind::Linear { front, back }) => (1, [front, back, 0.0, 0.0]),
@@ -611,18 +631,17 @@ impl Renderer {
         let any_scope = lights.iter().any(|l| !l.scope.is_empty());
 
         // Draw list: opaque first, blended ones back to front.
-        struct Draw {
-            key: PipelineKey,
-            object: Object,
-            mesh: (GeometryId, Topology),
-            texture: Option<Arc<Texture2D>>,
-            depth: f32,
-            count: u32,
-            instances: Vec<InstanceData>,
-        }
+        // Opaque shapes that share geometry, pipeline, material and texture become one instanced draw (at the place
+        // of the first; only depth-tested, depth-writing opaque draws, whose order does not change the picture).
         let mut draws: Vec<Draw> = Vec::new();
+        // Keyed by what the draw's uniforms are made of (appearance, light mask, ambient light, fog), not by the
+        // uniform bytes: a small key, hashed once per instance with FxHash.
+        type BatchKey = (PipelineKey, (GeometryId, Topology), Option<scenegraph::AppearanceId>, u32, [u32; 3], bool);
+        let mut slot: rustc_hash::FxHashMap<BatchKey, usize> = Default::default();
+        let u: &VirtualUniverse = u;
+        let no_appearance = scenegraph::Appearance::default();
         for (node, links, world) in shapes {
-            let NodeKind::Shape3D(s) = u.node_kind(node)?.clone() else { continue };
+            let NodeKind::Shape3D(s) = u.node_kind(node)? else { continue };
             let local_bounds = u.bounds(node)?;
             let world_bounds = local_bounds.transformed(&world);
             if outside(&frustum, &world_bounds.to_box()) {
@@ -647,7 +666,10 @@ impl Renderer {
             let ambient_light: Vec3 =
                 lights.iter().filter(|l| l.gpu.is_none() && influences(l)).map(|l| l.ambient).sum();
             let fogged = fog.as_ref().is_some_and(|(_, b)| b.as_ref().is_some_and(|b| b.intersects(&world_bounds)));
-            let app = s.appearance.map(|a| u.appearance(a)).transpose()?.cloned().unwrap_or_default();
+            let app = match s.appearance {
+                Some(a) => u.appearance(a)?,
+                None => &no_appearance,
+            };
             if app.rendering.is_some_and(|r| !r.visible) {
                 continue;
             }
@@ -698,7 +720,7 @@ impl Renderer {
                 if topology == Topology::Triangles {
                     self.stats.triangles += count as usize / 3;
                 }
-                draws.push(Draw {
+                let mut d = Draw {
                     key: PipelineKey {
                         topology,
                         cull: poly.cull_face,
@@ -721,8 +743,22 @@ impl Renderer {
                     texture: app.texture.clone(),
                     depth: (view_m.transform_point3(centre)).z,
                     count,
-                    instances: vec![instance],
-                });
+                    instances: Vec::new(),
+                };
+                if d.key.blend || !d.key.depth_test || !d.key.depth_write {
+                    d.instances.push(instance);
+                    draws.push(d);
+                    continue;
+                }
+                let lighting = (light_mask, ambient_light.to_array().map(f32::to_bits), fogged);
+                match slot.entry((d.key, d.mesh, s.appearance, lighting.0, lighting.1, lighting.2)) {
+                    std::collections::hash_map::Entry::Occupied(e) => draws[*e.get()].instances.push(instance),
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        e.insert(draws.len());
+                        d.instances.push(instance);
+                        draws.push(d);
+                    }
+                }
             }
         }
         // Opaque in list order; blended back to front (most negative eye-space z first).
@@ -733,27 +769,6 @@ impl Renderer {
                 std::cmp::Ordering::Equal
             })
         });
-        // Opaque shapes that share geometry, pipeline and material become one instanced draw (at the place of the
-        // first; only depth-tested, depth-writing opaque draws, whose order does not change the picture).
-        let mut merged: Vec<Draw> = Vec::with_capacity(draws.len());
-        type BatchKey = (PipelineKey, (GeometryId, Topology), Vec<u8>, usize);
-        let mut slot: HashMap<BatchKey, usize> = HashMap::new();
-        for d in draws {
-            if d.key.blend || !d.key.depth_test || !d.key.depth_write {
-                merged.push(d);
-                continue;
-            }
-            let texture = d.texture.as_ref().map_or(0, |t| Arc::as_ptr(t) as usize);
-            let k = (d.key, d.mesh, bytemuck::bytes_of(&d.object).to_vec(), texture);
-            match slot.get(&k) {
-                Some(&i) => merged[i].instances.extend(d.instances),
-                None => {
-                    slot.insert(k, merged.len());
-                    merged.push(d);
-                }
-            }
-        }
-        let draws = merged;
         for d in &draws {
             self.pipeline(d.key)?;
         }
@@ -802,49 +817,38 @@ impl Renderer {
         });
         self.stats.draw_calls += calls;
         self.queue.submit([encoder.finish()]);
+        self.last_draws = draws;
+        self.last_background = background;
         Ok(())
     }
 
-    /// A bare draw, for the benchmark: the geometry's uploaded triangles, one instance at the identity, default
-    /// material, one pipeline, no traversal or draw-list work — what wgpu alone costs for the same vertex buffer.
+    /// A bare frame, for the benchmark: the last frame's draw calls issued again with the same buffers, pipelines,
+    /// uniforms and instance data (uploaded again, as a frame does), without traversal, culling, light selection or
+    /// draw-list work — what wgpu alone costs for the same picture, so that `render / bare_frame` is the renderer's
+    /// own overhead.
     #[doc(hidden)]
-    pub fn bare_frame(
-        &mut self,
-        u: &VirtualUniverse,
-        geometry: GeometryId,
-        instances: u32,
-    ) -> Result<image::RgbaImage, ViewerError> {
-        self.use_universe(u);
-        let g = u.geometry(geometry)?;
-        self.mesh(geometry, g, Topology::Triangles);
-        let key = PipelineKey {
-            topology: Topology::Triangles,
-            cull: CullFace::Back,
-            blend: false,
-            depth_test: true,
-            depth_write: true,
-            background: false,
-        };
-        self.pipeline(key)?;
-        let object = Object::plain([1.0; 4]);
-        let ident = InstanceData {
-            model: Mat4::IDENTITY.to_cols_array_2d(),
-            normal: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
-        };
-        let data = vec![ident; instances as usize];
-        let ib = self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&data));
-        let group = self.object_group(&object, None);
+    pub fn bare_frame(&mut self) -> Result<image::RgbaImage, ViewerError> {
+        let draws = std::mem::take(&mut self.last_draws);
+        let instance_buffers: Vec<wgpu::Buffer> = draws
+            .iter()
+            .map(|d| self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)))
+            .collect();
+        let groups: Vec<wgpu::BindGroup> =
+            draws.iter().map(|d| self.object_group(&d.object, d.texture.as_ref())).collect();
         let mut encoder = self.device.create_command_encoder(&Default::default());
-        self.record_pass(&mut encoder, Vec3::ZERO, |pass| {
-            pass.set_pipeline(&self.pipelines[&key]);
-            pass.set_bind_group(1, &group, &[]);
-            let mesh = &self.meshes[&(geometry, Topology::Triangles)];
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_vertex_buffer(1, ib.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, 0..instances);
+        self.record_pass(&mut encoder, self.last_background, |pass| {
+            for ((d, group), inst) in draws.iter().zip(&groups).zip(&instance_buffers) {
+                let mesh = &self.meshes[&d.mesh];
+                pass.set_pipeline(&self.pipelines[&d.key]);
+                pass.set_bind_group(1, group, &[]);
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_vertex_buffer(1, inst.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..d.count, 0, 0..d.instances.len() as u32);
+            }
         });
         self.queue.submit([encoder.finish()]);
+        self.last_draws = draws;
         self.read_frame()
     }
 

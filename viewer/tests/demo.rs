@@ -19,3 +19,61 @@ fn the_demo_writes_a_terrain_frame() {
     let bad = Command::new(env!("CARGO_BIN_EXE_viewer")).args(["--headless", "--size", "0x0"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("invalid frame size"));
 }
+
+fn headless(args: &[&str], out: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_viewer"))
+        .args(["--headless", "--iterations", "5", "--size", "400x300"])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_panel_draws_over_headless_frames() {
+    let dir = std::env::temp_dir().join(format!("viewer-panel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (plain, panel) = (dir.join("plain.png"), dir.join("panel.png"));
+    assert!(headless(&[], &plain).status.success());
+    let run = headless(&["--panel"], &panel);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let (a, b) = (image::open(&plain).unwrap().to_rgba8(), image::open(&panel).unwrap().to_rgba8());
+    // The panel sits at the top left: dark where the sky was.
+    let p = b.get_pixel(100, 40).0;
+    assert!(p[0] < 80 && p[1] < 80 && p[2] < 80, "panel pixel {p:?}");
+    assert_eq!(a.get_pixel(390, 290), b.get_pixel(390, 290), "the rest of the frame is unchanged");
+}
+
+#[test]
+fn record_and_gif_keep_every_frame() {
+    let dir = std::env::temp_dir().join(format!("viewer-rec-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let frames = dir.join("frames");
+    let run = headless(&["--frames", "3", "--spin", "--record", frames.to_str().unwrap()], &dir.join("a.png"));
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(std::fs::read_dir(&frames).unwrap().count(), 3);
+    let gif = dir.join("run.gif");
+    let run = headless(&["--frames", "3", "--gif", gif.to_str().unwrap()], &dir.join("b.png"));
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap()));
+    let n = image::AnimationDecoder::into_frames(decoder.unwrap()).count();
+    assert_eq!(n, 3);
+}
+
+#[test]
+fn bad_parameters_are_errors_not_panics() {
+    let out = std::env::temp_dir().join(format!("viewer-bad-{}.png", std::process::id()));
+    for (args, message) in [
+        (&["--element", "hexagon:3"][..], "--element"),
+        (&["--transparency", "1.5"][..], "--transparency"),
+        (&["--iterations", "0"][..], "iterations"),
+        (&["--gif", "/nonexistent-dir/x.gif"][..], "/nonexistent-dir/x.gif"),
+    ] {
+        let run = headless(args, &out);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success() && stderr.contains(message), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}

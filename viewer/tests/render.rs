@@ -94,34 +94,6 @@ fn a_half_transparent_quad_blends() {
     }
 }
 
-fn sphere(u: &mut VirtualUniverse, stacks: usize) -> GeometryId {
-    let (mut coords, mut normals) = (Vec::new(), Vec::new());
-    let p = |i: usize, j: usize| {
-        let (th, ph) =
-            (std::f32::consts::PI * i as f32 / stacks as f32, std::f32::consts::TAU * j as f32 / (2 * stacks) as f32);
-        Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin())
-    };
-    for i in 0..stacks {
-        for j in 0..2 * stacks {
-            let q = [p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)];
-            for k in [0, 1, 2, 0, 2, 3] {
-                coords.extend_from_slice(&q[k].to_array());
-                normals.extend_from_slice(&q[k].to_array());
-            }
-        }
-    }
-    // Quads were listed clockwise seen from outside in this parametrisation: flip the winding.
-    let mut c2 = Vec::new();
-    let mut n2 = Vec::new();
-    for t in 0..coords.len() / 9 {
-        for k in [0usize, 2, 1] {
-            c2.extend_from_slice(&coords[9 * t + 3 * k..9 * t + 3 * k + 3]);
-            n2.extend_from_slice(&normals[9 * t + 3 * k..9 * t + 3 * k + 3]);
-        }
-    }
-    u.add_geometry(GeometryBuilder::new(Primitive::Triangles).coordinates(c2).normals(n2).build().unwrap())
-}
-
 fn lit_sphere(model: ShadeModel) -> image::RgbaImage {
     let (mut u, root) = world();
     let g = sphere(&mut u, 6);

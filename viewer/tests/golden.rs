@@ -1,0 +1,164 @@
+//! Golden images: whole frames of a few scenes compared with committed PNGs, within 1/255 per channel (a small
+//! share of pixels, at most 0.1%, may differ more: triangle-edge coverage is the one thing drivers round
+//! differently). `UPDATE_GOLDEN=1 cargo test -p viewer --test golden` rewrites them; a mismatch writes the frame
+//! to `target/golden-diff/`.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::{Vec3, Vec4};
+use scenegraph::appearance::Filter;
+use scenegraph::*;
+use viewer::Renderer;
+use viewer::demo::{DemoParams, DemoScene};
+
+mod common;
+
+use common::*;
+
+fn check(name: &str, frame: &image::RgbaImage) {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let path = dir.join(format!("{name}.png"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        frame.save(&path).unwrap();
+        return;
+    }
+    let golden = image::open(&path).unwrap_or_else(|e| panic!("{}: {e} (UPDATE_GOLDEN=1 writes it)", path.display()));
+    let golden = golden.to_rgba8();
+    assert_eq!(golden.dimensions(), frame.dimensions(), "{name}: size");
+    let off = golden
+        .pixels()
+        .zip(frame.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| (*x as i32 - y as i32).abs() > 1))
+        .count();
+    let allowed = (frame.width() * frame.height()) as usize / 1000;
+    if off > allowed {
+        let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/golden-diff");
+        std::fs::create_dir_all(&out).unwrap();
+        frame.save(out.join(format!("{name}-actual.png"))).unwrap();
+        panic!("{name}: {off} pixels differ by more than 1/255 (at most {allowed} may); frame in {}", out.display());
+    }
+}
+
+fn frame(u: &mut VirtualUniverse, w: u32, h: u32) -> image::RgbaImage {
+    let mut r = Renderer::new_headless(w, h).unwrap();
+    r.render(u, None).unwrap()
+}
+
+#[test]
+fn golden_lit_spheres() {
+    // Three spheres, FLAT, GOURAUD and PHONG, under a directional, a point and a spot light.
+    let (mut u, root) = world();
+    let g = sphere(&mut u, 8);
+    let everywhere = BoundingSphere::new(Vec3::ZERO, 100.0).unwrap();
+    for (k, model) in [ShadeModel::Flat, ShadeModel::Gouraud, ShadeModel::Phong].into_iter().enumerate() {
+        let app = u.add_appearance(
+            Appearance::new()
+                .with_material(Material {
+                    diffuse: Vec3::new(0.6, 0.3, 0.2),
+                    specular: Vec3::splat(0.8),
+                    shininess: 40.0,
+                    ..Material::default()
+                })
+                .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: model }),
+        );
+        let tg = u.new_transform_group(
+            Transform3D::from_mat4(
+                glam::Mat4::from_translation(Vec3::new(-0.8 + 0.8 * k as f32, 0.0, 0.0))
+                    * glam::Mat4::from_scale(Vec3::splat(0.36)),
+            )
+            .unwrap(),
+        );
+        let s = u.new_shape(&[g], Some(app)).unwrap();
+        u.add_child(tg, s).unwrap();
+        u.add_child(root, tg).unwrap();
+    }
+    let lights = [
+        Light::directional(Vec3::splat(0.6), Vec3::new(-0.4, -0.5, -1.0)),
+        Light::point(Vec3::new(0.2, 0.4, 1.0), Vec3::new(0.0, 1.5, 1.5)),
+        Light::spot(Vec3::new(1.0, 0.9, 0.5), Vec3::new(0.8, 0.0, 2.0), Vec3::new(0.0, 0.0, -1.0), 0.12, 4.0),
+        Light::ambient(Vec3::splat(0.2)),
+    ];
+    for l in lights {
+        let l = u.new_light(l.with_influencing_bounds(everywhere)).unwrap();
+        u.add_child(root, l).unwrap();
+    }
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    check("lit_spheres", &frame(&mut u, 192, 80));
+}
+
+#[test]
+fn golden_textures_lines_points_and_blending() {
+    let (mut u, root) = world();
+    // An 8×8 checker, filtered and mipmapped, on a quad in MODULATE over a red colour.
+    let mut img = image::RgbaImage::new(8, 8);
+    for (x, y, p) in img.enumerate_pixels_mut() {
+        *p = if (x + y) % 2 == 0 { image::Rgba([255, 255, 255, 255]) } else { image::Rgba([40, 90, 200, 255]) };
+    }
+    let mut tex = Texture2D::from_image(img).unwrap();
+    tex.mipmaps = true;
+    tex.mag_filter = Filter::Linear;
+    let quad = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-1.2, -0.7, 0.0, -0.1, -0.7, 0.0, -0.1, 0.7, 0.0, -1.2, 0.7, 0.0])
+            .tex_coords2(vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])
+            .build()
+            .unwrap(),
+    );
+    let textured = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: Vec3::new(1.0, 0.6, 0.6), shade_model: ShadeModel::Gouraud })
+            .with_texture(Arc::new(tex), TextureAttributes { mode: TextureMode::Modulate, ..Default::default() }),
+    );
+    // A wireframe sphere and its points, right.
+    let g = sphere(&mut u, 6);
+    let wire = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: Vec3::new(0.2, 1.0, 0.3), shade_model: ShadeModel::Gouraud })
+            .with_polygon(PolygonAttributes {
+                mode: PolygonMode::Line,
+                cull_face: CullFace::None,
+                ..Default::default()
+            }),
+    );
+    let points = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: Vec3::new(1.0, 1.0, 0.0), shade_model: ShadeModel::Gouraud })
+            .with_polygon(PolygonAttributes { mode: PolygonMode::Point, ..Default::default() }),
+    );
+    // A 40% transparent blue quad over both.
+    let over = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-0.5, -0.4, 0.8, 0.5, -0.4, 0.8, 0.5, 0.4, 0.8, -0.5, 0.4, 0.8])
+            .colors4(Vec4::new(0.1, 0.2, 1.0, 1.0).to_array().repeat(4))
+            .build()
+            .unwrap(),
+    );
+    let glass = u.add_appearance(
+        Appearance::new()
+            .with_transparency(TransparencyAttributes { mode: TransparencyMode::Blended, transparency: 0.4 }),
+    );
+    let right = u.new_transform_group(
+        Transform3D::from_mat4(
+            glam::Mat4::from_translation(Vec3::new(0.6, 0.0, 0.0)) * glam::Mat4::from_scale(Vec3::splat(0.6)),
+        )
+        .unwrap(),
+    );
+    for (geometry, app, parent) in [(quad, textured, root), (g, wire, right), (g, points, right), (over, glass, root)] {
+        let s = u.new_shape(&[geometry], Some(app)).unwrap();
+        u.add_child(parent, s).unwrap();
+    }
+    u.add_child(root, right).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    check("textures_lines_points_blending", &frame(&mut u, 160, 96));
+}
+
+#[test]
+fn golden_demo_terrain() {
+    let params = DemoParams { iterations: 6, ..DemoParams::default() };
+    let mut scene = DemoScene::build(&params).unwrap();
+    scene.universe.tick(0, &[]).unwrap(); // the orbit behavior places the eye
+    check("demo_terrain", &frame(&mut scene.universe, 192, 108));
+    scene.apply(&DemoParams { basins: true, polygon_mode: PolygonMode::Line, ..params }).unwrap();
+    check("demo_terrain_basins_wireframe", &frame(&mut scene.universe, 192, 108));
+}

@@ -1,0 +1,159 @@
+//! The window on a real X server (Xvfb, which `test.sh` installs with xdotool): it runs the demo, orbits on a
+//! mouse drag through the core's behavior, takes panel clicks, writes screenshots and recordings on S and R, quits
+//! on Escape; without a display the binary says so and renders headless.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// An Xvfb server on a display of its own, stopped on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start(salt: u32) -> Xvfb {
+        let n = 200 + (std::process::id() % 500) * 4 + salt;
+        let display = format!(":{n}");
+        let child = Command::new("Xvfb")
+            .args([display.as_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb is needed for the window tests (test.sh installs it: apt-get install xvfb xdotool)");
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+        wait_for(|| socket.exists(), "the X server to start");
+        Xvfb { child, display }
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn wait_for(mut ok: impl FnMut() -> bool, what: &str) {
+    let start = Instant::now();
+    while !ok() {
+        assert!(start.elapsed() < Duration::from_secs(120), "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("viewer-window-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn viewer() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_viewer"))
+}
+
+fn xdotool(x: &Xvfb, args: &[&str]) -> String {
+    let out = Command::new("xdotool").env("DISPLAY", &x.display).args(args).output().expect("xdotool is needed");
+    assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+/// Pixels of the sky colour in a frame (the background of the demo).
+fn sky_pixels(path: &Path) -> usize {
+    let img = image::open(path).unwrap().to_rgba8();
+    let sky = img.get_pixel(0, 0).0;
+    img.pixels().filter(|p| p.0 == sky).count()
+}
+
+const DEMO: [&str; 4] = ["--iterations", "5", "--size", "800x500"];
+
+#[test]
+fn a_window_runs_the_demo_and_writes_its_last_frame() {
+    let x = Xvfb::start(0);
+    let dir = scratch("frames");
+    let out = dir.join("last.png");
+    let run =
+        viewer().env("DISPLAY", &x.display).args(DEMO).args(["--frames", "3", "--out"]).arg(&out).output().unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    assert!(stdout.starts_with("window: 3 frames"), "{stdout}");
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (800, 500));
+    assert!(sky_pixels(&out) < 800 * 500 * 9 / 10, "the terrain is in the frame");
+}
+
+#[test]
+fn drags_clicks_and_keys_reach_the_window() {
+    let x = Xvfb::start(1);
+    let dir = scratch("keys");
+    let mut child = viewer()
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .args(DEMO)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let window = xdotool(&x, &["search", "--sync", "--name", "viewer"]);
+    let window = window.lines().next().unwrap().to_string();
+    let w = window.as_str();
+    // No window manager on Xvfb: give the window the focus, then send real (XTEST) key events.
+    xdotool(&x, &["windowfocus", "--sync", w]);
+    let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
+    // Let it draw, then S: the first screenshot.
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&x, &["key", "s"]);
+    wait_for(|| shot(1).exists(), "the first screenshot");
+    // Drag in the 3-D view (right of the panel): the orbit behavior turns the view.
+    xdotool(&x, &["mousemove", "--window", w, "600", "250", "mousedown", "1"]);
+    for step in 1..=8 {
+        let px = (600 + 20 * step).to_string();
+        xdotool(&x, &["mousemove", "--window", w, &px, "260"]);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    xdotool(&x, &["mouseup", "1"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(&x, &["key", "s"]);
+    wait_for(|| shot(2).exists(), "the second screenshot");
+    std::thread::sleep(Duration::from_millis(300));
+    let (a, b) = (image::open(shot(1)).unwrap().to_rgba8(), image::open(shot(2)).unwrap().to_rgba8());
+    let moved = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert!(moved > 800 * 500 / 20, "the drag orbited the view ({moved} pixels changed)");
+    // Click "wireframe" on the panel: the sky shows through the terrain.
+    xdotool(&x, &["mousemove", "--window", w, "85", "280", "click", "1"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    xdotool(&x, &["key", "s"]);
+    wait_for(|| shot(3).exists(), "the third screenshot");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(sky_pixels(&shot(3)) > sky_pixels(&shot(2)) + 800 * 500 / 20, "wireframe lets the sky through");
+    // R records until R again.
+    xdotool(&x, &["key", "r"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    xdotool(&x, &["key", "r"]);
+    let recorded = std::fs::read_dir(dir.join("recording")).map_or(0, |d| d.count());
+    assert!(recorded >= 2, "{recorded} frames recorded");
+    xdotool(&x, &["key", "Escape"]);
+    let status = child.wait().unwrap();
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
+    assert!(status.success() && stdout.contains("window closed"), "{stdout}");
+}
+
+#[test]
+fn without_a_display_it_says_so_and_renders_headless() {
+    let dir = scratch("nodisplay");
+    let out = dir.join("frame.png");
+    let run = viewer()
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["--iterations", "5", "--size", "160x90", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.contains("no display available") && stderr.contains("rendering headless"), "{stderr}");
+    assert_eq!(image::open(&out).unwrap().to_rgba8().dimensions(), (160, 90));
+}
