@@ -117,25 +117,6 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
     let t = Instant::now();
     tool.pick_closest(&u).unwrap();
     let refit = t.elapsed();
-    let mut hits_a = 0usize;
-    let mut sum_a = 0.0f64;
-    let t = Instant::now();
-    for &(o, d) in rays {
-        tool.set_shape(PickShape::ray(o, d).unwrap());
-        if let Some(p) = tool.pick_closest(&u).unwrap() {
-            hits_a += 1;
-            sum_a += p.closest_distance.unwrap() as f64;
-        }
-    }
-    let ours = t.elapsed();
-    // The API's fixed cost: rays that miss the whole scene (pointing away from it).
-    let t = Instant::now();
-    for &(o, d) in rays {
-        tool.set_shape(PickShape::ray(o + Vec3::Y * 1000.0, Vec3::Y + d * 0.01).unwrap());
-        black_box(tool.pick_closest(&u).unwrap());
-    }
-    let overhead = t.elapsed();
-
     // (b) obvhs with its own Möller–Trumbore test (on the same, moved, vertices).
     let moved: Vec<Vec3> = verts.iter().map(|v| *v + Vec3::Y * 0.01).collect();
     let otris: Vec<Triangle> = tris
@@ -153,37 +134,64 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
         &mut Duration::default(),
     );
     let obvhs_build = t.elapsed();
-    let mut hits_b = 0usize;
-    let t = Instant::now();
-    for &(o, d) in rays {
-        let ray = Ray::new_inf(Vec3A::from(o), Vec3A::from(d));
-        let mut hit = RayHit::none();
-        if bvh.ray_traverse(ray, &mut hit, |r, id| otris[bvh.primitive_indices[id] as usize].intersect(r)) {
-            hits_b += 1;
-        }
-        black_box(hit.t);
-    }
-    let theirs = t.elapsed();
-
     // (c) parry3d.
     use parry3d::query::RayCast;
     let pv: Vec<parry3d::math::Vector> = moved.iter().map(|v| parry3d::math::Vector::new(v.x, v.y, v.z)).collect();
     let t = Instant::now();
     let mesh = parry3d::shape::TriMesh::new(pv, tris.to_vec()).unwrap();
     let parry_build = t.elapsed();
-    let mut hits_c = 0usize;
-    let t = Instant::now();
-    for &(o, d) in rays {
-        let ray = parry3d::query::Ray::new(
-            parry3d::math::Vector::new(o.x, o.y, o.z),
-            parry3d::math::Vector::new(d.x, d.y, d.z),
-        );
-        if let Some(toi) = mesh.cast_local_ray(&ray, f32::MAX, false) {
-            hits_c += 1;
-            black_box(toi);
+
+    // The three take turns, ROUNDS times over all rays, so that a slow moment of the machine hits them alike; each
+    // figure is the median of its rounds.
+    const ROUNDS: usize = 5;
+    let (mut ours, mut theirs, mut parry, mut overhead) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut hits_a, mut hits_b, mut hits_c, mut sum_a) = (0usize, 0usize, 0usize, 0.0f64);
+    for _ in 0..ROUNDS {
+        (hits_a, hits_b, hits_c, sum_a) = (0, 0, 0, 0.0);
+        let t = Instant::now();
+        for &(o, d) in rays {
+            tool.set_shape(PickShape::ray(o, d).unwrap());
+            if let Some(p) = tool.pick_closest(&u).unwrap() {
+                hits_a += 1;
+                sum_a += p.closest_distance.unwrap() as f64;
+            }
         }
+        ours.push(t.elapsed());
+        let t = Instant::now();
+        for &(o, d) in rays {
+            let ray = Ray::new_inf(Vec3A::from(o), Vec3A::from(d));
+            let mut hit = RayHit::none();
+            if bvh.ray_traverse(ray, &mut hit, |r, id| otris[bvh.primitive_indices[id] as usize].intersect(r)) {
+                hits_b += 1;
+            }
+            black_box(hit.t);
+        }
+        theirs.push(t.elapsed());
+        let t = Instant::now();
+        for &(o, d) in rays {
+            let ray = parry3d::query::Ray::new(
+                parry3d::math::Vector::new(o.x, o.y, o.z),
+                parry3d::math::Vector::new(d.x, d.y, d.z),
+            );
+            if let Some(toi) = mesh.cast_local_ray(&ray, f32::MAX, false) {
+                hits_c += 1;
+                black_box(toi);
+            }
+        }
+        parry.push(t.elapsed());
+        // The API's fixed cost: rays that miss the whole scene (pointing away from it).
+        let t = Instant::now();
+        for &(o, d) in rays {
+            tool.set_shape(PickShape::ray(o + Vec3::Y * 1000.0, Vec3::Y + d * 0.01).unwrap());
+            black_box(tool.pick_closest(&u).unwrap());
+        }
+        overhead.push(t.elapsed());
     }
-    let parry = t.elapsed();
+    let median = |mut v: Vec<Duration>| {
+        v.sort();
+        v[v.len() / 2]
+    };
+    let (ours, theirs, parry, overhead) = (median(ours), median(theirs), median(parry), median(overhead));
 
     let n = rays.len();
     println!(
@@ -209,11 +217,17 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
 }
 
 fn main() {
+    // `cargo bench -p scenegraph --bench pick -- grid` (or `soup`) runs one case only.
+    let only: Option<String> = std::env::args().skip(1).find(|a| a == "grid" || a == "soup");
     let mut rng = Rng(0x1234_5678_9ABC_DEF1);
     let (v, t) = height_grid(1025);
     let rays = rays_for("grid", 200_000, &mut rng);
-    run("1025×1025 height grid", &v, &t, &rays);
+    if only.as_deref() != Some("soup") {
+        run("1025×1025 height grid", &v, &t, &rays);
+    }
     let (v, t) = soup(1_000_000, &mut rng);
     let rays = rays_for("soup", 200_000, &mut rng);
-    run("random soup", &v, &t, &rays);
+    if only.as_deref() != Some("grid") {
+        run("random soup", &v, &t, &rays);
+    }
 }

@@ -1,6 +1,7 @@
 //! A BVH over primitive boxes (built by obvhs), with our own conservative traversals: a ray slab test that never
 //! rejects a box the ray touches (Ize's rounding bound, exact handling of zero direction components) and box queries.
 
+use std::mem::MaybeUninit;
 use std::time::Duration;
 
 use glam::{Vec3, Vec3A, Vec4};
@@ -13,33 +14,154 @@ use obvhs::bvh2::builder::build_bvh2;
 #[derive(Clone)]
 pub(crate) struct PrimitiveBvh {
     bvh: Bvh2,
-    /// The same tree with every two levels folded into one node of four children, for SIMD ray traversal.
-    wide: Vec<Node4>,
-    /// Depth of the 4-wide tree (bounds the traversal stack).
+    /// The same tree with every three levels folded into one node of up to eight children, for SIMD ray traversal.
+    wide: Vec<WideNode>,
+    /// Depth of the wide tree (bounds the traversal stack).
     wide_depth: usize,
 }
 
 /// A lane with no child.
 const EMPTY: u32 = u32::MAX;
 
-/// Four child boxes side by side (structure of arrays), each an inner node (`count` 0, `child` its index) or a leaf
-/// (`count` primitives from slot `child`).
+/// Children of a wide node.
+const WIDTH: usize = 8;
+
+/// Eight child boxes in two cache lines: each box is stored as 8-bit offsets from the node's own box corner in
+/// power-of-two steps per axis, rounded outward and checked at build time against the exact f32 arithmetic the
+/// traversal uses, so a dequantized box always contains the true one and the slab test stays conservative. Each lane
+/// is an inner node (`count` 0, `child` its index), a leaf (`count` primitives from slot `child`) or empty.
 #[derive(Clone, Copy, Debug)]
-struct Node4 {
-    lo: [Vec4; 3],
-    hi: [Vec4; 3],
-    child: [u32; 4],
-    count: [u32; 4],
+#[repr(C, align(64))]
+struct WideNode {
+    origin: [f32; 3],
+    /// Biased exponents (`e + 127`) of the step per axis.
+    step: [u8; 3],
+    lo: [[u8; WIDTH]; 3],
+    hi: [[u8; WIDTH]; 3],
+    count: [u8; WIDTH],
+    child: [u32; WIDTH],
+}
+
+/// `count` of an empty lane.
+const EMPTY_LANE: u8 = u8::MAX;
+
+const _: () = assert!(std::mem::size_of::<WideNode>() == 128);
+
+impl WideNode {
+    const NONE: WideNode = WideNode {
+        origin: [0.0; 3],
+        step: [127; 3],
+        lo: [[0; WIDTH]; 3],
+        hi: [[0; WIDTH]; 3],
+        count: [EMPTY_LANE; WIDTH],
+        child: [0; WIDTH],
+    };
+
+    /// Quantizes up to [`WIDTH`] boxes (with their lane's child and count).
+    fn new(lanes: &[(Aabb, u32, u8)]) -> Self {
+        let mut n = WideNode::NONE;
+        let mut union = Aabb::empty();
+        for (b, _, _) in lanes {
+            union = union.union(b);
+        }
+        for axis in 0..3 {
+            let (lo, hi) = (union.min[axis], union.max[axis]);
+            if !(lo.is_finite() && hi.is_finite()) {
+                // Non-finite coordinates: every lane spans [−MAX, +∞].
+                n.origin[axis] = -f32::MAX;
+                n.step[axis] = 254;
+                for lane in 0..lanes.len() {
+                    (n.lo[axis][lane], n.hi[axis][lane]) = (0, u8::MAX);
+                }
+                continue;
+            }
+            // The smallest power-of-two step (a normal float) spanning the extent in 254 steps, then larger ones
+            // until every lane's rounded-out box, dequantized exactly as the traversal does, holds the true box.
+            let mut e: i32 = if hi > lo { ((hi - lo) / 254.0).log2().ceil() as i32 } else { -126 };
+            e = e.clamp(-126, 127);
+            loop {
+                let step = step_of((e + 127) as u8);
+                let deq = |q: u8| q as f32 * step + lo;
+                let mut ok = true;
+                for (lane, (b, _, _)) in lanes.iter().enumerate() {
+                    let (blo, bhi) = (b.min[axis], b.max[axis]);
+                    if !(blo.is_finite() && bhi.is_finite()) {
+                        (n.lo[axis][lane], n.hi[axis][lane]) = (0, u8::MAX); // an empty box: never reached
+                        continue;
+                    }
+                    let mut qlo = ((blo - lo) / step).floor().clamp(0.0, 255.0) as u8;
+                    while qlo > 0 && deq(qlo) > blo {
+                        qlo -= 1;
+                    }
+                    let mut qhi = ((bhi - lo) / step).ceil().clamp(0.0, 255.0) as u8;
+                    while qhi < u8::MAX && deq(qhi) < bhi {
+                        qhi += 1;
+                    }
+                    ok &= deq(qlo) <= blo && deq(qhi) >= bhi;
+                    (n.lo[axis][lane], n.hi[axis][lane]) = (qlo, qhi);
+                }
+                if ok || e == 127 {
+                    break;
+                }
+                e += 1;
+            }
+            n.origin[axis] = lo;
+            n.step[axis] = (e + 127) as u8;
+        }
+        for (lane, &(_, child, count)) in lanes.iter().enumerate() {
+            n.child[lane] = child;
+            n.count[lane] = count;
+        }
+        n
+    }
+
+    /// The lane's primitive count (0 for an inner node), or [`EMPTY`].
+    #[inline(always)]
+    fn lane_count(&self, lane: usize) -> u32 {
+        match self.count[lane] {
+            EMPTY_LANE => EMPTY,
+            c => c as u32,
+        }
+    }
+}
+
+/// The step `2^(biased − 127)`, exactly.
+#[inline(always)]
+fn step_of(biased: u8) -> f32 {
+    f32::from_bits((biased.max(1) as u32) << 23)
+}
+
+/// Four 8-bit lane offsets (lanes `4h .. 4h + 4`) as floats (exact: every u8 is a float).
+#[inline(always)]
+fn lanes_f32(q: &[u8; WIDTH], h: usize) -> Vec4 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_cvtepi32_ps, _mm_cvtsi32_si128, _mm_setzero_si128, _mm_unpacklo_epi8, _mm_unpacklo_epi16,
+        };
+        let word = i32::from_le_bytes([q[4 * h], q[4 * h + 1], q[4 * h + 2], q[4 * h + 3]]);
+        // SAFETY: SSE2 is part of the x86_64 baseline; these only move and convert register values.
+        unsafe {
+            let zero = _mm_setzero_si128();
+            let bytes = _mm_cvtsi32_si128(word);
+            let ints = _mm_unpacklo_epi16(_mm_unpacklo_epi8(bytes, zero), zero);
+            Vec4::from(_mm_cvtepi32_ps(ints))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    Vec4::new(q[4 * h] as f32, q[4 * h + 1] as f32, q[4 * h + 2] as f32, q[4 * h + 3] as f32)
 }
 
 /// A ray prepared for four boxes at once, with the same conservative rules as [`SlabRay`].
-struct SlabRay4 {
+struct SlabRayWide {
     origin: [Vec4; 3],
     inv: [Vec4; 3],
     zero: [bool; 3],
+    /// Whether the ray moves down the axis, so that it enters a slab at its upper plane.
+    enters_high: [bool; 3],
 }
 
-impl SlabRay4 {
+impl SlabRayWide {
     fn new(r: &SlabRay) -> Self {
         let o = r.origin;
         let i = r.inv;
@@ -47,26 +169,39 @@ impl SlabRay4 {
             origin: [Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z)],
             inv: [Vec4::splat(i.x), Vec4::splat(i.y), Vec4::splat(i.z)],
             zero: [r.zero.test(0), r.zero.test(1), r.zero.test(2)],
+            enters_high: [i.x < 0.0, i.y < 0.0, i.z < 0.0],
         }
     }
 
-    /// Entry parameters of the four boxes, and which of them the ray enters.
+    /// Entry parameters of the eight boxes (two halves of four), and a bit mask of those the ray enters.
     #[inline(always)]
-    fn entry(&self, n: &Node4, t_min: f32, t_max: f32) -> (Vec4, glam::BVec4A) {
-        let mut near = Vec4::splat(t_min);
-        let mut far = Vec4::splat(t_max);
+    fn entry(&self, n: &WideNode, t_min: f32, t_max: f32) -> ([Vec4; 2], u32) {
+        let mut near = [Vec4::splat(t_min); 2];
+        let mut far = [Vec4::splat(t_max); 2];
         for k in 0..3 {
+            // The same f32 operations as `WideNode::new` checked: q · step + origin.
+            let step = Vec4::splat(step_of(n.step[k]));
+            let origin = Vec4::splat(n.origin[k]);
             if self.zero[k] {
-                let inside = self.origin[k].cmpge(n.lo[k]) & self.origin[k].cmple(n.hi[k]);
-                far = Vec4::select(inside, far, Vec4::NEG_INFINITY);
+                for (h, far) in far.iter_mut().enumerate() {
+                    let lo = lanes_f32(&n.lo[k], h) * step + origin;
+                    let hi = lanes_f32(&n.hi[k], h) * step + origin;
+                    let inside = self.origin[k].cmpge(lo) & self.origin[k].cmple(hi);
+                    *far = Vec4::select(inside, *far, Vec4::NEG_INFINITY);
+                }
             } else {
-                let a = (n.lo[k] - self.origin[k]) * self.inv[k];
-                let b = (n.hi[k] - self.origin[k]) * self.inv[k];
-                near = near.max(a.min(b));
-                far = far.min(a.max(b) * SLAB_GROWTH);
+                // The entry plane is known from the direction's sign (rounding is monotonic, so no min/max).
+                let (qn, qf) = if self.enters_high[k] { (&n.hi[k], &n.lo[k]) } else { (&n.lo[k], &n.hi[k]) };
+                for h in 0..2 {
+                    let enter = lanes_f32(qn, h) * step + origin;
+                    let leave = lanes_f32(qf, h) * step + origin;
+                    near[h] = near[h].max((enter - self.origin[k]) * self.inv[k]);
+                    far[h] = far[h].min((leave - self.origin[k]) * self.inv[k] * SLAB_GROWTH);
+                }
             }
         }
-        (near, near.cmple(far))
+        let mask = near[0].cmple(far[0]).bitmask() | near[1].cmple(far[1]).bitmask() << 4;
+        (near, mask)
     }
 }
 
@@ -131,13 +266,13 @@ impl PrimitiveBvh {
         }
         let mut work = vec![(0u32, 0usize, 1usize)];
         self.wide_depth = 0;
-        self.wide.push(Node4 { lo: [Vec4::ZERO; 3], hi: [Vec4::ZERO; 3], child: [EMPTY; 4], count: [EMPTY; 4] });
+        self.wide.push(WideNode::NONE);
         while let Some((b2, slot, depth)) = work.pop() {
             self.wide_depth = self.wide_depth.max(depth);
-            // Up to four descendants: open the largest inner child until there are four.
+            // Up to WIDTH descendants: open the largest inner child until there are WIDTH.
             let n = &nodes[b2 as usize];
             let mut kids = vec![n.first_index, n.first_index + 1];
-            while kids.len() < 4 {
+            while kids.len() < WIDTH {
                 let Some(pos) = kids
                     .iter()
                     .enumerate()
@@ -153,31 +288,20 @@ impl PrimitiveBvh {
                 kids.push(nodes[k as usize].first_index);
                 kids.push(nodes[k as usize].first_index + 1);
             }
-            let mut w = Node4 {
-                lo: [Vec4::splat(f32::INFINITY); 3],
-                hi: [Vec4::splat(f32::NEG_INFINITY); 3],
-                child: [EMPTY; 4],
-                count: [EMPTY; 4],
-            };
-            for (lane, &k) in kids.iter().enumerate() {
+            let mut lanes = Vec::with_capacity(WIDTH);
+            for &k in &kids {
                 let c = &nodes[k as usize];
-                let b = c.aabb();
-                for axis in 0..3 {
-                    w.lo[axis][lane] = b.min[axis];
-                    w.hi[axis][lane] = b.max[axis];
-                }
                 if c.is_leaf() {
-                    w.child[lane] = c.first_index;
-                    w.count[lane] = c.prim_count;
+                    // Leaves hold at most max_prims_per_leaf (≤ 8) primitives.
+                    lanes.push((*c.aabb(), c.first_index, c.prim_count.min(EMPTY_LANE as u32 - 1) as u8));
                 } else {
                     let idx = self.wide.len();
-                    self.wide.push(w);
-                    w.child[lane] = idx as u32;
-                    w.count[lane] = 0;
+                    self.wide.push(WideNode::NONE);
+                    lanes.push((*c.aabb(), idx as u32, 0));
                     work.push((k, idx, depth + 1));
                 }
             }
-            self.wide[slot] = w;
+            self.wide[slot] = WideNode::new(&lanes);
         }
     }
 
@@ -203,12 +327,13 @@ impl PrimitiveBvh {
 
     /// Visits the primitives whose leaf boxes the ray enters within `[t_min, *t_max]`, nearer boxes first, by their
     /// slot in BVH order (see [`slot_primitives`](Self::slot_primitives)); the visitor may shrink `*t_max` (closest
-    /// hit) or return `false` to stop. Walks the 4-wide form, four child boxes per SIMD test.
+    /// hit) or return `false` to stop. Walks the wide form, four child boxes per SIMD test.
     pub(crate) fn ray(
         &self,
         ray: &SlabRay,
         t_min: f32,
         t_max: &mut f32,
+        prefetch_leaf: impl Fn(usize, usize),
         mut visit: impl FnMut(usize, &mut f32) -> bool,
     ) {
         if self.bvh.nodes.is_empty() {
@@ -225,8 +350,8 @@ impl PrimitiveBvh {
             }
             return;
         }
-        let wide = SlabRay4::new(ray);
-        let mut stack = Stack::new(3 * self.wide_depth + 1);
+        let wide = SlabRayWide::new(ray);
+        let mut stack = Stack::new((WIDTH - 1) * self.wide_depth + 1);
         stack.push((0, 0, t_min));
         while let Some((index, count, t_entry)) = stack.pop() {
             if t_entry > *t_max {
@@ -242,25 +367,36 @@ impl PrimitiveBvh {
             }
             let node = &self.wide[index as usize];
             let (t, hit) = wide.entry(node, t_min, *t_max);
-            let hit = hit.bitmask();
-            let t = t.to_array();
-            // Collect the hit lanes sorted nearest first (insertion sort of at most four), then push them farthest
+            let t = [t[0].to_array(), t[1].to_array()];
+            // Collect the hit lanes sorted nearest first (insertion sort of at most eight), then push them farthest
             // first so the nearest comes off the stack next.
-            let mut lanes: [(f32, usize); 4] = [(0.0, 0); 4];
+            let mut lanes: [(f32, usize); WIDTH] = [(0.0, 0); WIDTH];
             let mut n = 0;
-            for (k, &tk) in t.iter().enumerate() {
-                if hit & (1 << k) != 0 && node.count[k] != EMPTY {
-                    let mut j = n;
-                    while j > 0 && lanes[j - 1].0 > tk {
-                        lanes[j] = lanes[j - 1];
-                        j -= 1;
-                    }
-                    lanes[j] = (tk, k);
-                    n += 1;
+            let mut bits = hit;
+            while bits != 0 {
+                let k = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if node.lane_count(k) == EMPTY {
+                    continue;
                 }
+                let tk = t[k / 4][k % 4];
+                let mut j = n;
+                while j > 0 && lanes[j - 1].0 > tk {
+                    lanes[j] = lanes[j - 1];
+                    j -= 1;
+                }
+                lanes[j] = (tk, k);
+                n += 1;
             }
             for &(tk, k) in lanes[..n].iter().rev() {
-                stack.push((node.child[k], node.count[k], tk));
+                let count = node.lane_count(k);
+                // Start fetching every child the ray enters now, so that their cache misses overlap.
+                if count == 0 {
+                    prefetch(&self.wide[node.child[k] as usize]);
+                } else {
+                    prefetch_leaf(node.child[k] as usize, count as usize);
+                }
+                stack.push((node.child[k], count, tk));
             }
         }
     }
@@ -301,39 +437,78 @@ impl PrimitiveBvh {
     }
 }
 
+/// Asks the CPU to bring a node's two cache lines in (a hint; nothing on other architectures).
+#[inline(always)]
+fn prefetch(node: &WideNode) {
+    prefetch_slice(std::slice::from_ref(node));
+}
+
+/// Asks the CPU to bring the cache lines of `items` in (a hint; nothing on other architectures).
+#[inline(always)]
+pub(crate) fn prefetch_slice<T>(items: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let start = items.as_ptr() as *const i8;
+        let len = std::mem::size_of_val(items);
+        let mut offset = 0;
+        while offset < len {
+            // SAFETY: prefetching is a hint that never faults, and `start + offset` lies within `items`.
+            unsafe { _mm_prefetch(start.add(offset), _MM_HINT_T0) };
+            offset += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = items;
+}
+
 /// A traversal stack on the call stack for BVHs of ordinary depth, on the heap for deeper ones.
 struct Stack {
-    inline: [(u32, u32, f32); 256],
+    /// Entries `..len` are initialized.
+    inline: [MaybeUninit<Entry>; INLINE_STACK],
     len: usize,
-    heap: Vec<(u32, u32, f32)>,
+    heap: Vec<Entry>,
     use_heap: bool,
 }
+
+/// A stack entry: child index, primitive count (0 for an inner node), entry parameter.
+type Entry = (u32, u32, f32);
+
+/// Entries kept on the call stack (left uninitialized: zeroing them cost as much as a short traversal).
+const INLINE_STACK: usize = 128;
 
 impl Stack {
     #[inline(always)]
     fn new(max_len: usize) -> Self {
-        Self { inline: [(0, 0, 0.0); 256], len: 0, heap: Vec::new(), use_heap: max_len >= 256 }
+        Self {
+            inline: [MaybeUninit::uninit(); INLINE_STACK],
+            len: 0,
+            heap: Vec::new(),
+            use_heap: max_len > INLINE_STACK,
+        }
     }
 
     #[inline(always)]
-    fn push(&mut self, x: (u32, u32, f32)) {
+    fn push(&mut self, x: Entry) {
         if self.use_heap {
             self.heap.push(x);
         } else {
-            self.inline[self.len] = x;
+            // `max_len` bounds the entries ever held at once, so this index is in range.
+            self.inline[self.len].write(x);
             self.len += 1;
         }
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<(u32, u32, f32)> {
+    fn pop(&mut self) -> Option<Entry> {
         if self.use_heap {
             self.heap.pop()
         } else if self.len == 0 {
             None
         } else {
             self.len -= 1;
-            Some(self.inline[self.len])
+            // SAFETY: entries below `len` were written by `push`.
+            Some(unsafe { self.inline[self.len].assume_init() })
         }
     }
 }
@@ -345,4 +520,65 @@ pub(crate) fn aabb_of(points: &[Vec3]) -> Aabb {
         b.extend(Vec3A::from(*p));
     }
     b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The box of lane `lane` as the traversal dequantizes it.
+    fn dequantized(n: &WideNode, lane: usize) -> ([f32; 3], [f32; 3]) {
+        let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+        for k in 0..3 {
+            let h = lane / 4;
+            let l = lanes_f32(&n.lo[k], h) * Vec4::splat(step_of(n.step[k])) + Vec4::splat(n.origin[k]);
+            let u = lanes_f32(&n.hi[k], h) * Vec4::splat(step_of(n.step[k])) + Vec4::splat(n.origin[k]);
+            lo[k] = l[lane % 4];
+            hi[k] = u[lane % 4];
+        }
+        (lo, hi)
+    }
+
+    #[test]
+    fn quantized_boxes_always_hold_the_true_ones() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for case in 0..2000 {
+            // Scales from 1e-30 to 1e30, offsets far from the origin, flat and point boxes.
+            let scale = 10f32.powi((case % 61) as i32 - 30);
+            let offset = (next() - 0.5) * 10f32.powi((case % 13) as i32 * 3 - 18);
+            let lanes: Vec<(Aabb, u32, u8)> = (0..1 + case % WIDTH)
+                .map(|i| {
+                    let a = Vec3A::new(next(), next(), next()) * scale + Vec3A::splat(offset);
+                    let flat = if i % 3 == 0 { 0.0 } else { 1.0 };
+                    let b = a + Vec3A::new(next(), next() * flat, next()) * scale * 0.3;
+                    (Aabb::new(a.min(b), a.max(b)), i as u32, 1)
+                })
+                .collect();
+            let n = WideNode::new(&lanes);
+            for (lane, (b, _, _)) in lanes.iter().enumerate() {
+                let (lo, hi) = dequantized(&n, lane);
+                for k in 0..3 {
+                    assert!(
+                        lo[k] <= b.min[k] && hi[k] >= b.max[k],
+                        "case {case} lane {lane} axis {k}: {lo:?}..{hi:?} vs {b:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_boxes_quantize_to_everything() {
+        let b = Aabb::new(Vec3A::new(f32::NEG_INFINITY, 0.0, 0.0), Vec3A::new(1.0, 1.0, 1.0));
+        let n = WideNode::new(&[(b, 0, 1)]);
+        let (lo, hi) = dequantized(&n, 0);
+        assert_eq!((lo[0], hi[0]), (-f32::MAX, f32::INFINITY));
+        assert!(lo[1] <= 0.0 && hi[1] >= 1.0);
+    }
 }

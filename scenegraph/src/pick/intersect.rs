@@ -1,15 +1,20 @@
 //! Exact primitive tests: the watertight ray–triangle test with one tie rule, closest points, and the separating
 //! axis tests used by bounds picks and collision.
 
-use glam::{Vec3, Vec3Swizzles};
+use glam::{Vec3, Vec3A, Vec3Swizzles};
 
 /// A ray prepared for the watertight test of Woop, Benthin and Wald (JCGT 2013): the axes are permuted so that the
 /// direction's largest component is z, and a shear maps the ray onto the z axis.
+///
+/// The permutation and shear are one matrix applied to `v − origin`: each projected coordinate has exactly two
+/// non-zero terms (a 1 and a shear factor, or the single `1/d_z`), so it rounds exactly as the paper's
+/// `p[kx] − S_x·p[kz]` does; what watertightness needs is only that a vertex projects the same way in every
+/// triangle, which any fixed per-ray map gives.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct WatertightRay {
-    pub(crate) origin: Vec3,
-    k: [usize; 3],
-    shear: Vec3,
+    origin: Vec3A,
+    /// Columns of the projection: the images of the x, y and z components of `v − origin`.
+    columns: [Vec3A; 3],
 }
 
 /// A ray–triangle hit: the ray parameter and the barycentric weights of the three vertices.
@@ -35,16 +40,22 @@ impl WatertightRay {
         if dir[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let shear = Vec3::new(dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]);
-        Self { origin, k: [kx, ky, kz], shear }
+        let (sx, sy, sz) = (dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]);
+        let mut columns = [Vec3A::ZERO; 3];
+        columns[kx].x = 1.0;
+        columns[kz].x = -sx;
+        columns[ky].y = 1.0;
+        columns[kz].y = -sy;
+        columns[kz].z = sz;
+        Self { origin: origin.into(), columns }
     }
 
     /// The sheared, projected position of a vertex relative to the ray (x, y in the ray's plane, z along it).
     #[inline(always)]
-    fn project(&self, v: Vec3) -> Vec3 {
-        let p = v - self.origin;
-        let [kx, ky, kz] = self.k;
-        Vec3::new(p[kx] - self.shear.x * p[kz], p[ky] - self.shear.y * p[kz], self.shear.z * p[kz])
+    fn project(&self, v: Vec3) -> Vec3A {
+        let p = Vec3A::from(v) - self.origin;
+        let [c0, c1, c2] = self.columns;
+        c0 * p.x + c1 * p.y + c2 * p.z
     }
 
     /// Two-sided watertight intersection with `t` in `[t_min, t_max]`.

@@ -1,12 +1,10 @@
 //! [`PickTool`]: Java3D's picking queries (any, closest, all, all sorted) in BOUNDS or GEOMETRY mode, returning
 //! [`PickInfo`]s, over BVHs cached per geometry and a top-level BVH over instance world bounds.
 
-use std::collections::HashMap;
-
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use obvhs::aabb::Aabb;
 
-use super::bvh::{PrimitiveBvh, SlabRay, aabb_of};
+use super::bvh::{PrimitiveBvh, SlabRay, aabb_of, prefetch_slice};
 use super::intersect::{
     WatertightRay, closest_point_triangle, closest_segment_segment, closest_segment_triangle, segment_box,
     triangle_box_overlap,
@@ -269,12 +267,15 @@ pub struct PickTool {
     flags: PickFlags,
     root: PickRoot,
     tolerance: f32,
-    pub(crate) geometry: HashMap<GeometryId, GeometryBvh>,
+    /// BVHs per geometry (FxHash: the keys are small slotmap handles, looked up on every pick).
+    pub(crate) geometry: rustc_hash::FxHashMap<GeometryId, GeometryBvh>,
     pub(crate) instances: InstanceCache,
     /// Collision detection filters on the collidable flags instead of the pickable ones.
     pub(crate) collision: bool,
     /// The universe the caches belong to.
     universe: u64,
+    /// The broad phase's candidate list, kept between picks to save its allocation.
+    scratch: Vec<(usize, f32)>,
 }
 
 impl PickTool {
@@ -286,10 +287,11 @@ impl PickTool {
             flags: PickFlags::default(),
             root: PickRoot::Universe,
             tolerance: 1e-3,
-            geometry: HashMap::new(),
+            geometry: Default::default(),
             instances: InstanceCache::default(),
             collision: false,
             universe: 0,
+            scratch: Vec::new(),
         }
     }
 
@@ -333,12 +335,12 @@ impl PickTool {
 
     /// Java3D `pickAny`: some instance the shape meets.
     pub fn pick_any(&mut self, u: &VirtualUniverse) -> Result<Option<PickInfo>> {
-        Ok(self.run(u, Query::Any)?.into_iter().next())
+        self.run_one(u, Query::Any)
     }
 
     /// Java3D `pickClosest`: the instance with the closest intersection.
     pub fn pick_closest(&mut self, u: &VirtualUniverse) -> Result<Option<PickInfo>> {
-        Ok(self.run(u, Query::Closest)?.into_iter().next())
+        self.run_one(u, Query::Closest)
     }
 
     /// Java3D `pickAll`: every instance the shape meets, in traversal order.
@@ -417,9 +419,9 @@ impl PickTool {
     }
 
     /// Candidate instances whose world box the shape may meet, with a lower bound of the distance to them.
-    fn broad_phase(&self) -> Vec<(usize, f32)> {
-        let Some(bvh) = &self.instances.bvh else { return Vec::new() };
-        let mut out = Vec::new();
+    fn broad_phase(&self, out: &mut Vec<(usize, f32)>) {
+        out.clear();
+        let Some(bvh) = &self.instances.bvh else { return };
         if let Some(axis) = self.shape.axis(self.tolerance) {
             bvh.query(
                 |lo, hi| axis_meets_box(&axis, lo, hi).is_some(),
@@ -446,7 +448,6 @@ impl PickTool {
             );
         }
         out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        out
     }
 
     fn volume_bounds(&self) -> Bounds {
@@ -460,53 +461,82 @@ impl PickTool {
     }
 
     fn run(&mut self, u: &VirtualUniverse, query: Query) -> Result<Vec<PickInfo>> {
-        self.refresh_instances(u)?;
-        let cands = self.broad_phase();
         let mut found: Vec<(usize, Vec<IntersectionInfo>)> = Vec::new();
-        let mut best = f32::INFINITY;
-        for (ci, lower_bound) in cands {
-            if query == Query::Closest && lower_bound > best {
-                break;
-            }
-            let hits = match self.mode {
-                PickMode::Bounds => self.bounds_hit(ci).into_iter().collect::<Vec<_>>(),
-                PickMode::Geometry => self.geometry_hits(u, ci, query)?,
-            };
-            if hits.is_empty() {
-                continue;
-            }
-            let d = hits.iter().map(|h| h.distance).fold(f32::INFINITY, f32::min);
-            if query == Query::Closest {
-                if d < best {
-                    best = d;
-                    found.clear();
-                    found.push((ci, hits));
-                }
-            } else {
-                found.push((ci, hits));
-                if query == Query::Any {
-                    break;
-                }
-            }
-        }
+        self.search(u, query, |ci, hits| {
+            found.push((ci, hits));
+            query != Query::Any
+        })?;
         if query == Query::All {
             found.sort_by_key(|(ci, _)| *ci);
         }
         Ok(found.into_iter().map(|(ci, hits)| self.info(ci, hits)).collect())
     }
 
+    /// `run` for the queries that answer one instance (no list kept).
+    fn run_one(&mut self, u: &VirtualUniverse, query: Query) -> Result<Option<PickInfo>> {
+        let mut best: Option<(usize, Vec<IntersectionInfo>)> = None;
+        self.search(u, query, |ci, hits| {
+            best = Some((ci, hits));
+            query != Query::Any
+        })?;
+        Ok(best.map(|(ci, hits)| self.info(ci, hits)))
+    }
+
+    /// Visits the instances hit, in broad-phase order (nearest first); for `Closest`, only those nearer than every
+    /// one visited before, so the last visited is the answer. `found` returns `false` to stop.
+    fn search(
+        &mut self,
+        u: &VirtualUniverse,
+        query: Query,
+        mut found: impl FnMut(usize, Vec<IntersectionInfo>) -> bool,
+    ) -> Result<()> {
+        self.refresh_instances(u)?;
+        let mut cands = std::mem::take(&mut self.scratch);
+        self.broad_phase(&mut cands);
+        let mut best = f32::INFINITY;
+        let mut result = Ok(());
+        for &(ci, lower_bound) in &cands {
+            if query == Query::Closest && lower_bound > best {
+                break;
+            }
+            let hits = match self.mode {
+                PickMode::Bounds => self.bounds_hit(ci).into_iter().collect::<Vec<_>>(),
+                PickMode::Geometry => match self.geometry_hits(u, ci, query) {
+                    Ok(h) => h,
+                    Err(e) => {
+                        result = Err(e);
+                        break;
+                    }
+                },
+            };
+            if hits.is_empty() {
+                continue;
+            }
+            if query == Query::Closest {
+                let d = hits.iter().map(|h| h.distance).fold(f32::INFINITY, f32::min);
+                if d >= best {
+                    continue;
+                }
+                best = d;
+            }
+            if !found(ci, hits) {
+                break;
+            }
+        }
+        self.scratch = cands;
+        result
+    }
+
     fn info(&self, ci: usize, mut hits: Vec<IntersectionInfo>) -> PickInfo {
         let c = &self.instances.candidates[ci];
-        hits.sort_by(|a, b| a.distance.total_cmp(&b.distance));
+        if hits.len() > 1 {
+            hits.sort_by(|a, b| a.distance.total_cmp(&b.distance));
+        }
         let f = self.flags;
-        let closest = hits.first().cloned();
-        let intersections = if f.all_geometry_info {
-            hits
-        } else if f.closest_geometry_info {
-            closest.clone().into_iter().collect()
-        } else {
-            Vec::new()
-        };
+        let closest = hits.first().map(|h| (h.point, h.distance));
+        if !f.all_geometry_info {
+            hits.truncate(usize::from(f.closest_geometry_info));
+        }
         PickInfo {
             path: f.scene_graph_path.then(|| ScenePath {
                 locale: Some(c.locale),
@@ -515,9 +545,9 @@ impl PickTool {
             }),
             node: f.node.then_some(c.node),
             local_to_vworld: f.local_to_vworld.then_some(c.world),
-            closest_point: closest.as_ref().filter(|_| f.closest_intersection_point).map(|h| h.point),
-            closest_distance: closest.as_ref().filter(|_| f.closest_distance).map(|h| h.distance),
-            intersections,
+            closest_point: closest.filter(|_| f.closest_intersection_point).map(|h| h.0),
+            closest_distance: closest.filter(|_| f.closest_distance).map(|h| h.1),
+            intersections: hits,
         }
     }
 
@@ -557,25 +587,20 @@ impl PickTool {
         let mut out = Vec::new();
         match u.node_kind(node)? {
             NodeKind::Shape3D(s) => {
-                for &id in &s.geometries {
-                    let g = u.geometry(id)?;
-                    self.geometry.entry(id).or_insert_with(|| GeometryBvh::build(g)).refresh(g);
-                }
                 for (gi, &id) in s.geometries.iter().enumerate() {
-                    let mut hits = narrow_phase(
-                        &self.shape,
-                        self.tolerance,
-                        &world,
-                        &inverse,
-                        u.geometry(id)?,
-                        &self.geometry[&id],
-                        all,
-                    );
+                    let g = u.geometry(id)?;
+                    let bvh = self.geometry.entry(id).or_insert_with(|| GeometryBvh::build(g));
+                    bvh.refresh(g);
+                    let mut hits = narrow_phase(&self.shape, self.tolerance, &world, &inverse, g, bvh, all);
                     for h in &mut hits {
                         h.geometry_index = gi;
                         h.geometry = Some(id);
                     }
-                    out.append(&mut hits);
+                    if out.is_empty() {
+                        out = hits;
+                    } else {
+                        out.append(&mut hits);
+                    }
                 }
             }
             NodeKind::Morph(_) => {
@@ -640,8 +665,11 @@ fn narrow_phase(
     let d = g.data();
     let n = bvh.arity();
     let to_world = |i: u32| world.transform_point3(d.coordinate(i as usize));
-    let normal_m = if d.format().normals { crate::math::transform::normal_matrix(*world) } else { None };
+    let mut normal_m: Option<Option<Mat3>> = None;
     let mut push = |prim: usize, weights: Vec<f32>, point: Vec3, distance: f32| {
+        let normal_m = *normal_m.get_or_insert_with(|| {
+            if d.format().normals { crate::math::transform::normal_matrix(*world) } else { None }
+        });
         let idx: Vec<u32> = bvh.prims[prim * n..prim * n + n].to_vec();
         let lerp3 = |f: &dyn Fn(usize) -> Option<Vec4>| -> Option<Vec4> {
             let mut acc = Vec4::ZERO;
@@ -676,21 +704,28 @@ fn narrow_phase(
             let wr = WatertightRay::new(o, dir);
             let slab = SlabRay::new(o, dir);
             let mut t_max = axis.len;
+            // Closest: only the last hit matters (the range shrinks to each), so no list is kept.
             let mut found: Vec<(usize, f32, [f32; 3])> = Vec::new();
+            let mut closest: Option<(usize, f32, [f32; 3])> = None;
             let slots = bvh.bvh.slot_primitives();
-            bvh.bvh.ray(&slab, 0.0, &mut t_max, |slot, t_max| {
+            let prefetch = |first: usize, count: usize| {
+                if let Some(tris) = bvh.slot_triangles.get(first..first + count) {
+                    prefetch_slice(tris);
+                }
+            };
+            bvh.bvh.ray(&slab, 0.0, &mut t_max, prefetch, |slot, t_max| {
                 let [a, b, c] = bvh.slot_triangles[slot];
                 if let Some(h) = wr.intersect(a, b, c, 0.0, *t_max) {
-                    if !all {
-                        // Closest hit: the range shrinks, so the last one found is the closest.
+                    if all {
+                        found.push((slots[slot] as usize, h.t, h.weights));
+                    } else {
                         *t_max = h.t;
-                        found.clear();
+                        closest = Some((slots[slot] as usize, h.t, h.weights));
                     }
-                    found.push((slots[slot] as usize, h.t, h.weights));
                 }
                 true
             });
-            for (prim, t, w) in found {
+            for (prim, t, w) in found.into_iter().chain(closest) {
                 push(prim, w.to_vec(), axis.at(t), t);
             }
             if all {
