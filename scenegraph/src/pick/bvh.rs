@@ -257,7 +257,7 @@ impl PrimitiveBvh {
         me
     }
 
-    /// Derives the 4-wide form from the binary tree (same leaves, same boxes).
+    /// Derives the wide form from the binary tree (same leaves; boxes quantized outward).
     fn fold(&mut self) {
         self.wide.clear();
         let nodes = &self.bvh.nodes;
