@@ -1,9 +1,10 @@
 //! The wgpu viewer of the scene graph (issue 5).
 //!
-//! - [`Renderer`] draws any universe of the core, headless or for a window: the traversal's visible instances
-//!   culled by the view frustum, lights within their influencing bounds and scopes, FLAT/GOURAUD/PHONG shading,
-//!   FILL/LINE/POINT, blended and screen-door transparency, textures (MODULATE, REPLACE, DECAL, BLEND), fog,
-//!   background colour or image, automatic instancing, and by-reference geometry re-uploaded by changed range.
+//! - [`Renderer`] draws any universe of the core, headless or for a window: the traversal's visible Shape3D and
+//!   Morph instances culled by the view frustum, lights within their influencing bounds and scopes,
+//!   FLAT/GOURAUD/PHONG shading, FILL/LINE/POINT, blended and screen-door transparency, textures (MODULATE,
+//!   REPLACE, DECAL, BLEND), fog, background colour or image, automatic instancing, and by-reference geometry
+//!   re-uploaded by changed range.
 //! - [`app`] is the winit window: orbit through the core's `OrbitBehavior`, the egui [`panel`], screenshots and
 //!   recording ([`record`]); [`overlay`] paints egui over windowed or headless frames.
 //! - [`demo`] is the default scene: a fractal terrain, lit and Phong-shaded, with a place for the water module.

@@ -3,7 +3,14 @@
 //! topology, only the vertex range the updater reported is written again.
 
 use glam::{Vec3, Vec4};
-use scenegraph::{GeometryArray, PrimitiveClass};
+use scenegraph::{GeometryArray, GeometryId, NodeId, PrimitiveClass};
+
+/// Where a mesh's vertices come from: a geometry of the universe, or a Morph node's blend of its geometries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum MeshSource {
+    Geometry(GeometryId),
+    Morph(NodeId),
+}
 
 /// How a geometry is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -14,7 +14,7 @@ use scenegraph::{
 };
 
 use crate::error::ViewerError;
-use crate::mesh::{self, GpuMesh, Topology, Vertex};
+use crate::mesh::{self, GpuMesh, MeshSource, Topology, Vertex};
 use crate::textures::TextureCache;
 
 const MAX_LIGHTS: usize = 8;
@@ -107,7 +107,7 @@ struct PipelineKey {
 struct Draw {
     key: PipelineKey,
     object: Object,
-    mesh: (GeometryId, Topology),
+    mesh: (MeshSource, Topology),
     texture: Option<Arc<Texture2D>>,
     depth: f32,
     count: u32,
@@ -128,7 +128,7 @@ pub struct Renderer {
     globals_group: wgpu::BindGroup,
     object_layout: wgpu::BindGroupLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    meshes: HashMap<(GeometryId, Topology), GpuMesh>,
+    meshes: HashMap<(MeshSource, Topology), GpuMesh>,
     textures: TextureCache,
     /// The universe the mesh cache belongs to (handles of two universes can be equal).
     universe: u64,
@@ -451,7 +451,7 @@ impl Renderer {
     /// nothing; a vertex change under the same topology writes only the changed vertex range; a topology change
     /// (or a consumer older than the change log) uploads everything.
     fn mesh(&mut self, id: GeometryId, g: &GeometryArray, topology: Topology) -> Option<u32> {
-        let key = (id, topology);
+        let key = (MeshSource::Geometry(id), topology);
         match self.meshes.get(&key) {
             Some(m) if m.version == g.version() && m.topology_version == g.topology_version() => {}
             Some(m) if m.topology_version == g.topology_version() && m.vertex_count == g.vertex_count() => {
@@ -463,32 +463,60 @@ impl Renderer {
                 self.stats.bytes_uploaded += bytes.len();
                 self.meshes.get_mut(&key).expect("present").version = g.version();
             }
-            _ => {
-                let indices = mesh::indices(g, topology);
-                if indices.is_empty() || g.vertex_count() == 0 {
-                    self.meshes.remove(&key);
-                    return None;
-                }
-                let verts = mesh::vertices(g, 0..g.vertex_count());
-                let vbytes: &[u8] = bytemuck::cast_slice(&verts);
-                let ibytes: &[u8] = bytemuck::cast_slice(&indices);
-                let vertices = self.buffer_with("vertices", wgpu::BufferUsages::VERTEX, vbytes);
-                let index_buffer = self.buffer_with("indices", wgpu::BufferUsages::INDEX, ibytes);
-                self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
-                self.meshes.insert(
-                    key,
-                    GpuMesh {
-                        version: g.version(),
-                        topology_version: g.topology_version(),
-                        vertices,
-                        vertex_count: g.vertex_count(),
-                        indices: index_buffer,
-                        index_count: indices.len() as u32,
-                    },
-                );
-            }
+            _ => self.upload(key, g, (g.version(), g.topology_version())),
         }
         self.meshes.get(&key).map(|m| m.index_count)
+    }
+
+    /// A Morph node's blended geometry for a topology, blended and uploaded again only when its weights or one
+    /// of its geometries changed.
+    fn morph_mesh(
+        &mut self,
+        u: &VirtualUniverse,
+        node: scenegraph::NodeId,
+        topology: Topology,
+    ) -> Result<Option<u32>, ViewerError> {
+        let NodeKind::Morph(m) = u.node_kind(node)? else { return Ok(None) };
+        let mut version = std::hash::DefaultHasher::new();
+        let mut topology_version = std::hash::DefaultHasher::new();
+        for (g, w) in m.geometries.iter().zip(&m.weights) {
+            let g = u.geometry(*g)?;
+            std::hash::Hash::hash(&(g.version(), w.to_bits()), &mut version);
+            std::hash::Hash::hash(&g.topology_version(), &mut topology_version);
+        }
+        let versions = (std::hash::Hasher::finish(&version), std::hash::Hasher::finish(&topology_version));
+        let key = (MeshSource::Morph(node), topology);
+        if self.meshes.get(&key).is_none_or(|m| (m.version, m.topology_version) != versions) {
+            let blended = u.blended_geometry(node)?;
+            self.upload(key, &blended, versions);
+        }
+        Ok(self.meshes.get(&key).map(|m| m.index_count))
+    }
+
+    /// Uploads all of a geometry's vertices and indices for `key` (or forgets it when nothing is drawn).
+    fn upload(&mut self, key: (MeshSource, Topology), g: &GeometryArray, versions: (u64, u64)) {
+        let indices = mesh::indices(g, key.1);
+        if indices.is_empty() || g.vertex_count() == 0 {
+            self.meshes.remove(&key);
+            return;
+        }
+        let verts = mesh::vertices(g, 0..g.vertex_count());
+        let vbytes: &[u8] = bytemuck::cast_slice(&verts);
+        let ibytes: &[u8] = bytemuck::cast_slice(&indices);
+        let vertices = self.buffer_with("vertices", wgpu::BufferUsages::VERTEX, vbytes);
+        let index_buffer = self.buffer_with("indices", wgpu::BufferUsages::INDEX, ibytes);
+        self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
+        self.meshes.insert(
+            key,
+            GpuMesh {
+                version: versions.0,
+                topology_version: versions.1,
+                vertices,
+                vertex_count: g.vertex_count(),
+                indices: index_buffer,
+                index_count: indices.len() as u32,
+            },
+        );
     }
 
     /// Renders a frame of the universe through `view` (the first view when `None`; a default view, with a
@@ -592,7 +620,7 @@ impl Renderer {
                     fog = Some((f.clone(), f.influencing_bounds.as_ref().map(|b| b.transformed(&i.local_to_vworld))));
                 }
             }
-            LeafKind::Shape => shapes.push((i.node, i.links.to_vec(), i.local_to_vworld)),
+            LeafKind::Shape | LeafKind::Morph => shapes.push((i.node, i.links.to_vec(), i.local_to_vworld)),
             _ => {}
         });
         // Java3D: the background whose application bounds hold the viewer, the one centred nearest when several do.
@@ -636,12 +664,27 @@ impl Renderer {
         let mut draws: Vec<Draw> = Vec::new();
         // Keyed by what the draw's uniforms are made of (appearance, light mask, ambient light, fog), not by the
         // uniform bytes: a small key, hashed once per instance with FxHash.
-        type BatchKey = (PipelineKey, (GeometryId, Topology), Option<scenegraph::AppearanceId>, u32, [u32; 3], bool);
+        type BatchKey = (PipelineKey, (MeshSource, Topology), Option<scenegraph::AppearanceId>, u32, [u32; 3], bool);
         let mut slot: rustc_hash::FxHashMap<BatchKey, usize> = Default::default();
         let u: &VirtualUniverse = u;
         let no_appearance = scenegraph::Appearance::default();
         for (node, links, world) in shapes {
-            let NodeKind::Shape3D(s) = u.node_kind(node)? else { continue };
+            // A Shape3D draws its geometries; a Morph its blend (described by its first geometry here).
+            let (appearance, parts): (_, Vec<(MeshSource, &GeometryArray)>) = match u.node_kind(node)? {
+                NodeKind::Shape3D(s) => (
+                    s.appearance,
+                    s.geometries.iter().map(|g| Ok((MeshSource::Geometry(*g), u.geometry(*g)?))).collect::<Result<
+                        _,
+                        ViewerError,
+                    >>(
+                    )?,
+                ),
+                NodeKind::Morph(m) => match m.geometries.first() {
+                    Some(g) => (m.appearance, vec![(MeshSource::Morph(node), u.geometry(*g)?)]),
+                    None => continue,
+                },
+                _ => continue,
+            };
             let local_bounds = u.bounds(node)?;
             let world_bounds = local_bounds.transformed(&world);
             if outside(&frustum, &world_bounds.to_box()) {
@@ -666,7 +709,7 @@ impl Renderer {
             let ambient_light: Vec3 =
                 lights.iter().filter(|l| l.gpu.is_none() && influences(l)).map(|l| l.ambient).sum();
             let fogged = fog.as_ref().is_some_and(|(_, b)| b.as_ref().is_some_and(|b| b.intersects(&world_bounds)));
-            let app = match s.appearance {
+            let app = match appearance {
                 Some(a) => u.appearance(a)?,
                 None => &no_appearance,
             };
@@ -708,15 +751,18 @@ impl Renderer {
             };
             let rendering = app.rendering.unwrap_or_default();
             let centre = world.transform_point3(local_bounds.center());
-            for gid in &s.geometries {
-                let g = u.geometry(*gid)?;
+            for &(source, g) in &parts {
                 let topology = match (g.primitive().class(), poly.mode) {
                     (PrimitiveClass::Triangles, PolygonMode::Fill) => Topology::Triangles,
                     (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
                     _ => Topology::Points,
                 };
                 let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
-                let Some(count) = self.mesh(*gid, g, topology) else { continue };
+                let count = match source {
+                    MeshSource::Geometry(id) => self.mesh(id, g, topology),
+                    MeshSource::Morph(node) => self.morph_mesh(u, node, topology)?,
+                };
+                let Some(count) = count else { continue };
                 if topology == Topology::Triangles {
                     self.stats.triangles += count as usize / 3;
                 }
@@ -739,7 +785,7 @@ impl Renderer {
                         blend_color: tex_attrs.blend_color.to_array(),
                         tex_transform: tex_attrs.transform.to_cols_array_2d(),
                     },
-                    mesh: (*gid, topology),
+                    mesh: (source, topology),
                     texture: app.texture.clone(),
                     depth: (view_m.transform_point3(centre)).z,
                     count,
@@ -751,7 +797,7 @@ impl Renderer {
                     continue;
                 }
                 let lighting = (light_mask, ambient_light.to_array().map(f32::to_bits), fogged);
-                match slot.entry((d.key, d.mesh, s.appearance, lighting.0, lighting.1, lighting.2)) {
+                match slot.entry((d.key, d.mesh, appearance, lighting.0, lighting.1, lighting.2)) {
                     std::collections::hash_map::Entry::Occupied(e) => draws[*e.get()].instances.push(instance),
                     std::collections::hash_map::Entry::Vacant(e) => {
                         e.insert(draws.len());

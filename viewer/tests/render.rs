@@ -317,3 +317,37 @@ fn one_renderer_draws_two_universes_without_mixing_their_geometry() {
     let img = r.render(&mut b, None).unwrap();
     assert_eq!(img.get_pixel(5, SIZE / 2).0, [0, 0, 0, 255], "b's cube is tiny: the big one's buffer was not reused");
 }
+
+#[test]
+fn a_morph_draws_its_blend_and_follows_its_weights() {
+    let (mut u, root) = world();
+    let left = u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles)
+            .coordinates(vec![-1.2, -0.5, 0.0, -0.2, -0.5, 0.0, -0.7, 0.5, 0.0])
+            .build()
+            .unwrap(),
+    );
+    let right = u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles)
+            .coordinates(vec![0.2, -0.5, 0.0, 1.2, -0.5, 0.0, 0.7, 0.5, 0.0])
+            .build()
+            .unwrap(),
+    );
+    let red = unlit(&mut u, Vec3::X);
+    let m = u.new_morph(&[left, right], &[1.0, 0.0], Some(red)).unwrap();
+    u.set_capability(m, Capability::AllowWeightsWrite).unwrap();
+    u.add_child(root, m).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let (l, rt) = ((SIZE / 2 - 14, SIZE / 2), (SIZE / 2 + 14, SIZE / 2));
+    let img = r.render(&mut u, None).unwrap();
+    assert_eq!(img.get_pixel(l.0, l.1).0, [255, 0, 0, 255]);
+    assert_eq!(img.get_pixel(rt.0, rt.1).0, [0, 0, 0, 255]);
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 0, "unchanged weights: nothing blended or uploaded again");
+    u.set_morph_weights(m, &[0.0, 1.0]).unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    assert!(r.stats.bytes_uploaded > 0);
+    assert_eq!(img.get_pixel(l.0, l.1).0, [0, 0, 0, 255]);
+    assert_eq!(img.get_pixel(rt.0, rt.1).0, [255, 0, 0, 255]);
+}
