@@ -818,12 +818,7 @@ impl Renderer {
         for d in &draws {
             self.pipeline(d.key)?;
         }
-        let instance_buffers: Vec<wgpu::Buffer> = draws
-            .iter()
-            .map(|d| self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)))
-            .collect();
-        let groups: Vec<wgpu::BindGroup> =
-            draws.iter().map(|d| self.object_group(&d.object, d.texture.as_ref())).collect();
+        let resources = self.draw_resources(&draws);
         // A background image covers the viewport (stretched to it) before any shape.
         let background_draw = match &background_image {
             Some(image) => {
@@ -850,22 +845,44 @@ impl Renderer {
                 pass.draw(0..3, 0..1);
                 calls += 1;
             }
-            for ((d, group), inst) in draws.iter().zip(&groups).zip(&instance_buffers) {
-                let mesh = &self.meshes[&d.mesh];
-                pass.set_pipeline(&self.pipelines[&d.key]);
-                pass.set_bind_group(1, group, &[]);
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                pass.set_vertex_buffer(1, inst.slice(..));
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..d.count, 0, 0..d.instances.len() as u32);
-                calls += 1;
-            }
+            calls += self.issue(pass, &draws, &resources);
         });
         self.stats.draw_calls += calls;
         self.queue.submit([encoder.finish()]);
         self.last_draws = draws;
         self.last_background = background;
         Ok(())
+    }
+
+    /// The per-draw GPU resources of a draw list: its instance buffer and its uniform/texture bind group.
+    fn draw_resources(&mut self, draws: &[Draw]) -> Vec<(wgpu::Buffer, wgpu::BindGroup)> {
+        draws
+            .iter()
+            .map(|d| {
+                let instances =
+                    self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances));
+                (instances, self.object_group(&d.object, d.texture.as_ref()))
+            })
+            .collect()
+    }
+
+    /// Records a draw list into a pass; returns the number of draw calls.
+    fn issue(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        draws: &[Draw],
+        resources: &[(wgpu::Buffer, wgpu::BindGroup)],
+    ) -> usize {
+        for (d, (instances, group)) in draws.iter().zip(resources) {
+            let mesh = &self.meshes[&d.mesh];
+            pass.set_pipeline(&self.pipelines[&d.key]);
+            pass.set_bind_group(1, group, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_vertex_buffer(1, instances.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..d.count, 0, 0..d.instances.len() as u32);
+        }
+        draws.len()
     }
 
     /// A bare frame, for the benchmark: the last frame's draw calls issued again with the same buffers, pipelines,
@@ -875,23 +892,10 @@ impl Renderer {
     #[doc(hidden)]
     pub fn bare_frame(&mut self) -> Result<image::RgbaImage, ViewerError> {
         let draws = std::mem::take(&mut self.last_draws);
-        let instance_buffers: Vec<wgpu::Buffer> = draws
-            .iter()
-            .map(|d| self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)))
-            .collect();
-        let groups: Vec<wgpu::BindGroup> =
-            draws.iter().map(|d| self.object_group(&d.object, d.texture.as_ref())).collect();
+        let resources = self.draw_resources(&draws);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         self.record_pass(&mut encoder, self.last_background, |pass| {
-            for ((d, group), inst) in draws.iter().zip(&groups).zip(&instance_buffers) {
-                let mesh = &self.meshes[&d.mesh];
-                pass.set_pipeline(&self.pipelines[&d.key]);
-                pass.set_bind_group(1, group, &[]);
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                pass.set_vertex_buffer(1, inst.slice(..));
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..d.count, 0, 0..d.instances.len() as u32);
-            }
+            self.issue(pass, &draws, &resources);
         });
         self.queue.submit([encoder.finish()]);
         self.last_draws = draws;
