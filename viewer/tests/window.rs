@@ -70,18 +70,27 @@ fn sky_pixels(path: &Path) -> usize {
 const DEMO: [&str; 4] = ["--iterations", "5", "--size", "800x500"];
 
 #[test]
-fn a_window_runs_the_demo_and_writes_its_last_frame() {
+fn a_window_runs_the_demo_records_and_writes_its_last_frame() {
     let x = Xvfb::start(0);
     let dir = scratch("frames");
     let out = dir.join("last.png");
-    let run =
-        viewer().env("DISPLAY", &x.display).args(DEMO).args(["--frames", "3", "--out"]).arg(&out).output().unwrap();
+    let frames = dir.join("frames");
+    let run = viewer()
+        .env("DISPLAY", &x.display)
+        .args(DEMO)
+        .args(["--frames", "3", "--record"])
+        .arg(&frames)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
     assert!(stdout.starts_with("window: 3 frames"), "{stdout}");
     let img = image::open(&out).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (800, 500));
     assert!(sky_pixels(&out) < 800 * 500 * 9 / 10, "the terrain is in the frame");
+    assert_eq!(std::fs::read_dir(&frames).unwrap().count(), 3, "--record keeps every windowed frame");
 }
 
 #[test]
