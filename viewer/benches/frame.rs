@@ -27,6 +27,21 @@ fn time(runs: usize, mut f: impl FnMut()) -> f64 {
     )
 }
 
+/// Times `runs` frames of `u` and as many bare replays of the same frame's wgpu calls, and prints both.
+fn measure(r: &mut Renderer, u: &mut VirtualUniverse, runs: usize, label: &str) {
+    r.render(u, None).unwrap();
+    let full = time(runs, || drop(r.render(u, None).unwrap()));
+    let (tris, calls) = (r.stats.triangles, r.stats.draw_calls);
+    let bare = time(runs, || drop(r.bare_frame().unwrap()));
+    println!(
+        "  {label}: {:.1} ms/frame ({calls} draw call(s), {tris} triangles, {:.1} M triangles/s); bare replay {:.1} ms: renderer overhead {:.2}x",
+        full * 1e3,
+        tris as f64 / full / 1e6,
+        bare * 1e3,
+        full / bare
+    );
+}
+
 fn main() {
     let (w, h) = (1280, 720);
     let mut r = Renderer::new_headless(w, h).expect("an adapter");
@@ -35,17 +50,7 @@ fn main() {
     // The demo terrain.
     let mut demo = viewer::demo::build(&viewer::demo::DemoParams::default()).unwrap();
     demo.universe.tick(0, &[]).unwrap();
-    r.render(&mut demo.universe, None).unwrap();
-    let full = time(5, || drop(r.render(&mut demo.universe, None).unwrap()));
-    let tris = r.stats.triangles;
-    let bare = time(5, || drop(r.bare_frame().unwrap()));
-    println!(
-        "  demo terrain 513²: {:.1} ms/frame ({tris} triangles, {:.1} M triangles/s); bare wgpu draw {:.1} ms: renderer overhead {:.2}x",
-        full * 1e3,
-        tris as f64 / full / 1e6,
-        bare * 1e3,
-        full / bare
-    );
+    measure(&mut r, &mut demo.universe, 5, "demo terrain 513²");
 
     for n in [100_000usize, 1_000_000] {
         let mut u = VirtualUniverse::new();
@@ -65,16 +70,6 @@ fn main() {
             u.add_child(root, tg).unwrap();
         }
         u.add_branch_graph(u.default_locale(), root).unwrap();
-        r.render(&mut u, None).unwrap();
-        let full = time(3, || drop(r.render(&mut u, None).unwrap()));
-        let (tris, calls) = (r.stats.triangles, r.stats.draw_calls);
-        let bare = time(3, || drop(r.bare_frame().unwrap()));
-        println!(
-            "  {n} instances: {:.1} ms/frame ({calls} draw call(s), {tris} triangles, {:.1} M triangles/s); bare instanced draw {:.1} ms: overhead {:.2}x",
-            full * 1e3,
-            tris as f64 / full / 1e6,
-            bare * 1e3,
-            full / bare
-        );
+        measure(&mut r, &mut u, 3, &format!("{n} instances"));
     }
 }

@@ -391,8 +391,7 @@ impl ApplicationHandler for App {
         );
         // egui keeps what it uses (a drag on the panel); cursor moves always reach the orbit so drags end cleanly.
         if !response.consumed || matches!(event, WindowEvent::CursorMoved { .. }) {
-            let dir = self.options.record_dir.clone();
-            r.input(&event, &dir);
+            r.input(&event, &self.options.record_dir);
         } else if pointer {
             r.window.request_redraw();
         }

@@ -258,16 +258,7 @@ pub(crate) fn triangles_intersect(t0: [Vec3; 3], t1: [Vec3; 3]) -> bool {
 
 /// Whether triangle `tri` overlaps the box `[lo, hi]` (Akenine-Möller's separating axis test).
 pub(crate) fn triangle_box_overlap(tri: [Vec3; 3], lo: Vec3, hi: Vec3) -> bool {
-    let corners = [
-        Vec3::new(lo.x, lo.y, lo.z),
-        Vec3::new(hi.x, lo.y, lo.z),
-        Vec3::new(lo.x, hi.y, lo.z),
-        Vec3::new(hi.x, hi.y, lo.z),
-        Vec3::new(lo.x, lo.y, hi.z),
-        Vec3::new(hi.x, lo.y, hi.z),
-        Vec3::new(lo.x, hi.y, hi.z),
-        Vec3::new(hi.x, hi.y, hi.z),
-    ];
+    let corners = crate::math::bounds::BoundingBox { lower: lo, upper: hi }.corners();
     for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
         if separated_on(axis, &tri, &corners) {
             return false;
