@@ -4,6 +4,7 @@
 
 pub mod depressions;
 pub mod error;
+pub mod facet;
 pub mod generate;
 pub mod grid;
 pub mod heightmap;

@@ -1,0 +1,182 @@
+//! `cargo bench -p water --bench step`: the simulation step against the memory floor and a straightforward
+//! baseline, on the demo's 513 × 513 terrain (1 m cells), dt = 1/60 s.
+//!
+//! - the floor: in-place read-modify-write bandwidth measured here on arrays of the store's size, times the bytes a
+//!   step must touch per drop (position 12 + 12, velocity 12 + 12, phase 1, quanta 2 ≈ 50 B);
+//! - rain at steady state (a recycled system: half the drops in the air, half on the ground, roughly), falling only,
+//!   runoff only, for 1M and 100k drops;
+//! - the baseline, in the same run, taking turns: an array-of-structs loop calling `terrain::grid::surface_at` per
+//!   drop, explicit Euler with drag in the air and the thesis's per-axis runoff on the ground.
+//!
+//! Medians over rounds; with `RAYON_NUM_THREADS=1` it measures one thread (the baseline is single-threaded).
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use terrain::{FractalParams, HeightMap, generate};
+use water::*;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn demo_map() -> HeightMap {
+    generate(&FractalParams { roughness: 0.55, amplitude: 512.0 * 0.12, ..FractalParams::new(9, 2008) }).unwrap()
+}
+
+/// In-place read-modify-write bandwidth, bytes/s, on `bytes` of memory (all threads).
+fn bandwidth(bytes: usize) -> f64 {
+    let mut a = vec![1u64; bytes / 8];
+    let mut best = Vec::new();
+    for _ in 0..5 {
+        let t = Instant::now();
+        a.par_chunks_mut(1 << 16).for_each(|c| c.iter_mut().for_each(|x| *x = x.wrapping_mul(3).wrapping_add(1)));
+        best.push(t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(&a);
+    // Read and written.
+    2.0 * bytes as f64 / median(best)
+}
+
+/// A simulation of `n` drops in the given mix, warmed up.
+fn scenario(map: &HeightMap, n: usize, kind: &str) -> (Simulation, Vec<f32>) {
+    let params = WaterParams { capacity: n, quantum: 1e-3, ..WaterParams::default() };
+    let mut sim = Simulation::new(map, params).unwrap();
+    let mut pos = sim.new_positions();
+    let extent = (map.width() - 1) as f32;
+    match kind {
+        "rain" => {
+            sim.add_emitter(Emitter::Rain(RainEmitter {
+                schedule: Schedule::Recycle { drops: n as u64, seconds: 3.0 },
+                start: StartHeight::AboveTerrain(20.0),
+                ..RainEmitter::default()
+            }))
+            .unwrap();
+            for _ in 0..300 {
+                sim.step(&mut pos, 1.0 / 60.0).unwrap();
+            }
+        }
+        "fall" => {
+            sim.add_emitter(Emitter::Rain(RainEmitter {
+                schedule: Schedule::Finite { drops: n as u64, seconds: 0.001 },
+                start: StartHeight::Absolute(50_000.0),
+                ..RainEmitter::default()
+            }))
+            .unwrap();
+            for _ in 0..30 {
+                sim.step(&mut pos, 1.0 / 60.0).unwrap();
+            }
+        }
+        _ => {
+            // On the ground at keyed-random places, at rest.
+            let mut s = 0x9e37_79b9_7f4a_7c15u64;
+            let mut next = || {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s >> 40) as f32 / (1u64 << 24) as f32
+            };
+            for _ in 0..n {
+                let (x, z) = (next() * extent, next() * extent);
+                sim.place_drop(&mut pos, [x, 0.0, z], [0.0; 3], true, 1).unwrap();
+            }
+            sim.step(&mut pos, 1.0 / 60.0).unwrap();
+        }
+    }
+    (sim, pos)
+}
+
+/// The straightforward baseline: AoS drops, `surface_at` per drop, explicit Euler.
+#[derive(Clone, Copy)]
+struct Naive {
+    p: [f32; 3],
+    v: [f32; 3],
+    ground: bool,
+}
+
+fn naive_step(map: &HeightMap, drops: &mut [Naive], dt: f32) {
+    let (g, mu, vt) = (9.81f32, 0.1f32, 6.548f32);
+    let k = g / (vt * vt);
+    for d in drops.iter_mut() {
+        if !d.ground {
+            let s = (d.v[0] * d.v[0] + d.v[1] * d.v[1] + d.v[2] * d.v[2]).sqrt();
+            d.v[1] += (-g - k * s * d.v[1]) * dt;
+            d.v[0] -= k * s * d.v[0] * dt;
+            d.v[2] -= k * s * d.v[2] * dt;
+            for c in 0..3 {
+                d.p[c] += d.v[c] * dt;
+            }
+            if let Some(su) = terrain::grid::surface_at(map, d.p[0], d.p[2])
+                && d.p[1] <= su.height
+            {
+                d.p[1] = su.height;
+                d.ground = true;
+            }
+        } else if let Some(su) = terrain::grid::surface_at(map, d.p[0], d.p[2]) {
+            for (c, a) in [(0, su.slope_x), (2, su.slope_z)] {
+                let acc = -(a.sin() * a.cos() + mu * a.cos() * a.cos() * d.v[c].signum()) * g;
+                d.v[c] += acc * dt;
+                d.p[c] += d.v[c] * dt + 0.5 * acc * dt * dt;
+            }
+            d.p[1] = su.height;
+        }
+    }
+}
+
+fn main() {
+    let map = demo_map();
+    let threads = rayon::current_num_threads();
+    println!("water step bench: 513×513 demo terrain, dt = 1/60 s, {threads} threads");
+    let per_drop = 50.0;
+    for &n in &[1_000_000usize, 100_000] {
+        let bw = bandwidth((n as f64 * per_drop) as usize);
+        let floor_ms = n as f64 * per_drop / bw * 1e3;
+        println!(
+            "\n{n} drops: in-place RMW bandwidth {:.1} GB/s on {:.0} MB → floor {floor_ms:.2} ms a step \
+             (store {} B/drop resident)",
+            bw / 1e9,
+            n as f64 * per_drop / 1e6,
+            Drops::BYTES_PER_DROP
+        );
+        for kind in ["rain", "fall", "runoff"] {
+            if n < 1_000_000 && kind != "rain" {
+                continue;
+            }
+            let (mut sim, mut pos) = scenario(&map, n, kind);
+            let b = *sim.balance();
+            let mut naive: Vec<Naive> = (0..sim.live())
+                .map(|i| Naive {
+                    p: [pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]],
+                    v: sim.drops().velocity[i],
+                    ground: sim.drops().phase[i] != Phase::Air,
+                })
+                .collect();
+            let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+            for _ in 0..5 {
+                let t = Instant::now();
+                for _ in 0..4 {
+                    sim.step(&mut pos, 1.0 / 60.0).unwrap();
+                }
+                ours.push(t.elapsed().as_secs_f64() / 4.0);
+                if n == 1_000_000 {
+                    let t = Instant::now();
+                    naive_step(&map, &mut naive, 1.0 / 60.0);
+                    theirs.push(t.elapsed().as_secs_f64());
+                }
+            }
+            let o = median(ours) * 1e3;
+            print!(
+                "  {kind:<7} {o:>8.2} ms a step ({:.2}× the floor; {} in air, {} on ground at start)",
+                o / floor_ms,
+                b.in_air.drops,
+                b.on_ground.drops
+            );
+            if !theirs.is_empty() {
+                let t = median(theirs) * 1e3;
+                print!("; baseline {t:.2} ms, ours {:.2}× faster", t / o);
+            }
+            println!();
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! Every parameter of a simulation, validated once into [`WaterError`](crate::WaterError).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, WaterError, check_positive, check_range};
+use crate::fall::DragLaw;
+
+/// The largest store: 2²⁴ drops.
+pub const MAX_CAPACITY: usize = 1 << 24;
+
+/// How drops run off the terrain.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RunoffModel {
+    /// The inclined plane with Coulomb friction on each triangle: gravity along the fall line, friction `µ N`
+    /// against the motion, static friction where `tan θ ≤ µ` (see [`crate::runoff`]).
+    #[default]
+    Plane,
+    /// The thesis's per-axis formula `a_x = [sin α_x cos α_x − µ cos² α_x] g` (and the same for z), with friction
+    /// opposing each axis's velocity and static where `|tan α| ≤ µ` (the literal formula's uphill pull on gentle
+    /// slopes is not reproduced).
+    ThesisPerAxis,
+}
+
+/// Wind: a steady horizontal vector plus seeded, smooth gusts of zero mean (see [`crate::wind`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Wind {
+    /// The steady wind (x, z), m/s.
+    pub velocity: [f32; 2],
+    /// The gusts' root-mean-square speed, m/s (0: no gusts).
+    pub gustiness: f32,
+    /// The gusts' typical wavelength, m.
+    pub gust_length: f32,
+    /// The gusts' typical period, s.
+    pub gust_period: f32,
+    /// Drag of the wind on drops on the ground (1/s; 0, the default, leaves them alone).
+    pub ground_shear: f32,
+}
+
+impl Default for Wind {
+    fn default() -> Self {
+        Wind { velocity: [0.0, 0.0], gustiness: 0.0, gust_length: 60.0, gust_period: 5.0, ground_shear: 0.0 }
+    }
+}
+
+impl Wind {
+    /// A steady wind of `speed` m/s blowing towards `degrees` (0 = +x, 90 = +z).
+    pub fn from_speed_direction(speed: f32, degrees: f32) -> Wind {
+        let a = degrees.to_radians();
+        Wind { velocity: [speed * a.cos(), speed * a.sin()], ..Wind::default() }
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        check_range("wind x", self.velocity[0], -200.0, 200.0)?;
+        check_range("wind z", self.velocity[1], -200.0, 200.0)?;
+        check_range("gustiness", self.gustiness, 0.0, 100.0)?;
+        check_positive("gust length", self.gust_length, 1e6)?;
+        check_positive("gust period", self.gust_period, 1e6)?;
+        check_range("ground shear", self.ground_shear, 0.0, 100.0)
+    }
+}
+
+/// The physics and the store of a simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WaterParams {
+    /// Gravity, m/s².
+    pub gravity: f32,
+    /// The longest step integrated at once, s; longer steps are split into equal substeps.
+    pub dt_max: f32,
+    /// The drag law (terminal velocity from diameter).
+    pub drag: DragLaw,
+    /// The runoff model.
+    pub runoff: RunoffModel,
+    /// Coefficient of friction µ on the ground.
+    pub friction: f32,
+    /// Restitution of the normal velocity at contact (0: it is lost and the drop starts running off).
+    pub restitution: f32,
+    /// Wind.
+    pub wind: Wind,
+    /// Speed below which a drop on the ground counts as still, m/s.
+    pub settle_speed: f32,
+    /// How long a drop must stay still to settle, s.
+    pub settle_time: f32,
+    /// A drop within this distance (in cells) of a vertex of a regional minimum settles there.
+    pub settle_radius: f32,
+    /// The most triangle-edge crossings (and friction stops) one drop resolves in one step; past it the step ends
+    /// on the last triangle and the drop is counted in `capped`.
+    pub max_splits: u32,
+    /// The volume of one quantum of water, m³ (each drop carries a whole number of quanta).
+    pub quantum: f64,
+    /// The store's capacity in drops (1 to 2²⁴); emission beyond it is counted as refused.
+    pub capacity: usize,
+    /// The seed of every random number (emission, sizes, gusts).
+    pub seed: u64,
+    /// The most impact events kept per step (the rest are counted).
+    pub max_events: usize,
+}
+
+impl Default for WaterParams {
+    fn default() -> Self {
+        WaterParams {
+            gravity: 9.81,
+            dt_max: 1.0 / 60.0,
+            drag: DragLaw::Atlas,
+            runoff: RunoffModel::Plane,
+            friction: 0.1,
+            restitution: 0.0,
+            wind: Wind::default(),
+            settle_speed: 0.01,
+            settle_time: 0.5,
+            settle_radius: 0.1,
+            max_splits: 4,
+            quantum: 1e-6,
+            capacity: 100_000,
+            seed: 1,
+            max_events: 4096,
+        }
+    }
+}
+
+impl WaterParams {
+    /// Checks every field, naming the first one out of range.
+    ///
+    /// ```
+    /// use water::WaterParams;
+    /// assert!(WaterParams::default().validate().is_ok());
+    /// assert!(WaterParams { friction: -0.1, ..WaterParams::default() }.validate().is_err());
+    /// assert!(WaterParams { capacity: 0, ..WaterParams::default() }.validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        check_positive("gravity", self.gravity, 1000.0)?;
+        check_positive("dt_max", self.dt_max, 1.0)?;
+        self.drag.validate()?;
+        check_range("friction", self.friction, 0.0, 100.0)?;
+        check_range("restitution", self.restitution, 0.0, 1.0)?;
+        self.wind.validate()?;
+        check_range("settle speed", self.settle_speed, 0.0, 100.0)?;
+        check_range("settle time", self.settle_time, 0.0, 60.0)?;
+        check_range("settle radius", self.settle_radius, 0.0, 0.5)?;
+        if self.max_splits > 64 {
+            return Err(WaterError::InvalidParameter {
+                name: "max_splits",
+                reason: format!("{} is above 64", self.max_splits),
+            });
+        }
+        if !(self.quantum.is_finite() && self.quantum > 0.0 && self.quantum < 1e9) {
+            return Err(WaterError::InvalidParameter {
+                name: "quantum",
+                reason: format!("{} m³ is not a positive volume", self.quantum),
+            });
+        }
+        if self.capacity == 0 || self.capacity > MAX_CAPACITY {
+            return Err(WaterError::InvalidParameter {
+                name: "capacity",
+                reason: format!("{} is not in 1..=2²⁴", self.capacity),
+            });
+        }
+        if self.max_events > 1 << 24 {
+            return Err(WaterError::InvalidParameter {
+                name: "max_events",
+                reason: format!("{} is above 2²⁴", self.max_events),
+            });
+        }
+        Ok(())
+    }
+}

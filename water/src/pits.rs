@@ -1,0 +1,94 @@
+//! The pits drops settle in: the terrain's regional minima (8-connected, plateaus included) and the basin of every
+//! vertex (the thesis's rain watershed, lowest neighbour), with the water each pit has received. A drop settles on
+//! coming near a vertex of an interior minimum; minima touching the border drain off the map, so drops run out
+//! through them instead (they still settle there if they stop). A later stage turns
+//! these accounts into lakes.
+
+use terrain::HeightMap;
+use terrain::watershed::{Drain, rain_watershed};
+
+/// Regional minima, basins and the quanta settled in each pit.
+#[derive(Clone, Debug)]
+pub struct Pits {
+    width: usize,
+    height: usize,
+    cell: f32,
+    /// Per vertex: its basin (minimum index + 1; 0 where the watershed gives none).
+    basin: Vec<u32>,
+    /// Per vertex: its minimum (index + 1) if the vertex belongs to a regional minimum away from the border, else 0.
+    minimum: Vec<u32>,
+    /// The lowest vertex of each minimum (column, row).
+    pub bottoms: Vec<(usize, usize)>,
+    /// Quanta settled in each pit.
+    pub quanta: Vec<u64>,
+}
+
+impl Pits {
+    /// The pits of `map`.
+    pub fn new(map: &HeightMap) -> Pits {
+        let (labels, minima) = rain_watershed(map, Drain::Lowest);
+        let mut minimum = vec![0u32; labels.len()];
+        let (w, h) = (map.width(), map.height());
+        for (k, m) in minima.iter().enumerate() {
+            // A minimum on the border drains off the map: drops run out through it rather than settle at it.
+            if m.cells.iter().any(|&(x, y)| x == 0 || y == 0 || x == w - 1 || y == h - 1) {
+                continue;
+            }
+            for &(x, y) in &m.cells {
+                minimum[y * w + x] = k as u32 + 1;
+            }
+        }
+        Pits {
+            width: w,
+            height: map.height(),
+            cell: map.cell_size(),
+            basin: labels,
+            bottoms: minima.iter().map(|m| m.cells[0]).collect(),
+            quanta: vec![0; minima.len()],
+            minimum,
+        }
+    }
+
+    /// The number of pits.
+    pub fn len(&self) -> usize {
+        self.quanta.len()
+    }
+
+    /// Whether the map has no pit.
+    pub fn is_empty(&self) -> bool {
+        self.quanta.is_empty()
+    }
+
+    /// The vertex nearest to world (x, z), and the squared distance to it in cells.
+    #[inline]
+    fn nearest(&self, x: f32, z: f32) -> Option<(usize, f32)> {
+        let (gx, gz) = (x / self.cell, z / self.cell);
+        let (rx, rz) = (gx.round(), gz.round());
+        if !(rx >= 0.0 && rz >= 0.0 && (rx as usize) < self.width && (rz as usize) < self.height) {
+            return None;
+        }
+        let d2 = (gx - rx) * (gx - rx) + (gz - rz) * (gz - rz);
+        Some((rz as usize * self.width + rx as usize, d2))
+    }
+
+    /// The pit whose minimum has a vertex within `radius` cells of (x, z).
+    #[inline]
+    pub fn minimum_near(&self, x: f32, z: f32, radius: f32) -> Option<usize> {
+        let (v, d2) = self.nearest(x, z)?;
+        let m = self.minimum[v];
+        (m != 0 && d2 <= radius * radius).then(|| m as usize - 1)
+    }
+
+    /// The pit whose basin holds (x, z) (by its nearest vertex).
+    #[inline]
+    pub fn basin_at(&self, x: f32, z: f32) -> Option<usize> {
+        let (v, _) = self.nearest(x, z)?;
+        let b = self.basin[v];
+        (b != 0).then(|| b as usize - 1)
+    }
+
+    /// All quanta settled.
+    pub fn total(&self) -> u64 {
+        self.quanta.iter().sum()
+    }
+}

@@ -1,0 +1,439 @@
+//! Runoff on the grid's triangles: each triangle is an inclined plane with friction.
+//!
+//! **Plane model** (default). On a triangle with gradient `G = (∂h/∂x, ∂h/∂z)` the horizontal acceleration is
+//!
+//! ```text
+//! a_h = − g G / (1 + |G|²)  −  µ g / √(1 + |G|²) · v_h / |v₃|,   |v₃| = √(|v_h|² + (G · v_h)²)   (moving)
+//! at rest: stays if |G| ≤ µ (static friction); otherwise a_h = − g (|G| − µ) / (1 + |G|²) · G / |G|
+//! ```
+//!
+//! **Thesis model** ([`RunoffModel::ThesisPerAxis`]): per axis `a_x = −g [G_x + µ sign(v_x)] / (1 + G_x²)`, which is
+//! `[sin α cos α − µ cos² α] g` downhill, friction opposing each axis's own velocity, static where `|G_x| ≤ µ`.
+//!
+//! Within a step the acceleration is held over *pieces*: a piece ends where the drop crosses a triangle edge (the
+//! crossing time solved from the quadratic `p + v t + ½ a t²`), or where friction would turn the motion round (the
+//! drop stops exactly there); the kinematics of each piece are exact for its constant acceleration
+//! (`p ← p + v t + ½ a t²`, `v ← v + a t`, not the thesis's double-counting scheme). At an edge the velocity is
+//! projected onto the next triangle's plane. A drop stays on the surface (a film: no take-off over convex edges).
+//! Leaving through the map's border, or onto a triangle touching nodata, ends the drop's run at the crossing time.
+
+use terrain::HeightMap;
+use terrain::facet::{Facet, cell_facet, locate};
+
+use crate::params::RunoffModel;
+
+/// What runoff needs besides the drop.
+#[derive(Clone, Copy, Debug)]
+pub struct RunoffContext<'a> {
+    /// The terrain.
+    pub map: &'a HeightMap,
+    /// Gravity, m/s².
+    pub g: f64,
+    /// Friction coefficient µ.
+    pub mu: f64,
+    /// The model.
+    pub model: RunoffModel,
+    /// Most pieces split off per step.
+    pub max_splits: u32,
+    /// Wind drag on the ground, 1/s.
+    pub shear: f64,
+}
+
+/// The outcome of a ground step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundStep {
+    /// `Some(t)`: the drop left the map `t` seconds into the step.
+    pub left_after: Option<f32>,
+    /// The drop used up its splits and finished the step on one triangle.
+    pub capped: bool,
+}
+
+/// A triangle's place: cell and half.
+type Tri = (usize, usize, u8);
+
+/// Advances a drop on the ground by `dt`: horizontal position `p` (x, z), horizontal velocity `v`, the triangle it is
+/// on (`None`: located from the position); writes the height and the vertical velocity that keep it on the surface.
+pub fn ground_step(
+    ctx: &RunoffContext<'_>,
+    pos: &mut [f32; 3],
+    vel: &mut [f32; 3],
+    wind: [f32; 2],
+    dt: f32,
+    start: Option<Tri>,
+) -> GroundStep {
+    let map = ctx.map;
+    let Some(mut tri) = start.or_else(|| locate(map, pos[0], pos[2])) else {
+        return GroundStep { left_after: Some(0.0), capped: false };
+    };
+    let Some(mut f) = cell_facet(map, tri.0, tri.1, tri.2) else {
+        return GroundStep { left_after: Some(0.0), capped: false };
+    };
+    let c = map.cell_size() as f64;
+    let mut p = [pos[0] as f64, pos[2] as f64];
+    let mut v = [vel[0] as f64, vel[2] as f64];
+    let w = [wind[0] as f64, wind[1] as f64];
+    let mut left = dt as f64;
+    let mut splits = 0u32;
+    let mut capped = false;
+    // The last piece (start, velocity, acceleration, start time in the step), to time a border crossing past the
+    // split budget.
+    let mut last_piece = None;
+    while left > 0.0 {
+        let gr = [f.gx as f64, f.gz as f64];
+        let Some(a) = acceleration(ctx, gr, v, w) else {
+            v = [0.0, 0.0];
+            break;
+        };
+        let splitting = splits < ctx.max_splits;
+        let (t_edge, edge) = if splitting { exit_time(tri, p, v, a, c, left) } else { (f64::INFINITY, 0) };
+        let (t_stop, stops) = if splitting { stop_time(ctx.model, v, a) } else { (f64::INFINITY, false) };
+        let tau = left.min(t_edge).min(t_stop);
+        let (p0, v0) = (p, v);
+        last_piece = Some((p0, v0, a, dt as f64 - left));
+        for k in 0..2 {
+            p[k] += v[k] * tau + 0.5 * a[k] * tau * tau;
+            v[k] += a[k] * tau;
+        }
+        left -= tau;
+        if tau == t_stop && t_stop < t_edge {
+            splits += 1;
+            if stops {
+                match ctx.model {
+                    RunoffModel::Plane => v = [0.0, 0.0],
+                    RunoffModel::ThesisPerAxis => {
+                        // The axes whose motion friction would reverse at this time stop exactly.
+                        for k in 0..2 {
+                            if v0[k] * a[k] < 0.0 && -v0[k] / a[k] <= tau * (1.0 + 1e-12) {
+                                v[k] = 0.0;
+                            }
+                        }
+                    }
+                }
+            }
+            continue;
+        }
+        if tau == t_edge {
+            splits += 1;
+            let Some(next) = neighbour(map, tri, edge).filter(|n| cell_facet(map, n.0, n.1, n.2).is_some()) else {
+                return finish_left(&f, pos, vel, p, v, dt as f64 - left);
+            };
+            let nf = cell_facet(map, next.0, next.1, next.2).expect("checked above");
+            v = project(gr, [nf.gx as f64, nf.gz as f64], v);
+            tri = next;
+            f = nf;
+            continue;
+        }
+        if !splitting {
+            capped = true;
+            // Friction never turns the motion round, even past the split budget.
+            if v[0] * v0[0] + v[1] * v0[1] < 0.0 {
+                v = [0.0, 0.0];
+            }
+        }
+    }
+    if capped {
+        // The last piece may have run beyond its triangle: find where the drop is now, and when it crossed the
+        // border if it left.
+        match locate(map, p[0] as f32, p[1] as f32).and_then(|t| cell_facet(map, t.0, t.1, t.2)) {
+            Some(nf) => f = nf,
+            None => {
+                // Where and how fast it crossed the border, from the last piece's own kinematics.
+                let Some((p0, v0, a, t0)) = last_piece else { return finish_left(&f, pos, vel, p, v, dt as f64) };
+                let extent = [c * (map.width() - 1) as f64, c * (map.height() - 1) as f64];
+                let tau = border_time(p0, v0, a, extent, dt as f64 - t0).unwrap_or(dt as f64 - t0);
+                let at = |k: usize| p0[k] + v0[k] * tau + 0.5 * a[k] * tau * tau;
+                let p = [at(0), at(1)];
+                let v = [v0[0] + a[0] * tau, v0[1] + a[1] * tau];
+                return finish_left(&f, pos, vel, p, v, t0 + tau);
+            }
+        }
+    }
+    write_back(&f, map, pos, vel, p, v);
+    GroundStep { left_after: None, capped }
+}
+
+/// When a piece starting at `p` first crosses the map's border (within `t_max`).
+fn border_time(p: [f64; 2], v: [f64; 2], a: [f64; 2], extent: [f64; 2], t_max: f64) -> Option<f64> {
+    (0..2)
+        .flat_map(|k| {
+            [first_exit(-0.5 * a[k], -v[k], -p[k], t_max), first_exit(0.5 * a[k], v[k], p[k] - extent[k], t_max)]
+        })
+        .flatten()
+        .min_by(f64::total_cmp)
+}
+
+/// The drop left the map at `p` with velocity `v`, `after` seconds into the step, last on triangle `f`.
+fn finish_left(f: &Facet, pos: &mut [f32; 3], vel: &mut [f32; 3], p: [f64; 2], v: [f64; 2], after: f64) -> GroundStep {
+    let (x, z) = (p[0] as f32, p[1] as f32);
+    let (vx, vz) = (v[0] as f32, v[1] as f32);
+    *pos = [x, pos[1] + f.gx * (x - pos[0]) + f.gz * (z - pos[2]), z];
+    *vel = [vx, f.gx * vx + f.gz * vz, vz];
+    GroundStep { left_after: Some(after.max(0.0) as f32), capped: false }
+}
+
+fn write_back(f: &Facet, map: &HeightMap, pos: &mut [f32; 3], vel: &mut [f32; 3], p: [f64; 2], v: [f64; 2]) {
+    // Inside its triangle up to rounding: keep it on the map.
+    let c = map.cell_size();
+    let x = (p[0] as f32).clamp(0.0, c * (map.width() - 1) as f32);
+    let z = (p[1] as f32).clamp(0.0, c * (map.height() - 1) as f32);
+    *pos = [x, f.height(map, x, z), z];
+    let (vx, vz) = (v[0] as f32, v[1] as f32);
+    *vel = [vx, f.gx * vx + f.gz * vz, vz];
+}
+
+/// The horizontal acceleration on a triangle of gradient `gr`, or `None` for a drop held at rest by static
+/// friction.
+#[inline]
+pub fn acceleration(ctx: &RunoffContext<'_>, gr: [f64; 2], v: [f64; 2], w: [f64; 2]) -> Option<[f64; 2]> {
+    let (g, mu) = (ctx.g, ctx.mu);
+    let shear = [ctx.shear * (w[0] - v[0]), ctx.shear * (w[1] - v[1])];
+    let shearing = ctx.shear > 0.0 && (w[0] != 0.0 || w[1] != 0.0);
+    match ctx.model {
+        RunoffModel::Plane => {
+            let g2 = gr[0] * gr[0] + gr[1] * gr[1];
+            let n2 = 1.0 + g2;
+            let speed2 = v[0] * v[0] + v[1] * v[1];
+            if speed2 == 0.0 {
+                let slope = g2.sqrt();
+                if slope <= mu && !shearing {
+                    return None;
+                }
+                if slope <= mu {
+                    return Some(shear);
+                }
+                let m = -g * (slope - mu) / (n2 * slope);
+                return Some([m * gr[0] + shear[0], m * gr[1] + shear[1]]);
+            }
+            let along = gr[0] * v[0] + gr[1] * v[1];
+            let v3 = (speed2 + along * along).sqrt();
+            let fr = mu * g / (n2.sqrt() * v3);
+            Some([-g * gr[0] / n2 - fr * v[0] + shear[0], -g * gr[1] / n2 - fr * v[1] + shear[1]])
+        }
+        RunoffModel::ThesisPerAxis => {
+            let mut a = [0.0; 2];
+            let mut resting = true;
+            for k in 0..2 {
+                let n2 = 1.0 + gr[k] * gr[k];
+                a[k] = if v[k] != 0.0 {
+                    resting = false;
+                    -g * (gr[k] + mu * v[k].signum()) / n2
+                } else if gr[k].abs() <= mu {
+                    0.0
+                } else {
+                    resting = false;
+                    -g * (gr[k].abs() - mu) * gr[k].signum() / n2
+                };
+                a[k] += shear[k];
+            }
+            if resting && !shearing { None } else { Some(a) }
+        }
+    }
+}
+
+/// When friction would turn the motion round within the piece: the time and whether the drop stops there
+/// (rather than only changing direction, after which the acceleration must be evaluated again).
+fn stop_time(model: RunoffModel, v: [f64; 2], a: [f64; 2]) -> (f64, bool) {
+    match model {
+        RunoffModel::Plane => {
+            let va = v[0] * a[0] + v[1] * a[1];
+            let aa = a[0] * a[0] + a[1] * a[1];
+            if va >= 0.0 || aa == 0.0 {
+                return (f64::INFINITY, false);
+            }
+            let t = -va / aa;
+            let r = [v[0] + a[0] * t, v[1] + a[1] * t];
+            let rest = (r[0] * r[0] + r[1] * r[1]).sqrt() <= 1e-9 + 1e-6 * (v[0].hypot(v[1]));
+            (t, rest)
+        }
+        RunoffModel::ThesisPerAxis => {
+            let mut best = f64::INFINITY;
+            for k in 0..2 {
+                if v[k] != 0.0 && v[k] * a[k] < 0.0 {
+                    best = best.min(-v[k] / a[k]);
+                }
+            }
+            (best, best.is_finite())
+        }
+    }
+}
+
+/// The first time the drop leaves triangle `tri` within `t_max`, and through which edge (0, 1 or 2; see
+/// [`neighbour`]).
+fn exit_time(tri: Tri, p: [f64; 2], v: [f64; 2], a: [f64; 2], c: f64, t_max: f64) -> (f64, usize) {
+    let (cx, cz, which) = tri;
+    // Cell-local coordinates u (along x) and s (along z), in cells.
+    let (u, s) = (p[0] / c - cx as f64, p[1] / c - cz as f64);
+    let (vu, vs, au, as_) = (v[0] / c, v[1] / c, a[0] / c, a[1] / c);
+    // Each edge as e = nu·u + ns·s + d ≤ 0 inside.
+    let edges: [(f64, f64, f64); 3] = if which == 0 {
+        [(-1.0, 0.0, 0.0), (0.0, 1.0, -1.0), (1.0, -1.0, 0.0)]
+    } else {
+        [(0.0, -1.0, 0.0), (1.0, 0.0, -1.0), (-1.0, 1.0, 0.0)]
+    };
+    let mut best = (f64::INFINITY, 0);
+    for (k, (nu, ns, d)) in edges.into_iter().enumerate() {
+        let e0 = nu * u + ns * s + d;
+        let l = nu * vu + ns * vs;
+        let q = 0.5 * (nu * au + ns * as_);
+        if let Some(t) = first_exit(q, l, e0, t_max)
+            && t < best.0
+        {
+            best = (t, k);
+        }
+    }
+    best
+}
+
+/// The smallest t in [0, t_max] where `q t² + l t + e0` reaches 0 going outwards, for a point inside
+/// (`e0 ≤ 0`; a point slightly outside from rounding counts as on the edge).
+fn first_exit(q: f64, l: f64, e0: f64, t_max: f64) -> Option<f64> {
+    let e0 = e0.min(0.0);
+    let within = |t: f64| (t >= 0.0 && t <= t_max).then_some(t);
+    if e0 == 0.0 {
+        if l > 0.0 || (l == 0.0 && q > 0.0) {
+            return Some(0.0);
+        }
+        return if q > 0.0 { within(-l / q) } else { None };
+    }
+    if q == 0.0 {
+        return if l > 0.0 { within(-e0 / l) } else { None };
+    }
+    let disc = l * l - 4.0 * q * e0;
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let temp = -0.5 * (l + if l >= 0.0 { sq } else { -sq });
+    let mut best: Option<f64> = None;
+    let mut consider = |t: f64| {
+        if t.is_finite() && t >= 0.0 && t <= t_max && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    };
+    if temp != 0.0 {
+        consider(temp / q);
+        consider(e0 / temp);
+    }
+    best
+}
+
+/// The triangle across edge `edge` of `tri`, if it is inside the grid.
+fn neighbour(map: &HeightMap, tri: Tri, edge: usize) -> Option<Tri> {
+    let (cx, cz, which) = tri;
+    let (cw, ch) = (map.width() - 1, map.height() - 1);
+    match (which, edge) {
+        (_, 2) => Some((cx, cz, 1 - which)),
+        (0, 0) => (cx > 0).then(|| (cx - 1, cz, 1)),
+        (0, _) => (cz + 1 < ch).then(|| (cx, cz + 1, 1)),
+        (_, 0) => (cz > 0).then(|| (cx, cz - 1, 0)),
+        _ => (cx + 1 < cw).then(|| (cx + 1, cz, 0)),
+    }
+}
+
+/// The horizontal velocity after projecting the 3-D velocity on the plane of gradient `from` onto the plane of
+/// gradient `to`.
+fn project(from: [f64; 2], to: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+    let v3 = [v[0], from[0] * v[0] + from[1] * v[1], v[1]];
+    let n = [-to[0], 1.0, -to[1]];
+    let k = (v3[0] * n[0] + v3[1] * n[1] + v3[2] * n[2]) / (n[0] * n[0] + 1.0 + n[2] * n[2]);
+    [v3[0] - k * n[0], v3[2] - k * n[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plane(w: usize, h: usize, gx: f32, gz: f32) -> HeightMap {
+        let data = (0..w * h).map(|i| (i % w) as f32 * gx + (i / w) as f32 * gz).collect();
+        HeightMap::new(w, h, data, 1.0).unwrap()
+    }
+
+    fn ctx(map: &HeightMap, mu: f64, model: RunoffModel) -> RunoffContext<'_> {
+        RunoffContext { map, g: 9.81, mu, model, max_splits: 4, shear: 0.0 }
+    }
+
+    /// Runs a drop from rest until it leaves; returns the exit time.
+    fn exit_time_of(c: &RunoffContext<'_>, x0: f32, z0: f32, dt: f32) -> Option<f64> {
+        let mut pos = [x0, 0.0, z0];
+        let mut vel = [0.0f32; 3];
+        for k in 0..100_000 {
+            let s = ground_step(c, &mut pos, &mut vel, [0.0, 0.0], dt, None);
+            if let Some(after) = s.left_after {
+                return Some(k as f64 * dt as f64 + after as f64);
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn one_way_slope_exit_time_is_independent_of_dt() {
+        for (deg, mu) in [(30.0f64, 0.1f64), (45.0, 0.25), (35.0, 0.5)] {
+            let t = deg.to_radians().tan();
+            let map = plane(41, 5, t as f32, 0.0);
+            let c = ctx(&map, mu, RunoffModel::Plane);
+            let a = 9.81 * (deg.to_radians().sin() * deg.to_radians().cos() - mu * deg.to_radians().cos().powi(2));
+            let expect = (2.0 * 10.0 / a).sqrt();
+            for dt in [1.0 / 60.0, 0.05, 0.1] {
+                let got = exit_time_of(&c, 10.0, 2.0, dt).unwrap();
+                assert!((got - expect).abs() < 1e-3, "{deg}° µ {mu} dt {dt}: {got} vs {expect}");
+            }
+        }
+    }
+
+    #[test]
+    fn static_friction_holds_and_nothing_runs_uphill() {
+        let t = 20f32.to_radians().tan();
+        let map = plane(9, 9, t, 0.0);
+        let c = ctx(&map, 0.5, RunoffModel::Plane);
+        let mut pos = [4.0, 0.0, 4.0];
+        let mut vel = [0.0f32; 3];
+        ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 0.1, None);
+        assert_eq!((pos[0], pos[2], vel), (4.0, 4.0, [0.0; 3]));
+        // Thrown uphill it slows, stops where its speed reaches zero, and stays.
+        let mut vel = [1.0f32, 0.0, 0.0];
+        let mut last = pos[0];
+        for _ in 0..30 {
+            ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 0.1, None);
+            assert!(pos[0] >= last - 1e-6, "never back down");
+            last = pos[0];
+        }
+        assert_eq!(vel, [0.0; 3]);
+        // Deceleration g (sin + µ cos) cos along x: stopping distance v²/(2a).
+        let a = 9.81 * (20f64.to_radians().sin() + 0.5 * 20f64.to_radians().cos()) * 20f64.to_radians().cos();
+        assert!(((pos[0] - 4.0) as f64 - 1.0 / (2.0 * a)).abs() < 1e-4, "{}", pos[0]);
+        let thesis = ctx(&map, 0.5, RunoffModel::ThesisPerAxis);
+        let mut vel = [0.0f32; 3];
+        ground_step(&thesis, &mut pos, &mut vel, [0.0, 0.0], 0.1, None);
+        assert_eq!(vel, [0.0; 3]);
+    }
+
+    #[test]
+    fn the_plane_model_follows_the_fall_line_on_a_two_way_slope() {
+        let map = plane(65, 65, 0.3, 0.4);
+        let c = ctx(&map, 0.1, RunoffModel::Plane);
+        let mut pos = [40.0, 0.0, 40.0];
+        let mut vel = [0.0f32; 3];
+        for _ in 0..20 {
+            ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 1.0 / 60.0, None);
+        }
+        // Straight down the gradient: (dx, dz) ∥ −(0.3, 0.4).
+        let (dx, dz) = (pos[0] - 40.0, pos[2] - 40.0);
+        assert!(dx < 0.0 && (dx * 0.4 - dz * 0.3).abs() < 1e-4, "{dx} {dz}");
+        let expect_y = 0.3 * pos[0] + 0.4 * pos[2];
+        assert!((pos[1] - expect_y).abs() < 1e-4);
+        // Horizontal acceleration g(|G| − µ)/(1 + |G|²) along the fall line.
+        let t = 20.0 / 60.0;
+        let a = 9.81 * (0.5 - 0.1) / 1.25;
+        assert!(((dx * dx + dz * dz).sqrt() as f64 - 0.5 * a * t * t).abs() < 1e-4);
+    }
+
+    #[test]
+    fn roots() {
+        assert_eq!(first_exit(0.0, 1.0, -0.5, 1.0), Some(0.5));
+        assert_eq!(first_exit(0.0, -1.0, -0.5, 1.0), None);
+        assert_eq!(first_exit(0.5, 0.0, -0.5, 2.0), Some(1.0));
+        assert_eq!(first_exit(0.0, 1.0, 1e-9, 1.0), Some(0.0));
+        assert_eq!(first_exit(1.0, -1.0, 0.0, 2.0), Some(1.0));
+        assert!(first_exit(-1.0, 1.0, -0.5, 2.0).is_none(), "decelerates before the edge");
+    }
+}

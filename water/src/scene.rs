@@ -1,0 +1,291 @@
+//! The simulation in a scene graph, as the thesis built it (§2.2): the drops' positions are the by-reference
+//! coordinate array of one `PointArray`, drawn as world-sized sprites (box, sphere or billboard) by one Shape3D,
+//! and a Behavior woken every frame steps the simulation through `update_geometry` — the array is written in place
+//! and the changed range recorded, with no other copy of the positions.
+//!
+//! The Behavior runs a fixed-step accumulator on the universe clock (`tick(time_ms)`): the same ticks give the same
+//! frames, windowed or headless. At most [`WaterControls::max_substeps`] steps run a frame; a larger backlog is
+//! dropped and counted.
+//!
+//! ```
+//! use scenegraph::*;
+//! use water::scene::{WaterScene, WaterLook};
+//! use water::*;
+//!
+//! let map = terrain::HeightMap::flat(33, 33, 0.0)?;
+//! let mut sim = Simulation::new(&map, WaterParams { capacity: 2000, ..WaterParams::default() })?;
+//! sim.add_emitter(Emitter::Rain(RainEmitter::default()))?;
+//! let mut u = VirtualUniverse::new();
+//! let root = u.new_branch_group();
+//! let water = WaterScene::build(&mut u, sim, &WaterLook::default())?;
+//! u.add_child(root, water.branch)?;
+//! let vp = u.new_view_platform(ViewPlatform::default())?;
+//! u.add_child(root, vp)?;
+//! u.add_branch_graph(u.default_locale(), root)?;
+//! for frame in 0..=60 {
+//!     u.tick(frame * 1000 / 60, &[])?;
+//! }
+//! let run = water.run.borrow();
+//! assert!(run.steps >= 59, "a second of 1/60 s steps: {}", run.steps);
+//! assert_eq!(run.sim.balance().emitted.drops as f64, (1000.0 * run.sim.time()).floor(), "1000 drops/s");
+//! assert_eq!(u.geometry(water.geometry)?.valid_count(), run.sim.live());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::sync::Arc;
+
+use glam::Vec3;
+use scenegraph::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCriterion};
+use scenegraph::*;
+
+use crate::error::Result;
+use crate::sim::Simulation;
+
+/// How the drops look.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WaterLook {
+    /// The mesh drawn per drop.
+    pub shape: SpriteShape,
+    /// Its size in the map's units (box edge, sphere diameter, billboard side).
+    pub size: f32,
+    /// Diffuse colour.
+    pub color: Vec3,
+    /// Texture the drops with the thesis's transparent rounded water image (MODULATE, alpha-tested).
+    pub textured: bool,
+}
+
+impl Default for WaterLook {
+    fn default() -> Self {
+        WaterLook { shape: SpriteShape::Billboard, size: 1.5, color: Vec3::new(0.55, 0.72, 1.0), textured: true }
+    }
+}
+
+/// What the application controls while the water runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WaterControls {
+    /// The fixed simulation step, s.
+    pub dt: f32,
+    /// At most this many steps per frame; more backlog is dropped.
+    pub max_substeps: u32,
+    /// Simulated seconds per clock second (0.1 to 10).
+    pub time_scale: f32,
+    /// Paused: the clock runs, the water does not.
+    pub paused: bool,
+    /// Run exactly one step on the next frame (while paused too).
+    pub single_step: bool,
+}
+
+impl Default for WaterControls {
+    fn default() -> Self {
+        WaterControls { dt: 1.0 / 60.0, max_substeps: 4, time_scale: 1.0, paused: false, single_step: false }
+    }
+}
+
+/// The running simulation, shared by the Behavior and the application.
+#[derive(Debug)]
+pub struct WaterRun {
+    /// The simulation.
+    pub sim: Simulation,
+    /// The controls.
+    pub controls: WaterControls,
+    /// Steps run.
+    pub steps: u64,
+    /// Steps dropped from the backlog (frames slower than `max_substeps × dt`).
+    pub dropped_steps: u64,
+    /// Wall time of the last frame's steps, ms.
+    pub last_step_ms: f64,
+    /// The last error a step reported (the behavior also reports it to the tick).
+    pub last_error: Option<String>,
+    accumulator: f64,
+    last_ms: Option<i64>,
+}
+
+/// The water's nodes in a universe.
+#[derive(Clone, Debug)]
+pub struct WaterScene {
+    /// The BranchGroup holding the drops' shape and the behavior (detachable).
+    pub branch: NodeId,
+    /// The Shape3D drawing the drops.
+    pub shape: NodeId,
+    /// The by-reference PointArray of drop positions.
+    pub geometry: GeometryId,
+    /// The drops' appearance (its point sprite and material may change while live).
+    pub appearance: AppearanceId,
+    /// The stepping Behavior.
+    pub behavior: NodeId,
+    /// The simulation and its controls.
+    pub run: Rc<RefCell<WaterRun>>,
+}
+
+impl WaterScene {
+    /// Builds the drops' geometry, shape, appearance and behavior for `sim` under a new detachable BranchGroup
+    /// (not yet attached). The shape is not pickable.
+    pub fn build(u: &mut VirtualUniverse, sim: Simulation, look: &WaterLook) -> Result<WaterScene> {
+        let positions = sim.new_positions();
+        let mut g = GeometryBuilder::new(Primitive::Points).coordinates(positions).by_reference().build()?;
+        g.set_capability(Capability::AllowRefDataWrite)?;
+        g.set_capability(Capability::AllowCountWrite)?;
+        g.set_valid_count(sim.live())?;
+        let geometry = u.add_geometry(g);
+        let appearance = u.add_appearance(appearance_for(look)?);
+        for c in [Capability::AllowPointAttributesWrite, Capability::AllowMaterialWrite] {
+            u.set_appearance_capability(appearance, c)?;
+        }
+        let shape = u.new_shape(&[geometry], Some(appearance))?;
+        u.set_pickable(shape, false)?;
+        let run = Rc::new(RefCell::new(WaterRun {
+            sim,
+            controls: WaterControls::default(),
+            steps: 0,
+            dropped_steps: 0,
+            last_step_ms: 0.0,
+            last_error: None,
+            accumulator: 0.0,
+            last_ms: None,
+        }));
+        let bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?;
+        let behavior = u.new_behavior(Box::new(StepBehavior { run: run.clone(), geometry }), Some(bounds.into()))?;
+        let branch = u.new_branch_group();
+        u.set_capability(branch, Capability::AllowDetach)?;
+        u.add_child(branch, shape)?;
+        u.add_child(branch, behavior)?;
+        Ok(WaterScene { branch, shape, geometry, appearance, behavior, run })
+    }
+
+    /// Changes the drops' look on a live scene.
+    pub fn set_look(&self, u: &mut VirtualUniverse, look: &WaterLook) -> Result<()> {
+        let a = appearance_for(look)?;
+        u.update_appearance(self.appearance, |live| {
+            live.point = a.point;
+            live.material = a.material;
+        })?;
+        Ok(())
+    }
+}
+
+/// The appearance of drops: a sprite per point, a lit material, optionally the rounded water texture.
+pub fn appearance_for(look: &WaterLook) -> Result<Appearance> {
+    let sprite = PointSprite { shape: look.shape, size: look.size };
+    sprite.validate()?;
+    let mut a = Appearance::new();
+    a.point = Some(PointAttributes { sprite: Some(sprite), ..PointAttributes::default() });
+    a.material = Some(Material {
+        ambient: look.color * 0.6,
+        diffuse: look.color,
+        specular: Vec3::splat(0.6),
+        shininess: 48.0,
+        ..Material::default()
+    });
+    if look.textured {
+        a.texture = Some(Arc::new(drop_texture()?));
+        a.texture_attributes = Some(TextureAttributes { mode: TextureMode::Modulate, ..TextureAttributes::default() });
+        a.rendering = Some(RenderingAttributes { alpha_test_value: 0.35, ..RenderingAttributes::default() });
+    }
+    Ok(a)
+}
+
+/// The thesis's "single transparent rounded image": white, opaque in a disc, fading to transparent at its rim.
+pub fn drop_texture() -> Result<Texture2D> {
+    let n = 32u32;
+    let img = image::RgbaImage::from_fn(n, n, |x, y| {
+        let (u, v) = ((x as f32 + 0.5) / n as f32 * 2.0 - 1.0, (y as f32 + 0.5) / n as f32 * 2.0 - 1.0);
+        let r = (u * u + v * v).sqrt();
+        let alpha = (1.0 - ((r - 0.75) / 0.25).clamp(0.0, 1.0)) * 255.0;
+        // A highlight towards the upper left, as a lit sphere.
+        let shade = (235.0 + 20.0 * (1.0 - ((u + 0.35).powi(2) + (v + 0.35).powi(2)).sqrt()).max(0.0)).min(255.0);
+        image::Rgba([shade as u8, shade as u8, 255, alpha as u8])
+    });
+    Ok(Texture2D::from_image(img)?)
+}
+
+/// Runs `steps` fixed steps of the simulation on its geometry: each writes the by-reference positions in place
+/// through `update_geometry` (recording the changed range) and sets the valid count to the live drops.
+fn run_steps(
+    u: &mut VirtualUniverse,
+    geometry: GeometryId,
+    run: &mut WaterRun,
+    steps: u32,
+) -> Result<(), SceneGraphError> {
+    let dt = run.controls.dt.clamp(1e-4, 1.0);
+    for _ in 0..steps {
+        let mut result = Ok(0);
+        u.update_geometry(geometry, &mut |data: &mut VertexData| {
+            let Some(coords) = data.coordinates_mut() else {
+                return 0..0;
+            };
+            match run.sim.step(coords, dt) {
+                Ok(r) => {
+                    result = Ok(r.live);
+                    r.changed
+                }
+                Err(e) => {
+                    result = Err(e);
+                    0..0
+                }
+            }
+        })?;
+        match result {
+            Ok(live) => {
+                run.steps += 1;
+                u.set_valid_count(geometry, live)?;
+            }
+            Err(e) => {
+                run.last_error = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
+impl WaterScene {
+    /// Runs the simulation `seconds` ahead at once (in fixed steps), outside the frame loop: a warm-up, or a
+    /// headless jump.
+    pub fn advance(&self, u: &mut VirtualUniverse, seconds: f32) -> Result<()> {
+        let mut run = self.run.borrow_mut();
+        let steps = (seconds.max(0.0) / run.controls.dt.clamp(1e-4, 1.0)).round() as u32;
+        run_steps(u, self.geometry, &mut run, steps)?;
+        Ok(())
+    }
+}
+
+/// The Behavior that steps the water every frame.
+struct StepBehavior {
+    run: Rc<RefCell<WaterRun>>,
+    geometry: GeometryId,
+}
+
+impl Behavior for StepBehavior {
+    fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+        Some(WakeupCriterion::ElapsedFrames(0).into())
+    }
+
+    fn process_stimulus(&mut self, ctx: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
+        let mut run = self.run.borrow_mut();
+        let run = &mut *run;
+        let elapsed = run.last_ms.map_or(0, |t| ctx.time_ms - t).max(0);
+        run.last_ms = Some(ctx.time_ms);
+        let c = run.controls;
+        let dt = c.dt.clamp(1e-4, 1.0);
+        let mut steps = 0u32;
+        if c.single_step {
+            steps = 1;
+            run.controls.single_step = false;
+            run.accumulator = 0.0;
+        } else if !c.paused {
+            run.accumulator += elapsed as f64 / 1000.0 * c.time_scale.clamp(0.1, 10.0) as f64;
+            let due = (run.accumulator / dt as f64).floor() as u64;
+            steps = due.min(c.max_substeps.max(1) as u64) as u32;
+            run.dropped_steps += due - steps as u64;
+            run.accumulator -= due as f64 * dt as f64;
+        }
+        let started = std::time::Instant::now();
+        if let Err(e) = run_steps(ctx.universe, self.geometry, run, steps) {
+            ctx.report(e);
+        }
+        run.last_step_ms = started.elapsed().as_secs_f64() * 1e3;
+        Some(WakeupCriterion::ElapsedFrames(0).into())
+    }
+}

@@ -1,0 +1,126 @@
+//! The mass balance holds exactly at every step, and no state is ever non-finite, for random parameter sets and
+//! random step sequences (dt up to 1 s), through resets.
+
+use proptest::prelude::*;
+use terrain::{FractalParams, generate};
+use water::*;
+
+fn check(sim: &Simulation, pos: &[f32]) -> Result<(), TestCaseError> {
+    let b = sim.balance();
+    prop_assert!(b.is_balanced(), "{b:?}");
+    for i in 0..sim.live() {
+        prop_assert!(pos[3 * i..3 * i + 3].iter().all(|v| v.is_finite()), "position {i}");
+        prop_assert!(sim.drops().velocity[i].iter().all(|v| v.is_finite()), "velocity {i}");
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #[test]
+    fn balance_and_finiteness(
+        seed in 0u64..1000,
+        mu in 0.0f32..1.5,
+        wind_x in -20.0f32..20.0,
+        wind_z in -20.0f32..20.0,
+        gusts in 0.0f32..8.0,
+        thesis in any::<bool>(),
+        restitution in 0.0f32..0.9,
+        mp in any::<bool>(),
+        quanta in 1u16..5,
+        capacity in 50usize..400,
+        dts in proptest::collection::vec(0.001f32..1.0, 5..40),
+    ) {
+        let map = generate(&FractalParams { amplitude: 6.0, ..FractalParams::new(4, seed) }).unwrap();
+        let params = WaterParams {
+            seed,
+            friction: mu,
+            runoff: if thesis { RunoffModel::ThesisPerAxis } else { RunoffModel::Plane },
+            restitution,
+            wind: Wind { velocity: [wind_x, wind_z], gustiness: gusts, ..Wind::default() },
+            capacity,
+            ..WaterParams::default()
+        };
+        let mut sim = Simulation::new(&map, params).unwrap();
+        sim.add_emitter(Emitter::Rain(RainEmitter {
+            schedule: Schedule::Rate(Intensity::DropsPerSecond(300.0)),
+            diameter: if mp { Diameter::MarshallPalmer { rate_mm_h: 20.0 } } else { Diameter::Fixed(2.0) },
+            quanta,
+            ..RainEmitter::default()
+        })).unwrap();
+        sim.add_emitter(Emitter::Point(PointSource {
+            position: [8.0, 10.0, 8.0],
+            rate: 50.0,
+            velocity: [1.0, 3.0, 0.0],
+            spread_deg: 30.0,
+            diameter: 3.0,
+            quanta: 2,
+        })).unwrap();
+        let mut pos = sim.new_positions();
+        for (k, dt) in dts.iter().enumerate() {
+            sim.step(&mut pos, *dt).unwrap();
+            check(&sim, &pos)?;
+            if k == dts.len() / 2 {
+                sim.reset();
+                check(&sim, &pos)?;
+                prop_assert_eq!(sim.balance().emitted.drops, 0);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_full_store_refuses_and_counts() {
+    let map = terrain::HeightMap::flat(9, 9, 0.0).unwrap();
+    let mut sim = Simulation::new(&map, WaterParams { capacity: 10, ..WaterParams::default() }).unwrap();
+    sim.add_emitter(Emitter::Rain(RainEmitter {
+        schedule: Schedule::Rate(Intensity::DropsPerSecond(600.0)),
+        start: StartHeight::AboveTerrain(100.0),
+        quanta: 3,
+        ..RainEmitter::default()
+    }))
+    .unwrap();
+    let mut pos = sim.new_positions();
+    sim.step(&mut pos, 0.1).unwrap();
+    let b = sim.balance();
+    assert_eq!((b.emitted.drops, b.refused.drops, b.refused.quanta), (10, 50, 150));
+    assert!(b.is_balanced());
+}
+
+#[test]
+fn rain_rate_in_mm_per_hour_gives_the_volume() {
+    // 36 mm/h over a 10 m × 10 m map for 10 s is 1e-5 m/s · 100 m² · 10 s = 0.01 m³.
+    let map = terrain::HeightMap::flat(11, 11, 0.0).unwrap();
+    let params = WaterParams { capacity: 20_000, quantum: 1e-6, ..WaterParams::default() };
+    let mut sim = Simulation::new(&map, params).unwrap();
+    sim.add_emitter(Emitter::Rain(RainEmitter {
+        schedule: Schedule::Rate(Intensity::MmPerHour(36.0)),
+        ..RainEmitter::default()
+    }))
+    .unwrap();
+    let mut pos = sim.new_positions();
+    for _ in 0..600 {
+        sim.step(&mut pos, 1.0 / 60.0).unwrap();
+    }
+    let v = sim.balance().emitted.quanta as f64 * 1e-6;
+    assert!((v - 0.01).abs() < 2e-6, "{v}");
+}
+
+#[test]
+fn recycled_systems_keep_their_population() {
+    let map = generate(&FractalParams { amplitude: 4.0, ..FractalParams::new(4, 3) }).unwrap();
+    let mut sim = Simulation::new(&map, WaterParams { capacity: 300, ..WaterParams::default() }).unwrap();
+    sim.add_emitter(Emitter::Rain(RainEmitter {
+        schedule: Schedule::Recycle { drops: 300, seconds: 1.0 },
+        start: StartHeight::AboveTerrain(3.0),
+        ..RainEmitter::default()
+    }))
+    .unwrap();
+    let mut pos = sim.new_positions();
+    for _ in 0..600 {
+        sim.step(&mut pos, 1.0 / 60.0).unwrap();
+    }
+    let b = sim.balance();
+    assert_eq!(sim.live(), 300, "every drop that left or settled was re-created");
+    assert!(b.emitted.drops > 600 && b.is_balanced(), "{b:?}");
+}
