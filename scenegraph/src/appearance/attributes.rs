@@ -131,18 +131,66 @@ pub struct PolygonAttributes {
     pub polygon_offset_factor: f32,
 }
 
-/// Java3D `PointAttributes`.
+/// Java3D `PointAttributes`, with world-sized sprites as our extension.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointAttributes {
     /// Size in pixels.
     pub size: f32,
     /// Antialiasing.
     pub antialiasing: bool,
+    /// Draw each point as a small mesh of world size instead of a pixel: our extension to Java3D (`None`, the
+    /// default, keeps Java3D's points).
+    pub sprite: Option<PointSprite>,
 }
 
 impl Default for PointAttributes {
     fn default() -> Self {
-        Self { size: 1.0, antialiasing: false }
+        Self { size: 1.0, antialiasing: false, sprite: None }
+    }
+}
+
+impl PointAttributes {
+    /// Refuses a sprite whose size is not finite and positive.
+    pub fn validate(&self) -> crate::Result<()> {
+        match self.sprite {
+            Some(s) => s.validate(),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The mesh a point sprite draws at every point (our extension to Java3D).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SpriteShape {
+    /// An axis-aligned cube with one texture square per face (the thesis's textured box drop).
+    #[default]
+    Box,
+    /// A UV sphere, textured by longitude and latitude.
+    Sphere,
+    /// A square facing the eye, textured 0..1.
+    Billboard,
+}
+
+/// A world-sized sprite drawn at every point of a point geometry (our extension to Java3D).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointSprite {
+    /// The mesh drawn.
+    pub shape: SpriteShape,
+    /// In the shape's local units: the box edge, the sphere diameter, the billboard side.
+    pub size: f32,
+}
+
+impl PointSprite {
+    /// Refuses a size that is not finite and positive.
+    pub fn validate(&self) -> crate::Result<()> {
+        if self.size.is_finite() && self.size > 0.0 {
+            Ok(())
+        } else {
+            Err(crate::SceneGraphError::InvalidParameter {
+                name: "PointSprite::size",
+                reason: format!("{} is not a finite positive size", self.size),
+            })
+        }
     }
 }
 

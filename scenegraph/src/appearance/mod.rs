@@ -24,7 +24,7 @@ pub struct Appearance {
     pub transparency: Option<TransparencyAttributes>,
     /// Polygon mode, culling, offset.
     pub polygon: Option<PolygonAttributes>,
-    /// Point size.
+    /// Point size, or a world-sized sprite per point (our extension).
     pub point: Option<PointAttributes>,
     /// Line width and pattern.
     pub line: Option<LineAttributes>,
@@ -123,6 +123,20 @@ impl Appearance {
             }
         }
         need
+    }
+
+    /// Refuses components whose values cannot be drawn (a point sprite of a non-finite or non-positive size).
+    pub fn validate(&self) -> crate::Result<()> {
+        match &self.point {
+            Some(p) => p.validate(),
+            None => Ok(()),
+        }
+    }
+
+    /// Sets the point attributes (builder style).
+    pub fn with_point(mut self, p: PointAttributes) -> Self {
+        self.point = Some(p);
+        self
     }
 
     /// The same components, for comparing what two appearances draw (ignores capability and live state).

@@ -3,6 +3,7 @@
 
 use std::collections::VecDeque;
 use std::ops::Range;
+use std::sync::OnceLock;
 
 use crate::error::{Result, SceneGraphError};
 use crate::graph::{Capabilities, Capability};
@@ -92,7 +93,8 @@ pub struct GeometryArray {
     version: u64,
     topology_version: u64,
     changes: VecDeque<(u64, Range<usize>)>,
-    bounds: BoundingBox,
+    /// Computed on the first read after a change: an update costs nothing per vertex it did not touch.
+    bounds: OnceLock<BoundingBox>,
 }
 
 impl GeometryArray {
@@ -180,9 +182,15 @@ impl GeometryArray {
             .reduce(|a, b| a.start.min(b.start)..a.end.max(b.end))
     }
 
-    /// The box around every finite coordinate that is drawn (the whole vertex array).
+    /// The box around every finite coordinate that is drawn (the whole vertex array). Computed on the first call
+    /// after a change (one pass over the coordinates), then cached.
     pub fn bounds(&self) -> BoundingBox {
-        self.bounds
+        *self.bounds.get_or_init(|| compute_bounds(&self.data))
+    }
+
+    /// Whether the bounds are cached, i.e. nothing changed since they were last read.
+    pub fn bounds_cached(&self) -> bool {
+        self.bounds.get().is_some()
     }
 
     /// Whether a capability bit is set.
@@ -326,7 +334,7 @@ impl GeometryArray {
             self.changes.pop_front();
         }
         self.changes.push_back((self.version, range));
-        self.bounds = compute_bounds(&self.data);
+        self.bounds = OnceLock::new();
     }
 
     /// The vertex index of element `k` of what is drawn (through the index array where there is one).
@@ -440,11 +448,45 @@ impl<F: FnMut(&mut VertexData) -> Range<usize>> GeometryUpdater for F {
 
 fn compute_bounds(data: &VertexData) -> BoundingBox {
     match &data.layout {
-        Layout::Separate { coordinates, .. } => {
-            BoundingBox::from_points(coordinates.chunks_exact(3).map(glam::Vec3::from_slice))
-        }
+        Layout::Separate { coordinates, .. } => bounds_of_coordinates(coordinates),
         Layout::Interleaved(_) => BoundingBox::from_points((0..data.vertex_count).map(|i| data.coordinate(i))),
     }
+}
+
+/// The box around the finite points of a coordinate array (3 floats a point), as `BoundingBox::from_points`: when
+/// every float is finite (checked first, vectorized), four points at a time in branch-free comparisons.
+fn bounds_of_coordinates(c: &[f32]) -> BoundingBox {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    let rest = if super::vertex_data::all_finite(c) {
+        let (mut lo4, mut hi4) = ([f32::INFINITY; 12], [f32::NEG_INFINITY; 12]);
+        let blocks = c.chunks_exact(12);
+        let rest = blocks.remainder();
+        for b in blocks {
+            for k in 0..12 {
+                lo4[k] = if b[k] < lo4[k] { b[k] } else { lo4[k] };
+                hi4[k] = if b[k] > hi4[k] { b[k] } else { hi4[k] };
+            }
+        }
+        for k in 0..12 {
+            lo[k % 3] = lo[k % 3].min(lo4[k]);
+            hi[k % 3] = hi[k % 3].max(hi4[k]);
+        }
+        rest
+    } else {
+        c
+    };
+    for p in rest.chunks_exact(3) {
+        if p.iter().all(|x| x.is_finite()) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    if lo[0] > hi[0] {
+        return BoundingBox::EMPTY;
+    }
+    BoundingBox { lower: glam::Vec3::from_array(lo), upper: glam::Vec3::from_array(hi) }
 }
 
 fn check_primitive_count(p: &Primitive, count: usize) -> Result<()> {
@@ -656,7 +698,6 @@ impl GeometryBuilder {
             }
             None => check_primitive_count(&self.primitive, count)?,
         }
-        let bounds = compute_bounds(&data);
         Ok(GeometryArray {
             primitive: self.primitive,
             indices: self.indices,
@@ -669,7 +710,7 @@ impl GeometryBuilder {
             version: 0,
             topology_version: 0,
             changes: VecDeque::new(),
-            bounds,
+            bounds: OnceLock::new(),
         })
     }
 }
@@ -804,6 +845,57 @@ mod tests {
         assert!(g.bounds().upper.is_finite());
         // Copying setters are for copied geometry only.
         assert!(g.set_coordinates(0, &[1.0, 2.0, 3.0]).is_err());
+    }
+
+    #[test]
+    fn bounds_are_computed_on_first_read_after_a_change() {
+        let mut g = GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 30]).by_reference().build().unwrap();
+        assert!(!g.bounds_cached(), "not computed by build");
+        assert_eq!(g.bounds().upper, Vec3::ZERO);
+        assert!(g.bounds_cached());
+        g.update_data(&mut |d: &mut VertexData| {
+            d.set_coordinate(9, Vec3::new(1.0, 2.0, 3.0));
+            9..10
+        })
+        .unwrap();
+        assert!(!g.bounds_cached(), "a change only resets the cache");
+        assert_eq!(g.bounds().upper, Vec3::new(1.0, 2.0, 3.0));
+        // A clone keeps the cache and can be read from another thread.
+        let c = g.clone();
+        assert!(c.bounds_cached());
+        assert_eq!(std::thread::spawn(move || c.bounds()).join().unwrap(), g.bounds());
+        // The NaN check covers only the reported range: a NaN outside it is not re-reported.
+        g.update_data(&mut |d: &mut VertexData| {
+            d.set_coordinate(0, Vec3::NAN);
+            0..1
+        })
+        .unwrap_err();
+        g.update_data(&mut |_: &mut VertexData| 5..6).unwrap();
+        assert_eq!(g.bounds().lower, Vec3::ZERO, "the NaN is left out");
+    }
+
+    #[test]
+    fn fast_bounds_equal_the_plain_ones() {
+        for n in [0usize, 1, 3, 4, 5, 17, 100] {
+            let c: Vec<f32> = (0..3 * n).map(|i| ((i * 7919) % 101) as f32 - 50.0).collect();
+            let plain = BoundingBox::from_points(c.chunks_exact(3).map(Vec3::from_slice));
+            assert_eq!(bounds_of_coordinates(&c), plain, "{n} points");
+            if n > 2 {
+                let mut bad = c.clone();
+                bad[4] = f32::NAN;
+                bad[3 * n - 1] = f32::INFINITY;
+                let plain = BoundingBox::from_points(bad.chunks_exact(3).map(Vec3::from_slice));
+                assert_eq!(bounds_of_coordinates(&bad), plain, "{n} points with non-finite ones");
+                let d = VertexData {
+                    format: VertexFormat::COORDINATES,
+                    vertex_count: n,
+                    layout: Layout::Separate { coordinates: bad, normals: vec![], colors: vec![], tex_coords: vec![] },
+                };
+                assert_eq!(d.first_non_finite(0..n), Some(1));
+                assert_eq!(d.first_non_finite(2..n), Some(n - 1));
+                assert_eq!(d.first_non_finite(2..n - 1), None);
+            }
+        }
     }
 
     #[test]

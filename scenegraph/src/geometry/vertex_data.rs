@@ -229,7 +229,17 @@ impl VertexData {
 
     /// The first vertex in `range` whose coordinate is not finite.
     pub(crate) fn first_non_finite(&self, range: std::ops::Range<usize>) -> Option<usize> {
-        range.into_iter().find(|&i| !self.coordinate(i).is_finite())
+        match &self.layout {
+            // One pass over the floats themselves: a by-reference update of many points checks them at memory speed.
+            Layout::Separate { coordinates, .. } => {
+                let c = &coordinates[3 * range.start..3 * range.end];
+                // Blocks checked without an early exit vectorize; only a failing block is searched.
+                let block = c.chunks(768).position(|b| !all_finite(b))?;
+                let k = c[768 * block..].iter().position(|x| !x.is_finite())?;
+                Some(range.start + (768 * block + k) / 3)
+            }
+            Layout::Interleaved(_) => range.into_iter().find(|&i| !self.coordinate(i).is_finite()),
+        }
     }
 
     /// Gives the arrays back to the user (separate layout), as they were handed over.
@@ -249,4 +259,9 @@ impl VertexData {
             Layout::Separate { .. } => None,
         }
     }
+}
+
+/// Whether every float is finite, in one branch-free pass (vectorized).
+pub(crate) fn all_finite(c: &[f32]) -> bool {
+    c.iter().fold(true, |ok, x| ok & x.is_finite())
 }

@@ -90,7 +90,8 @@ impl VirtualUniverse {
         }
     }
 
-    /// Adds an appearance; shapes then share it by handle.
+    /// Adds an appearance; shapes then share it by handle. Its values are checked
+    /// ([`Appearance::validate`]) when a shape or morph takes it.
     pub fn add_appearance(&mut self, a: Appearance) -> AppearanceId {
         let mut a = a;
         a.live_users = 0;
@@ -117,11 +118,13 @@ impl VirtualUniverse {
 
     /// Changes an appearance through `f`. While the appearance is live or compiled, every component that `f`
     /// changed needs its `ALLOW_*_WRITE` capability; otherwise the appearance is left exactly as it was and the
-    /// first missing capability is reported. Capabilities themselves cannot be changed here.
+    /// first missing capability is reported. A value [`Appearance::validate`] refuses is refused the same way.
+    /// Capabilities themselves cannot be changed here.
     pub fn update_appearance(&mut self, id: AppearanceId, f: impl FnOnce(&mut Appearance)) -> Result<()> {
         let a = self.appearances.get_mut(id).ok_or(SceneGraphError::StaleHandle { kind: "appearance" })?;
         let mut new = a.clone();
         f(&mut new);
+        new.validate()?;
         new.capabilities = a.capabilities;
         new.live_users = a.live_users;
         new.compiled = a.compiled;
@@ -197,5 +200,71 @@ impl VirtualUniverse {
         {
             app.live_users = app.live_users.saturating_add_signed(delta);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use crate::*;
+
+    #[test]
+    fn update_geometry_leaves_bounds_to_the_first_reader() {
+        let mut u = VirtualUniverse::new();
+        let mut g =
+            GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3000]).by_reference().build().unwrap();
+        g.set_capability(Capability::AllowRefDataWrite).unwrap();
+        let geom = u.add_geometry(g);
+        let scene = u.new_branch_group();
+        let shape = u.new_shape(&[geom], None).unwrap();
+        u.add_child(scene, shape).unwrap();
+        u.add_branch_graph(u.default_locale(), scene).unwrap();
+        u.update();
+        assert!(u.geometry(geom).unwrap().bounds_cached());
+        for _ in 0..3 {
+            u.update_geometry(geom, &mut |d: &mut VertexData| {
+                d.set_coordinate(500, Vec3::new(4.0, 5.0, 6.0));
+                500..501
+            })
+            .unwrap();
+            assert!(!u.geometry(geom).unwrap().bounds_cached(), "the update itself does not read the bounds");
+        }
+        assert!(u.needs_update(), "the nodes' bounds are only flagged");
+        assert_eq!(u.bounds(scene).unwrap().to_box().upper, Vec3::new(4.0, 5.0, 6.0));
+        u.update();
+        assert_eq!(u.bounds(shape).unwrap().to_box().upper, Vec3::new(4.0, 5.0, 6.0));
+        assert!(u.geometry(geom).unwrap().bounds_cached());
+    }
+
+    #[test]
+    fn point_sprites_of_bad_size_are_refused() {
+        let mut u = VirtualUniverse::new();
+        let g = u.add_geometry(GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3]).build().unwrap());
+        let sprite = |size| PointAttributes {
+            sprite: Some(PointSprite { shape: SpriteShape::Billboard, size }),
+            ..Default::default()
+        };
+        for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            let a = u.add_appearance(Appearance::new().with_point(sprite(bad)));
+            assert!(matches!(u.new_shape(&[g], Some(a)), Err(SceneGraphError::InvalidParameter { .. })));
+            assert!(matches!(u.new_morph(&[g], &[1.0], Some(a)), Err(SceneGraphError::InvalidParameter { .. })));
+        }
+        let good = u.add_appearance(
+            Appearance::new().with_point(sprite(0.1)).with_capability(Capability::AllowPointAttributesWrite),
+        );
+        let s = u.new_shape(&[g], Some(good)).unwrap();
+        let root = u.new_branch_group();
+        u.add_child(root, s).unwrap();
+        u.add_branch_graph(u.default_locale(), root).unwrap();
+        // A live change to a bad size is refused whole; a good one goes through.
+        let e = u.update_appearance(good, |a| a.point = Some(sprite(-2.0)));
+        assert!(matches!(e, Err(SceneGraphError::InvalidParameter { .. })));
+        assert_eq!(u.appearance(good).unwrap().point, Some(sprite(0.1)));
+        u.update_appearance(good, |a| a.point = Some(sprite(0.5))).unwrap();
+        assert_eq!(u.appearance(good).unwrap().point.unwrap().sprite.unwrap().size, 0.5);
+        let bad = u.add_appearance(Appearance::new().with_point(sprite(f32::NAN)));
+        let s2 = u.new_shape(&[g], None).unwrap();
+        assert!(u.set_appearance(s2, Some(bad)).is_err());
     }
 }

@@ -320,7 +320,7 @@ impl VirtualUniverse {
     pub fn new_shape(&mut self, geometries: &[GeometryId], appearance: Option<AppearanceId>) -> Result<NodeId> {
         self.check_geometry_list(geometries, false)?;
         if let Some(a) = appearance {
-            self.appearance(a)?;
+            self.appearance(a)?.validate()?;
         }
         let id = self.insert(NodeKind::Shape3D(Shape3D { geometries: geometries.to_vec(), appearance }));
         self.register_users(id, geometries, appearance);
@@ -337,7 +337,7 @@ impl VirtualUniverse {
         self.check_geometry_list(geometries, true)?;
         check_weights(weights, geometries.len())?;
         if let Some(a) = appearance {
-            self.appearance(a)?;
+            self.appearance(a)?.validate()?;
         }
         let morph = Morph { geometries: geometries.to_vec(), weights: weights.to_vec(), appearance };
         let id = self.insert(NodeKind::Morph(morph));

@@ -179,7 +179,7 @@ impl VirtualUniverse {
         self.expect_kind(id, "Shape3D or Morph", |k| matches!(k, NodeKind::Shape3D(_) | NodeKind::Morph(_)))?;
         self.check_node_capability(id, Capability::AllowAppearanceWrite)?;
         if let Some(a) = appearance {
-            self.appearance(a)?;
+            self.appearance(a)?.validate()?;
         }
         self.replace_components(id, None, Some(appearance))
     }
