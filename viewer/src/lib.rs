@@ -4,7 +4,8 @@
 //!   Morph instances culled by the view frustum, lights within their influencing bounds and scopes,
 //!   FLAT/GOURAUD/PHONG shading, FILL/LINE/POINT, blended and screen-door transparency, textures (MODULATE,
 //!   REPLACE, DECAL, BLEND), fog, background colour or image, automatic instancing, and by-reference geometry
-//!   re-uploaded by changed range.
+//!   re-uploaded by changed range; point geometry with a [`scenegraph::PointSprite`] drawn as one instanced box,
+//!   sphere or billboard per point.
 //! - [`app`] is the winit window: orbit through the core's `OrbitBehavior`, the egui [`panel`], screenshots and
 //!   recording ([`record`]); [`overlay`] paints egui over windowed or headless frames.
 //! - [`demo`] is the default scene: a fractal terrain, lit and Phong-shaded, with a place for the water module.
@@ -18,6 +19,7 @@ pub mod panel;
 mod present;
 pub mod record;
 pub mod renderer;
+mod sprites;
 mod textures;
 
 pub use error::ViewerError;

@@ -3,13 +3,15 @@
 //! topology, only the vertex range the updater reported is written again.
 
 use glam::{Vec3, Vec4};
-use scenegraph::{GeometryArray, GeometryId, NodeId, PrimitiveClass};
+use scenegraph::{GeometryArray, GeometryId, NodeId, PrimitiveClass, SpriteShape};
 
-/// Where a mesh's vertices come from: a geometry of the universe, or a Morph node's blend of its geometries.
+/// Where a mesh's vertices come from: a geometry of the universe, a Morph node's blend of its geometries, or the
+/// template a point sprite draws at every point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum MeshSource {
     Geometry(GeometryId),
     Morph(NodeId),
+    Sprite(SpriteShape),
 }
 
 /// How a geometry is drawn.

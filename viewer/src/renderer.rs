@@ -1,20 +1,22 @@
 //! A headless wgpu renderer of any scene graph of the core: every visible Shape3D instance with its world transform,
 //! materials and vertex colours, ambient, directional and point lights, FLAT, GOURAUD and per-pixel PHONG shading,
 //! FILL, LINE and POINT polygon modes, blended transparency drawn back to front after opaque shapes, back-face
-//! culling, textures (MODULATE, REPLACE, DECAL, BLEND), fog, the background colour or image, and Switch masks
-//! (through the core's traversal).
+//! culling, textures (MODULATE, REPLACE, DECAL, BLEND), the alpha test, fog, the background colour or image, Switch
+//! masks (through the core's traversal), and point sprites: a point geometry whose appearance has a
+//! [`PointSprite`](scenegraph::PointSprite) is drawn as one instanced call of a box, sphere or billboard per point.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3, Vec4};
 use scenegraph::{
-    CullFace, GeometryArray, GeometryId, LeafKind, LightKind, NodeKind, PolygonMode, PrimitiveClass, ShadeModel,
-    Texture2D, TextureMode, TransparencyMode, ViewId, VirtualUniverse,
+    CullFace, GeometryArray, GeometryId, LeafKind, LightKind, NodeKind, PointSprite, PolygonMode, Primitive,
+    PrimitiveClass, ShadeModel, SpriteShape, Texture2D, TextureMode, TransparencyMode, ViewId, VirtualUniverse,
 };
 
 use crate::error::ViewerError;
 use crate::mesh::{self, GpuMesh, MeshSource, Topology, Vertex};
+use crate::sprites::{self, POINT_BYTES, PointStreams};
 use crate::textures::TextureCache;
 
 const MAX_LIGHTS: usize = 8;
@@ -36,6 +38,9 @@ struct GpuLight {
 struct Globals {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
+    /// The eye's right and up axes in world coordinates (billboards span them).
+    cam_right: [f32; 4],
+    cam_up: [f32; 4],
     ambient: [f32; 4],
     counts: [u32; 4],
     fog_color: [f32; 4],
@@ -54,6 +59,13 @@ struct Object {
     extra: [u32; 4],
     blend_color: [f32; 4],
     tex_transform: [[f32; 4]; 4],
+    /// A sprite draw's local-to-world matrix and normal matrix (columns); unused by other draws.
+    model: [[f32; 4]; 4],
+    normal: [[f32; 4]; 3],
+    /// x: sprite size, y: shape (0 box, 1 sphere, 2 billboard), z: the world scale of a billboard's side.
+    sprite: [f32; 4],
+    /// x: the alpha-test value (fragments at or below it are discarded; 0 = off).
+    alpha_test: [f32; 4],
 }
 
 impl Object {
@@ -68,6 +80,10 @@ impl Object {
             extra: [0; 4],
             blend_color: [0.0; 4],
             tex_transform: Mat4::IDENTITY.to_cols_array_2d(),
+            model: Mat4::IDENTITY.to_cols_array_2d(),
+            normal: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+            sprite: [0.0; 4],
+            alpha_test: [0.0; 4],
         }
     }
 }
@@ -101,6 +117,8 @@ struct PipelineKey {
     depth_write: bool,
     /// A full-screen background image rather than a shape.
     background: bool,
+    /// A point sprite: the template per vertex, the points per instance.
+    sprite: bool,
 }
 
 /// One draw call of a frame.
@@ -112,6 +130,8 @@ struct Draw {
     depth: f32,
     count: u32,
     instances: Vec<InstanceData>,
+    /// A point-sprite draw: the geometry whose points are the instances, and how many are drawn.
+    sprite: Option<(GeometryId, u32)>,
 }
 
 /// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
@@ -129,6 +149,8 @@ pub struct Renderer {
     object_layout: wgpu::BindGroupLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     meshes: HashMap<(MeshSource, Topology), GpuMesh>,
+    /// The points of sprite geometries, one instance stream per geometry.
+    points: PointStreams,
     textures: TextureCache,
     /// The universe the mesh cache belongs to (handles of two universes can be equal).
     universe: u64,
@@ -248,6 +270,7 @@ impl Renderer {
             object_layout,
             pipelines: HashMap::new(),
             meshes: HashMap::new(),
+            points: PointStreams::default(),
             textures,
             universe: 0,
             stats: RenderStats::default(),
@@ -296,16 +319,26 @@ impl Renderer {
             let instance_attributes = wgpu::vertex_attr_array![
                 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4
             ];
+            let point_attributes = wgpu::vertex_attr_array![11 => Float32x3];
+            let per_vertex = wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &attributes,
+            };
             let vertex_buffers = [
-                Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                }),
+                Some(per_vertex.clone()),
                 Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<InstanceData>() as u64,
                     step_mode: wgpu::VertexStepMode::Instance,
                     attributes: &instance_attributes,
+                }),
+            ];
+            let sprite_buffers = [
+                Some(per_vertex),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: POINT_BYTES as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &point_attributes,
                 }),
             ];
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -313,9 +346,17 @@ impl Renderer {
                 layout: Some(&self.layout),
                 vertex: wgpu::VertexState {
                     module: &self.shader,
-                    entry_point: Some(if key.background { "vs_background" } else { "vs_main" }),
+                    entry_point: Some(match (key.background, key.sprite) {
+                        (true, _) => "vs_background",
+                        (false, true) => "vs_sprite",
+                        (false, false) => "vs_main",
+                    }),
                     compilation_options: Default::default(),
-                    buffers: if key.background { &[] } else { &vertex_buffers },
+                    buffers: match (key.background, key.sprite) {
+                        (true, _) => &[],
+                        (false, true) => &sprite_buffers,
+                        (false, false) => &vertex_buffers,
+                    },
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: match key.topology {
@@ -443,6 +484,7 @@ impl Renderer {
     fn use_universe(&mut self, u: &VirtualUniverse) {
         if self.universe != u.id() {
             self.meshes.clear();
+            self.points.clear();
             self.universe = u.id();
         }
     }
@@ -491,6 +533,27 @@ impl Renderer {
             self.upload(key, &blended, versions);
         }
         Ok(self.meshes.get(&key).map(|m| m.index_count))
+    }
+
+    /// The template mesh of a sprite shape (uploaded once); returns its index count.
+    fn sprite_template(&mut self, shape: SpriteShape) -> u32 {
+        let key = (MeshSource::Sprite(shape), Topology::Triangles);
+        if !self.meshes.contains_key(&key) {
+            let (verts, indices) = sprites::template(shape);
+            let vbytes: &[u8] = bytemuck::cast_slice(&verts);
+            let ibytes: &[u8] = bytemuck::cast_slice(&indices);
+            let mesh = GpuMesh {
+                version: 0,
+                topology_version: 0,
+                vertices: self.buffer_with("sprite template", wgpu::BufferUsages::VERTEX, vbytes),
+                vertex_count: verts.len(),
+                indices: self.buffer_with("sprite template indices", wgpu::BufferUsages::INDEX, ibytes),
+                index_count: indices.len() as u32,
+            };
+            self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
+            self.meshes.insert(key, mesh);
+        }
+        self.meshes[&key].index_count
     }
 
     /// Uploads all of a geometry's vertices and indices for `key` (or forgets it when nothing is drawn).
@@ -547,7 +610,8 @@ impl Renderer {
                 )
             }
         };
-        let eye = view_m.inverse().transform_point3(Vec3::ZERO);
+        let eye_to_world = view_m.inverse();
+        let eye = eye_to_world.transform_point3(Vec3::ZERO);
         // Lights (with their world influencing bounds and scopes), fog and background.
         struct SceneLight {
             gpu: Option<GpuLight>,
@@ -639,6 +703,8 @@ impl Renderer {
         let mut globals = Globals {
             view_proj: (proj * view_m).to_cols_array_2d(),
             eye: eye.extend(1.0).to_array(),
+            cam_right: eye_to_world.transform_vector3(Vec3::X).normalize_or_zero().extend(0.0).to_array(),
+            cam_up: eye_to_world.transform_vector3(Vec3::Y).normalize_or_zero().extend(0.0).to_array(),
             ambient: [1.0; 4],
             counts: [directional.len() as u32, fog_kind, 0, 0],
             fog_color: fog.as_ref().map_or(Vec3::ZERO, |f| f.0.color).extend(1.0).to_array(),
@@ -685,7 +751,21 @@ impl Renderer {
                 },
                 _ => continue,
             };
-            let local_bounds = u.bounds(node)?;
+            let app = match appearance {
+                Some(a) => u.appearance(a)?,
+                None => &no_appearance,
+            };
+            let sprite = app.point.and_then(|p| p.sprite).filter(|s| s.size.is_finite() && s.size > 0.0);
+            let mut local_bounds = u.bounds(node)?;
+            if let Some(s) = sprite {
+                // The points' box grows by the sprite's reach (half a box diagonal covers every shape).
+                let mut b = local_bounds.to_box();
+                if !b.is_empty() {
+                    let reach = Vec3::splat(0.5 * 3f32.sqrt() * s.size);
+                    (b.lower, b.upper) = (b.lower - reach, b.upper + reach);
+                }
+                local_bounds = scenegraph::Bounds::Box(b);
+            }
             let world_bounds = local_bounds.transformed(&world);
             if outside(&frustum, &world_bounds.to_box()) {
                 self.stats.culled += 1;
@@ -709,10 +789,6 @@ impl Renderer {
             let ambient_light: Vec3 =
                 lights.iter().filter(|l| l.gpu.is_none() && influences(l)).map(|l| l.ambient).sum();
             let fogged = fog.as_ref().is_some_and(|(_, b)| b.as_ref().is_some_and(|b| b.intersects(&world_bounds)));
-            let app = match appearance {
-                Some(a) => u.appearance(a)?,
-                None => &no_appearance,
-            };
             if app.rendering.is_some_and(|r| !r.visible) {
                 continue;
             }
@@ -751,7 +827,41 @@ impl Renderer {
             };
             let rendering = app.rendering.unwrap_or_default();
             let centre = world.transform_point3(local_bounds.center());
+            let object = Object {
+                ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
+                diffuse: diffuse.extend(alpha).to_array(),
+                specular: specular.extend(shininess).to_array(),
+                emissive: emissive.extend(0.0).to_array(),
+                flags: [shade, lit, 0, light_mask],
+                extra: [screen_door as u32, fogged as u32, tex_mode, 0],
+                blend_color: tex_attrs.blend_color.to_array(),
+                tex_transform: tex_attrs.transform.to_cols_array_2d(),
+                model: instance.model,
+                normal: instance.normal,
+                sprite: [0.0; 4],
+                alpha_test: [rendering.alpha_test_value, 0.0, 0.0, 0.0],
+            };
+            let key = PipelineKey {
+                topology: Topology::Triangles,
+                cull: poly.cull_face,
+                blend,
+                depth_test: rendering.depth_test,
+                depth_write: rendering.depth_write && !blend,
+                background: false,
+                sprite: false,
+            };
+            let depth = view_m.transform_point3(centre).z;
             for &(source, g) in &parts {
+                if let (Some(s), MeshSource::Geometry(id)) = (sprite, source)
+                    && *g.primitive() == Primitive::Points
+                    && g.indices().is_none()
+                {
+                    let d = self.sprite_draw(id, g, s, key, object, &world, app.texture.clone(), depth);
+                    if let Some(d) = d {
+                        draws.push(d);
+                    }
+                    continue;
+                }
                 let topology = match (g.primitive().class(), poly.mode) {
                     (PrimitiveClass::Triangles, PolygonMode::Fill) => Topology::Triangles,
                     (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
@@ -761,35 +871,21 @@ impl Renderer {
                 let count = match source {
                     MeshSource::Geometry(id) => self.mesh(id, g, topology),
                     MeshSource::Morph(node) => self.morph_mesh(u, node, topology)?,
+                    MeshSource::Sprite(_) => None,
                 };
                 let Some(count) = count else { continue };
                 if topology == Topology::Triangles {
                     self.stats.triangles += count as usize / 3;
                 }
                 let mut d = Draw {
-                    key: PipelineKey {
-                        topology,
-                        cull: poly.cull_face,
-                        blend,
-                        depth_test: rendering.depth_test,
-                        depth_write: rendering.depth_write && !blend,
-                        background: false,
-                    },
-                    object: Object {
-                        ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
-                        diffuse: diffuse.extend(alpha).to_array(),
-                        specular: specular.extend(shininess).to_array(),
-                        emissive: emissive.extend(0.0).to_array(),
-                        flags: [shade, lit, use_colors as u32, light_mask],
-                        extra: [screen_door as u32, fogged as u32, tex_mode, 0],
-                        blend_color: tex_attrs.blend_color.to_array(),
-                        tex_transform: tex_attrs.transform.to_cols_array_2d(),
-                    },
+                    key: PipelineKey { topology, ..key },
+                    object: Object { flags: [shade, lit, use_colors as u32, light_mask], ..object },
                     mesh: (source, topology),
                     texture: app.texture.clone(),
-                    depth: (view_m.transform_point3(centre)).z,
+                    depth,
                     count,
                     instances: Vec::new(),
+                    sprite: None,
                 };
                 if d.key.blend || !d.key.depth_test || !d.key.depth_write {
                     d.instances.push(instance);
@@ -829,6 +925,7 @@ impl Renderer {
                     depth_test: false,
                     depth_write: false,
                     background: true,
+                    sprite: false,
                 };
                 self.pipeline(key)?;
                 Some((key, self.object_group(&Object::plain([1.0; 4]), Some(image))))
@@ -854,13 +951,58 @@ impl Renderer {
         Ok(())
     }
 
+    /// The one instanced draw of a point geometry drawn as sprites: brings its points up to date on the GPU (only
+    /// the changed range) and draws the template once per valid point, with the shape's transform in the uniform.
+    #[allow(clippy::too_many_arguments)]
+    fn sprite_draw(
+        &mut self,
+        id: GeometryId,
+        g: &GeometryArray,
+        sprite: PointSprite,
+        key: PipelineKey,
+        object: Object,
+        world: &Mat4,
+        texture: Option<Arc<Texture2D>>,
+        depth: f32,
+    ) -> Option<Draw> {
+        let written = self.points.update(&self.device, &self.queue, id, g);
+        self.stats.bytes_uploaded += written;
+        let points = g.valid_count().min(g.vertex_count()) as u32;
+        if points == 0 {
+            return None;
+        }
+        let count = self.sprite_template(sprite.shape);
+        self.stats.triangles += count as usize / 3 * points as usize;
+        let shape = match sprite.shape {
+            SpriteShape::Box => 0.0,
+            SpriteShape::Sphere => 1.0,
+            SpriteShape::Billboard => 2.0,
+        };
+        // A billboard keeps its side in local units: scaled by the transform's mean scale.
+        let scale = glam::Mat3::from_mat4(*world).determinant().abs().cbrt();
+        Some(Draw {
+            key: PipelineKey { sprite: true, ..key },
+            object: Object { sprite: [sprite.size, shape, scale, 0.0], ..object },
+            mesh: (MeshSource::Sprite(sprite.shape), Topology::Triangles),
+            texture,
+            depth,
+            count,
+            instances: Vec::new(),
+            sprite: Some((id, points)),
+        })
+    }
+
     /// The per-draw GPU resources of a draw list: its instance buffer and its uniform/texture bind group.
     fn draw_resources(&mut self, draws: &[Draw]) -> Vec<(wgpu::Buffer, wgpu::BindGroup)> {
         draws
             .iter()
             .map(|d| {
-                let instances =
-                    self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances));
+                let instances = match d.sprite.and_then(|(g, _)| self.points.buffer(g)) {
+                    Some(points) => points,
+                    None => {
+                        self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances))
+                    }
+                };
                 (instances, self.object_group(&d.object, d.texture.as_ref()))
             })
             .collect()
@@ -880,7 +1022,8 @@ impl Renderer {
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_vertex_buffer(1, instances.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..d.count, 0, 0..d.instances.len() as u32);
+            let instances = d.sprite.map_or(d.instances.len() as u32, |(_, n)| n);
+            pass.draw_indexed(0..d.count, 0, 0..instances);
         }
         draws.len()
     }

@@ -16,6 +16,9 @@ struct Light {
 struct Globals {
     view_proj: mat4x4<f32>,
     eye: vec4<f32>,
+    // The eye's right and up axes in world coordinates (billboards span them).
+    cam_right: vec4<f32>,
+    cam_up: vec4<f32>,
     ambient: vec4<f32>,
     // x: number of lights; y: fog kind (0 none, 1 linear, 2 exponential).
     counts: vec4<u32>,
@@ -44,6 +47,15 @@ struct Object {
     blend_color: vec4<f32>,
     // Java3D's texture transform, applied to (s, t, 0, 1).
     tex_transform: mat4x4<f32>,
+    // A point sprite's local-to-world and normal matrices (other shapes take theirs per instance).
+    model: mat4x4<f32>,
+    normal0: vec4<f32>,
+    normal1: vec4<f32>,
+    normal2: vec4<f32>,
+    // x: sprite size, y: shape (0 box, 1 sphere, 2 billboard), z: the world scale of a billboard's side.
+    sprite: vec4<f32>,
+    // x: alpha-test value: fragments whose alpha is at or below it are discarded (0 = off).
+    alpha_test: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -130,13 +142,34 @@ fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
 
 @vertex
 fn vs_main(in: VertexIn, inst: InstanceIn) -> VertexOut {
-    var out: VertexOut;
     let model = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let normal_matrix = mat3x3<f32>(inst.n0.xyz, inst.n1.xyz, inst.n2.xyz);
-    let world = model * vec4<f32>(in.position, 1.0);
-    out.clip = globals.view_proj * world;
-    out.world = world.xyz;
-    out.normal = normal_matrix * in.normal;
+    return vertex_out((model * vec4<f32>(in.position, 1.0)).xyz, normal_matrix * in.normal, in);
+}
+
+// A point sprite: the template vertex `in` (unit size, centred) placed at the instance's point. Boxes and spheres
+// are scaled in the shape's local coordinates; a billboard spans the eye's right and up axes.
+@vertex
+fn vs_sprite(in: VertexIn, @location(11) point: vec3<f32>) -> VertexOut {
+    let size = object.sprite.x;
+    if (object.sprite.y > 1.5) {
+        let centre = (object.model * vec4<f32>(point, 1.0)).xyz;
+        let side = size * object.sprite.z;
+        let world = centre + side * (in.position.x * globals.cam_right.xyz + in.position.y * globals.cam_up.xyz);
+        return vertex_out(world, cross(globals.cam_right.xyz, globals.cam_up.xyz), in);
+    }
+    let normal_matrix = mat3x3<f32>(object.normal0.xyz, object.normal1.xyz, object.normal2.xyz);
+    let world = (object.model * vec4<f32>(point + size * in.position, 1.0)).xyz;
+    return vertex_out(world, normal_matrix * in.normal, in);
+}
+
+// The rest of a vertex's work once its world position and normal are known: clip position, colour, texture
+// coordinate and per-vertex lighting.
+fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.clip = globals.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.normal = normal;
     out.base = base_color(in.color);
     out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
     out.lit = vec4<f32>(0.0);
@@ -185,6 +218,9 @@ fn textured(c: vec4<f32>, uv: vec2<f32>) -> vec4<f32> {
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     var c = textured(surface(in), in.uv);
+    if (object.alpha_test.x > 0.0 && c.a <= object.alpha_test.x) {
+        discard;
+    }
     if (object.extra.x == 1u) {
         if (c.a <= dither(in.clip.xy)) {
             discard;

@@ -1,0 +1,237 @@
+//! Point sprites (our extension): boxes, spheres and billboards drawn once per point in one instanced call, their
+//! points re-uploaded only over the changed range; and the alpha test on every shape.
+
+use std::sync::Arc;
+
+use glam::{Vec3, Vec4};
+use scenegraph::appearance::Filter;
+use scenegraph::*;
+use viewer::{RenderStats, Renderer};
+
+mod common;
+
+use common::*;
+
+/// Where a world point at z = 0 lands in the 64×64 frame of `common::world` (camera 3 back, 45° field of view).
+fn pixel(p: Vec3) -> (u32, u32) {
+    let half = 3.0 * (std::f32::consts::FRAC_PI_8).tan();
+    let x = (SIZE as f32 / 2.0 * (1.0 + p.x / half)).floor();
+    let y = (SIZE as f32 / 2.0 * (1.0 - p.y / half)).floor();
+    (x as u32, y as u32)
+}
+
+fn points(coords: &[Vec3]) -> GeometryArray {
+    let mut g = GeometryBuilder::new(Primitive::Points)
+        .coordinates(coords.iter().flat_map(|p| p.to_array()).collect())
+        .by_reference()
+        .build()
+        .unwrap();
+    g.set_capability(Capability::AllowRefDataWrite).unwrap();
+    g.set_capability(Capability::AllowCountWrite).unwrap();
+    g
+}
+
+fn sprite_appearance(shape: SpriteShape, size: f32, color: Vec3) -> Appearance {
+    Appearance::new()
+        .with_coloring(ColoringAttributes { color, shade_model: ShadeModel::Gouraud })
+        .with_point(PointAttributes { sprite: Some(PointSprite { shape, size }), ..Default::default() })
+}
+
+/// Draws `pts` as sprites of `app` (live) and returns the frame and its statistics.
+fn draw(pts: &[Vec3], app: Appearance) -> (image::RgbaImage, RenderStats) {
+    let (mut u, root) = world();
+    let g = u.add_geometry(points(pts));
+    let a = u.add_appearance(app);
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    (img, r.stats)
+}
+
+const PTS: [Vec3; 3] = [Vec3::new(-0.7, 0.0, 0.0), Vec3::new(0.7, 0.0, 0.0), Vec3::new(0.0, 0.7, 0.0)];
+
+fn check_three(img: &image::RgbaImage, color: [u8; 4]) {
+    for p in PTS {
+        let (x, y) = pixel(p);
+        assert_eq!(img.get_pixel(x, y).0, color, "at the point {p} (pixel {x},{y})");
+    }
+    for between in [Vec3::ZERO, Vec3::new(-0.35, 0.35, 0.0), Vec3::new(0.0, -0.7, 0.0)] {
+        let (x, y) = pixel(between);
+        assert_eq!(img.get_pixel(x, y).0, [0, 0, 0, 255], "between the points, at {between}");
+    }
+}
+
+#[test]
+fn box_sprites_cover_their_points_only() {
+    let (img, stats) = draw(&PTS, sprite_appearance(SpriteShape::Box, 0.3, Vec3::X));
+    check_three(&img, [255, 0, 0, 255]);
+    assert_eq!((stats.draw_calls, stats.triangles), (1, 3 * 12), "one instanced call of 12 triangles a point");
+    // Edge 0.3: 0.1 beside a point is inside, 0.25 beside it is outside.
+    let (x, y) = pixel(PTS[1] + Vec3::new(0.1, 0.1, 0.0));
+    assert_eq!(img.get_pixel(x, y).0, [255, 0, 0, 255]);
+    let (x, y) = pixel(PTS[1] + Vec3::new(0.25, 0.0, 0.0));
+    assert_eq!(img.get_pixel(x, y).0, [0, 0, 0, 255]);
+}
+
+#[test]
+fn sphere_sprites_cover_their_points_only() {
+    let (img, stats) = draw(&PTS, sprite_appearance(SpriteShape::Sphere, 0.3, Vec3::Y));
+    check_three(&img, [0, 255, 0, 255]);
+    assert_eq!(stats.draw_calls, 1);
+    assert!(stats.triangles >= 3 * 64);
+    // Round: the corner of the bounding square (0.13, 0.13 away: 0.18 > radius 0.15) is background.
+    let (x, y) = pixel(PTS[1] + Vec3::new(0.13, 0.13, 0.0));
+    assert_eq!(img.get_pixel(x, y).0, [0, 0, 0, 255]);
+}
+
+#[test]
+fn billboards_face_the_eye_whatever_the_shape_transform() {
+    // Under a quarter turn about y a flat quad in the xy plane would be seen edge-on; a billboard still faces the eye.
+    let (mut u, root) = world();
+    let g = u.add_geometry(points(&[Vec3::ZERO]));
+    let a = u.add_appearance(sprite_appearance(SpriteShape::Billboard, 0.6, Vec3::Z));
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    let tg = u.new_transform_group(Transform3D::rot_y(std::f32::consts::FRAC_PI_2));
+    u.add_child(tg, s).unwrap();
+    u.add_child(root, tg).unwrap();
+    let g2 = u.add_geometry(points(&[PTS[0], PTS[1]]));
+    let s2 = u.new_shape(&[g2], Some(a)).unwrap();
+    u.add_child(root, s2).unwrap();
+    let img = render(&mut u, root);
+    for p in [Vec3::ZERO, Vec3::new(0.25, 0.25, 0.0), PTS[0], PTS[1]] {
+        let (x, y) = pixel(p);
+        assert_eq!(img.get_pixel(x, y).0, [0, 0, 255, 255], "at {p}");
+    }
+    let (x, y) = pixel(Vec3::new(0.0, -0.4, 0.0));
+    assert_eq!(img.get_pixel(x, y).0, [0, 0, 0, 255], "side 0.6 ends 0.3 from the centre");
+}
+
+#[test]
+fn sprites_are_lit_by_their_material() {
+    // A box facing the light head on shows its full diffuse colour on the face towards the eye.
+    let (mut u, root) = world();
+    let light = u
+        .new_light(
+            Light::directional(Vec3::ONE, -Vec3::Z)
+                .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 100.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(root, light).unwrap();
+    let g = u.add_geometry(points(&[Vec3::ZERO]));
+    let m = Material {
+        ambient: Vec3::ZERO,
+        diffuse: Vec3::new(0.0, 0.8, 0.0),
+        specular: Vec3::ZERO,
+        ..Material::default()
+    };
+    let a = u.add_appearance(sprite_appearance(SpriteShape::Box, 0.5, Vec3::X).with_material(m));
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    let img = render(&mut u, root);
+    let c = centre(&img);
+    assert!(c[0] == 0 && (c[1] as i32 - 204).abs() <= 2 && c[2] == 0, "lit front face: {c:?}");
+}
+
+/// 2×2 texels: the left column transparent green, the right column opaque red.
+fn half_transparent() -> Arc<Texture2D> {
+    let mut img = image::RgbaImage::new(2, 2);
+    for y in 0..2 {
+        img.put_pixel(0, y, image::Rgba([0, 255, 0, 0]));
+        img.put_pixel(1, y, image::Rgba([255, 0, 0, 255]));
+    }
+    let mut t = Texture2D::from_image(img).unwrap();
+    t.mag_filter = Filter::Nearest;
+    t.min_filter = Filter::Nearest;
+    Arc::new(t)
+}
+
+fn textured(app: Appearance, alpha_test: f32) -> Appearance {
+    let attrs = TextureAttributes { mode: TextureMode::Replace, blend_color: Vec4::ZERO, ..Default::default() };
+    app.with_texture(half_transparent(), attrs)
+        .with_rendering(RenderingAttributes { alpha_test_value: alpha_test, ..Default::default() })
+}
+
+#[test]
+fn the_alpha_test_discards_transparent_texels_of_sprites_and_shapes() {
+    let left = pixel(Vec3::new(-0.25, 0.0, 0.0));
+    let right = pixel(Vec3::new(0.25, 0.0, 0.0));
+    // A textured billboard drop: without the test its transparent half is drawn (no blending), with it discarded.
+    for (test, want_left) in [(0.0, [0, 255, 0]), (0.5, [0, 0, 0])] {
+        let (img, _) = draw(&[Vec3::ZERO], textured(sprite_appearance(SpriteShape::Billboard, 1.0, Vec3::ONE), test));
+        assert_eq!(img.get_pixel(left.0, left.1).0[..3], want_left, "alpha test {test}");
+        assert_eq!(img.get_pixel(right.0, right.1).0, [255, 0, 0, 255]);
+    }
+    // The same on an ordinary quad.
+    let (mut u, root) = world();
+    let g = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-0.5, -0.5, 0.0, 0.5, -0.5, 0.0, 0.5, 0.5, 0.0, -0.5, 0.5, 0.0])
+            .tex_coords2(vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])
+            .build()
+            .unwrap(),
+    );
+    let a = u.add_appearance(textured(Appearance::new(), 0.5));
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    let img = render(&mut u, root);
+    assert_eq!(img.get_pixel(left.0, left.1).0, [0, 0, 0, 255]);
+    assert_eq!(img.get_pixel(right.0, right.1).0, [255, 0, 0, 255]);
+}
+
+#[test]
+fn changed_points_upload_twelve_bytes_each() {
+    let (mut u, root) = world();
+    let pts: Vec<Vec3> =
+        (0..1000).map(|i| Vec3::new((i % 40) as f32 * 0.05 - 1.0, (i / 40) as f32 * 0.05 - 0.6, 0.0)).collect();
+    let g = u.add_geometry(points(&pts));
+    let a = u.add_appearance(sprite_appearance(SpriteShape::Box, 0.02, Vec3::ONE));
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    r.render(&mut u, None).unwrap();
+    assert!(r.stats.bytes_uploaded >= 12_000, "the first frame uploads every point");
+    assert_eq!((r.stats.draw_calls, r.stats.triangles), (1, 12_000));
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 0, "nothing changed");
+    u.update_geometry(g, &mut |d: &mut VertexData| {
+        let c = d.coordinates_mut().unwrap();
+        for v in &mut c[3 * 500..3 * 520] {
+            *v += 0.01;
+        }
+        500..520
+    })
+    .unwrap();
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 240, "20 points of 12 bytes");
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 0);
+}
+
+#[test]
+fn the_valid_count_limits_the_sprites_drawn() {
+    let (mut u, root) = world();
+    let g = u.add_geometry(points(&PTS));
+    let a = u.add_appearance(sprite_appearance(SpriteShape::Box, 0.3, Vec3::X));
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let at = |img: &image::RgbaImage, p: Vec3| {
+        let (x, y) = pixel(p);
+        img.get_pixel(x, y).0
+    };
+    let img = r.render(&mut u, None).unwrap();
+    assert_eq!(at(&img, PTS[2]), [255, 0, 0, 255]);
+    u.set_valid_count(g, 2).unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    assert_eq!((at(&img, PTS[0]), at(&img, PTS[1])), ([255, 0, 0, 255], [255, 0, 0, 255]));
+    assert_eq!(at(&img, PTS[2]), [0, 0, 0, 255], "the third point is not drawn");
+    assert_eq!(r.stats.triangles, 2 * 12);
+    assert_eq!(r.stats.bytes_uploaded, 0, "every point is on the GPU already");
+    u.set_valid_count(g, 0).unwrap();
+    r.render(&mut u, None).unwrap();
+    assert_eq!((r.stats.draw_calls, r.stats.triangles), (0, 0), "nothing to draw");
+}
