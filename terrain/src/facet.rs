@@ -113,6 +113,64 @@ pub fn facet_at(map: &HeightMap, x: f32, z: f32) -> Option<Facet> {
     cell_facet(map, cx, cz, which)
 }
 
+/// The highest height over square tiles of cells: a segment above its tiles' heights cannot meet the surface, so a
+/// falling particle far above the ground is answered without reading the height map. Tiles touching nodata count
+/// as infinitely high (a segment over them must be walked: it may leave the map there).
+#[derive(Clone, Debug)]
+pub struct Skyline {
+    inv_tile: f32,
+    extent: [f32; 2],
+    columns: usize,
+    rows: usize,
+    max: Vec<f32>,
+}
+
+impl Skyline {
+    /// The skyline of `map` over tiles of `cells` × `cells` cells (at least 1).
+    pub fn new(map: &HeightMap, cells: usize) -> Skyline {
+        let cells = cells.max(1);
+        let (w, h) = (map.width(), map.height());
+        let columns = (w.saturating_sub(1)).div_ceil(cells).max(1);
+        let rows = (h.saturating_sub(1)).div_ceil(cells).max(1);
+        let mut max = vec![f32::NEG_INFINITY; columns * rows];
+        let mask = map.nodata();
+        for y in 0..h {
+            for x in 0..w {
+                let v = if mask.is_some_and(|m| m[y * w + x]) { f32::INFINITY } else { map.at(x, y) };
+                // A vertex on a tile border belongs to the tiles on both sides.
+                for ty in [y.saturating_sub(1) / cells, (y / cells).min(rows - 1)] {
+                    for tx in [x.saturating_sub(1) / cells, (x / cells).min(columns - 1)] {
+                        let m = &mut max[ty * columns + tx];
+                        *m = m.max(v);
+                    }
+                }
+            }
+        }
+        let c = map.cell_size();
+        let extent = [c * w.saturating_sub(1) as f32, c * h.saturating_sub(1) as f32];
+        Skyline { inv_tile: 1.0 / (cells as f32 * c), extent, columns, rows, max }
+    }
+
+    /// Whether the segment `p0 → p1` stays above every tile its horizontal bounding box touches (and so cannot
+    /// meet the surface); `false` when unsure, or when an end is off the grid.
+    #[inline]
+    pub fn clears(&self, p0: Vec3, p1: Vec3) -> bool {
+        let inside = |p: Vec3| p.x >= 0.0 && p.z >= 0.0 && p.x <= self.extent[0] && p.z <= self.extent[1];
+        if !(inside(p0) && inside(p1)) {
+            return false;
+        }
+        let low = p0.y.min(p1.y);
+        // Both ends are inside (non-negative), so truncation is the floor.
+        let cell = |v: f32, n: usize| ((v * self.inv_tile) as usize).min(n - 1);
+        let (ax, bx) = (cell(p0.x.min(p1.x), self.columns), cell(p0.x.max(p1.x), self.columns));
+        let (az, bz) = (cell(p0.z.min(p1.z), self.rows), cell(p0.z.max(p1.z), self.rows));
+        if (bx.saturating_sub(ax) + 1) * (bz.saturating_sub(az) + 1) > 16 {
+            return false;
+        }
+        (az..=bz).all(|z| (ax..=bx).all(|x| low > self.max[z * self.columns + x]))
+    }
+}
+
 /// What a segment meets first.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SegmentContact {
@@ -370,6 +428,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_skyline_never_clears_a_segment_that_meets_the_surface() {
+        let m = bumpy(33);
+        let sky = Skyline::new(&m, 4);
+        let mut state = 99u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut cleared, mut hits) = (0, 0);
+        for _ in 0..20_000 {
+            let p0 = Vec3::new(rnd() * 48.0, rnd() * 12.0 - 2.0, rnd() * 48.0);
+            let p1 = p0 + Vec3::new(rnd() * 4.0 - 2.0, -rnd() * 3.0, rnd() * 4.0 - 2.0);
+            let hit = matches!(segment_contact(&m, p0, p1), SegmentContact::Hit { .. });
+            hits += hit as u32;
+            if sky.clears(p0, p1) {
+                cleared += 1;
+                assert!(!hit, "{p0} {p1}");
+            }
+        }
+        assert!(cleared > 1000 && hits > 1000, "{cleared} {hits}");
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //! - the baseline, in the same run, taking turns: an array-of-structs loop calling `terrain::grid::surface_at` per
 //!   drop, explicit Euler with drag in the air and the thesis's per-axis runoff on the ground.
 //!
-//! Medians over rounds; with `RAYON_NUM_THREADS=1` it measures one thread (the baseline is single-threaded).
+//! Medians over rounds; with `RAYON_NUM_THREADS=1` it measures one thread (the baseline is single-threaded);
+//! `WATER_BENCH=rain|fall|runoff` runs one case.
 
 use std::time::Instant;
 
@@ -139,8 +140,9 @@ fn main() {
             n as f64 * per_drop / 1e6,
             Drops::BYTES_PER_DROP
         );
+        let only = std::env::var("WATER_BENCH").ok();
         for kind in ["rain", "fall", "runoff"] {
-            if n < 1_000_000 && kind != "rain" {
+            if (n < 1_000_000 && kind != "rain") || only.as_deref().is_some_and(|o| o != kind) {
                 continue;
             }
             let (mut sim, mut pos) = scenario(&map, n, kind);

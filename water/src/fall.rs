@@ -92,6 +92,8 @@ impl DragLaw {
 pub struct FallConstants {
     /// Terminal velocity, m/s.
     pub vt: f32,
+    /// `1 / v_t`.
+    pub inv_vt: f32,
     /// Drag constant `k = g / v_t²`, 1/m.
     pub k: f32,
     /// `tanh(g dt / v_t)`.
@@ -114,6 +116,7 @@ impl FallConstants {
         let b = (g as f64 * dt as f64 / vt as f64).min(40.0);
         FallConstants {
             vt,
+            inv_vt: 1.0 / vt,
             k: g / (vt * vt),
             tanh_b: b.tanh() as f32,
             cosh_b: b.cosh() as f32,
@@ -135,7 +138,7 @@ pub fn fall_step(c: &FallConstants, v: [f32; 3], w: [f32; 2]) -> ([f32; 3], [f32
     let h2 = hx * hx + hz * hz;
     let speed = (h2 + s0 * s0).sqrt();
     let (s1, dy_down) = if s0 >= 0.0 {
-        let sigma = s0 / c.vt;
+        let sigma = s0 * c.inv_vt;
         // v_t (σ + T)/(1 + σT), written as an increment of the exact difference v_t − s so that it keeps
         // converging in f32 down to a few ulps of v_t.
         let s1 = s0 + (c.vt - s0) * (1.0 + sigma) * c.tanh_b / (1.0 + sigma * c.tanh_b);

@@ -62,13 +62,17 @@ impl Pits {
     /// The vertex nearest to world (x, z), and the squared distance to it in cells.
     #[inline]
     fn nearest(&self, x: f32, z: f32) -> Option<(usize, f32)> {
-        let (gx, gz) = (x / self.cell, z / self.cell);
-        let (rx, rz) = (gx.round(), gz.round());
-        if !(rx >= 0.0 && rz >= 0.0 && (rx as usize) < self.width && (rz as usize) < self.height) {
+        let (gx, gz) = (x / self.cell + 0.5, z / self.cell + 0.5);
+        if !(gx >= 0.0 && gz >= 0.0) {
             return None;
         }
-        let d2 = (gx - rx) * (gx - rx) + (gz - rz) * (gz - rz);
-        Some((rz as usize * self.width + rx as usize, d2))
+        // Non-negative: truncation of g + ½ rounds to the nearest vertex.
+        let (ix, iz) = (gx as usize, gz as usize);
+        if ix >= self.width || iz >= self.height {
+            return None;
+        }
+        let (dx, dz) = (gx - 0.5 - ix as f32, gz - 0.5 - iz as f32);
+        Some((iz * self.width + ix, dx * dx + dz * dz))
     }
 
     /// The pit whose minimum has a vertex within `radius` cells of (x, z).

@@ -9,7 +9,7 @@
 
 use rayon::prelude::*;
 use terrain::HeightMap;
-use terrain::facet::{SegmentContact, facet_at, segment_contact};
+use terrain::facet::{SegmentContact, Skyline, facet_at, segment_contact};
 
 use crate::drops::{Drops, Phase};
 use crate::emit::{
@@ -66,6 +66,7 @@ pub struct Simulation {
     events: Vec<Event>,
     events_dropped: u64,
     map_top: f32,
+    skyline: Skyline,
 }
 
 /// What happens to a drop in a step.
@@ -83,6 +84,7 @@ struct Ctx<'a> {
     consts: &'a [FallConstants],
     wind: &'a WindField,
     pits: &'a Pits,
+    skyline: &'a Skyline,
     runoff: RunoffContext<'a>,
     time: f64,
 }
@@ -152,6 +154,7 @@ impl Simulation {
             balance: Balance::default(),
             events: Vec::new(),
             events_dropped: 0,
+            skyline: Skyline::new(map, 8),
         })
     }
 
@@ -351,6 +354,7 @@ impl Simulation {
                 consts: &consts,
                 wind: &self.wind,
                 pits: &self.pits,
+                skyline: &self.skyline,
                 runoff: runoff_context(&self.map, &self.params),
                 time: t0,
             };
@@ -512,6 +516,7 @@ impl Simulation {
                 consts,
                 wind: &self.wind,
                 pits: &self.pits,
+                skyline: &self.skyline,
                 runoff: runoff_context(&self.map, &self.params),
                 time: birth,
             };
@@ -597,7 +602,11 @@ impl Simulation {
         let i = self.drops.len();
         self.drops.push(vel, phase, 0, u8::MAX, quanta, id);
         positions[3 * i..3 * i + 3].copy_from_slice(&pos);
-        self.count_phases();
+        match phase {
+            Phase::Air => self.balance.in_air.add(quanta as u64),
+            Phase::Ground => self.balance.on_ground.add(quanta as u64),
+            Phase::Resting => self.balance.resting.add(quanta as u64),
+        }
         Ok(Some(id))
     }
 
@@ -739,7 +748,8 @@ fn advance(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, own: Option<&FallConstant
             let w = ctx.wind.at(p0.x, p0.z);
             let (v1, disp) = fall_step(c, *d.vel, w);
             let p1 = p0 + glam::Vec3::from(disp);
-            match segment_contact(map, p0, p1) {
+            let contact = if ctx.skyline.clears(p0, p1) { SegmentContact::Clear } else { segment_contact(map, p0, p1) };
+            match contact {
                 SegmentContact::Clear => {
                     *d.pos = p1.to_array();
                     *d.vel = v1;
