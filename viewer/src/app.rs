@@ -239,6 +239,7 @@ impl Running {
         }
         self.status.triangles = self.renderer.stats.triangles;
         self.status.draw_calls = self.renderer.stats.draw_calls;
+        self.status.water = self.scene.water_status();
         self.status.recording = self.recorder.as_ref().map(|r| r.target().display().to_string());
         let surface_texture = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),

@@ -1,6 +1,7 @@
 //! The demo scene: a generated fractal terrain coloured by height (or by watershed basin), optionally filtered by a
 //! grey-scale morphology operation, lit by a sun and the sky, drawn with Phong shading, seen from an orbiting view.
-//! The water module's rain and lakes will plug in at [`DemoScene::water_root`].
+//! Rain falls on it from the water module ([`WaterDemo`]): drops drawn as sprites from one by-reference array,
+//! running off into the basins' pits, stepped by a Behavior under [`DemoScene::water_root`].
 //!
 //! [`DemoScene::apply`] changes a built scene to new [`DemoParams`] in place, as the window's panel does: appearance
 //! changes go through the live appearance's capabilities, terrain changes swap the terrain's BranchGroup.
@@ -20,6 +21,10 @@ use terrain::grid::ColorRamp;
 use terrain::morphology::{MorphOp, StructuringElement};
 use terrain::watershed::{Drain, rain_watershed, watershed_lines};
 use terrain::{FractalParams, HeightMap, generate};
+use water::scene::{WaterLook, WaterScene};
+use water::{
+    Diameter, Emitter, Intensity, RainEmitter, RunoffModel, Schedule, Simulation, StartHeight, WaterParams, Wind,
+};
 
 /// The terrain's width in world units, whatever its resolution.
 pub const WORLD_SIZE: f32 = 512.0;
@@ -47,6 +52,140 @@ pub struct DemoParams {
     pub transparency: f32,
     /// Turn the terrain slowly (one turn a minute).
     pub spin: bool,
+    /// The rain.
+    pub water: WaterDemo,
+}
+
+/// The demo's rain: every field is one control of the panel's Water section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WaterDemo {
+    /// Rain on.
+    pub rain: bool,
+    /// Rain rate, mm/h.
+    pub rate_mm_h: f32,
+    /// Drop diameter, mm (for drag), unless Marshall–Palmer.
+    pub diameter_mm: f32,
+    /// Draw diameters from the Marshall–Palmer distribution.
+    pub marshall_palmer: bool,
+    /// Start height above the terrain, m.
+    pub start_height: f32,
+    /// Store capacity, drops.
+    pub capacity: usize,
+    /// Water per simulated drop, m³ (a drop stands for a parcel of real rain).
+    pub parcel_m3: f64,
+    /// Drop shape.
+    pub shape: SpriteShape,
+    /// Drawn size, m.
+    pub size: f32,
+    /// Runoff model.
+    pub runoff: RunoffModel,
+    /// Friction coefficient.
+    pub mu: f32,
+    /// Wind speed, m/s.
+    pub wind_speed: f32,
+    /// Wind direction, degrees (0 = +x).
+    pub wind_deg: f32,
+    /// Gusts' RMS speed, m/s.
+    pub gustiness: f32,
+    /// The water's seed.
+    pub seed: u64,
+    /// Simulated seconds run before the first frame.
+    pub warmup_s: f32,
+    /// Paused.
+    pub paused: bool,
+    /// Simulated seconds per second.
+    pub time_scale: f32,
+    /// The thesis's system: recycled drops, per-axis runoff, boxes.
+    pub thesis_mode: bool,
+    /// Bumped to rebuild the water (drops and counters cleared).
+    pub resets: u32,
+    /// Bumped to run one step (also while paused).
+    pub single_steps: u32,
+}
+
+impl Default for WaterDemo {
+    fn default() -> Self {
+        WaterDemo {
+            rain: true,
+            rate_mm_h: 40.0,
+            diameter_mm: 2.0,
+            marshall_palmer: false,
+            start_height: 20.0,
+            capacity: 60_000,
+            parcel_m3: 1e-3,
+            shape: SpriteShape::Billboard,
+            size: 2.2,
+            runoff: RunoffModel::Plane,
+            mu: 0.1,
+            wind_speed: 0.0,
+            wind_deg: 0.0,
+            gustiness: 0.0,
+            seed: 1,
+            warmup_s: 6.0,
+            paused: false,
+            time_scale: 1.0,
+            thesis_mode: false,
+            resets: 0,
+            single_steps: 0,
+        }
+    }
+}
+
+impl WaterDemo {
+    /// The thesis's preset: its recycled system of boxes running off by the per-axis formula.
+    pub fn thesis() -> Self {
+        WaterDemo { thesis_mode: true, runoff: RunoffModel::ThesisPerAxis, shape: SpriteShape::Box, ..Self::default() }
+    }
+
+    /// What a change of these fields needs: the simulation rebuilt (drops cleared).
+    fn rebuild_differs(&self, o: &WaterDemo) -> bool {
+        (self.rain, self.rate_mm_h, self.diameter_mm, self.marshall_palmer, self.start_height, self.capacity)
+            != (o.rain, o.rate_mm_h, o.diameter_mm, o.marshall_palmer, o.start_height, o.capacity)
+            || (self.parcel_m3, self.seed, self.thesis_mode, self.resets)
+                != (o.parcel_m3, o.seed, o.thesis_mode, o.resets)
+    }
+
+    /// The simulation's physics.
+    pub fn physics(&self) -> WaterParams {
+        WaterParams {
+            capacity: self.capacity.clamp(1, water::MAX_CAPACITY),
+            seed: self.seed,
+            friction: self.mu,
+            runoff: self.runoff,
+            quantum: self.parcel_m3,
+            wind: Wind { gustiness: self.gustiness, ..Wind::from_speed_direction(self.wind_speed, self.wind_deg) },
+            ..WaterParams::default()
+        }
+    }
+
+    /// The drops' look.
+    pub fn look(&self) -> WaterLook {
+        WaterLook { shape: self.shape, size: self.size, ..WaterLook::default() }
+    }
+
+    /// The simulation of this rain on `map`.
+    pub fn simulation(&self, map: &HeightMap) -> Result<Simulation, water::WaterError> {
+        let mut sim = Simulation::new(map, self.physics())?;
+        if self.rain {
+            let schedule = if self.thesis_mode {
+                Schedule::Recycle { drops: (self.capacity / 2) as u64, seconds: 3.0 }
+            } else {
+                Schedule::Rate(Intensity::MmPerHour(self.rate_mm_h))
+            };
+            let diameter = if self.marshall_palmer {
+                Diameter::MarshallPalmer { rate_mm_h: self.rate_mm_h.max(0.1) }
+            } else {
+                Diameter::Fixed(self.diameter_mm)
+            };
+            sim.add_emitter(Emitter::Rain(RainEmitter {
+                schedule,
+                diameter,
+                start: StartHeight::AboveTerrain(self.start_height),
+                ..RainEmitter::default()
+            }))?;
+        }
+        Ok(sim)
+    }
 }
 
 impl Default for DemoParams {
@@ -62,6 +201,7 @@ impl Default for DemoParams {
             shading: ShadeModel::Phong,
             transparency: 0.0,
             spin: false,
+            water: WaterDemo::default(),
         }
     }
 }
@@ -94,6 +234,8 @@ pub struct DemoScene {
     spin: NodeId,
     /// The TransformGroup above the terrain that the spin interpolator turns.
     pub turntable: NodeId,
+    /// The rain, attached under `water_root`.
+    pub water: Option<WaterScene>,
 }
 
 /// Builds the demo scene (shorthand for [`DemoScene::build`]).
@@ -125,7 +267,9 @@ impl DemoScene {
         u.add_child(turntable, place)?;
         u.add_child(root, turntable)?;
         let water_root = u.new_group();
-        u.set_capability(water_root, Capability::AllowChildrenExtend)?;
+        for c in [Capability::AllowChildrenExtend, Capability::AllowChildrenWrite] {
+            u.set_capability(water_root, c)?;
+        }
         u.add_child(place, water_root)?;
         let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, WORLD_SIZE * 10.0)?.into();
         let sun = u.new_light(
@@ -165,6 +309,7 @@ impl DemoScene {
             ..View::default()
         })?;
         u.add_branch_graph(u.default_locale(), root)?;
+        let water = attach_water(&mut u, water_root, &map, &params.water)?;
         Ok(DemoScene {
             universe: u,
             map,
@@ -177,6 +322,7 @@ impl DemoScene {
             appearance,
             spin,
             turntable,
+            water,
         })
     }
 
@@ -200,6 +346,30 @@ impl DemoScene {
             self.terrain_branch = branch;
             self.terrain = shape;
         }
+        // The water follows the terrain: rebuilt (drops and counters cleared) when the terrain or the rain changed,
+        // its physics, look and controls changed in place otherwise.
+        let w = &params.water;
+        if params.terrain_differs(&self.params) || w.rebuild_differs(&self.params.water) || self.water.is_none() {
+            if let Some(old) = self.water.take() {
+                detach_water(u, &old)?;
+            }
+            self.water = attach_water(u, self.water_root, &self.map, w)?;
+        } else if let Some(water) = &self.water {
+            if w.physics() != self.params.water.physics() {
+                water.run.borrow_mut().sim.set_physics(w.physics())?;
+            }
+            if w.look() != self.params.water.look() {
+                water.set_look(u, &w.look())?;
+            }
+        }
+        if let Some(water) = &self.water {
+            let mut run = water.run.borrow_mut();
+            run.controls.paused = w.paused;
+            run.controls.time_scale = w.time_scale.clamp(0.1, 10.0);
+            if w.single_steps != self.params.water.single_steps {
+                run.controls.single_step = true;
+            }
+        }
         let app = appearance_for(params);
         u.update_appearance(self.appearance, |a| {
             a.polygon = app.polygon;
@@ -210,6 +380,54 @@ impl DemoScene {
         self.params = params.clone();
         Ok(())
     }
+}
+
+impl DemoScene {
+    /// The water's live figures, when it rains.
+    pub fn water_status(&self) -> Option<crate::panel::WaterStatus> {
+        let w = self.water.as_ref()?;
+        let run = w.run.borrow();
+        let sim = &run.sim;
+        Some(crate::panel::WaterStatus {
+            balance: *sim.balance(),
+            quantum: sim.params().quantum,
+            time: sim.time(),
+            step_ms: run.last_step_ms,
+            live: sim.live(),
+            pits: (sim.pits().len(), sim.pits().quanta.iter().filter(|q| **q > 0).count()),
+            dropped_steps: run.dropped_steps,
+            error: run.last_error.clone(),
+        })
+    }
+}
+
+/// Builds the rain on `map` under `root`, warmed up; `None` when the rain is off.
+fn attach_water(
+    u: &mut VirtualUniverse,
+    root: NodeId,
+    map: &HeightMap,
+    w: &WaterDemo,
+) -> Result<Option<WaterScene>, Box<dyn std::error::Error>> {
+    if !w.rain {
+        return Ok(None);
+    }
+    let water = WaterScene::build(u, w.simulation(map)?, &w.look())?;
+    {
+        let mut run = water.run.borrow_mut();
+        run.controls.paused = w.paused;
+        run.controls.time_scale = w.time_scale.clamp(0.1, 10.0);
+    }
+    water.advance(u, w.warmup_s)?;
+    u.add_child(root, water.branch)?;
+    Ok(Some(water))
+}
+
+/// Removes the rain's nodes, geometry and appearance.
+fn detach_water(u: &mut VirtualUniverse, w: &WaterScene) -> Result<(), Box<dyn std::error::Error>> {
+    u.delete_subgraph(w.branch)?;
+    u.remove_geometry(w.geometry)?;
+    u.remove_appearance(w.appearance)?;
+    Ok(())
 }
 
 /// The terrain appearance of some parameters.
@@ -338,9 +556,44 @@ mod tests {
         assert_eq!(terrain_geometry(&s).vertex_count(), 65 * 65);
         assert!(s.universe.geometry(old.geometries[0]).is_err(), "the old geometry was removed");
         s.universe.check_invariants().unwrap();
+        let water = s.water.as_ref().expect("it rains");
+        assert_eq!(water.run.borrow().sim.map().width(), 65, "the water was rebuilt on the new terrain");
         s.apply(&DemoParams { morphology: Some(MorphOp::Erosion), ..small() }).unwrap();
         assert!(s.map.data().iter().zip(&heights).all(|(e, h)| e <= h), "erosion lowers or keeps every height");
         assert!(s.map.data() != heights.as_slice());
+    }
+
+    #[test]
+    fn the_water_runs_on_the_clock_and_follows_the_panel() {
+        let mut s = DemoScene::build(&small()).unwrap();
+        let warm = s.water_status().unwrap();
+        assert!(warm.live > 0 && warm.balance.is_balanced() && (warm.time - 6.0).abs() < 1e-3, "{warm:?}");
+        for f in 0..=30 {
+            s.universe.tick(f * 1000 / 30, &[]).unwrap();
+        }
+        let run = s.water_status().unwrap();
+        assert!((run.time - 7.0).abs() < 0.02 + 1e-9, "a second of the clock is a second of rain: {}", run.time);
+        let g = s.water.as_ref().unwrap().geometry;
+        assert_eq!(s.universe.geometry(g).unwrap().valid_count(), run.live);
+        // Physics change in place; pause stops it; a reset clears it.
+        let mut p = s.params.clone();
+        p.water.mu = 0.4;
+        p.water.paused = true;
+        s.apply(&p).unwrap();
+        assert_eq!(s.water.as_ref().unwrap().run.borrow().sim.params().friction, 0.4);
+        for f in 31..=60 {
+            s.universe.tick(f * 1000 / 30, &[]).unwrap();
+        }
+        assert_eq!(s.water_status().unwrap().time, run.time, "paused");
+        p.water.resets += 1;
+        p.water.paused = false;
+        p.water.warmup_s = 0.0;
+        s.apply(&p).unwrap();
+        assert_eq!(s.water_status().unwrap().balance.emitted.drops, 0, "reset");
+        p.water.rain = false;
+        s.apply(&p).unwrap();
+        assert!(s.water.is_none());
+        s.universe.check_invariants().unwrap();
     }
 
     #[test]

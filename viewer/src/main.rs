@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
-use scenegraph::{PolygonMode, ShadeModel};
+use scenegraph::{PolygonMode, ShadeModel, SpriteShape};
 use terrain::morphology::{MorphOp, StructuringElement};
 use viewer::Renderer;
 use viewer::app::{WindowError, WindowOptions, run_window};
-use viewer::demo::{DemoParams, DemoScene};
+use viewer::demo::{DemoParams, DemoScene, WaterDemo};
 use viewer::overlay::{Overlay, still_input};
 use viewer::panel::{PanelStatus, demo_panel};
 use viewer::record::RecordTarget;
@@ -27,6 +27,19 @@ enum Shading {
     Phong,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum DropShape {
+    Sprite,
+    Box,
+    Sphere,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Runoff {
+    Plane,
+    Thesis,
+}
+
 #[derive(Parser)]
 #[command(name = "viewer", about = "The terrain demo, in a window or headless, rendered with wgpu")]
 struct Cli {
@@ -35,8 +48,8 @@ struct Cli {
     headless: bool,
     /// Frames to run (behaviors advance 16 ms a frame headless); the last is written to --out. Headless default
     /// 1; a window runs until closed unless this is given.
-    #[arg(long)]
-    frames: Option<u32>,
+    #[arg(long, allow_hyphen_values = true)]
+    frames: Option<i64>,
     /// Where the last frame goes.
     #[arg(long, default_value = "frame.png")]
     out: PathBuf,
@@ -83,6 +96,82 @@ struct Cli {
     /// Turn the terrain (one turn a minute).
     #[arg(long)]
     spin: bool,
+    /// Rain rate, mm/h.
+    #[arg(long, default_value_t = WaterDemo::default().rate_mm_h)]
+    rain: f32,
+    /// No rain.
+    #[arg(long)]
+    no_rain: bool,
+    /// The water store's capacity, drops.
+    #[arg(long, default_value_t = WaterDemo::default().capacity)]
+    drops: usize,
+    /// Drop shape.
+    #[arg(long, value_enum, default_value = "sprite")]
+    drop_shape: DropShape,
+    /// Drawn drop size, m.
+    #[arg(long, default_value_t = WaterDemo::default().size)]
+    drop_size: f32,
+    /// Friction coefficient of runoff.
+    #[arg(long, default_value_t = WaterDemo::default().mu)]
+    mu: f32,
+    /// Runoff model.
+    #[arg(long, value_enum, default_value = "plane")]
+    runoff: Runoff,
+    /// Wind "SPEED,DEG" (m/s, towards degrees from +x).
+    #[arg(long)]
+    wind: Option<String>,
+    /// Gusts' RMS speed, m/s.
+    #[arg(long, default_value_t = 0.0)]
+    gusts: f32,
+    /// The water's seed.
+    #[arg(long, default_value_t = 1)]
+    water_seed: u64,
+    /// Simulated seconds of rain before the first frame.
+    #[arg(long, default_value_t = WaterDemo::default().warmup_s)]
+    warmup: f32,
+    /// The thesis's system: recycled boxes, per-axis runoff.
+    #[arg(long)]
+    thesis_mode: bool,
+}
+
+fn water(cli: &Cli) -> Result<WaterDemo, String> {
+    let base = if cli.thesis_mode { WaterDemo::thesis() } else { WaterDemo::default() };
+    let (wind_speed, wind_deg) = match &cli.wind {
+        Some(s) => {
+            let bad = || format!("--wind {s:?}: use SPEED,DEG");
+            let (a, b) = s.split_once(',').ok_or_else(bad)?;
+            (a.trim().parse::<f32>().map_err(|_| bad())?, b.trim().parse::<f32>().map_err(|_| bad())?)
+        }
+        None => (0.0, 0.0),
+    };
+    let w = WaterDemo {
+        rain: !cli.no_rain,
+        rate_mm_h: cli.rain,
+        capacity: cli.drops,
+        shape: match (cli.thesis_mode, cli.drop_shape) {
+            (true, DropShape::Sprite) => SpriteShape::Box,
+            (_, DropShape::Sprite) => SpriteShape::Billboard,
+            (_, DropShape::Box) => SpriteShape::Box,
+            (_, DropShape::Sphere) => SpriteShape::Sphere,
+        },
+        size: cli.drop_size,
+        mu: cli.mu,
+        runoff: match (cli.thesis_mode, cli.runoff) {
+            (true, _) | (_, Runoff::Thesis) => water::RunoffModel::ThesisPerAxis,
+            _ => water::RunoffModel::Plane,
+        },
+        wind_speed,
+        wind_deg,
+        gustiness: cli.gusts,
+        seed: cli.water_seed,
+        warmup_s: cli.warmup,
+        ..base
+    };
+    if !(w.warmup_s.is_finite() && (0.0..=600.0).contains(&w.warmup_s)) {
+        return Err(format!("--warmup {} must be in 0..=600 s", w.warmup_s));
+    }
+    w.physics().validate().map_err(|e| e.to_string())?;
+    Ok(w)
 }
 
 fn element(s: &str) -> Result<StructuringElement, String> {
@@ -119,6 +208,7 @@ fn params(cli: &Cli) -> Result<DemoParams, String> {
         },
         transparency: cli.transparency,
         spin: cli.spin,
+        water: water(cli)?,
     })
 }
 
@@ -133,7 +223,7 @@ fn headless(
     let mut renderer = Renderer::new_headless(w, h)?;
     let mut recorder = record.map(|t| t.open(16)).transpose()?;
     let mut overlay = cli.panel.then(|| Overlay::new(renderer.device(), wgpu::TextureFormat::Rgba8Unorm));
-    let frames = cli.frames.unwrap_or(1).max(1);
+    let frames = cli.frames.unwrap_or(1) as u32;
     let mut img = None;
     for f in 0..frames {
         scene.universe.tick(f as i64 * 16, &[])?;
@@ -142,6 +232,7 @@ fn headless(
             let status = PanelStatus {
                 triangles: renderer.stats.triangles,
                 draw_calls: renderer.stats.draw_calls,
+                water: scene.water_status(),
                 ..Default::default()
             };
             let mut shown = scene.params.clone();
@@ -175,6 +266,16 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
         .split_once('x')
         .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)))
         .ok_or("--size must be WxH, e.g. 1280x720")?;
+    if let Some(f) = cli.frames
+        && !(1..=1_000_000).contains(&f)
+    {
+        return Err(format!("--frames {f} must be ≥ 1 (and at most 1000000)").into());
+    }
+    if let Some(dir) = cli.out.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        return Err(format!("--out {}: the directory {} does not exist", cli.out.display(), dir.display()).into());
+    }
     let params = params(&cli)?;
     let record = match (&cli.record, &cli.gif) {
         (Some(d), _) => Some(RecordTarget::Directory(d.clone())),
@@ -185,7 +286,7 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
         let options = WindowOptions {
             width: w,
             height: h,
-            frames: cli.frames,
+            frames: cli.frames.map(|f| f as u32),
             out: Some(cli.out.clone()),
             record: record.clone(),
             record_dir: cli.record.clone().unwrap_or_else(|| PathBuf::from("recording")),

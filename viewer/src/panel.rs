@@ -1,10 +1,33 @@
 //! The demo's egui panel: terrain size, roughness and seed, morphology operation and structuring element,
-//! watershed colouring, render mode, shading model, transparency, spin, and the frame rate.
+//! watershed colouring, render mode, shading model, transparency, spin, and the frame rate; and the Water section:
+//! rain, drops, runoff, wind, the simulation's controls and its live figures.
 
-use scenegraph::{PolygonMode, ShadeModel};
+use scenegraph::{PolygonMode, ShadeModel, SpriteShape};
 use terrain::morphology::{MorphOp, StructuringElement};
+use water::RunoffModel;
 
-use crate::demo::DemoParams;
+use crate::demo::{DemoParams, WaterDemo};
+
+/// The water's live figures.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WaterStatus {
+    /// The water's balance.
+    pub balance: water::Balance,
+    /// One quantum, m³.
+    pub quantum: f64,
+    /// Simulated seconds.
+    pub time: f64,
+    /// Wall time of the last frame's steps, ms.
+    pub step_ms: f64,
+    /// Drops drawn (live).
+    pub live: usize,
+    /// Pits on the terrain, and how many hold water.
+    pub pits: (usize, usize),
+    /// Steps dropped from a slow frame's backlog.
+    pub dropped_steps: u64,
+    /// The last error of a step.
+    pub error: Option<String>,
+}
 
 /// What the panel reports besides the parameters.
 #[derive(Clone, Debug, Default)]
@@ -19,6 +42,8 @@ pub struct PanelStatus {
     pub recording: Option<String>,
     /// The last message (a screenshot written, an error).
     pub message: String,
+    /// The water's figures, when it rains.
+    pub water: Option<WaterStatus>,
 }
 
 const OPS: [(MorphOp, &str); 7] = [
@@ -33,64 +58,137 @@ const OPS: [(MorphOp, &str); 7] = [
 
 /// Draws the panel, editing `params` in place.
 pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelStatus) {
-    egui::Window::new("Terrain").default_pos([12.0, 12.0]).resizable(false).show(ctx, |ui| {
-        let fps = if status.fps > 0.0 { format!("{:.1} fps · ", status.fps) } else { String::new() };
-        ui.label(format!("{fps}{} triangles · {} draws", status.triangles, status.draw_calls));
-        ui.separator();
-        let side = 1u32 << params.iterations;
-        ui.add(egui::Slider::new(&mut params.iterations, 4..=11).text(format!("size ({}²)", side + 1)));
-        ui.add(egui::Slider::new(&mut params.roughness, 0.1..=0.95).text("roughness"));
-        ui.horizontal(|ui| {
-            ui.add(egui::DragValue::new(&mut params.seed));
-            ui.label("seed");
-        });
-        ui.separator();
-        let name = params.morphology.map_or("none", |op| OPS.iter().find(|o| o.0 == op).map_or("?", |o| o.1));
-        egui::ComboBox::from_label("morphology").selected_text(name).show_ui(ui, |ui| {
-            ui.selectable_value(&mut params.morphology, None, "none");
-            for (op, label) in OPS {
-                ui.selectable_value(&mut params.morphology, Some(op), label);
+    egui::Window::new("Terrain").default_pos([12.0, 12.0]).resizable(false).vscroll(true).default_height(2000.0).show(
+        ctx,
+        |ui| {
+            let fps = if status.fps > 0.0 { format!("{:.1} fps · ", status.fps) } else { String::new() };
+            ui.label(format!("{fps}{} triangles · {} draws", status.triangles, status.draw_calls));
+            ui.separator();
+            let side = 1u32 << params.iterations;
+            ui.add(egui::Slider::new(&mut params.iterations, 4..=11).text(format!("size ({}²)", side + 1)));
+            ui.add(egui::Slider::new(&mut params.roughness, 0.1..=0.95).text("roughness"));
+            ui.horizontal(|ui| {
+                ui.add(egui::DragValue::new(&mut params.seed));
+                ui.label("seed");
+            });
+            ui.separator();
+            let name = params.morphology.map_or("none", |op| OPS.iter().find(|o| o.0 == op).map_or("?", |o| o.1));
+            egui::ComboBox::from_label("morphology").selected_text(name).show_ui(ui, |ui| {
+                ui.selectable_value(&mut params.morphology, None, "none");
+                for (op, label) in OPS {
+                    ui.selectable_value(&mut params.morphology, Some(op), label);
+                }
+            });
+            let (kind, mut size) = match params.element {
+                StructuringElement::Disc(r) => (0, r),
+                StructuringElement::Square(n) => (1, n as f32),
+                StructuringElement::Ball(r) => (2, r),
+                StructuringElement::Footprint { width, .. } => (1, width as f32),
+            };
+            let mut new_kind = kind;
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut new_kind, 0, "disc");
+                ui.radio_value(&mut new_kind, 1, "square");
+                ui.radio_value(&mut new_kind, 2, "ball");
+            });
+            ui.add(egui::Slider::new(&mut size, 1.0..=10.0).step_by(0.5).text("element size"));
+            params.element = match new_kind {
+                0 => StructuringElement::Disc(size),
+                1 => StructuringElement::Square((size.round() as usize).max(1)),
+                _ => StructuringElement::Ball(size),
+            };
+            ui.checkbox(&mut params.basins, "colour by watershed basin");
+            ui.separator();
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut params.polygon_mode, PolygonMode::Fill, "faces");
+                ui.radio_value(&mut params.polygon_mode, PolygonMode::Line, "wireframe");
+                ui.radio_value(&mut params.polygon_mode, PolygonMode::Point, "points");
+            });
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut params.shading, ShadeModel::Flat, "flat");
+                ui.radio_value(&mut params.shading, ShadeModel::Gouraud, "Gouraud");
+                ui.radio_value(&mut params.shading, ShadeModel::Phong, "Phong");
+            });
+            ui.add(egui::Slider::new(&mut params.transparency, 0.0..=0.9).text("transparency"));
+            ui.checkbox(&mut params.spin, "spin");
+            ui.separator();
+            match &status.recording {
+                Some(to) => ui.colored_label(egui::Color32::RED, format!("REC to {to} (R stops)")),
+                None => ui.label("S: screenshot · R: record · drag: orbit · wheel: zoom"),
+            };
+            if !status.message.is_empty() {
+                ui.label(&status.message);
             }
-        });
-        let (kind, mut size) = match params.element {
-            StructuringElement::Disc(r) => (0, r),
-            StructuringElement::Square(n) => (1, n as f32),
-            StructuringElement::Ball(r) => (2, r),
-            StructuringElement::Footprint { width, .. } => (1, width as f32),
-        };
-        let mut new_kind = kind;
-        ui.horizontal(|ui| {
-            ui.radio_value(&mut new_kind, 0, "disc");
-            ui.radio_value(&mut new_kind, 1, "square");
-            ui.radio_value(&mut new_kind, 2, "ball");
-        });
-        ui.add(egui::Slider::new(&mut size, 1.0..=10.0).step_by(0.5).text("element size"));
-        params.element = match new_kind {
-            0 => StructuringElement::Disc(size),
-            1 => StructuringElement::Square((size.round() as usize).max(1)),
-            _ => StructuringElement::Ball(size),
-        };
-        ui.checkbox(&mut params.basins, "colour by watershed basin");
-        ui.separator();
-        ui.horizontal(|ui| {
-            ui.radio_value(&mut params.polygon_mode, PolygonMode::Fill, "faces");
-            ui.radio_value(&mut params.polygon_mode, PolygonMode::Line, "wireframe");
-            ui.radio_value(&mut params.polygon_mode, PolygonMode::Point, "points");
-        });
-        ui.horizontal(|ui| {
-            ui.radio_value(&mut params.shading, ShadeModel::Flat, "flat");
-            ui.radio_value(&mut params.shading, ShadeModel::Gouraud, "Gouraud");
-            ui.radio_value(&mut params.shading, ShadeModel::Phong, "Phong");
-        });
-        ui.add(egui::Slider::new(&mut params.transparency, 0.0..=0.9).text("transparency"));
-        ui.checkbox(&mut params.spin, "spin");
-        ui.separator();
-        match &status.recording {
-            Some(to) => ui.colored_label(egui::Color32::RED, format!("REC to {to} (R stops)")),
-            None => ui.label("S: screenshot · R: record · drag: orbit · wheel: zoom"),
-        };
-        if !status.message.is_empty() {
-            ui.label(&status.message);
+            egui::CollapsingHeader::new("Water").default_open(true).show(ui, |ui| {
+                water_section(ui, &mut params.water, status.water.as_ref());
+            });
+        },
+    );
+}
+
+fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStatus>) {
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut w.rain, "rain");
+        if ui.button("thesis mode").on_hover_text("recycled boxes, per-axis runoff").clicked() {
+            *w = WaterDemo { resets: w.resets + 1, ..WaterDemo::thesis() };
+        }
+        if ui.button("defaults").clicked() {
+            *w = WaterDemo { resets: w.resets + 1, ..WaterDemo::default() };
         }
     });
+    ui.add(egui::Slider::new(&mut w.rate_mm_h, 1.0..=200.0).logarithmic(true).text("rate (mm/h)"));
+    ui.checkbox(&mut w.marshall_palmer, "Marshall–Palmer diameters");
+    ui.add_enabled(!w.marshall_palmer, egui::Slider::new(&mut w.diameter_mm, 0.5..=6.0).text("diameter (mm)"));
+    ui.add(egui::Slider::new(&mut w.start_height, 1.0..=100.0).text("start height (m)"));
+    let mut capacity = w.capacity as u32;
+    ui.add(egui::Slider::new(&mut capacity, 1_000..=1_000_000).logarithmic(true).text("capacity"));
+    w.capacity = capacity as usize;
+    ui.horizontal(|ui| {
+        ui.radio_value(&mut w.shape, SpriteShape::Billboard, "sprite");
+        ui.radio_value(&mut w.shape, SpriteShape::Box, "box");
+        ui.radio_value(&mut w.shape, SpriteShape::Sphere, "sphere");
+    });
+    ui.add(egui::Slider::new(&mut w.size, 0.2..=8.0).text("drop size (m)"));
+    ui.horizontal(|ui| {
+        ui.label("runoff");
+        ui.radio_value(&mut w.runoff, RunoffModel::Plane, "plane");
+        ui.radio_value(&mut w.runoff, RunoffModel::ThesisPerAxis, "thesis");
+    });
+    ui.add(egui::Slider::new(&mut w.mu, 0.0..=1.0).text("friction µ"));
+    ui.add(egui::Slider::new(&mut w.wind_speed, 0.0..=30.0).text("wind (m/s)"));
+    ui.add(egui::Slider::new(&mut w.wind_deg, 0.0..=360.0).text("towards (°)"));
+    ui.add(egui::Slider::new(&mut w.gustiness, 0.0..=10.0).text("gusts (m/s)"));
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut w.paused, "pause");
+        if ui.button("step").clicked() {
+            w.single_steps += 1;
+        }
+        if ui.button("reset").clicked() {
+            w.resets += 1;
+        }
+        ui.add(egui::DragValue::new(&mut w.seed));
+    });
+    ui.add(egui::Slider::new(&mut w.time_scale, 0.1..=10.0).logarithmic(true).text("time scale"));
+    ui.label("not yet: lakes, drop interaction, merging");
+    if let Some(s) = status {
+        let b = &s.balance;
+        let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;
+        ui.separator();
+        ui.label(format!("t {:.1} s · {} drops drawn · {:.1} ms", s.time, s.live, s.step_ms));
+        ui.label(format!("emitted {} · refused {}", b.emitted.drops, b.refused.drops));
+        ui.label(format!("in air {} · on ground {}", b.in_air.drops, b.on_ground.drops));
+        ui.label(format!("settled {:.2} m³ in {} of {} pits", m3(b.settled), s.pits.1, s.pits.0));
+        ui.label(format!("off map {:.2} m³", m3(b.off_map)));
+        if b.is_balanced() {
+            ui.label(format!("balanced: {:.2} m³ emitted", m3(b.emitted)));
+        } else {
+            ui.colored_label(egui::Color32::RED, "balance FAILED: water lost or created");
+        }
+        if s.dropped_steps > 0 {
+            ui.label(format!("{} steps dropped (slow frames)", s.dropped_steps));
+        }
+        if let Some(e) = &s.error {
+            ui.colored_label(egui::Color32::RED, e);
+        }
+    }
 }

@@ -155,10 +155,37 @@ fn golden_textures_lines_points_and_blending() {
 
 #[test]
 fn golden_demo_terrain() {
-    let params = DemoParams { iterations: 6, ..DemoParams::default() };
+    // The terrain alone (the rain is checked by pixel statistics below).
+    let water = viewer::demo::WaterDemo { rain: false, ..Default::default() };
+    let params = DemoParams { iterations: 6, water, ..DemoParams::default() };
     let mut scene = DemoScene::build(&params).unwrap();
     scene.universe.tick(0, &[]).unwrap(); // the orbit behavior places the eye
     check("demo_terrain", &frame(&mut scene.universe, 192, 108));
     scene.apply(&DemoParams { basins: true, polygon_mode: PolygonMode::Line, ..params }).unwrap();
     check("demo_terrain_basins_wireframe", &frame(&mut scene.universe, 192, 108));
+}
+
+#[test]
+fn demo_rain_shows_drops_over_the_terrain() {
+    // The same frame with and without rain: the drops are the pixels that changed, light blue, a few percent.
+    let dry = DemoParams {
+        iterations: 7,
+        water: viewer::demo::WaterDemo { rain: false, ..Default::default() },
+        ..DemoParams::default()
+    };
+    let mut a = DemoScene::build(&dry).unwrap();
+    a.universe.tick(0, &[]).unwrap();
+    let dry_frame = frame(&mut a.universe, 320, 180);
+    let wet = DemoParams { water: viewer::demo::WaterDemo { size: 3.0, ..Default::default() }, ..dry };
+    let mut b = DemoScene::build(&wet).unwrap();
+    b.universe.tick(0, &[]).unwrap();
+    let status = b.water_status().unwrap();
+    assert!(status.live > 1000 && status.balance.is_balanced(), "{status:?}");
+    let wet_frame = frame(&mut b.universe, 320, 180);
+    let changed: Vec<_> =
+        dry_frame.pixels().zip(wet_frame.pixels()).filter(|(d, w)| d.0 != w.0).map(|(_, w)| w.0).collect();
+    let share = changed.len() as f64 / (320.0 * 180.0);
+    assert!(share > 0.01 && share < 0.5, "{share}");
+    let bluish = changed.iter().filter(|p| p[2] as u32 > p[0] as u32 + 10).count() as f64 / changed.len() as f64;
+    assert!(bluish > 0.8, "drops are light blue: {bluish}");
 }

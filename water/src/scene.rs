@@ -258,7 +258,9 @@ struct StepBehavior {
 }
 
 impl Behavior for StepBehavior {
-    fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+    fn initialize(&mut self, ctx: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+        // The clock starts here: the first frame after this one steps the time since.
+        self.run.borrow_mut().last_ms = Some(ctx.time_ms);
         Some(WakeupCriterion::ElapsedFrames(0).into())
     }
 
