@@ -369,7 +369,28 @@ impl Simulation {
                 .map(|(k, (((pos, vel), phase), still))| {
                     let base = k * CHUNK;
                     let mut out = ChunkOut::default();
+                    // Fast pass: drops falling far above the ground (the skyline clears their segment) move in a
+                    // tight loop; the rest — near the ground, on it — go through the full update after.
+                    let mut slow: Vec<usize> = Vec::new();
                     for j in 0..phase.len() {
+                        match phase[j] {
+                            Phase::Air => {
+                                let c = &ctx.consts[class[base + j] as usize];
+                                let p0 = glam::Vec3::from_slice(&pos[3 * j..3 * j + 3]);
+                                let (v1, d) = fall_step(c, vel[j], ctx.wind.at(p0.x, p0.z));
+                                let p1 = p0 + glam::Vec3::from(d);
+                                if ctx.skyline.clears(p0, p1) {
+                                    pos[3 * j..3 * j + 3].copy_from_slice(&p1.to_array());
+                                    vel[j] = v1;
+                                } else {
+                                    slow.push(j);
+                                }
+                            }
+                            Phase::Ground => slow.push(j),
+                            Phase::Resting => {}
+                        }
+                    }
+                    for j in slow {
                         let i = base + j;
                         let p: &mut [f32; 3] = (&mut pos[3 * j..3 * j + 3]).try_into().expect("three floats");
                         let mut r = DropRef {
@@ -385,6 +406,7 @@ impl Simulation {
                             out.removed.push((i, fate));
                         }
                     }
+                    // Removals in index order (the slow pass visits indices in order already).
                     out
                 })
                 .collect()
