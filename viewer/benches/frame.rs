@@ -1,9 +1,10 @@
 //! Renderer benchmark on whatever adapter is present (Mesa's llvmpipe on machines without a GPU): frame time of the
 //! demo terrain (513×513), of 100k and of 1M instances of a small shape, triangles per second, and the ratio to a
 //! bare replay of the same frame's wgpu calls (same buffers, pipelines, uniforms and instance data) in the same run:
-//! the renderer's own overhead.
+//! the renderer's own overhead; and 100k box drops (a by-reference PointArray drawn as Box sprites, every point
+//! moved each frame) against the 100k cube instances, frames alternating in the same run.
 //!
-//! `cargo bench -p viewer --bench frame`
+//! `cargo bench -p viewer --bench frame [-- NAME]` (NAME: terrain, 100k, 1m or drops; all when left out)
 
 use std::time::Instant;
 
@@ -42,34 +43,126 @@ fn measure(r: &mut Renderer, u: &mut VirtualUniverse, runs: usize, label: &str) 
     );
 }
 
+/// 100k cubes at the points of a grid over [-1, 1]², one TransformGroup each, sharing one geometry.
+fn cube_grid(n: usize) -> VirtualUniverse {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let g = u.add_geometry(color_cube(0.002));
+    let app =
+        u.add_appearance(Appearance::new().with_coloring(ColoringAttributes {
+            color: glam::Vec3::new(0.3, 0.5, 1.0),
+            shade_model: ShadeModel::Flat,
+        }));
+    for at in grid(n) {
+        let tg = u.new_transform_group(Transform3D::from_translation(at).unwrap());
+        let s = u.new_shape(&[g], Some(app)).unwrap();
+        u.add_child(tg, s).unwrap();
+        u.add_child(root, tg).unwrap();
+    }
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    u
+}
+
+fn grid(n: usize) -> impl Iterator<Item = glam::Vec3> {
+    let side = (n as f32).sqrt().ceil() as usize;
+    (0..n).map(move |k| {
+        let (i, j) = (k % side, k / side);
+        glam::Vec3::new(i as f32 / side as f32 * 2.0 - 1.0, j as f32 / side as f32 * 2.0 - 1.0, 0.0)
+    })
+}
+
+/// The same grid as one by-reference PointArray drawn as Box sprites of the cubes' size (the thesis's drops).
+fn box_drops(n: usize) -> (VirtualUniverse, GeometryId) {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let coords: Vec<f32> = grid(n).flat_map(|p| p.to_array()).collect();
+    let mut g = GeometryBuilder::new(Primitive::Points).coordinates(coords).by_reference().build().unwrap();
+    g.set_capability(Capability::AllowRefDataWrite).unwrap();
+    let g = u.add_geometry(g);
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_coloring(ColoringAttributes { color: glam::Vec3::new(0.3, 0.5, 1.0), shade_model: ShadeModel::Flat })
+            .with_point(PointAttributes {
+                sprite: Some(PointSprite { shape: SpriteShape::Box, size: 0.004 }),
+                ..Default::default()
+            }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    (u, g)
+}
+
+/// Moves every drop down a little (wrapping at the bottom), as the water module will each frame.
+fn fall(u: &mut VirtualUniverse, g: GeometryId) {
+    u.update_geometry(g, &mut |d: &mut VertexData| {
+        let c = d.coordinates_mut().expect("separate arrays");
+        for y in c.iter_mut().skip(1).step_by(3) {
+            *y = if *y < -1.0 { *y + 2.0 } else { *y - 0.001 };
+        }
+        0..c.len() / 3
+    })
+    .unwrap();
+}
+
+/// 100k box drops moved every frame against 100k static cube instances, frames alternating, medians over rounds.
+fn drops_vs_cubes(w: u32, h: u32, rounds: usize) {
+    let n = 100_000;
+    let mut cubes = cube_grid(n);
+    let (mut drops, g) = box_drops(n);
+    let mut rc = Renderer::new_headless(w, h).expect("an adapter");
+    let mut rd = Renderer::new_headless(w, h).expect("an adapter");
+    rc.render(&mut cubes, None).unwrap();
+    rd.render(&mut drops, None).unwrap();
+    let (mut tc, mut td, mut bytes) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        let t = Instant::now();
+        drop(rc.render(&mut cubes, None).unwrap());
+        tc.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        fall(&mut drops, g);
+        drop(rd.render(&mut drops, None).unwrap());
+        td.push(t.elapsed().as_secs_f64());
+        bytes.push(rd.stats.bytes_uploaded as f64);
+    }
+    let (c, d) = (median(tc), median(td));
+    println!(
+        "  {n} cube instances: {:.1} ms/frame ({} draw call(s), {} triangles, {} bytes uploaded)",
+        c * 1e3,
+        rc.stats.draw_calls,
+        rc.stats.triangles,
+        rc.stats.bytes_uploaded
+    );
+    println!(
+        "  {n} box drops (all moved each frame): {:.1} ms/frame ({} draw call(s), {} triangles, {:.0} bytes uploaded/frame)",
+        d * 1e3,
+        rd.stats.draw_calls,
+        rd.stats.triangles,
+        median(bytes)
+    );
+    println!("  drops / cubes: {:.2}x (medians over {rounds} alternating rounds)", d / c);
+}
+
 fn main() {
+    // `cargo bench -p viewer --bench frame -- drops` runs only the cases whose name holds "drops".
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let run = |name: &str| filter.as_ref().is_none_or(|f| name.contains(f.as_str()));
     let (w, h) = (1280, 720);
     let mut r = Renderer::new_headless(w, h).expect("an adapter");
     println!("viewer benchmark at {w}×{h} on {}", r.adapter_info);
 
-    // The demo terrain.
-    let mut demo = viewer::demo::build(&viewer::demo::DemoParams::default()).unwrap();
-    demo.universe.tick(0, &[]).unwrap();
-    measure(&mut r, &mut demo.universe, 5, "demo terrain 513²");
-
-    for n in [100_000usize, 1_000_000] {
-        let mut u = VirtualUniverse::new();
-        let root = u.new_branch_group();
-        let g = u.add_geometry(color_cube(0.002));
-        let app = u.add_appearance(Appearance::new().with_coloring(ColoringAttributes {
-            color: glam::Vec3::new(0.3, 0.5, 1.0),
-            shade_model: ShadeModel::Flat,
-        }));
-        let side = (n as f32).sqrt().ceil() as usize;
-        for k in 0..n {
-            let (i, j) = (k % side, k / side);
-            let at = glam::Vec3::new(i as f32 / side as f32 * 2.0 - 1.0, j as f32 / side as f32 * 2.0 - 1.0, 0.0);
-            let tg = u.new_transform_group(Transform3D::from_translation(at).unwrap());
-            let s = u.new_shape(&[g], Some(app)).unwrap();
-            u.add_child(tg, s).unwrap();
-            u.add_child(root, tg).unwrap();
+    if run("terrain") {
+        let mut demo = viewer::demo::build(&viewer::demo::DemoParams::default()).unwrap();
+        demo.universe.tick(0, &[]).unwrap();
+        measure(&mut r, &mut demo.universe, 5, "demo terrain 513²");
+    }
+    for (n, name) in [(100_000usize, "100k"), (1_000_000, "1m")] {
+        if run(name) {
+            let mut u = cube_grid(n);
+            measure(&mut r, &mut u, 3, &format!("{n} instances"));
         }
-        u.add_branch_graph(u.default_locale(), root).unwrap();
-        measure(&mut r, &mut u, 3, &format!("{n} instances"));
+    }
+    if run("drops") {
+        drops_vs_cubes(w, h, 7);
     }
 }
