@@ -82,7 +82,10 @@ fn scenario(map: &HeightMap, n: usize, kind: &str) -> (Simulation, Vec<f32>) {
                 let (x, z) = (next() * extent, next() * extent);
                 sim.place_drop(&mut pos, [x, 0.0, z], [0.0; 3], true, 1).unwrap();
             }
-            sim.step(&mut pos, 1.0 / 60.0).unwrap();
+            // Past the first reordering by place, as a running simulation is.
+            for _ in 0..40 {
+                sim.step(&mut pos, 1.0 / 60.0).unwrap();
+            }
         }
     }
     (sim, pos)

@@ -270,9 +270,15 @@ fn exit_time(tri: Tri, p: [f64; 2], v: [f64; 2], a: [f64; 2], c: f64, t_max: f64
     } else {
         [(0.0, -1.0, 0.0), (1.0, 0.0, -1.0), (-1.0, 1.0, 0.0)]
     };
+    // How far (L1, in cells) the drop can move within t_max: edges farther than that cannot be crossed, and their
+    // quadratic is not solved (most drops move a fraction of a cell a step).
+    let reach = (vu.abs() + vs.abs()) * t_max + 0.5 * (au.abs() + as_.abs()) * t_max * t_max;
     let mut best = (f64::INFINITY, 0);
     for (k, (nu, ns, d)) in edges.into_iter().enumerate() {
         let e0 = nu * u + ns * s + d;
+        if e0 < -reach {
+            continue;
+        }
         let l = nu * vu + ns * vs;
         let q = 0.5 * (nu * au + ns * as_);
         if let Some(t) = first_exit(q, l, e0, t_max)

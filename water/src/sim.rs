@@ -27,6 +27,9 @@ use crate::wind::WindField;
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).
 const CHUNK: usize = 4096;
 
+/// Every this many steps the store is reordered by place, so that neighbouring drops read neighbouring heights.
+const SORT_EVERY: u64 = 32;
+
 /// A drop's runtime state of one emitter.
 #[derive(Clone, Debug)]
 struct Source {
@@ -333,6 +336,9 @@ impl Simulation {
         }
         self.count_phases();
         self.steps += 1;
+        if self.steps.is_multiple_of(SORT_EVERY) && self.drops.len() > 2 * CHUNK {
+            self.sort_by_place(positions);
+        }
         report.live = self.drops.len();
         // Every live drop may have moved, and removals moved drops into freed slots.
         report.changed = 0..report.live;
@@ -630,6 +636,47 @@ impl Simulation {
             Phase::Resting => self.balance.resting.add(quanta as u64),
         }
         Ok(Some(id))
+    }
+
+    /// Reorders the live drops by the 16 × 16-cell tile they are over, then by cell (a stable, total order: ties
+    /// keep the current order), so that a chunk's drops read a small part of the height map. Ids stay with their
+    /// drops.
+    fn sort_by_place(&mut self, positions: &mut [f32]) {
+        let n = self.drops.len();
+        let inv = 1.0 / self.map.cell_size();
+        let (w, h) = (self.map.width() as u32, self.map.height() as u32);
+        let tiles_x = w.div_ceil(16);
+        let mut order: Vec<(u32, u32)> = positions[..3 * n]
+            .par_chunks(3)
+            .enumerate()
+            .map(|(i, p)| {
+                let x = ((p[0] * inv).max(0.0) as u32).min(w - 1);
+                let z = ((p[2] * inv).max(0.0) as u32).min(h - 1);
+                let key = ((z >> 4) * tiles_x + (x >> 4)) << 8 | (z & 15) << 4 | (x & 15);
+                (key, i as u32)
+            })
+            .collect();
+        order.par_sort_unstable();
+        fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[(u32, u32)]) {
+            let new: Vec<T> = order.par_iter().map(|&(_, i)| v[i as usize]).collect();
+            v.copy_from_slice(&new);
+        }
+        let d = &mut self.drops;
+        permute(&mut d.velocity, &order);
+        permute(&mut d.phase, &order);
+        permute(&mut d.class, &order);
+        permute(&mut d.source, &order);
+        permute(&mut d.quanta, &order);
+        permute(&mut d.id, &order);
+        permute(&mut d.still_ms, &order);
+        let moved: Vec<[f32; 3]> = order
+            .par_iter()
+            .map(|&(_, i)| {
+                let i = i as usize;
+                [positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]]
+            })
+            .collect();
+        positions[..3 * n].copy_from_slice(moved.as_flattened());
     }
 
     /// Recounts the drops and quanta in each phase (parallel, exact integer sums).
