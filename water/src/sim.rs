@@ -657,7 +657,7 @@ impl Simulation {
             })
             .collect();
         order.par_sort_unstable();
-        fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[(u32, u32)]) {
+        fn permute<T: Copy + Send + Sync>(v: &mut [T], order: &[(u32, u32)]) {
             let new: Vec<T> = order.par_iter().map(|&(_, i)| v[i as usize]).collect();
             v.copy_from_slice(&new);
         }
