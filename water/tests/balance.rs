@@ -124,3 +124,47 @@ fn recycled_systems_keep_their_population() {
     assert_eq!(sim.live(), 300, "every drop that left or settled was re-created");
     assert!(b.emitted.drops > 600 && b.is_balanced(), "{b:?}");
 }
+
+#[test]
+fn ten_thousand_random_steps_up_to_one_second_stay_finite_and_balanced() {
+    // Every feature on (wind, gusts, ground shear, restitution, Marshall–Palmer, a point source, the thesis model
+    // half way), step lengths log-uniform in [1 ms, 1 s].
+    let map = generate(&FractalParams { amplitude: 5.0, ..FractalParams::new(4, 77) }).unwrap();
+    let wind = Wind { velocity: [4.0, -3.0], gustiness: 3.0, ground_shear: 0.5, ..Wind::default() };
+    let params = WaterParams { capacity: 150, wind, restitution: 0.3, friction: 0.3, ..WaterParams::default() };
+    let mut sim = Simulation::new(&map, params.clone()).unwrap();
+    sim.add_emitter(Emitter::Rain(RainEmitter {
+        schedule: Schedule::Rate(Intensity::DropsPerSecond(40.0)),
+        diameter: Diameter::MarshallPalmer { rate_mm_h: 5.0 },
+        ..RainEmitter::default()
+    }))
+    .unwrap();
+    sim.add_emitter(Emitter::Point(PointSource {
+        position: [7.5, 6.0, 7.5],
+        rate: 10.0,
+        velocity: [0.0, 4.0, 2.0],
+        spread_deg: 45.0,
+        diameter: 4.0,
+        quanta: 3,
+    }))
+    .unwrap();
+    let mut pos = sim.new_positions();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    for k in 0..10_000 {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let u = (state >> 40) as f32 / (1u64 << 24) as f32;
+        let dt = 10f32.powf(-3.0 + 3.0 * u).min(1.0);
+        sim.step(&mut pos, dt).unwrap();
+        if k == 5000 {
+            sim.set_physics(WaterParams { runoff: RunoffModel::ThesisPerAxis, ..params.clone() }).unwrap();
+        }
+        let b = sim.balance();
+        assert!(b.is_balanced(), "step {k}: {b:?}");
+        for i in 0..sim.live() {
+            assert!(pos[3 * i..3 * i + 3].iter().chain(&sim.drops().velocity[i]).all(|v| v.is_finite()), "step {k}");
+        }
+    }
+    assert!(sim.balance().emitted.drops > 10_000);
+}
