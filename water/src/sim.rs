@@ -425,27 +425,7 @@ impl Simulation {
         // Removals, highest index first, so that the drop moved into a freed slot is always one that stays.
         for out in outs.iter().rev() {
             for &(i, fate) in out.removed.iter().rev() {
-                let q = self.drops.quanta[i] as u64;
-                match fate {
-                    Fate::Left => self.balance.off_map.add(q),
-                    Fate::Settled(pit) => {
-                        self.balance.settled.add(q);
-                        if let Some(p) = self.pits.quanta.get_mut(pit) {
-                            *p += q;
-                        }
-                    }
-                    Fate::Stays => {}
-                }
-                let source = self.drops.source[i] as usize;
-                if let Some(Source {
-                    emitter: Emitter::Rain(RainEmitter { schedule: Schedule::Recycle { .. }, .. }),
-                    pending,
-                    ..
-                }) = self.sources.get_mut(source)
-                {
-                    *pending += 1;
-                }
-                self.drops.swap_remove(i, positions);
+                self.retire(i, fate, positions);
             }
         }
         self.time = t0 + h as f64;
@@ -561,23 +541,33 @@ impl Simulation {
         };
         self.take_events(&out.events);
         if fate != Fate::Stays {
-            let q = quanta as u64;
-            match fate {
-                Fate::Left => self.balance.off_map.add(q),
-                Fate::Settled(pit) => {
-                    self.balance.settled.add(q);
-                    if let Some(p) = self.pits.quanta.get_mut(pit) {
-                        *p += q;
-                    }
-                }
-                Fate::Stays => {}
-            }
-            if matches!(self.sources[s].emitter, Emitter::Rain(RainEmitter { schedule: Schedule::Recycle { .. }, .. }))
-            {
-                self.sources[s].pending += 1;
-            }
-            self.drops.swap_remove(i, positions);
+            self.retire(i, fate, positions);
         }
+    }
+
+    /// Removes drop `i` that left or settled: its quanta to the off-map count or its pit, a re-creation owed by a
+    /// recycled system, and the last live drop moved into its slot.
+    fn retire(&mut self, i: usize, fate: Fate, positions: &mut [f32]) {
+        let q = self.drops.quanta[i] as u64;
+        match fate {
+            Fate::Left => self.balance.off_map.add(q),
+            Fate::Settled(pit) => {
+                self.balance.settled.add(q);
+                if let Some(p) = self.pits.quanta.get_mut(pit) {
+                    *p += q;
+                }
+            }
+            Fate::Stays => return,
+        }
+        if let Some(Source {
+            emitter: Emitter::Rain(RainEmitter { schedule: Schedule::Recycle { .. }, .. }),
+            pending,
+            ..
+        }) = self.sources.get_mut(self.drops.source[i] as usize)
+        {
+            *pending += 1;
+        }
+        self.drops.swap_remove(i, positions);
     }
 
     /// Places one drop by hand at `position` with `velocity`, in the air or on the ground (its height then taken
