@@ -207,7 +207,8 @@ pub fn acceleration(ctx: &RunoffContext<'_>, gr: [f64; 2], v: [f64; 2], w: [f64;
             let along = gr[0] * v[0] + gr[1] * v[1];
             let v3 = (speed2 + along * along).sqrt();
             let fr = mu * g / (n2.sqrt() * v3);
-            Some([-g * gr[0] / n2 - fr * v[0] + shear[0], -g * gr[1] / n2 - fr * v[1] + shear[1]])
+            let gn = g / n2;
+            Some([-gn * gr[0] - fr * v[0] + shear[0], -gn * gr[1] - fr * v[1] + shear[1]])
         }
         RunoffModel::ThesisPerAxis => {
             let mut a = [0.0; 2];
@@ -262,8 +263,9 @@ fn stop_time(model: RunoffModel, v: [f64; 2], a: [f64; 2]) -> (f64, bool) {
 fn exit_time(tri: Tri, p: [f64; 2], v: [f64; 2], a: [f64; 2], c: f64, t_max: f64) -> (f64, usize) {
     let (cx, cz, which) = tri;
     // Cell-local coordinates u (along x) and s (along z), in cells.
-    let (u, s) = (p[0] / c - cx as f64, p[1] / c - cz as f64);
-    let (vu, vs, au, as_) = (v[0] / c, v[1] / c, a[0] / c, a[1] / c);
+    let ic = 1.0 / c;
+    let (u, s) = (p[0] * ic - cx as f64, p[1] * ic - cz as f64);
+    let (vu, vs, au, as_) = (v[0] * ic, v[1] * ic, a[0] * ic, a[1] * ic);
     // Each edge as e = nu·u + ns·s + d ≤ 0 inside.
     let edges: [(f64, f64, f64); 3] = if which == 0 {
         [(-1.0, 0.0, 0.0), (0.0, 1.0, -1.0), (1.0, -1.0, 0.0)]
