@@ -226,9 +226,22 @@ pub enum MergeNode {
     },
 }
 
+/// Where a node's overflow leaves it: the pair of 8-neighbour cells of its lowest saddle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outlet {
+    /// The cell on the node's side (raster index).
+    pub inside: usize,
+    /// The cell across the saddle (raster index): in the sibling's basins for a merged child, in the basin the
+    /// root spills into, or `None` where the water leaves the map (the border or a nodata cell).
+    pub outside: Option<usize>,
+}
+
 /// The merge tree of depressions: which lake overflows into which, at which level. Leaves are the pits (one per
 /// regional minimum); a `Merge` joins two lakes when the water reaches the saddle between them; a tree's root spills
-/// off the map at `spill_level` (the level its water escapes at, over the border).
+/// off the map at `spill_level` (the level its water escapes at, over the border or into nodata).
+///
+/// Nodata cells are outside the map: they belong to no basin, and a basin next to one spills there as over the
+/// border.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MergeTree {
     /// The regional minima (8-connected), the pits' order.
@@ -238,56 +251,92 @@ pub struct MergeTree {
     /// Each node's parent (`None` for a root).
     pub parent: Vec<Option<usize>>,
     /// For each root, the level at which it spills out of its lake: over the border, or into a neighbouring lake
-    /// that already drains off the map.
+    /// that already drains off the map. `None` for a pit with no cell of data.
     pub spill_level: Vec<Option<f32>>,
     /// For each root, the pit (minimum index) whose basin its water overflows into; `None` when it leaves the map
     /// directly.
     pub spills_into: Vec<Option<usize>>,
+    /// For each node, the saddle its overflow crosses (into its sibling, or for a root where it spills).
+    pub outlets: Vec<Option<Outlet>>,
+    /// Per cell, its basin: the pit (minimum index) + 1, or 0 for a nodata cell.
+    pub labels: Vec<u32>,
 }
 
 impl MergeTree {
-    /// The level at which pit `minimum`'s water leaves the map: its filled height.
-    pub fn drain_level(&self, minimum: usize) -> f32 {
-        let mut n = minimum;
-        while let Some(p) = self.parent[n] {
+    /// The level at which pit `minimum`'s water leaves the map (its filled height), or `None` for an index that is
+    /// not a pit or a pit with no cell of data.
+    pub fn drain_level(&self, minimum: usize) -> Option<f32> {
+        if minimum >= self.minima.len() {
+            return None;
+        }
+        self.spill_level[self.root(minimum)]
+    }
+
+    /// The root of node `n`'s tree.
+    pub fn root(&self, mut n: usize) -> usize {
+        while let Some(p) = self.parent.get(n).copied().flatten() {
             n = p;
         }
-        self.spill_level[n].expect("every root spills off the map")
+        n
+    }
+
+    /// The other child of node `n`'s parent.
+    pub fn sibling(&self, n: usize) -> Option<usize> {
+        let p = self.parent.get(n).copied().flatten()?;
+        match self.nodes[p] {
+            MergeNode::Merge { children: [a, b], .. } => Some(if a == n { b } else { a }),
+            MergeNode::Pit { .. } => None,
+        }
     }
 }
 
 /// Builds the merge tree: basins by rain (lowest neighbour), saddles between neighbouring basins (the lowest pass
-/// `max(a, b)` over adjacent cells of two basins) and off the map at border cells, then Kruskal's order of saddles.
+/// `max(a, b)` over adjacent cells of two basins) and off the map at border cells and cells next to nodata, then
+/// Kruskal's order of saddles (ties broken by basin and cell indices, so the tree is deterministic).
 pub fn merge_tree(map: &HeightMap) -> MergeTree {
     use crate::watershed::rain_watershed;
     let (w, h, f) = (map.width(), map.height(), map.data());
-    let (labels, minima) = rain_watershed(map, Drain::Lowest);
+    let nodata = map.nodata();
+    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
+    let (mut labels, minima) = rain_watershed(map, Drain::Lowest);
+    for (i, l) in labels.iter_mut().enumerate() {
+        if missing(i) {
+            *l = 0;
+        }
+    }
     let pits = minima.len();
     let ocean = pits; // a virtual basin outside the map
-    // Lowest saddle for each pair of basins.
-    let mut saddles: std::collections::HashMap<(usize, usize), f32> = std::collections::HashMap::new();
-    let mut note = |a: usize, b: usize, s: f32| {
-        let k = (a.min(b), a.max(b));
-        let e = saddles.entry(k).or_insert(s);
-        if s < *e {
-            *e = s;
+    // Lowest saddle for each pair of basins, with its cells (on the smaller basin's side first).
+    let mut saddles: std::collections::HashMap<(usize, usize), (f32, usize, usize)> = std::collections::HashMap::new();
+    let mut note = |a: usize, b: usize, s: f32, ca: usize, cb: usize| {
+        let (k, v) = if a < b { ((a, b), (s, ca, cb)) } else { ((b, a), (s, cb, ca)) };
+        let e = saddles.entry(k).or_insert(v);
+        if v.0.total_cmp(&e.0).then((v.1, v.2).cmp(&(e.1, e.2))).is_lt() {
+            *e = v;
         }
     };
     for i in 0..w * h {
+        if missing(i) {
+            continue;
+        }
         let a = labels[i] as usize - 1;
         let (x, y) = (i % w, i / w);
         if x == 0 || y == 0 || x == w - 1 || y == h - 1 {
-            note(a, ocean, f[i]);
+            note(a, ocean, f[i], i, usize::MAX);
         }
         for j in neighbours(w, h, i, Connectivity::Eight) {
+            if missing(j) {
+                note(a, ocean, f[i], i, usize::MAX);
+                continue;
+            }
             let b = labels[j] as usize - 1;
             if a != b {
-                note(a, b, f[i].max(f[j]));
+                note(a, b, f[i].max(f[j]), i, j);
             }
         }
     }
-    let mut edges: Vec<((usize, usize), f32)> = saddles.into_iter().collect();
-    edges.sort_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+    let mut edges: Vec<((usize, usize), (f32, usize, usize))> = saddles.into_iter().collect();
+    edges.sort_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));
     // Union-find over basins; each set remembers its tree node and whether it reaches the ocean.
     let mut uf: Vec<usize> = (0..=pits).collect();
     fn find(uf: &mut [usize], mut i: usize) -> usize {
@@ -297,41 +346,42 @@ pub fn merge_tree(map: &HeightMap) -> MergeTree {
         }
         i
     }
+    let cell = |c: usize| (c != usize::MAX).then_some(c);
     let mut node_of: Vec<usize> = (0..=pits).collect();
     let mut nodes: Vec<MergeNode> = (0..pits).map(|m| MergeNode::Pit { minimum: m }).collect();
     let mut parent: Vec<Option<usize>> = vec![None; pits];
     let mut spill: Vec<Option<f32>> = vec![None; pits];
     let mut into: Vec<Option<usize>> = vec![None; pits];
-    for ((a, b), s) in edges {
+    let mut outlets: Vec<Option<Outlet>> = vec![None; pits];
+    for ((a, b), (s, ca, cb)) in edges {
         let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
         if ra == rb {
             continue;
         }
-        let (ro, other) = if find(&mut uf, ocean) == ra {
-            (ra, rb)
-        } else if find(&mut uf, ocean) == rb {
-            (rb, ra)
-        } else {
-            (usize::MAX, 0)
-        };
-        if ro != usize::MAX {
+        let ro = find(&mut uf, ocean);
+        if ro == ra || ro == rb {
             // A lake reaches the ocean: it spills off the map at this level.
+            let (other, inside, outside, far) = if ro == ra { (rb, cb, ca, a) } else { (ra, ca, cb, b) };
             let n = node_of[other];
             spill[n] = Some(s);
-            let far = if find(&mut uf, a) == ro { a } else { b };
             into[n] = (far != ocean).then_some(far);
+            outlets[n] = Some(Outlet { inside, outside: cell(outside) });
             uf[other] = ro;
             continue;
         }
         let m = nodes.len();
-        nodes.push(MergeNode::Merge { children: [node_of[ra], node_of[rb]], level: s });
+        let (na, nb) = (node_of[ra], node_of[rb]);
+        nodes.push(MergeNode::Merge { children: [na, nb], level: s });
         parent.push(None);
         spill.push(None);
         into.push(None);
-        parent[node_of[ra]] = Some(m);
-        parent[node_of[rb]] = Some(m);
+        outlets.push(None);
+        parent[na] = Some(m);
+        parent[nb] = Some(m);
+        outlets[na] = Some(Outlet { inside: ca, outside: Some(cb) });
+        outlets[nb] = Some(Outlet { inside: cb, outside: Some(ca) });
         uf[rb] = ra;
         node_of[ra] = m;
     }
-    MergeTree { minima, nodes, parent, spill_level: spill, spills_into: into }
+    MergeTree { minima, nodes, parent, spill_level: spill, spills_into: into, outlets, labels }
 }

@@ -9,6 +9,7 @@ pub mod generate;
 pub mod grid;
 pub mod heightmap;
 pub mod io;
+pub mod lakes;
 pub mod mesh;
 pub mod morphology;
 pub mod watershed;

@@ -85,7 +85,7 @@ fn the_merge_tree_agrees_with_priority_flood() {
         // Each pit's water leaves the map at exactly the height priority flood fills its minimum to.
         for (k, m) in tree.minima.iter().enumerate() {
             let (x, y) = m.cells[0];
-            assert_eq!(tree.drain_level(k), filled.at(x, y), "{input}: pit {k}");
+            assert_eq!(tree.drain_level(k), Some(filled.at(x, y)), "{input}: pit {k}");
         }
         // Merges happen at or above their children's floors, and rise towards the root.
         for (n, node) in tree.nodes.iter().enumerate() {

@@ -94,6 +94,14 @@ pub struct WaterParams {
     pub seed: u64,
     /// The most impact events kept per step (the rest are counted).
     pub max_events: usize,
+    /// Lakes: settled drops and drops reaching a lake's water raise the lake of their basin, which fills, spills
+    /// and merges ([`crate::lakes`]). Off: settled water is only tallied per pit (the thesis's recycling).
+    #[serde(default = "yes")]
+    pub lakes: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for WaterParams {
@@ -114,6 +122,7 @@ impl Default for WaterParams {
             capacity: 100_000,
             seed: 1,
             max_events: 4096,
+            lakes: true,
         }
     }
 }

@@ -75,6 +75,19 @@ impl Pits {
         Some((iz * self.width + ix, dx * dx + dz * dz))
     }
 
+    /// The vertex nearest to world (x, z) (a raster index), if over the grid.
+    #[inline]
+    pub fn vertex_near(&self, x: f32, z: f32) -> Option<usize> {
+        self.nearest(x, z).map(|(v, _)| v)
+    }
+
+    /// The pit whose basin holds vertex `v`.
+    #[inline]
+    pub fn basin_of(&self, v: usize) -> Option<usize> {
+        let b = *self.basin.get(v)?;
+        (b != 0).then(|| b as usize - 1)
+    }
+
     /// The pit whose minimum has a vertex within `radius` cells of (x, z).
     #[inline]
     pub fn minimum_near(&self, x: f32, z: f32, radius: f32) -> Option<usize> {

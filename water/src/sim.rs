@@ -7,9 +7,12 @@
 //! update depends only on itself, results are gathered in chunk order, and every random number is keyed by the
 //! drop's emission, so the same parameters, seed and steps give bit-identical results on any thread count.
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 use terrain::HeightMap;
 use terrain::facet::{SegmentContact, Skyline, facet_at, segment_contact};
+use terrain::lakes::LakeTree;
 
 use crate::drops::{Drops, Phase};
 use crate::emit::{
@@ -18,6 +21,7 @@ use crate::emit::{
 };
 use crate::error::{Result, WaterError};
 use crate::fall::{FallConstants, fall_step};
+use crate::lakes::Lakes;
 use crate::params::WaterParams;
 use crate::pits::Pits;
 use crate::runoff::{RunoffContext, ground_step};
@@ -70,6 +74,11 @@ pub struct Simulation {
     events_dropped: u64,
     map_top: f32,
     skyline: Skyline,
+    lakes: Option<Lakes>,
+    /// Lake nodes whose level changed since [`Simulation::take_lake_changes`].
+    lake_changes: Vec<usize>,
+    /// Counts resets: a consumer drawing lakes starts again when it changes.
+    epoch: u64,
 }
 
 /// What happens to a drop in a step.
@@ -88,8 +97,21 @@ struct Ctx<'a> {
     wind: &'a WindField,
     pits: &'a Pits,
     skyline: &'a Skyline,
+    lakes: Option<&'a Lakes>,
     runoff: RunoffContext<'a>,
     time: f64,
+}
+
+impl Ctx<'_> {
+    /// The pit of the lake whose water (x, y, z) is in, if any: the lake flooding the nearest vertex, with (x, z)
+    /// below its level.
+    #[inline]
+    fn lake_under(&self, p: glam::Vec3) -> Option<usize> {
+        let lakes = self.lakes?;
+        let v = self.pits.vertex_near(p.x, p.z)?;
+        let (_, level) = lakes.at_cell(v)?;
+        if p.y < level { self.pits.basin_of(v) } else { None }
+    }
 }
 
 /// One drop's mutable fields.
@@ -141,7 +163,11 @@ impl Simulation {
         let c = map.cell_size();
         let extent = [c * (map.width() - 1) as f32, c * (map.height() - 1) as f32];
         let wind = WindField::new(params.wind, extent, &streams);
+        let lakes = params.lakes.then(|| Lakes::new(Arc::new(LakeTree::new(map)), params.quantum));
         Ok(Simulation {
+            lakes,
+            lake_changes: Vec::new(),
+            epoch: 0,
             pits: Pits::new(map),
             map_top: map.min_max().1,
             map: map.clone(),
@@ -273,6 +299,50 @@ impl Simulation {
         &self.pits
     }
 
+    /// The lakes (with lakes on).
+    pub fn lakes(&self) -> Option<&Lakes> {
+        self.lakes.as_ref()
+    }
+
+    fn active_lakes_mut(&mut self) -> Option<&mut Lakes> {
+        self.lakes.as_mut().filter(|_| self.params.lakes)
+    }
+
+    /// The lake nodes whose level changed since the last call (each once, rising node order), for a consumer that
+    /// redraws them.
+    pub fn take_lake_changes(&mut self) -> Vec<usize> {
+        let mut c = std::mem::take(&mut self.lake_changes);
+        c.sort_unstable();
+        c.dedup();
+        c
+    }
+
+    /// How many times the simulation was reset (a consumer of lake changes starts again when it changes).
+    pub fn epoch(&self) -> u64 {
+        self.epoch
+    }
+
+    /// Pours `quanta` of water straight into the lake of pit `pit` (lakes on), counted as emitted and then in
+    /// lakes (or off the map for what spills out): for filling lakes without drops, as Fill–Spill–Merge's
+    /// examples do.
+    pub fn pour(&mut self, pit: usize, quanta: u64) -> Result<()> {
+        let Some(lakes) = self.lakes.as_mut() else {
+            return Err(WaterError::InvalidParameter { name: "lakes", reason: "lakes are off".into() });
+        };
+        if pit >= lakes.tree().pits() {
+            return Err(WaterError::InvalidParameter {
+                name: "pit",
+                reason: format!("{pit} is not one of the {} pits", lakes.tree().pits()),
+            });
+        }
+        let out = lakes.pour(pit, quanta);
+        self.balance.emitted.quanta += quanta;
+        self.balance.off_map.quanta += out;
+        self.lake_changes.extend(lakes.refresh());
+        self.balance.in_lakes.quanta = lakes.stored();
+        Ok(())
+    }
+
     /// The impact events of the last step (contacts, settles, departures), at most `max_events`.
     pub fn events(&self) -> &[Event] {
         &self.events
@@ -296,10 +366,18 @@ impl Simulation {
     /// Changes the physics (friction, wind, runoff model, settling, …) without touching the drops. The capacity
     /// and the seed stay as they are.
     pub fn set_physics(&mut self, params: WaterParams) -> Result<()> {
-        let params = WaterParams { capacity: self.params.capacity, seed: self.params.seed, ..params };
+        let params = WaterParams {
+            capacity: self.params.capacity,
+            seed: self.params.seed,
+            quantum: self.params.quantum,
+            ..params
+        };
         params.validate()?;
         for (d, vt) in &mut self.classes {
             *vt = params.drag.terminal_velocity(*d, params.gravity)?;
+        }
+        if params.lakes && self.lakes.is_none() {
+            self.lakes = Some(Lakes::new(Arc::new(LakeTree::new(&self.map)), self.params.quantum));
         }
         if params.wind != self.params.wind {
             let c = self.map.cell_size();
@@ -335,6 +413,11 @@ impl Simulation {
             report.capped += self.substep(positions, h);
         }
         self.count_phases();
+        if let Some(l) = &mut self.lakes {
+            let changed = l.refresh();
+            self.lake_changes.extend(changed);
+            self.balance.in_lakes.quanta = l.stored();
+        }
         self.steps += 1;
         if self.steps.is_multiple_of(SORT_EVERY) && self.drops.len() > 2 * CHUNK {
             self.sort_by_place(positions);
@@ -361,6 +444,7 @@ impl Simulation {
                 wind: &self.wind,
                 pits: &self.pits,
                 skyline: &self.skyline,
+                lakes: self.lakes.as_ref().filter(|_| self.params.lakes),
                 runoff: runoff_context(&self.map, &self.params),
                 time: t0,
             };
@@ -525,6 +609,7 @@ impl Simulation {
                 wind: &self.wind,
                 pits: &self.pits,
                 skyline: &self.skyline,
+                lakes: self.lakes.as_ref().filter(|_| self.params.lakes),
                 runoff: runoff_context(&self.map, &self.params),
                 time: birth,
             };
@@ -551,12 +636,21 @@ impl Simulation {
         let q = self.drops.quanta[i] as u64;
         match fate {
             Fate::Left => self.balance.off_map.add(q),
-            Fate::Settled(pit) => {
-                self.balance.settled.add(q);
-                if let Some(p) = self.pits.quanta.get_mut(pit) {
-                    *p += q;
+            Fate::Settled(pit) => match self.active_lakes_mut() {
+                Some(lakes) => {
+                    let out = lakes.pour(pit, q);
+                    let stored = lakes.stored();
+                    self.balance.in_lakes.add(0);
+                    self.balance.in_lakes.quanta = stored;
+                    self.balance.off_map.quanta += out;
                 }
-            }
+                None => {
+                    self.balance.settled.add(q);
+                    if let Some(p) = self.pits.quanta.get_mut(pit) {
+                        *p += q;
+                    }
+                }
+            },
             Fate::Stays => return,
         }
         if let Some(Source {
@@ -709,6 +803,9 @@ impl Simulation {
             h.u32(self.drops.id[k]);
         }
         self.pits.quanta.iter().for_each(|q| h.u64(*q));
+        if let Some(l) = &self.lakes {
+            l.own_water().iter().for_each(|q| h.u64(*q));
+        }
         for c in self.balance.counters() {
             h.u64(c.drops);
             h.u64(c.quanta);
@@ -719,6 +816,11 @@ impl Simulation {
     /// Clears every drop, the pits' water and the counters; the emitters start again from time 0.
     pub fn reset(&mut self) {
         self.drops.clear();
+        if let Some(l) = &mut self.lakes {
+            l.clear();
+        }
+        self.lake_changes.clear();
+        self.epoch += 1;
         self.pits.quanta.iter_mut().for_each(|q| *q = 0);
         self.balance = Balance::default();
         self.time = 0.0;
@@ -812,7 +914,15 @@ fn advance(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, own: Option<&FallConstant
                 SegmentContact::Clear => {
                     *d.pos = p1.to_array();
                     *d.vel = v1;
-                    Fate::Stays
+                    match ctx.lake_under(p1) {
+                        // It fell into a lake.
+                        Some(pit) => {
+                            let speed = glam::Vec3::from(v1).length();
+                            event(out, EventKind::Settle, d.id, p1, speed, ctx.time + h as f64);
+                            Fate::Settled(pit)
+                        }
+                        None => Fate::Stays,
+                    }
                 }
                 SegmentContact::Leaves { t } => {
                     let p = terrain::facet::along(p0, p1, t);
@@ -828,6 +938,12 @@ fn advance(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, own: Option<&FallConstant
                     let tangential = vc - n * vn;
                     let when = ctx.time + (t * h) as f64;
                     event(out, EventKind::Contact, d.id, point, vc.length(), when);
+                    if let Some(pit) = ctx.lake_under(point) {
+                        // The ground it hit is under a lake: it joins the lake.
+                        *d.pos = point.to_array();
+                        event(out, EventKind::Settle, d.id, point, vc.length(), when);
+                        return Fate::Settled(pit);
+                    }
                     let e = ctx.params.restitution;
                     if e > 0.0 && (-vn * n.length() * e) > 0.05 {
                         // Bounces: the normal part reflected, scaled by the restitution.
@@ -867,6 +983,10 @@ fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize,
         event(out, EventKind::Settle, d.id, pos, speed, ctx.time + h as f64);
         Fate::Settled(pit)
     };
+    if let Some(pit) = ctx.lake_under(pos) {
+        // It ran into a lake.
+        return settle(pit, out);
+    }
     if let Some(pit) = ctx.pits.minimum_near(pos.x, pos.z, p.settle_radius) {
         return settle(pit, out);
     }

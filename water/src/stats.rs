@@ -25,8 +25,8 @@ impl Counter {
     }
 }
 
-/// Where the water is. Emitted water is in the air, on the ground, resting, settled in a pit or off the map, to
-/// the quantum: [`Balance::is_balanced`] checks it exactly. Refused drops (beyond the store's capacity) were never
+/// Where the water is. Emitted water is in the air, on the ground, resting, settled in a pit, in a lake or off the
+/// map, to the quantum: [`Balance::is_balanced`] checks it exactly. Refused drops (beyond the store's capacity) were never
 /// emitted.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Balance {
@@ -38,8 +38,11 @@ pub struct Balance {
     pub on_ground: Counter,
     /// Kept at rest in the store now.
     pub resting: Counter,
-    /// Settled into pits (each pit's share in [`crate::Pits::quanta`]).
+    /// Settled into pits with lakes off (each pit's share in [`crate::Pits::quanta`]).
     pub settled: Counter,
+    /// Drops that joined a lake, and the quanta in lakes now (lakes on; what lakes spill off the map is counted
+    /// in `off_map`'s quanta).
+    pub in_lakes: Counter,
     /// Left the map (over its border or onto nodata).
     pub off_map: Counter,
     /// Drops the full store could not take.
@@ -50,18 +53,28 @@ impl Balance {
     /// Whether every emitted quantum is accounted for, exactly.
     pub fn is_balanced(&self) -> bool {
         let held = self.in_air.quanta + self.on_ground.quanta + self.resting.quanta;
-        self.emitted.quanta == held + self.settled.quanta + self.off_map.quanta
+        self.emitted.quanta == held + self.settled.quanta + self.in_lakes.quanta + self.off_map.quanta
             && self.emitted.drops
                 == self.in_air.drops
                     + self.on_ground.drops
                     + self.resting.drops
                     + self.settled.drops
+                    + self.in_lakes.drops
                     + self.off_map.drops
     }
 
     /// Every counter, in a fixed order.
-    pub fn counters(&self) -> [Counter; 7] {
-        [self.emitted, self.in_air, self.on_ground, self.resting, self.settled, self.off_map, self.refused]
+    pub fn counters(&self) -> [Counter; 8] {
+        [
+            self.emitted,
+            self.in_air,
+            self.on_ground,
+            self.resting,
+            self.settled,
+            self.in_lakes,
+            self.off_map,
+            self.refused,
+        ]
     }
 }
 

@@ -117,19 +117,28 @@ fn nodata_is_off_the_map() {
 #[test]
 fn a_flat_map_settles_everything_in_its_one_plateau_pit() {
     let m = HeightMap::flat(9, 9, 1.0).unwrap();
-    let params = WaterParams { capacity: 500, ..WaterParams::default() };
-    let mut sim = Simulation::new(&m, params).unwrap();
-    sim.add_emitter(Emitter::Rain(RainEmitter {
-        schedule: Schedule::Finite { drops: 500, seconds: 0.5 },
-        start: StartHeight::AboveTerrain(1.0),
-        ..RainEmitter::default()
-    }))
-    .unwrap();
-    let mut pos = sim.new_positions();
-    for _ in 0..200 {
-        sim.step(&mut pos, 1.0 / 60.0).unwrap();
+    for lakes in [false, true] {
+        let params = WaterParams { capacity: 500, lakes, ..WaterParams::default() };
+        let mut sim = Simulation::new(&m, params).unwrap();
+        sim.add_emitter(Emitter::Rain(RainEmitter {
+            schedule: Schedule::Finite { drops: 500, seconds: 0.5 },
+            start: StartHeight::AboveTerrain(1.0),
+            ..RainEmitter::default()
+        }))
+        .unwrap();
+        let mut pos = sim.new_positions();
+        for _ in 0..200 {
+            sim.step(&mut pos, 1.0 / 60.0).unwrap();
+        }
+        assert_eq!(sim.pits().len(), 1);
+        let b = sim.balance();
+        assert!(b.is_balanced());
+        if lakes {
+            // The plateau's lake has no room: its water spills off the map at once.
+            assert_eq!((b.in_lakes.drops, b.in_lakes.quanta, b.off_map.quanta), (500, 0, 500));
+        } else {
+            assert_eq!(b.settled.drops, 500);
+            assert_eq!(sim.pits().quanta[0], 500);
+        }
     }
-    assert_eq!(sim.pits().len(), 1);
-    assert_eq!(sim.balance().settled.drops, 500);
-    assert_eq!(sim.pits().quanta[0], 500);
 }

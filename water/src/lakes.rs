@@ -1,0 +1,411 @@
+//! Puddles and lakes: the water settled in each pit, filled, spilled and merged on the terrain's
+//! [`LakeTree`] with Fill–Spill–Merge's rules (Barnes, Callaghan & Wickert 2021), counted in integer quanta so the
+//! balance is exact.
+//!
+//! Water reaching a pit raises that pit's lake. A full node **spills** over its saddle into its sibling's subtree,
+//! entering the pit across the saddle; when both siblings are full they **merge** and rise together as their parent's
+//! lake; a full root spills into the basin it overflows into, or off the map. Each node holds the water of its own
+//! layer (between its children's saddle and its own), so pouring is O(the nodes the water passes), and the result
+//! depends only on how much water reached each pit, never on the order: pouring everything at once and pouring it
+//! drop by drop give the same levels.
+//!
+//! ```
+//! use terrain::{HeightMap, lakes::LakeTree};
+//! use water::lakes::Lakes;
+//! // Two pits, 1 m and 2 m deep, joined over a 3 m saddle, in a 9 m rim (1 m cells).
+//! let m = HeightMap::new(5, 3, vec![9.0, 9.0, 9.0, 9.0, 9.0, 9.0, 1.0, 3.0, 2.0, 9.0, 9.0, 9.0, 9.0, 9.0, 9.0], 1.0)?;
+//! let mut lakes = Lakes::new(std::sync::Arc::new(LakeTree::new(&m)), 0.25);
+//! let left = lakes.tree().basin(6).unwrap();
+//! assert_eq!(lakes.pour(left, 12), 0, "3 m³ stay on the map");
+//! lakes.refresh();
+//! // 2 m³ fill the left pit to its 3 m saddle, 1 m³ spills into the right one (to 3 m as well, then they merge).
+//! let all = lakes.lakes();
+//! assert_eq!(all.len(), 1);
+//! assert_eq!(all[0].level, 3.0);
+//! # Ok::<(), terrain::TerrainError>(())
+//! ```
+
+use std::sync::Arc;
+
+use terrain::lakes::LakeTree;
+
+const NONE: u32 = u32::MAX;
+
+/// The lakes of one map and the water in them.
+#[derive(Clone, Debug)]
+pub struct Lakes {
+    tree: Arc<LakeTree>,
+    quantum: f64,
+    /// Per node, its capacity and that of its own layer (beyond its children's), in quanta.
+    cap: Vec<u64>,
+    own_cap: Vec<u64>,
+    /// Per node, the water in its own layer.
+    own: Vec<u64>,
+    full: Vec<bool>,
+    stored: u64,
+    off_map: u64,
+    /// Derived by [`Lakes::refresh`]: each node's level, the own cells it floods, the lake flooding each cell.
+    level: Vec<f32>,
+    flooded: Vec<u32>,
+    labelled: Vec<bool>,
+    lake_of: Vec<u32>,
+    touched: Vec<u32>,
+    is_touched: Vec<bool>,
+}
+
+/// One lake: a node whose layers up from its pits are all merged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lake {
+    /// The node of the lake tree.
+    pub node: usize,
+    /// Its deepest pit.
+    pub pit: usize,
+    /// The water level.
+    pub level: f32,
+    /// The water it holds, quanta.
+    pub quanta: u64,
+    /// The water it holds, m³.
+    pub volume: f64,
+    /// The vertices it floods.
+    pub cells: u64,
+    /// The area it floods (the flooded vertices' columns), m².
+    pub area: f64,
+    /// Whether it is full (its water spills on).
+    pub full: bool,
+}
+
+impl Lakes {
+    /// Empty lakes on `tree`, counting water in quanta of `quantum` m³.
+    pub fn new(tree: Arc<LakeTree>, quantum: f64) -> Lakes {
+        let n = tree.len();
+        let to_quanta = |v: f64| {
+            let q = (v / quantum).floor();
+            if q >= u64::MAX as f64 { u64::MAX } else { q.max(0.0) as u64 }
+        };
+        let mut cap: Vec<u64> = (0..n).map(|k| to_quanta(tree.capacity(k))).collect();
+        let mut own_cap = vec![0u64; n];
+        for k in 0..n {
+            if let Some([a, b]) = tree.children(k) {
+                // Rounding must never make a parent hold less than its children.
+                let below = cap[a].saturating_add(cap[b]);
+                cap[k] = cap[k].max(below);
+                own_cap[k] = cap[k] - below;
+            } else {
+                own_cap[k] = cap[k];
+            }
+        }
+        let cells = tree.merge_tree().labels.len();
+        let level = (0..n).map(|k| tree.start_level(k)).collect();
+        Lakes {
+            quantum,
+            cap,
+            own_cap,
+            own: vec![0; n],
+            full: vec![false; n],
+            stored: 0,
+            off_map: 0,
+            level,
+            flooded: vec![0; n],
+            labelled: vec![false; n],
+            lake_of: vec![NONE; cells],
+            touched: Vec::new(),
+            is_touched: vec![false; n],
+            tree,
+        }
+    }
+
+    /// The lake tree.
+    pub fn tree(&self) -> &LakeTree {
+        &self.tree
+    }
+
+    /// The quantum, m³.
+    pub fn quantum(&self) -> f64 {
+        self.quantum
+    }
+
+    /// Quanta in lakes now.
+    pub fn stored(&self) -> u64 {
+        self.stored
+    }
+
+    /// Quanta that overflowed off the map so far.
+    pub fn off_map(&self) -> u64 {
+        self.off_map
+    }
+
+    /// Node `n`'s capacity in quanta.
+    pub fn capacity(&self, n: usize) -> u64 {
+        self.cap[n]
+    }
+
+    /// Whether node `n` is full.
+    pub fn is_full(&self, n: usize) -> bool {
+        self.full[n]
+    }
+
+    /// Whether node `n`'s own layer can hold water: a pit, or a merge whose children are both full.
+    fn merged(&self, n: usize) -> bool {
+        self.tree.children(n).is_none_or(|[a, b]| self.full[a] && self.full[b])
+    }
+
+    fn touch(&mut self, n: usize) {
+        if !self.is_touched[n] {
+            self.is_touched[n] = true;
+            self.touched.push(n as u32);
+        }
+    }
+
+    /// Pours `quanta` into pit `pit` (its lake, or on over its saddles). Returns the quanta that left the map.
+    pub fn pour(&mut self, pit: usize, quanta: u64) -> u64 {
+        let mut q = quanta;
+        let mut n = pit;
+        let mut out = 0;
+        if pit >= self.tree.pits() {
+            self.off_map += q;
+            return q;
+        }
+        while q > 0 {
+            // Water arrives at `n` from below (or at a pit): it stays in `n`'s own layer while there is room.
+            if !self.full[n] && self.merged(n) {
+                let t = q.min(self.own_cap[n] - self.own[n]);
+                self.own[n] += t;
+                self.stored += t;
+                q -= t;
+                self.touch(n);
+                if self.own[n] == self.own_cap[n] {
+                    self.full[n] = true;
+                }
+                continue;
+            }
+            // `n` is full: over its saddle.
+            n = match self.tree.parent(n) {
+                None => match self.tree.entry_pit(n) {
+                    Some(p) => p,
+                    None => {
+                        self.off_map += q;
+                        out += q;
+                        q = 0;
+                        n
+                    }
+                },
+                Some(m) => {
+                    let [a, b] = self.tree.children(m).expect("a parent is a merge");
+                    let s = if a == n { b } else { a };
+                    if self.full[s] { m } else { self.tree.entry_pit(n).unwrap_or_else(|| self.tree.lowest_pit(s)) }
+                }
+            };
+        }
+        out
+    }
+
+    /// The water in node `n`'s lake when it is merged, quanta.
+    fn water(&self, n: usize) -> u64 {
+        self.cap[n] - self.own_cap[n] + self.own[n]
+    }
+
+    /// The lake node holding pit or node `n`'s water: up while the layer above is merged.
+    pub fn top(&self, mut n: usize) -> usize {
+        while let Some(p) = self.tree.parent(n) {
+            if !(self.full[n] && self.merged(p)) {
+                break;
+            }
+            n = p;
+        }
+        n
+    }
+
+    /// Brings levels and the flooded cells up to date with the water poured since the last call; returns the lake
+    /// nodes whose level changed.
+    pub fn refresh(&mut self) -> Vec<usize> {
+        let mut tops: Vec<usize> = Vec::new();
+        for k in std::mem::take(&mut self.touched) {
+            self.is_touched[k as usize] = false;
+            tops.push(self.top(k as usize));
+        }
+        tops.sort_unstable();
+        tops.dedup();
+        for &t in &tops {
+            if !self.labelled[t] && self.tree.children(t).is_some() {
+                // Newly merged: every cell of the subtree is under this lake now.
+                let mut stack: Vec<usize> = self.tree.children(t).into_iter().flatten().collect();
+                while let Some(d) = stack.pop() {
+                    let own = self.tree.own_cells(d);
+                    for &c in own {
+                        self.lake_of[c as usize] = t as u32;
+                    }
+                    self.flooded[d] = own.len() as u32;
+                    self.labelled[d] = true;
+                    self.level[d] = self.tree.end_level(d);
+                    if let Some(c) = self.tree.children(d) {
+                        stack.extend(c);
+                    }
+                }
+            }
+            self.labelled[t] = true;
+            let l = self.tree.level_for(t, self.water(t) as f64 * self.quantum);
+            let l = if self.full[t] { self.tree.end_level(t) } else { l };
+            self.level[t] = l;
+            let k = self.tree.own_cells_below(t, l);
+            let from = self.flooded[t] as usize;
+            if k > from {
+                for &c in &self.tree.own_cells(t)[from..k] {
+                    self.lake_of[c as usize] = t as u32;
+                }
+                self.flooded[t] = k as u32;
+            }
+        }
+        tops
+    }
+
+    /// The lake flooding vertex `cell` (a raster index) and its level, as of the last refresh.
+    #[inline]
+    pub fn at_cell(&self, cell: usize) -> Option<(usize, f32)> {
+        let n = *self.lake_of.get(cell)?;
+        (n != NONE).then(|| (n as usize, self.level[n as usize]))
+    }
+
+    /// Node `n`'s lake (whether or not it is the top one).
+    pub fn lake(&self, n: usize) -> Lake {
+        let quanta = if self.merged(n) { self.water(n) } else { 0 };
+        let level = self.level[n];
+        let cells = if quanta > 0 { self.tree.cells_below(n, level) } else { 0 };
+        Lake {
+            node: n,
+            pit: self.tree.lowest_pit(n),
+            level,
+            quanta,
+            volume: quanta as f64 * self.quantum,
+            cells,
+            area: cells as f64 * self.tree.cell_area(),
+            full: self.full[n],
+        }
+    }
+
+    /// Every lake holding water (a merged node whose parent is not merged with it), by node, as of the last
+    /// refresh.
+    pub fn lakes(&self) -> Vec<Lake> {
+        (0..self.tree.len())
+            .filter(|&n| self.merged(n) && self.top(n) == n && self.water(n) > 0)
+            .map(|n| self.lake(n))
+            .collect()
+    }
+
+    /// Every node's own water, in node order (what the state hash reads).
+    pub fn own_water(&self) -> &[u64] {
+        &self.own
+    }
+
+    /// Empties every lake.
+    pub fn clear(&mut self) {
+        *self = Lakes::new(self.tree.clone(), self.quantum);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain::HeightMap;
+
+    /// Three pits in a row (bottoms 1, 2, 0.5) with saddles 3 and 4, a 9 m rim with an outlet at 6 m on the right.
+    fn three() -> HeightMap {
+        let row = [9.0, 1.0, 3.0, 2.0, 4.0, 0.5, 9.0];
+        let mut d: Vec<f32> = vec![9.0; 7];
+        d.extend(row);
+        d.extend([9.0; 7]);
+        let mut m = HeightMap::new(7, 3, d, 1.0).unwrap();
+        m.set(6, 1, 6.0).unwrap();
+        m
+    }
+
+    #[test]
+    fn spills_into_the_sibling_then_merges_then_leaves() {
+        let m = three();
+        let tree = Arc::new(LakeTree::new(&m));
+        let mut lakes = Lakes::new(tree.clone(), 1.0 / 16.0);
+        let p = |x: usize| tree.basin(7 + x).unwrap();
+        let (a, b, c) = (p(1), p(3), p(5));
+        assert_eq!(lakes.tree().parent(c), lakes.tree().parent(lakes.tree().parent(a).unwrap()));
+        // Pit a holds 2 m³ to its 3 m saddle with b (its own cell and the saddle cell at 3 m: (3 − 1)).
+        assert_eq!(lakes.pour(a, 16), 0);
+        lakes.refresh();
+        assert_eq!(lakes.lake(a).level, 2.0, "1 m³ on one cell: 1 m deep");
+        assert_eq!(lakes.pour(a, 32), 0, "1 m³ more fills a; the rest spills into b");
+        lakes.refresh();
+        assert!(lakes.is_full(a));
+        assert_eq!(lakes.lake(b).level, 3.0, "b got 1 m³ on its cell at 2 m: full at 3 m, so they merge");
+        let all = lakes.lakes();
+        assert_eq!(all.len(), 1);
+        assert_eq!(all[0].level, 3.0);
+        // Everything poured now: a+b merged fills to 4 m, spills into c, c and (a+b) merge at 4, then out at 6.
+        let total = 100_000;
+        let out = lakes.pour(b, total);
+        lakes.refresh();
+        let all = lakes.lakes();
+        assert_eq!(all.len(), 1, "{all:?}");
+        assert_eq!(all[0].level, 6.0);
+        assert!(all[0].full);
+        assert_eq!(lakes.stored() + lakes.off_map(), 48 + total);
+        assert_eq!(lakes.stored(), 312, "19.5 m³ below the 6 m outlet");
+        assert_eq!(out, lakes.off_map());
+        assert_eq!(lakes.stored(), lakes.capacity(all[0].node));
+    }
+
+    #[test]
+    fn the_order_of_pouring_does_not_matter() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..8 {
+            let (w, h) = (10 + (rng.next_u32() % 8) as usize, 9 + (rng.next_u32() % 8) as usize);
+            let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
+            let m = HeightMap::new(w, h, data, 1.0).unwrap();
+            let tree = Arc::new(LakeTree::new(&m));
+            let pits = tree.pits();
+            let amounts: Vec<u64> = (0..pits).map(|_| (rng.next_u32() % 3000) as u64).collect();
+            let mut once = Lakes::new(tree.clone(), 0.001);
+            for (p, &q) in amounts.iter().enumerate() {
+                once.pour(p, q);
+            }
+            once.refresh();
+            let mut drip = Lakes::new(tree.clone(), 0.001);
+            let mut left = amounts.clone();
+            while left.iter().any(|&q| q > 0) {
+                let p = (rng.next_u32() as usize) % pits;
+                let q = left[p].min(1 + (rng.next_u32() % 50) as u64);
+                drip.pour(p, q);
+                left[p] -= q;
+                if rng.next_u32() % 7 == 0 {
+                    drip.refresh();
+                }
+            }
+            drip.refresh();
+            assert_eq!(once.own_water(), drip.own_water());
+            assert_eq!(once.off_map(), drip.off_map());
+            assert_eq!(once.stored() + once.off_map(), amounts.iter().sum::<u64>());
+            assert_eq!(once.lakes(), drip.lakes());
+            for cell in 0..w * h {
+                assert_eq!(once.at_cell(cell), drip.at_cell(cell), "cell {cell}");
+            }
+            // Flooded cells lie below their lake's level; dry cells of a lake's basins above it.
+            for lake in once.lakes() {
+                assert!(lake.volume <= tree.capacity(lake.node) + 1e-9);
+                let v = tree.volume_at(lake.node, lake.level);
+                assert!((v - lake.volume).abs() <= 0.001 + 1e-9 * v, "level matches the volume: {v} {lake:?}");
+            }
+            for cell in 0..w * h {
+                if let Some((_, level)) = once.at_cell(cell) {
+                    assert!(m.data()[cell] < level);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_flat_map_spills_at_once() {
+        let m = HeightMap::flat(9, 9, 2.0).unwrap();
+        let mut lakes = Lakes::new(Arc::new(LakeTree::new(&m)), 1e-3);
+        assert_eq!(lakes.pour(0, 500), 500);
+        lakes.refresh();
+        assert!(lakes.lakes().is_empty());
+    }
+}
