@@ -29,6 +29,8 @@ use std::sync::Arc;
 
 use terrain::lakes::LakeTree;
 
+use crate::error::{Result, WaterError};
+
 const NONE: u32 = u32::MAX;
 
 /// The lakes of one map and the water in them.
@@ -291,9 +293,84 @@ impl Lakes {
             .collect()
     }
 
+    /// Calls `f` with every vertex lake node `n` floods (as of the last refresh): its own flooded cells and all of
+    /// its descendants'.
+    pub fn for_each_flooded(&self, n: usize, mut f: impl FnMut(u32)) {
+        let t = &self.tree;
+        t.own_cells(n)[..self.flooded[n] as usize].iter().for_each(|&c| f(c));
+        let mut stack: Vec<usize> = t.children(n).into_iter().flatten().collect();
+        while let Some(d) = stack.pop() {
+            t.own_cells(d).iter().for_each(|&c| f(c));
+            if let Some(c) = t.children(d) {
+                stack.extend(c);
+            }
+        }
+    }
+
     /// Every node's own water, in node order (what the state hash reads).
     pub fn own_water(&self) -> &[u64] {
         &self.own
+    }
+
+    /// Pours `volume` m³ at world (`x`, `z`) (into the basin of the nearest vertex with data); returns the quanta
+    /// poured.
+    pub fn pour_at(&mut self, x: f32, z: f32, cell_size: f32, volume: f64) -> Result<u64> {
+        let q = self.quanta_of("volume", volume)?;
+        let w = self.tree.width();
+        let h = self.lake_of.len() / w.max(1);
+        let (gx, gz) = ((x / cell_size).round(), (z / cell_size).round());
+        let pit = (gx >= 0.0 && gz >= 0.0 && (gx as usize) < w && (gz as usize) < h)
+            .then(|| self.tree.basin(gz as usize * w + gx as usize))
+            .flatten()
+            .ok_or_else(|| WaterError::InvalidParameter {
+                name: "at",
+                reason: format!("({x}, {z}) is not over a vertex with data"),
+            })?;
+        self.pour(pit, q);
+        Ok(q)
+    }
+
+    /// Pours a uniform `depth` (m) of water over every vertex with data, each column's share into its basin's pit
+    /// (Fill–Spill–Merge's uniform-rain example); returns the quanta poured.
+    pub fn pour_depth(&mut self, depth: f64) -> Result<u64> {
+        let per_cell = self.quanta_of("depth", depth * self.tree.cell_area())?;
+        let mut per_pit = vec![0u64; self.tree.pits()];
+        let labels = &self.tree.merge_tree().labels;
+        for &l in labels {
+            if l != 0 {
+                per_pit[l as usize - 1] += 1;
+            }
+        }
+        let mut total = 0u64;
+        for (pit, cells) in per_pit.into_iter().enumerate() {
+            let q = cells.checked_mul(per_cell).ok_or_else(|| WaterError::InvalidParameter {
+                name: "depth",
+                reason: format!("{depth} m is too many quanta of {} m³", self.quantum),
+            })?;
+            total = total.checked_add(q).ok_or_else(|| WaterError::InvalidParameter {
+                name: "depth",
+                reason: format!("{depth} m is too many quanta of {} m³", self.quantum),
+            })?;
+            self.pour(pit, q);
+        }
+        Ok(total)
+    }
+
+    /// A volume as a whole number of quanta (rounded), refused when negative, not finite or beyond u64.
+    fn quanta_of(&self, name: &'static str, volume: f64) -> Result<u64> {
+        let q = (volume / self.quantum).round();
+        if !(q.is_finite() && q >= 0.0 && q < u64::MAX as f64) {
+            return Err(WaterError::InvalidParameter {
+                name,
+                reason: format!("{volume} m³ is not a volume of whole quanta of {} m³", self.quantum),
+            });
+        }
+        Ok(q as u64)
+    }
+
+    /// The water level over every vertex (raster order): the lake's level where a lake floods it, NaN where dry.
+    pub fn levels(&self) -> Vec<f32> {
+        (0..self.lake_of.len()).map(|c| self.at_cell(c).map_or(f32::NAN, |(_, l)| l)).collect()
     }
 
     /// Empties every lake.

@@ -35,6 +35,7 @@ pub mod drops;
 pub mod emit;
 pub mod error;
 pub mod fall;
+pub mod lake_mesh;
 pub mod lakes;
 pub mod params;
 pub mod pits;

@@ -91,18 +91,46 @@ enum Command {
         /// Quanta per drop.
         #[arg(long, default_value_t = 1)]
         quanta: u16,
-        /// Lakes (not built yet: refused).
+        /// Lakes (the default): settled drops raise their basin's lake, which fills, spills and merges.
         #[arg(long, conflicts_with = "no_lakes")]
         lakes: bool,
         /// No lakes (settled drops are credited to their pit and removed).
         #[arg(long)]
         no_lakes: bool,
+        /// Write the final water level of every vertex (NaN where dry) as .npy.
+        #[arg(long)]
+        levels: Option<PathBuf>,
         /// Write the final state (drop arrays, pits, balance, hash) as JSON.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Write per-step figures as CSV.
         #[arg(long)]
         stats: Option<PathBuf>,
+    },
+    /// Pours water on a height map — a volume at a point, or a uniform depth over the map — and lets it fill,
+    /// spill and merge into lakes (Fill–Spill–Merge). One line per lake: lake pit_x= pit_z= level= volume_m3=
+    /// area_m2= cells= full=; last line: lakes= volume_m3= off_map_m3= poured_m3= highest_level= balanced=.
+    Lakes {
+        /// The height map.
+        map: PathBuf,
+        /// Volume to pour at --at, m³.
+        #[arg(long, requires = "at", conflicts_with = "depth", allow_hyphen_values = true)]
+        volume: Option<f64>,
+        /// Where to pour --volume: "X,Z" in world units.
+        #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+        at: Option<[f32; 2]>,
+        /// A uniform depth of water over every vertex with data, m.
+        #[arg(long, allow_hyphen_values = true)]
+        depth: Option<f64>,
+        /// Volume of one quantum, m³.
+        #[arg(long, default_value_t = 1e-6)]
+        quantum: f64,
+        /// Write the water level of every vertex (NaN where dry) as .npy.
+        #[arg(long)]
+        levels: Option<PathBuf>,
+        /// Write the water depth of every vertex (0 where dry) as .npy.
+        #[arg(long)]
+        depths: Option<PathBuf>,
     },
     /// A drop on an inclined plane `h = x tan α_x + z tan α_z` (1 m cells), released at (x0, z0); prints the time
     /// it takes to reach x = 0. Last line: t_exit_s= closed_form_s= exit_speed_m_s=.
@@ -197,17 +225,12 @@ fn run(cli: Cli) -> Result<String> {
             marshall_palmer,
             quantum,
             quanta,
-            lakes,
-            no_lakes: _,
+            lakes: _,
+            no_lakes,
+            levels,
             out,
             stats,
         } => {
-            if lakes {
-                return Err(WaterError::InvalidParameter {
-                    name: "lakes",
-                    reason: "lakes are not built yet (settled drops are credited to their pit): use --no-lakes".into(),
-                });
-            }
             if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e6) {
                 return Err(WaterError::InvalidParameter { name: "seconds", reason: format!("{seconds}") });
             }
@@ -219,6 +242,7 @@ fn run(cli: Cli) -> Result<String> {
                 runoff: runoff.into(),
                 quantum,
                 wind: Wind { velocity: wind.unwrap_or([0.0, 0.0]), gustiness: gusts, ..Wind::default() },
+                lakes: !no_lakes,
                 ..WaterParams::default()
             };
             let mut sim = Simulation::new(&map, params)?;
@@ -280,17 +304,86 @@ fn run(cli: Cli) -> Result<String> {
                 ("on_ground", b.on_ground),
                 ("resting", b.resting),
                 ("settled", b.settled),
+                ("in_lakes", b.in_lakes),
                 ("off_map", b.off_map),
                 ("refused", b.refused),
             ] {
                 line += &format!("{name}={} {name}_q={} {name}_m3={:.6e} ", c.drops, c.quanta, c.quanta as f64 * q);
             }
+            let (mut lake_lines, mut highest) = (String::new(), f32::NAN);
+            if let Some(l) = sim.lakes() {
+                let lakes = l.lakes();
+                highest = lakes.iter().map(|k| k.level).fold(f32::NAN, f32::max);
+                lake_lines = format!("lakes={} highest_level={highest:.6}\n", lakes.len());
+                if let Some(p) = &levels {
+                    write_grid(sim.map(), l.levels(), p)?;
+                }
+            } else if levels.is_some() {
+                return Err(WaterError::InvalidParameter { name: "levels", reason: "needs lakes on".into() });
+            }
+            let _ = highest;
             Ok(format!(
-                "pits={} mean_step_ms={:.4}\n{line}balanced={} hash={hash:016x}",
+                "pits={} mean_step_ms={:.4}\n{lake_lines}{line}balanced={} hash={hash:016x}",
                 sim.pits().len(),
                 step_seconds * 1e3 / steps as f64,
                 b.is_balanced()
             ))
+        }
+        Command::Lakes { map, volume, at, depth, quantum, levels, depths } => {
+            let map = terrain::io::load(&map)?;
+            WaterParams { quantum, ..WaterParams::default() }.validate()?;
+            let started = std::time::Instant::now();
+            let tree = std::sync::Arc::new(terrain::lakes::LakeTree::new(&map));
+            let built = started.elapsed().as_secs_f64();
+            let mut lakes = water::lakes::Lakes::new(tree, quantum);
+            let poured = match (volume, at, depth) {
+                (Some(v), Some([x, z]), None) => lakes.pour_at(x, z, map.cell_size(), v)?,
+                (None, None, Some(d)) => lakes.pour_depth(d)?,
+                _ => {
+                    return Err(WaterError::InvalidParameter {
+                        name: "lakes",
+                        reason: "give --volume V --at X,Z, or --depth D".into(),
+                    });
+                }
+            };
+            lakes.refresh();
+            let seconds = started.elapsed().as_secs_f64();
+            let c = map.cell_size();
+            let all = lakes.lakes();
+            let mut out = String::new();
+            for k in &all {
+                let (px, pz) = lakes.tree().merge_tree().minima[k.pit].cells[0];
+                out += &format!(
+                    "lake pit_x={:.6} pit_z={:.6} level={:.6} volume_m3={:.6e} area_m2={:.6e} cells={} full={}\n",
+                    px as f32 * c,
+                    pz as f32 * c,
+                    k.level,
+                    k.volume,
+                    k.area,
+                    k.cells,
+                    k.full
+                );
+            }
+            let level_grid = lakes.levels();
+            if let Some(p) = &depths {
+                let d: Vec<f32> =
+                    level_grid.iter().zip(map.data()).map(|(l, z)| if l.is_nan() { 0.0 } else { l - z }).collect();
+                write_grid(&map, d, p)?;
+            }
+            if let Some(p) = &levels {
+                write_grid(&map, level_grid, p)?;
+            }
+            let highest = all.iter().map(|k| k.level).fold(f32::NAN, f32::max);
+            out += &format!(
+                "lakes={} volume_m3={:.6e} off_map_m3={:.6e} poured_m3={:.6e} highest_level={highest:.6} \
+                 tree_s={built:.4} seconds={seconds:.4} balanced={}",
+                all.len(),
+                lakes.stored() as f64 * quantum,
+                lakes.off_map() as f64 * quantum,
+                poured as f64 * quantum,
+                lakes.stored() + lakes.off_map() == poured
+            );
+            Ok(out)
         }
         Command::Plane { alpha_x, alpha_z, mu, model, x0, z0, drop_height, dt } => {
             for (name, a) in [("alpha-x", alpha_x), ("alpha-z", alpha_z)] {
@@ -386,6 +479,21 @@ fn run(cli: Cli) -> Result<String> {
             Ok(out)
         }
     }
+}
+
+/// Writes a per-vertex grid of `map`'s size as .npy (f32, rows of the map's width).
+fn write_grid(map: &terrain::HeightMap, values: Vec<f32>, path: &std::path::Path) -> Result<()> {
+    use npyz::WriterBuilder;
+    let f = std::fs::File::create(path).map_err(|e| file_error(path, e))?;
+    let shape = [map.height() as u64, map.width() as u64];
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&shape)
+        .writer(std::io::BufWriter::new(f))
+        .begin_nd()
+        .map_err(|e| file_error(path, e))?;
+    w.extend(values).map_err(|e| file_error(path, e))?;
+    w.finish().map_err(|e| file_error(path, e))
 }
 
 fn file_error(p: &std::path::Path, e: std::io::Error) -> WaterError {

@@ -41,6 +41,7 @@ use scenegraph::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCri
 use scenegraph::*;
 
 use crate::error::Result;
+use crate::lake_mesh::LakeMesh;
 use crate::sim::Simulation;
 
 /// How the drops look.
@@ -100,6 +101,15 @@ pub struct WaterRun {
     pub last_error: Option<String>,
     accumulator: f64,
     last_ms: Option<i64>,
+    lakes: Option<LakeSurfaces>,
+}
+
+/// The lakes' surfaces in the scene: the layout of their triangles and the geometry holding them.
+#[derive(Debug)]
+struct LakeSurfaces {
+    mesh: LakeMesh,
+    geometry: GeometryId,
+    epoch: u64,
 }
 
 /// The water's nodes in a universe.
@@ -115,6 +125,9 @@ pub struct WaterScene {
     pub appearance: AppearanceId,
     /// The stepping Behavior.
     pub behavior: NodeId,
+    /// The Shape3D drawing the lakes' surfaces (with lakes on and a map that can hold any), its by-reference
+    /// TriangleArray and its appearance.
+    pub lakes: Option<(NodeId, GeometryId, AppearanceId)>,
     /// The simulation and its controls.
     pub run: Rc<RefCell<WaterRun>>,
 }
@@ -135,6 +148,30 @@ impl WaterScene {
         }
         let shape = u.new_shape(&[geometry], Some(appearance))?;
         u.set_pickable(shape, false)?;
+        let mut surfaces = None;
+        let mut lakes = None;
+        if let Some(l) = sim.lakes() {
+            let mesh = LakeMesh::new(sim.map(), l);
+            if mesh.capacity() > 0 {
+                let n = mesh.capacity();
+                let normals: Vec<f32> = (0..n).flat_map(|_| [0.0, 1.0, 0.0]).collect();
+                let mut g = GeometryBuilder::new(Primitive::Triangles)
+                    .coordinates(vec![0.0; 3 * n])
+                    .normals(normals)
+                    .by_reference()
+                    .build()?;
+                g.set_capability(Capability::AllowRefDataWrite)?;
+                g.set_capability(Capability::AllowCountWrite)?;
+                g.set_valid_count(0)?;
+                let geometry = u.add_geometry(g);
+                let appearance = u.add_appearance(lake_appearance());
+                u.set_appearance_capability(appearance, Capability::AllowRenderingAttributesWrite)?;
+                let shape = u.new_shape(&[geometry], Some(appearance))?;
+                u.set_pickable(shape, false)?;
+                surfaces = Some(LakeSurfaces { mesh, geometry, epoch: sim.epoch() });
+                lakes = Some((shape, geometry, appearance));
+            }
+        }
         let run = Rc::new(RefCell::new(WaterRun {
             sim,
             controls: WaterControls::default(),
@@ -144,14 +181,31 @@ impl WaterScene {
             last_error: None,
             accumulator: 0.0,
             last_ms: None,
+            lakes: surfaces,
         }));
         let bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?;
         let behavior = u.new_behavior(Box::new(StepBehavior { run: run.clone(), geometry }), Some(bounds.into()))?;
         let branch = u.new_branch_group();
         u.set_capability(branch, Capability::AllowDetach)?;
         u.add_child(branch, shape)?;
+        if let Some((lake_shape, ..)) = lakes {
+            u.add_child(branch, lake_shape)?;
+        }
         u.add_child(branch, behavior)?;
-        Ok(WaterScene { branch, shape, geometry, appearance, behavior, run })
+        let scene = WaterScene { branch, shape, geometry, appearance, behavior, lakes, run };
+        // Lakes poured before the scene was built.
+        redraw_lakes(u, &mut scene.run.borrow_mut())?;
+        Ok(scene)
+    }
+
+    /// Shows or hides the lakes' surfaces (the water stays in them).
+    pub fn show_lakes(&self, u: &mut VirtualUniverse, visible: bool) -> Result<()> {
+        if let Some((_, _, appearance)) = self.lakes {
+            u.update_appearance(appearance, |a| {
+                a.rendering.get_or_insert_with(RenderingAttributes::default).visible = visible;
+            })?;
+        }
+        Ok(())
     }
 
     /// Changes the drops' look on a live scene.
@@ -184,6 +238,53 @@ pub fn appearance_for(look: &WaterLook) -> Result<Appearance> {
         a.rendering = Some(RenderingAttributes { alpha_test_value: 0.35, ..RenderingAttributes::default() });
     }
     Ok(a)
+}
+
+/// The lakes' look: a transparent blue, lit (flat normals up), blended.
+pub fn lake_appearance() -> Appearance {
+    let mut a = Appearance::new();
+    let blue = Vec3::new(0.12, 0.33, 0.62);
+    a.material = Some(Material {
+        ambient: blue * 0.7,
+        diffuse: blue,
+        specular: Vec3::splat(0.8),
+        shininess: 96.0,
+        ..Material::default()
+    });
+    a.transparency = Some(TransparencyAttributes { mode: TransparencyMode::Blended, transparency: 0.3 });
+    a.rendering = Some(RenderingAttributes::default());
+    a
+}
+
+/// Writes the lakes whose level changed into their geometry (all of them again after a reset).
+fn redraw_lakes(u: &mut VirtualUniverse, run: &mut WaterRun) -> Result<(), SceneGraphError> {
+    let Some(s) = run.lakes.as_mut() else { return Ok(()) };
+    let mut changed = run.sim.take_lake_changes();
+    let reset = s.epoch != run.sim.epoch();
+    if changed.is_empty() && !reset {
+        return Ok(());
+    }
+    if reset {
+        s.epoch = run.sim.epoch();
+        changed = (0..run.sim.lakes().map_or(0, |l| l.tree().len())).collect();
+    }
+    let Some(lakes) = run.sim.lakes() else { return Ok(()) };
+    let before = s.mesh.valid_count();
+    let (mesh, map) = (&mut s.mesh, run.sim.map());
+    u.update_geometry(s.geometry, &mut |data: &mut VertexData| {
+        let Some(coords) = data.coordinates_mut() else { return 0..0 };
+        let cleared = if reset { mesh.clear(coords) } else { 0..0 };
+        let written = mesh.write(map, lakes, &changed, coords);
+        match (cleared.is_empty(), written.is_empty()) {
+            (true, _) => written,
+            (false, true) => cleared,
+            (false, false) => cleared.start.min(written.start)..cleared.end.max(written.end),
+        }
+    })?;
+    if s.mesh.valid_count() != before {
+        u.set_valid_count(s.geometry, s.mesh.valid_count())?;
+    }
+    Ok(())
 }
 
 /// The thesis's "single transparent rounded image": white, opaque in a disc, fading to transparent at its rim.
@@ -237,7 +338,7 @@ fn run_steps(
             }
         }
     }
-    Ok(())
+    redraw_lakes(u, run)
 }
 
 impl WaterScene {

@@ -82,6 +82,9 @@ fn emitters_and_steps_out_of_range_are_refused() {
     assert_eq!(sim.step(&mut pos, 0.1).unwrap().substeps, 6);
 }
 
+/// A real DEM (the terrain crate's test data).
+const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../terrain/tests/data/jacksboro_fault_dem.npy");
+
 fn water(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_water")).args(args).output().unwrap()
 }
@@ -97,6 +100,14 @@ fn the_cli_exits_2_with_one_line_on_bad_input() {
         &["rain", "x.png", "--lakes"],
         &["rain"],
         &["bogus"],
+        &["lakes", "/nonexistent/map.npy", "--depth", "0.1"],
+        &["lakes", DEM],
+        &["lakes", DEM, "--depth", "-1"],
+        &["lakes", DEM, "--depth", "nan"],
+        &["lakes", DEM, "--depth", "1e300"],
+        &["lakes", DEM, "--volume", "5", "--at", "-3,1"],
+        &["lakes", DEM, "--volume", "inf", "--at", "3,1"],
+        &["lakes", DEM, "--depth", "0.1", "--quantum", "0"],
     ] {
         let out = water(args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
