@@ -73,6 +73,14 @@ pub struct WaterDemo {
     pub capacity: usize,
     /// Water per simulated drop, m³ (a drop stands for a parcel of real rain).
     pub parcel_m3: f64,
+    /// Lakes: settled drops raise their basin's lake, which fills, spills and merges.
+    pub lakes: bool,
+    /// Draw the lakes' surfaces.
+    pub show_lakes: bool,
+    /// Time-lapse of the water: each drop carries this many times its share of the rain (and the rain rate is
+    /// as many times the rate shown), so lakes fill in seconds what the rain would fill in minutes, with as many
+    /// drops in the air.
+    pub time_lapse: f32,
     /// Drop shape.
     pub shape: SpriteShape,
     /// Drawn size, m.
@@ -113,6 +121,9 @@ impl Default for WaterDemo {
             start_height: 20.0,
             capacity: 60_000,
             parcel_m3: 1e-3,
+            lakes: true,
+            show_lakes: true,
+            time_lapse: 200.0,
             shape: SpriteShape::Billboard,
             size: 2.2,
             runoff: RunoffModel::Plane,
@@ -134,15 +145,21 @@ impl Default for WaterDemo {
 impl WaterDemo {
     /// The thesis's preset: its recycled system of boxes running off by the per-axis formula.
     pub fn thesis() -> Self {
-        WaterDemo { thesis_mode: true, runoff: RunoffModel::ThesisPerAxis, shape: SpriteShape::Box, ..Self::default() }
+        WaterDemo {
+            thesis_mode: true,
+            lakes: false,
+            runoff: RunoffModel::ThesisPerAxis,
+            shape: SpriteShape::Box,
+            ..Self::default()
+        }
     }
 
     /// What a change of these fields needs: the simulation rebuilt (drops cleared).
     fn rebuild_differs(&self, o: &WaterDemo) -> bool {
         (self.rain, self.rate_mm_h, self.diameter_mm, self.marshall_palmer, self.start_height, self.capacity)
             != (o.rain, o.rate_mm_h, o.diameter_mm, o.marshall_palmer, o.start_height, o.capacity)
-            || (self.parcel_m3, self.seed, self.thesis_mode, self.resets)
-                != (o.parcel_m3, o.seed, o.thesis_mode, o.resets)
+            || (self.parcel_m3, self.seed, self.thesis_mode, self.resets, self.lakes, self.time_lapse)
+                != (o.parcel_m3, o.seed, o.thesis_mode, o.resets, o.lakes, o.time_lapse)
     }
 
     /// The simulation's physics.
@@ -152,10 +169,16 @@ impl WaterDemo {
             seed: self.seed,
             friction: self.mu,
             runoff: self.runoff,
-            quantum: self.parcel_m3,
+            quantum: self.parcel_m3 * self.lapse() as f64,
+            lakes: self.lakes && !self.thesis_mode,
             wind: Wind { gustiness: self.gustiness, ..Wind::from_speed_direction(self.wind_speed, self.wind_deg) },
             ..WaterParams::default()
         }
+    }
+
+    /// The time-lapse factor in use (1 to 1000).
+    fn lapse(&self) -> f32 {
+        if self.time_lapse.is_finite() { self.time_lapse.clamp(1.0, 1000.0) } else { 1.0 }
     }
 
     /// The drops' look.
@@ -170,7 +193,7 @@ impl WaterDemo {
             let schedule = if self.thesis_mode {
                 Schedule::Recycle { drops: (self.capacity / 2) as u64, seconds: 3.0 }
             } else {
-                Schedule::Rate(Intensity::MmPerHour(self.rate_mm_h))
+                Schedule::Rate(Intensity::MmPerHour(self.rate_mm_h * self.lapse()))
             };
             let diameter = if self.marshall_palmer {
                 Diameter::MarshallPalmer { rate_mm_h: self.rate_mm_h.max(0.1) }
@@ -361,6 +384,9 @@ impl DemoScene {
             if w.look() != self.params.water.look() {
                 water.set_look(u, &w.look())?;
             }
+            if w.show_lakes != self.params.water.show_lakes {
+                water.show_lakes(u, w.show_lakes)?;
+            }
         }
         if let Some(water) = &self.water {
             let mut run = water.run.borrow_mut();
@@ -395,6 +421,12 @@ impl DemoScene {
             step_ms: run.last_step_ms,
             live: sim.live(),
             pits: (sim.pits().len(), sim.pits().quanta.iter().filter(|q| **q > 0).count()),
+            lakes: sim.lakes().map(|l| {
+                let all = l.lakes();
+                let highest = all.iter().map(|k| k.level).fold(f32::NAN, f32::max);
+                let largest = all.iter().map(|k| k.area).fold(0.0, f64::max);
+                (all.len(), all.iter().filter(|k| k.full).count(), highest, largest)
+            }),
             dropped_steps: run.dropped_steps,
             error: run.last_error.clone(),
         })
@@ -417,6 +449,7 @@ fn attach_water(
         run.controls.paused = w.paused;
         run.controls.time_scale = w.time_scale.clamp(0.1, 10.0);
     }
+    water.show_lakes(u, w.show_lakes)?;
     water.advance(u, w.warmup_s)?;
     u.add_child(root, water.branch)?;
     Ok(Some(water))
@@ -427,6 +460,10 @@ fn detach_water(u: &mut VirtualUniverse, w: &WaterScene) -> Result<(), Box<dyn s
     u.delete_subgraph(w.branch)?;
     u.remove_geometry(w.geometry)?;
     u.remove_appearance(w.appearance)?;
+    if let Some((_, g, a)) = w.lakes {
+        u.remove_geometry(g)?;
+        u.remove_appearance(a)?;
+    }
     Ok(())
 }
 

@@ -129,9 +129,15 @@ struct Cli {
     /// Simulated seconds of rain before the first frame.
     #[arg(long, default_value_t = WaterDemo::default().warmup_s)]
     warmup: f32,
-    /// The thesis's system: recycled boxes, per-axis runoff.
+    /// The thesis's system: recycled boxes, per-axis runoff, no lakes.
     #[arg(long)]
     thesis_mode: bool,
+    /// No lakes: settled drops are only tallied per pit (and recycled in thesis mode).
+    #[arg(long)]
+    no_lakes: bool,
+    /// Water time-lapse: each drop carries this many times its share of the rain, so lakes fill faster (1..=1000).
+    #[arg(long, default_value_t = WaterDemo::default().time_lapse)]
+    time_lapse: f32,
 }
 
 fn water(cli: &Cli) -> Result<WaterDemo, String> {
@@ -165,8 +171,13 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
         gustiness: cli.gusts,
         seed: cli.water_seed,
         warmup_s: cli.warmup,
+        lakes: base.lakes && !cli.no_lakes,
+        time_lapse: cli.time_lapse,
         ..base
     };
+    if !(w.time_lapse.is_finite() && (1.0..=1000.0).contains(&w.time_lapse)) {
+        return Err(format!("--time-lapse {} must be in 1..=1000", w.time_lapse));
+    }
     if !(w.warmup_s.is_finite() && (0.0..=600.0).contains(&w.warmup_s)) {
         return Err(format!("--warmup {} must be in 0..=600 s", w.warmup_s));
     }

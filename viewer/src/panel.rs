@@ -23,6 +23,9 @@ pub struct WaterStatus {
     pub live: usize,
     /// Pits on the terrain, and how many hold water.
     pub pits: (usize, usize),
+    /// With lakes on: lakes holding water, how many are full (spilling), the highest level and the largest area
+    /// (m²).
+    pub lakes: Option<(usize, usize, f32, f64)>,
     /// Steps dropped from a slow frame's backlog.
     pub dropped_steps: u64,
     /// The last error of a step.
@@ -166,7 +169,12 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.add(egui::DragValue::new(&mut w.seed));
     });
     ui.add(egui::Slider::new(&mut w.time_scale, 0.1..=10.0).logarithmic(true).text("time scale"));
-    ui.label("not yet: lakes, drop interaction, merging");
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut w.lakes, "lakes");
+        ui.checkbox(&mut w.show_lakes, "show lake surfaces");
+    });
+    ui.add(egui::Slider::new(&mut w.time_lapse, 1.0..=1000.0).logarithmic(true).text("water time-lapse ×"));
+    ui.label("not yet: evaporation, drop interaction (PBF), merging/splitting");
     if let Some(s) = status {
         let b = &s.balance;
         let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;
@@ -174,7 +182,17 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.label(format!("t {:.1} s · {} drops drawn · {:.1} ms", s.time, s.live, s.step_ms));
         ui.label(format!("emitted {} · refused {}", b.emitted.drops, b.refused.drops));
         ui.label(format!("in air {} · on ground {}", b.in_air.drops, b.on_ground.drops));
-        ui.label(format!("settled {:.2} m³ in {} of {} pits", m3(b.settled), s.pits.1, s.pits.0));
+        match s.lakes {
+            Some((n, full, highest, largest)) => {
+                ui.label(format!("in lakes {:.1} m³ · {n} lakes, {full} spilling", m3(b.in_lakes)));
+                if n > 0 {
+                    ui.label(format!("highest level {highest:.2} m · largest {largest:.0} m²"));
+                }
+            }
+            None => {
+                ui.label(format!("settled {:.2} m³ in {} of {} pits", m3(b.settled), s.pits.1, s.pits.0));
+            }
+        }
         ui.label(format!("off map {:.2} m³", m3(b.off_map)));
         if b.is_balanced() {
             ui.label(format!("balanced: {:.2} m³ emitted", m3(b.emitted)));

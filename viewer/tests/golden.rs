@@ -189,3 +189,26 @@ fn demo_rain_shows_drops_over_the_terrain() {
     let bluish = changed.iter().filter(|p| p[2] as u32 > p[0] as u32 + 10).count() as f64 / changed.len() as f64;
     assert!(bluish > 0.8, "drops are light blue: {bluish}");
 }
+
+#[test]
+fn demo_lakes_fill_and_show_as_blue_surfaces() {
+    // Thirty simulated seconds of the demo's rain: lakes hold water; hiding their surfaces changes only bluish
+    // pixels.
+    let water = viewer::demo::WaterDemo { warmup_s: 30.0, ..Default::default() };
+    let wet = DemoParams { iterations: 7, water, ..DemoParams::default() };
+    let mut s = DemoScene::build(&wet).unwrap();
+    s.universe.tick(0, &[]).unwrap();
+    let status = s.water_status().unwrap();
+    let (lakes, _, _, largest) = status.lakes.unwrap();
+    assert!(lakes > 10 && largest > 20.0 && status.balance.is_balanced(), "{status:?}");
+    assert!(status.balance.in_lakes.quanta > 0);
+    let with = frame(&mut s.universe, 320, 180);
+    let dry = viewer::demo::WaterDemo { show_lakes: false, ..wet.water.clone() };
+    s.apply(&DemoParams { water: dry, ..wet.clone() }).unwrap();
+    let without = frame(&mut s.universe, 320, 180);
+    let changed: Vec<_> = with.pixels().zip(without.pixels()).filter(|(a, b)| a.0 != b.0).map(|(a, _)| a.0).collect();
+    let share = changed.len() as f64 / (320.0 * 180.0);
+    assert!(share > 0.002 && share < 0.5, "lakes cover {share} of the frame");
+    let bluish = changed.iter().filter(|p| p[2] as u32 > p[0] as u32 + 10).count() as f64 / changed.len() as f64;
+    assert!(bluish > 0.8, "lakes are blue: {bluish}");
+}

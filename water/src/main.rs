@@ -314,7 +314,12 @@ fn run(cli: Cli) -> Result<String> {
             if let Some(l) = sim.lakes() {
                 let lakes = l.lakes();
                 highest = lakes.iter().map(|k| k.level).fold(f32::NAN, f32::max);
-                lake_lines = format!("lakes={} highest_level={highest:.6}\n", lakes.len());
+                let largest = lakes.iter().map(|k| k.area).fold(0.0, f64::max);
+                let full = lakes.iter().filter(|k| k.full).count();
+                lake_lines = format!(
+                    "lakes={} full_lakes={full} highest_level={highest:.6} largest_area_m2={largest:.6e}\n",
+                    lakes.len()
+                );
                 if let Some(p) = &levels {
                     write_grid(sim.map(), l.levels(), p)?;
                 }
