@@ -5,6 +5,8 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 
+use rayon::prelude::*;
+
 use crate::heightmap::HeightMap;
 use crate::watershed::{Connectivity, Drain, drainage_to, neighbours};
 
@@ -290,6 +292,11 @@ impl MergeTree {
     }
 }
 
+/// A crossing between basins `(a, b)`, `a < b`: the pass height and the cells on `a`'s and `b`'s sides.
+type Crossing = ((u32, u32), (f32, usize, usize));
+/// The lowest crossing of a pair of basins.
+type Edge = ((usize, usize), (f32, usize, usize));
+
 /// Builds the merge tree: basins by rain (lowest neighbour), saddles between neighbouring basins (the lowest pass
 /// `max(a, b)` over adjacent cells of two basins) and off the map at border cells and cells next to nodata, then
 /// Kruskal's order of saddles (ties broken by basin and cell indices, so the tree is deterministic).
@@ -306,36 +313,46 @@ pub fn merge_tree(map: &HeightMap) -> MergeTree {
     }
     let pits = minima.len();
     let ocean = pits; // a virtual basin outside the map
-    // Lowest saddle for each pair of basins, with its cells (on the smaller basin's side first).
-    let mut saddles: std::collections::HashMap<(usize, usize), (f32, usize, usize)> = std::collections::HashMap::new();
-    let mut note = |a: usize, b: usize, s: f32, ca: usize, cb: usize| {
-        let (k, v) = if a < b { ((a, b), (s, ca, cb)) } else { ((b, a), (s, cb, ca)) };
-        let e = saddles.entry(k).or_insert(v);
-        if v.0.total_cmp(&e.0).then((v.1, v.2).cmp(&(e.1, e.2))).is_lt() {
-            *e = v;
-        }
+    // Every crossing between two basins (or a basin and the ocean) with its pass height and cells (the smaller
+    // basin's side first), gathered in parallel by rows; then the lowest per pair, by sorting.
+    let rows: Vec<Vec<Crossing>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let mut out = Vec::new();
+            let mut note = |a: usize, b: usize, s: f32, ca: usize, cb: usize| {
+                out.push(if a < b { ((a as u32, b as u32), (s, ca, cb)) } else { ((b as u32, a as u32), (s, cb, ca)) });
+            };
+            for x in 0..w {
+                let i = y * w + x;
+                if missing(i) {
+                    continue;
+                }
+                let a = labels[i] as usize - 1;
+                if x == 0 || y == 0 || x == w - 1 || y == h - 1 {
+                    note(a, ocean, f[i], i, usize::MAX);
+                }
+                for j in neighbours(w, h, i, Connectivity::Eight) {
+                    if missing(j) {
+                        note(a, ocean, f[i], i, usize::MAX);
+                        continue;
+                    }
+                    let b = labels[j] as usize - 1;
+                    // Each unordered pair of cells once, from its first cell.
+                    if a != b && j > i {
+                        note(a, b, f[i].max(f[j]), i, j);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let mut crossings: Vec<Crossing> = rows.into_iter().flatten().collect();
+    let order = |x: &Crossing, y: &Crossing| {
+        x.0.cmp(&y.0).then(x.1.0.total_cmp(&y.1.0)).then((x.1.1, x.1.2).cmp(&(y.1.1, y.1.2)))
     };
-    for i in 0..w * h {
-        if missing(i) {
-            continue;
-        }
-        let a = labels[i] as usize - 1;
-        let (x, y) = (i % w, i / w);
-        if x == 0 || y == 0 || x == w - 1 || y == h - 1 {
-            note(a, ocean, f[i], i, usize::MAX);
-        }
-        for j in neighbours(w, h, i, Connectivity::Eight) {
-            if missing(j) {
-                note(a, ocean, f[i], i, usize::MAX);
-                continue;
-            }
-            let b = labels[j] as usize - 1;
-            if a != b {
-                note(a, b, f[i].max(f[j]), i, j);
-            }
-        }
-    }
-    let mut edges: Vec<((usize, usize), (f32, usize, usize))> = saddles.into_iter().collect();
+    crossings.par_sort_unstable_by(order);
+    crossings.dedup_by_key(|c| c.0);
+    let mut edges: Vec<Edge> = crossings.into_iter().map(|((a, b), v)| ((a as usize, b as usize), v)).collect();
     edges.sort_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));
     // Union-find over basins; each set remembers its tree node and whether it reaches the ocean.
     let mut uf: Vec<usize> = (0..=pits).collect();

@@ -51,6 +51,8 @@ pub struct LakeTree {
     below_sum: Vec<f64>,
     /// Per node, the deepest pit of its subtree.
     lowest: Vec<usize>,
+    /// Per cell, the node whose own list holds it (`u32::MAX` for none).
+    owner: Vec<u32>,
 }
 
 /// An order-preserving key for f32 heights.
@@ -81,8 +83,8 @@ impl LakeTree {
         }
         let mut start = vec![0.0f32; n_nodes];
         let mut end = vec![0.0f32; n_nodes];
-        for n in 0..n_nodes {
-            start[n] = match tree.nodes[n] {
+        for (s, node) in start.iter_mut().zip(&tree.nodes) {
+            *s = match *node {
                 MergeNode::Pit { minimum } => bottom[minimum],
                 MergeNode::Merge { level, .. } => level,
             };
@@ -143,10 +145,12 @@ impl LakeTree {
         let offsets = counts;
         let mut fill = offsets.clone();
         let mut cells = vec![0u32; offsets[n_nodes]];
+        let mut owner = vec![NONE; labels.len()];
         for (k, &m) in node_of.iter().enumerate() {
             if m != NONE {
                 let s = &mut fill[m as usize];
                 cells[*s] = by_basin[k];
+                owner[by_basin[k] as usize] = m;
                 *s += 1;
             }
         }
@@ -192,7 +196,16 @@ impl LakeTree {
             below_count,
             below_sum,
             lowest,
+            owner,
         }
+    }
+
+    /// The node whose own list holds `cell` (a raster index): the node a lake must reach to flood it. `None` for
+    /// nodata and for cells above every spill level.
+    #[inline]
+    pub fn owner(&self, cell: usize) -> Option<usize> {
+        let o = *self.owner.get(cell)?;
+        (o != u32::MAX).then_some(o as usize)
     }
 
     /// The merge tree this lake tree is built on (its basins in `labels`).
@@ -286,7 +299,7 @@ impl LakeTree {
     /// range).
     pub fn level_for(&self, n: usize, volume: f64) -> f32 {
         let (s, e) = (self.start[n], self.end[n]);
-        if !(volume > 0.0) {
+        if volume.is_nan() || volume <= 0.0 {
             return s;
         }
         let t = volume / self.cell_area;

@@ -31,7 +31,10 @@ use terrain::lakes::LakeTree;
 
 use crate::error::{Result, WaterError};
 
-const NONE: u32 = u32::MAX;
+/// No shortcut yet.
+const NO_JUMP: u32 = u32::MAX;
+/// The overflow leaves the map.
+const OFF: u32 = u32::MAX - 1;
 
 /// The lakes of one map and the water in them.
 #[derive(Clone, Debug)]
@@ -44,15 +47,19 @@ pub struct Lakes {
     /// Per node, the water in its own layer.
     own: Vec<u64>,
     full: Vec<bool>,
+    /// For a full node, a node its overflow is known to pass through (or [`OFF`]): routes only ever extend
+    /// through nodes that are full, so a shortcut once found stays true.
+    jump: Vec<u32>,
+    path: Vec<u32>,
     stored: u64,
     off_map: u64,
-    /// Derived by [`Lakes::refresh`]: each node's level, the own cells it floods, the lake flooding each cell.
+    /// Derived by [`Lakes::refresh`]: each node's level, and a union–find link towards the lake holding it (a
+    /// node's own cells are under that lake's water where lower than its level).
     level: Vec<f32>,
-    flooded: Vec<u32>,
-    labelled: Vec<bool>,
-    lake_of: Vec<u32>,
+    up: Vec<u32>,
     touched: Vec<u32>,
     is_touched: Vec<bool>,
+    listed: Vec<bool>,
 }
 
 /// One lake: a node whose layers up from its pits are all merged.
@@ -96,7 +103,6 @@ impl Lakes {
                 own_cap[k] = cap[k];
             }
         }
-        let cells = tree.merge_tree().labels.len();
         let level = (0..n).map(|k| tree.start_level(k)).collect();
         Lakes {
             quantum,
@@ -104,14 +110,15 @@ impl Lakes {
             own_cap,
             own: vec![0; n],
             full: vec![false; n],
+            jump: vec![NO_JUMP; n],
+            path: Vec::new(),
             stored: 0,
             off_map: 0,
             level,
-            flooded: vec![0; n],
-            labelled: vec![false; n],
-            lake_of: vec![NONE; cells],
+            up: (0..n as u32).collect(),
             touched: Vec::new(),
             is_touched: vec![false; n],
+            listed: vec![false; n],
             tree,
         }
     }
@@ -167,6 +174,8 @@ impl Lakes {
             self.off_map += q;
             return q;
         }
+        let mut dest = n as u32;
+        self.path.clear();
         while q > 0 {
             // Water arrives at `n` from below (or at a pit): it stays in `n`'s own layer while there is room.
             if !self.full[n] && self.merged(n) {
@@ -178,27 +187,48 @@ impl Lakes {
                 if self.own[n] == self.own_cap[n] {
                     self.full[n] = true;
                 }
+                dest = n as u32;
                 continue;
             }
-            // `n` is full: over its saddle.
-            n = match self.tree.parent(n) {
-                None => match self.tree.entry_pit(n) {
-                    Some(p) => p,
-                    None => {
-                        self.off_map += q;
-                        out += q;
-                        q = 0;
-                        n
-                    }
-                },
-                Some(m) => {
-                    let [a, b] = self.tree.children(m).expect("a parent is a merge");
-                    let s = if a == n { b } else { a };
-                    if self.full[s] { m } else { self.tree.entry_pit(n).unwrap_or_else(|| self.tree.lowest_pit(s)) }
-                }
+            // `n` is full: over its saddle (by the shortcut if one is known).
+            self.path.push(n as u32);
+            let next = match self.jump[n] {
+                NO_JUMP => self.next_hop(n),
+                j => j,
             };
+            if next == OFF {
+                self.off_map += q;
+                out += q;
+                q = 0;
+                dest = OFF;
+            } else {
+                n = next as usize;
+            }
+        }
+        for k in 0..self.path.len() {
+            let v = self.path[k] as usize;
+            if v as u32 != dest {
+                self.jump[v] = dest;
+            }
         }
         out
+    }
+
+    /// Where the overflow of full node `n` goes next: its parent when the sibling is full too, else the pit
+    /// across its saddle; for a root, the pit it spills into or [`OFF`].
+    fn next_hop(&self, n: usize) -> u32 {
+        match self.tree.parent(n) {
+            None => self.tree.entry_pit(n).map_or(OFF, |p| p as u32),
+            Some(m) => {
+                let [a, b] = self.tree.children(m).expect("a parent is a merge");
+                let s = if a == n { b } else { a };
+                if self.full[s] {
+                    m as u32
+                } else {
+                    self.tree.entry_pit(n).unwrap_or_else(|| self.tree.lowest_pit(s)) as u32
+                }
+            }
+        }
     }
 
     /// The water in node `n`'s lake when it is merged, quanta.
@@ -221,56 +251,59 @@ impl Lakes {
     /// nodes whose level changed.
     pub fn refresh(&mut self) -> Vec<usize> {
         let mut tops: Vec<usize> = Vec::new();
-        for k in std::mem::take(&mut self.touched) {
-            self.is_touched[k as usize] = false;
-            tops.push(self.top(k as usize));
+        for i in 0..self.touched.len() {
+            let k = self.touched[i] as usize;
+            self.is_touched[k] = false;
+            // From the lake it belonged to, up through layers merged since.
+            let mut t = self.find(k);
+            while let Some(p) = self.tree.parent(t) {
+                if !(self.full[t] && self.merged(p)) {
+                    break;
+                }
+                if let Some(c) = self.tree.children(p) {
+                    for c in c {
+                        self.up[c] = p as u32;
+                    }
+                }
+                t = p;
+            }
+            self.up[k] = t as u32;
+            if !std::mem::replace(&mut self.listed[t], true) {
+                tops.push(t);
+            }
+        }
+        self.touched.clear();
+        for &t in &tops {
+            self.listed[t] = false;
+            let l = self.tree.level_for(t, self.water(t) as f64 * self.quantum);
+            self.level[t] = if self.full[t] { self.tree.end_level(t) } else { l };
         }
         tops.sort_unstable();
-        tops.dedup();
-        for &t in &tops {
-            if !self.labelled[t] && self.tree.children(t).is_some() {
-                // Newly merged: every cell of the subtree is under this lake now.
-                let mut stack: Vec<usize> = self.tree.children(t).into_iter().flatten().collect();
-                while let Some(d) = stack.pop() {
-                    let own = self.tree.own_cells(d);
-                    for &c in own {
-                        self.lake_of[c as usize] = t as u32;
-                    }
-                    self.flooded[d] = own.len() as u32;
-                    self.labelled[d] = true;
-                    self.level[d] = self.tree.end_level(d);
-                    if let Some(c) = self.tree.children(d) {
-                        stack.extend(c);
-                    }
-                }
-            }
-            self.labelled[t] = true;
-            let l = self.tree.level_for(t, self.water(t) as f64 * self.quantum);
-            let l = if self.full[t] { self.tree.end_level(t) } else { l };
-            self.level[t] = l;
-            let k = self.tree.own_cells_below(t, l);
-            let from = self.flooded[t] as usize;
-            if k > from {
-                for &c in &self.tree.own_cells(t)[from..k] {
-                    self.lake_of[c as usize] = t as u32;
-                }
-                self.flooded[t] = k as u32;
-            }
-        }
         tops
     }
 
-    /// The lake flooding vertex `cell` (a raster index) and its level, as of the last refresh.
+    /// The lake node holding node `n` as of the last refresh (following the links without shortening them).
     #[inline]
-    pub fn at_cell(&self, cell: usize) -> Option<(usize, f32)> {
-        let n = *self.lake_of.get(cell)?;
-        (n != NONE).then(|| (n as usize, self.level[n as usize]))
+    fn find(&self, mut n: usize) -> usize {
+        while self.up[n] as usize != n {
+            n = self.up[n] as usize;
+        }
+        n
+    }
+
+    /// The lake over vertex `cell` (a raster index) of height `z`, and its level, as of the last refresh: `None`
+    /// where the vertex is dry.
+    #[inline]
+    pub fn at_cell(&self, cell: usize, z: f32) -> Option<(usize, f32)> {
+        let t = self.find(self.tree.owner(cell)?);
+        let l = self.level[t];
+        (z < l && self.merged(t)).then_some((t, l))
     }
 
     /// Node `n`'s lake (whether or not it is the top one).
     pub fn lake(&self, n: usize) -> Lake {
         let quanta = if self.merged(n) { self.water(n) } else { 0 };
-        let level = self.level[n];
+        let level = if self.full[n] { self.tree.end_level(n) } else { self.level[n] };
         let cells = if quanta > 0 { self.tree.cells_below(n, level) } else { 0 };
         Lake {
             node: n,
@@ -293,11 +326,12 @@ impl Lakes {
             .collect()
     }
 
-    /// Calls `f` with every vertex lake node `n` floods (as of the last refresh): its own flooded cells and all of
-    /// its descendants'.
+    /// Calls `f` with every vertex lake node `n` floods (as of the last refresh): its own cells below its level and
+    /// all of its descendants'.
     pub fn for_each_flooded(&self, n: usize, mut f: impl FnMut(u32)) {
         let t = &self.tree;
-        t.own_cells(n)[..self.flooded[n] as usize].iter().for_each(|&c| f(c));
+        let k = t.own_cells_below(n, self.level[n]);
+        t.own_cells(n)[..k].iter().for_each(|&c| f(c));
         let mut stack: Vec<usize> = t.children(n).into_iter().flatten().collect();
         while let Some(d) = stack.pop() {
             t.own_cells(d).iter().for_each(|&c| f(c));
@@ -317,7 +351,7 @@ impl Lakes {
     pub fn pour_at(&mut self, x: f32, z: f32, cell_size: f32, volume: f64) -> Result<u64> {
         let q = self.quanta_of("volume", volume)?;
         let w = self.tree.width();
-        let h = self.lake_of.len() / w.max(1);
+        let h = self.tree.merge_tree().labels.len() / w.max(1);
         let (gx, gz) = ((x / cell_size).round(), (z / cell_size).round());
         let pit = (gx >= 0.0 && gz >= 0.0 && (gx as usize) < w && (gz as usize) < h)
             .then(|| self.tree.basin(gz as usize * w + gx as usize))
@@ -368,9 +402,10 @@ impl Lakes {
         Ok(q as u64)
     }
 
-    /// The water level over every vertex (raster order): the lake's level where a lake floods it, NaN where dry.
-    pub fn levels(&self) -> Vec<f32> {
-        (0..self.lake_of.len()).map(|c| self.at_cell(c).map_or(f32::NAN, |(_, l)| l)).collect()
+    /// The water level over every vertex of a map of `heights` (raster order): the lake's level where a lake
+    /// floods it, NaN where dry.
+    pub fn levels(&self, heights: &[f32]) -> Vec<f32> {
+        heights.iter().enumerate().map(|(c, &z)| self.at_cell(c, z).map_or(f32::NAN, |(_, l)| l)).collect()
     }
 
     /// Empties every lake.
@@ -461,7 +496,8 @@ mod tests {
             assert_eq!(once.stored() + once.off_map(), amounts.iter().sum::<u64>());
             assert_eq!(once.lakes(), drip.lakes());
             for cell in 0..w * h {
-                assert_eq!(once.at_cell(cell), drip.at_cell(cell), "cell {cell}");
+                let z = m.data()[cell];
+                assert_eq!(once.at_cell(cell, z), drip.at_cell(cell, z), "cell {cell}");
             }
             // Flooded cells lie below their lake's level; dry cells of a lake's basins above it.
             for lake in once.lakes() {
@@ -469,10 +505,14 @@ mod tests {
                 let v = tree.volume_at(lake.node, lake.level);
                 assert!((v - lake.volume).abs() <= 0.001 + 1e-9 * v, "level matches the volume: {v} {lake:?}");
             }
-            for cell in 0..w * h {
-                if let Some((_, level)) = once.at_cell(cell) {
-                    assert!(m.data()[cell] < level);
-                }
+            // Every cell of a lake's basins below its level is flooded.
+            for lake in once.lakes() {
+                let mut count = 0;
+                once.for_each_flooded(lake.node, |c| {
+                    count += 1;
+                    assert_eq!(once.at_cell(c as usize, m.data()[c as usize]).map(|x| x.0), Some(lake.node));
+                });
+                assert_eq!(count as u64, lake.cells);
             }
         }
     }

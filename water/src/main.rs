@@ -321,7 +321,7 @@ fn run(cli: Cli) -> Result<String> {
                     lakes.len()
                 );
                 if let Some(p) = &levels {
-                    write_grid(sim.map(), l.levels(), p)?;
+                    write_grid(sim.map(), l.levels(sim.map().data()), p)?;
                 }
             } else if levels.is_some() {
                 return Err(WaterError::InvalidParameter { name: "levels", reason: "needs lakes on".into() });
@@ -369,7 +369,7 @@ fn run(cli: Cli) -> Result<String> {
                     k.full
                 );
             }
-            let level_grid = lakes.levels();
+            let level_grid = lakes.levels(map.data());
             if let Some(p) = &depths {
                 let d: Vec<f32> =
                     level_grid.iter().zip(map.data()).map(|(l, z)| if l.is_nan() { 0.0 } else { l - z }).collect();

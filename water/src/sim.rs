@@ -109,7 +109,7 @@ impl Ctx<'_> {
     fn lake_under(&self, p: glam::Vec3) -> Option<usize> {
         let lakes = self.lakes?;
         let v = self.pits.vertex_near(p.x, p.z)?;
-        let (_, level) = lakes.at_cell(v)?;
+        let (_, level) = lakes.at_cell(v, self.map.data()[v])?;
         if p.y < level { self.pits.basin_of(v) } else { None }
     }
 }

@@ -20,7 +20,7 @@ fn lakes_filled_to_the_brim_equal_priority_flood_filling() {
     lakes.refresh();
     assert_eq!(lakes.stored() + lakes.off_map(), poured, "no quantum lost");
     assert!(lakes.lakes().iter().all(|l| l.full), "50 m of water fills every depression");
-    let levels = lakes.levels();
+    let levels = lakes.levels(map.data());
     let mut flooded = 0;
     for (i, (&z, &f)) in map.data().iter().zip(filled.data()).enumerate() {
         if f > z {
@@ -51,8 +51,8 @@ fn pouring_at_once_or_in_many_small_steps_gives_the_same_lakes() {
     }
     assert_eq!(once.own_water(), steps.own_water());
     assert_eq!(once.lakes(), steps.lakes());
-    assert_eq!(once.levels().iter().map(|l| l.to_bits()).collect::<Vec<_>>(), {
-        steps.levels().iter().map(|l| l.to_bits()).collect::<Vec<_>>()
+    assert_eq!(once.levels(map.data()).iter().map(|l| l.to_bits()).collect::<Vec<_>>(), {
+        steps.levels(map.data()).iter().map(|l| l.to_bits()).collect::<Vec<_>>()
     });
 }
 
