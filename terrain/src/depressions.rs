@@ -83,7 +83,8 @@ pub fn fill_depressions(map: &HeightMap) -> HeightMap {
             }
         }
     }
-    map.with_data(z).expect("same size, finite heights")
+    // Filling only raises cells to heights the map already has: finite, the same size.
+    map.with_finite_data(z)
 }
 
 /// One depression: a connected (8-neighbour) region that filling raises, with its lake.

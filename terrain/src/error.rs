@@ -13,6 +13,16 @@ pub enum TerrainError {
         /// Height in cells.
         height: usize,
     },
+    /// A map (or a file's header) with more cells than the limit, or a size that overflows.
+    #[error("a {width}×{height} map is larger than the limit of {limit} cells")]
+    TooLarge {
+        /// Width in cells.
+        width: u64,
+        /// Height in cells.
+        height: u64,
+        /// The limit.
+        limit: usize,
+    },
     /// A NaN or infinite height.
     #[error("non-finite height at column {x}, row {y}")]
     NonFinite {

@@ -63,7 +63,8 @@ impl FractalParams {
 
     /// The side of the generated map, 2ⁿ + 1.
     pub fn size(&self) -> usize {
-        (1usize << self.iterations) + 1
+        // Saturates for iteration counts no map can have (`check` refuses them).
+        1usize.checked_shl(self.iterations).and_then(|s| s.checked_add(1)).unwrap_or(usize::MAX)
     }
 
     fn check(&self) -> Result<()> {

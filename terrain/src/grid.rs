@@ -65,16 +65,19 @@ pub fn surface_at(map: &HeightMap, px: f32, pz: f32) -> Option<Surface> {
     // Barycentric weights on the triangle's corners: exact at the vertices, and the same expression on both sides
     // of the diagonal, so the surface has no seam.
     let (which, ax, az, height) = if fz >= fx {
-        (0, h11 - h01, h01 - h00, h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx)
+        (0, h11 as f64 - h01 as f64, h01 as f64 - h00 as f64, h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx)
     } else {
-        (1, h10 - h00, h11 - h10, h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz)
+        (1, h10 as f64 - h00 as f64, h11 as f64 - h10 as f64, h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz)
     };
-    let (dx, dz) = (ax / c, az / c);
+    // The gradient in f64: finite for any finite heights and cell size (f32 overflows on ±3e38 or / 1e-30).
+    let (dx, dz) = (ax / c as f64, az / c as f64);
+    let n = glam::DVec3::new(-dx, 1.0, -dz);
+    let n = if n.is_finite() { n.normalize() } else { glam::DVec3::new(-dx.signum(), 0.0, -dz.signum()).normalize() };
     Some(Surface {
         height,
-        normal: Vec3::new(-dx, 1.0, -dz).normalize(),
-        slope_x: dx.atan(),
-        slope_z: dz.atan(),
+        normal: n.as_vec3(),
+        slope_x: dx.atan() as f32,
+        slope_z: dz.atan() as f32,
         cell: (cx, cz, which),
     })
 }

@@ -2,6 +2,17 @@
 
 use crate::error::{Result, TerrainError};
 
+/// The most cells a map may have (2³⁰, 4 GiB of heights): larger sizes are refused before anything is allocated.
+pub const MAX_CELLS: usize = 1 << 30;
+
+/// The cell count of a `width × height` map, refused when it overflows or exceeds `limit`.
+pub fn checked_cells(width: u64, height: u64, limit: usize) -> Result<usize> {
+    match width.checked_mul(height) {
+        Some(n) if n <= limit as u64 => Ok(n as usize),
+        _ => Err(TerrainError::TooLarge { width, height, limit }),
+    }
+}
+
 /// A grid of heights, row-major: `height(x, y)` is column `x`, row `y`. Any width × height, not only 2ⁿ + 1.
 /// Cells may be masked out as nodata (from a GeoTIFF); their heights are kept as read.
 #[derive(Clone, Debug, PartialEq)]
@@ -20,7 +31,8 @@ impl HeightMap {
         if width == 0 || height == 0 {
             return Err(TerrainError::Empty { width, height });
         }
-        if data.len() != width * height {
+        let cells = checked_cells(width as u64, height as u64, MAX_CELLS)?;
+        if data.len() != cells {
             return Err(TerrainError::SizeMismatch { len: data.len(), width, height });
         }
         if !(cell_size.is_finite() && cell_size > 0.0) {
@@ -35,9 +47,20 @@ impl HeightMap {
         Ok(Self { width, height, cell_size, data, nodata: None })
     }
 
-    /// A flat map.
+    /// A flat map (its size checked before anything is allocated).
     pub fn flat(width: usize, height: usize, value: f32) -> Result<Self> {
-        Self::new(width, height, vec![value; width * height], 1.0)
+        if width == 0 || height == 0 {
+            return Err(TerrainError::Empty { width, height });
+        }
+        let cells = checked_cells(width as u64, height as u64, MAX_CELLS)?;
+        let mut data = Vec::new();
+        data.try_reserve_exact(cells).map_err(|_| TerrainError::TooLarge {
+            width: width as u64,
+            height: height as u64,
+            limit: MAX_CELLS,
+        })?;
+        data.resize(cells, value);
+        Self::new(width, height, data, 1.0)
     }
 
     /// Marks nodata cells (`true` = no data); the mask must cover the map.
@@ -154,6 +177,11 @@ mod tests {
         assert_eq!(m.get(3, 0), None);
         assert_eq!(m.min_max(), (1.0, 6.0));
         assert!(m.set(0, 0, f32::INFINITY).is_err());
+        // Sizes that overflow or exceed the limit are refused before any allocation.
+        assert!(matches!(HeightMap::new(1 << 32, 1 << 32, vec![], 1.0), Err(TerrainError::TooLarge { .. })));
+        assert!(matches!(HeightMap::flat(1 << 32, 1 << 32, 0.0), Err(TerrainError::TooLarge { .. })));
+        assert!(matches!(HeightMap::flat(1 << 20, 1 << 20, 0.0), Err(TerrainError::TooLarge { .. })));
+        assert!(matches!(HeightMap::flat(usize::MAX, 2, 0.0), Err(TerrainError::TooLarge { .. })));
         let m = m.clone().with_nodata(vec![false, false, false, false, false, true]).unwrap();
         assert_eq!(m.min_max(), (1.0, 5.0));
     }

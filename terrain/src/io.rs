@@ -27,19 +27,65 @@ fn extension(path: &Path) -> String {
     path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
+/// What a reader may allocate: the most cells a file may declare. A header is checked against it and against the
+/// file's length (a compressed image cannot hold more than ~1032 raw bytes per compressed byte) before any buffer
+/// is allocated, and refused with the size in the message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// The most cells (width × height) a map may have.
+    pub max_cells: usize,
+}
+
+impl Default for ReadLimits {
+    fn default() -> Self {
+        ReadLimits { max_cells: crate::heightmap::MAX_CELLS }
+    }
+}
+
+/// Deflate's largest expansion, raw bytes per compressed byte (with a margin).
+const INFLATE_RATIO: u64 = 1100;
+
+/// Refuses a header's `width × height` cells of `bytes_per_cell` raw bytes that overflow, exceed the limit, or
+/// need more raw bytes than `max_raw` (what the file can hold).
+fn check_header(path: &Path, width: u64, height: u64, bytes_per_cell: u64, max_raw: u64, l: &ReadLimits) -> Result<()> {
+    crate::heightmap::checked_cells(width, height, l.max_cells).map_err(|e| format_err(path, e.to_string()))?;
+    let raw = width * height * bytes_per_cell;
+    if raw > max_raw {
+        return Err(format_err(
+            path,
+            format!("the header declares {width}×{height} cells ({raw} bytes) but the file can hold at most {max_raw}"),
+        ));
+    }
+    Ok(())
+}
+
 /// Loads a height map; the format follows the extension (`.png` and other images, `.r32`, `.npy`, `.tif`/`.tiff`,
-/// `.json` parameters).
+/// `.json` parameters). Reads within [`ReadLimits::default`].
 pub fn load(path: impl AsRef<Path>) -> Result<HeightMap> {
+    load_with(path, &ReadLimits::default())
+}
+
+/// Loads a height map within `limits`.
+pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<HeightMap> {
     let path = path.as_ref();
     match extension(path).as_str() {
-        "png" => load_png(path),
-        "jpg" | "jpeg" => load_image(path),
-        "r32" => load_r32(path),
-        "npy" => load_npy(path),
-        "tif" | "tiff" => load_geotiff(path),
-        "json" => generate(&load_params(path)?),
+        "png" => load_png(path, limits),
+        "jpg" | "jpeg" => load_image(path, limits),
+        "r32" => load_r32(path, limits),
+        "npy" => load_npy(path, limits),
+        "tif" | "tiff" => load_geotiff(path, limits),
+        "json" => {
+            let p = load_params(path)?;
+            let side = p.size() as u64;
+            crate::heightmap::checked_cells(side, side, limits.max_cells)?;
+            generate(&p)
+        }
         _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf() }),
     }
+}
+
+fn file_len(path: &Path) -> Result<u64> {
+    Ok(std::fs::metadata(path).map_err(io_err(path))?.len())
 }
 
 /// Saves a height map; `.png` is 16-bit with the range stored, `.r32` needs a square map, `.npy` is f32.
@@ -87,11 +133,13 @@ pub fn save_png8(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
     img.save(path).map_err(|e| format_err(path, e.to_string()))
 }
 
-fn load_png(path: &Path) -> Result<HeightMap> {
+fn load_png(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     let file = File::open(path).map_err(io_err(path))?;
+    let len = file_len(path)?;
     let dec = png::Decoder::new(BufReader::new(file));
     let reader = dec.read_info().map_err(|e| format_err(path, e.to_string()))?;
     let info = reader.info();
+    check_header(path, info.width as u64, info.height as u64, 1, len.saturating_mul(INFLATE_RATIO), limits)?;
     let text = |k: &str| {
         info.uncompressed_latin1_text.iter().find(|t| t.keyword == k).and_then(|t| t.text.trim().parse::<f32>().ok())
     };
@@ -102,7 +150,7 @@ fn load_png(path: &Path) -> Result<HeightMap> {
         && hi.is_some();
     if !ours {
         drop(reader);
-        return load_image(path);
+        return load_image(path, limits);
     }
     let (w, h) = (info.width as usize, info.height as usize);
     let mut reader = reader;
@@ -119,15 +167,29 @@ fn load_png(path: &Path) -> Result<HeightMap> {
 }
 
 /// Any image the `image` crate decodes: converted to 16-bit luminance, heights in 0..1.
-fn load_image(path: &Path) -> Result<HeightMap> {
-    let img = image::open(path).map_err(|e| format_err(path, format!("not a readable image: {e}")))?;
+fn load_image(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
+    let bad = |e: image::ImageError| format_err(path, format!("not a readable image: {e}"));
+    let mut reader =
+        image::ImageReader::open(path).map_err(io_err(path))?.with_guessed_format().map_err(io_err(path))?;
+    let (w, h) = reader.into_dimensions().map_err(bad)?;
+    check_header(path, w as u64, h as u64, 1, file_len(path)?.saturating_mul(INFLATE_RATIO), limits)?;
+    reader = image::ImageReader::open(path).map_err(io_err(path))?.with_guessed_format().map_err(io_err(path))?;
+    let mut l = image::Limits::default();
+    // The decoded image (up to 4 channels of 16 bits) and its 16-bit luminance.
+    l.max_alloc = Some((limits.max_cells as u64).saturating_mul(10));
+    reader.limits(l);
+    let img = reader.decode().map_err(bad)?;
     let luma = img.to_luma16();
     let (w, h) = (luma.width() as usize, luma.height() as usize);
     let data = luma.into_raw().into_iter().map(|v| v as f32 / 65535.0).collect();
     HeightMap::new(w, h, data, 1.0)
 }
 
-fn load_r32(path: &Path) -> Result<HeightMap> {
+fn load_r32(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
+    let len = file_len(path)?;
+    if len / 4 > limits.max_cells as u64 {
+        return Err(format_err(path, format!("{} values exceed the limit of {} cells", len / 4, limits.max_cells)));
+    }
     let mut bytes = Vec::new();
     File::open(path).map_err(io_err(path))?.read_to_end(&mut bytes).map_err(io_err(path))?;
     if bytes.len() % 4 != 0 {
@@ -156,8 +218,13 @@ fn save_r32(map: &HeightMap, path: &Path) -> Result<()> {
     w.flush().map_err(io_err(path))
 }
 
-fn load_npy(path: &Path) -> Result<HeightMap> {
+fn load_npy(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
+    let len = file_len(path)?;
+    if len > (limits.max_cells as u64).saturating_mul(8).saturating_add(1 << 20) {
+        return Err(format_err(path, format!("{len} bytes exceed the limit of {} cells", limits.max_cells)));
+    }
     let bytes = std::fs::read(path).map_err(io_err(path))?;
+    npy_shape_precheck(path, &bytes, limits)?;
     let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| format_err(path, e.to_string()))?;
     let shape = npy.shape().to_vec();
     let [rows, cols] = shape[..] else {
@@ -165,6 +232,8 @@ fn load_npy(path: &Path) -> Result<HeightMap> {
     };
     let fortran = npy.order() == npyz::Order::Fortran;
     let type_str = npy.dtype().descr();
+    let size = if type_str.contains("f8") { 8 } else { 4 };
+    check_header(path, rows, cols, size, len, limits)?;
     let data: Vec<f32> = if type_str.contains("f4") {
         npy.into_vec::<f32>().map_err(|e| format_err(path, e.to_string()))?
     } else if type_str.contains("f8") {
@@ -177,6 +246,40 @@ fn load_npy(path: &Path) -> Result<HeightMap> {
     HeightMap::new(cols, rows, data, 1.0)
 }
 
+/// Refuses a `.npy` header whose shape overflows or exceeds the limit before npyz reads it: npyz 0.9 multiplies the
+/// shape's dimensions unchecked (it panics with overflow checks on, and wraps without them).
+fn npy_shape_precheck(path: &Path, bytes: &[u8], limits: &ReadLimits) -> Result<()> {
+    let bad = |reason: String| Err(format_err(path, reason));
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return bad("not a .npy file".into());
+    }
+    let (len, start): (usize, usize) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        _ if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        _ => return bad("a truncated .npy header".into()),
+    };
+    let Some(header) = bytes.get(start..start.saturating_add(len)) else {
+        return bad("a truncated .npy header".into());
+    };
+    let text = String::from_utf8_lossy(header);
+    let Some(shape) =
+        text.split_once("'shape'").and_then(|(_, r)| r.split_once('(')).and_then(|(_, r)| r.split_once(')'))
+    else {
+        return bad("the .npy header has no shape".into());
+    };
+    let mut cells: u64 = 1;
+    for dim in shape.0.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+        let Ok(d) = dim.trim_end_matches('L').parse::<u64>() else {
+            return bad(format!("shape dimension {dim:?} is not a size"));
+        };
+        cells = match cells.checked_mul(d) {
+            Some(c) if c <= limits.max_cells as u64 => c,
+            _ => return bad(format!("shape ({}) exceeds the limit of {} cells", shape.0, limits.max_cells)),
+        };
+    }
+    Ok(())
+}
+
 fn save_npy(map: &HeightMap, path: &Path) -> Result<()> {
     use npyz::WriterBuilder;
     let file = BufWriter::new(File::create(path).map_err(io_err(path))?);
@@ -187,13 +290,15 @@ fn save_npy(map: &HeightMap, path: &Path) -> Result<()> {
     w.finish().map_err(io_err(path))
 }
 
-fn load_geotiff(path: &Path) -> Result<HeightMap> {
+fn load_geotiff(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     use tiff::decoder::{Decoder, DecodingResult};
     use tiff::tags::Tag;
     let terr = |e: tiff::TiffError| format_err(path, e.to_string());
     let file = File::open(path).map_err(io_err(path))?;
     let mut dec = Decoder::new(BufReader::new(file)).map_err(terr)?;
     let (w, h) = dec.dimensions().map_err(terr)?;
+    // Strips may be compressed: the raw samples (at most 8 bytes each) must fit what the file can inflate to.
+    check_header(path, w as u64, h as u64, 1, file_len(path)?.saturating_mul(INFLATE_RATIO), limits)?;
     let nodata: Option<f64> =
         dec.get_tag_ascii_string(Tag::GdalNodata).ok().and_then(|s| s.trim().trim_end_matches('\0').parse().ok());
     let cell = match dec.find_tag(Tag::ModelPixelScaleTag) {

@@ -91,7 +91,7 @@ impl std::str::FromStr for StructuringElement {
             "square" => StructuringElement::Square(value.parse().map_err(|_| bad())?),
             _ => return Err(bad()),
         };
-        se.offsets()?;
+        se.validate()?;
         Ok(se)
     }
 }
@@ -99,49 +99,100 @@ impl std::str::FromStr for StructuringElement {
 /// One element offset: (dx, dy, height).
 type Offset = (isize, isize, f64);
 
+/// The most offsets [`StructuringElement::offsets`] lists for an element not bounded by a map.
+pub const MAX_OFFSETS: usize = 1 << 22;
+
 impl StructuringElement {
-    /// The offsets and heights, checked: a radius must be positive and finite, a square at least 1, a footprint
-    /// non-empty and of the stated size.
-    pub fn offsets(&self) -> Result<Vec<Offset>> {
+    /// Checks the element without listing its offsets: a radius must be positive and finite, a square at least 1,
+    /// a footprint non-empty and of the stated size.
+    pub fn validate(&self) -> Result<()> {
         let bad = |reason: String| Err(TerrainError::InvalidParameter { name: "structuring element", reason });
         match self {
-            StructuringElement::Disc(r) | StructuringElement::Ball(r) => {
-                if !(r.is_finite() && *r > 0.0) {
-                    return bad(format!("radius {r} must be positive"));
+            StructuringElement::Disc(r) | StructuringElement::Ball(r) if !(r.is_finite() && *r > 0.0) => {
+                bad(format!("radius {r} must be positive and finite"))
+            }
+            StructuringElement::Square(0) => bad("a square needs a side of at least 1".into()),
+            StructuringElement::Footprint { width, height, mask } => {
+                if width.checked_mul(*height) != Some(mask.len()) || !mask.iter().any(|m| *m) {
+                    return bad(format!("a {width}×{height} footprint needs that many cells, some set"));
                 }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The offsets and heights, checked ([`StructuringElement::validate`]); refused beyond [`MAX_OFFSETS`] (an
+    /// element used on a map is bounded by it: see [`StructuringElement::offsets_within`]).
+    pub fn offsets(&self) -> Result<Vec<Offset>> {
+        let side = 2 * MAX_OFFSETS;
+        let v = self.offsets_within(side, side)?;
+        if v.len() > MAX_OFFSETS {
+            return Err(TerrainError::InvalidParameter {
+                name: "structuring element",
+                reason: format!("more than {MAX_OFFSETS} offsets; apply it to a map, which bounds it"),
+            });
+        }
+        Ok(v)
+    }
+
+    /// The offsets that can reach a cell of a `width × height` map (larger ones never do: an element larger than
+    /// the map is equivalent to its part within ±(width − 1, height − 1)), checked.
+    pub fn offsets_within(&self, width: usize, height: usize) -> Result<Vec<Offset>> {
+        self.validate()?;
+        let (bx, by) = (width.saturating_sub(1), height.saturating_sub(1));
+        let mut v = Vec::new();
+        let push = |v: &mut Vec<Offset>, o: Offset| -> Result<()> {
+            if v.len() >= MAX_OFFSETS.saturating_mul(4) {
+                return Err(TerrainError::InvalidParameter {
+                    name: "structuring element",
+                    reason: format!("more than {} offsets within the map", MAX_OFFSETS * 4),
+                });
+            }
+            v.push(o);
+            Ok(())
+        };
+        match self {
+            StructuringElement::Disc(r) | StructuringElement::Ball(r) => {
                 let r = *r as f64;
-                let k = r.floor() as isize;
-                let mut v = Vec::new();
-                for dy in -k..=k {
-                    for dx in -k..=k {
-                        let d2 = (dx * dx + dy * dy) as f64;
+                let (kx, ky) = (r.floor().min(bx as f64) as isize, r.floor().min(by as f64) as isize);
+                for dy in -ky..=ky {
+                    for dx in -kx..=kx {
+                        let d2 = (dx as f64).powi(2) + (dy as f64).powi(2);
                         if d2 <= r * r {
                             let h = if matches!(self, StructuringElement::Ball(_)) { (r * r - d2).sqrt() } else { 0.0 };
-                            v.push((dx, dy, h));
+                            push(&mut v, (dx, dy, h))?;
                         }
                     }
                 }
-                Ok(v)
             }
             StructuringElement::Square(n) => {
-                if *n == 0 {
-                    return bad("a square needs a side of at least 1".into());
+                // Centred at n / 2, as scipy centres even sizes: offsets −c ..= n − 1 − c, clamped to the map.
+                let c = *n / 2;
+                let (lo_x, hi_x) = (c.min(bx) as isize, (n - 1 - c).min(bx) as isize);
+                let (lo_y, hi_y) = (c.min(by) as isize, (n - 1 - c).min(by) as isize);
+                for dy in -lo_y..=hi_y {
+                    for dx in -lo_x..=hi_x {
+                        push(&mut v, (dx, dy, 0.0))?;
+                    }
                 }
-                let c = (*n / 2) as isize;
-                Ok((0..*n as isize).flat_map(|y| (0..*n as isize).map(move |x| (x - c, y - c, 0.0))).collect())
             }
-            StructuringElement::Footprint { width, height, mask } => {
-                if mask.len() != width * height || !mask.iter().any(|m| *m) {
-                    return bad(format!("a {width}×{height} footprint needs {} cells, some set", width * height));
+            StructuringElement::Footprint { width: fw, height: fh, mask } => {
+                let (cx, cy) = (*fw / 2, *fh / 2);
+                for y in 0..*fh {
+                    for x in 0..*fw {
+                        if !mask[y * fw + x] {
+                            continue;
+                        }
+                        let (dx, dy) = (x as i128 - cx as i128, y as i128 - cy as i128);
+                        if dx.unsigned_abs() <= bx as u128 && dy.unsigned_abs() <= by as u128 {
+                            push(&mut v, (dx as isize, dy as isize, 0.0))?;
+                        }
+                    }
                 }
-                let (cx, cy) = ((*width / 2) as isize, (*height / 2) as isize);
-                Ok((0..*height)
-                    .flat_map(|y| (0..*width).map(move |x| (x, y)))
-                    .filter(|(x, y)| mask[y * width + x])
-                    .map(|(x, y)| (x as isize - cx, y as isize - cy, 0.0))
-                    .collect())
             }
         }
+        Ok(v)
     }
 
     /// Whether every height is zero.
@@ -163,7 +214,7 @@ impl StructuringElement {
 /// assert_eq!(d.at(0, 0), 4.0, "the corner sees itself, its right and its lower neighbour");
 /// ```
 pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<HeightMap> {
-    let offsets = se.offsets()?;
+    let offsets = se.offsets_within(map.width(), map.height())?;
     let flat = se.is_flat();
     let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
     let f = map.data();

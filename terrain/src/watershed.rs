@@ -178,10 +178,17 @@ pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) 
     (label, minima)
 }
 
-/// Watershed lines: cells with a 4-neighbour of a smaller label (one cell thick, on the higher-labelled side).
+/// Watershed lines: cells with a 4-neighbour of a smaller label (one cell thick, on the higher-labelled side). Only
+/// whole rows of `width` labels form the grid: with a width of 0, or for a trailing partial row, no line.
 pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
-    let h = labels.len() / width.max(1);
-    (0..labels.len()).map(|i| neighbours(width, h, i, Connectivity::Four).any(|j| labels[j] < labels[i])).collect()
+    if width == 0 {
+        return vec![false; labels.len()];
+    }
+    let h = labels.len() / width;
+    let whole = width * h;
+    (0..labels.len())
+        .map(|i| i < whole && neighbours(width, h, i, Connectivity::Four).any(|j| labels[j] < labels[i]))
+        .collect()
 }
 
 /// Meyer's flooding watershed, equal to `skimage.segmentation.watershed(image, markers, connectivity)`: a priority
@@ -339,6 +346,8 @@ mod tests {
         assert_eq!(flood[7], 2);
         let lines = watershed_lines(&labels, 8);
         assert!(lines.iter().any(|l| *l));
+        assert_eq!(watershed_lines(&labels, 0), vec![false; 24], "no grid, no line");
+        assert_eq!(watershed_lines(&labels[..20], 8).len(), 20, "a partial row has no line");
         assert!(flood_watershed(&m, Some(&[0; 24]), Connectivity::Four).is_err());
     }
 }
