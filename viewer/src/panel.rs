@@ -117,12 +117,13 @@ pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelSt
             Some(to) => ui.colored_label(egui::Color32::RED, format!("REC to {to} (R stops)")),
             None => ui.label("S: screenshot · R: record · drag: orbit · wheel: zoom"),
         };
-        if !status.message.is_empty() {
-            ui.label(&status.message);
-        }
         egui::CollapsingHeader::new("Water").default_open(false).show(ui, |ui| {
             water_section(ui, &mut params.water, status.water.as_ref());
         });
+        // Last, so that a message (a screenshot written) never moves the controls above.
+        if !status.message.is_empty() {
+            ui.label(&status.message);
+        }
     });
 }
 

@@ -151,6 +151,54 @@ fn drags_clicks_and_keys_reach_the_window() {
 }
 
 #[test]
+fn the_panels_water_controls_change_the_simulation() {
+    let x = Xvfb::start(2);
+    let dir = scratch("water");
+    let mut child = viewer()
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .args(["--iterations", "7", "--size", "800x700", "--drop-size", "4", "--warmup", "3"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let window = xdotool(&x, &["search", "--sync", "--name", "viewer"]);
+    let window = window.lines().next().unwrap().to_string();
+    let w = window.as_str();
+    xdotool(&x, &["windowfocus", "--sync", w]);
+    let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
+    let take = |k: usize| {
+        xdotool(&x, &["key", "s"]);
+        wait_for(|| shot(k).exists(), "a screenshot");
+        std::thread::sleep(Duration::from_millis(300));
+        image::open(shot(k)).unwrap().to_rgba8()
+    };
+    let differ =
+        |a: &image::RgbaImage, b: &image::RgbaImage| a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    // A first screenshot: the window is up and drawing.
+    take(1);
+    // Open the panel's Water section.
+    xdotool(&x, &["mousemove", "--window", w, "50", "405", "click", "1"]);
+    std::thread::sleep(Duration::from_millis(800));
+    // Raining: the drops move between two frames.
+    let a1 = take(2);
+    std::thread::sleep(Duration::from_millis(700));
+    let a2 = take(3);
+    assert!(differ(&a1, &a2) > 200, "the rain runs ({} pixels changed)", differ(&a1, &a2));
+    // Untick "rain" (the section's first row, indented under its header): the water is gone and nothing moves.
+    xdotool(&x, &["mousemove", "--window", w, "62", "429", "click", "1"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let b1 = take(4);
+    std::thread::sleep(Duration::from_millis(700));
+    let b2 = take(5);
+    assert_eq!(differ(&b1, &b2), 0, "without rain the frame stands still");
+    assert!(differ(&a2, &b1) > 200, "the drops are gone");
+    xdotool(&x, &["key", "Escape"]);
+    let status = child.wait().unwrap();
+    assert!(status.success());
+}
+
+#[test]
 fn without_a_display_it_says_so_and_renders_headless() {
     let dir = scratch("nodisplay");
     let out = dir.join("frame.png");
