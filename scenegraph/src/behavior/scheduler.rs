@@ -151,6 +151,9 @@ impl VirtualUniverse {
     /// are initialized; activation is recomputed from the view platforms; every enabled, active behavior whose
     /// wakeup condition holds runs, lower scheduling intervals first, then in creation order. Posts made now wake
     /// their listeners on the next tick. Deterministic: the same calls give the same frames.
+    ///
+    /// Behaviors may change the graph from `initialize` and `process_stimulus`, deleting or detaching any branch,
+    /// their own included: a behavior deleted or no longer live by then is skipped for the rest of the tick.
     pub fn tick(&mut self, time_ms: i64, events: &[InputEvent]) -> Result<TickReport> {
         if time_ms < self.behaviors.time_ms {
             return Err(SceneGraphError::InvalidParameter {
@@ -193,23 +196,32 @@ impl VirtualUniverse {
         live.sort_unstable();
 
         for &(_, _, id) in &live {
-            let NodeKind::Behavior(data) = self.nodes[id].kind.clone() else { continue };
-            let was_active = self.behaviors.slots[&id].active;
+            // A behavior run earlier in this tick may have deleted or detached this one: then it does not run.
+            let Some(NodeKind::Behavior(data)) = self.nodes.get(id).filter(|n| n.live).map(|n| n.kind.clone()) else {
+                continue;
+            };
+            let Some(was_active) = self.behaviors.slots.get(&id).map(|s| s.active) else { continue };
             let active = self
                 .scheduling_region(id, &data)
                 .is_some_and(|wb| volumes.iter().any(|v| wb.intersects(&Bounds::Sphere(*v))));
-            self.behaviors.slots.get_mut(&id).expect("slot").active = active;
+            if let Some(slot) = self.behaviors.slots.get_mut(&id) {
+                slot.active = active;
+            }
             if !data.enabled {
                 continue;
             }
             // Initialize once live.
-            if !self.behaviors.slots[&id].initialized {
+            if self.behaviors.slots.get(&id).is_some_and(|s| !s.initialized) {
                 let cond = self.run_code(id, events, &[], &mut new_posts, &mut report.errors, None);
-                let slot = self.behaviors.slots.get_mut(&id).expect("slot");
-                slot.initialized = true;
                 report.initialized.push(id);
-                let armed = cond.map(|c| self.arm(c, &platforms));
-                self.behaviors.slots.get_mut(&id).expect("slot").armed = armed;
+                // The code may have deleted its own behavior: then its slot is gone.
+                if self.behaviors.slots.contains_key(&id) {
+                    let armed = cond.map(|c| self.arm(c, &platforms));
+                    if let Some(slot) = self.behaviors.slots.get_mut(&id) {
+                        slot.initialized = true;
+                        slot.armed = armed;
+                    }
+                }
                 continue;
             }
             let Some(mut armed) = self.behaviors.slots.get_mut(&id).and_then(|s| s.armed.take()) else { continue };
@@ -217,17 +229,22 @@ impl VirtualUniverse {
             let triggered: Vec<bool> = armed.criteria.iter().map(|c| c.triggered).collect();
             let deactivation =
                 armed.criteria.iter().any(|c| c.triggered && c.criterion == WakeupCriterion::Deactivation);
-            if (active || deactivation) && armed.condition.holds(&triggered) {
+            let next = if (active || deactivation) && armed.condition.holds(&triggered) {
                 let fired: Vec<WakeupCriterion> =
                     armed.criteria.iter().filter(|c| c.triggered).map(|c| c.criterion.clone()).collect();
                 let fired_events: Vec<InputEvent> =
                     armed.criteria.iter().flat_map(|c| c.events.iter().copied()).collect();
                 report.processed.push(id);
                 let next = self.run_code(id, events, &fired_events, &mut new_posts, &mut report.errors, Some(&fired));
-                let armed = next.map(|c| self.arm(c, &platforms));
-                self.behaviors.slots.get_mut(&id).expect("slot").armed = armed;
+                if !self.behaviors.slots.contains_key(&id) {
+                    continue;
+                }
+                next.map(|c| self.arm(c, &platforms))
             } else {
-                self.behaviors.slots.get_mut(&id).expect("slot").armed = Some(armed);
+                Some(armed)
+            };
+            if let Some(slot) = self.behaviors.slots.get_mut(&id) {
+                slot.armed = next;
             }
         }
         self.behaviors.posts = new_posts;
