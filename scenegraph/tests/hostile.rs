@@ -109,3 +109,59 @@ fn behavior_deleting_a_later_behaviors_branch_in_the_same_tick() {
     u.tick(20, &[]).unwrap();
     u.check_invariants().unwrap();
 }
+
+use scenegraph::pick::{PickShape, PickTool};
+
+/// A live shape of `tris` triangles in the z = 0 plane along x, by reference with ALLOW_REF_DATA_WRITE.
+fn live_strip(tris: usize) -> (VirtualUniverse, GeometryId) {
+    let (mut u, root) = world();
+    let g = u.add_geometry(strip(tris));
+    u.set_geometry_capability(g, Capability::AllowRefDataWrite).unwrap();
+    let s = u.new_shape(&[g], None).unwrap();
+    branch(&mut u, root, &[s]);
+    (u, g)
+}
+
+fn strip(tris: usize) -> GeometryArray {
+    let mut c = Vec::new();
+    for t in 0..tris {
+        let x = t as f32;
+        c.extend_from_slice(&[x, 0.0, 0.0, x + 1.0, 0.0, 0.0, x, 1.0, 0.0]);
+    }
+    GeometryBuilder::new(Primitive::Triangles).coordinates(c).by_reference().build().unwrap()
+}
+
+fn pick_everything(u: &VirtualUniverse) -> usize {
+    let mut tool = PickTool::new(PickShape::ray(Vec3::new(0.25, 0.25, 5.0), Vec3::NEG_Z).unwrap());
+    tool.pick_all(u).unwrap().len()
+}
+
+#[test]
+fn geometry_updater_cannot_change_the_vertex_count() {
+    for (before, replacement) in [(4, 1), (1, 4)] {
+        let (mut u, g) = live_strip(before);
+        assert_eq!(pick_everything(&u), 1);
+        let small = strip(replacement).data().clone();
+        let r = u.update_geometry(g, &mut |d: &mut VertexData| {
+            *d = small.clone();
+            0..1
+        });
+        assert!(matches!(r, Err(SceneGraphError::InvalidGeometry(_))), "{r:?}");
+        assert_eq!(u.geometry(g).unwrap().vertex_count(), 3 * before);
+        pick_everything(&u);
+        u.check_invariants().unwrap();
+    }
+}
+
+#[test]
+fn geometry_updater_replacing_with_the_same_shape_changes_everything() {
+    let (mut u, g) = live_strip(2);
+    let mut same = u.geometry(g).unwrap().data().clone();
+    same.set_coordinate(5, Vec3::new(9.0, 9.0, 9.0));
+    let r = u.update_geometry(g, &mut |d: &mut VertexData| {
+        *d = same.clone();
+        0..1
+    });
+    assert_eq!(r.unwrap(), 0..6);
+    assert_eq!(u.geometry(g).unwrap().bounds().upper, Vec3::splat(9.0));
+}

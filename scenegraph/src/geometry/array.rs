@@ -229,14 +229,29 @@ impl GeometryArray {
     ///
     /// A non-finite coordinate written by the updater is kept (the data is the user's) but is left out of the
     /// bounds, and the call reports it as [`SceneGraphError::NonFinite`].
+    ///
+    /// The updater changes values, not the shape: an updater that replaces the whole [`VertexData`] with one of
+    /// another vertex count, format or layout is refused ([`SceneGraphError::InvalidGeometry`]) and the arrays are
+    /// reset to zeros of the old shape (the old values are gone with the replaced data), so indices, counts and
+    /// picks stay in range. A replacement of the same shape is taken as a change of every vertex. The check is O(1).
     pub fn update_data<U: GeometryUpdater + ?Sized>(&mut self, updater: &mut U) -> Result<Range<usize>> {
         if !self.by_reference {
             return Err(SceneGraphError::ByReference("update_data needs by-reference geometry"));
         }
         self.check_capability(Capability::AllowRefDataWrite)?;
+        let (format, n, interleaved, buffer) =
+            (self.data.format, self.data.vertex_count, self.data.is_interleaved(), self.data.buffer_ptr());
         let range = updater.update_data(&mut self.data);
-        let n = self.data.vertex_count;
-        let range = if range.start <= range.end && range.end <= n { range } else { 0..n };
+        if self.data.format != format || self.data.vertex_count != n || self.data.is_interleaved() != interleaved {
+            self.data = VertexData::zeroed(format, n, interleaved);
+            self.record_change(0..n);
+            return Err(SceneGraphError::InvalidGeometry(
+                "the geometry updater replaced the vertex data with one of another count, format or layout".into(),
+            ));
+        }
+        // Replaced by data of the same shape: every vertex may have changed.
+        let replaced = self.data.buffer_ptr() != buffer;
+        let range = if !replaced && range.start <= range.end && range.end <= n { range } else { 0..n };
         self.record_change(range.clone());
         match self.data.first_non_finite(range.clone()) {
             Some(_) => Err(SceneGraphError::NonFinite { what: "coordinates written by the geometry updater" }),

@@ -227,6 +227,29 @@ impl VertexData {
         }
     }
 
+    /// Zeroed arrays of `n` vertices of `format`, interleaved or separate.
+    pub(crate) fn zeroed(format: VertexFormat, n: usize, interleaved: bool) -> Self {
+        let layout = if interleaved {
+            Layout::Interleaved(vec![0.0; n * format.stride()])
+        } else {
+            Layout::Separate {
+                coordinates: vec![0.0; 3 * n],
+                normals: if format.normals { vec![0.0; 3 * n] } else { Vec::new() },
+                colors: vec![0.0; format.color.components() * n],
+                tex_coords: vec![vec![0.0; format.tex_coord_dim as usize * n]; format.tex_coord_sets as usize],
+            }
+        };
+        Self { format, vertex_count: n, layout }
+    }
+
+    /// The address of the coordinate (or interleaved) buffer: changes when the data is replaced, not when written.
+    pub(crate) fn buffer_ptr(&self) -> *const f32 {
+        match &self.layout {
+            Layout::Separate { coordinates, .. } => coordinates.as_ptr(),
+            Layout::Interleaved(d) => d.as_ptr(),
+        }
+    }
+
     /// The first vertex in `range` whose coordinate is not finite.
     pub(crate) fn first_non_finite(&self, range: std::ops::Range<usize>) -> Option<usize> {
         match &self.layout {
