@@ -76,5 +76,5 @@ pub use node::{
     Background, Fog, FogKind, Light, LightKind, Morph, NodeKind, ProjectionPolicy, Shape3D, View, ViewPlatform,
     WhichChild,
 };
-pub use shapes::color_cube;
+pub use shapes::{color_cube, try_color_cube};
 pub use traverse::{Instance, InstanceRef, LeafKind, ScenePath};

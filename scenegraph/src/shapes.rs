@@ -1,10 +1,23 @@
 //! Ready-made geometry, as Java3D's utility `ColorCube`.
 
+use crate::error::{Result, SceneGraphError};
 use crate::geometry::array::{GeometryArray, GeometryBuilder, Primitive};
 
 /// Java3D's `ColorCube`: a cube of half-size `scale` centred on the origin, each face a different colour, as a
 /// `QuadArray` with per-vertex colours and outward normals, front faces counter-clockwise.
+///
+/// A non-finite scale is made finite rather than refused: ±∞ becomes ±`f32::MAX` and NaN becomes 0 (a cube
+/// collapsed to the origin). [`try_color_cube`] refuses it instead.
 pub fn color_cube(scale: f32) -> GeometryArray {
+    let s = if scale.is_nan() { 0.0 } else { scale.clamp(-f32::MAX, f32::MAX) };
+    try_color_cube(s).unwrap_or_else(|_| unreachable!("a finite scale builds"))
+}
+
+/// [`color_cube`], refusing a NaN or infinite scale with [`SceneGraphError::NonFinite`].
+pub fn try_color_cube(scale: f32) -> Result<GeometryArray> {
+    if !scale.is_finite() {
+        return Err(SceneGraphError::NonFinite { what: "colour cube scale" });
+    }
     let s = scale;
     // (normal, colour, four corners counter-clockwise seen from outside)
     type Face = ([f32; 3], [f32; 3], [[f32; 3]; 4]);
@@ -24,12 +37,7 @@ pub fn color_cube(scale: f32) -> GeometryArray {
             col.extend_from_slice(&colour);
         }
     }
-    GeometryBuilder::new(Primitive::Quads)
-        .coordinates(c)
-        .normals(n)
-        .colors3(col)
-        .build()
-        .expect("the cube's arrays fit together")
+    GeometryBuilder::new(Primitive::Quads).coordinates(c).normals(n).colors3(col).build()
 }
 
 #[cfg(test)]
