@@ -333,13 +333,14 @@ impl GeometryArray {
         if !len.is_multiple_of(per_vertex) {
             return Err(SceneGraphError::InvalidGeometry(format!("{len} floats is not a whole number of vertices")));
         }
-        let end = start + len / per_vertex;
-        if end > self.data.vertex_count {
+        let end = start.checked_add(len / per_vertex).filter(|e| *e <= self.data.vertex_count);
+        let Some(end) = end else {
             return Err(SceneGraphError::InvalidGeometry(format!(
-                "vertices {start}..{end} exceed the vertex count {}",
+                "{} vertices from {start} exceed the vertex count {}",
+                len / per_vertex,
                 self.data.vertex_count
             )));
-        }
+        };
         Ok(start..end)
     }
 
@@ -656,6 +657,13 @@ impl GeometryBuilder {
                     check("colours", c.len(), cf.components())?;
                 }
                 let dim = self.tex_coords.first().map_or(0, |t| t.0);
+                let Ok(sets) = u8::try_from(self.tex_coords.len()) else {
+                    return Err(SceneGraphError::InvalidGeometry(format!(
+                        "{} texture coordinate sets (at most {})",
+                        self.tex_coords.len(),
+                        u8::MAX
+                    )));
+                };
                 for (d, t) in &self.tex_coords {
                     if *d != dim {
                         return Err(SceneGraphError::InvalidGeometry(
@@ -664,12 +672,8 @@ impl GeometryBuilder {
                     }
                     check("texture coordinates", t.len(), *d as usize)?;
                 }
-                let format = VertexFormat {
-                    normals: self.normals.is_some(),
-                    color,
-                    tex_coord_dim: dim,
-                    tex_coord_sets: self.tex_coords.len() as u8,
-                };
+                let format =
+                    VertexFormat { normals: self.normals.is_some(), color, tex_coord_dim: dim, tex_coord_sets: sets };
                 VertexData {
                     format,
                     vertex_count: n,
