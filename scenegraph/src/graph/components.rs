@@ -8,8 +8,12 @@ use crate::error::{Result, SceneGraphError};
 use crate::geometry::array::{GeometryArray, GeometryUpdater};
 
 impl VirtualUniverse {
-    /// Adds a geometry; shapes and morphs then share it by handle.
+    /// Adds a geometry; shapes and morphs then share it by handle. A clone of a live or compiled geometry comes in
+    /// neither live nor compiled (Java3D's `cloneNodeComponent`), keeping its data and capabilities.
     pub fn add_geometry(&mut self, g: GeometryArray) -> GeometryId {
+        let mut g = g;
+        g.live_users = 0;
+        g.compiled = false;
         let id = self.geometries.insert(g);
         self.geometry_users.insert(id, Vec::new());
         id
