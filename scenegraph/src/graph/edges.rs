@@ -108,10 +108,13 @@ impl VirtualUniverse {
         let p = &self.nodes[parent];
         let child =
             *p.children.get(index).ok_or(SceneGraphError::ChildIndexOutOfRange { index, len: p.children.len() })?;
-        if p.live {
+        // Java3D `Group.removeChild`: on a live or compiled group, only a BranchGroup with ALLOW_DETACH.
+        if p.live_or_compiled() {
             let c = &self.nodes[child];
             if !matches!(c.kind, NodeKind::BranchGroup) {
-                return Err(SceneGraphError::RestrictedAccess("only a BranchGroup can be removed from a live group"));
+                return Err(SceneGraphError::RestrictedAccess(
+                    "only a BranchGroup can be removed from a live or compiled group",
+                ));
             }
             if !c.capabilities.contains(Capability::AllowDetach) {
                 return Err(SceneGraphError::CapabilityNotSet { capability: Capability::AllowDetach, kind: "node" });
@@ -217,13 +220,25 @@ impl VirtualUniverse {
         Ok(())
     }
 
-    /// Detaches a BranchGroup from its parent or locale (Java3D `BranchGroup.detach`); a live one needs
-    /// `ALLOW_DETACH`. Its subgraph stays intact and is no longer live.
+    /// Detaches a BranchGroup from its parent or locale (Java3D `BranchGroup.detach`); a live or compiled one
+    /// needs `ALLOW_DETACH`, and its parent, if any, `ALLOW_CHILDREN_WRITE` (as `remove_child`). Its subgraph stays
+    /// intact and is no longer live.
     pub fn detach(&mut self, bg: NodeId) -> Result<()> {
         let n = self.expect_kind(bg, "BranchGroup", |k| matches!(k, NodeKind::BranchGroup))?;
-        if n.live && !n.capabilities.contains(Capability::AllowDetach) {
-            return Err(SceneGraphError::CapabilityNotSet { capability: Capability::AllowDetach, kind: "node" });
+        if n.live_or_compiled() {
+            if !n.capabilities.contains(Capability::AllowDetach) {
+                return Err(SceneGraphError::CapabilityNotSet { capability: Capability::AllowDetach, kind: "node" });
+            }
+            if let Some(p) = n.parent
+                && !self.nodes[p].capabilities.contains(Capability::AllowChildrenWrite)
+            {
+                return Err(SceneGraphError::CapabilityNotSet {
+                    capability: Capability::AllowChildrenWrite,
+                    kind: "node",
+                });
+            }
         }
+        let n = &self.nodes[bg];
         if let Some(p) = n.parent {
             let index = self.nodes[p].children.iter().position(|c| *c == bg).expect("child of its parent");
             self.detach_child(p, index);
