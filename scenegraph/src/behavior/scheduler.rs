@@ -340,8 +340,11 @@ impl VirtualUniverse {
     ) {
         for c in &mut armed.criteria {
             let fired = match &c.criterion {
-                WakeupCriterion::ElapsedFrames(n) => frame > c.frame + *n as u64,
-                WakeupCriterion::ElapsedTime(ms) => frame > c.frame && time_ms >= c.time + *ms,
+                WakeupCriterion::ElapsedFrames(n) => frame > c.frame.saturating_add(*n as u64),
+                // Saturating: a wait past the end of the clock never fires.
+                WakeupCriterion::ElapsedTime(ms) => {
+                    frame > c.frame && c.time.checked_add(*ms).is_some_and(|due| time_ms >= due)
+                }
                 WakeupCriterion::Activation => active && !was_active,
                 WakeupCriterion::Deactivation => was_active && !active,
                 WakeupCriterion::BehaviorPost { behavior, id: want } => {

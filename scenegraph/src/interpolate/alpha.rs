@@ -329,8 +329,15 @@ impl Alpha {
                 reason: "resume time must be positive".into(),
             });
         }
-        if let Some(p) = self.paused.take() {
-            self.start_time += time - p;
+        if let Some(p) = self.paused {
+            let moved = i64::try_from(self.start_time as i128 + time as i128 - p as i128).map_err(|_| {
+                SceneGraphError::InvalidParameter {
+                    name: "time",
+                    reason: format!("resuming at {time} would move the start time past the i64 range"),
+                }
+            })?;
+            self.start_time = moved;
+            self.paused = None;
         }
         Ok(())
     }
@@ -348,12 +355,17 @@ impl Alpha {
     /// Java3D `finished()` at `now`: a finite loop count whose activity window has passed.
     pub fn finished(&self, now: i64) -> bool {
         let t = self.paused.unwrap_or(now);
-        self.loop_count != -1 && (t - self.start_time) as f32 * 0.001 > self.stop_time
+        self.loop_count != -1 && self.since_start(t) * 0.001 > self.stop_time
+    }
+
+    /// Milliseconds from the start time to `t`, exact before the rounding to f32 (no wrap at the i64 ends).
+    fn since_start(&self, t: i64) -> f32 {
+        (t as i128 - self.start_time as i128) as f32
     }
 
     /// Java3D `value(long atTime)`.
     pub fn value(&self, at_time: i64) -> f32 {
-        let t = (at_time - self.start_time) as f32 * 0.001;
+        let t = self.since_start(at_time) * 0.001;
         let (trig, phase) = (self.trigger_time, self.phase_delay);
         let (inc, one, dec, zero) = (self.increasing, self.at_one, self.decreasing, self.at_zero);
         let finite = self.loop_count != -1;
