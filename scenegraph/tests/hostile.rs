@@ -165,3 +165,161 @@ fn geometry_updater_replacing_with_the_same_shape_changes_everything() {
     assert_eq!(r.unwrap(), 0..6);
     assert_eq!(u.geometry(g).unwrap().bounds().upper, Vec3::splat(9.0));
 }
+
+#[test]
+fn color_cube_of_a_non_finite_scale_does_not_panic() {
+    for s in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        assert!(matches!(try_color_cube(s), Err(SceneGraphError::NonFinite { .. })));
+        let g = color_cube(s);
+        assert!(g.bounds().lower.is_finite() && g.bounds().upper.is_finite());
+    }
+    assert_eq!(color_cube(f32::INFINITY).bounds().upper, Vec3::splat(f32::MAX));
+    assert_eq!(color_cube(f32::NAN).bounds().upper, Vec3::ZERO);
+    assert_eq!(try_color_cube(0.5).unwrap().bounds().upper, Vec3::splat(0.5));
+}
+
+#[test]
+fn copying_setters_refuse_a_start_that_overflows() {
+    let mut u = VirtualUniverse::new();
+    let g = GeometryBuilder::new(Primitive::Points)
+        .coordinates(vec![0.0; 6])
+        .normals(vec![0.0; 6])
+        .colors3(vec![0.0; 6])
+        .build()
+        .unwrap();
+    let g = u.add_geometry(g);
+    assert!(u.set_coordinates(g, usize::MAX, &[1.0, 2.0, 3.0]).is_err());
+    assert!(u.set_normals(g, usize::MAX, &[1.0, 2.0, 3.0]).is_err());
+    assert!(u.set_colors(g, usize::MAX, &[1.0, 2.0, 3.0]).is_err());
+    assert!(u.set_coordinates(g, usize::MAX / 2, &[1.0, 2.0, 3.0]).is_err());
+    assert_eq!(u.geometry(g).unwrap().changes_since(0), None, "nothing recorded");
+}
+
+#[test]
+fn too_many_texture_coordinate_sets_are_refused() {
+    let mut b = GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3]);
+    for _ in 0..256 {
+        b = b.tex_coords2(vec![0.0; 2]);
+    }
+    assert!(matches!(b.build(), Err(SceneGraphError::InvalidGeometry(_))));
+    let mut b = GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3]);
+    for _ in 0..255 {
+        b = b.tex_coords2(vec![0.0; 2]);
+    }
+    assert_eq!(b.build().unwrap().format().tex_coord_sets, 255);
+}
+
+#[test]
+fn adding_a_clone_of_a_live_geometry_resets_its_live_state() {
+    let (mut u, g) = live_strip(1);
+    assert!(u.geometry(g).unwrap().is_live());
+    let copy = u.add_geometry(u.geometry(g).unwrap().clone());
+    assert!(!u.geometry(copy).unwrap().is_live());
+    u.set_geometry_capability(copy, Capability::AllowCountWrite).unwrap();
+    u.check_invariants().unwrap();
+}
+
+#[test]
+fn detach_of_a_compiled_child_needs_the_capabilities_remove_child_needs() {
+    for (detach_cap, children_write) in [(false, false), (true, false), (false, true), (true, true)] {
+        let mut u = VirtualUniverse::new();
+        let root = u.new_branch_group();
+        let child = u.new_branch_group();
+        if detach_cap {
+            u.set_capability(child, Capability::AllowDetach).unwrap();
+        }
+        if children_write {
+            u.set_capability(root, Capability::AllowChildrenWrite).unwrap();
+        }
+        u.add_child(root, child).unwrap();
+        u.compile(root).unwrap();
+        let by_remove = {
+            let mut v = VirtualUniverse::new();
+            let r = v.new_branch_group();
+            let c = v.new_branch_group();
+            if detach_cap {
+                v.set_capability(c, Capability::AllowDetach).unwrap();
+            }
+            if children_write {
+                v.set_capability(r, Capability::AllowChildrenWrite).unwrap();
+            }
+            v.add_child(r, c).unwrap();
+            v.compile(r).unwrap();
+            v.remove_child(r, 0).is_ok()
+        };
+        let r = u.detach(child);
+        assert_eq!(r.is_ok(), detach_cap && children_write, "{detach_cap} {children_write}: {r:?}");
+        assert_eq!(r.is_ok(), by_remove);
+        assert_eq!(u.parent(child).unwrap().is_none(), r.is_ok(), "a refused detach changes nothing");
+    }
+    // Not live, not compiled: no capability needed, as in Java3D.
+    let mut u = VirtualUniverse::new();
+    let (root, child) = (u.new_branch_group(), u.new_branch_group());
+    u.add_child(root, child).unwrap();
+    u.detach(child).unwrap();
+}
+
+#[test]
+fn elapsed_time_of_i64_max_never_fires() {
+    struct Once(Rc<RefCell<u32>>);
+    impl Behavior for Once {
+        fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+            Some(WakeupCriterion::ElapsedTime(i64::MAX).into())
+        }
+        fn process_stimulus(&mut self, _: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
+            *self.0.borrow_mut() += 1;
+            None
+        }
+    }
+    let (mut u, root) = world();
+    let runs = Rc::new(RefCell::new(0));
+    let b = u.new_behavior(Box::new(Once(runs.clone())), big()).unwrap();
+    branch(&mut u, root, &[b]);
+    u.tick(1000, &[]).unwrap();
+    u.tick(2000, &[]).unwrap();
+    u.tick(i64::MAX - 1, &[]).unwrap();
+    assert_eq!(*runs.borrow(), 0);
+}
+
+#[test]
+fn alpha_arithmetic_does_not_wrap() {
+    use scenegraph::interpolate::Alpha;
+    let mut a = Alpha::new(-1, 1000).unwrap();
+    a.set_start_time(1000);
+    assert_eq!(a.value(i64::MIN), a.value(-1_000_000));
+    assert_eq!(a.value(i64::MIN), 0.0);
+    a.set_start_time(i64::MIN);
+    assert!(a.value(i64::MAX).is_finite());
+    let mut once = Alpha::new(1, 1000).unwrap();
+    once.set_start_time(i64::MAX);
+    assert!(!once.finished(i64::MIN), "before the start");
+    // Resuming would move the start time past i64::MAX: refused, nothing changes.
+    let mut p = Alpha::new(-1, 1000).unwrap();
+    p.set_start_time(i64::MAX - 10);
+    p.pause(1).unwrap();
+    assert!(p.resume(i64::MAX).is_err());
+    assert_eq!(p.start_time(), i64::MAX - 10);
+    assert!(p.is_paused());
+    p.resume(5).unwrap();
+    assert_eq!(p.start_time(), i64::MAX - 6);
+}
+
+#[test]
+fn one_nan_mouse_position_does_not_poison_the_orbit() {
+    let mut o = OrbitBehavior::new(NodeId::default(), Vec3::ZERO, 5.0);
+    let before = o.transform();
+    o.handle(&InputEvent::MouseButton { button: MouseButton::Left, pressed: true, x: 10.0, y: 10.0 });
+    o.handle(&InputEvent::MouseMoved { x: f32::NAN, y: 10.0 });
+    o.handle(&InputEvent::MouseWheel { delta: f32::INFINITY });
+    o.handle(&InputEvent::MouseMoved { x: f32::INFINITY, y: f32::NEG_INFINITY });
+    assert!(o.transform().is_finite());
+    assert_eq!(o.transform(), before);
+    o.handle(&InputEvent::MouseMoved { x: 20.0, y: 10.0 });
+    assert!(o.transform().is_finite() && o.transform() != before, "still responds");
+    for b in [MouseButton::Right, MouseButton::Middle] {
+        o.handle(&InputEvent::MouseButton { button: b, pressed: true, x: f32::NAN, y: 0.0 });
+        o.handle(&InputEvent::MouseMoved { x: 1e38, y: -1e38 });
+        o.handle(&InputEvent::MouseMoved { x: -1e38, y: 1e38 });
+        assert!(o.transform().is_finite());
+    }
+}

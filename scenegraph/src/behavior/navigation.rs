@@ -58,8 +58,25 @@ impl OrbitBehavior {
             * Mat4::from_translation(Vec3::new(0.0, 0.0, self.distance))
     }
 
-    /// Applies one event to the state (no scene access; the behavior then writes the transform).
+    /// Applies one event to the state (no scene access; the behavior then writes the transform). An event with a
+    /// non-finite position or delta is ignored, as is one that would make the state non-finite.
     pub fn handle(&mut self, e: &InputEvent) {
+        let finite = match *e {
+            InputEvent::MouseButton { x, y, .. } | InputEvent::MouseMoved { x, y } => x.is_finite() && y.is_finite(),
+            InputEvent::MouseWheel { delta } => delta.is_finite(),
+            _ => true,
+        };
+        if !finite {
+            return;
+        }
+        let before = (self.center, self.distance, self.yaw, self.pitch);
+        self.apply(e);
+        if !(self.center.is_finite() && self.distance.is_finite() && self.yaw.is_finite() && self.pitch.is_finite()) {
+            (self.center, self.distance, self.yaw, self.pitch) = before;
+        }
+    }
+
+    fn apply(&mut self, e: &InputEvent) {
         match *e {
             InputEvent::MouseButton { button, pressed: true, x, y } => self.drag = Some((button, x, y)),
             InputEvent::MouseButton { pressed: false, .. } => self.drag = None,
