@@ -103,8 +103,13 @@ fn angle(a: f32) -> Result<f32> {
 
 fn segment(start: Vec3, end: Vec3) -> Result<(Vec3, Vec3)> {
     let (s, e) = (finite(start, "segment start")?, finite(end, "segment end")?);
-    if s == e {
-        return Err(SceneGraphError::InvalidParameter { name: "segment", reason: "start equals end".into() });
+    // Equal ends, or ends so close or so far apart that the axis has no finite unit direction.
+    let d = e - s;
+    if s == e || !d.is_finite() || d.try_normalize().is_none() {
+        return Err(SceneGraphError::InvalidParameter {
+            name: "segment",
+            reason: "start and end must differ by a finite, non-zero vector".into(),
+        });
     }
     Ok((s, e))
 }
@@ -165,6 +170,48 @@ impl PickShape {
     pub fn cone_segment(start: Vec3, end: Vec3, half_angle: f32) -> Result<Self> {
         let (start, end) = segment(start, end)?;
         Ok(PickShape::ConeSegment { start, end, half_angle: angle(half_angle)? })
+    }
+
+    /// Checks a shape however it was made (the enum's fields are public): what the constructors refuse is refused,
+    /// and a direction must be of unit length (within 1e-4). Every pick runs this first.
+    pub fn validate(&self) -> Result<()> {
+        let unit_dir = |d: Vec3| -> Result<()> {
+            unit(d)?;
+            if (d.length() - 1.0).abs() > 1e-4 {
+                return Err(SceneGraphError::InvalidParameter {
+                    name: "direction",
+                    reason: format!("{d} is not of unit length (the constructors normalize it)"),
+                });
+            }
+            Ok(())
+        };
+        match self {
+            PickShape::Ray { origin, direction } => {
+                finite(*origin, "ray origin")?;
+                unit_dir(*direction)
+            }
+            PickShape::Segment { start, end } => segment(*start, *end).map(|_| ()),
+            PickShape::Point { point } => finite(*point, "pick point").map(|_| ()),
+            PickShape::Bounds(b) => PickShape::bounds(b.clone()).map(|_| ()),
+            PickShape::CylinderRay { origin, direction, radius: r } => {
+                finite(*origin, "ray origin")?;
+                unit_dir(*direction)?;
+                radius(*r).map(|_| ())
+            }
+            PickShape::CylinderSegment { start, end, radius: r } => {
+                segment(*start, *end)?;
+                radius(*r).map(|_| ())
+            }
+            PickShape::ConeRay { origin, direction, half_angle } => {
+                finite(*origin, "cone apex")?;
+                unit_dir(*direction)?;
+                angle(*half_angle).map(|_| ())
+            }
+            PickShape::ConeSegment { start, end, half_angle } => {
+                segment(*start, *end)?;
+                angle(*half_angle).map(|_| ())
+            }
+        }
     }
 
     /// The shape as an axis (origin, unit direction, length) with a radius growing along it, for the ray-like kinds.
