@@ -323,3 +323,60 @@ fn one_nan_mouse_position_does_not_poison_the_orbit() {
         assert!(o.transform().is_finite());
     }
 }
+
+#[test]
+fn pick_shape_literals_are_validated_at_the_pick() {
+    use scenegraph::pick::PickMode;
+    let (u, _) = live_strip(2);
+    let nan = Vec3::new(f32::NAN, 0.0, 0.0);
+    let inf = Vec3::new(0.0, f32::INFINITY, 0.0);
+    let bad = [
+        PickShape::Ray { origin: nan, direction: Vec3::Z },
+        PickShape::Ray { origin: Vec3::ZERO, direction: inf },
+        PickShape::Ray { origin: Vec3::ZERO, direction: Vec3::ZERO },
+        PickShape::Ray { origin: Vec3::ZERO, direction: Vec3::splat(3.0) },
+        PickShape::Segment { start: Vec3::ONE, end: Vec3::ONE },
+        PickShape::Segment { start: Vec3::splat(-3e38), end: Vec3::splat(3e38) },
+        PickShape::Point { point: inf },
+        PickShape::CylinderRay { origin: Vec3::ZERO, direction: Vec3::Z, radius: f32::NAN },
+        PickShape::CylinderSegment { start: nan, end: Vec3::ONE, radius: 1.0 },
+        PickShape::ConeRay { origin: Vec3::ZERO, direction: Vec3::ZERO, half_angle: 0.3 },
+        PickShape::ConeRay { origin: Vec3::ZERO, direction: Vec3::Z, half_angle: f32::NAN },
+        PickShape::ConeSegment { start: Vec3::ONE, end: Vec3::ONE, half_angle: 0.3 },
+        PickShape::Bounds(Bounds::Sphere(BoundingSphere { center: nan, radius: 1.0 })),
+    ];
+    for shape in bad {
+        for mode in [PickMode::Bounds, PickMode::Geometry] {
+            let mut tool = PickTool::new(shape.clone());
+            tool.set_mode(mode);
+            assert!(tool.pick_all(&u).is_err(), "{shape:?} {mode:?}");
+            assert!(tool.pick_any(&u).is_err(), "{shape:?} {mode:?}");
+            assert!(tool.pick_closest(&u).is_err(), "{shape:?} {mode:?}");
+            assert!(shape.validate().is_err());
+        }
+    }
+    let good = PickShape::ray(Vec3::new(0.25, 0.25, 5.0), Vec3::new(0.0, 0.0, -2.0)).unwrap();
+    good.validate().unwrap();
+    assert_eq!(PickTool::new(good).pick_all(&u).unwrap().len(), 1);
+}
+
+#[test]
+fn a_nan_vertex_is_skipped_by_the_pick_bvh() {
+    for bad in [f32::NAN, f32::INFINITY] {
+        let (mut u, g) = live_strip(8);
+        assert_eq!(pick_everything(&u), 1, "the BVH before the NaN");
+        let r = u.update_geometry(g, &mut |d: &mut VertexData| {
+            d.set_coordinate(4, Vec3::new(bad, 0.0, 0.0));
+            d.set_coordinate(20, Vec3::splat(bad));
+            0..24
+        });
+        assert!(matches!(r, Err(SceneGraphError::NonFinite { .. })));
+        // Refitted, then rebuilt from scratch by a fresh tool.
+        assert_eq!(pick_everything(&u), 1);
+        let mut tool = PickTool::new(PickShape::ray(Vec3::new(1.25, 0.25, 5.0), Vec3::NEG_Z).unwrap());
+        let hits = tool.pick_all(&u).unwrap();
+        assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f32::is_finite)));
+        let mut tool = PickTool::new(PickShape::ray(Vec3::new(7.25, 0.25, 5.0), Vec3::NEG_Z).unwrap());
+        assert_eq!(tool.pick_all(&u).unwrap().len(), 1, "the other triangles are still there");
+    }
+}

@@ -243,14 +243,32 @@ impl SlabRay {
 }
 
 impl PrimitiveBvh {
-    /// Builds over the boxes (one per primitive).
+    /// Builds over the boxes (one per primitive). A box that is empty or not finite (a primitive with a NaN or
+    /// infinite corner) is left out: such a primitive can be hit by nothing, and the builder needs finite boxes.
     pub(crate) fn build(boxes: &[Aabb]) -> Self {
-        if boxes.is_empty() {
+        let kept: Vec<u32> = (0..boxes.len() as u32)
+            .filter(|&i| {
+                let b = &boxes[i as usize];
+                b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all()
+            })
+            .collect();
+        if kept.is_empty() {
             return Self { bvh: Bvh2::default(), wide: Vec::new(), wide_depth: 0 };
         }
         let mut t = Duration::ZERO;
-        let mut bvh =
-            build_bvh2(boxes, BvhBuildParams { max_prims_per_leaf: 4, ..BvhBuildParams::fast_build() }, &mut t);
+        let params = BvhBuildParams { max_prims_per_leaf: 4, ..BvhBuildParams::fast_build() };
+        let mut bvh = if kept.len() == boxes.len() {
+            build_bvh2(boxes, params, &mut t)
+        } else {
+            let subset: Vec<Aabb> = kept.iter().map(|&i| boxes[i as usize]).collect();
+            let mut bvh = build_bvh2(&subset, params, &mut t);
+            // Slots name primitives by their index among all the boxes.
+            for p in &mut bvh.primitive_indices {
+                *p = kept[*p as usize];
+            }
+            bvh.primitives_to_nodes.clear();
+            bvh
+        };
         bvh.init_parents_if_uninit();
         let mut me = Self { bvh, wide: Vec::new(), wide_depth: 0 };
         me.fold();

@@ -215,7 +215,9 @@ fn primitive_boxes(g: &GeometryArray, prims: &[u32], class: PrimitiveClass) -> V
         .chunks_exact(n)
         .map(|p| {
             let pts: Vec<Vec3> = p.iter().map(|i| d.coordinate(*i as usize)).collect();
-            aabb_of(&pts)
+            // A primitive with a non-finite corner gets an empty box: the BVH leaves it out (or, refitted, never
+            // enters it).
+            if pts.iter().all(|q| q.is_finite()) { aabb_of(&pts) } else { Aabb::empty() }
         })
         .collect()
 }
@@ -490,6 +492,7 @@ impl PickTool {
         query: Query,
         mut found: impl FnMut(usize, Vec<IntersectionInfo>) -> bool,
     ) -> Result<()> {
+        self.shape.validate()?;
         self.refresh_instances(u)?;
         let mut cands = std::mem::take(&mut self.scratch);
         self.broad_phase(&mut cands);
