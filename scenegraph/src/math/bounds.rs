@@ -9,6 +9,11 @@ use glam::{Mat4, Vec3, Vec4, Vec4Swizzles};
 use crate::error::{Result, SceneGraphError};
 use crate::math::transform::normal_matrix;
 
+/// An f64 point clamped into the finite f32 range.
+fn saturate(p: glam::DVec3) -> Vec3 {
+    p.clamp(glam::DVec3::splat(-f32::MAX as f64), glam::DVec3::splat(f32::MAX as f64)).as_vec3()
+}
+
 /// An axis-aligned box. It is empty when `lower > upper` on some axis.
 ///
 /// ```
@@ -93,7 +98,8 @@ impl BoundingBox {
 
     /// The centre (meaningless for an empty box).
     pub fn center(&self) -> Vec3 {
-        (self.lower + self.upper) * 0.5
+        // Halved first: the same value, without overflow for corners near ±f32::MAX.
+        self.lower * 0.5 + self.upper * 0.5
     }
 
     /// Extends the box to hold `p`.
@@ -132,7 +138,19 @@ impl BoundingBox {
         let e = (self.upper - self.lower) * 0.5;
         let abs = glam::Mat3::from_cols(m.x_axis.xyz().abs(), m.y_axis.xyz().abs(), m.z_axis.xyz().abs());
         let r = abs * e;
-        BoundingBox { lower: c - r, upper: c + r }
+        let b = BoundingBox { lower: c - r, upper: c + r };
+        if b.lower.is_finite() && b.upper.is_finite() {
+            return b;
+        }
+        // Near the f32 range (a box spanning ±3e38 under a rotation gives inf − inf): the same in f64, saturated to
+        // ±f32::MAX, so bounds stay finite and still hold every finite point of the image.
+        let m = m.as_dmat4();
+        let (lo, hi) = (self.lower.as_dvec3(), self.upper.as_dvec3());
+        let c = m.transform_point3((lo + hi) * 0.5);
+        let e = (hi - lo) * 0.5;
+        let abs = glam::DMat3::from_cols(m.x_axis.xyz().abs(), m.y_axis.xyz().abs(), m.z_axis.xyz().abs());
+        let r = abs * e;
+        BoundingBox { lower: saturate(c - r), upper: saturate(c + r) }
     }
 
     /// The overlap of two boxes (empty when they do not meet).
@@ -196,7 +214,10 @@ impl BoundingSphere {
         if self.is_empty() {
             BoundingBox::EMPTY
         } else {
-            BoundingBox { lower: self.center - self.radius, upper: self.center + self.radius }
+            BoundingBox {
+                lower: (self.center - self.radius).max(Vec3::splat(-f32::MAX)),
+                upper: (self.center + self.radius).min(Vec3::splat(f32::MAX)),
+            }
         }
     }
 
@@ -227,7 +248,15 @@ impl BoundingSphere {
             return *self;
         }
         let s = m.x_axis.xyz().length().max(m.y_axis.xyz().length()).max(m.z_axis.xyz().length());
-        BoundingSphere { center: m.transform_point3(self.center), radius: self.radius * s }
+        let (center, radius) = (m.transform_point3(self.center), self.radius * s);
+        if center.is_finite() && radius.is_finite() {
+            return BoundingSphere { center, radius };
+        }
+        // Saturated as boxes are: computed in f64, clamped to the f32 range.
+        let m = m.as_dmat4();
+        let center = saturate(m.transform_point3(self.center.as_dvec3()));
+        let s = m.x_axis.xyz().length().max(m.y_axis.xyz().length()).max(m.z_axis.xyz().length());
+        BoundingSphere { center, radius: (self.radius as f64 * s).min(f32::MAX as f64) as f32 }
     }
 
     /// The distance from `p` to the sphere (0 inside).
