@@ -380,3 +380,98 @@ fn a_nan_vertex_is_skipped_by_the_pick_bvh() {
         assert_eq!(tool.pick_all(&u).unwrap().len(), 1, "the other triangles are still there");
     }
 }
+
+/// A root-relative and world check of every stored transform and bound (what the fuzz test checks too).
+fn all_finite(u: &mut VirtualUniverse) {
+    for i in u.instances() {
+        assert!(i.local_to_vworld.is_finite(), "{i:?}");
+        let b = u.bounds(i.path.node).unwrap().to_box();
+        assert!(b.is_empty() || (b.lower.is_finite() && b.upper.is_finite()), "{b:?}");
+    }
+}
+
+#[test]
+fn non_finite_transforms_are_refused_or_replaced() {
+    let mut u = VirtualUniverse::new();
+    let nan = Transform3D::rot_x(f32::NAN);
+    assert!(!nan.is_finite());
+    assert!(matches!(u.try_new_transform_group(nan), Err(SceneGraphError::NonFinite { .. })));
+    let tg = u.new_transform_group(nan);
+    assert_eq!(u.transform(tg).unwrap(), Transform3D::IDENTITY, "replaced by the identity");
+    let big = Transform3D::from_scale(1e30).unwrap();
+    assert!(!(big * big).is_finite());
+    assert!(matches!(big.checked_mul(&big), Err(SceneGraphError::NonFinite { .. })));
+    assert!(u.set_transform(tg, big * big).is_err());
+}
+
+#[test]
+fn nested_scales_that_overflow_the_world_transform_are_refused() {
+    let (mut u, root) = world();
+    let big = Transform3D::from_scale(1e20).unwrap();
+    let outer = u.new_transform_group(big);
+    let inner = u.new_transform_group(big);
+    u.set_capability(inner, Capability::AllowTransformWrite).unwrap();
+    let leaf = u.new_transform_group(Transform3D::IDENTITY);
+    let cube = u.add_geometry(color_cube(1.0));
+    let shape = u.new_shape(&[cube], None).unwrap();
+    u.add_child(leaf, shape).unwrap();
+    u.add_child(inner, leaf).unwrap();
+    assert!(matches!(u.add_child(outer, inner), Err(SceneGraphError::NonFinite { .. })));
+    assert!(u.parent(inner).unwrap().is_none(), "a refused add changes nothing");
+    // With a small inner transform the branch goes in; growing it later is refused.
+    u.set_transform(inner, Transform3D::from_scale(10.0).unwrap()).unwrap();
+    u.add_child(outer, inner).unwrap();
+    branch(&mut u, root, &[outer]);
+    assert!(matches!(u.set_transform(inner, big), Err(SceneGraphError::NonFinite { .. })));
+    assert_eq!(u.transform(inner).unwrap(), Transform3D::from_scale(10.0).unwrap());
+    u.update();
+    all_finite(&mut u);
+    assert!(u.local_to_vworld(shape).unwrap().is_finite());
+}
+
+#[test]
+fn far_locales_and_links_that_overflow_are_refused() {
+    let mut u = VirtualUniverse::new();
+    assert!(u.add_locale(glam::DVec3::new(1e39, 0.0, 0.0)).is_err());
+    let far = u.add_locale(glam::DVec3::new(3e38, 0.0, 0.0)).unwrap();
+    let bg = u.new_branch_group();
+    let tg = u.new_transform_group(Transform3D::from_translation(Vec3::new(3e38, 0.0, 0.0)).unwrap());
+    u.add_child(bg, tg).unwrap();
+    assert!(matches!(u.add_branch_graph(far, bg), Err(SceneGraphError::NonFinite { .. })));
+    assert!(!u.is_live(bg).unwrap());
+    u.add_branch_graph(u.default_locale(), bg).unwrap();
+    // A SharedGroup with a big scale, reached through a Link under another big scale.
+    let mut u = VirtualUniverse::new();
+    let sg = u.new_shared_group();
+    let inside = u.new_transform_group(Transform3D::from_scale(1e20).unwrap());
+    u.add_child(sg, inside).unwrap();
+    let root = u.new_branch_group();
+    let outer = u.new_transform_group(Transform3D::from_scale(1e20).unwrap());
+    let link = u.new_link(None).unwrap();
+    u.add_child(outer, link).unwrap();
+    u.add_child(root, outer).unwrap();
+    assert!(matches!(u.set_link_target(link, Some(sg)), Err(SceneGraphError::NonFinite { .. })));
+    assert!(u.links_of(sg).unwrap().is_empty());
+}
+
+#[test]
+fn bounds_of_a_huge_shape_under_a_rotation_stay_finite() {
+    let (mut u, root) = world();
+    let g = GeometryBuilder::new(Primitive::Triangles)
+        .coordinates(vec![-3e38, -3e38, -3e38, 3e38, 3e38, 3e38, 3e38, -3e38, 0.0])
+        .build()
+        .unwrap();
+    let g = u.add_geometry(g);
+    let shape = u.new_shape(&[g], None).unwrap();
+    let tg = u.new_transform_group(Transform3D::rot_y(0.7));
+    u.add_child(tg, shape).unwrap();
+    branch(&mut u, root, &[tg]);
+    u.update();
+    let b = u.bounds(tg).unwrap().to_box();
+    assert!(b.lower.is_finite() && b.upper.is_finite(), "{b:?}");
+    assert_eq!(b.upper.x, f32::MAX, "saturated");
+    let s = BoundingSphere { center: Vec3::splat(3e38), radius: 3e38 };
+    let t = s.transformed(&Transform3D::from_scale(10.0).unwrap().matrix());
+    assert!(t.center.is_finite() && t.radius.is_finite());
+    all_finite(&mut u);
+}

@@ -3,6 +3,8 @@
 
 use std::collections::HashSet;
 
+use glam::Mat4;
+
 use super::{Capability, LocaleId, NodeId, VirtualUniverse};
 use crate::error::{Result, SceneGraphError};
 use crate::node::NodeKind;
@@ -46,7 +48,7 @@ impl VirtualUniverse {
                 return Err(SceneGraphError::Cycle);
             }
         }
-        Ok(())
+        self.check_world_finite(child, self.frame_for_children(parent), None, None)
     }
 
     /// The name of the first leaf below `top` that Java3D refuses in a SharedGroup.
@@ -213,6 +215,8 @@ impl VirtualUniverse {
         if n.parent.is_some() || n.locale.is_some() {
             return Err(SceneGraphError::MultipleParent);
         }
+        let origin = Mat4::from_translation(self.locales[locale].origin.as_vec3());
+        self.walk_world_finite(bg, Mat4::IDENTITY, &[origin], None)?;
         self.structure_version += 1;
         self.nodes[bg].locale = Some(locale);
         self.locales[locale].branch_graphs.push(bg);
@@ -284,6 +288,7 @@ impl VirtualUniverse {
             {
                 return Err(SceneGraphError::Cycle);
             }
+            self.check_world_finite(sg, None, None, Some(link))?;
         }
         if let Some(o) = old {
             self.shared_data_mut(o)?.links.retain(|l| *l != link);

@@ -194,7 +194,8 @@ impl VirtualUniverse {
 
     /// Adds a locale at a high-resolution origin.
     pub fn add_locale(&mut self, origin: DVec3) -> Result<LocaleId> {
-        if !origin.is_finite() {
+        // World transforms are f32: the origin must be one too.
+        if !origin.is_finite() || !origin.as_vec3().is_finite() {
             return Err(SceneGraphError::NonFinite { what: "locale origin" });
         }
         Ok(self.locales.insert(Locale { origin, branch_graphs: Vec::new() }))
@@ -274,15 +275,20 @@ impl VirtualUniverse {
         self.insert(NodeKind::BranchGroup)
     }
 
-    /// A new TransformGroup. Java3D's transforms are affine; a projective one should go through
-    /// [`try_new_transform_group`](Self::try_new_transform_group), which refuses it.
+    /// A new TransformGroup. Java3D's transforms are affine and stored transforms are finite: a projective or
+    /// non-finite one (a NaN angle, an overflowed product) is replaced by the identity here;
+    /// [`try_new_transform_group`](Self::try_new_transform_group) refuses it instead.
     pub fn new_transform_group(&mut self, t: Transform3D) -> NodeId {
-        let t = if t.is_affine() { t } else { Transform3D::IDENTITY };
+        let t = if t.is_affine() && t.is_finite() { t } else { Transform3D::IDENTITY };
         self.insert(NodeKind::TransformGroup(t))
     }
 
-    /// A new TransformGroup, refusing a non-affine transform (Java3D `BadTransformException`).
+    /// A new TransformGroup, refusing a non-finite ([`SceneGraphError::NonFinite`]) or non-affine transform
+    /// (Java3D `BadTransformException`).
     pub fn try_new_transform_group(&mut self, t: Transform3D) -> Result<NodeId> {
+        if !t.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "transform" });
+        }
         if !t.is_affine() {
             return Err(SceneGraphError::NotAffine);
         }

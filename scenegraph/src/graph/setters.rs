@@ -58,6 +58,7 @@ impl VirtualUniverse {
         if !t.is_affine() {
             return Err(SceneGraphError::NotAffine);
         }
+        self.check_world_finite(id, self.nodes[id].frame, Some((id, t.matrix())), None)?;
         self.nodes[id].kind = NodeKind::TransformGroup(t);
         self.frames[id].local = t.matrix();
         self.mark_frame_dirty(id);

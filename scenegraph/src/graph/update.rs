@@ -278,3 +278,72 @@ impl VirtualUniverse {
         Ok(m.transform_point3(self.bounds(id)?.center()))
     }
 }
+
+impl VirtualUniverse {
+    /// The transforms from the root frame of `n`'s tree to the world, one per instance: the locale's translation
+    /// for a tree (identity when not attached), and for a shared subgraph each Link's world frame, recursively.
+    fn instance_bases(&self, n: NodeId) -> Vec<Mat4> {
+        let root = self.root_of(n).unwrap_or(n);
+        match &self.nodes[root].kind {
+            NodeKind::SharedGroup(d) => d
+                .links
+                .iter()
+                .flat_map(|&l| {
+                    let local = self.frame_world(self.nodes[l].frame);
+                    self.instance_bases(l).into_iter().map(move |b| b * local)
+                })
+                .collect(),
+            _ => vec![self.locale_matrix(root)],
+        }
+    }
+
+    /// Refuses ([`SceneGraphError::NonFinite`]) a change that would give some TransformGroup in `top`'s subgraph
+    /// (through Links) a non-finite local-to-root or local-to-world transform. `frame` is the frame `top` lives
+    /// in (its root-relative transform is recomputed, as the cache does); `replace` is a TransformGroup's transform
+    /// about to be set; `link` checks `top` (a SharedGroup) as the new target of that Link.
+    pub(crate) fn check_world_finite(
+        &self,
+        top: NodeId,
+        frame: Option<NodeId>,
+        replace: Option<(NodeId, Mat4)>,
+        link: Option<NodeId>,
+    ) -> Result<()> {
+        let (start, bases) = match link {
+            Some(l) => {
+                let local = self.frame_world(self.nodes[l].frame);
+                (Mat4::IDENTITY, self.instance_bases(l).into_iter().map(|b| b * local).collect())
+            }
+            None => (self.frame_world(frame), self.instance_bases(top)),
+        };
+        self.walk_world_finite(top, start, &bases, replace)
+    }
+
+    pub(crate) fn walk_world_finite(
+        &self,
+        top: NodeId,
+        start: Mat4,
+        bases: &[Mat4],
+        replace: Option<(NodeId, Mat4)>,
+    ) -> Result<()> {
+        let mut stack = vec![(top, start)];
+        while let Some((n, m)) = stack.pop() {
+            let node = &self.nodes[n];
+            let m = match (&node.kind, replace) {
+                (NodeKind::TransformGroup(_), Some((tg, t))) if tg == n => m * t,
+                (NodeKind::TransformGroup(t), _) => m * t.matrix(),
+                _ => m,
+            };
+            if matches!(node.kind, NodeKind::TransformGroup(_))
+                && (!m.is_finite() || bases.iter().any(|b| !(*b * m).is_finite()))
+            {
+                return Err(SceneGraphError::NonFinite { what: "local-to-world transform" });
+            }
+            if let NodeKind::Link(Some(sg)) = node.kind {
+                let inner: Vec<Mat4> = bases.iter().map(|b| *b * m).collect();
+                self.walk_world_finite(sg, Mat4::IDENTITY, &inner, replace)?;
+            }
+            stack.extend(node.children.iter().map(|&c| (c, m)));
+        }
+        Ok(())
+    }
+}

@@ -9,8 +9,15 @@ use crate::error::{Result, SceneGraphError};
 /// A 4×4 transformation matrix, as Java3D's `Transform3D`.
 ///
 /// Constructors build the common transforms; setters change one aspect (translation, scale, rotation) and keep the
-/// others, as Java3D's `setTranslation`/`setScale`/`setRotation` do. Values are always finite: every fallible entry
-/// point refuses NaN and infinity.
+/// others, as Java3D's `setTranslation`/`setScale`/`setRotation` do. Every fallible entry point refuses NaN and
+/// infinity; the infallible ones (`rot_x(NaN)`, a product `*` that overflows) can give a non-finite value, which
+/// [`is_finite`](Self::is_finite) tells, [`checked_mul`](Self::checked_mul) refuses, and the scene graph refuses
+/// wherever a transform is stored.
+///
+/// The scene graph's rule: every stored transform, every cached local-to-world transform and every bound is finite.
+/// A call that would make a world transform non-finite (setting a transform, attaching a subgraph, pointing a Link,
+/// adding a branch graph to a far locale) is refused with [`SceneGraphError::NonFinite`]; bounds that would
+/// overflow are saturated to ±`f32::MAX` instead.
 ///
 /// ```
 /// use scenegraph::Transform3D;
@@ -157,6 +164,11 @@ impl Transform3D {
         let t = self.translation();
         self.m = Mat4::from_scale_rotation_translation(s, q.normalize(), t);
         Ok(())
+    }
+
+    /// `self * rhs` (`rhs` applied first), refusing a product that overflows to a non-finite value.
+    pub fn checked_mul(&self, rhs: &Transform3D) -> Result<Transform3D> {
+        Self::from_mat4(self.m * rhs.m)
     }
 
     /// The inverse, or an error where the matrix is singular.
