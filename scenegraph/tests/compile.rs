@@ -5,10 +5,12 @@ use scenegraph::*;
 
 /// Every drawn triangle in world space with its per-vertex normal and colour and its appearance, rounded and
 /// sorted: two scenes that render alike give the same list.
-fn world_triangles(u: &mut VirtualUniverse) -> Vec<(Option<AppearanceId>, Vec<[i64; 10]>)> {
+/// Every drawn triangle in world space with its appearance's material (handles differ between universes).
+fn world_triangles(u: &mut VirtualUniverse) -> Vec<(Option<String>, Vec<[i64; 10]>)> {
     let mut out = Vec::new();
     for inst in u.instances() {
         let NodeKind::Shape3D(s) = u.node_kind(inst.path.node).unwrap().clone() else { continue };
+        let material = s.appearance.map(|a| format!("{:?}", u.appearance(a).unwrap().material));
         let m = inst.local_to_vworld;
         let nm = Mat3::from_mat4(m).inverse().transpose();
         let flip = m.determinant() < 0.0;
@@ -33,7 +35,7 @@ fn world_triangles(u: &mut VirtualUniverse) -> Vec<(Option<AppearanceId>, Vec<[i
                 // Rotate so the smallest vertex leads: same triangle, same winding.
                 let k = (0..3).min_by_key(|&k| verts[k]).unwrap();
                 verts.rotate_left(k);
-                out.push((s.appearance, verts));
+                out.push((material.clone(), verts));
             });
         }
     }

@@ -475,3 +475,30 @@ fn bounds_of_a_huge_shape_under_a_rotation_stay_finite() {
     assert!(t.center.is_finite() && t.radius.is_finite());
     all_finite(&mut u);
 }
+
+#[test]
+fn handles_of_another_universe_are_refused() {
+    let mut a = VirtualUniverse::new();
+    let mut b = VirtualUniverse::new();
+    let (na, nb) = (a.new_group(), b.new_group());
+    let (ga, gb) = (a.add_geometry(color_cube(1.0)), b.add_geometry(color_cube(2.0)));
+    let aa = a.add_appearance(Appearance::default());
+    b.add_appearance(Appearance::default());
+    assert_ne!(na, nb, "equal slots, different universes");
+    assert!(matches!(b.node_kind(na), Err(SceneGraphError::StaleHandle { kind: "node" })));
+    assert!(!b.contains(na));
+    assert!(b.add_child(nb, na).is_err());
+    assert!(b.delete_subgraph(na).is_err());
+    assert!(matches!(b.geometry(ga), Err(SceneGraphError::StaleHandle { .. })));
+    assert!(b.geometry_users(ga).is_err());
+    assert!(b.remove_geometry(ga).is_err());
+    assert!(b.new_shape(&[ga], None).is_err());
+    assert!(b.appearance(aa).is_err());
+    assert!(b.locale(a.default_locale()).is_err());
+    let bg = b.new_branch_group();
+    assert!(b.add_branch_graph(a.default_locale(), bg).is_err());
+    assert!(b.node_kind(NodeId::default()).is_err());
+    // Their own handles still work.
+    assert!(b.node_kind(nb).is_ok() && b.geometry(gb).is_ok() && a.node_kind(na).is_ok());
+    b.check_invariants().unwrap();
+}

@@ -11,10 +11,10 @@ mod setters;
 mod update;
 
 use glam::{DVec3, Mat4};
-use slotmap::{SecondaryMap, SlotMap};
 
 pub use capability::{Capabilities, Capability};
 pub use handles::{AppearanceId, GeometryId, LocaleId, NodeId, ViewId};
+use handles::{Arena, SecondaryArena};
 
 use crate::appearance::Appearance;
 use crate::error::{Result, SceneGraphError};
@@ -128,16 +128,16 @@ impl Locale {
 /// ```
 #[derive(Debug)]
 pub struct VirtualUniverse {
-    pub(crate) nodes: SlotMap<NodeId, Node>,
-    pub(crate) frames: SecondaryMap<NodeId, Frame>,
+    pub(crate) nodes: Arena<NodeId, Node>,
+    pub(crate) frames: SecondaryArena<NodeId, Frame>,
     pub(crate) dirty_frames: Vec<NodeId>,
     pub(crate) dirty_bounds: Vec<NodeId>,
-    pub(crate) geometries: SlotMap<GeometryId, GeometryArray>,
-    pub(crate) geometry_users: SecondaryMap<GeometryId, Vec<NodeId>>,
-    pub(crate) appearances: SlotMap<AppearanceId, Appearance>,
-    pub(crate) appearance_users: SecondaryMap<AppearanceId, Vec<NodeId>>,
-    pub(crate) locales: SlotMap<LocaleId, Locale>,
-    pub(crate) views: SlotMap<ViewId, View>,
+    pub(crate) geometries: Arena<GeometryId, GeometryArray>,
+    pub(crate) geometry_users: SecondaryArena<GeometryId, Vec<NodeId>>,
+    pub(crate) appearances: Arena<AppearanceId, Appearance>,
+    pub(crate) appearance_users: SecondaryArena<AppearanceId, Vec<NodeId>>,
+    pub(crate) locales: Arena<LocaleId, Locale>,
+    pub(crate) views: Arena<ViewId, View>,
     default_locale: LocaleId,
     /// Bumped when what the traversal meets changes (edges, Links, Switch selections, pickable flags, geometry lists).
     pub(crate) structure_version: u64,
@@ -160,29 +160,30 @@ impl Default for VirtualUniverse {
 impl VirtualUniverse {
     /// A universe with one locale at the origin.
     pub fn new() -> Self {
-        let mut locales = SlotMap::with_key();
+        let id = NEXT_UNIVERSE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut locales = Arena::new(id);
         let default_locale = locales.insert(Locale::default());
         Self {
-            nodes: SlotMap::with_key(),
-            frames: SecondaryMap::new(),
+            nodes: Arena::new(id),
+            frames: SecondaryArena::new(id),
             dirty_frames: Vec::new(),
             dirty_bounds: Vec::new(),
-            geometries: SlotMap::with_key(),
-            geometry_users: SecondaryMap::new(),
-            appearances: SlotMap::with_key(),
-            appearance_users: SecondaryMap::new(),
+            geometries: Arena::new(id),
+            geometry_users: SecondaryArena::new(id),
+            appearances: Arena::new(id),
+            appearance_users: SecondaryArena::new(id),
             locales,
-            views: SlotMap::with_key(),
+            views: Arena::new(id),
             default_locale,
             structure_version: 0,
             change_version: 0,
             behaviors: Default::default(),
-            id: NEXT_UNIVERSE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            id,
         }
     }
 
-    /// A number unique to this universe in the process: handles of two universes can be equal, so caches keyed by
-    /// handles also key (or reset) by this.
+    /// A number unique to this universe in the process. Every handle carries it, so a handle of another universe
+    /// is refused (`StaleHandle`); caches shared between universes may still key (or reset) by it.
     pub fn id(&self) -> u64 {
         self.id
     }
