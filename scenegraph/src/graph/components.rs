@@ -49,7 +49,9 @@ impl VirtualUniverse {
     }
 
     /// Java3D `GeometryArray.updateData`: runs `updater` on the by-reference buffers in place and records the
-    /// changed vertex range; the bounds of every node using the geometry are refreshed lazily.
+    /// changed vertex range; the bounds of every node using the geometry are refreshed lazily. The updater may not
+    /// change the vertex count, format or layout (see [`GeometryArray::update_data`]); a non-finite coordinate is
+    /// kept but reported, left out of the bounds and never picked.
     pub fn update_geometry<U: GeometryUpdater + ?Sized>(
         &mut self,
         id: GeometryId,
