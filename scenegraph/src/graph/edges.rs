@@ -3,6 +3,8 @@
 
 use std::collections::HashSet;
 
+use glam::Mat4;
+
 use super::{Capability, LocaleId, NodeId, VirtualUniverse};
 use crate::error::{Result, SceneGraphError};
 use crate::node::NodeKind;
@@ -46,7 +48,7 @@ impl VirtualUniverse {
                 return Err(SceneGraphError::Cycle);
             }
         }
-        Ok(())
+        self.check_world_finite(child, self.frame_for_children(parent), None, None)
     }
 
     /// The name of the first leaf below `top` that Java3D refuses in a SharedGroup.
@@ -108,10 +110,13 @@ impl VirtualUniverse {
         let p = &self.nodes[parent];
         let child =
             *p.children.get(index).ok_or(SceneGraphError::ChildIndexOutOfRange { index, len: p.children.len() })?;
-        if p.live {
+        // Java3D `Group.removeChild`: on a live or compiled group, only a BranchGroup with ALLOW_DETACH.
+        if p.live_or_compiled() {
             let c = &self.nodes[child];
             if !matches!(c.kind, NodeKind::BranchGroup) {
-                return Err(SceneGraphError::RestrictedAccess("only a BranchGroup can be removed from a live group"));
+                return Err(SceneGraphError::RestrictedAccess(
+                    "only a BranchGroup can be removed from a live or compiled group",
+                ));
             }
             if !c.capabilities.contains(Capability::AllowDetach) {
                 return Err(SceneGraphError::CapabilityNotSet { capability: Capability::AllowDetach, kind: "node" });
@@ -210,6 +215,8 @@ impl VirtualUniverse {
         if n.parent.is_some() || n.locale.is_some() {
             return Err(SceneGraphError::MultipleParent);
         }
+        let origin = Mat4::from_translation(self.locales[locale].origin.as_vec3());
+        self.walk_world_finite(bg, Mat4::IDENTITY, &[origin], None)?;
         self.structure_version += 1;
         self.nodes[bg].locale = Some(locale);
         self.locales[locale].branch_graphs.push(bg);
@@ -217,13 +224,25 @@ impl VirtualUniverse {
         Ok(())
     }
 
-    /// Detaches a BranchGroup from its parent or locale (Java3D `BranchGroup.detach`); a live one needs
-    /// `ALLOW_DETACH`. Its subgraph stays intact and is no longer live.
+    /// Detaches a BranchGroup from its parent or locale (Java3D `BranchGroup.detach`); a live or compiled one
+    /// needs `ALLOW_DETACH`, and its parent, if any, `ALLOW_CHILDREN_WRITE` (as `remove_child`). Its subgraph stays
+    /// intact and is no longer live.
     pub fn detach(&mut self, bg: NodeId) -> Result<()> {
         let n = self.expect_kind(bg, "BranchGroup", |k| matches!(k, NodeKind::BranchGroup))?;
-        if n.live && !n.capabilities.contains(Capability::AllowDetach) {
-            return Err(SceneGraphError::CapabilityNotSet { capability: Capability::AllowDetach, kind: "node" });
+        if n.live_or_compiled() {
+            if !n.capabilities.contains(Capability::AllowDetach) {
+                return Err(SceneGraphError::CapabilityNotSet { capability: Capability::AllowDetach, kind: "node" });
+            }
+            if let Some(p) = n.parent
+                && !self.nodes[p].capabilities.contains(Capability::AllowChildrenWrite)
+            {
+                return Err(SceneGraphError::CapabilityNotSet {
+                    capability: Capability::AllowChildrenWrite,
+                    kind: "node",
+                });
+            }
         }
+        let n = &self.nodes[bg];
         if let Some(p) = n.parent {
             let index = self.nodes[p].children.iter().position(|c| *c == bg).expect("child of its parent");
             self.detach_child(p, index);
@@ -269,6 +288,7 @@ impl VirtualUniverse {
             {
                 return Err(SceneGraphError::Cycle);
             }
+            self.check_world_finite(sg, None, None, Some(link))?;
         }
         if let Some(o) = old {
             self.shared_data_mut(o)?.links.retain(|l| *l != link);
