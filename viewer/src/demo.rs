@@ -81,6 +81,10 @@ pub struct WaterDemo {
     /// as many times the rate shown), so lakes fill in seconds what the rain would fill in minutes, with as many
     /// drops in the air.
     pub time_lapse: f32,
+    /// Merging and splitting: drops that touch merge, hard impacts splash ([`water::merge`]).
+    pub merge: bool,
+    /// The critical Weber number of a splash.
+    pub weber_critical: f32,
     /// Drop shape.
     pub shape: SpriteShape,
     /// Drawn size, m.
@@ -124,6 +128,8 @@ impl Default for WaterDemo {
             lakes: true,
             show_lakes: true,
             time_lapse: 200.0,
+            merge: false,
+            weber_critical: water::Merge::default().weber_critical,
             shape: SpriteShape::Billboard,
             size: 2.2,
             runoff: RunoffModel::Plane,
@@ -171,6 +177,8 @@ impl WaterDemo {
             runoff: self.runoff,
             quantum: self.parcel_m3 * self.lapse() as f64,
             lakes: self.lakes && !self.thesis_mode,
+            merge: (self.merge && !self.thesis_mode)
+                .then_some(water::Merge { weber_critical: self.weber_critical, ..water::Merge::default() }),
             wind: Wind { gustiness: self.gustiness, ..Wind::from_speed_direction(self.wind_speed, self.wind_deg) },
             ..WaterParams::default()
         }

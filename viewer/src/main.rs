@@ -138,6 +138,12 @@ struct Cli {
     /// Water time-lapse: each drop carries this many times its share of the rain, so lakes fill faster (1..=1000).
     #[arg(long, default_value_t = WaterDemo::default().time_lapse)]
     time_lapse: f32,
+    /// Merging and splitting: drops that touch merge, big falling drops break, hard impacts splash.
+    #[arg(long)]
+    merge: bool,
+    /// The critical Weber number of a splash (with --merge).
+    #[arg(long, default_value_t = WaterDemo::default().weber_critical)]
+    weber_critical: f32,
 }
 
 fn water(cli: &Cli) -> Result<WaterDemo, String> {
@@ -173,6 +179,8 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
         warmup_s: cli.warmup,
         lakes: base.lakes && !cli.no_lakes,
         time_lapse: cli.time_lapse,
+        merge: cli.merge,
+        weber_critical: cli.weber_critical,
         ..base
     };
     if !(w.time_lapse.is_finite() && (1.0..=1000.0).contains(&w.time_lapse)) {
@@ -182,6 +190,9 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
         return Err(format!("--warmup {} must be in 0..=600 s", w.warmup_s));
     }
     w.physics().validate().map_err(|e| e.to_string())?;
+    water::Merge { weber_critical: w.weber_critical, ..water::Merge::default() }
+        .validate()
+        .map_err(|e| e.to_string())?;
     Ok(w)
 }
 

@@ -175,7 +175,11 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.checkbox(&mut w.show_lakes, "show lake surfaces");
     });
     ui.add(egui::Slider::new(&mut w.time_lapse, 1.0..=1000.0).logarithmic(true).text("water time-lapse ×"));
-    ui.label("not yet: evaporation, drop interaction (PBF), merging/splitting");
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut w.merge, "merge & split");
+        ui.add_enabled(w.merge, egui::Slider::new(&mut w.weber_critical, 10.0..=5000.0).logarithmic(true).text("We_c"));
+    });
+    ui.label("not yet: evaporation, drop interaction (PBF)");
     if let Some(s) = status {
         let b = &s.balance;
         let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;
@@ -195,6 +199,9 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
             }
         }
         ui.label(format!("off map {:.2} m³", m3(b.off_map)));
+        if b.merged.drops + b.split.drops > 0 {
+            ui.label(format!("merged {} · split {}", b.merged.drops, b.split.drops));
+        }
         if b.is_balanced() {
             ui.label(format!("balanced: {:.2} m³ emitted", m3(b.emitted)));
         } else {

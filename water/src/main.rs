@@ -42,7 +42,7 @@ enum Law {
 #[derive(Subcommand)]
 enum Command {
     /// Rain on a height map (any format `terrain` reads). Last line: emitted= in_air= on_ground= resting= settled=
-    /// off_map= refused= (drops) and the same in quanta (_q) and m³ (_m3), balanced= hash=.
+    /// off_map= refused= merged= split= (drops) and the same in quanta (_q) and m³ (_m3), balanced= hash=.
     Rain {
         /// The height map.
         map: PathBuf,
@@ -100,6 +100,12 @@ enum Command {
         /// Write the final water level of every vertex (NaN where dry) as .npy.
         #[arg(long)]
         levels: Option<PathBuf>,
+        /// Merging and splitting: drops that touch merge, big falling drops break, hard impacts splash.
+        #[arg(long)]
+        merge: bool,
+        /// The critical Weber number of a splash (with --merge).
+        #[arg(long, default_value_t = 100.0)]
+        weber_critical: f32,
         /// Write the final state (drop arrays, pits, balance, hash) as JSON.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -228,12 +234,16 @@ fn run(cli: Cli) -> Result<String> {
             lakes: _,
             no_lakes,
             levels,
+            merge,
+            weber_critical,
             out,
             stats,
         } => {
             if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e6) {
                 return Err(WaterError::InvalidParameter { name: "seconds", reason: format!("{seconds}") });
             }
+            let merge_params = Merge { weber_critical, ..Merge::default() };
+            merge_params.validate()?;
             let map = terrain::io::load(&map)?;
             let params = WaterParams {
                 capacity,
@@ -243,6 +253,7 @@ fn run(cli: Cli) -> Result<String> {
                 quantum,
                 wind: Wind { velocity: wind.unwrap_or([0.0, 0.0]), gustiness: gusts, ..Wind::default() },
                 lakes: !no_lakes,
+                merge: merge.then_some(merge_params),
                 ..WaterParams::default()
             };
             let mut sim = Simulation::new(&map, params)?;
@@ -307,6 +318,8 @@ fn run(cli: Cli) -> Result<String> {
                 ("in_lakes", b.in_lakes),
                 ("off_map", b.off_map),
                 ("refused", b.refused),
+                ("merged", b.merged),
+                ("split", b.split),
             ] {
                 line += &format!("{name}={} {name}_q={} {name}_m3={:.6e} ", c.drops, c.quanta, c.quanta as f64 * q);
             }

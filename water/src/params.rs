@@ -98,6 +98,59 @@ pub struct WaterParams {
     /// and merges ([`crate::lakes`]). Off: settled water is only tallied per pit (the thesis's recycling).
     #[serde(default = "yes")]
     pub lakes: bool,
+    /// Merging and splitting ([`crate::merge`]): drops of one phase whose contact spheres overlap merge, falling
+    /// drops above [`Merge::max_diameter_mm`] break in two, and hard impacts splash a drop into several. Off by
+    /// default (the thesis's drops pass through each other).
+    #[serde(default)]
+    pub merge: Option<Merge>,
+}
+
+/// The parameters of merging and splitting (see [`crate::merge`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Merge {
+    /// The critical Weber number `We_c` of a splash: a falling drop whose impact has `We = ρ v_n² D / σ` above it
+    /// splits (σ = 0.0728 N/m, ρ = 1000 kg/m³).
+    pub weber_critical: f32,
+    /// The most quanta one drop may hold (`q_max`): a merge that would pass it does not happen.
+    pub max_quanta: u16,
+    /// A falling drop whose diameter passes this (mm) breaks in two.
+    pub max_diameter_mm: f32,
+    /// The most drops one splash makes (`k_max`, 2 to 16).
+    pub max_children: u8,
+    /// The splash speed along the plane as a fraction of the impact's normal speed (0 to 1).
+    pub splash_speed: f32,
+}
+
+impl Default for Merge {
+    fn default() -> Self {
+        Merge { weber_critical: 100.0, max_quanta: 4096, max_diameter_mm: 6.0, max_children: 4, splash_speed: 0.3 }
+    }
+}
+
+impl Merge {
+    /// Checks every field.
+    ///
+    /// ```
+    /// use water::Merge;
+    /// assert!(Merge::default().validate().is_ok());
+    /// assert!(Merge { weber_critical: 0.0, ..Merge::default() }.validate().is_err());
+    /// assert!(Merge { max_children: 1, ..Merge::default() }.validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        check_positive("We_c", self.weber_critical, 1e9)?;
+        check_positive("max diameter", self.max_diameter_mm, 100.0)?;
+        check_range("splash speed", self.splash_speed, 0.0, 1.0)?;
+        if self.max_quanta == 0 {
+            return Err(WaterError::InvalidParameter { name: "max_quanta", reason: "0 holds no water".into() });
+        }
+        if !(2..=16).contains(&self.max_children) {
+            return Err(WaterError::InvalidParameter {
+                name: "max_children",
+                reason: format!("{} is not in 2..=16", self.max_children),
+            });
+        }
+        Ok(())
+    }
 }
 
 fn yes() -> bool {
@@ -123,6 +176,7 @@ impl Default for WaterParams {
             seed: 1,
             max_events: 4096,
             lakes: true,
+            merge: None,
         }
     }
 }
@@ -146,6 +200,9 @@ impl WaterParams {
         check_range("settle speed", self.settle_speed, 0.0, 100.0)?;
         check_range("settle time", self.settle_time, 0.0, 60.0)?;
         check_range("settle radius", self.settle_radius, 0.0, 0.5)?;
+        if let Some(m) = &self.merge {
+            m.validate()?;
+        }
         if self.max_splits > 64 {
             return Err(WaterError::InvalidParameter {
                 name: "max_splits",

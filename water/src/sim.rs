@@ -21,15 +21,24 @@ use crate::emit::{
 };
 use crate::error::{Result, WaterError};
 use crate::fall::{FallConstants, fall_step};
+use crate::grid_hash::NeighbourGrid;
 use crate::lakes::Lakes;
-use crate::params::WaterParams;
+use crate::merge::{
+    contact_radius, merged_diameter, overlapping_pairs, partition, ring_radius, splash_velocities, weber,
+};
+use crate::params::{Merge, WaterParams};
 use crate::pits::Pits;
 use crate::runoff::{RunoffContext, ground_step};
 use crate::stats::{Balance, Event, EventKind, StepReport};
 use crate::wind::WindField;
 
+mod merging;
+
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).
 const CHUNK: usize = 4096;
+
+/// The random stream of splashes and breaks (emitters use streams 0 to 254).
+const SPLASH_STREAM: u64 = 1 << 32;
 
 /// Every this many steps the store is reordered by place, so that neighbouring drops read neighbouring heights.
 const SORT_EVERY: u64 = 32;
@@ -79,6 +88,10 @@ pub struct Simulation {
     lake_changes: Vec<usize>,
     /// Counts resets: a consumer drawing lakes starts again when it changes.
     epoch: u64,
+    /// Substeps taken (keys the splashes' random numbers).
+    substeps: u64,
+    /// The neighbour grid of merging.
+    grid: NeighbourGrid,
 }
 
 /// What happens to a drop in a step.
@@ -100,6 +113,8 @@ struct Ctx<'a> {
     lakes: Option<&'a Lakes>,
     runoff: RunoffContext<'a>,
     time: f64,
+    merge: Option<&'a Merge>,
+    classes: &'a [(f32, f32)],
 }
 
 impl Ctx<'_> {
@@ -122,6 +137,7 @@ struct DropRef<'a> {
     still_ms: &'a mut u16,
     id: u32,
     class: u8,
+    quanta: u16,
 }
 
 /// What one chunk's pass produced.
@@ -130,6 +146,10 @@ struct ChunkOut {
     removed: Vec<(usize, Fate)>,
     events: Vec<Event>,
     capped: u64,
+    /// The normal impact speed of a splash the drop being advanced owes (taken by the caller).
+    splash: Option<f32>,
+    /// Drops that splash, with their normal impact speed, in index order.
+    splashes: Vec<(usize, f32)>,
 }
 
 impl Simulation {
@@ -168,6 +188,8 @@ impl Simulation {
             lakes,
             lake_changes: Vec::new(),
             epoch: 0,
+            substeps: 0,
+            grid: NeighbourGrid::default(),
             pits: Pits::new(map),
             map_top: map.min_max().1,
             map: map.clone(),
@@ -447,9 +469,11 @@ impl Simulation {
                 lakes: self.lakes.as_ref().filter(|_| self.params.lakes),
                 runoff: runoff_context(&self.map, &self.params),
                 time: t0,
+                merge: self.params.merge.as_ref(),
+                classes: &self.classes,
             };
-            let Drops { velocity, phase, class, id, still_ms, .. } = &mut self.drops;
-            let (class, id) = (&class[..], &id[..]);
+            let Drops { velocity, phase, class, id, still_ms, quanta, .. } = &mut self.drops;
+            let (class, id, quanta) = (&class[..], &id[..], &quanta[..]);
             positions[..3 * n]
                 .par_chunks_mut(3 * CHUNK)
                 .zip(velocity.par_chunks_mut(CHUNK))
@@ -490,11 +514,15 @@ impl Simulation {
                             still_ms: &mut still[j],
                             id: id[i],
                             class: class[i],
+                            quanta: quanta[i],
                         };
                         let fate = advance(&ctx, &mut r, h, None, &mut out);
                         if fate != Fate::Stays {
                             out.removed.push((i, fate));
+                        } else if let Some(v_n) = out.splash.take() {
+                            out.splashes.push((i, v_n));
                         }
+                        out.splash = None;
                     }
                     // Removals in index order (the slow pass visits indices in order already).
                     out
@@ -506,12 +534,24 @@ impl Simulation {
             capped += out.capped;
             self.take_events(&out.events);
         }
+        // Splashes append their children after the live drops, before the removals below move any.
+        if let Some(m) = self.params.merge {
+            for out in &outs {
+                for &(i, v_n) in &out.splashes {
+                    self.splash(i, v_n, positions, &m);
+                }
+            }
+        }
         // Removals, highest index first, so that the drop moved into a freed slot is always one that stays.
         for out in outs.iter().rev() {
             for &(i, fate) in out.removed.iter().rev() {
                 self.retire(i, fate, positions);
             }
         }
+        if let Some(m) = self.params.merge {
+            self.merge_pass(positions, &m);
+        }
+        self.substeps += 1;
         self.time = t0 + h as f64;
         self.emit(positions, t0, self.time, &consts);
         capped
@@ -612,6 +652,8 @@ impl Simulation {
                 lakes: self.lakes.as_ref().filter(|_| self.params.lakes),
                 runoff: runoff_context(&self.map, &self.params),
                 time: birth,
+                merge: self.params.merge.as_ref(),
+                classes: &self.classes,
             };
             let p: &mut [f32; 3] = (&mut positions[3 * i..3 * i + 3]).try_into().expect("three floats");
             let mut r = DropRef {
@@ -621,12 +663,15 @@ impl Simulation {
                 still_ms: &mut self.drops.still_ms[i],
                 id,
                 class,
+                quanta,
             };
             advance(&ctx, &mut r, rest, Some(&own[0]), &mut out)
         };
         self.take_events(&out.events);
         if fate != Fate::Stays {
             self.retire(i, fate, positions);
+        } else if let (Some(v_n), Some(m)) = (out.splash, self.params.merge) {
+            self.splash(i, v_n, positions, &m);
         }
     }
 
@@ -653,6 +698,12 @@ impl Simulation {
             },
             Fate::Stays => return,
         }
+        self.credit_recycle(i);
+        self.drops.swap_remove(i, positions);
+    }
+
+    /// A recycled system owes a re-creation for drop `i`, which is leaving the store.
+    fn credit_recycle(&mut self, i: usize) {
         if let Some(Source {
             emitter: Emitter::Rain(RainEmitter { schedule: Schedule::Recycle { .. }, .. }),
             pending,
@@ -661,7 +712,6 @@ impl Simulation {
         {
             *pending += 1;
         }
-        self.drops.swap_remove(i, positions);
     }
 
     /// Places one drop by hand at `position` with `velocity`, in the air or on the ground (its height then taken
@@ -825,6 +875,7 @@ impl Simulation {
         self.balance = Balance::default();
         self.time = 0.0;
         self.steps = 0;
+        self.substeps = 0;
         self.next_id = 0;
         self.events.clear();
         for s in &mut self.sources {
@@ -950,6 +1001,13 @@ fn advance(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, own: Option<&FallConstant
                         *d.vel = (tangential - n * (vn * e)).to_array();
                         *d.pos = (point + n.normalize() * 1e-4).to_array();
                         return Fate::Stays;
+                    }
+                    if let Some(m) = ctx.merge {
+                        let v_n = (vn * n.length()).abs();
+                        let diameter = ctx.classes.get(d.class as usize).map_or(0.0, |c| c.0);
+                        if d.quanta >= 2 && weber(v_n, diameter) > m.weber_critical {
+                            out.splash = Some(v_n);
+                        }
                     }
                     *d.pos = point.to_array();
                     *d.vel = tangential.to_array();

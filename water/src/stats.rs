@@ -47,15 +47,25 @@ pub struct Balance {
     pub off_map: Counter,
     /// Drops the full store could not take.
     pub refused: Counter,
+    /// Drops that merged into another (their quanta went with them: the count is of drops only).
+    #[serde(default)]
+    pub merged: Counter,
+    /// Drops that splits made (breaking and splashing; drops only, their quanta came from their parents).
+    #[serde(default)]
+    pub split: Counter,
 }
 
 impl Balance {
-    /// Whether every emitted quantum is accounted for, exactly.
+    /// Whether every emitted quantum is accounted for, exactly, and every drop: emitted and split-off drops are
+    /// held, settled, in lakes, off the map or merged into another.
     pub fn is_balanced(&self) -> bool {
         let held = self.in_air.quanta + self.on_ground.quanta + self.resting.quanta;
         self.emitted.quanta == held + self.settled.quanta + self.in_lakes.quanta + self.off_map.quanta
-            && self.emitted.drops
-                == self.in_air.drops
+            && self.merged.quanta == 0
+            && self.split.quanta == 0
+            && self.emitted.drops + self.split.drops
+                == self.merged.drops
+                    + self.in_air.drops
                     + self.on_ground.drops
                     + self.resting.drops
                     + self.settled.drops
@@ -64,7 +74,7 @@ impl Balance {
     }
 
     /// Every counter, in a fixed order.
-    pub fn counters(&self) -> [Counter; 8] {
+    pub fn counters(&self) -> [Counter; 10] {
         [
             self.emitted,
             self.in_air,
@@ -74,6 +84,8 @@ impl Balance {
             self.in_lakes,
             self.off_map,
             self.refused,
+            self.merged,
+            self.split,
         ]
     }
 }

@@ -1,0 +1,230 @@
+//! A uniform neighbour grid over drop positions: cells of one size numbered linearly over the drops' bounding box
+//! (x fastest, then z, then y) and folded into a power-of-two table, filled by a counting sort of the cells' keys
+//! (count, prefix sum, scatter in index order), so a build allocates nothing once warmed up and the order in which
+//! neighbours are visited is fixed (bucket, then drop index) — the same on every run and thread count.
+//!
+//! The linear numbering makes the three cells of a row three consecutive buckets (one range to read), and puts a
+//! cell's neighbour rows at fixed bucket offsets: queries made in bucket order ([`NeighbourGrid::order`]) read nine
+//! sliding windows of the table rather than 27 random places.
+//!
+//! (Neighbour search crates here do not fit: salva's `HGrid` is a `HashMap` of `Vec`s, splashsurf_lib returns
+//! `Vec<Vec<usize>>`, kd-trees and R-trees are rebuilt every step.)
+//!
+//! ```
+//! use water::grid_hash::NeighbourGrid;
+//! let positions = [0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 3.0, 0.0, 0.0];
+//! let mut grid = NeighbourGrid::default();
+//! grid.build(&positions, 3, |_| true, 1.0);
+//! let mut near = Vec::new();
+//! grid.for_each_near(glam::Vec3::ZERO, 1.0, |j| near.push(j));
+//! near.sort();
+//! assert_eq!(near, vec![0, 1], "the drop at x = 3 is not within 1 m");
+//! ```
+
+use glam::Vec3;
+
+/// The grid: `items[starts[b]..starts[b + 1]]` are the drops in bucket `b`, rising index.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourGrid {
+    inv_cell: f32,
+    mask: u32,
+    /// The cell numbered 0 (one below the bounding box's corner), and the bucket strides of z and y.
+    origin: [i32; 3],
+    stride_z: u32,
+    stride_y: u32,
+    starts: Vec<u32>,
+    items: Vec<u32>,
+    /// (drop << 32 | bucket), sorted by bucket, and the radix sort's other buffer.
+    keys: Vec<u64>,
+    swap: Vec<u64>,
+    /// Each selected drop's cell and position, in bucket order with `items` (a bucket may hold several cells).
+    cells: Vec<[i32; 3]>,
+    item_positions: Vec<Vec3>,
+    scratch: Vec<([i32; 3], bool)>,
+}
+
+/// The integer cell of a coordinate (saturating far outside).
+#[inline]
+fn cell(v: f32, inv: f32) -> i32 {
+    (v * inv).floor() as i32
+}
+
+/// Bits of bucket per radix pass.
+const RADIX_BITS: u32 = 11;
+
+/// One stable counting-sort pass of `from` into `to` by bits `shift..shift + RADIX_BITS` of the low word.
+fn radix_pass(from: &mut [u64], to: &mut Vec<u64>, shift: u32) {
+    let digit = |k: u64| ((k as u32 >> shift) & ((1 << RADIX_BITS) - 1)) as usize;
+    let mut count = [0u32; 1 << RADIX_BITS];
+    for &k in from.iter() {
+        count[digit(k)] += 1;
+    }
+    let mut sum = 0;
+    for c in count.iter_mut() {
+        let n = *c;
+        *c = sum;
+        sum += n;
+    }
+    to.clear();
+    to.resize(from.len(), 0);
+    for &k in from.iter() {
+        let d = digit(k);
+        to[count[d] as usize] = k;
+        count[d] += 1;
+    }
+}
+
+impl NeighbourGrid {
+    /// The bucket of cell `c`: its linear number over the bounding box, masked (wrapping far outside it).
+    #[inline]
+    fn bucket(&self, c: [i32; 3]) -> u32 {
+        let [x, y, z] = [0, 1, 2].map(|k| c[k].wrapping_sub(self.origin[k]) as u32);
+        x.wrapping_add(z.wrapping_mul(self.stride_z)).wrapping_add(y.wrapping_mul(self.stride_y)) & self.mask
+    }
+
+    /// Rebuilds the grid over the first `n` positions (3 floats each) for which `select(i)` holds, with cells of
+    /// `cell_size` (at least the largest search radius, so a search visits the 27 cells around a point).
+    pub fn build(&mut self, positions: &[f32], n: usize, select: impl Fn(usize) -> bool, cell_size: f32) {
+        let cell_size = if cell_size.is_finite() && cell_size > 0.0 { cell_size } else { 1.0 };
+        let inv = 1.0 / cell_size;
+        self.inv_cell = inv;
+        let table = (2 * n).next_power_of_two().max(64);
+        self.mask = table as u32 - 1;
+        // Cells and the bounding box.
+        self.scratch.clear();
+        let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
+        for i in 0..n {
+            let p = Vec3::from_slice(&positions[3 * i..3 * i + 3]);
+            let c = [cell(p.x, inv), cell(p.y, inv), cell(p.z, inv)];
+            let keep = select(i) && p.is_finite();
+            if keep {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
+            }
+            self.scratch.push((c, keep));
+        }
+        if lo[0] > hi[0] {
+            (lo, hi) = ([0; 3], [0; 3]);
+        }
+        self.origin = lo.map(|v| v.wrapping_sub(1));
+        let width = (hi[0].wrapping_sub(lo[0]) as u32).wrapping_add(3);
+        let depth = (hi[2].wrapping_sub(lo[2]) as u32).wrapping_add(3);
+        self.stride_z = width;
+        self.stride_y = width.wrapping_mul(depth);
+        // Sort (bucket, drop) by bucket: least-significant-digit radix passes of 11 bits, each a counting sort
+        // that writes 2048 sequential streams (a single counting sort over the table would write at random).
+        self.keys.clear();
+        for (i, &(c, keep)) in self.scratch.iter().enumerate() {
+            if keep {
+                self.keys.push(self.bucket(c) as u64);
+                let last = self.keys.len() - 1;
+                self.keys[last] |= (i as u64) << 32;
+            }
+        }
+        let bits = table.trailing_zeros();
+        let mut shift = 0;
+        while shift < bits {
+            radix_pass(&mut self.keys, &mut self.swap, shift);
+            std::mem::swap(&mut self.keys, &mut self.swap);
+            shift += RADIX_BITS;
+        }
+        let m = self.keys.len();
+        self.starts.clear();
+        self.starts.resize(table + 1, 0);
+        self.items.clear();
+        self.cells.clear();
+        self.item_positions.clear();
+        for &k in &self.keys {
+            let (b, i) = (k as u32 as usize, (k >> 32) as usize);
+            self.starts[b + 1] += 1;
+            self.items.push(i as u32);
+            self.cells.push(self.scratch[i].0);
+            self.item_positions.push(Vec3::from_slice(&positions[3 * i..3 * i + 3]));
+        }
+        for b in 0..table {
+            self.starts[b + 1] += self.starts[b];
+        }
+        debug_assert_eq!(self.starts[table] as usize, m);
+    }
+
+    /// Calls `f` with every selected drop within `radius` of `p` (`radius` at most the cell size), in a fixed
+    /// order; a drop at `p` itself is included.
+    pub fn for_each_near(&self, p: Vec3, radius: f32, mut f: impl FnMut(usize)) {
+        if self.items.is_empty() || !p.is_finite() {
+            return;
+        }
+        let inv = self.inv_cell;
+        let (cx, cy, cz) = (cell(p.x, inv), cell(p.y, inv), cell(p.z, inv));
+        let r2 = radius * radius;
+        let x0 = cx.wrapping_sub(1);
+        let table = self.mask as usize + 1;
+        for dy in -1..=1 {
+            for dz in -1..=1 {
+                let (y, z) = (cy.wrapping_add(dy), cz.wrapping_add(dz));
+                let b0 = self.bucket([x0, y, z]) as usize;
+                // The row's three buckets, one range unless it wraps around the table's end.
+                let b1 = b0 + 3;
+                let ranges = if b1 <= table {
+                    [self.starts[b0] as usize..self.starts[b1] as usize, 0..0]
+                } else {
+                    [self.starts[b0] as usize..self.starts[table] as usize, 0..self.starts[b1 - table] as usize]
+                };
+                for range in ranges {
+                    let items = &self.items[range.clone()];
+                    let cells = &self.cells[range.clone()];
+                    let at = &self.item_positions[range];
+                    // Buckets may hold other rows' cells too: only this row's, so each drop is visited once.
+                    for ((&j, c), q) in items.iter().zip(cells).zip(at) {
+                        if c[1] == y && c[2] == z && (c[0].wrapping_sub(x0) as u32) <= 2 && q.distance_squared(p) <= r2
+                        {
+                            f(j as usize);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The selected drops in bucket order: visiting them in this order, neighbouring queries read neighbouring
+    /// memory.
+    pub fn order(&self) -> &[u32] {
+        &self.items
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_exactly_the_drops_within_the_radius() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let n = 3000;
+        let pos: Vec<f32> = (0..3 * n).map(|_| (rng.next_u32() % 10_000) as f32 * 0.002).collect();
+        let mut g = NeighbourGrid::default();
+        g.build(&pos, n, |i| i % 7 != 0, 0.3);
+        for i in (0..n).step_by(37) {
+            let p = Vec3::new(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
+            let mut got = Vec::new();
+            g.for_each_near(p, 0.3, |j| got.push(j));
+            got.sort();
+            let want: Vec<usize> = (0..n)
+                .filter(|&j| j % 7 != 0)
+                .filter(|&j| Vec3::new(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2]).distance_squared(p) <= 0.09)
+                .collect();
+            assert_eq!(got, want, "around drop {i}");
+        }
+        // Outside the drops' box (where buckets wrap) nothing is found; non-finite positions are never selected.
+        let mut none = 0;
+        g.for_each_near(Vec3::new(-1e6, 3.0, 7e5), 0.3, |_| none += 1);
+        g.for_each_near(Vec3::NAN, 0.3, |_| none += 1);
+        assert_eq!(none, 0);
+        let mut bad = pos.clone();
+        bad[0] = f32::NAN;
+        g.build(&bad, n, |_| true, 0.3);
+        assert!(!g.order().contains(&0));
+    }
+}
