@@ -298,7 +298,8 @@ fn shapes_sharing_geometry_and_appearance_draw_in_one_instanced_call() {
 
 #[test]
 fn one_renderer_draws_two_universes_without_mixing_their_geometry() {
-    // Geometry handles of two universes can be equal; the renderer must not reuse one's buffers for the other.
+    // Two universes' first geometries sit in the same slot; their handles differ only by the universe they carry.
+    // The renderer must not reuse one's buffers for the other.
     let (mut a, ra) = world();
     let big = a.add_geometry(color_cube(0.9));
     let red = unlit(&mut a, Vec3::X);
@@ -311,7 +312,7 @@ fn one_renderer_draws_two_universes_without_mixing_their_geometry() {
     let s = b.new_shape(&[small], Some(blue)).unwrap();
     b.add_child(rb, s).unwrap();
     b.add_branch_graph(b.default_locale(), rb).unwrap();
-    assert_eq!(big, small, "the handles coincide");
+    assert_ne!(big, small, "handles carry their universe");
     let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
     r.render(&mut a, None).unwrap();
     let img = r.render(&mut b, None).unwrap();
