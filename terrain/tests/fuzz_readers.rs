@@ -59,7 +59,7 @@ fn mutate(rng: &mut ChaCha8Rng, data: &mut Vec<u8>, donor: &[u8]) {
             }
             3 => {
                 let w = INTERESTING_U32[rng.next_u32() as usize % INTERESTING_U32.len()];
-                let bytes = if rng.next_u32() % 2 == 0 { w.to_be_bytes() } else { w.to_le_bytes() };
+                let bytes = if rng.next_u32().is_multiple_of(2) { w.to_be_bytes() } else { w.to_le_bytes() };
                 for (k, b) in bytes.iter().enumerate() {
                     if let Some(d) = data.get_mut(at + k) {
                         *d = *b;

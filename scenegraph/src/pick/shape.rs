@@ -219,25 +219,26 @@ impl PickShape {
         let seg = |s: Vec3, e: Vec3| ((e - s).normalize(), (e - s).length());
         Some(match *self {
             PickShape::Ray { origin, direction } => {
-                Axis { origin, dir: direction, len: f32::INFINITY, r0: tolerance, slope: 0.0, exact: true }
+                Axis { origin, dir: direction, len: f32::INFINITY, r0: tolerance, slope: 0.0, exact: true, end: None }
             }
             PickShape::Segment { start, end } => {
                 let (dir, len) = seg(start, end);
-                Axis { origin: start, dir, len, r0: tolerance, slope: 0.0, exact: true }
+                Axis { origin: start, dir, len, r0: tolerance, slope: 0.0, exact: true, end: Some(end) }
             }
             PickShape::CylinderRay { origin, direction, radius } => {
-                Axis { origin, dir: direction, len: f32::INFINITY, r0: radius, slope: 0.0, exact: false }
+                Axis { origin, dir: direction, len: f32::INFINITY, r0: radius, slope: 0.0, exact: false, end: None }
             }
             PickShape::CylinderSegment { start, end, radius } => {
                 let (dir, len) = seg(start, end);
-                Axis { origin: start, dir, len, r0: radius, slope: 0.0, exact: false }
+                Axis { origin: start, dir, len, r0: radius, slope: 0.0, exact: false, end: Some(end) }
             }
             PickShape::ConeRay { origin, direction, half_angle } => {
-                Axis { origin, dir: direction, len: f32::INFINITY, r0: 0.0, slope: half_angle.tan(), exact: false }
+                let slope = half_angle.tan();
+                Axis { origin, dir: direction, len: f32::INFINITY, r0: 0.0, slope, exact: false, end: None }
             }
             PickShape::ConeSegment { start, end, half_angle } => {
                 let (dir, len) = seg(start, end);
-                Axis { origin: start, dir, len, r0: 0.0, slope: half_angle.tan(), exact: false }
+                Axis { origin: start, dir, len, r0: 0.0, slope: half_angle.tan(), exact: false, end: Some(end) }
             }
             PickShape::Point { .. } | PickShape::Bounds(_) => return None,
         })
@@ -263,6 +264,8 @@ pub(crate) struct Axis {
     pub(crate) slope: f32,
     /// A plain ray or segment: triangles use the exact watertight test.
     pub(crate) exact: bool,
+    /// The end point of a segment, as given (`origin + dir·len` rounds).
+    pub(crate) end: Option<Vec3>,
 }
 
 impl Axis {

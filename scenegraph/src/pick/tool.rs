@@ -128,10 +128,17 @@ pub enum PickRoot {
     Branch(NodeId),
 }
 
+/// How far past its ends (in its own parameter, 0 to 1) a segment's hit may round and still count: a few units of
+/// f32 rounding, as Java3D's `[−EPS, 1 + EPS]` on the unnormalised segment.
+const SEGMENT_END_TOLERANCE: f32 = 4.0 * f32::EPSILON;
+
 #[derive(Clone)]
 pub(crate) struct GeometryBvh {
     version: u64,
     topology: u64,
+    /// The primitives left out of the BVH (a non-finite corner, a zero-area triangle): when this set changes, the
+    /// BVH is rebuilt rather than refitted.
+    excluded: Vec<u32>,
     pub(crate) class: PrimitiveClass,
     pub(crate) prims: Vec<u32>,
     pub(crate) bvh: PrimitiveBvh,
@@ -155,6 +162,7 @@ impl GeometryBvh {
         let mut me = Self {
             version: g.version(),
             topology: g.topology_version(),
+            excluded: excluded(&boxes),
             class,
             bvh: PrimitiveBvh::build(&boxes),
             prims,
@@ -187,6 +195,11 @@ impl GeometryBvh {
             *self = Self::build(g);
         } else if g.version() != self.version {
             let boxes = primitive_boxes(g, &self.prims, self.class);
+            if excluded(&boxes) != self.excluded {
+                // A primitive became pickable or stopped being: a refit cannot add or drop it.
+                *self = Self::build(g);
+                return;
+            }
             self.bvh.refit(&boxes);
             self.fill_slots(g);
             self.version = g.version();
@@ -215,11 +228,24 @@ fn primitive_boxes(g: &GeometryArray, prims: &[u32], class: PrimitiveClass) -> V
         .chunks_exact(n)
         .map(|p| {
             let pts: Vec<Vec3> = p.iter().map(|i| d.coordinate(*i as usize)).collect();
-            // A primitive with a non-finite corner gets an empty box: the BVH leaves it out (or, refitted, never
-            // enters it).
-            if pts.iter().all(|q| q.is_finite()) { aabb_of(&pts) } else { Aabb::empty() }
+            // A primitive with a non-finite corner, or a triangle of zero area, gets an empty box: the BVH leaves
+            // it out, so it is never reported.
+            let degenerate = pts.len() == 3 && zero_area(pts[0], pts[1], pts[2]);
+            if pts.iter().all(|q| q.is_finite()) && !degenerate { aabb_of(&pts) } else { Aabb::empty() }
         })
         .collect()
+}
+
+/// Whether a triangle's corners are collinear (or coincide), in f64: differences and products of f32 values are
+/// exact there for coordinates of like magnitude.
+fn zero_area(a: Vec3, b: Vec3, c: Vec3) -> bool {
+    let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+    (b - a).cross(c - a) == glam::DVec3::ZERO
+}
+
+/// The primitives whose box is empty (left out of the BVH).
+fn excluded(boxes: &[Aabb]) -> Vec<u32> {
+    boxes.iter().enumerate().filter(|(_, b)| !b.min.cmple(b.max).all()).map(|(k, _)| k as u32).collect()
 }
 
 /// A candidate instance for the narrow phase.
@@ -352,9 +378,15 @@ impl PickTool {
 
     /// Java3D `pickAllSorted`: every instance, closest first.
     pub fn pick_all_sorted(&mut self, u: &VirtualUniverse) -> Result<Vec<PickInfo>> {
-        let mut v = self.run(u, Query::All)?;
-        v.sort_by(|a, b| a.closest_distance.unwrap_or(0.0).total_cmp(&b.closest_distance.unwrap_or(0.0)));
-        Ok(v)
+        let mut found: Vec<(f32, usize, Vec<IntersectionInfo>)> = Vec::new();
+        self.search(u, Query::All, |ci, hits| {
+            let d = hits.iter().map(|h| h.distance).fold(f32::INFINITY, f32::min);
+            found.push((d, ci, hits));
+            true
+        })?;
+        // By distance whatever the flags (Java3D forces the distance before sorting), ties by instance.
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        Ok(found.into_iter().map(|(_, ci, hits)| self.info(ci, hits)).collect())
     }
 
     pub(crate) fn refresh_instances(&mut self, u: &VirtualUniverse) -> Result<()> {
@@ -605,6 +637,15 @@ impl PickTool {
                         out.append(&mut hits);
                     }
                 }
+                if all && s.geometries.len() > 1 && self.shape.axis(0.0).is_some_and(|a| a.exact) {
+                    // The exactly-once rule across the shape's geometries: an edge or vertex two of them share
+                    // (by position) is one crossing.
+                    let data: Vec<_> = s.geometries.iter().map(|&id| u.geometry(id).map(|g| g.data())).collect();
+                    dedupe_crossings_by(&mut out, |h, i| match &data[h.geometry_index] {
+                        Ok(d) => d.coordinate(i),
+                        Err(_) => Vec3::NAN,
+                    });
+                }
             }
             NodeKind::Morph(_) => {
                 let g = u.blended_geometry(node)?;
@@ -700,13 +741,19 @@ fn narrow_phase(
     };
     if let Some(axis) = shape.axis(tolerance) {
         if axis.exact && bvh.class == PrimitiveClass::Triangles {
-            // Ray or segment against triangles: the watertight test in local space. The local direction keeps the
-            // world's parameter, so t is the world distance.
+            // Ray or segment against triangles: the watertight test in local space. A ray's local direction keeps
+            // the world's parameter, so t is the world distance. A segment runs from its local start to its local
+            // end (unnormalised, as Java3D's), t in [0, 1] with ends inclusive to the rounding of its set-up, so a
+            // segment ending or starting exactly on the surface hits it.
             let o = inv.transform_point3(axis.origin);
-            let dir = inv.transform_vector3(axis.dir);
+            let (dir, t_min, mut t_max, scale) = match axis.end {
+                Some(end) => {
+                    (inv.transform_point3(end) - o, -SEGMENT_END_TOLERANCE, 1.0 + SEGMENT_END_TOLERANCE, axis.len)
+                }
+                None => (inv.transform_vector3(axis.dir), 0.0, axis.len, 1.0),
+            };
             let wr = WatertightRay::new(o, dir);
             let slab = SlabRay::new(o, dir);
-            let mut t_max = axis.len;
             // Closest: only the last hit matters (the range shrinks to each), so no list is kept.
             let mut found: Vec<(usize, f32, [f32; 3])> = Vec::new();
             let mut closest: Option<(usize, f32, [f32; 3])> = None;
@@ -716,9 +763,9 @@ fn narrow_phase(
                     prefetch_slice(tris);
                 }
             };
-            bvh.bvh.ray(&slab, 0.0, &mut t_max, prefetch, |slot, t_max| {
+            bvh.bvh.ray(&slab, t_min, &mut t_max, prefetch, |slot, t_max| {
                 let [a, b, c] = bvh.slot_triangles[slot];
-                if let Some(h) = wr.intersect(a, b, c, 0.0, *t_max) {
+                if let Some(h) = wr.intersect(a, b, c, t_min, *t_max) {
                     if all {
                         found.push((slots[slot] as usize, h.t, h.weights));
                     } else {
@@ -729,7 +776,15 @@ fn narrow_phase(
                 true
             });
             for (prim, t, w) in found.into_iter().chain(closest) {
-                push(prim, w.to_vec(), axis.at(t), t);
+                let s = match axis.end {
+                    Some(_) => t.clamp(0.0, 1.0) * scale,
+                    None => t,
+                };
+                let point = match axis.end {
+                    Some(end) if t >= 1.0 => end,
+                    _ => axis.at(s),
+                };
+                push(prim, w.to_vec(), point, s);
             }
             if all {
                 dedupe_crossings(&mut out, d);
@@ -829,6 +884,11 @@ fn narrow_phase(
 /// vertex at most once, so hits whose non-zero-weight vertices have the same positions are one crossing: keep the
 /// first. Positions, not indices, so meshes with split vertices (per-face normals) count once too.
 fn dedupe_crossings(hits: &mut Vec<IntersectionInfo>, d: &crate::geometry::vertex_data::VertexData) {
+    dedupe_crossings_by(hits, |_, i| d.coordinate(i));
+}
+
+/// [`dedupe_crossings`] over hits of several geometries: `coordinate(hit, vertex)` reads the hit's own geometry.
+fn dedupe_crossings_by(hits: &mut Vec<IntersectionInfo>, coordinate: impl Fn(&IntersectionInfo, usize) -> Vec3) {
     let mut seen: Vec<Vec<[u32; 3]>> = Vec::new();
     hits.retain(|h| {
         if !h.weights.contains(&0.0) {
@@ -839,7 +899,7 @@ fn dedupe_crossings(hits: &mut Vec<IntersectionInfo>, d: &crate::geometry::verte
             .iter()
             .zip(&h.weights)
             .filter(|(_, w)| **w != 0.0)
-            .map(|(i, _)| d.coordinate(*i as usize).to_array().map(f32::to_bits))
+            .map(|(i, _)| coordinate(h, *i as usize).to_array().map(f32::to_bits))
             .collect();
         key.sort_unstable();
         if seen.contains(&key) {
