@@ -85,6 +85,10 @@ pub struct WaterDemo {
     pub merge: bool,
     /// The critical Weber number of a splash.
     pub weber_critical: f32,
+    /// Evaporation from the lakes, mm/h (of real time: the time-lapse multiplies it like the rain).
+    pub evaporation_mm_h: f32,
+    /// Infiltration under flowing drops, mm/h (multiplied by the time-lapse too).
+    pub infiltration_mm_h: f32,
     /// Drop shape.
     pub shape: SpriteShape,
     /// Drawn size, m.
@@ -130,6 +134,8 @@ impl Default for WaterDemo {
             time_lapse: 200.0,
             merge: false,
             weber_critical: water::Merge::default().weber_critical,
+            evaporation_mm_h: 0.0,
+            infiltration_mm_h: 0.0,
             shape: SpriteShape::Billboard,
             size: 2.2,
             runoff: RunoffModel::Plane,
@@ -179,6 +185,8 @@ impl WaterDemo {
             lakes: self.lakes && !self.thesis_mode,
             merge: (self.merge && !self.thesis_mode)
                 .then_some(water::Merge { weber_critical: self.weber_critical, ..water::Merge::default() }),
+            evaporation: self.evaporation_mm_h / 3.6e6 * self.lapse(),
+            infiltration: self.infiltration_mm_h / 3.6e6 * self.lapse(),
             wind: Wind { gustiness: self.gustiness, ..Wind::from_speed_direction(self.wind_speed, self.wind_deg) },
             ..WaterParams::default()
         }

@@ -144,6 +144,12 @@ struct Cli {
     /// The critical Weber number of a splash (with --merge).
     #[arg(long, default_value_t = WaterDemo::default().weber_critical)]
     weber_critical: f32,
+    /// Evaporation from the lakes, mm/h.
+    #[arg(long, default_value_t = 0.0)]
+    evaporation: f32,
+    /// Infiltration under flowing drops, mm/h.
+    #[arg(long, default_value_t = 0.0)]
+    infiltration: f32,
 }
 
 fn water(cli: &Cli) -> Result<WaterDemo, String> {
@@ -181,6 +187,8 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
         time_lapse: cli.time_lapse,
         merge: cli.merge,
         weber_critical: cli.weber_critical,
+        evaporation_mm_h: cli.evaporation,
+        infiltration_mm_h: cli.infiltration,
         ..base
     };
     if !(w.time_lapse.is_finite() && (1.0..=1000.0).contains(&w.time_lapse)) {

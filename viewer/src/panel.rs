@@ -179,7 +179,9 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.checkbox(&mut w.merge, "merge & split");
         ui.add_enabled(w.merge, egui::Slider::new(&mut w.weber_critical, 10.0..=5000.0).logarithmic(true).text("We_c"));
     });
-    ui.label("not yet: evaporation, drop interaction (PBF)");
+    ui.add(egui::Slider::new(&mut w.evaporation_mm_h, 0.0..=100.0).text("evaporation (mm/h)"));
+    ui.add(egui::Slider::new(&mut w.infiltration_mm_h, 0.0..=100.0).text("infiltration (mm/h)"));
+    ui.label("not yet: drop interaction (PBF)");
     if let Some(s) = status {
         let b = &s.balance;
         let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;
@@ -201,6 +203,9 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.label(format!("off map {:.2} m³", m3(b.off_map)));
         if b.merged.drops + b.split.drops > 0 {
             ui.label(format!("merged {} · split {}", b.merged.drops, b.split.drops));
+        }
+        if b.evaporated.quanta + b.infiltrated.quanta > 0 {
+            ui.label(format!("evaporated {:.2} m³ · soaked in {:.2} m³", m3(b.evaporated), m3(b.infiltrated)));
         }
         if b.is_balanced() {
             ui.label(format!("balanced: {:.2} m³ emitted", m3(b.emitted)));

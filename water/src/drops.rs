@@ -2,8 +2,8 @@
 //!
 //! The positions are not here: they are the by-reference coordinate array a renderer draws (three floats a drop,
 //! the same order), handed to every [`Simulation::step`](crate::Simulation::step). What the store keeps per drop is
-//! 23 bytes (velocity 12, phase 1, size class 1, emitter 1, quanta 2, id 4, still time 2); with the 12 bytes of
-//! position, 35 bytes a drop.
+//! 25 bytes (velocity 12, phase 1, size class 1, emitter 1, quanta 2, id 4, still time 2, soaked fraction 2);
+//! with the 12 bytes of position, 37 bytes a drop.
 
 /// Where a drop is in its life.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -35,6 +35,8 @@ pub struct Drops {
     pub id: Vec<u32>,
     /// How long the drop has been still on the ground, ms (saturating).
     pub still_ms: Vec<u16>,
+    /// The fraction of a quantum soaked into the ground and not yet taken, in 1/65536 (infiltration).
+    pub soak: Vec<u16>,
     capacity: usize,
 }
 
@@ -49,6 +51,7 @@ impl Drops {
             quanta: Vec::with_capacity(capacity),
             id: Vec::with_capacity(capacity),
             still_ms: Vec::with_capacity(capacity),
+            soak: Vec::with_capacity(capacity),
             capacity,
         }
     }
@@ -69,7 +72,7 @@ impl Drops {
     }
 
     /// Bytes resident per drop (store and position).
-    pub const BYTES_PER_DROP: usize = 12 + 1 + 1 + 1 + 2 + 4 + 2 + 12;
+    pub const BYTES_PER_DROP: usize = 12 + 1 + 1 + 1 + 2 + 4 + 2 + 2 + 12;
 
     /// Appends a drop (the caller checks capacity and writes its position at the same index).
     pub(crate) fn push(&mut self, velocity: [f32; 3], phase: Phase, class: u8, source: u8, quanta: u16, id: u32) {
@@ -81,6 +84,7 @@ impl Drops {
         self.quanta.push(quanta);
         self.id.push(id);
         self.still_ms.push(0);
+        self.soak.push(0);
     }
 
     /// Removes drop `i` by moving the last live drop into its place (positions too).
@@ -96,6 +100,7 @@ impl Drops {
         self.quanta.swap_remove(i);
         self.id.swap_remove(i);
         self.still_ms.swap_remove(i);
+        self.soak.swap_remove(i);
     }
 
     /// Empties the store.
@@ -107,5 +112,6 @@ impl Drops {
         self.quanta.clear();
         self.id.clear();
         self.still_ms.clear();
+        self.soak.clear();
     }
 }

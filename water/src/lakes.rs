@@ -60,6 +60,9 @@ pub struct Lakes {
     touched: Vec<u32>,
     is_touched: Vec<bool>,
     listed: Vec<bool>,
+    /// Per node, the fraction of a quantum of evaporation owed (carried to the next step).
+    evaporation_carry: Vec<f64>,
+    evaporated: u64,
 }
 
 /// One lake: a node whose layers up from its pits are all merged.
@@ -119,6 +122,8 @@ impl Lakes {
             touched: Vec::new(),
             is_touched: vec![false; n],
             listed: vec![false; n],
+            evaporation_carry: vec![0.0; n],
+            evaporated: 0,
             tree,
         }
     }
@@ -408,6 +413,86 @@ impl Lakes {
         heights.iter().enumerate().map(|(c, &z)| self.at_cell(c, z).map_or(f32::NAN, |(_, l)| l)).collect()
     }
 
+    /// The quanta evaporated so far.
+    pub fn evaporated(&self) -> u64 {
+        self.evaporated
+    }
+
+    /// Whether node `n` is a lake's top node (holding water, its layer not merged into its parent's), as of the last
+    /// refresh.
+    fn is_top_lake(&self, n: usize) -> bool {
+        self.merged(n) && self.water(n) > 0 && self.tree.parent(n).is_none_or(|p| !(self.full[n] && self.merged(p)))
+    }
+
+    /// Evaporates `rate` m/s over each lake's flooded area for `dt` s, in whole quanta with each lake's fraction of
+    /// a quantum carried to the next call (so the total does not depend on how time is cut into calls, to the
+    /// rounding of the carries). A lake lowers; a full one stops spilling; a merged lake whose own layer empties
+    /// splits back into its two lakes, which evaporate on their own (the quanta still owed shared by their areas).
+    /// Returns the quanta evaporated; call [`Lakes::refresh`] after.
+    pub fn evaporate(&mut self, rate: f64, dt: f64) -> u64 {
+        if !(rate > 0.0 && dt > 0.0 && rate.is_finite() && dt.is_finite()) {
+            return 0;
+        }
+        let tops: Vec<usize> = (0..self.tree.len()).filter(|&n| self.is_top_lake(n)).collect();
+        let mut removed = 0;
+        let mut unfilled = false;
+        for t in tops {
+            let level = if self.full[t] { self.tree.end_level(t) } else { self.level[t] };
+            let area = self.tree.cells_below(t, level) as f64 * self.tree.cell_area();
+            let owed = rate * area * dt / self.quantum + self.evaporation_carry[t];
+            let k = owed.floor().min(self.water(t) as f64);
+            self.evaporation_carry[t] = if k < owed.floor() { 0.0 } else { owed - k };
+            if k >= 1.0 {
+                removed += self.take(t, k as u64, &mut unfilled);
+            }
+        }
+        if unfilled {
+            // Routes through nodes that are no longer full are no longer true.
+            self.jump.iter_mut().for_each(|j| *j = NO_JUMP);
+        }
+        self.stored -= removed;
+        self.evaporated += removed;
+        removed
+    }
+
+    /// Takes up to `k` quanta from merged node `n`'s water: its own layer first, then, when that is empty, from its
+    /// two children (which stop being merged), shared by their flooded areas. Returns the quanta taken.
+    fn take(&mut self, n: usize, k: u64, unfilled: &mut bool) -> u64 {
+        if k == 0 {
+            return 0;
+        }
+        if std::mem::replace(&mut self.full[n], false) {
+            *unfilled = true;
+        }
+        self.touch(n);
+        let own = k.min(self.own[n]);
+        self.own[n] -= own;
+        let rest = k - own;
+        let mut taken = own;
+        if rest > 0
+            && let Some([a, b]) = self.tree.children(n).filter(|&[a, b]| self.full[a] && self.full[b])
+        {
+            self.unmerge(n);
+            let [ca, cb] = [a, b].map(|c| self.tree.cells_below(c, self.tree.end_level(c)).max(1));
+            let ka = ((rest as u128 * ca as u128) / (ca as u128 + cb as u128)) as u64;
+            taken += self.take(a, ka, unfilled);
+            taken += self.take(b, rest - ka, unfilled);
+        }
+        taken
+    }
+
+    /// Node `n`'s lake splits into its children's: every node below it is found afresh by the next refresh.
+    fn unmerge(&mut self, n: usize) {
+        let mut stack = vec![n];
+        while let Some(d) = stack.pop() {
+            self.up[d] = d as u32;
+            self.touch(d);
+            if let Some(c) = self.tree.children(d) {
+                stack.extend(c);
+            }
+        }
+    }
+
     /// Empties every lake.
     pub fn clear(&mut self) {
         *self = Lakes::new(self.tree.clone(), self.quantum);
@@ -461,6 +546,49 @@ mod tests {
         assert_eq!(lakes.stored(), 312, "19.5 m³ below the 6 m outlet");
         assert_eq!(out, lakes.off_map());
         assert_eq!(lakes.stored(), lakes.capacity(all[0].node));
+    }
+
+    #[test]
+    fn evaporation_lowers_splits_and_refills_consistently() {
+        let m = three();
+        let tree = Arc::new(LakeTree::new(&m));
+        let mut lakes = Lakes::new(tree.clone(), 1.0 / 16.0);
+        let p = |x: usize| tree.basin(7 + x).unwrap();
+        let (a, b) = (p(1), p(3));
+        lakes.pour(a, 48);
+        lakes.refresh();
+        assert_eq!(lakes.lakes().len(), 1, "a and b merged at their 3 m saddle");
+        // 0.25 m/s over the 2 m² below 3 m for 1 s: 0.5 m³, 8 quanta, shared by a and b (one cell each).
+        assert_eq!(lakes.evaporate(0.25, 1.0), 8);
+        lakes.refresh();
+        let all = lakes.lakes();
+        assert_eq!(all.len(), 2, "split back into two lakes: {all:?}");
+        assert!(all.iter().all(|l| l.level == 2.75 && !l.full), "{all:?}");
+        assert_eq!((lakes.stored(), lakes.evaporated()), (40, 8));
+        assert_eq!(lakes.at_cell(7 + 1, 1.0).map(|(_, l)| l), Some(2.75));
+        assert_eq!(lakes.at_cell(7 + 3, 2.0).map(|(_, l)| l), Some(2.75));
+        // Refilling: a takes its 4 quanta back (no stale route over it), then the overflow goes to b, and they merge.
+        lakes.pour(a, 4);
+        lakes.refresh();
+        assert!(lakes.is_full(a) && !lakes.is_full(b));
+        assert_eq!(lakes.lake(b).level, 2.75);
+        lakes.pour(a, 4);
+        lakes.refresh();
+        let all = lakes.lakes();
+        assert_eq!(all.len(), 1);
+        assert_eq!(all[0].level, 3.0);
+        // A fraction of a quantum is carried: 1/64 m/s over 2 m² for 1 s is half a quantum.
+        assert_eq!(lakes.evaporate(1.0 / 64.0, 1.0), 0);
+        assert_eq!(lakes.evaporate(1.0 / 64.0, 1.0), 1);
+        // Everything: the lakes dry up, exactly.
+        lakes.refresh();
+        let before = lakes.stored();
+        assert_eq!(lakes.evaporate(1e6, 1.0), before);
+        lakes.refresh();
+        assert_eq!(lakes.stored(), 0);
+        assert!(lakes.lakes().is_empty());
+        assert!(lakes.levels(m.data()).iter().all(|l| l.is_nan()));
+        assert_eq!(lakes.evaporated(), 8 + 1 + before);
     }
 
     #[test]

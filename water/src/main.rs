@@ -42,7 +42,7 @@ enum Law {
 #[derive(Subcommand)]
 enum Command {
     /// Rain on a height map (any format `terrain` reads). Last line: emitted= in_air= on_ground= resting= settled=
-    /// off_map= refused= merged= split= (drops) and the same in quanta (_q) and m³ (_m3), balanced= hash=.
+    /// off_map= refused= merged= split= evaporated= infiltrated= (drops) and the same in quanta (_q) and m³ (_m3), balanced= hash=.
     Rain {
         /// The height map.
         map: PathBuf,
@@ -106,6 +106,12 @@ enum Command {
         /// The critical Weber number of a splash (with --merge).
         #[arg(long, default_value_t = 100.0)]
         weber_critical: f32,
+        /// Evaporation from the lakes, m/s over their area.
+        #[arg(long, default_value_t = 0.0)]
+        evaporation: f32,
+        /// Infiltration, m/s over each flowing drop's footprint.
+        #[arg(long, default_value_t = 0.0)]
+        infiltration: f32,
         /// Write the final state (drop arrays, pits, balance, hash) as JSON.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -236,6 +242,8 @@ fn run(cli: Cli) -> Result<String> {
             levels,
             merge,
             weber_critical,
+            evaporation,
+            infiltration,
             out,
             stats,
         } => {
@@ -254,6 +262,8 @@ fn run(cli: Cli) -> Result<String> {
                 wind: Wind { velocity: wind.unwrap_or([0.0, 0.0]), gustiness: gusts, ..Wind::default() },
                 lakes: !no_lakes,
                 merge: merge.then_some(merge_params),
+                evaporation,
+                infiltration,
                 ..WaterParams::default()
             };
             let mut sim = Simulation::new(&map, params)?;
@@ -320,6 +330,8 @@ fn run(cli: Cli) -> Result<String> {
                 ("refused", b.refused),
                 ("merged", b.merged),
                 ("split", b.split),
+                ("evaporated", b.evaporated),
+                ("infiltrated", b.infiltrated),
             ] {
                 line += &format!("{name}={} {name}_q={} {name}_m3={:.6e} ", c.drops, c.quanta, c.quanta as f64 * q);
             }

@@ -103,6 +103,15 @@ pub struct WaterParams {
     /// default (the thesis's drops pass through each other).
     #[serde(default)]
     pub merge: Option<Merge>,
+    /// Evaporation from the lakes, m/s over each lake's flooded area (0, the default: none; 5 mm a day is about
+    /// 5.8e-8). Taken in whole quanta with each lake's fraction carried, counted in the balance's `evaporated`.
+    #[serde(default)]
+    pub evaporation: f32,
+    /// Infiltration into the ground, m/s over each flowing drop's footprint (the disc of its contact sphere,
+    /// [`crate::merge::contact_radius`]); 0, the default: none. Each drop carries its fraction of a quantum; a drop
+    /// whose last quantum soaks in is gone, counted in `infiltrated`.
+    #[serde(default)]
+    pub infiltration: f32,
 }
 
 /// The parameters of merging and splitting (see [`crate::merge`]).
@@ -177,6 +186,8 @@ impl Default for WaterParams {
             max_events: 4096,
             lakes: true,
             merge: None,
+            evaporation: 0.0,
+            infiltration: 0.0,
         }
     }
 }
@@ -203,6 +214,8 @@ impl WaterParams {
         if let Some(m) = &self.merge {
             m.validate()?;
         }
+        check_range("evaporation", self.evaporation, 0.0, 1.0)?;
+        check_range("infiltration", self.infiltration, 0.0, 1.0)?;
         if self.max_splits > 64 {
             return Err(WaterError::InvalidParameter {
                 name: "max_splits",

@@ -100,6 +100,8 @@ enum Fate {
     Stays,
     Left,
     Settled(usize),
+    /// Its last quantum soaked into the ground.
+    Infiltrated,
 }
 
 /// Everything a drop's update reads.
@@ -137,7 +139,8 @@ struct DropRef<'a> {
     still_ms: &'a mut u16,
     id: u32,
     class: u8,
-    quanta: u16,
+    quanta: &'a mut u16,
+    soak: &'a mut u16,
 }
 
 /// What one chunk's pass produced.
@@ -150,6 +153,8 @@ struct ChunkOut {
     splash: Option<f32>,
     /// Drops that splash, with their normal impact speed, in index order.
     splashes: Vec<(usize, f32)>,
+    /// Quanta soaked into the ground.
+    infiltrated: u64,
 }
 
 impl Simulation {
@@ -435,6 +440,11 @@ impl Simulation {
             report.capped += self.substep(positions, h);
         }
         self.count_phases();
+        let evaporation = self.params.evaporation as f64;
+        if let Some(l) = self.active_lakes_mut() {
+            let q = l.evaporate(evaporation, dt as f64);
+            self.balance.evaporated.quanta += q;
+        }
         if let Some(l) = &mut self.lakes {
             let changed = l.refresh();
             self.lake_changes.extend(changed);
@@ -472,15 +482,16 @@ impl Simulation {
                 merge: self.params.merge.as_ref(),
                 classes: &self.classes,
             };
-            let Drops { velocity, phase, class, id, still_ms, quanta, .. } = &mut self.drops;
-            let (class, id, quanta) = (&class[..], &id[..], &quanta[..]);
+            let Drops { velocity, phase, class, id, still_ms, quanta, soak, .. } = &mut self.drops;
+            let (class, id) = (&class[..], &id[..]);
             positions[..3 * n]
                 .par_chunks_mut(3 * CHUNK)
                 .zip(velocity.par_chunks_mut(CHUNK))
                 .zip(phase.par_chunks_mut(CHUNK))
                 .zip(still_ms.par_chunks_mut(CHUNK))
+                .zip(quanta.par_chunks_mut(CHUNK).zip(soak.par_chunks_mut(CHUNK)))
                 .enumerate()
-                .map(|(k, (((pos, vel), phase), still))| {
+                .map(|(k, ((((pos, vel), phase), still), (quanta, soak)))| {
                     let base = k * CHUNK;
                     let mut out = ChunkOut::default();
                     // Fast pass: drops falling far above the ground (the skyline clears their segment) move in a
@@ -514,7 +525,8 @@ impl Simulation {
                             still_ms: &mut still[j],
                             id: id[i],
                             class: class[i],
-                            quanta: quanta[i],
+                            quanta: &mut quanta[j],
+                            soak: &mut soak[j],
                         };
                         let fate = advance(&ctx, &mut r, h, None, &mut out);
                         if fate != Fate::Stays {
@@ -532,6 +544,7 @@ impl Simulation {
         let mut capped = 0;
         for out in &outs {
             capped += out.capped;
+            self.balance.infiltrated.quanta += out.infiltrated;
             self.take_events(&out.events);
         }
         // Splashes append their children after the live drops, before the removals below move any.
@@ -663,10 +676,12 @@ impl Simulation {
                 still_ms: &mut self.drops.still_ms[i],
                 id,
                 class,
-                quanta,
+                quanta: &mut self.drops.quanta[i],
+                soak: &mut self.drops.soak[i],
             };
             advance(&ctx, &mut r, rest, Some(&own[0]), &mut out)
         };
+        self.balance.infiltrated.quanta += out.infiltrated;
         self.take_events(&out.events);
         if fate != Fate::Stays {
             self.retire(i, fate, positions);
@@ -681,6 +696,7 @@ impl Simulation {
         let q = self.drops.quanta[i] as u64;
         match fate {
             Fate::Left => self.balance.off_map.add(q),
+            Fate::Infiltrated => self.balance.infiltrated.add(q),
             Fate::Settled(pit) => match self.active_lakes_mut() {
                 Some(lakes) => {
                     let out = lakes.pour(pit, q);
@@ -803,6 +819,7 @@ impl Simulation {
         permute(&mut d.quanta, &order);
         permute(&mut d.id, &order);
         permute(&mut d.still_ms, &order);
+        permute(&mut d.soak, &order);
         let moved: Vec<[f32; 3]> = order
             .par_iter()
             .map(|&(_, i)| {
@@ -850,7 +867,7 @@ impl Simulation {
         for k in 0..n {
             h.u32(self.drops.phase[k] as u32 | (self.drops.class[k] as u32) << 8 | (self.drops.source[k] as u32) << 16);
             h.u32(self.drops.quanta[k] as u32 | (self.drops.still_ms[k] as u32) << 16);
-            h.u32(self.drops.id[k]);
+            h.u32(self.drops.id[k] ^ (self.drops.soak[k] as u32) << 7);
         }
         self.pits.quanta.iter().for_each(|q| h.u64(*q));
         if let Some(l) = &self.lakes {
@@ -1005,7 +1022,7 @@ fn advance(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, own: Option<&FallConstant
                     if let Some(m) = ctx.merge {
                         let v_n = (vn * n.length()).abs();
                         let diameter = ctx.classes.get(d.class as usize).map_or(0.0, |c| c.0);
-                        if d.quanta >= 2 && weber(v_n, diameter) > m.weber_critical {
+                        if *d.quanta >= 2 && weber(v_n, diameter) > m.weber_critical {
                             out.splash = Some(v_n);
                         }
                     }
@@ -1033,6 +1050,19 @@ fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize,
             let v = glam::Vec3::from(*d.vel).length();
             event(out, EventKind::Leave, d.id, glam::Vec3::from(*d.pos), v, ctx.time + after as f64);
             return Fate::Left;
+        }
+    }
+    if p.infiltration > 0.0 && h > 0.0 {
+        // Over the footprint of the drop's contact sphere, in whole quanta with the fraction carried.
+        let r = crate::merge::contact_radius(*d.quanta, p.quantum) as f64;
+        let owed =
+            p.infiltration as f64 * std::f64::consts::PI * r * r * h as f64 / p.quantum + *d.soak as f64 / 65536.0;
+        let k = (owed.floor() as u64).min(*d.quanta as u64);
+        *d.soak = ((owed - k as f64) * 65536.0).clamp(0.0, 65535.0) as u16;
+        *d.quanta -= k as u16;
+        out.infiltrated += k;
+        if *d.quanta == 0 {
+            return Fate::Infiltrated;
         }
     }
     let pos = glam::Vec3::from(*d.pos);

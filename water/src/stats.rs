@@ -53,6 +53,12 @@ pub struct Balance {
     /// Drops that splits made (breaking and splashing; drops only, their quanta came from their parents).
     #[serde(default)]
     pub split: Counter,
+    /// Quanta evaporated from the lakes (no drops).
+    #[serde(default)]
+    pub evaporated: Counter,
+    /// Quanta soaked into the ground, and the drops that soaked in whole.
+    #[serde(default)]
+    pub infiltrated: Counter,
 }
 
 impl Balance {
@@ -60,11 +66,14 @@ impl Balance {
     /// held, settled, in lakes, off the map or merged into another.
     pub fn is_balanced(&self) -> bool {
         let held = self.in_air.quanta + self.on_ground.quanta + self.resting.quanta;
-        self.emitted.quanta == held + self.settled.quanta + self.in_lakes.quanta + self.off_map.quanta
+        let gone = self.off_map.quanta + self.evaporated.quanta + self.infiltrated.quanta;
+        self.emitted.quanta == held + self.settled.quanta + self.in_lakes.quanta + gone
             && self.merged.quanta == 0
+            && self.evaporated.drops == 0
             && self.split.quanta == 0
             && self.emitted.drops + self.split.drops
                 == self.merged.drops
+                    + self.infiltrated.drops
                     + self.in_air.drops
                     + self.on_ground.drops
                     + self.resting.drops
@@ -74,7 +83,7 @@ impl Balance {
     }
 
     /// Every counter, in a fixed order.
-    pub fn counters(&self) -> [Counter; 10] {
+    pub fn counters(&self) -> [Counter; 12] {
         [
             self.emitted,
             self.in_air,
@@ -86,6 +95,8 @@ impl Balance {
             self.refused,
             self.merged,
             self.split,
+            self.evaporated,
+            self.infiltrated,
         ]
     }
 }

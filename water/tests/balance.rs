@@ -1,4 +1,4 @@
-//! The mass balance holds exactly at every step (merging and splitting or not), and no state is ever non-finite, for random parameter sets and
+//! The mass balance holds exactly at every step (merging and splitting, evaporating and soaking in, or not), and no state is ever non-finite, for random parameter sets and
 //! random step sequences (dt up to 1 s), through resets.
 
 use proptest::prelude::*;
@@ -31,6 +31,7 @@ proptest! {
         capacity in 50usize..400,
         merge in any::<bool>(),
         weber_critical in 10.0f32..2000.0,
+        losses in any::<bool>(),
         dts in proptest::collection::vec(0.001f32..1.0, 5..40),
     ) {
         let map = generate(&FractalParams { amplitude: 6.0, ..FractalParams::new(4, seed) }).unwrap();
@@ -44,6 +45,8 @@ proptest! {
             // Big parcels (10 cm³ a quantum) so that drops touch often.
             merge: merge.then_some(Merge { weber_critical, max_quanta: 40, ..Merge::default() }),
             quantum: if merge { 1e-5 } else { 1e-6 },
+            evaporation: if losses { 1e-3 } else { 0.0 },
+            infiltration: if losses { 5e-3 } else { 0.0 },
             ..WaterParams::default()
         };
         let mut sim = Simulation::new(&map, params).unwrap();

@@ -233,6 +233,8 @@ fn storm(threads: usize) -> (u64, Balance) {
             seed: 9,
             quantum: 2e-6,
             merge: Some(Merge { weber_critical: 300.0, ..Merge::default() }),
+            evaporation: 1e-4,
+            infiltration: 1e-3,
             ..WaterParams::default()
         };
         let mut sim = Simulation::new(&map, params).unwrap();
@@ -254,9 +256,10 @@ fn storm(threads: usize) -> (u64, Balance) {
 }
 
 #[test]
-fn a_storm_with_merging_is_balanced_and_the_same_on_1_2_and_3_threads() {
+fn a_storm_with_merging_and_losses_is_balanced_and_the_same_on_1_2_and_3_threads() {
     let (one, b) = storm(1);
     assert!(b.merged.drops > 0 && b.split.drops > 0, "the storm merges and splits: {b:?}");
+    assert!(b.evaporated.quanta > 0 && b.infiltrated.quanta > 0, "and loses water: {b:?}");
     assert_eq!(storm(2).0, one);
     assert_eq!(storm(3).0, one);
 }
