@@ -540,3 +540,29 @@ fn orbit_and_key_navigation() {
     let p = u.transform(eye).unwrap().translation();
     assert!((p - Vec3::new(0.0, 0.0, -5.0)).length() < 1e-4, "one second of Up at 5 units/s: {p:?}");
 }
+
+#[test]
+fn an_elapsed_time_of_zero_or_less_is_an_error_not_a_wakeup_every_frame() {
+    // Java3D's WakeupOnElapsedTime throws for ms <= 0; a behavior asking for it is reported and waits for nothing.
+    assert!(WakeupCriterion::elapsed_time(0).is_err() && WakeupCriterion::elapsed_time(-5).is_err());
+    assert_eq!(WakeupCriterion::elapsed_time(1).unwrap(), WakeupCriterion::ElapsedTime(1));
+    let (mut u, root, _) = world();
+    let log: Log = Default::default();
+    let zero = probe(&mut u, &log, "zero", WakeupCriterion::ElapsedTime(0).into(), big());
+    let inside = probe(
+        &mut u,
+        &log,
+        "or",
+        WakeupCondition::Or(vec![WakeupCriterion::ElapsedFrames(0), WakeupCriterion::ElapsedTime(-1)]),
+        big(),
+    );
+    attach(&mut u, root, &[zero, inside]);
+    let first = u.tick(0, &[]).unwrap();
+    assert_eq!(first.errors.len(), 2, "{:?}", first.errors);
+    assert!(first.errors.iter().any(|(n, _)| *n == zero) && first.errors.iter().any(|(n, _)| *n == inside));
+    for f in 1..5 {
+        let r = u.tick(f * 40, &[]).unwrap();
+        assert!(r.processed.is_empty());
+    }
+    assert!(log.borrow().iter().all(|e| e.1 == "init"), "initialized, never woken");
+}

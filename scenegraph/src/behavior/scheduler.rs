@@ -269,6 +269,15 @@ impl VirtualUniverse {
             None => code.initialize(&mut ctx),
             Some(f) => code.process_stimulus(&mut ctx, f),
         };
+        // Java3D refuses a bad criterion where it is made (WakeupOnElapsedTime throws for ms <= 0): a condition
+        // holding one is reported and not armed, so the behavior waits for nothing, as after an exception.
+        let next = match next.map(|c| c.validate().map(|()| c)) {
+            Some(Err(e)) => {
+                errors.push((id, e));
+                None
+            }
+            other => other.and_then(Result::ok),
+        };
         if let Some(slot) = self.behaviors.slots.get_mut(&id) {
             slot.code = Some(code);
         }

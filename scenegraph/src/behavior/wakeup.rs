@@ -51,6 +51,32 @@ pub enum WakeupCriterion {
     Input(InputMask),
 }
 
+impl WakeupCriterion {
+    /// Java3D `WakeupOnElapsedTime(ms)`, refusing `ms <= 0` as Java3D does (its constructor throws).
+    ///
+    /// ```
+    /// use scenegraph::behavior::WakeupCriterion;
+    /// assert!(WakeupCriterion::elapsed_time(250).is_ok());
+    /// assert!(WakeupCriterion::elapsed_time(0).is_err());
+    /// ```
+    pub fn elapsed_time(ms: i64) -> crate::Result<Self> {
+        let c = WakeupCriterion::ElapsedTime(ms);
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks what Java3D's constructors check: an elapsed time of at least 1 ms.
+    pub fn validate(&self) -> crate::Result<()> {
+        match self {
+            WakeupCriterion::ElapsedTime(ms) if *ms <= 0 => Err(crate::SceneGraphError::InvalidParameter {
+                name: "WakeupOnElapsedTime",
+                reason: format!("{ms} ms: the wait must be at least 1 ms"),
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// A condition over criteria.
 #[derive(Clone, Debug, PartialEq)]
 pub enum WakeupCondition {
@@ -74,6 +100,11 @@ impl From<WakeupCriterion> for WakeupCondition {
 
 impl WakeupCondition {
     /// Every criterion, in order.
+    /// Checks every criterion ([`WakeupCriterion::validate`]).
+    pub fn validate(&self) -> crate::Result<()> {
+        self.criteria().iter().try_for_each(WakeupCriterion::validate)
+    }
+
     pub(crate) fn criteria(&self) -> Vec<WakeupCriterion> {
         match self {
             WakeupCondition::On(c) => vec![c.clone()],

@@ -309,6 +309,149 @@ impl Alpha {
         self.decreasing_ramp_ms
     }
 
+    /// Java3D `getTriggerTime()`: the stored f32 seconds × 1000, truncated, as Java3D returns it.
+    pub fn trigger_time(&self) -> i64 {
+        (self.trigger_time * 1000.0) as i64
+    }
+
+    /// Java3D `getPhaseDelayDuration()` (truncated like Java3D's).
+    pub fn phase_delay_duration(&self) -> i64 {
+        (self.phase_delay * 1000.0) as i64
+    }
+
+    /// Java3D `getIncreasingAlphaDuration()` (truncated like Java3D's).
+    pub fn increasing_alpha_duration(&self) -> i64 {
+        (self.increasing * 1000.0) as i64
+    }
+
+    /// Java3D `getIncreasingAlphaRampDuration()`: the ramp as given, unclamped.
+    pub fn increasing_alpha_ramp_duration(&self) -> i64 {
+        self.increasing_ramp_ms
+    }
+
+    /// Java3D `getAlphaAtOneDuration()` (truncated like Java3D's).
+    pub fn alpha_at_one_duration(&self) -> i64 {
+        (self.at_one * 1000.0) as i64
+    }
+
+    /// Java3D `getDecreasingAlphaDuration()` (truncated like Java3D's).
+    pub fn decreasing_alpha_duration(&self) -> i64 {
+        (self.decreasing * 1000.0) as i64
+    }
+
+    /// Java3D `getDecreasingAlphaRampDuration()`: the ramp as given, unclamped.
+    pub fn decreasing_alpha_ramp_duration(&self) -> i64 {
+        self.decreasing_ramp_ms
+    }
+
+    /// Java3D `getAlphaAtZeroDuration()` (truncated like Java3D's).
+    pub fn alpha_at_zero_duration(&self) -> i64 {
+        (self.at_zero * 1000.0) as i64
+    }
+
+    /// Java3D `getPauseTime()`: the time it was paused at, 0 when it is not paused.
+    pub fn pause_time(&self) -> i64 {
+        self.paused.unwrap_or(0)
+    }
+
+    fn check_duration(name: &'static str, ms: i64) -> Result<f32> {
+        if ms < 0 {
+            return Err(SceneGraphError::InvalidParameter { name, reason: format!("negative duration {ms} ms") });
+        }
+        Ok(ms as f32 * 0.001)
+    }
+
+    /// Refuses a mode whose running half would have no duration (Java3D would divide by zero).
+    fn check_halves(mode: AlphaMode, increasing: f32, decreasing: f32) -> Result<()> {
+        if mode.increasing() && increasing == 0.0 {
+            return Err(SceneGraphError::InvalidParameter { name: "increasing", reason: "zero duration".into() });
+        }
+        if mode.decreasing() && decreasing == 0.0 {
+            return Err(SceneGraphError::InvalidParameter { name: "decreasing", reason: "zero duration".into() });
+        }
+        Ok(())
+    }
+
+    /// Java3D `setLoopCount(int)` (−1: forever); the stop time follows.
+    pub fn set_loop_count(&mut self, loop_count: i32) -> Result<()> {
+        if loop_count < -1 {
+            return Err(SceneGraphError::InvalidParameter { name: "loop_count", reason: format!("{loop_count}") });
+        }
+        self.loop_count = loop_count;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setMode(int)`; refused when the half it turns on has no duration.
+    pub fn set_mode(&mut self, mode: AlphaMode) -> Result<()> {
+        Self::check_halves(mode, self.increasing, self.decreasing)?;
+        self.mode = mode;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setTriggerTime(long)`.
+    pub fn set_trigger_time(&mut self, ms: i64) -> Result<()> {
+        self.trigger_time = Self::check_duration("trigger_time", ms)?;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setPhaseDelayDuration(long)`.
+    pub fn set_phase_delay_duration(&mut self, ms: i64) -> Result<()> {
+        self.phase_delay = Self::check_duration("phase_delay", ms)?;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setIncreasingAlphaDuration(long)` (the ramp keeps its clamp, as in Java3D, until it is set again).
+    pub fn set_increasing_alpha_duration(&mut self, ms: i64) -> Result<()> {
+        let d = Self::check_duration("increasing", ms)?;
+        Self::check_halves(self.mode, d, self.decreasing)?;
+        self.increasing = d;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setIncreasingAlphaRampDuration(long)`: clamped to half the increasing duration.
+    pub fn set_increasing_alpha_ramp_duration(&mut self, ms: i64) -> Result<()> {
+        let r = Self::check_duration("increasing ramp", ms)?;
+        self.increasing_ramp_ms = ms;
+        self.inc_ramp = if r > 0.5 * self.increasing { 0.5 * self.increasing } else { r };
+        Ok(())
+    }
+
+    /// Java3D `setAlphaAtOneDuration(long)`.
+    pub fn set_alpha_at_one_duration(&mut self, ms: i64) -> Result<()> {
+        self.at_one = Self::check_duration("at_one", ms)?;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setDecreasingAlphaDuration(long)`.
+    pub fn set_decreasing_alpha_duration(&mut self, ms: i64) -> Result<()> {
+        let d = Self::check_duration("decreasing", ms)?;
+        Self::check_halves(self.mode, self.increasing, d)?;
+        self.decreasing = d;
+        self.compute_stop_time();
+        Ok(())
+    }
+
+    /// Java3D `setDecreasingAlphaRampDuration(long)`: clamped to half the decreasing duration.
+    pub fn set_decreasing_alpha_ramp_duration(&mut self, ms: i64) -> Result<()> {
+        let r = Self::check_duration("decreasing ramp", ms)?;
+        self.decreasing_ramp_ms = ms;
+        self.dec_ramp = if r > 0.5 * self.decreasing { 0.5 * self.decreasing } else { r };
+        Ok(())
+    }
+
+    /// Java3D `setAlphaAtZeroDuration(long)`.
+    pub fn set_alpha_at_zero_duration(&mut self, ms: i64) -> Result<()> {
+        self.at_zero = Self::check_duration("at_zero", ms)?;
+        self.compute_stop_time();
+        Ok(())
+    }
+
     /// Freezes the alpha at `time` (Java3D `pause(long)`): later values use that time.
     pub fn pause(&mut self, time: i64) -> Result<()> {
         if time <= 0 {

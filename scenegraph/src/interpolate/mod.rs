@@ -11,6 +11,6 @@ pub use interpolators::{
     SwitchValueInterpolator, TransformCurve, TransparencyInterpolator,
 };
 pub use path::{
-    PositionPathInterpolator, RotPosPathInterpolator, RotPosScalePathInterpolator, RotationPathInterpolator,
-    TcbKeyFrame, TcbSplinePathInterpolator,
+    PathCurve, PositionPathInterpolator, RotPosPathInterpolator, RotPosScalePathInterpolator, RotationBlend,
+    RotationPathInterpolator, TcbKeyFrame, TcbSplinePathInterpolator,
 };

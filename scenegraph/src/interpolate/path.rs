@@ -45,6 +45,32 @@ fn segment(knots: &[f32], alpha: f32) -> (usize, f32) {
     (knots.len() - 2, 1.0)
 }
 
+/// How a path blends the rotations of two knots.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RotationBlend {
+    /// Java3D 1.5.2's: flip the second quaternion when their dot product is negative, blend the components
+    /// linearly, `q = q0 + (q1 − q0)·t`, and normalise (`RotationPathInterpolator.computeTransform`).
+    #[default]
+    Java3D,
+    /// Spherical linear interpolation along the shorter arc (constant angular speed; our extension).
+    Slerp,
+}
+
+/// Java3D's blend of two key quaternions, in its float operations: sign flip on a negative dot, component-wise
+/// linear blend, `Quat4f.normalize`.
+fn java3d_blend(q0: Quat, q1: Quat, t: f32) -> Quat {
+    let dot = q0.x * q1.x + q0.y * q1.y + q0.z * q1.z + q0.w * q1.w;
+    let q1 = if (dot as f64) < 0.0 { -q1 } else { q1 };
+    let [x, y, z, w] = [0, 1, 2, 3].map(|k| q0.to_array()[k] + (q1.to_array()[k] - q0.to_array()[k]) * t);
+    let norm = x * x + y * y + z * z + w * w;
+    if norm > 0.0 {
+        let inv = 1.0 / (norm as f64).sqrt() as f32;
+        Quat::from_xyzw(x * inv, y * inv, z * inv, w * inv)
+    } else {
+        Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)
+    }
+}
+
 /// Positions, rotations and scales at knots; missing parts are identity.
 #[derive(Clone, Debug)]
 pub struct PathCurve {
@@ -52,6 +78,7 @@ pub struct PathCurve {
     positions: Option<Vec<Vec3>>,
     rotations: Option<Vec<Quat>>,
     scales: Option<Vec<Vec3>>,
+    blend: RotationBlend,
 }
 
 impl PathCurve {
@@ -73,8 +100,18 @@ impl PathCurve {
         if !finite {
             return Err(SceneGraphError::NonFinite { what: "path values" });
         }
-        let rotations = rotations.map(|r| r.into_iter().map(Quat::normalize).collect());
-        Ok(Self { knots, positions, rotations, scales })
+        // The quaternions are kept as given: Java3D blends them unnormalised and normalises the blend.
+        Ok(Self { knots, positions, rotations, scales, blend: RotationBlend::default() })
+    }
+
+    /// How rotations are blended between knots.
+    pub fn rotation_blend(&self) -> RotationBlend {
+        self.blend
+    }
+
+    /// Chooses how rotations are blended between knots ([`RotationBlend::Java3D`] by default).
+    pub fn set_rotation_blend(&mut self, blend: RotationBlend) {
+        self.blend = blend;
     }
 }
 
@@ -82,7 +119,10 @@ impl TransformCurve for PathCurve {
     fn at(&self, alpha: f32) -> Mat4 {
         let (k, v) = segment(&self.knots, alpha);
         let t = self.positions.as_ref().map_or(Vec3::ZERO, |p| p[k].lerp(p[k + 1], v));
-        let r = self.rotations.as_ref().map_or(Quat::IDENTITY, |q| q[k].slerp(q[k + 1], v));
+        let r = self.rotations.as_ref().map_or(Quat::IDENTITY, |q| match self.blend {
+            RotationBlend::Java3D => java3d_blend(q[k], q[k + 1], v),
+            RotationBlend::Slerp => q[k].normalize().slerp(q[k + 1].normalize(), v),
+        });
         let s = self.scales.as_ref().map_or(Vec3::ONE, |s| s[k].lerp(s[k + 1], v));
         Mat4::from_scale_rotation_translation(s, r, t)
     }
@@ -109,7 +149,8 @@ impl Interpolator<PathCurve> {
         Self::with_curve(alpha, target, axis, PathCurve::new(knots, Some(positions), None, None)?)
     }
 
-    /// Java3D `RotationPathInterpolator`: spherical (shortest arc) between rotations at knots.
+    /// Java3D `RotationPathInterpolator`: between rotations at knots with Java3D's blend (sign-flipped linear
+    /// blend, normalised; [`PathCurve::set_rotation_blend`] chooses slerp instead).
     pub fn rotation_path(
         alpha: Alpha,
         target: NodeId,

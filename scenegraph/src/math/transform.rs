@@ -259,8 +259,16 @@ impl Transform3D {
         Ok(Transform3D { m: glam::camera::rh::proj::opengl::orthographic(left, right, bottom, top, near, far) })
     }
 
-    /// Transforms a point (w = 1, with the perspective divide where the matrix is projective).
+    /// Transforms a point as Java3D's `transform(Point3d)` does: by the upper 3×4 (rotation, scale, shear and
+    /// translation), ignoring the bottom row — no division by w, even for a projective matrix (a general matrix
+    /// and the point (1, 2, 3) give Java3D's numbers). [`project_point`](Self::project_point) divides.
     pub fn transform_point(&self, p: Vec3) -> Vec3 {
+        (self.m.x_axis * p.x + self.m.y_axis * p.y + self.m.z_axis * p.z + self.m.w_axis).truncate()
+    }
+
+    /// Transforms a point projectively: the full 4×4 on (x, y, z, 1), then division by w (for projection
+    /// matrices; not a Java3D method).
+    pub fn project_point(&self, p: Vec3) -> Vec3 {
         self.m.project_point3(p)
     }
 
@@ -336,6 +344,18 @@ mod tests {
     }
 
     #[test]
+    fn transform_point_ignores_the_bottom_row_as_java3d() {
+        // A general matrix (bottom row 13 14 15 16): Java3D's transform(Point3d (1, 2, 3)) is the upper 3×4 only.
+        let m = Mat4::from_cols_array(&[
+            1.0, 5.0, 9.0, 13.0, 2.0, 6.0, 10.0, 14.0, 3.0, 7.0, 11.0, 15.0, 4.0, 8.0, 12.0, 16.0,
+        ]);
+        let t = Transform3D::from_mat4(m).unwrap();
+        assert_eq!(t.transform_point(Vec3::new(1.0, 2.0, 3.0)), Vec3::new(18.0, 46.0, 74.0));
+        let w = 13.0 + 28.0 + 45.0 + 16.0;
+        assert!(close(t.project_point(Vec3::new(1.0, 2.0, 3.0)), Vec3::new(18.0, 46.0, 74.0) / w));
+    }
+
+    #[test]
     fn rotations_follow_the_right_hand_rule() {
         assert!(close(Transform3D::rot_x(FRAC_PI_2).transform_point(Vec3::Y), Vec3::Z));
         assert!(close(Transform3D::rot_y(FRAC_PI_2).transform_point(Vec3::Z), Vec3::X));
@@ -395,8 +415,8 @@ mod tests {
     fn projections_map_the_view_volume_to_clip_space() {
         let p = Transform3D::perspective(FRAC_PI_2, 1.0, 1.0, 10.0).unwrap();
         // A point on the right edge of the near plane (fovx = 90°: x = near).
-        assert!(close(p.transform_point(Vec3::new(1.0, 0.0, -1.0)), Vec3::new(1.0, 0.0, -1.0)));
-        assert!((p.transform_point(Vec3::new(0.0, 0.0, -10.0)).z - 1.0).abs() < 1e-5);
+        assert!(close(p.project_point(Vec3::new(1.0, 0.0, -1.0)), Vec3::new(1.0, 0.0, -1.0)));
+        assert!((p.project_point(Vec3::new(0.0, 0.0, -10.0)).z - 1.0).abs() < 1e-5);
         let f = Transform3D::frustum(-1.0, 1.0, -1.0, 1.0, 1.0, 10.0).unwrap();
         assert!((f.matrix() - p.matrix()).abs().to_cols_array().iter().all(|d| *d < 1e-5));
         let o = Transform3D::ortho(-2.0, 2.0, -1.0, 1.0, 1.0, 3.0).unwrap();

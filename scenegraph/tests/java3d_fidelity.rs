@@ -1,0 +1,156 @@
+//! Java3D 1.5.2's numbers: Alpha's setters and getters, and path interpolators that blend rotations as Java3D does (`RotationPathInterpolator.computeTransform`): the
+//! second quaternion negated when the dot product is negative, a component-wise linear blend, normalised — checked
+//! against that formula written out here in f64, at every alpha between ordinary, sign-flipped, duplicate and
+//! unnormalised knots. Slerp stays available on request.
+
+use glam::{Quat, Vec3};
+use scenegraph::interpolate::*;
+use scenegraph::*;
+
+/// Java3D's formula, then `Transform3D.set(Quat4f)`'s matrix, in f64.
+fn java3d(q0: Quat, q1: Quat, t: f64) -> [[f64; 3]; 3] {
+    let a = q0.to_array().map(|v| v as f64);
+    let mut b = q1.to_array().map(|v| v as f64);
+    if a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() < 0.0 {
+        b = b.map(|v| -v);
+    }
+    let q: Vec<f64> = (0..4).map(|k| a[k] + (b[k] - a[k]) * t).collect();
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (x, y, z, w) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
+    [
+        [1.0 - 2.0 * y * y - 2.0 * z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+        [2.0 * (x * y + w * z), 1.0 - 2.0 * x * x - 2.0 * z * z, 2.0 * (y * z - w * x)],
+        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * x * x - 2.0 * y * y],
+    ]
+}
+
+fn alpha() -> Alpha {
+    Alpha::new(1, 1000).unwrap()
+}
+
+#[test]
+fn rotation_paths_blend_as_java3d_at_every_alpha() {
+    let a = Quat::from_axis_angle(Vec3::new(1.0, 2.0, 0.5).normalize(), 0.4);
+    let b = Quat::from_axis_angle(Vec3::Y, 2.6);
+    let knots = vec![0.0, 0.3, 0.3, 0.6, 0.8, 1.0];
+    // Ordinary, duplicate knot, sign-flipped (−b is b's rotation), a far turn, and an unnormalised quaternion.
+    let quats = vec![a, b, b, -b, Quat::from_axis_angle(Vec3::X, 3.0), a * 2.5];
+    let u = {
+        let mut u = VirtualUniverse::new();
+        u.new_transform_group(Transform3D::IDENTITY)
+    };
+    let interp =
+        RotationPathInterpolator::rotation_path(alpha(), u, Transform3D::IDENTITY, knots.clone(), quats.clone())
+            .unwrap();
+    let mut worst_slerp = 0.0f64;
+    let mut slerp =
+        RotationPathInterpolator::rotation_path(alpha(), u, Transform3D::IDENTITY, knots.clone(), quats.clone())
+            .unwrap();
+    slerp.curve.set_rotation_blend(RotationBlend::Slerp);
+    assert_eq!(interp.curve.rotation_blend(), RotationBlend::Java3D, "the default");
+    for step in 0..=1000 {
+        let al = step as f32 / 1000.0;
+        // Java3D's computePathInterpolation: the knot segment and the fraction in it.
+        let i = (1..knots.len()).find(|&i| al >= knots[i - 1] && al <= knots[i]).unwrap();
+        let span = knots[i] - knots[i - 1];
+        let t = if span > 0.0 { (al - knots[i - 1]) / span } else { 0.0 };
+        let want = java3d(quats[i - 1], quats[i], t as f64);
+        let got = interp.transform_at(al);
+        let other = slerp.transform_at(al);
+        for (r, row) in want.iter().enumerate() {
+            for (c, w) in row.iter().enumerate() {
+                let g = got.col(c)[r] as f64;
+                assert!((g - w).abs() < 2e-6, "alpha {al}: m{r}{c} = {g}, Java3D {w}");
+                worst_slerp = worst_slerp.max((other.col(c)[r] as f64 - w).abs());
+            }
+        }
+    }
+    assert!(worst_slerp > 0.01, "slerp differs from Java3D's blend ({worst_slerp})");
+}
+
+#[test]
+fn rot_pos_and_rot_pos_scale_paths_use_the_same_blend() {
+    let (a, b) = (Quat::from_rotation_z(0.2), Quat::from_rotation_x(2.0));
+    let tg = VirtualUniverse::new().new_transform_group(Transform3D::IDENTITY);
+    let rp = RotPosPathInterpolator::rot_pos_path(
+        alpha(),
+        tg,
+        Transform3D::IDENTITY,
+        vec![0.0, 1.0],
+        vec![a, b],
+        vec![Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0)],
+    )
+    .unwrap();
+    let rps = RotPosScalePathInterpolator::rot_pos_scale_path(
+        alpha(),
+        tg,
+        Transform3D::IDENTITY,
+        vec![0.0, 1.0],
+        vec![a, b],
+        vec![Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0)],
+        vec![1.0, 3.0],
+    )
+    .unwrap();
+    for al in [0.05f32, 0.25, 0.5, 0.9] {
+        let w = java3d(a, b, al as f64);
+        let m = rp.transform_at(al);
+        let s = rps.transform_at(al);
+        let scale = 1.0 + 2.0 * al;
+        for (r, row) in w.iter().enumerate() {
+            for (c, want) in row.iter().enumerate() {
+                assert!((m.col(c)[r] as f64 - want).abs() < 2e-6);
+                assert!((s.col(c)[r] as f64 - want * scale as f64).abs() < 1e-5);
+            }
+        }
+        assert!((m.col(3).truncate() - Vec3::new(4.0 * al, 0.0, 0.0)).length() < 1e-6);
+    }
+}
+
+#[test]
+fn alpha_setters_and_getters_are_java3ds() {
+    // Set one by one, an Alpha equals the one built with the same parameters, at every millisecond.
+    let built = Alpha::builder()
+        .loop_count(3)
+        .mode(AlphaMode::IncreasingDecreasing)
+        .trigger_time(1234)
+        .phase_delay(77)
+        .increasing(900, 300)
+        .at_one(150)
+        .decreasing(1100, 800)
+        .at_zero(40)
+        .build()
+        .unwrap();
+    let mut set = Alpha::new(-1, 900).unwrap();
+    set.set_loop_count(3).unwrap();
+    set.set_decreasing_alpha_duration(1100).unwrap();
+    set.set_mode(AlphaMode::IncreasingDecreasing).unwrap();
+    set.set_trigger_time(1234).unwrap();
+    set.set_phase_delay_duration(77).unwrap();
+    set.set_increasing_alpha_ramp_duration(300).unwrap();
+    set.set_alpha_at_one_duration(150).unwrap();
+    set.set_decreasing_alpha_ramp_duration(800).unwrap();
+    set.set_alpha_at_zero_duration(40).unwrap();
+    for t in 0..9000 {
+        assert_eq!(set.value(t).to_bits(), built.value(t).to_bits(), "t = {t}");
+        assert_eq!(set.finished(t), built.finished(t), "t = {t}");
+    }
+    // Getters return Java3D's (long)(seconds * 1000f), the ramps as given (800 although clamped to 550 inside).
+    let java = |ms: i64| ((ms as f32 * 0.001) * 1000.0) as i64;
+    assert_eq!(set.trigger_time(), java(1234));
+    assert_eq!(set.phase_delay_duration(), java(77));
+    assert_eq!(set.increasing_alpha_duration(), java(900));
+    assert_eq!(set.alpha_at_one_duration(), java(150));
+    assert_eq!(set.decreasing_alpha_duration(), java(1100));
+    assert_eq!(set.alpha_at_zero_duration(), java(40));
+    assert_eq!((set.increasing_alpha_ramp_duration(), set.decreasing_alpha_ramp_duration()), (300, 800));
+    assert_eq!(set.pause_time(), 0);
+    set.pause(5000).unwrap();
+    assert_eq!(set.pause_time(), 5000);
+    // Refused: negative durations, a loop count below −1, a running half of zero length.
+    assert!(set.set_trigger_time(-1).is_err());
+    assert!(set.set_loop_count(-2).is_err());
+    assert!(set.set_decreasing_alpha_duration(0).is_err(), "the decreasing half runs");
+    let mut inc = Alpha::new(1, 500).unwrap();
+    assert!(inc.set_mode(AlphaMode::Decreasing).is_err(), "no decreasing duration yet");
+    inc.set_decreasing_alpha_duration(0).unwrap();
+}
