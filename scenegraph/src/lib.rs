@@ -57,9 +57,9 @@ pub mod shapes;
 pub mod traverse;
 
 pub use appearance::{
-    Appearance, ColoringAttributes, CullFace, Material, PointAttributes, PointSprite, PolygonAttributes, PolygonMode,
-    RenderingAttributes, ShadeModel, SpriteShape, Texture2D, TextureAttributes, TextureMode, TransparencyAttributes,
-    TransparencyMode,
+    Appearance, ColorTarget, ColoringAttributes, CullFace, Material, PointAttributes, PointSprite, PolygonAttributes,
+    PolygonMode, RenderingAttributes, ShadeModel, SpriteShape, Texture2D, TextureAttributes, TextureMode,
+    TransparencyAttributes, TransparencyMode,
 };
 pub use behavior::{Behavior, BehaviorContext};
 pub use compile::CompileStats;

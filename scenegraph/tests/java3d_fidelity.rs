@@ -154,3 +154,67 @@ fn alpha_setters_and_getters_are_java3ds() {
     assert!(inc.set_mode(AlphaMode::Decreasing).is_err(), "no decreasing duration yet");
     inc.set_decreasing_alpha_duration(0).unwrap();
 }
+
+#[test]
+fn short_constructors_take_java3ds_defaults_and_colour_targets_are_honoured() {
+    use scenegraph::behavior::Behavior;
+    let mut u = VirtualUniverse::new();
+    let tg = u.new_transform_group(Transform3D::IDENTITY);
+    let p = PositionInterpolator::with_defaults(alpha(), tg);
+    assert_eq!(p.transform_at(0.25), glam::Mat4::from_translation(Vec3::X * 0.25), "x from 0 to 1");
+    let r = RotationInterpolator::with_defaults(alpha(), tg);
+    assert!((r.transform_at(0.25).transform_vector3(Vec3::X) - -Vec3::Z).length() < 1e-6, "y from 0 to 2π");
+    let s = ScaleInterpolator::with_defaults(alpha(), tg);
+    assert!((s.transform_at(0.0).x_axis.x - 0.1).abs() < 1e-7 && (s.transform_at(1.0).x_axis.x - 1.0).abs() < 1e-7);
+    let sw = u.new_switch(WhichChild::None);
+    assert!(SwitchValueInterpolator::with_defaults(&u, alpha(), sw).is_err(), "no children");
+    for _ in 0..3 {
+        let c = u.new_group();
+        u.add_child(sw, c).unwrap();
+    }
+    let si = SwitchValueInterpolator::with_defaults(&u, alpha(), sw).unwrap();
+    assert_eq!([0.0, 1.0].map(|a| si.child_at(a)), [0, 2], "first to last child");
+    let c = ColorInterpolator::with_defaults(alpha(), u.add_appearance(Appearance::new()));
+    assert_eq!((c.color_at(0.0), c.color_at(1.0)), (Vec3::ZERO, Vec3::ONE), "black to white");
+
+    // Each colour target gets the colour; the others keep Java3D's defaults.
+    let root = u.new_branch_group();
+    let vp = u.new_view_platform(ViewPlatform { activation_radius: 100.0 }).unwrap();
+    u.add_child(root, vp).unwrap();
+    let targets = [
+        ColorTarget::Diffuse,
+        ColorTarget::Ambient,
+        ColorTarget::Emissive,
+        ColorTarget::Specular,
+        ColorTarget::AmbientAndDiffuse,
+    ];
+    let apps: Vec<AppearanceId> = targets
+        .iter()
+        .map(|&t| {
+            let app =
+                u.add_appearance(Appearance::new().with_material(Material { color_target: t, ..Material::default() }));
+            u.set_appearance_capability(app, Capability::AllowMaterialWrite).unwrap();
+            let ci = ColorInterpolator::new(alpha(), app, Vec3::ZERO, Vec3::new(0.0, 0.5, 1.0)).unwrap();
+            let b = u.new_behavior(
+                Box::new(ci) as Box<dyn Behavior>,
+                Some(BoundingSphere::new(Vec3::ZERO, 1e4).unwrap().into()),
+            );
+            u.add_child(root, b.unwrap()).unwrap();
+            app
+        })
+        .collect();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    u.tick(0, &[]).unwrap();
+    let r = u.tick(500, &[]).unwrap();
+    assert!(r.errors.is_empty(), "{:?}", r.errors);
+    let half = Vec3::new(0.0, 0.25, 0.5);
+    let d = Material::default();
+    for (t, app) in targets.iter().zip(&apps) {
+        let m = u.appearance(*app).unwrap().material.unwrap();
+        let want = |target: &[ColorTarget], default: Vec3| if target.contains(t) { half } else { default };
+        assert_eq!(m.diffuse, want(&[ColorTarget::Diffuse, ColorTarget::AmbientAndDiffuse], d.diffuse), "{t:?}");
+        assert_eq!(m.ambient, want(&[ColorTarget::Ambient, ColorTarget::AmbientAndDiffuse], d.ambient), "{t:?}");
+        assert_eq!(m.emissive, want(&[ColorTarget::Emissive], d.emissive), "{t:?}");
+        assert_eq!(m.specular, want(&[ColorTarget::Specular], d.specular), "{t:?}");
+    }
+}

@@ -17,6 +17,24 @@ pub struct Material {
     pub shininess: f32,
     /// Whether lighting applies; when off, the object colour is used as is.
     pub lighting_enable: bool,
+    /// Which colour a `ColorInterpolator` writes (Java3D `setColorTarget`; diffuse by default).
+    pub color_target: ColorTarget,
+}
+
+/// Java3D `Material`'s colour targets (`AMBIENT`, `EMISSIVE`, `DIFFUSE`, `SPECULAR`, `AMBIENT_AND_DIFFUSE`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ColorTarget {
+    /// The ambient colour.
+    Ambient,
+    /// The emitted colour.
+    Emissive,
+    /// The diffuse colour (Java3D's default).
+    #[default]
+    Diffuse,
+    /// The specular colour.
+    Specular,
+    /// Both the ambient and the diffuse colour.
+    AmbientAndDiffuse,
 }
 
 impl Default for Material {
@@ -29,6 +47,7 @@ impl Default for Material {
             emissive: Vec3::ZERO,
             shininess: 64.0,
             lighting_enable: true,
+            color_target: ColorTarget::Diffuse,
         }
     }
 }

@@ -4,7 +4,7 @@
 use glam::{Mat4, Vec3};
 
 use super::alpha::Alpha;
-use crate::appearance::{Material, TransparencyAttributes, TransparencyMode};
+use crate::appearance::{ColorTarget, Material, TransparencyAttributes, TransparencyMode};
 use crate::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCriterion};
 use crate::error::{Result, SceneGraphError};
 use crate::graph::{AppearanceId, NodeId, VirtualUniverse};
@@ -131,6 +131,12 @@ pub type RotationInterpolator = Interpolator<Rotation>;
 pub type ScaleInterpolator = Interpolator<Scale>;
 
 impl PositionInterpolator {
+    /// Java3D `PositionInterpolator(alpha, target)`: along x from 0 to 1, identity axis.
+    pub fn with_defaults(alpha: Alpha, target: NodeId) -> Self {
+        Self::with_curve(alpha, target, Transform3D::IDENTITY, Translation { start: 0.0, end: 1.0 })
+            .expect("the identity inverts")
+    }
+
     /// Moves `target` along the axis's x from `start` to `end`.
     pub fn new(alpha: Alpha, target: NodeId, axis: Transform3D, start: f32, end: f32) -> Result<Self> {
         finite(&[start, end], "position interpolator")?;
@@ -139,6 +145,12 @@ impl PositionInterpolator {
 }
 
 impl RotationInterpolator {
+    /// Java3D `RotationInterpolator(alpha, target)`: about y from 0 to 2π, identity axis.
+    pub fn with_defaults(alpha: Alpha, target: NodeId) -> Self {
+        let curve = Rotation { min: 0.0, max: 2.0 * std::f32::consts::PI };
+        Self::with_curve(alpha, target, Transform3D::IDENTITY, curve).expect("the identity inverts")
+    }
+
     /// Turns `target` about the axis's y from `min_angle` to `max_angle` (radians); Java3D's defaults are 0 and 2π.
     ///
     /// ```
@@ -159,6 +171,12 @@ impl RotationInterpolator {
 }
 
 impl ScaleInterpolator {
+    /// Java3D `ScaleInterpolator(alpha, target)`: from 0.1 to 1, identity axis.
+    pub fn with_defaults(alpha: Alpha, target: NodeId) -> Self {
+        Self::with_curve(alpha, target, Transform3D::IDENTITY, Scale { min: 0.1, max: 1.0 })
+            .expect("the identity inverts")
+    }
+
     /// Scales `target` from `min` to `max`.
     pub fn new(alpha: Alpha, target: NodeId, axis: Transform3D, min: f32, max: f32) -> Result<Self> {
         finite(&[min, max], "scale interpolator")?;
@@ -170,8 +188,9 @@ pub(crate) fn finite(v: &[f32], what: &'static str) -> Result<()> {
     if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(SceneGraphError::NonFinite { what }) }
 }
 
-/// Java3D `ColorInterpolator`: the material's diffuse colour from `start` to `end`. The appearance needs
-/// `ALLOW_MATERIAL_WRITE` once live; one without a material gets Java3D's default material.
+/// Java3D `ColorInterpolator`: the material's colour named by its [`ColorTarget`] (diffuse unless chosen) from
+/// `start` to `end`. The appearance needs `ALLOW_MATERIAL_WRITE` once live; one without a material gets Java3D's
+/// default material.
 pub struct ColorInterpolator {
     /// The alpha.
     pub alpha: Alpha,
@@ -182,7 +201,12 @@ pub struct ColorInterpolator {
 }
 
 impl ColorInterpolator {
-    /// Interpolates the diffuse colour of `target`.
+    /// Java3D `ColorInterpolator(alpha, target)`: from black to white.
+    pub fn with_defaults(alpha: Alpha, target: AppearanceId) -> Self {
+        Self { alpha, target, start: Vec3::ZERO, end: Vec3::ONE, last: None }
+    }
+
+    /// Interpolates the colour of `target`'s material named by its colour target.
     pub fn new(alpha: Alpha, target: AppearanceId, start: Vec3, end: Vec3) -> Result<Self> {
         if !(start.is_finite() && end.is_finite()) {
             return Err(SceneGraphError::NonFinite { what: "colour interpolator" });
@@ -205,7 +229,17 @@ impl Behavior for ColorInterpolator {
         if let Some(a) = changed(&self.alpha, &mut self.last, ctx.time_ms) {
             let c = self.color_at(a);
             let r = ctx.universe.update_appearance(self.target, |app| {
-                app.material.get_or_insert_with(Material::default).diffuse = c;
+                let m = app.material.get_or_insert_with(Material::default);
+                match m.color_target {
+                    ColorTarget::Ambient => m.ambient = c,
+                    ColorTarget::Emissive => m.emissive = c,
+                    ColorTarget::Diffuse => m.diffuse = c,
+                    ColorTarget::Specular => m.specular = c,
+                    ColorTarget::AmbientAndDiffuse => {
+                        m.ambient = c;
+                        m.diffuse = c;
+                    }
+                }
             });
             ctx.check(r);
         }
@@ -273,6 +307,16 @@ pub struct SwitchValueInterpolator {
 }
 
 impl SwitchValueInterpolator {
+    /// Java3D `SwitchValueInterpolator(alpha, target)`: over every current child, first to last (a Switch without
+    /// children is refused: Java3D would index −1).
+    pub fn with_defaults(u: &VirtualUniverse, alpha: Alpha, switch: NodeId) -> Result<Self> {
+        let n = u.expect_kind(switch, "Switch", |k| matches!(k, NodeKind::Switch(_)))?.children.len();
+        if n == 0 {
+            return Err(SceneGraphError::InvalidParameter { name: "switch", reason: "it has no children".into() });
+        }
+        Self::new(u, alpha, switch, 0, n - 1)
+    }
+
     /// Interpolates the child index of `switch` between `first` and `last`, both within its current children.
     pub fn new(u: &VirtualUniverse, alpha: Alpha, switch: NodeId, first: usize, last: usize) -> Result<Self> {
         let n = u.expect_kind(switch, "Switch", |k| matches!(k, NodeKind::Switch(_)))?.children.len();
