@@ -566,3 +566,108 @@ fn an_elapsed_time_of_zero_or_less_is_an_error_not_a_wakeup_every_frame() {
     }
     assert!(log.borrow().iter().all(|e| e.1 == "init"), "initialized, never woken");
 }
+
+/// Posts `id` once, on its first wake-up, then waits for nothing.
+struct PostOnce(i32);
+
+impl Behavior for PostOnce {
+    fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+        Some(WakeupCriterion::ElapsedFrames(0).into())
+    }
+    fn process_stimulus(&mut self, ctx: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
+        ctx.post_id(self.0);
+        None
+    }
+}
+
+fn fired(log: &Log, name: &str) -> Vec<u64> {
+    log.borrow().iter().filter(|e| e.1 == name).map(|e| e.0).collect()
+}
+
+#[test]
+fn java3d_scheduling_activation_at_go_live_on_re_enable_and_disabled_initialization() {
+    let (mut u, root, _) = world();
+    let log: Log = Default::default();
+    // 1. Live already inside the activation volume: activated on its first scheduling.
+    let a = probe(&mut u, &log, "activated", WakeupCriterion::Activation.into(), big());
+    // 3. Disabled before going live: still initialized.
+    let d = probe(&mut u, &log, "disabled", WakeupCriterion::ElapsedFrames(0).into(), big());
+    u.set_behavior_enable(d, false).unwrap();
+    attach(&mut u, root, &[a, d]);
+    let r = u.tick(0, &[]).unwrap();
+    assert!(r.initialized.contains(&a) && r.initialized.contains(&d), "both initialized at go-live");
+    u.tick(40, &[]).unwrap();
+    assert_eq!(fired(&log, "activated"), vec![2]);
+    assert!(fired(&log, "disabled").is_empty(), "initialized but not run while disabled");
+    u.tick(80, &[]).unwrap();
+    assert_eq!(fired(&log, "activated"), vec![2], "once");
+    // 2. Disabled and enabled again inside the region: activated again.
+    u.set_behavior_enable(a, false).unwrap();
+    u.tick(120, &[]).unwrap();
+    u.set_behavior_enable(a, true).unwrap();
+    u.tick(160, &[]).unwrap();
+    assert_eq!(fired(&log, "activated"), vec![2, 5]);
+}
+
+#[test]
+fn java3d_scheduling_drops_what_happens_while_inactive() {
+    let (mut u, root, eye) = world();
+    let log: Log = Default::default();
+    let far: Bounds = BoundingSphere::new(Vec3::new(100.0, 0.0, 0.0), 5.0).unwrap().into();
+    // 4a. A post seen while out of range does not wake the listener later.
+    let listener =
+        probe(&mut u, &log, "post", WakeupCriterion::BehaviorPost { behavior: None, id: 7 }.into(), Some(far.clone()));
+    let poster = u.new_behavior(Box::new(PostOnce(7)), big()).unwrap();
+    // 4b. An elapsed time that expires while inactive starts over on reactivation.
+    let timer = probe(&mut u, &log, "timer", WakeupCriterion::ElapsedTime(100).into(), Some(far));
+    attach(&mut u, root, &[listener, poster, timer]);
+    for k in 0..6 {
+        u.tick(k * 40, &[]).unwrap(); // the post is made at frame 2 and seen at frame 3, out of range
+    }
+    assert!(!u.is_behavior_active(listener).unwrap());
+    u.set_transform(eye, Transform3D::from_translation(Vec3::new(100.0, 0.0, 0.0)).unwrap()).unwrap();
+    for k in 6..12 {
+        u.tick(k * 40, &[]).unwrap(); // active from frame 7 (t = 240)
+    }
+    assert!(fired(&log, "post").is_empty(), "the post made while out of range is gone");
+    // Re-armed at t = 240: fires at the first tick at or after 340 (t = 360, frame 10), not at 240.
+    assert_eq!(fired(&log, "timer"), vec![10]);
+}
+
+#[test]
+fn java3d_scheduling_detach_clears_and_re_attach_initializes_again() {
+    let (mut u, root, _) = world();
+    let log: Log = Default::default();
+    let b = probe(&mut u, &log, "every", WakeupCriterion::ElapsedFrames(0).into(), big());
+    let bg = u.new_branch_group();
+    u.set_capability(bg, Capability::AllowDetach).unwrap();
+    u.add_child(bg, b).unwrap();
+    u.add_child(root, bg).unwrap();
+    u.tick(0, &[]).unwrap();
+    u.tick(40, &[]).unwrap();
+    u.detach(bg).unwrap();
+    u.tick(80, &[]).unwrap();
+    u.tick(120, &[]).unwrap();
+    u.add_child(root, bg).unwrap();
+    let r = u.tick(160, &[]).unwrap();
+    assert!(r.initialized.contains(&b), "initialized again when live again");
+    u.tick(200, &[]).unwrap();
+    let inits: Vec<u64> = log.borrow().iter().filter(|e| e.1 == "init").map(|e| e.0).collect();
+    assert_eq!(inits, vec![1, 5]);
+    assert_eq!(fired(&log, "every"), vec![2, 6], "nothing while detached");
+}
+
+#[test]
+fn java3d_scheduling_scales_the_activation_radius_with_the_platform() {
+    let (mut u, root, eye) = world();
+    let log: Log = Default::default();
+    let at_60: Bounds = BoundingSphere::new(Vec3::new(60.0, 0.0, 0.0), 1.0).unwrap().into();
+    let b = probe(&mut u, &log, "far", WakeupCriterion::ElapsedFrames(0).into(), Some(at_60));
+    attach(&mut u, root, &[b]);
+    u.tick(0, &[]).unwrap();
+    u.tick(40, &[]).unwrap();
+    assert!(!u.is_behavior_active(b).unwrap(), "radius 10 does not reach x = 59");
+    u.set_transform(eye, Transform3D::from_scale(10.0).unwrap()).unwrap();
+    u.tick(80, &[]).unwrap();
+    assert!(u.is_behavior_active(b).unwrap(), "under a scale of 10 the radius is 100");
+}

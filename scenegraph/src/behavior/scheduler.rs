@@ -39,6 +39,9 @@ pub(crate) struct Slot {
     pub(crate) armed: Option<ArmedCondition>,
     pub(crate) initialized: bool,
     pub(crate) active: bool,
+    /// The activation its conditions have seen (what WakeupOnActivation/Deactivation compare with): false after
+    /// initialization and while disabled, so a behavior initialized, or enabled again, inside a volume is activated.
+    pub(crate) seen_active: bool,
 }
 
 /// What one tick did.
@@ -65,7 +68,9 @@ impl VirtualUniverse {
             scheduling_interval: 4,
         }));
         self.behaviors.order.push(id);
-        self.behaviors.slots.insert(id, Slot { code: Some(code), armed: None, initialized: false, active: false });
+        self.behaviors
+            .slots
+            .insert(id, Slot { code: Some(code), armed: None, initialized: false, active: false, seen_active: false });
         Ok(id)
     }
 
@@ -169,15 +174,31 @@ impl VirtualUniverse {
         let incoming_posts = std::mem::take(&mut self.behaviors.posts);
         let mut new_posts = Vec::new();
 
-        // Activation volumes of the live view platforms.
+        // A behavior no longer live loses its wakeup condition and is initialized again when it is live again
+        // (Java3D clears it on removal).
+        for id in &self.behaviors.order {
+            if !self.nodes.get(*id).is_some_and(|n| n.live)
+                && let Some(slot) = self.behaviors.slots.get_mut(id)
+                && slot.initialized
+            {
+                slot.initialized = false;
+                slot.armed = None;
+                slot.active = false;
+                slot.seen_active = false;
+            }
+        }
+
+        // Activation volumes of the live view platforms, scaled with them (Java3D transforms the scheduling sphere
+        // by the platform's local-to-vworld: the radius by its largest scale).
         let mut volumes: Vec<BoundingSphere> = Vec::new();
         self.for_each_instance(|i| {
             if i.leaf == LeafKind::ViewPlatform
                 && let NodeKind::ViewPlatform(vp) = &self.nodes[i.node].kind
             {
+                let scale = crate::math::transform::distance_scale(glam::Mat3::from_mat4(i.local_to_vworld));
                 volumes.push(BoundingSphere {
                     center: i.local_to_vworld.transform_point3(glam::Vec3::ZERO),
-                    radius: vp.activation_radius,
+                    radius: (vp.activation_radius * scale).min(f32::MAX),
                 });
             }
         });
@@ -207,10 +228,7 @@ impl VirtualUniverse {
             if let Some(slot) = self.behaviors.slots.get_mut(&id) {
                 slot.active = active;
             }
-            if !data.enabled {
-                continue;
-            }
-            // Initialize once live.
+            // Initialize once live, enabled or not (as Java3D does at go-live).
             if self.behaviors.slots.get(&id).is_some_and(|s| !s.initialized) {
                 let cond = self.run_code(id, events, &[], &mut new_posts, &mut report.errors, None);
                 report.initialized.push(id);
@@ -220,12 +238,39 @@ impl VirtualUniverse {
                     if let Some(slot) = self.behaviors.slots.get_mut(&id) {
                         slot.initialized = true;
                         slot.armed = armed;
+                        slot.seen_active = false;
                     }
                 }
                 continue;
             }
+            if !data.enabled {
+                // Not scheduled; enabled again, it is activated afresh.
+                if let Some(slot) = self.behaviors.slots.get_mut(&id) {
+                    slot.seen_active = false;
+                }
+                continue;
+            }
+            let seen_active = self.behaviors.slots.get(&id).is_some_and(|s| s.seen_active);
             let Some(mut armed) = self.behaviors.slots.get_mut(&id).and_then(|s| s.armed.take()) else { continue };
-            self.evaluate(&mut armed, id, was_active, active, &platforms, &incoming_posts, events, frame, time_ms);
+            if active && !was_active {
+                // Back in range: elapsed waits start over (Java3D does not count time spent inactive).
+                for c in &mut armed.criteria {
+                    if matches!(c.criterion, WakeupCriterion::ElapsedTime(_) | WakeupCriterion::ElapsedFrames(_)) {
+                        c.time = time_ms;
+                        c.frame = frame;
+                    }
+                }
+            }
+            self.evaluate(&mut armed, id, seen_active, active, &platforms, &incoming_posts, events, frame, time_ms);
+            if !active {
+                // Conditions met while inactive are dropped, not remembered.
+                for c in &mut armed.criteria {
+                    c.triggered &= c.criterion == WakeupCriterion::Deactivation;
+                }
+            }
+            if let Some(slot) = self.behaviors.slots.get_mut(&id) {
+                slot.seen_active = active;
+            }
             let triggered: Vec<bool> = armed.criteria.iter().map(|c| c.triggered).collect();
             let deactivation =
                 armed.criteria.iter().any(|c| c.triggered && c.criterion == WakeupCriterion::Deactivation);

@@ -334,6 +334,27 @@ impl From<Transform3D> for Mat4 {
     }
 }
 
+/// The largest singular value of `m` (Java3D's distance scale, by which a transformed sphere's radius grows): the
+/// square root of the largest eigenvalue of `mᵀm`, by the closed form for symmetric 3×3 matrices, in f64.
+pub(crate) fn distance_scale(m: glam::Mat3) -> f32 {
+    let m = m.as_dmat3();
+    let a = m.transpose() * m;
+    let (a00, a11, a22) = (a.x_axis.x, a.y_axis.y, a.z_axis.z);
+    let (a01, a02, a12) = (a.y_axis.x, a.z_axis.x, a.z_axis.y);
+    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
+    let largest = if p1 == 0.0 {
+        a00.max(a11).max(a22)
+    } else {
+        let q = (a00 + a11 + a22) / 3.0;
+        let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * p1;
+        let p = (p2 / 6.0).sqrt();
+        let b = (a - glam::DMat3::from_diagonal(glam::DVec3::splat(q))) * (1.0 / p);
+        let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+        q + 2.0 * p * (r.acos() / 3.0).cos()
+    };
+    largest.max(0.0).sqrt() as f32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -341,6 +362,18 @@ mod tests {
 
     fn close(a: Vec3, b: Vec3) -> bool {
         (a - b).length() < 1e-5
+    }
+
+    #[test]
+    fn the_distance_scale_is_the_largest_singular_value() {
+        let m = Mat3::from_diagonal(Vec3::new(2.0, -7.0, 3.0));
+        assert_eq!(distance_scale(m), 7.0);
+        assert!(
+            (distance_scale(Mat3::from_rotation_y(0.7) * Mat3::from_diagonal(Vec3::splat(10.0))) - 10.0).abs() < 1e-5
+        );
+        // A shear [[1, 1], [0, 1]]: singular values (√5 ± 1)/2.
+        let shear = Mat3::from_cols(Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Z);
+        assert!((distance_scale(shear) - (5f32.sqrt() + 1.0) / 2.0).abs() < 1e-6);
     }
 
     #[test]
