@@ -171,6 +171,59 @@ impl Transform3D {
         Self::from_mat4(self.m * rhs.m)
     }
 
+    /// Java3D `mulTransposeLeft(t1, t2)`: `t1ᵀ · t2`.
+    pub fn mul_transpose_left(t1: &Transform3D, t2: &Transform3D) -> Result<Transform3D> {
+        Self::from_mat4(t1.m.transpose() * t2.m)
+    }
+
+    /// Java3D `mulTransposeRight(t1, t2)`: `t1 · t2ᵀ`.
+    pub fn mul_transpose_right(t1: &Transform3D, t2: &Transform3D) -> Result<Transform3D> {
+        Self::from_mat4(t1.m * t2.m.transpose())
+    }
+
+    /// Java3D `mulTransposeBoth(t1, t2)`: `t1ᵀ · t2ᵀ`.
+    pub fn mul_transpose_both(t1: &Transform3D, t2: &Transform3D) -> Result<Transform3D> {
+        Self::from_mat4(t1.m.transpose() * t2.m.transpose())
+    }
+
+    /// Java3D `transpose()`: the matrix transposed.
+    pub fn transpose(&self) -> Transform3D {
+        Transform3D { m: self.m.transpose() }
+    }
+
+    /// Java3D `setEuler(Vector3d)`: the rotation of Euler angles (radians) about x, then y, then z
+    /// (`Rz · Ry · Rx`), replacing the whole matrix (no translation, unit scale), computed in f64 as Java3D does.
+    ///
+    /// ```
+    /// use scenegraph::Transform3D;
+    /// use glam::Vec3;
+    /// let t = Transform3D::from_euler(Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2)).unwrap();
+    /// assert!((t.transform_vector(Vec3::X) - Vec3::Y).length() < 1e-6);
+    /// ```
+    pub fn from_euler(euler: Vec3) -> Result<Transform3D> {
+        if !euler.is_finite() {
+            return Err(SceneGraphError::NonFinite { what: "Euler angles" });
+        }
+        let e = euler.as_dvec3();
+        let (sa, ca) = e.x.sin_cos();
+        let (sb, cb) = e.y.sin_cos();
+        let (sc, cc) = e.z.sin_cos();
+        // Java3D's rows.
+        let rows = [
+            [cb * cc, -(ca * sc) + (sa * sb * cc), (sa * sc) + (ca * sb * cc)],
+            [cb * sc, (ca * cc) + (sa * sb * sc), -(sa * cc) + (ca * sb * sc)],
+            [-sb, sa * cb, ca * cb],
+        ];
+        let col = |c: usize| Vec4::new(rows[0][c] as f32, rows[1][c] as f32, rows[2][c] as f32, 0.0);
+        Ok(Transform3D { m: Mat4::from_cols(col(0), col(1), col(2), Vec4::W) })
+    }
+
+    /// Java3D `setEuler(Vector3d)` on this transform (see [`from_euler`](Self::from_euler)).
+    pub fn set_euler(&mut self, euler: Vec3) -> Result<()> {
+        *self = Self::from_euler(euler)?;
+        Ok(())
+    }
+
     /// The inverse, or an error where the matrix is singular.
     pub fn invert(&self) -> Result<Transform3D> {
         let det = self.m.determinant();
@@ -362,6 +415,24 @@ mod tests {
 
     fn close(a: Vec3, b: Vec3) -> bool {
         (a - b).length() < 1e-5
+    }
+
+    #[test]
+    fn euler_angles_and_transposed_products_are_java3ds() {
+        let (a, b, c) = (0.3f32, -1.1f32, 2.2f32);
+        let t = Transform3D::from_euler(Vec3::new(a, b, c)).unwrap();
+        let want = Mat4::from_rotation_z(c) * Mat4::from_rotation_y(b) * Mat4::from_rotation_x(a);
+        assert!(t.matrix().abs_diff_eq(want, 1e-6));
+        let mut moved = Transform3D::from_translation(Vec3::ONE).unwrap();
+        moved.set_euler(Vec3::new(a, b, c)).unwrap();
+        assert_eq!(moved, t, "setEuler replaces the translation too");
+        assert!(Transform3D::from_euler(Vec3::new(f32::NAN, 0.0, 0.0)).is_err());
+        let (p, q) = (t, Transform3D::from_scale_non_uniform(Vec3::new(2.0, 3.0, 4.0)).unwrap());
+        let (pm, qm) = (p.matrix(), q.matrix());
+        assert_eq!(Transform3D::mul_transpose_left(&p, &q).unwrap().matrix(), pm.transpose() * qm);
+        assert_eq!(Transform3D::mul_transpose_right(&p, &q).unwrap().matrix(), pm * qm.transpose());
+        assert_eq!(Transform3D::mul_transpose_both(&p, &q).unwrap().matrix(), pm.transpose() * qm.transpose());
+        assert_eq!(p.transpose().matrix(), pm.transpose());
     }
 
     #[test]
