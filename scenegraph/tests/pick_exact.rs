@@ -154,15 +154,7 @@ fn pick_all_sorted_sorts_by_distance_whatever_the_flags() {
     let gs: Vec<GeometryArray> = heights.iter().map(|&y| sq(y)).collect();
     let (u, shapes) = universe_with(&gs);
     let mut t = PickTool::new(PickShape::ray(Vec3::new(0.0, 10.0, 0.0), -Vec3::Y).unwrap());
-    t.set_flags(PickFlags {
-        scene_graph_path: false,
-        node: true,
-        local_to_vworld: false,
-        closest_intersection_point: false,
-        closest_distance: false,
-        closest_geometry_info: false,
-        all_geometry_info: false,
-    });
+    t.set_flags(PickFlags::NODE);
     let sorted: Vec<NodeId> = t.pick_all_sorted(&u).unwrap().iter().map(|p| p.node.unwrap()).collect();
     let want: Vec<NodeId> = [1, 3, 4, 2, 0].iter().map(|&k| shapes[k]).collect();
     assert_eq!(sorted, want, "nearest first: y = 4, 3, 2, 1, 0");

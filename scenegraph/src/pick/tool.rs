@@ -72,6 +72,99 @@ impl PickFlags {
         closest_geometry_info: true,
         all_geometry_info: true,
     };
+    /// No flag: a pick then only says which instances were hit.
+    pub const NONE: PickFlags = PickFlags {
+        scene_graph_path: false,
+        node: false,
+        local_to_vworld: false,
+        closest_intersection_point: false,
+        closest_distance: false,
+        closest_geometry_info: false,
+        all_geometry_info: false,
+    };
+    /// Java3D `SCENEGRAPHPATH` alone.
+    pub const SCENEGRAPHPATH: PickFlags = PickFlags { scene_graph_path: true, ..Self::NONE };
+    /// Java3D `NODE` alone.
+    pub const NODE: PickFlags = PickFlags { node: true, ..Self::NONE };
+    /// Java3D `LOCAL_TO_VWORLD` alone.
+    pub const LOCAL_TO_VWORLD: PickFlags = PickFlags { local_to_vworld: true, ..Self::NONE };
+    /// Java3D `CLOSEST_INTERSECTION_POINT` alone.
+    pub const CLOSEST_INTERSECTION_POINT: PickFlags = PickFlags { closest_intersection_point: true, ..Self::NONE };
+    /// Java3D `CLOSEST_DISTANCE` alone.
+    pub const CLOSEST_DISTANCE: PickFlags = PickFlags { closest_distance: true, ..Self::NONE };
+    /// Java3D `CLOSEST_GEOM_INFO` alone.
+    pub const CLOSEST_GEOM_INFO: PickFlags = PickFlags { closest_geometry_info: true, ..Self::NONE };
+    /// Java3D `ALL_GEOM_INFO` alone.
+    pub const ALL_GEOM_INFO: PickFlags = PickFlags { all_geometry_info: true, ..Self::NONE };
+
+    fn bits(self) -> u8 {
+        [
+            self.scene_graph_path,
+            self.node,
+            self.local_to_vworld,
+            self.closest_intersection_point,
+            self.closest_distance,
+            self.closest_geometry_info,
+            self.all_geometry_info,
+        ]
+        .iter()
+        .enumerate()
+        .fold(0, |b, (k, on)| b | (u8::from(*on) << k))
+    }
+
+    fn from_bits(b: u8) -> PickFlags {
+        let on = |k: u8| b & (1 << k) != 0;
+        PickFlags {
+            scene_graph_path: on(0),
+            node: on(1),
+            local_to_vworld: on(2),
+            closest_intersection_point: on(3),
+            closest_distance: on(4),
+            closest_geometry_info: on(5),
+            all_geometry_info: on(6),
+        }
+    }
+
+    /// Whether every flag of `other` is set here.
+    ///
+    /// ```
+    /// use scenegraph::pick::PickFlags;
+    /// let f = PickFlags::NODE | PickFlags::CLOSEST_DISTANCE;
+    /// assert!(f.contains(PickFlags::NODE) && !f.contains(PickFlags::SCENEGRAPHPATH));
+    /// assert_eq!(f & PickFlags::NODE, PickFlags::NODE);
+    /// assert_eq!(PickFlags::ALL - PickFlags::ALL_GEOM_INFO, PickFlags::default());
+    /// ```
+    pub fn contains(self, other: PickFlags) -> bool {
+        self.bits() & other.bits() == other.bits()
+    }
+}
+
+impl std::ops::BitOr for PickFlags {
+    type Output = PickFlags;
+    fn bitor(self, rhs: PickFlags) -> PickFlags {
+        PickFlags::from_bits(self.bits() | rhs.bits())
+    }
+}
+
+impl std::ops::BitOrAssign for PickFlags {
+    fn bitor_assign(&mut self, rhs: PickFlags) {
+        *self = *self | rhs;
+    }
+}
+
+impl std::ops::BitAnd for PickFlags {
+    type Output = PickFlags;
+    fn bitand(self, rhs: PickFlags) -> PickFlags {
+        PickFlags::from_bits(self.bits() & rhs.bits())
+    }
+}
+
+impl std::ops::Sub for PickFlags {
+    type Output = PickFlags;
+    /// The flags of `self` not in `rhs`.
+    fn sub(self, rhs: PickFlags) -> PickFlags {
+        PickFlags::from_bits(self.bits() & !rhs.bits())
+    }
 }
 
 /// One intersection with a primitive (Java3D `PickInfo.IntersectionInfo`).
