@@ -272,8 +272,9 @@ impl Transform3D {
         Ok(Transform3D { m: glam::camera::rh::view::look_at_mat4(eye, center, up) })
     }
 
-    /// A perspective projection with a horizontal field of view `fovx` (radians), as Java3D's `perspective`.
-    /// Clip-space depth runs from −1 (near) to 1 (far), OpenGL's convention, as in Java3D.
+    /// A perspective projection with a horizontal field of view `fovx` (radians), Java3D's `perspective`, to its
+    /// numbers: Java3D's third row is OpenGL's negated, so depth runs from +1 at the near plane to −1 at the far
+    /// one (and the determinant has the opposite sign). A renderer converts to its own depth range.
     pub fn perspective(fovx: f32, aspect: f32, near: f32, far: f32) -> Result<Transform3D> {
         check_projection(near, far)?;
         if !(fovx > 0.0 && fovx < std::f32::consts::PI && aspect > 0.0 && aspect.is_finite()) {
@@ -283,10 +284,11 @@ impl Transform3D {
             });
         }
         let fovy = 2.0 * ((fovx * 0.5).tan() / aspect).atan();
-        Ok(Transform3D { m: glam::camera::rh::proj::opengl::perspective(fovy, aspect, near, far) })
+        Ok(Transform3D { m: java3d_depth(glam::camera::rh::proj::opengl::perspective(fovy, aspect, near, far)) })
     }
 
-    /// A perspective projection from the near plane's rectangle (Java3D `frustum`), OpenGL depth.
+    /// A perspective projection from the near plane's rectangle (Java3D `frustum`, its numbers: near at +1, far at
+    /// −1).
     pub fn frustum(left: f32, right: f32, bottom: f32, top: f32, near: f32, far: f32) -> Result<Transform3D> {
         check_projection(near, far)?;
         check_rect(left, right, bottom, top)?;
@@ -294,13 +296,13 @@ impl Transform3D {
         let m = Mat4::from_cols(
             Vec4::new(2.0 * n / (right - left), 0.0, 0.0, 0.0),
             Vec4::new(0.0, 2.0 * n / (top - bottom), 0.0, 0.0),
-            Vec4::new((right + left) / (right - left), (top + bottom) / (top - bottom), -(f + n) / (f - n), -1.0),
-            Vec4::new(0.0, 0.0, -2.0 * f * n / (f - n), 0.0),
+            Vec4::new((right + left) / (right - left), (top + bottom) / (top - bottom), (f + n) / (f - n), -1.0),
+            Vec4::new(0.0, 0.0, 2.0 * f * n / (f - n), 0.0),
         );
         Transform3D::from_mat4(m)
     }
 
-    /// A parallel projection of the given box (Java3D `ortho`), OpenGL depth.
+    /// A parallel projection of the given box (Java3D `ortho`, its numbers: near at +1, far at −1).
     pub fn ortho(left: f32, right: f32, bottom: f32, top: f32, near: f32, far: f32) -> Result<Transform3D> {
         check_rect(left, right, bottom, top)?;
         if !(near.is_finite() && far.is_finite()) || near == far {
@@ -309,7 +311,8 @@ impl Transform3D {
                 reason: "near and far must be finite and differ".into(),
             });
         }
-        Ok(Transform3D { m: glam::camera::rh::proj::opengl::orthographic(left, right, bottom, top, near, far) })
+        let m = glam::camera::rh::proj::opengl::orthographic(left, right, bottom, top, near, far);
+        Ok(Transform3D { m: java3d_depth(m) })
     }
 
     /// Transforms a point as Java3D's `transform(Point3d)` does: by the upper 3×4 (rotation, scale, shear and
@@ -387,25 +390,20 @@ impl From<Transform3D> for Mat4 {
     }
 }
 
-/// The largest singular value of `m` (Java3D's distance scale, by which a transformed sphere's radius grows): the
-/// square root of the largest eigenvalue of `mᵀm`, by the closed form for symmetric 3×3 matrices, in f64.
+/// An OpenGL projection with its third row negated: Java3D's convention (depth +1 at near, −1 at far).
+fn java3d_depth(mut m: Mat4) -> Mat4 {
+    m.x_axis.z = -m.x_axis.z;
+    m.y_axis.z = -m.y_axis.z;
+    m.z_axis.z = -m.z_axis.z;
+    m.w_axis.z = -m.w_axis.z;
+    m
+}
+
+/// Java3D's `getDistanceScale`, by which a transformed sphere's radius grows: the length of the longest column of
+/// the upper 3×3 (in f64).
 pub(crate) fn distance_scale(m: glam::Mat3) -> f32 {
     let m = m.as_dmat3();
-    let a = m.transpose() * m;
-    let (a00, a11, a22) = (a.x_axis.x, a.y_axis.y, a.z_axis.z);
-    let (a01, a02, a12) = (a.y_axis.x, a.z_axis.x, a.z_axis.y);
-    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
-    let largest = if p1 == 0.0 {
-        a00.max(a11).max(a22)
-    } else {
-        let q = (a00 + a11 + a22) / 3.0;
-        let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * p1;
-        let p = (p2 / 6.0).sqrt();
-        let b = (a - glam::DMat3::from_diagonal(glam::DVec3::splat(q))) * (1.0 / p);
-        let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
-        q + 2.0 * p * (r.acos() / 3.0).cos()
-    };
-    largest.max(0.0).sqrt() as f32
+    m.x_axis.length_squared().max(m.y_axis.length_squared()).max(m.z_axis.length_squared()).sqrt() as f32
 }
 
 #[cfg(test)]
@@ -436,15 +434,15 @@ mod tests {
     }
 
     #[test]
-    fn the_distance_scale_is_the_largest_singular_value() {
+    fn the_distance_scale_is_java3ds_longest_column() {
         let m = Mat3::from_diagonal(Vec3::new(2.0, -7.0, 3.0));
         assert_eq!(distance_scale(m), 7.0);
         assert!(
             (distance_scale(Mat3::from_rotation_y(0.7) * Mat3::from_diagonal(Vec3::splat(10.0))) - 10.0).abs() < 1e-5
         );
-        // A shear [[1, 1], [0, 1]]: singular values (√5 ± 1)/2.
+        // A shear [[1, 1], [0, 1]]: its longest column is (1, 1, 0).
         let shear = Mat3::from_cols(Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Z);
-        assert!((distance_scale(shear) - (5f32.sqrt() + 1.0) / 2.0).abs() < 1e-6);
+        assert!((distance_scale(shear) - 2f32.sqrt()).abs() < 1e-6);
     }
 
     #[test]
@@ -518,13 +516,40 @@ mod tests {
     #[test]
     fn projections_map_the_view_volume_to_clip_space() {
         let p = Transform3D::perspective(FRAC_PI_2, 1.0, 1.0, 10.0).unwrap();
-        // A point on the right edge of the near plane (fovx = 90°: x = near).
-        assert!(close(p.project_point(Vec3::new(1.0, 0.0, -1.0)), Vec3::new(1.0, 0.0, -1.0)));
-        assert!((p.project_point(Vec3::new(0.0, 0.0, -10.0)).z - 1.0).abs() < 1e-5);
+        // A point on the right edge of the near plane (fovx = 90°: x = near): depth +1 there, −1 at far (Java3D).
+        assert!(close(p.project_point(Vec3::new(1.0, 0.0, -1.0)), Vec3::new(1.0, 0.0, 1.0)));
+        assert!((p.project_point(Vec3::new(0.0, 0.0, -10.0)).z + 1.0).abs() < 1e-5);
         let f = Transform3D::frustum(-1.0, 1.0, -1.0, 1.0, 1.0, 10.0).unwrap();
         assert!((f.matrix() - p.matrix()).abs().to_cols_array().iter().all(|d| *d < 1e-5));
         let o = Transform3D::ortho(-2.0, 2.0, -1.0, 1.0, 1.0, 3.0).unwrap();
-        assert!(close(o.transform_point(Vec3::new(2.0, 1.0, -3.0)), Vec3::new(1.0, 1.0, 1.0)));
+        assert!(close(o.transform_point(Vec3::new(2.0, 1.0, -3.0)), Vec3::new(1.0, 1.0, -1.0)));
+        // Java3D's entries (row-major mat[]): perspective(1.2, 1.5, 0.5, 80).
+        let j = Transform3D::perspective(1.2, 1.5, 0.5, 80.0).unwrap().matrix();
+        let cot = (0.6f64).cos() / (0.6f64).sin();
+        let want = [
+            (0, 0, cot),
+            (1, 1, cot * 1.5),
+            (2, 2, 80.5 / 79.5),
+            (2, 3, 2.0 * 0.5 * 80.0 / 79.5),
+            (3, 2, -1.0),
+            (3, 3, 0.0),
+        ];
+        for (r, c, w) in want {
+            assert!((j.col(c)[r] as f64 - w).abs() < 1e-5 * w.abs().max(1.0), "m{r}{c} = {} vs {w}", j.col(c)[r]);
+        }
+        assert!(j.determinant() > 0.0, "Java3D's sign: OpenGL's perspective has a negative determinant");
+        // frustum(-1, 2, -0.5, 1, 1, 20) and ortho(-2, 2, -1, 3, 1, 9): the entries Java3D's code writes.
+        let f = Transform3D::frustum(-1.0, 2.0, -0.5, 1.0, 1.0, 20.0).unwrap().matrix();
+        for (r, c, w) in
+            [(0, 0, 2.0 / 3.0), (0, 2, 1.0 / 3.0), (1, 1, 2.0 / 1.5), (1, 2, 0.5 / 1.5), (2, 2, 21.0 / 19.0)]
+        {
+            assert!((f.col(c)[r] - w).abs() < 1e-6, "frustum m{r}{c}");
+        }
+        assert!((f.col(3)[2] - 40.0 / 19.0).abs() < 1e-6 && f.col(2)[3] == -1.0);
+        let o = Transform3D::ortho(-2.0, 2.0, -1.0, 3.0, 1.0, 9.0).unwrap().matrix();
+        for (r, c, w) in [(0, 0, 0.5), (0, 3, 0.0), (1, 1, 0.5), (1, 3, -0.5), (2, 2, 0.25), (2, 3, 1.25)] {
+            assert!((o.col(c)[r] - w).abs() < 1e-6, "ortho m{r}{c} = {}", o.col(c)[r]);
+        }
         let v = Transform3D::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y).unwrap();
         assert!(close(v.transform_point(Vec3::ZERO), Vec3::new(0.0, 0.0, -5.0)));
     }
