@@ -67,7 +67,7 @@ pub enum TerrainError {
         reason: String,
     },
     /// An extension we do not read or write.
-    #[error("{path}: unknown file type (use .png, .r32, .npy, .tif or .json)")]
+    #[error("{path}: unknown file type (use .png, .r32, .npy, .asc, .tif or .json)")]
     UnknownFormat {
         /// The file.
         path: PathBuf,

@@ -1,11 +1,14 @@
 //! Height-map files, chosen by extension: 16-bit greyscale PNG (default; the height range rides in text chunks so a
 //! round trip is exact to 1/65535 of it), 8-bit PNG, any image (colour → luminance), raw little-endian f32 `.r32`
 //! (square), NumPy `.npy` (2-D f32 or f64), GeoTIFF DEMs (float32 or int16, with the GDAL nodata value kept as a
-//! mask), and the generator's parameters as `.json`.
+//! mask), ESRI ASCII grids `.asc` (read and written, with their NODATA_value), and the generator's parameters as
+//! `.json`.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
+
+mod ascii_grid;
 
 use crate::error::{Result, TerrainError};
 use crate::generate::{FractalParams, generate};
@@ -60,7 +63,7 @@ fn check_header(path: &Path, width: u64, height: u64, bytes_per_cell: u64, max_r
 }
 
 /// Loads a height map; the format follows the extension (`.png` and other images, `.r32`, `.npy`, `.tif`/`.tiff`,
-/// `.json` parameters). Reads within [`ReadLimits::default`].
+/// `.asc`, `.json` parameters). Reads within [`ReadLimits::default`].
 pub fn load(path: impl AsRef<Path>) -> Result<HeightMap> {
     load_with(path, &ReadLimits::default())
 }
@@ -74,6 +77,7 @@ pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<HeightMa
         "r32" => load_r32(path, limits),
         "npy" => load_npy(path, limits),
         "tif" | "tiff" => load_geotiff(path, limits),
+        "asc" => ascii_grid::load(path, limits),
         "json" => {
             let p = load_params(path)?;
             let side = p.size() as u64;
@@ -95,6 +99,7 @@ pub fn save(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
         "png" => save_png16(map, path),
         "r32" => save_r32(map, path),
         "npy" => save_npy(map, path),
+        "asc" => ascii_grid::save(map, path),
         _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf() }),
     }
 }

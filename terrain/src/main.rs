@@ -187,11 +187,24 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
 }
 
 fn describe(path: &std::path::Path, m: &HeightMap) -> String {
+    // Statistics over the data cells only: a nodata cell is outside the map.
     let (lo, hi) = m.min_max();
-    let mean = m.data().iter().map(|v| *v as f64).sum::<f64>() / m.data().len() as f64;
-    let nodata = m.nodata().map_or(0, |n| n.iter().filter(|b| **b).count());
+    let mask = m.nodata();
+    let (sum, count) = m
+        .data()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !mask.is_some_and(|k| k[*i]))
+        .fold((0.0f64, 0usize), |(s, n), (_, v)| (s + *v as f64, n + 1));
+    let nodata = m.data().len() - count;
+    let share = 100.0 * nodata as f64 / m.data().len() as f64;
+    let heights = if count == 0 {
+        "no data cells".to_string()
+    } else {
+        format!("heights {lo} .. {hi} (mean {:.4} over {count} data cells)", sum / count as f64)
+    };
     format!(
-        "{}: {}×{} cells, cell size {}, heights {lo} .. {hi} (mean {mean:.4}), {nodata} nodata cells",
+        "{}: {}×{} cells, cell size {}, {heights}, {nodata} nodata cells ({share:.2} %)",
         path.display(),
         m.width(),
         m.height(),
