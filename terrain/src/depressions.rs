@@ -107,6 +107,19 @@ pub struct Depression {
 /// Every depression of the map (as [`fill_depressions`] finds them), in raster order of their first cell.
 pub fn depressions(map: &HeightMap) -> Vec<Depression> {
     let filled = fill_depressions(map);
+    depressions_in(map, &filled).expect("the filled map has the map's size")
+}
+
+/// The depressions of `map` given its [`fill_depressions`] result (so a caller that needs both fills once); a
+/// `filled` map of another size is refused.
+pub fn depressions_in(map: &HeightMap, filled: &HeightMap) -> crate::Result<Vec<Depression>> {
+    if (filled.width(), filled.height()) != (map.width(), map.height()) {
+        return Err(crate::TerrainError::SizeMismatch {
+            len: filled.data().len(),
+            width: map.width(),
+            height: map.height(),
+        });
+    }
     let (w, h) = (map.width(), map.height());
     let (f, z) = (map.data(), filled.data());
     let cell_area = (map.cell_size() as f64).powi(2);
@@ -147,7 +160,7 @@ pub fn depressions(map: &HeightMap) -> Vec<Depression> {
             cells: cells.iter().map(|&i| (i % w, i / w)).collect(),
         });
     }
-    out
+    Ok(out)
 }
 
 /// D8 flow directions of a map (run it on a filled map so every cell reaches the border): for each cell the index it
@@ -185,6 +198,21 @@ pub fn flow_accumulation(map: &HeightMap) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn depressions_of_a_given_fill_equal_a_fresh_one_and_sizes_must_match() {
+        let m = crate::generate(&crate::FractalParams { amplitude: 20.0, ..crate::FractalParams::new(5, 9) }).unwrap();
+        let filled = fill_depressions(&m);
+        let given = depressions_in(&m, &filled).unwrap();
+        let fresh = depressions(&m);
+        assert!(!fresh.is_empty());
+        assert_eq!(given.len(), fresh.len());
+        assert!(
+            given.iter().zip(&fresh).all(|(a, b)| a.cells == b.cells && a.level == b.level && a.volume == b.volume)
+        );
+        let other = HeightMap::flat(5, 5, 0.0).unwrap();
+        assert!(depressions_in(&m, &other).is_err());
+    }
 
     #[test]
     fn a_pit_and_its_lake() {

@@ -162,8 +162,9 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         }
         Command::Fill { input, out } => {
             let m = io::load(&input)?;
+            // One fill serves the output and the list of lakes.
             let filled = terrain::depressions::fill_depressions(&m);
-            let lakes = terrain::depressions::depressions(&m);
+            let lakes = terrain::depressions::depressions_in(&m, &filled)?;
             io::save(&filled, &out)?;
             let volume: f64 = lakes.iter().map(|d| d.volume).sum();
             Ok(format!("{} depressions, {volume:.3} of water when full; wrote {}", lakes.len(), out.display()))
