@@ -62,6 +62,14 @@ pub fn surface_at(map: &HeightMap, px: f32, pz: f32) -> Option<Surface> {
     let cz = (gz.floor() as usize).min(h - 2);
     let (fx, fz) = (gx - cx as f32, gz - cz as f32);
     let (h00, h10, h01, h11) = (map.at(cx, cz), map.at(cx + 1, cz), map.at(cx, cz + 1), map.at(cx + 1, cz + 1));
+    // A nodata vertex is outside the map: no surface over a triangle that touches one.
+    if let Some(mask) = map.nodata() {
+        let at = |x: usize, z: usize| mask[z * w + x];
+        let third = if fz >= fx { at(cx, cz + 1) } else { at(cx + 1, cz) };
+        if at(cx, cz) || at(cx + 1, cz + 1) || third {
+            return None;
+        }
+    }
     // Barycentric weights on the triangle's corners: exact at the vertices, and the same expression on both sides
     // of the diagonal, so the surface has no seam.
     let (which, ax, az, height) = if fz >= fx {
@@ -121,6 +129,9 @@ pub fn raycast(map: &HeightMap, origin: Vec3, dir: Vec3) -> Option<(f32, Vec3)> 
         }
         let (cx, cz) = (cx as usize, cz as usize);
         for tri in cell_triangles(cx, cz, map.width()) {
+            if map.nodata().is_some_and(|m| tri.iter().any(|&i| m[i as usize])) {
+                continue;
+            }
             let v = tri.map(|i| vertex(map, i as usize % map.width(), i as usize / map.width()));
             let t_max = best.map_or(f32::INFINITY, |b| b.0);
             if let Some((t, _)) = scenegraph::pick::ray_triangle(origin, dir, v, t_max)

@@ -27,10 +27,17 @@ pub fn terrain_geometry(map: &HeightMap, ramp: &ColorRamp) -> Result<GeometryArr
             reason: format!("a mesh needs at least 2×2 cells, got {w}×{h}"),
         });
     }
+    let nodata = map.nodata();
+    let (lo, hi) = map.min_max();
     let mut coords = Vec::with_capacity(w * h * 3);
     for y in 0..h {
         for x in 0..w {
-            coords.extend_from_slice(&vertex(map, x, y).to_array());
+            let mut v = vertex(map, x, y);
+            if nodata.is_some_and(|m| m[y * w + x]) {
+                // Unused by any triangle; kept at the lowest data height so it does not stretch the bounds.
+                v.y = lo;
+            }
+            coords.extend_from_slice(&v.to_array());
         }
     }
     let mut indices = Vec::with_capacity((w - 1) * (h - 1) * 6);
@@ -38,6 +45,10 @@ pub fn terrain_geometry(map: &HeightMap, ramp: &ColorRamp) -> Result<GeometryArr
     for y in 0..h - 1 {
         for x in 0..w - 1 {
             for t in cell_triangles(x, y, w) {
+                // A nodata vertex is outside the map: no triangle touches one.
+                if nodata.is_some_and(|m| t.iter().any(|&i| m[i as usize])) {
+                    continue;
+                }
                 let p = t.map(|i| Vec3::from_slice(&coords[3 * i as usize..3 * i as usize + 3]));
                 let n = (p[1] - p[0]).cross(p[2] - p[0]);
                 for i in t {
@@ -47,8 +58,13 @@ pub fn terrain_geometry(map: &HeightMap, ramp: &ColorRamp) -> Result<GeometryArr
             }
         }
     }
+    if indices.is_empty() {
+        return Err(TerrainError::InvalidParameter {
+            name: "map",
+            reason: "no triangle has data at all three corners: nothing to mesh".into(),
+        });
+    }
     let normals: Vec<f32> = normals.iter().flat_map(|n| n.normalize_or(Vec3::Y).to_array()).collect();
-    let (lo, hi) = map.min_max();
     let span = if hi > lo { hi - lo } else { 1.0 };
     let colors: Vec<f32> = map.data().iter().flat_map(|v| ramp.at((v - lo) / span).to_array()).collect();
     GeometryBuilder::new(Primitive::Triangles)

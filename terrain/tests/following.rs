@@ -136,3 +136,33 @@ fn a_morph_between_two_terrains() {
     let small = generate(&FractalParams::new(3, 1)).unwrap();
     assert!(terrain::mesh::terrain_morph(&mut u, &a, &small, &ColorRamp::default(), None).is_err());
 }
+
+#[test]
+fn nodata_vertices_are_outside_the_mesh_the_surface_and_the_ray_cast() {
+    // A 6 × 5 ramp with a nodata hole at (2, 2) and a nodata cell on the border at (5, 0).
+    let (w, h) = (6, 5);
+    let data: Vec<f32> = (0..w * h).map(|k| 0.5 * (k % w) as f32 + 0.2 * (k / w) as f32).collect();
+    let mut mask = vec![false; w * h];
+    mask[2 * w + 2] = true;
+    mask[5] = true;
+    let mut m = HeightMap::new(w, h, data, 1.0).unwrap().with_nodata(mask.clone()).unwrap();
+    // The stored height under a nodata cell does not matter: make it a wall.
+    m.set(2, 2, 1660.0).unwrap();
+    let g = terrain::mesh::terrain_geometry(&m, &terrain::grid::ColorRamp::default()).unwrap();
+    let tris = g.triangles();
+    assert!(tris.iter().all(|t| t.iter().all(|&i| !mask[i as usize])), "no triangle touches a nodata vertex");
+    assert_eq!(tris.len(), 2 * (w - 1) * (h - 1) - 6 - 1, "the six triangles around the hole and one at the corner");
+    let top = (0..g.vertex_count()).map(|i| g.data().coordinate(i).y).fold(f32::MIN, f32::max);
+    assert!(top < 10.0, "the nodata wall is not in the mesh's coordinates: {top}");
+    // Following and ray casting: None over the hole, heights beside it.
+    assert!(terrain::grid::surface_at(&m, 2.0, 2.0).is_none());
+    assert!(terrain::grid::surface_at(&m, 1.6, 2.2).is_none(), "a triangle with the hole as a corner");
+    assert!(terrain::grid::surface_at(&m, 0.5, 0.5).is_some());
+    let hit = terrain::grid::raycast(&m, glam::Vec3::new(2.0, 100.0, 2.0), -glam::Vec3::Y);
+    assert!(hit.is_none(), "the hole has no surface: {hit:?}");
+    let hit = terrain::grid::raycast(&m, glam::Vec3::new(0.5, 100.0, 0.5), -glam::Vec3::Y).unwrap();
+    assert!((hit.1.y - terrain::grid::height_at(&m, 0.5, 0.5).unwrap()).abs() < 1e-5);
+    // A map with no data triangle cannot be meshed.
+    let sparse = HeightMap::flat(2, 2, 0.0).unwrap().with_nodata(vec![true, false, false, false]).unwrap();
+    assert!(terrain::mesh::terrain_geometry(&sparse, &terrain::grid::ColorRamp::default()).is_err());
+}
