@@ -32,6 +32,9 @@ pub const WORLD_SIZE: f32 = 512.0;
 /// What the demo shows; every field is one control of the window's panel.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemoParams {
+    /// A height-map file to show instead of the generated terrain (any format `terrain` reads: a DEM, a PNG16, an
+    /// `.npy`, an `.asc`; nodata cells are holes).
+    pub terrain_file: Option<std::path::PathBuf>,
     /// Terrain subdivisions: the map is 2ⁿ + 1 samples square.
     pub iterations: u32,
     /// Roughness of the fractal (0..1: smooth to rough).
@@ -230,6 +233,7 @@ impl WaterDemo {
 impl Default for DemoParams {
     fn default() -> Self {
         Self {
+            terrain_file: None,
             iterations: 9,
             roughness: 0.55,
             seed: 2008,
@@ -249,6 +253,7 @@ impl DemoParams {
     fn terrain_differs(&self, o: &DemoParams) -> bool {
         (self.iterations, self.roughness, self.seed, self.morphology, &self.element, self.basins)
             != (o.iterations, o.roughness, o.seed, o.morphology, &o.element, o.basins)
+            || self.terrain_file != o.terrain_file
     }
 }
 
@@ -298,7 +303,7 @@ impl DemoScene {
         let (map, terrain_branch, terrain) = terrain_branch(&mut u, params, appearance)?;
         let turntable = u.new_transform_group(Transform3D::IDENTITY);
         u.set_capability(turntable, Capability::AllowTransformWrite)?;
-        let place = u.new_transform_group(placement(&map)?);
+        let place = u.new_transform_group(placement(&map, params.terrain_file.is_some())?);
         for c in [Capability::AllowTransformWrite, Capability::AllowChildrenWrite, Capability::AllowChildrenExtend] {
             u.set_capability(place, c)?;
         }
@@ -380,7 +385,7 @@ impl DemoScene {
                 u.remove_geometry(g)?;
             }
             u.add_child(self.place, branch)?;
-            u.set_transform(self.place, placement(&map)?)?;
+            u.set_transform(self.place, placement(&map, params.terrain_file.is_some())?)?;
             self.map = map;
             self.terrain_branch = branch;
             self.terrain = shape;
@@ -496,13 +501,16 @@ fn appearance_for(p: &DemoParams) -> Appearance {
     a
 }
 
-/// Centres the terrain on the origin and scales it to [`WORLD_SIZE`] across.
-fn placement(map: &HeightMap) -> scenegraph::Result<Transform3D> {
-    let cells = (map.width() - 1) as f32 * map.cell_size();
-    let s = WORLD_SIZE / cells;
+/// Centres the terrain on the origin and scales its longer side to [`WORLD_SIZE`] (heights by the same factor); a
+/// terrain from a file (a DEM's heights are above sea level, not about 0) also has its lowest point put at 0.
+fn placement(map: &HeightMap, from_file: bool) -> scenegraph::Result<Transform3D> {
+    let c = map.cell_size();
+    let (wx, wz) = ((map.width() - 1) as f32 * c, (map.height() - 1) as f32 * c);
+    let s = WORLD_SIZE / wx.max(wz);
+    let base = if from_file { map.min_max().0 } else { 0.0 };
+    let base = if base.is_finite() { base } else { 0.0 };
     Transform3D::from_mat4(
-        glam::Mat4::from_scale(Vec3::splat(s))
-            * glam::Mat4::from_translation(Vec3::new(-cells / 2.0, 0.0, -cells / 2.0)),
+        glam::Mat4::from_scale(Vec3::splat(s)) * glam::Mat4::from_translation(Vec3::new(-wx / 2.0, -base, -wz / 2.0)),
     )
 }
 
@@ -519,7 +527,13 @@ fn terrain_branch(
         cell_size: 1.0,
         ..FractalParams::new(p.iterations, p.seed)
     };
-    let mut map = generate(&fp)?;
+    let mut map = match &p.terrain_file {
+        Some(path) => terrain::io::load(path)?,
+        None => generate(&fp)?,
+    };
+    if map.width() < 2 || map.height() < 2 {
+        return Err(format!("a {}×{} map has no cell to draw", map.width(), map.height()).into());
+    }
     if let Some(op) = p.morphology {
         map = terrain::morphology::apply(&map, op, &p.element)?;
     }
@@ -578,6 +592,17 @@ mod tests {
     fn terrain_geometry(s: &DemoScene) -> &GeometryArray {
         let NodeKind::Shape3D(shape) = s.universe.node_kind(s.terrain).unwrap() else { panic!("not a shape") };
         s.universe.geometry(shape.geometries[0]).unwrap()
+    }
+
+    #[test]
+    fn a_dem_file_replaces_the_generated_terrain() {
+        let dem =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../terrain/tests/data/jacksboro_fault_dem.npy");
+        let s = DemoScene::build(&DemoParams { terrain_file: Some(dem.clone()), ..small() }).unwrap();
+        assert_eq!((s.map.width(), s.map.height()), (403, 344), "the DEM, not a 33 × 33 fractal");
+        assert_eq!(terrain_geometry(&s).vertex_count(), 403 * 344);
+        let missing = DemoParams { terrain_file: Some(dem.with_file_name("missing.npy")), ..small() };
+        assert!(DemoScene::build(&missing).is_err(), "a missing file is an error, not a panic");
     }
 
     #[test]

@@ -65,6 +65,9 @@ struct Cli {
     /// Draw the control panel over headless frames too.
     #[arg(long)]
     panel: bool,
+    /// Show this height-map file (a DEM, PNG16, .npy, .asc: anything `terrain` reads) instead of a fractal.
+    #[arg(long)]
+    terrain: Option<PathBuf>,
     /// Terrain subdivisions (2^n + 1 samples square).
     #[arg(long, default_value_t = 9)]
     iterations: u32,
@@ -220,6 +223,7 @@ fn params(cli: &Cli) -> Result<DemoParams, String> {
         return Err(format!("--transparency {} is outside 0..1", cli.transparency));
     }
     Ok(DemoParams {
+        terrain_file: cli.terrain.clone(),
         iterations: cli.iterations,
         roughness: cli.roughness,
         seed: cli.seed,
