@@ -153,3 +153,48 @@ fn the_cli_prints_key_value_lines() {
     assert!(std::fs::metadata(&state).unwrap().len() > 100);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn strange_values_of_every_rain_flag_give_an_answer_or_exit_2_never_a_crash() {
+    let dir = std::env::temp_dir().join(format!("water-cli-odd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("m.npy");
+    let m = terrain::generate(&terrain::FractalParams { amplitude: 3.0, ..terrain::FractalParams::new(3, 4) }).unwrap();
+    terrain::io::save(&m, &map).unwrap();
+    let map = map.to_str().unwrap().to_string();
+    let flags = [
+        "--seconds",
+        "--dt",
+        "--rate",
+        "--drops-per-second",
+        "--capacity",
+        "--gusts",
+        "--mu",
+        "--diameter",
+        "--quantum",
+        "--quanta",
+        "--weber-critical",
+        "--evaporation",
+        "--infiltration",
+        "--wind",
+        "--seed",
+    ];
+    let values = ["0", "-1", "nan", "inf", "-inf", "1e30", "18446744073709551616", "", "x", "1,nan", "3"];
+    for flag in flags {
+        for v in values {
+            let mut args = vec!["rain", map.as_str(), flag, v, "--merge"];
+            if flag != "--seconds" {
+                args.extend(["--seconds", "0.5"]);
+            }
+            let out = water(&args);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(matches!(out.status.code(), Some(0) | Some(2)), "{args:?}: {:?} {err}", out.status);
+            assert!(!err.contains("panicked"), "{args:?}: {err}");
+            if out.status.success() {
+                let text = String::from_utf8_lossy(&out.stdout);
+                assert!(text.lines().last().unwrap_or("").contains("balanced=true"), "{args:?}: {text}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
