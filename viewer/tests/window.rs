@@ -13,8 +13,14 @@ struct Xvfb {
 }
 
 impl Xvfb {
+    /// Starts Xvfb on a display no server holds: one derived from the process id and `salt`, skipping numbers
+    /// whose lock or socket file exists (a server killed earlier may have left them).
     fn start(salt: u32) -> Xvfb {
-        let n = 200 + (std::process::id() % 500) * 4 + salt;
+        let base = 200 + (std::process::id() % 500) * 4 + salt;
+        let n = (0..64)
+            .map(|k| base + k * 997)
+            .find(|n| !Path::new(&format!("/tmp/.X{n}-lock")).exists() && !Xvfb::socket(*n).exists())
+            .expect("a free X display number");
         let display = format!(":{n}");
         let child = Command::new("Xvfb")
             .args([display.as_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
@@ -22,14 +28,27 @@ impl Xvfb {
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb is needed for the window tests (test.sh installs it: apt-get install xvfb xdotool)");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+        let socket = Xvfb::socket(n);
         wait_for(|| socket.exists(), "the X server to start");
         Xvfb { child, display }
+    }
+
+    fn socket(n: u32) -> PathBuf {
+        PathBuf::from(format!("/tmp/.X11-unix/X{n}"))
     }
 }
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
+        // SIGTERM, so the server removes its lock and socket files; SIGKILL only if it does not stop.
+        let _ = Command::new("kill").arg(self.child.id().to_string()).status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
