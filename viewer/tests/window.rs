@@ -79,6 +79,23 @@ fn xdotool(x: &Xvfb, args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
+/// Runs the viewer with `args` in `dir` on `x`'s display, waits for its window and gives it the focus (there is no
+/// window manager on Xvfb), so real (XTEST) key and mouse events reach it. Returns the process and the window id.
+fn open_window(x: &Xvfb, dir: &Path, args: &[&str]) -> (Child, String) {
+    let child = viewer()
+        .current_dir(dir)
+        .env("DISPLAY", &x.display)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let window = xdotool(x, &["search", "--sync", "--name", "viewer"]);
+    let window = window.lines().next().unwrap().to_string();
+    xdotool(x, &["windowfocus", "--sync", &window]);
+    (child, window)
+}
+
 /// Pixels of the sky colour in a frame (the background of the demo).
 fn sky_pixels(path: &Path) -> usize {
     let img = image::open(path).unwrap().to_rgba8();
@@ -116,19 +133,8 @@ fn a_window_runs_the_demo_records_and_writes_its_last_frame() {
 fn drags_clicks_and_keys_reach_the_window() {
     let x = Xvfb::start(1);
     let dir = scratch("keys");
-    let mut child = viewer()
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .args(DEMO)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let window = xdotool(&x, &["search", "--sync", "--name", "viewer"]);
-    let window = window.lines().next().unwrap().to_string();
+    let (mut child, window) = open_window(&x, &dir, &DEMO);
     let w = window.as_str();
-    // No window manager on Xvfb: give the window the focus, then send real (XTEST) key events.
-    xdotool(&x, &["windowfocus", "--sync", w]);
     let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
     // Let it draw, then S: the first screenshot.
     std::thread::sleep(Duration::from_millis(1500));
@@ -173,18 +179,9 @@ fn drags_clicks_and_keys_reach_the_window() {
 fn the_panels_water_controls_change_the_simulation() {
     let x = Xvfb::start(2);
     let dir = scratch("water");
-    let mut child = viewer()
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .args(["--iterations", "7", "--size", "800x700", "--drop-size", "4", "--warmup", "3"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let window = xdotool(&x, &["search", "--sync", "--name", "viewer"]);
-    let window = window.lines().next().unwrap().to_string();
+    let (mut child, window) =
+        open_window(&x, &dir, &["--iterations", "7", "--size", "800x700", "--drop-size", "4", "--warmup", "3"]);
     let w = window.as_str();
-    xdotool(&x, &["windowfocus", "--sync", w]);
     let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
     let take = |k: usize| {
         xdotool(&x, &["key", "s"]);

@@ -59,9 +59,10 @@ pub enum RotationBlend {
 /// Java3D's blend of two key quaternions, in its float operations: sign flip on a negative dot, component-wise
 /// linear blend, `Quat4f.normalize`.
 fn java3d_blend(q0: Quat, q1: Quat, t: f32) -> Quat {
-    let dot = q0.x * q1.x + q0.y * q1.y + q0.z * q1.z + q0.w * q1.w;
-    let q1 = if (dot as f64) < 0.0 { -q1 } else { q1 };
-    let [x, y, z, w] = [0, 1, 2, 3].map(|k| q0.to_array()[k] + (q1.to_array()[k] - q0.to_array()[k]) * t);
+    let (a, b) = (glam::Vec4::from(q0), glam::Vec4::from(q1));
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    // Component-wise a + (b − a)·t, Java3D's order of operations.
+    let [x, y, z, w] = (a + (b - a) * t).to_array();
     let norm = x * x + y * y + z * z + w * w;
     if norm > 0.0 {
         let inv = 1.0 / (norm as f64).sqrt() as f32;
