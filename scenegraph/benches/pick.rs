@@ -1,7 +1,8 @@
 //! Picking benchmark, side by side in one run: closest-hit rays per second on a 1025×1025 fractal height grid
 //! (2M triangles) and on a 1M-triangle random soup, for (a) this crate's PickTool (watertight test, conservative
-//! traversal), (b) obvhs's own traversal with its Möller–Trumbore test on a BVH of the same build parameters, (c) parry3d's `TriMesh` ray cast; plus our BVH
-//! build and refit times. `cargo bench -p scenegraph --bench pick`
+//! traversal, f64 ray set-up), (b) obvhs's own BVH2 traversal with its Möller–Trumbore test on a BVH of the same
+//! build parameters, (c) parry3d's `TriMesh` ray cast, (d) obvhs's 8-wide compressed CWBVH (its fastest traversal,
+//! the fair peer of a wide BVH); plus our BVH build and refit times. `cargo bench -p scenegraph --bench pick`
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -9,6 +10,7 @@ use std::time::{Duration, Instant};
 use glam::{Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use scenegraph::pick::{PickShape, PickTool};
@@ -134,6 +136,13 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
         &mut Duration::default(),
     );
     let obvhs_build = t.elapsed();
+    let t = Instant::now();
+    let cw = build_cwbvh_from_tris(
+        &otris,
+        BvhBuildParams { max_prims_per_leaf: 3, ..BvhBuildParams::fast_build() },
+        &mut Duration::default(),
+    );
+    let cw_build = t.elapsed();
     // (c) parry3d.
     use parry3d::query::RayCast;
     let pv: Vec<parry3d::math::Vector> = moved.iter().map(|v| parry3d::math::Vector::new(v.x, v.y, v.z)).collect();
@@ -145,15 +154,16 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
     // figure is the median of its rounds.
     const ROUNDS: usize = 5;
     let (mut ours, mut theirs, mut parry, mut overhead) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut hits_a, mut hits_b, mut hits_c, mut sum_a) = (0usize, 0usize, 0usize, 0.0f64);
+    let mut wide = Vec::new();
+    let (mut hits_a, mut hits_b, mut hits_c, mut hits_d, mut sum_a) = (0usize, 0usize, 0usize, 0usize, 0.0f64);
     for _ in 0..ROUNDS {
-        (hits_a, hits_b, hits_c, sum_a) = (0, 0, 0, 0.0);
+        (hits_a, hits_b, hits_c, hits_d, sum_a) = (0, 0, 0, 0, 0.0);
         let t = Instant::now();
         for &(o, d) in rays {
             tool.set_shape(PickShape::ray(o, d).unwrap());
             if let Some(p) = tool.pick_closest(&u).unwrap() {
                 hits_a += 1;
-                sum_a += p.closest_distance.unwrap() as f64;
+                sum_a += p.closest_distance.unwrap();
             }
         }
         ours.push(t.elapsed());
@@ -179,6 +189,16 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
             }
         }
         parry.push(t.elapsed());
+        let t = Instant::now();
+        for &(o, d) in rays {
+            let ray = Ray::new_inf(Vec3A::from(o), Vec3A::from(d));
+            let mut hit = RayHit::none();
+            if cw.ray_traverse(ray, &mut hit, |r, id| otris[cw.primitive_indices[id] as usize].intersect(r)) {
+                hits_d += 1;
+            }
+            black_box(hit.t);
+        }
+        wide.push(t.elapsed());
         // The API's fixed cost: rays that miss the whole scene (pointing away from it).
         let t = Instant::now();
         for &(o, d) in rays {
@@ -192,13 +212,15 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
         v[v.len() / 2]
     };
     let (ours, theirs, parry, overhead) = (median(ours), median(theirs), median(parry), median(overhead));
+    let wide = median(wide);
 
     let n = rays.len();
     println!(
-        "  BVH build: ours {:.0} ms (first pick), refit after a by-reference update {:.0} ms; obvhs build {:.0} ms; parry3d build {:.0} ms",
+        "  BVH build: ours {:.0} ms (first pick), refit after a by-reference update {:.0} ms; obvhs build {:.0} ms (CWBVH {:.0} ms); parry3d build {:.0} ms",
         build.as_secs_f64() * 1e3,
         refit.as_secs_f64() * 1e3,
         obvhs_build.as_secs_f64() * 1e3,
+        cw_build.as_secs_f64() * 1e3,
         parry_build.as_secs_f64() * 1e3
     );
     println!(
@@ -209,10 +231,12 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
     println!("  (a) fixed cost per pick (rays missing everything): {:.0} ns", overhead.as_secs_f64() * 1e9 / n as f64);
     println!("  (b) obvhs + Möller–Trumbore:   {:>12.0} rays/s  hits {hits_b}", per_sec(n, theirs));
     println!("  (c) parry3d TriMesh:           {:>12.0} rays/s  hits {hits_c}", per_sec(n, parry));
+    println!("  (d) obvhs CWBVH + M–T:         {:>12.0} rays/s  hits {hits_d}", per_sec(n, wide));
     println!(
-        "  ratios: (a)/(b) = {:.2}, (a)/(c) = {:.2}",
+        "  ratios: (a)/(b) = {:.2}, (a)/(c) = {:.2}, (a)/(d) = {:.2}",
         per_sec(n, ours) / per_sec(n, theirs),
-        per_sec(n, ours) / per_sec(n, parry)
+        per_sec(n, ours) / per_sec(n, parry),
+        per_sec(n, ours) / per_sec(n, wide)
     );
 }
 

@@ -2,7 +2,7 @@
 //! local-to-world transform, honouring Switch selections and OrderedGroup order. Renderers, picking and behaviors
 //! all reuse this one walk.
 
-use glam::Mat4;
+use glam::{DMat4, Mat4};
 
 use crate::error::{Result, SceneGraphError};
 use crate::graph::{LocaleId, NodeId, VirtualUniverse};
@@ -74,8 +74,10 @@ pub struct InstanceRef<'a> {
     pub locale: LocaleId,
     /// The Links passed through, outermost first.
     pub links: &'a [NodeId],
-    /// Local-to-world transform of this instance.
+    /// Local-to-world transform of this instance, rounded to f32.
     pub local_to_vworld: Mat4,
+    /// Local-to-world transform of this instance in double precision (as composed).
+    pub local_to_vworld_f64: DMat4,
     /// Whether every node on the path is pickable.
     pub pickable: bool,
     /// Whether every node on the path is collidable.
@@ -91,8 +93,10 @@ pub struct Instance {
     pub path: ScenePath,
     /// What it is.
     pub leaf: LeafKind,
-    /// Local-to-world transform of this instance.
+    /// Local-to-world transform of this instance, rounded to f32.
     pub local_to_vworld: Mat4,
+    /// Local-to-world transform of this instance in double precision.
+    pub local_to_vworld_f64: DMat4,
     /// Whether every node on the path is pickable.
     pub pickable: bool,
     /// Whether every node on the path is collidable.
@@ -113,10 +117,10 @@ impl VirtualUniverse {
     /// results are right either way).
     pub fn for_each_instance(&self, mut f: impl FnMut(&InstanceRef<'_>)) {
         let mut links: Vec<NodeId> = Vec::new();
-        let mut link_worlds: Vec<Mat4> = Vec::new();
+        let mut link_worlds: Vec<DMat4> = Vec::new();
         let mut stack: Vec<Work> = Vec::new();
         for (locale_id, locale) in self.locales.iter() {
-            let base = Mat4::from_translation(locale.origin.as_vec3());
+            let base = DMat4::from_translation(locale.origin);
             for &bg in &locale.branch_graphs {
                 link_worlds.clear();
                 link_worlds.push(base);
@@ -149,7 +153,8 @@ impl VirtualUniverse {
                             leaf,
                             locale: locale_id,
                             links: &links,
-                            local_to_vworld: m,
+                            local_to_vworld: m.as_mat4(),
+                            local_to_vworld_f64: m,
                             pickable,
                             collidable,
                             ordered,
@@ -194,6 +199,7 @@ impl VirtualUniverse {
                 path: ScenePath { locale: Some(i.locale), links: i.links.to_vec(), node: i.node },
                 leaf: i.leaf,
                 local_to_vworld: i.local_to_vworld,
+                local_to_vworld_f64: i.local_to_vworld_f64,
                 pickable: i.pickable,
                 collidable: i.collidable,
                 ordered: i.ordered,

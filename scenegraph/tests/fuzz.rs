@@ -73,8 +73,8 @@ fn pick_shape(k: u16) -> PickShape {
     let o = Vec3::new((k % 7) as f32 - 3.0, 0.5, 10.0);
     match k % 8 {
         0 => PickShape::ray(o, Vec3::NEG_Z).unwrap(),
-        1 => PickShape::Ray { origin: Vec3::NAN, direction: Vec3::Z },
-        2 => PickShape::Segment { start: o, end: o },
+        1 => PickShape::Ray { origin: Vec3::NAN.into(), direction: Vec3::Z.into() },
+        2 => PickShape::Segment { start: o.into(), end: o.into() },
         3 => PickShape::bounds(BoundingBox::new(Vec3::splat(-5.0), Vec3::splat(5.0)).unwrap()).unwrap(),
         4 => PickShape::ConeRay { origin: o, direction: Vec3::ZERO, half_angle: 0.2 },
         5 => PickShape::point(Vec3::new(0.5, 0.5, 0.0)).unwrap(),
@@ -375,7 +375,7 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
             tool.set_mode(if c % 2 == 0 { PickMode::Bounds } else { PickMode::Geometry });
             let picked = tool.pick_all(u);
             if let Ok(hits) = &picked {
-                assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f32::is_finite)), "{hits:?}");
+                assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f64::is_finite)), "{hits:?}");
             }
             let t = u.time_ms().saturating_add([1, 1000, i64::MAX / 4][c as usize % 3]);
             let _ = u.tick(t, &[]);

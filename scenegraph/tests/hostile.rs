@@ -331,12 +331,12 @@ fn pick_shape_literals_are_validated_at_the_pick() {
     let nan = Vec3::new(f32::NAN, 0.0, 0.0);
     let inf = Vec3::new(0.0, f32::INFINITY, 0.0);
     let bad = [
-        PickShape::Ray { origin: nan, direction: Vec3::Z },
-        PickShape::Ray { origin: Vec3::ZERO, direction: inf },
-        PickShape::Ray { origin: Vec3::ZERO, direction: Vec3::ZERO },
-        PickShape::Ray { origin: Vec3::ZERO, direction: Vec3::splat(3.0) },
-        PickShape::Segment { start: Vec3::ONE, end: Vec3::ONE },
-        PickShape::Segment { start: Vec3::splat(-3e38), end: Vec3::splat(3e38) },
+        PickShape::Ray { origin: nan.into(), direction: Vec3::Z.into() },
+        PickShape::Ray { origin: Vec3::ZERO.into(), direction: inf.into() },
+        PickShape::Ray { origin: Vec3::ZERO.into(), direction: Vec3::ZERO.into() },
+        PickShape::Ray { origin: Vec3::ZERO.into(), direction: Vec3::splat(3.0).into() },
+        PickShape::Segment { start: Vec3::ONE.into(), end: Vec3::ONE.into() },
+        PickShape::Segment { start: Vec3::splat(-3e38).into(), end: Vec3::splat(3e38).into() },
         PickShape::Point { point: inf },
         PickShape::CylinderRay { origin: Vec3::ZERO, direction: Vec3::Z, radius: f32::NAN },
         PickShape::CylinderSegment { start: nan, end: Vec3::ONE, radius: 1.0 },
@@ -375,7 +375,7 @@ fn a_nan_vertex_is_skipped_by_the_pick_bvh() {
         assert_eq!(pick_everything(&u), 1);
         let mut tool = PickTool::new(PickShape::ray(Vec3::new(1.25, 0.25, 5.0), Vec3::NEG_Z).unwrap());
         let hits = tool.pick_all(&u).unwrap();
-        assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f32::is_finite)));
+        assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f64::is_finite)));
         let mut tool = PickTool::new(PickShape::ray(Vec3::new(7.25, 0.25, 5.0), Vec3::NEG_Z).unwrap());
         assert_eq!(tool.pick_all(&u).unwrap().len(), 1, "the other triangles are still there");
     }
@@ -398,10 +398,14 @@ fn non_finite_transforms_are_refused_or_replaced() {
     assert!(matches!(u.try_new_transform_group(nan), Err(SceneGraphError::NonFinite { .. })));
     let tg = u.new_transform_group(nan);
     assert_eq!(u.transform(tg).unwrap(), Transform3D::IDENTITY, "replaced by the identity");
+    // Transforms are f64: 1e30² is a value; the graph refuses it as a world transform f32 cannot hold.
     let big = Transform3D::from_scale(1e30).unwrap();
-    assert!(!(big * big).is_finite());
-    assert!(matches!(big.checked_mul(&big), Err(SceneGraphError::NonFinite { .. })));
-    assert!(u.set_transform(tg, big * big).is_err());
+    assert!((big * big).is_finite());
+    assert!(matches!(u.set_transform(tg, big * big), Err(SceneGraphError::NonFinite { .. })));
+    let huge = Transform3D::from_dmat4(glam::DMat4::from_scale(glam::DVec3::splat(1e200))).unwrap();
+    assert!(!(huge * huge).is_finite());
+    assert!(matches!(huge.checked_mul(&huge), Err(SceneGraphError::NonFinite { .. })));
+    assert!(u.set_transform(tg, huge * huge).is_err());
 }
 
 #[test]

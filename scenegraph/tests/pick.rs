@@ -64,7 +64,7 @@ fn ray_queries_any_closest_all_sorted() {
     let closest = tool.pick_closest(&s.u).unwrap().unwrap();
     assert_eq!(closest.node, Some(s.cubes[0]));
     assert!((closest.closest_distance.unwrap() - 4.5).abs() < 1e-5);
-    assert!((closest.closest_point.unwrap() - Vec3::new(-0.5, 0.1, 0.1)).length() < 1e-5);
+    assert!((closest.closest_point.unwrap() - glam::DVec3::new(-0.5, 0.1, 0.1)).length() < 1e-5);
     let g = &closest.intersections[0];
     assert_eq!(g.vertex_indices.len(), 3);
     assert!((g.weights.iter().sum::<f32>() - 1.0).abs() < 1e-5);

@@ -55,8 +55,8 @@ fn segments_ending_exactly_on_grid_vertices_hit_once() {
             match all.as_slice() {
                 [one] => {
                     assert_eq!(one.intersections.len(), 1, "vertex {k}: one crossing, not one per triangle");
-                    let want = start.distance(*p);
-                    assert!((one.closest_distance.unwrap() - want).abs() <= 1e-5 * want.max(1.0));
+                    let want = start.as_dvec3().distance(p.as_dvec3());
+                    assert!((one.closest_distance.unwrap() - want).abs() <= 1e-9 * want.max(1.0));
                 }
                 [] => misses += 1,
                 _ => panic!("one shape"),
@@ -75,7 +75,7 @@ fn a_segment_starting_on_a_cube_face_and_the_issues_example_hit() {
             .unwrap(),
     );
     let hit = t.pick_closest(&u).unwrap().expect("the segment ends on the top face");
-    assert!(hit.closest_point.unwrap().distance(Vec3::new(-0.625, 1.0, -0.375)) < 1e-5);
+    assert!(hit.closest_point.unwrap().distance(glam::DVec3::new(-0.625, 1.0, -0.375)) < 1e-9);
     // Segments starting exactly on a face, going out.
     for (k, start) in
         [Vec3::new(0.3, 1.0, -0.2), Vec3::new(1.0, 0.1, 0.7), Vec3::new(-0.45, -0.6, -1.0)].iter().enumerate()
@@ -181,4 +181,31 @@ fn an_edge_shared_by_two_geometries_of_one_shape_is_one_crossing() {
     let all = t.pick_all(&u).unwrap();
     assert_eq!(all[0].intersections.len(), 1);
     assert_eq!(all[0].intersections[0].geometry_index, 0);
+}
+
+/// Issue item 1: under scale 3.3 and a translation of ~1e5, a ray on the border of a triangle as the graph places
+/// it hits (the f32 inverse moved it to z = −0.000977), at the f64 distance.
+#[test]
+fn a_ray_far_from_the_origin_on_a_border_hits_in_double_precision() {
+    use glam::{DMat4, DVec3};
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let t = DVec3::new(98765.4321, 0.0, 43210.987);
+    let tg = u.new_transform_group(
+        Transform3D::from_dmat4(DMat4::from_translation(t) * DMat4::from_scale(DVec3::splat(3.3))).unwrap(),
+    );
+    let g = u.add_geometry(triangles(vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0]));
+    let s = u.new_shape(&[g], None).unwrap();
+    u.add_child(root, tg).unwrap();
+    u.add_child(tg, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut tool = PickTool::new(PickShape::ray(DVec3::new(98766.26, 500.0, 43210.987), DVec3::NEG_Y).unwrap());
+    let all = tool.pick_all(&u).unwrap();
+    assert_eq!(all.len(), 1, "the border ray hits");
+    assert!((all[0].closest_distance.unwrap() - 500.0).abs() < 1e-12, "{:?}", all[0].closest_distance);
+    let p = all[0].closest_point.unwrap();
+    assert!((p - DVec3::new(98766.26, 0.0, 43210.987)).length() < 1e-9, "{p}");
+    // The f32 conveniences give the same pick (the origin is widened, not rounded again).
+    let w = u.local_to_vworld_f64(s).unwrap();
+    assert!(w.abs_diff_eq(DMat4::from_translation(t) * DMat4::from_scale(DVec3::splat(3.3)), 0.0));
 }

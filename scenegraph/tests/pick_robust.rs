@@ -84,8 +84,8 @@ fn count_and_distance(tool: &mut PickTool, u: &VirtualUniverse, origin: Vec3, di
     tool.set_shape(PickShape::ray(origin, dir).unwrap());
     let all = tool.pick_all(u).unwrap();
     let n: usize = all.iter().map(|p| p.intersections.len()).sum();
-    let d = all.iter().filter_map(|p| p.closest_distance).fold(f32::INFINITY, f32::min);
-    (n, d)
+    let d = all.iter().filter_map(|p| p.closest_distance).fold(f64::INFINITY, f64::min);
+    (n, d as f32)
 }
 
 #[test]

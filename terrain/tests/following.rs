@@ -108,10 +108,11 @@ fn grid_ray_cast_agrees_with_picking() {
         let PickShape::Ray { direction: dir, .. } = shape else { unreachable!() };
         tool.set_shape(shape);
         let picked = tool.pick_closest(&u).unwrap().map(|p| p.closest_distance.unwrap());
-        let cast = raycast(&m, origin, dir).map(|(t, _)| t);
+        let cast = raycast(&m, origin, dir.as_vec3()).map(|(t, _)| t);
         assert_eq!(picked.is_some(), cast.is_some(), "ray {k}: pick {picked:?} vs cast {cast:?}");
         if let (Some(a), Some(b)) = (picked, cast) {
-            assert_eq!(a, b, "ray {k}");
+            // The pick refines its distance in f64 on the same triangle; the terrain's cast is f32.
+            assert!((a - b as f64).abs() <= 1e-6 * a.max(1.0), "ray {k}: {a} vs {b}");
             hits += 1;
         }
     }

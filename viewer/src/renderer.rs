@@ -597,7 +597,7 @@ impl Renderer {
         let aspect = self.width as f32 / self.height as f32;
         let view = view.or_else(|| u.views().next().map(|(id, _)| id));
         let (view_m, proj) = match view {
-            Some(v) => (u.view_matrix(v)?, u.view(v)?.projection_matrix(aspect)),
+            Some(v) => (u.view_matrix_f64(v)?, u.view(v)?.projection_matrix(aspect)),
             None => {
                 if !self.warned_no_view {
                     eprintln!("viewer: warning: the scene has no view; rendering from a default view");
@@ -605,11 +605,21 @@ impl Renderer {
                 }
                 let v = scenegraph::View { back_clip_distance: 100.0, ..Default::default() };
                 (
-                    glam::camera::rh::view::look_at_mat4(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y),
+                    glam::dcamera::rh::view::look_at_mat4(
+                        glam::DVec3::new(0.0, 0.0, 5.0),
+                        glam::DVec3::ZERO,
+                        glam::DVec3::Y,
+                    ),
                     v.projection_matrix(aspect),
                 )
             }
         };
+        // Camera-relative rendering: everything the GPU sees is placed relative to the eye, composed in f64 and
+        // rounded once, so a scene far from the origin (a DEM in UTM metres, a locale at 1e6) does not jitter.
+        let origin = view_m.inverse().transform_point3(glam::DVec3::ZERO);
+        let to_origin = glam::DMat4::from_translation(-origin);
+        let view_m = (view_m * glam::DMat4::from_translation(origin)).as_mat4();
+        let relative = |world: &glam::DMat4| (to_origin * *world).as_mat4();
         let eye_to_world = view_m.inverse();
         let eye = eye_to_world.transform_point3(Vec3::ZERO);
         // Lights (with their world influencing bounds and scopes), fog and background.
@@ -628,7 +638,7 @@ impl Renderer {
                 if let Ok(NodeKind::Light(l)) = u.node_kind(i.node)
                     && l.enabled
                 {
-                    let m = i.local_to_vworld;
+                    let m = relative(&i.local_to_vworld_f64);
                     let bounds = l.influencing_bounds.as_ref().map(|b| b.transformed(&m));
                     let spot = |direction: Vec3, spread: f32, concentration: f32| {
                         [
@@ -674,17 +684,20 @@ impl Renderer {
                 if let Ok(NodeKind::Background(b)) = u.node_kind(i.node)
                     && let Some(bounds) = &b.application_bounds
                 {
-                    backgrounds.push((b.color, b.image.clone(), bounds.transformed(&i.local_to_vworld)));
+                    backgrounds.push((b.color, b.image.clone(), bounds.transformed(&relative(&i.local_to_vworld_f64))));
                 }
             }
             LeafKind::Fog => {
                 if let Ok(NodeKind::Fog(f)) = u.node_kind(i.node)
                     && fog.is_none()
                 {
-                    fog = Some((f.clone(), f.influencing_bounds.as_ref().map(|b| b.transformed(&i.local_to_vworld))));
+                    let m = relative(&i.local_to_vworld_f64);
+                    fog = Some((f.clone(), f.influencing_bounds.as_ref().map(|b| b.transformed(&m))));
                 }
             }
-            LeafKind::Shape | LeafKind::Morph => shapes.push((i.node, i.links.to_vec(), i.local_to_vworld)),
+            LeafKind::Shape | LeafKind::Morph => {
+                shapes.push((i.node, i.links.to_vec(), relative(&i.local_to_vworld_f64)))
+            }
             _ => {}
         });
         // Java3D: the background whose application bounds hold the viewer, the one centred nearest when several do.

@@ -352,3 +352,48 @@ fn a_morph_draws_its_blend_and_follows_its_weights() {
     assert_eq!(img.get_pixel(l.0, l.1).0, [0, 0, 0, 255]);
     assert_eq!(img.get_pixel(rt.0, rt.1).0, [255, 0, 0, 255]);
 }
+
+/// A lit sphere, its light and the camera, all under one TransformGroup translated by `offset`.
+fn lit_sphere_at(offset: glam::DVec3) -> image::RgbaImage {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let far = u.new_transform_group(Transform3D::from_translation_f64(offset).unwrap());
+    u.add_child(root, far).unwrap();
+    let eye = u.new_transform_group(Transform3D::from_translation(Vec3::new(0.0, 0.0, 3.0)).unwrap());
+    let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
+    u.add_child(eye, vp).unwrap();
+    u.add_child(far, eye).unwrap();
+    u.add_view(View { view_platform: Some(vp), ..View::default() }).unwrap();
+    let g = sphere(&mut u, 12);
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_material(Material {
+                diffuse: Vec3::splat(0.3),
+                specular: Vec3::ONE,
+                shininess: 60.0,
+                ..Material::default()
+            })
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    let light = u
+        .new_light(
+            Light::point(Vec3::ONE, Vec3::new(2.0, 2.0, 4.0))
+                .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 100.0).unwrap()),
+        )
+        .unwrap();
+    u.add_child(far, s).unwrap();
+    u.add_child(far, light).unwrap();
+    render(&mut u, root)
+}
+
+#[test]
+fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
+    // Camera-relative rendering: at 1e6 (f32 steps of 0.0625 there) the picture is the origin's, not a jittered one.
+    let near = lit_sphere_at(glam::DVec3::ZERO);
+    let far = lit_sphere_at(glam::DVec3::new(1.0e6, -2.5e5, 1.0e6));
+    let lit = near.pixels().filter(|p| p.0[0] > 20).count();
+    assert!(lit > 400, "the sphere covers the frame's centre ({lit} lit pixels)");
+    let differ = near.pixels().zip(far.pixels()).filter(|(a, b)| (0..3).any(|c| a.0[c].abs_diff(b.0[c]) > 6)).count();
+    assert!(differ <= 8, "{differ} pixels differ between the scene at the origin and at 1e6");
+}

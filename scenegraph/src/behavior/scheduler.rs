@@ -195,10 +195,10 @@ impl VirtualUniverse {
             if i.leaf == LeafKind::ViewPlatform
                 && let NodeKind::ViewPlatform(vp) = &self.nodes[i.node].kind
             {
-                let scale = crate::math::transform::distance_scale(glam::Mat3::from_mat4(i.local_to_vworld));
+                let scale = crate::math::transform::distance_scale(glam::DMat3::from_mat4(i.local_to_vworld_f64));
                 volumes.push(BoundingSphere {
-                    center: i.local_to_vworld.transform_point3(glam::Vec3::ZERO),
-                    radius: (vp.activation_radius * scale).min(f32::MAX),
+                    center: i.local_to_vworld_f64.transform_point3(glam::DVec3::ZERO).as_vec3(),
+                    radius: (vp.activation_radius as f64 * scale).min(f32::MAX as f64) as f32,
                 });
             }
         });

@@ -3,7 +3,7 @@
 
 use std::collections::HashSet;
 
-use glam::Mat4;
+use glam::DMat4;
 
 use super::{Capability, LocaleId, NodeId, VirtualUniverse};
 use crate::error::{Result, SceneGraphError};
@@ -215,8 +215,8 @@ impl VirtualUniverse {
         if n.parent.is_some() || n.locale.is_some() {
             return Err(SceneGraphError::MultipleParent);
         }
-        let origin = Mat4::from_translation(self.locales[locale].origin.as_vec3());
-        self.walk_world_finite(bg, Mat4::IDENTITY, &[origin], None)?;
+        let origin = DMat4::from_translation(self.locales[locale].origin);
+        self.walk_world_finite(bg, DMat4::IDENTITY, &[origin], None)?;
         self.structure_version += 1;
         self.nodes[bg].locale = Some(locale);
         self.locales[locale].branch_graphs.push(bg);

@@ -2,7 +2,7 @@
 
 use std::collections::{HashMap, HashSet};
 
-use glam::Mat4;
+use glam::DMat4;
 
 use super::{NodeId, VirtualUniverse};
 use crate::node::NodeKind;
@@ -65,7 +65,7 @@ impl VirtualUniverse {
             }
             if let NodeKind::TransformGroup(t) = &n.kind {
                 let f = self.frames.get(id).ok_or_else(|| format!("TransformGroup {id:?} has no frame"))?;
-                if f.parent != expect || f.local != t.matrix() {
+                if f.parent != expect || f.local != t.matrix_f64() {
                     return Err(format!("frame of {id:?} is out of step"));
                 }
                 if let Some(p) = expect
@@ -133,7 +133,7 @@ impl VirtualUniverse {
             return Ok(());
         }
         for (id, f) in &self.frames {
-            let mut m = Mat4::IDENTITY;
+            let mut m = DMat4::IDENTITY;
             let mut chain = vec![id];
             let mut cur = f.parent;
             while let Some(c) = cur {
@@ -145,7 +145,7 @@ impl VirtualUniverse {
             }
             if !m.abs_diff_eq(
                 f.child_world,
-                1e-4 * (1.0 + m.abs().to_cols_array().iter().fold(0.0f32, |a, b| a.max(*b))),
+                1e-4 * (1.0 + m.abs().to_cols_array().iter().fold(0.0f64, |a, b| a.max(*b))),
             ) {
                 return Err(format!("cached world of {id:?} is stale"));
             }

@@ -10,7 +10,7 @@ mod live;
 mod setters;
 mod update;
 
-use glam::{DVec3, Mat4};
+use glam::{DMat4, DVec3, Mat4};
 
 pub use capability::{Capabilities, Capability};
 pub use handles::{AppearanceId, GeometryId, LocaleId, NodeId, ViewId};
@@ -75,8 +75,8 @@ impl Node {
 /// The cached frame of a TransformGroup: its transform and the local-to-root transform of its children.
 #[derive(Clone, Debug)]
 pub(crate) struct Frame {
-    pub(crate) local: Mat4,
-    pub(crate) child_world: Mat4,
+    pub(crate) local: DMat4,
+    pub(crate) child_world: DMat4,
     /// This TransformGroup's own frame (nearest TransformGroup above it).
     pub(crate) parent: Option<NodeId>,
     /// TransformGroups whose nearest TransformGroup above is this one (Java3D's `childTransformLinks`).
@@ -251,8 +251,8 @@ impl VirtualUniverse {
     fn insert(&mut self, kind: NodeKind) -> NodeId {
         let is_tg = matches!(kind, NodeKind::TransformGroup(_));
         let local = match &kind {
-            NodeKind::TransformGroup(t) => t.matrix(),
-            _ => Mat4::IDENTITY,
+            NodeKind::TransformGroup(t) => t.matrix_f64(),
+            _ => DMat4::IDENTITY,
         };
         let id = self.nodes.insert(Node::new(kind));
         // A new node is a root with bounds still to compute.
@@ -419,12 +419,18 @@ impl VirtualUniverse {
     /// The world-to-eye matrix of a view: the inverse of its platform's local-to-world transform. A view without a
     /// platform looks from the origin down −z.
     pub fn view_matrix(&self, id: ViewId) -> Result<Mat4> {
+        self.view_matrix_f64(id).map(|m| m.as_mat4())
+    }
+
+    /// [`view_matrix`](Self::view_matrix) in double precision: with the f64 world transforms, a renderer can draw
+    /// relative to the eye (camera-relative rendering) so that scenes far from the origin do not jitter in f32.
+    pub fn view_matrix_f64(&self, id: ViewId) -> Result<DMat4> {
         let view = self.view(id)?;
         match view.view_platform {
-            None => Ok(Mat4::IDENTITY),
+            None => Ok(DMat4::IDENTITY),
             Some(vp) => {
-                let m = self.local_to_vworld(vp)?;
-                Transform3D::from_mat4(m)?.invert().map(|t| t.matrix())
+                let m = self.local_to_vworld_f64(vp)?;
+                Transform3D::from_dmat4(m)?.invert().map(|t| t.matrix_f64())
             }
         }
     }

@@ -58,9 +58,9 @@ impl VirtualUniverse {
         if !t.is_affine() {
             return Err(SceneGraphError::NotAffine);
         }
-        self.check_world_finite(id, self.nodes[id].frame, Some((id, t.matrix())), None)?;
+        self.check_world_finite(id, self.nodes[id].frame, Some((id, t.matrix_f64())), None)?;
         self.nodes[id].kind = NodeKind::TransformGroup(t);
-        self.frames[id].local = t.matrix();
+        self.frames[id].local = t.matrix_f64();
         self.mark_frame_dirty(id);
         self.mark_bounds_dirty(id);
         self.frames[id].stamp = self.change_version;

@@ -4,7 +4,7 @@
 //! nothing else: the cost of a change near a leaf does not grow with the graph. Bounds are flagged up the parent
 //! chain (and through SharedGroups to their Links) and recombined on `update`, only along flagged paths.
 
-use glam::{Mat4, Vec3};
+use glam::{DMat4, Mat4, Vec3};
 
 use super::{NodeId, VirtualUniverse};
 use crate::error::{Result, SceneGraphError};
@@ -89,7 +89,7 @@ impl VirtualUniverse {
         while let Some(t) = stack.pop() {
             let parent_world = match self.frames[t].parent {
                 Some(p) => self.frames[p].child_world,
-                None => Mat4::IDENTITY,
+                None => DMat4::IDENTITY,
             };
             let f = &mut self.frames[t];
             f.child_world = parent_world * f.local;
@@ -100,13 +100,13 @@ impl VirtualUniverse {
 
     /// The local-to-root transform of the frame `frame` (identity for the root's frame).
     #[inline]
-    pub(crate) fn frame_world(&self, frame: Option<NodeId>) -> Mat4 {
-        let Some(f) = frame else { return Mat4::IDENTITY };
+    pub(crate) fn frame_world(&self, frame: Option<NodeId>) -> DMat4 {
+        let Some(f) = frame else { return DMat4::IDENTITY };
         if self.dirty_frames.is_empty() {
             return self.frames[f].child_world;
         }
         // Stale cache: multiply up the frame chain.
-        let mut m = Mat4::IDENTITY;
+        let mut m = DMat4::IDENTITY;
         let mut cur = Some(f);
         let mut chain = Vec::new();
         while let Some(c) = cur {
@@ -119,18 +119,25 @@ impl VirtualUniverse {
         m
     }
 
-    pub(crate) fn locale_matrix(&self, root: NodeId) -> Mat4 {
+    pub(crate) fn locale_matrix(&self, root: NodeId) -> DMat4 {
         match self.nodes[root].locale.and_then(|l| self.locales.get(l)) {
-            Some(l) => Mat4::from_translation(l.origin.as_vec3()),
-            None => Mat4::IDENTITY,
+            Some(l) => DMat4::from_translation(l.origin),
+            None => DMat4::IDENTITY,
         }
     }
 
     /// Java3D `getLocalToVworld`: the transform from the node's local coordinates (those it lives in, so excluding a
     /// TransformGroup's own transform) to the virtual world, through its locale's origin. A node not attached
     /// anywhere gets the transform to its subgraph's root. A node inside a SharedGroup has one transform per
-    /// instance: ask [`local_to_vworld_path`](Self::local_to_vworld_path) instead.
+    /// instance: ask [`local_to_vworld_path`](Self::local_to_vworld_path) instead. Rounded to f32; see
+    /// [`local_to_vworld_f64`](Self::local_to_vworld_f64) for the double-precision transform.
     pub fn local_to_vworld(&self, id: NodeId) -> Result<Mat4> {
+        self.local_to_vworld_f64(id).map(|m| m.as_mat4())
+    }
+
+    /// [`local_to_vworld`](Self::local_to_vworld) in double precision, as Java3D composes it (the locale's f64
+    /// origin included).
+    pub fn local_to_vworld_f64(&self, id: NodeId) -> Result<DMat4> {
         let root = self.root_of(id)?;
         if matches!(self.nodes[root].kind, NodeKind::SharedGroup(_)) {
             return Err(SceneGraphError::RestrictedAccess(
@@ -142,7 +149,12 @@ impl VirtualUniverse {
 
     /// The local-to-world transform of one instance of a node, given the Links its path goes through.
     pub fn local_to_vworld_path(&self, path: &ScenePath) -> Result<Mat4> {
-        let mut m = Mat4::IDENTITY;
+        self.local_to_vworld_path_f64(path).map(|m| m.as_mat4())
+    }
+
+    /// [`local_to_vworld_path`](Self::local_to_vworld_path) in double precision.
+    pub fn local_to_vworld_path_f64(&self, path: &ScenePath) -> Result<DMat4> {
+        let mut m = DMat4::IDENTITY;
         let mut next = path.node;
         // Walk from the node up: each Link in the path (last first) lifts us out of one SharedGroup.
         let mut links = path.links.iter().rev();
@@ -282,7 +294,7 @@ impl VirtualUniverse {
 impl VirtualUniverse {
     /// The transforms from the root frame of `n`'s tree to the world, one per instance: the locale's translation
     /// for a tree (identity when not attached), and for a shared subgraph each Link's world frame, recursively.
-    fn instance_bases(&self, n: NodeId) -> Vec<Mat4> {
+    fn instance_bases(&self, n: NodeId) -> Vec<DMat4> {
         let root = self.root_of(n).unwrap_or(n);
         match &self.nodes[root].kind {
             NodeKind::SharedGroup(d) => d
@@ -305,13 +317,13 @@ impl VirtualUniverse {
         &self,
         top: NodeId,
         frame: Option<NodeId>,
-        replace: Option<(NodeId, Mat4)>,
+        replace: Option<(NodeId, DMat4)>,
         link: Option<NodeId>,
     ) -> Result<()> {
         let (start, bases) = match link {
             Some(l) => {
                 let local = self.frame_world(self.nodes[l].frame);
-                (Mat4::IDENTITY, self.instance_bases(l).into_iter().map(|b| b * local).collect())
+                (DMat4::IDENTITY, self.instance_bases(l).into_iter().map(|b| b * local).collect())
             }
             None => (self.frame_world(frame), self.instance_bases(top)),
         };
@@ -321,29 +333,34 @@ impl VirtualUniverse {
     pub(crate) fn walk_world_finite(
         &self,
         top: NodeId,
-        start: Mat4,
-        bases: &[Mat4],
-        replace: Option<(NodeId, Mat4)>,
+        start: DMat4,
+        bases: &[DMat4],
+        replace: Option<(NodeId, DMat4)>,
     ) -> Result<()> {
         let mut stack = vec![(top, start)];
         while let Some((n, m)) = stack.pop() {
             let node = &self.nodes[n];
             let m = match (&node.kind, replace) {
                 (NodeKind::TransformGroup(_), Some((tg, t))) if tg == n => m * t,
-                (NodeKind::TransformGroup(t), _) => m * t.matrix(),
+                (NodeKind::TransformGroup(t), _) => m * t.matrix_f64(),
                 _ => m,
             };
             if matches!(node.kind, NodeKind::TransformGroup(_))
-                && (!m.is_finite() || bases.iter().any(|b| !(*b * m).is_finite()))
+                && (!finite32(&m) || bases.iter().any(|b| !finite32(&(*b * m))))
             {
                 return Err(SceneGraphError::NonFinite { what: "local-to-world transform" });
             }
             if let NodeKind::Link(Some(sg)) = node.kind {
-                let inner: Vec<Mat4> = bases.iter().map(|b| *b * m).collect();
-                self.walk_world_finite(sg, Mat4::IDENTITY, &inner, replace)?;
+                let inner: Vec<DMat4> = bases.iter().map(|b| *b * m).collect();
+                self.walk_world_finite(sg, DMat4::IDENTITY, &inner, replace)?;
             }
             stack.extend(node.children.iter().map(|&c| (c, m)));
         }
         Ok(())
     }
+}
+
+/// Whether a world transform stays finite once rounded to f32 (bounds and renderers use f32).
+pub(crate) fn finite32(m: &DMat4) -> bool {
+    m.as_mat4().is_finite()
 }

@@ -1,18 +1,27 @@
-//! [`Transform3D`]: a 4×4 transform with Java3D's operations, over glam.
+//! [`Transform3D`]: a 4×4 double-precision transform with Java3D's operations, over glam.
 
 use std::ops::Mul;
 
-use glam::{Mat3, Mat4, Quat, Vec3, Vec4};
+use glam::{DMat3, DMat4, DQuat, DVec3, DVec4, Mat3, Mat4, Quat, Vec3};
 
+use super::svd::{almost_one, almost_zero, scale_rotation};
+use super::transform_type::TransformType;
 use crate::error::{Result, SceneGraphError};
 
-/// A 4×4 transformation matrix, as Java3D's `Transform3D`.
+/// A 4×4 transformation matrix in double precision, as Java3D's `Transform3D`.
+///
+/// The matrix is stored and composed in f64 (glam's `DMat4`), as Java3D's is, so a transform placing geometry far from
+/// the origin (a translation of 10⁵, a scale of 3.3) maps points exactly enough that a pick ray through a vertex as
+/// the graph places it still meets that vertex. The f32 methods (`rot_x`, `from_translation`, `transform_point`, …)
+/// are conveniences over the f64 ones (`from_translation_f64`, `transform_point_f64`, `matrix_f64`): their inputs are
+/// widened, the arithmetic is f64, and only results are rounded to f32.
 ///
 /// Constructors build the common transforms; setters change one aspect (translation, scale, rotation) and keep the
-/// others, as Java3D's `setTranslation`/`setScale`/`setRotation` do. Every fallible entry point refuses NaN and
-/// infinity; the infallible ones (`rot_x(NaN)`, a product `*` that overflows) can give a non-finite value, which
-/// [`is_finite`](Self::is_finite) tells, [`checked_mul`](Self::checked_mul) refuses, and the scene graph refuses
-/// wherever a transform is stored.
+/// others, as Java3D's `setTranslation`/`setScale`/`setRotation` do, factoring scale and rotation as Java3D does
+/// (column lengths for orthogonal matrices, a singular value decomposition otherwise). Every fallible entry point
+/// refuses NaN and infinity; the infallible ones (`rot_x(NaN)`, a product `*` that overflows) can give a non-finite
+/// value, which [`is_finite`](Self::is_finite) tells, [`checked_mul`](Self::checked_mul) refuses, and the scene graph
+/// refuses wherever a transform is stored.
 ///
 /// The scene graph's rule: every stored transform, every cached local-to-world transform and every bound is finite.
 /// A call that would make a world transform non-finite (setting a transform, attaching a subgraph, pointing a Link,
@@ -21,7 +30,7 @@ use crate::error::{Result, SceneGraphError};
 ///
 /// ```
 /// use scenegraph::Transform3D;
-/// use glam::Vec3;
+/// use glam::{DVec3, Vec3};
 ///
 /// let mut t = Transform3D::rot_y(std::f32::consts::FRAC_PI_2);
 /// t.set_translation(Vec3::new(0.0, 0.0, -3.0));
@@ -29,10 +38,15 @@ use crate::error::{Result, SceneGraphError};
 /// assert!((p - Vec3::new(0.0, 0.0, -4.0)).length() < 1e-6);
 /// let back = t.invert().unwrap().transform_point(p);
 /// assert!((back - Vec3::X).length() < 1e-6);
+///
+/// // Far from the origin, in f64: the round trip is exact to ~1e-11, not ~1e-2.
+/// let far = Transform3D::from_translation_f64(DVec3::new(98765.4321, 0.0, 43210.987)).unwrap();
+/// let q = far.invert().unwrap().transform_point_f64(far.transform_point_f64(DVec3::new(0.25, 0.0, 0.0)));
+/// assert!((q.x - 0.25).abs() < 1e-10);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform3D {
-    m: Mat4,
+    m: DMat4,
 }
 
 impl Default for Transform3D {
@@ -41,149 +55,259 @@ impl Default for Transform3D {
     }
 }
 
+/// The quaternion scaled to unit length; `None` for a zero or non-finite one.
+fn unit_quat(q: DQuat) -> Option<DQuat> {
+    let len = q.length();
+    (len > 0.0 && len.is_finite()).then(|| q * (1.0 / len))
+}
+
+fn non_finite(what: &'static str) -> SceneGraphError {
+    SceneGraphError::NonFinite { what }
+}
+
 impl Transform3D {
     /// The identity transform.
-    pub const IDENTITY: Self = Self { m: Mat4::IDENTITY };
+    pub const IDENTITY: Self = Self { m: DMat4::IDENTITY };
 
-    /// Wraps a matrix, refusing NaN or infinite entries.
+    /// Wraps an f32 matrix (widened to f64), refusing NaN or infinite entries.
     pub fn from_mat4(m: Mat4) -> Result<Self> {
-        if m.is_finite() { Ok(Self { m }) } else { Err(SceneGraphError::NonFinite { what: "transform" }) }
+        Self::from_dmat4(m.as_dmat4())
     }
 
-    /// The matrix (column-major, glam's convention).
+    /// Wraps an f64 matrix (Java3D `Transform3D(Matrix4d)`), refusing NaN or infinite entries.
+    pub fn from_dmat4(m: DMat4) -> Result<Self> {
+        if m.is_finite() { Ok(Self { m }) } else { Err(non_finite("transform")) }
+    }
+
+    /// The matrix rounded to f32 (column-major, glam's convention), for renderers and f32 geometry.
     pub fn matrix(&self) -> Mat4 {
+        self.m.as_mat4()
+    }
+
+    /// The matrix in double precision (Java3D `get(Matrix4d)`).
+    pub fn matrix_f64(&self) -> DMat4 {
         self.m
     }
 
-    /// A rotation about the x axis by `angle` radians (Java3D `rotX`).
+    /// A rotation about the x axis by `angle` radians (Java3D `rotX`), computed in f64.
     pub fn rot_x(angle: f32) -> Self {
-        Self { m: Mat4::from_rotation_x(angle) }
+        Self { m: DMat4::from_rotation_x(angle as f64) }
     }
 
-    /// A rotation about the y axis by `angle` radians (Java3D `rotY`).
+    /// A rotation about the y axis by `angle` radians (Java3D `rotY`), computed in f64.
     pub fn rot_y(angle: f32) -> Self {
-        Self { m: Mat4::from_rotation_y(angle) }
+        Self { m: DMat4::from_rotation_y(angle as f64) }
     }
 
-    /// A rotation about the z axis by `angle` radians (Java3D `rotZ`).
+    /// A rotation about the z axis by `angle` radians (Java3D `rotZ`), computed in f64.
     pub fn rot_z(angle: f32) -> Self {
-        Self { m: Mat4::from_rotation_z(angle) }
+        Self { m: DMat4::from_rotation_z(angle as f64) }
     }
 
     /// A rotation of `angle` radians about `axis` (Java3D's `AxisAngle4f`); the axis need not be unit length.
     pub fn from_axis_angle(axis: Vec3, angle: f32) -> Result<Self> {
         if !axis.is_finite() || !angle.is_finite() {
-            return Err(SceneGraphError::NonFinite { what: "axis-angle rotation" });
+            return Err(non_finite("axis-angle rotation"));
         }
-        let axis = axis.try_normalize().ok_or_else(|| SceneGraphError::InvalidParameter {
+        let axis = axis.as_dvec3().try_normalize().ok_or_else(|| SceneGraphError::InvalidParameter {
             name: "axis",
             reason: "the rotation axis has zero length".into(),
         })?;
-        Ok(Self { m: Mat4::from_axis_angle(axis, angle) })
+        Ok(Self { m: DMat4::from_axis_angle(axis, angle as f64) })
     }
 
-    /// A rotation by a unit quaternion.
+    /// A rotation by a quaternion (normalised first; Java3D `set(Quat4f)`).
     pub fn from_quat(q: Quat) -> Result<Self> {
         if !q.is_finite() {
-            return Err(SceneGraphError::NonFinite { what: "quaternion" });
+            return Err(non_finite("quaternion"));
         }
-        Ok(Self { m: Mat4::from_quat(q.normalize()) })
+        let q = unit_quat(q.as_dquat()).ok_or_else(|| SceneGraphError::InvalidParameter {
+            name: "quaternion",
+            reason: "a zero quaternion is no rotation".into(),
+        })?;
+        Ok(Self { m: DMat4::from_quat(q) })
     }
 
     /// A pure translation.
     pub fn from_translation(v: Vec3) -> Result<Self> {
-        Self::from_mat4(Mat4::from_translation(v))
+        Self::from_translation_f64(v.as_dvec3())
+    }
+
+    /// A pure translation in double precision (Java3D `set(Vector3d)`).
+    pub fn from_translation_f64(v: DVec3) -> Result<Self> {
+        Self::from_dmat4(DMat4::from_translation(v))
     }
 
     /// A uniform scale.
     pub fn from_scale(s: f32) -> Result<Self> {
-        Self::from_mat4(Mat4::from_scale(Vec3::splat(s)))
+        Self::from_dmat4(DMat4::from_scale(DVec3::splat(s as f64)))
     }
 
     /// A non-uniform scale along x, y, z.
     pub fn from_scale_non_uniform(s: Vec3) -> Result<Self> {
-        Self::from_mat4(Mat4::from_scale(s))
+        Self::from_dmat4(DMat4::from_scale(s.as_dvec3()))
     }
 
     /// Scale, then rotate, then translate.
     pub fn from_scale_rotation_translation(scale: Vec3, rotation: Quat, translation: Vec3) -> Result<Self> {
-        Self::from_mat4(Mat4::from_scale_rotation_translation(scale, rotation.normalize(), translation))
+        Self::from_scale_rotation_translation_f64(scale.as_dvec3(), rotation.as_dquat(), translation.as_dvec3())
     }
 
-    /// The translation component.
+    /// Scale, then rotate, then translate, in double precision.
+    pub fn from_scale_rotation_translation_f64(scale: DVec3, rotation: DQuat, translation: DVec3) -> Result<Self> {
+        if !(scale.is_finite() && rotation.is_finite() && translation.is_finite()) {
+            return Err(non_finite("scale, rotation or translation"));
+        }
+        let q = unit_quat(rotation).unwrap_or(DQuat::IDENTITY);
+        Self::from_dmat4(DMat4::from_scale_rotation_translation(scale, q, translation))
+    }
+
+    /// The translation component (Java3D `get(Vector3f)`).
     pub fn translation(&self) -> Vec3 {
+        self.translation_f64().as_vec3()
+    }
+
+    /// The translation component in double precision (Java3D `get(Vector3d)`).
+    pub fn translation_f64(&self) -> DVec3 {
         self.m.w_axis.truncate()
     }
 
     /// Replaces the translation component, keeping rotation and scale (Java3D `setTranslation`).
     pub fn set_translation(&mut self, v: Vec3) -> Result<()> {
+        self.set_translation_f64(v.as_dvec3())
+    }
+
+    /// [`set_translation`](Self::set_translation) in double precision.
+    pub fn set_translation_f64(&mut self, v: DVec3) -> Result<()> {
         if !v.is_finite() {
-            return Err(SceneGraphError::NonFinite { what: "translation" });
+            return Err(non_finite("translation"));
         }
         self.m.w_axis = v.extend(self.m.w_axis.w);
         Ok(())
     }
 
-    /// The scale along each axis (the lengths of the upper 3×3's columns).
-    pub fn scale(&self) -> Vec3 {
-        Vec3::new(
-            self.m.x_axis.truncate().length(),
-            self.m.y_axis.truncate().length(),
-            self.m.z_axis.truncate().length(),
-        )
+    fn upper(&self) -> DMat3 {
+        DMat3::from_mat4(self.m)
     }
 
-    /// Replaces the scale with a uniform one, keeping rotation and translation (Java3D `setScale(double)`).
+    fn set_upper(&mut self, m: DMat3) {
+        self.m.x_axis = m.x_axis.extend(self.m.x_axis.w);
+        self.m.y_axis = m.y_axis.extend(self.m.y_axis.w);
+        self.m.z_axis = m.z_axis.extend(self.m.z_axis.w);
+    }
+
+    /// The scale along each axis (Java3D `getScale(Vector3d)`): the column lengths of an orthogonal upper 3×3, the
+    /// singular values otherwise, paired with the axes as Java3D pairs them.
+    pub fn scale(&self) -> Vec3 {
+        self.scale_f64().as_vec3()
+    }
+
+    /// [`scale`](Self::scale) in double precision.
+    pub fn scale_f64(&self) -> DVec3 {
+        scale_rotation(&self.upper(), false).0
+    }
+
+    /// The largest scale factor (Java3D `getScale()`): the largest singular value of the upper 3×3.
+    pub fn max_scale(&self) -> f64 {
+        self.scale_f64().max_element()
+    }
+
+    /// Replaces the scale with a uniform one, keeping rotation and translation (Java3D `setScale(double)`): the old
+    /// scale is factored out first (by SVD where the upper 3×3 is not orthogonal, so a shear's rotation part stays).
     pub fn set_scale(&mut self, s: f32) -> Result<()> {
-        self.set_scale_non_uniform(Vec3::splat(s))
+        self.set_scale_f64(DVec3::splat(s as f64))
     }
 
     /// Replaces the scale with a per-axis one, keeping rotation and translation (Java3D `setScale(Vector3d)`).
     pub fn set_scale_non_uniform(&mut self, s: Vec3) -> Result<()> {
+        self.set_scale_f64(s.as_dvec3())
+    }
+
+    /// [`set_scale_non_uniform`](Self::set_scale_non_uniform) in double precision.
+    pub fn set_scale_f64(&mut self, s: DVec3) -> Result<()> {
         if !s.is_finite() {
-            return Err(SceneGraphError::NonFinite { what: "scale" });
+            return Err(non_finite("scale"));
         }
-        let rotation = self.rotation();
-        let t = self.translation();
-        self.m = Mat4::from_scale_rotation_translation(s, rotation, t);
+        let (_, rotation) = scale_rotation(&self.upper(), false);
+        self.set_upper(rotation * DMat3::from_diagonal(s));
         Ok(())
     }
 
-    /// The rotation component, with scale removed.
+    /// The rotation component with scale removed (Java3D `get(Quat4f)`), identity where there is none.
     pub fn rotation(&self) -> Quat {
-        let (_, r, _) = self.m.to_scale_rotation_translation();
-        if r.is_finite() { r.normalize() } else { Quat::IDENTITY }
+        self.rotation_f64().as_quat()
     }
 
-    /// Replaces the rotation, keeping scale and translation (Java3D `setRotation`).
+    /// [`rotation`](Self::rotation) in double precision.
+    pub fn rotation_f64(&self) -> DQuat {
+        let (_, r) = scale_rotation(&self.upper(), false);
+        // A reflection has no quaternion: take the rotation of −r.
+        let r = if r.determinant() < 0.0 { -r } else { r };
+        let q = DQuat::from_mat3(&r);
+        unit_quat(q).unwrap_or(DQuat::IDENTITY)
+    }
+
+    /// Replaces the rotation, keeping scale and translation (Java3D `setRotation(Quat4d)`; the quaternion is
+    /// normalised first).
     pub fn set_rotation(&mut self, q: Quat) -> Result<()> {
         if !q.is_finite() {
-            return Err(SceneGraphError::NonFinite { what: "rotation" });
+            return Err(non_finite("rotation"));
         }
-        let s = self.scale();
-        let t = self.translation();
-        self.m = Mat4::from_scale_rotation_translation(s, q.normalize(), t);
+        let s = self.scale_f64();
+        let q = unit_quat(q.as_dquat()).unwrap_or(DQuat::IDENTITY);
+        self.set_upper(DMat3::from_quat(q) * DMat3::from_diagonal(s));
         Ok(())
+    }
+
+    /// Java3D `normalize()`: re-orthogonalises the upper 3×3 by SVD, keeping its scale (the remedy for rotations that
+    /// drift after many products). Non-finite matrices are left as they are.
+    pub fn normalize(&mut self) {
+        if !self.m.is_finite() {
+            return;
+        }
+        let (s, r) = scale_rotation(&self.upper(), true);
+        self.set_upper(r * DMat3::from_diagonal(s));
+    }
+
+    /// Java3D `getType()`: every classification this matrix belongs to (see [`TransformType`]).
+    pub fn get_type(&self) -> TransformType {
+        TransformType::classify(&self.m)
+    }
+
+    /// Java3D `getBestType()`: the least general of [`get_type`](Self::get_type)'s classes.
+    pub fn get_best_type(&self) -> TransformType {
+        self.get_type().best()
+    }
+
+    /// Java3D `getDeterminantSign()`: `true` for a non-negative (or NaN) determinant.
+    pub fn determinant_sign(&self) -> bool {
+        let det = self.m.determinant();
+        det.is_nan() || det >= 0.0
+    }
+
+    /// The determinant of the 4×4 (Java3D `determinant()`).
+    pub fn determinant(&self) -> f64 {
+        self.m.determinant()
     }
 
     /// `self * rhs` (`rhs` applied first), refusing a product that overflows to a non-finite value.
     pub fn checked_mul(&self, rhs: &Transform3D) -> Result<Transform3D> {
-        Self::from_mat4(self.m * rhs.m)
+        Self::from_dmat4(self.m * rhs.m)
     }
 
     /// Java3D `mulTransposeLeft(t1, t2)`: `t1ᵀ · t2`.
     pub fn mul_transpose_left(t1: &Transform3D, t2: &Transform3D) -> Result<Transform3D> {
-        Self::from_mat4(t1.m.transpose() * t2.m)
+        Self::from_dmat4(t1.m.transpose() * t2.m)
     }
 
     /// Java3D `mulTransposeRight(t1, t2)`: `t1 · t2ᵀ`.
     pub fn mul_transpose_right(t1: &Transform3D, t2: &Transform3D) -> Result<Transform3D> {
-        Self::from_mat4(t1.m * t2.m.transpose())
+        Self::from_dmat4(t1.m * t2.m.transpose())
     }
 
     /// Java3D `mulTransposeBoth(t1, t2)`: `t1ᵀ · t2ᵀ`.
     pub fn mul_transpose_both(t1: &Transform3D, t2: &Transform3D) -> Result<Transform3D> {
-        Self::from_mat4(t1.m.transpose() * t2.m.transpose())
+        Self::from_dmat4(t1.m.transpose() * t2.m.transpose())
     }
 
     /// Java3D `transpose()`: the matrix transposed.
@@ -201,10 +325,14 @@ impl Transform3D {
     /// assert!((t.transform_vector(Vec3::X) - Vec3::Y).length() < 1e-6);
     /// ```
     pub fn from_euler(euler: Vec3) -> Result<Transform3D> {
-        if !euler.is_finite() {
-            return Err(SceneGraphError::NonFinite { what: "Euler angles" });
+        Self::from_euler_f64(euler.as_dvec3())
+    }
+
+    /// [`from_euler`](Self::from_euler) in double precision.
+    pub fn from_euler_f64(e: DVec3) -> Result<Transform3D> {
+        if !e.is_finite() {
+            return Err(non_finite("Euler angles"));
         }
-        let e = euler.as_dvec3();
         let (sa, ca) = e.x.sin_cos();
         let (sb, cb) = e.y.sin_cos();
         let (sc, cc) = e.z.sin_cos();
@@ -214,8 +342,8 @@ impl Transform3D {
             [cb * sc, (ca * cc) + (sa * sb * sc), -(sa * cc) + (ca * sb * sc)],
             [-sb, sa * cb, ca * cb],
         ];
-        let col = |c: usize| Vec4::new(rows[0][c] as f32, rows[1][c] as f32, rows[2][c] as f32, 0.0);
-        Ok(Transform3D { m: Mat4::from_cols(col(0), col(1), col(2), Vec4::W) })
+        let col = |c: usize| DVec4::new(rows[0][c], rows[1][c], rows[2][c], 0.0);
+        Ok(Transform3D { m: DMat4::from_cols(col(0), col(1), col(2), DVec4::W) })
     }
 
     /// Java3D `setEuler(Vector3d)` on this transform (see [`from_euler`](Self::from_euler)).
@@ -224,20 +352,21 @@ impl Transform3D {
         Ok(())
     }
 
-    /// The inverse, or an error where the matrix is singular.
+    /// The inverse (Java3D `invert()`), or an error where the matrix is singular.
     pub fn invert(&self) -> Result<Transform3D> {
         let det = self.m.determinant();
-        if det.abs() <= f32::EPSILON * f32::EPSILON || !det.is_finite() {
+        if det == 0.0 || !det.is_finite() {
             return Err(SceneGraphError::SingularTransform);
         }
         let inv = self.m.inverse();
         if inv.is_finite() { Ok(Transform3D { m: inv }) } else { Err(SceneGraphError::SingularTransform) }
     }
 
-    /// Whether the last row is (0, 0, 0, 1), as Java3D requires of a TransformGroup's transform.
+    /// Whether the last row is (0, 0, 0, 1) within Java3D's tolerance (1e-5), as Java3D requires of a
+    /// TransformGroup's transform.
     pub fn is_affine(&self) -> bool {
         let r = self.m.row(3);
-        (r - Vec4::W).abs().max_element() <= 1e-6
+        self.m.is_finite() && almost_zero(r.x) && almost_zero(r.y) && almost_zero(r.z) && almost_one(r.w)
     }
 
     /// Whether every entry is finite (always true for a value built through the public API).
@@ -245,22 +374,20 @@ impl Transform3D {
         self.m.is_finite()
     }
 
-    /// Whether the upper 3×3 is a rotation times a uniform scale (no shear, no non-uniform scale).
+    /// Whether the upper 3×3 is a rotation times a uniform scale (Java3D's CONGRUENT class).
     pub fn is_congruent(&self) -> bool {
-        let s = self.scale();
-        let m3 = Mat3::from_mat4(self.m);
-        let tol = 1e-5 * s.max_element().max(1.0);
-        (s.x - s.y).abs() <= tol
-            && (s.y - s.z).abs() <= tol
-            && m3.x_axis.dot(m3.y_axis).abs() <= tol * s.x
-            && m3.y_axis.dot(m3.z_axis).abs() <= tol * s.x
-            && m3.x_axis.dot(m3.z_axis).abs() <= tol * s.x
+        self.get_type().contains(TransformType::CONGRUENT)
     }
 
     /// A viewing transform from world to eye space, the camera at `eye` looking at `center` (Java3D `lookAt`).
     pub fn look_at(eye: Vec3, center: Vec3, up: Vec3) -> Result<Transform3D> {
+        Self::look_at_f64(eye.as_dvec3(), center.as_dvec3(), up.as_dvec3())
+    }
+
+    /// [`look_at`](Self::look_at) in double precision.
+    pub fn look_at_f64(eye: DVec3, center: DVec3, up: DVec3) -> Result<Transform3D> {
         if !(eye.is_finite() && center.is_finite() && up.is_finite()) {
-            return Err(SceneGraphError::NonFinite { what: "look_at" });
+            return Err(non_finite("look_at"));
         }
         let dir = center - eye;
         if dir.length_squared() == 0.0 || dir.cross(up).length_squared() == 0.0 {
@@ -269,7 +396,7 @@ impl Transform3D {
                 reason: "eye equals center, or up is parallel to the view direction".into(),
             });
         }
-        Ok(Transform3D { m: glam::camera::rh::view::look_at_mat4(eye, center, up) })
+        Self::from_dmat4(glam::dcamera::rh::view::look_at_mat4(eye, center, up))
     }
 
     /// A perspective projection with a horizontal field of view `fovx` (radians), Java3D's `perspective`, to its
@@ -283,8 +410,15 @@ impl Transform3D {
                 reason: format!("field of view {fovx} must lie in (0, π) and aspect {aspect} must be positive"),
             });
         }
-        let fovy = 2.0 * ((fovx * 0.5).tan() / aspect).atan();
-        Ok(Transform3D { m: java3d_depth(glam::camera::rh::proj::opengl::perspective(fovy, aspect, near, far)) })
+        let (half, aspect, n, f) = (fovx as f64 * 0.5, aspect as f64, near as f64, far as f64);
+        let cot = half.cos() / half.sin();
+        let m = DMat4::from_cols(
+            DVec4::new(cot, 0.0, 0.0, 0.0),
+            DVec4::new(0.0, cot * aspect, 0.0, 0.0),
+            DVec4::new(0.0, 0.0, (f + n) / (f - n), -1.0),
+            DVec4::new(0.0, 0.0, 2.0 * n * f / (f - n), 0.0),
+        );
+        Self::from_dmat4(m)
     }
 
     /// A perspective projection from the near plane's rectangle (Java3D `frustum`, its numbers: near at +1, far at
@@ -292,14 +426,14 @@ impl Transform3D {
     pub fn frustum(left: f32, right: f32, bottom: f32, top: f32, near: f32, far: f32) -> Result<Transform3D> {
         check_projection(near, far)?;
         check_rect(left, right, bottom, top)?;
-        let (n, f) = (near, far);
-        let m = Mat4::from_cols(
-            Vec4::new(2.0 * n / (right - left), 0.0, 0.0, 0.0),
-            Vec4::new(0.0, 2.0 * n / (top - bottom), 0.0, 0.0),
-            Vec4::new((right + left) / (right - left), (top + bottom) / (top - bottom), (f + n) / (f - n), -1.0),
-            Vec4::new(0.0, 0.0, 2.0 * f * n / (f - n), 0.0),
+        let [l, r, b, t, n, f] = [left, right, bottom, top, near, far].map(f64::from);
+        let m = DMat4::from_cols(
+            DVec4::new(2.0 * n / (r - l), 0.0, 0.0, 0.0),
+            DVec4::new(0.0, 2.0 * n / (t - b), 0.0, 0.0),
+            DVec4::new((r + l) / (r - l), (t + b) / (t - b), (f + n) / (f - n), -1.0),
+            DVec4::new(0.0, 0.0, 2.0 * f * n / (f - n), 0.0),
         );
-        Transform3D::from_mat4(m)
+        Self::from_dmat4(m)
     }
 
     /// A parallel projection of the given box (Java3D `ortho`, its numbers: near at +1, far at −1).
@@ -311,31 +445,47 @@ impl Transform3D {
                 reason: "near and far must be finite and differ".into(),
             });
         }
-        let m = glam::camera::rh::proj::opengl::orthographic(left, right, bottom, top, near, far);
-        Ok(Transform3D { m: java3d_depth(m) })
+        let [l, r, b, t, n, f] = [left, right, bottom, top, near, far].map(f64::from);
+        let m = DMat4::from_cols(
+            DVec4::new(2.0 / (r - l), 0.0, 0.0, 0.0),
+            DVec4::new(0.0, 2.0 / (t - b), 0.0, 0.0),
+            DVec4::new(0.0, 0.0, 2.0 / (f - n), 0.0),
+            DVec4::new(-(r + l) / (r - l), -(t + b) / (t - b), (f + n) / (f - n), 1.0),
+        );
+        Self::from_dmat4(m)
     }
 
     /// Transforms a point as Java3D's `transform(Point3d)` does: by the upper 3×4 (rotation, scale, shear and
     /// translation), ignoring the bottom row — no division by w, even for a projective matrix (a general matrix
     /// and the point (1, 2, 3) give Java3D's numbers). [`project_point`](Self::project_point) divides.
     pub fn transform_point(&self, p: Vec3) -> Vec3 {
+        self.transform_point_f64(p.as_dvec3()).as_vec3()
+    }
+
+    /// [`transform_point`](Self::transform_point) in double precision (Java3D `transform(Point3d)`).
+    pub fn transform_point_f64(&self, p: DVec3) -> DVec3 {
         (self.m.x_axis * p.x + self.m.y_axis * p.y + self.m.z_axis * p.z + self.m.w_axis).truncate()
     }
 
     /// Transforms a point projectively: the full 4×4 on (x, y, z, 1), then division by w (for projection
     /// matrices; not a Java3D method).
     pub fn project_point(&self, p: Vec3) -> Vec3 {
-        self.m.project_point3(p)
+        self.m.project_point3(p.as_dvec3()).as_vec3()
     }
 
-    /// Transforms a direction (w = 0).
+    /// Transforms a direction (w = 0; Java3D `transform(Vector3f)`).
     pub fn transform_vector(&self, v: Vec3) -> Vec3 {
+        self.transform_vector_f64(v.as_dvec3()).as_vec3()
+    }
+
+    /// [`transform_vector`](Self::transform_vector) in double precision.
+    pub fn transform_vector_f64(&self, v: DVec3) -> DVec3 {
         self.m.transform_vector3(v)
     }
 
     /// Transforms a surface normal by the inverse transpose, normalised; `None` where the matrix is singular.
     pub fn transform_normal(&self, n: Vec3) -> Option<Vec3> {
-        normal_matrix(self.m).map(|nm| (nm * n).normalize_or_zero())
+        normal_matrix(self.matrix()).map(|nm| (nm * n).normalize_or_zero())
     }
 }
 
@@ -384,26 +534,29 @@ impl TryFrom<Mat4> for Transform3D {
     }
 }
 
+impl TryFrom<DMat4> for Transform3D {
+    type Error = SceneGraphError;
+    fn try_from(m: DMat4) -> Result<Self> {
+        Self::from_dmat4(m)
+    }
+}
+
 impl From<Transform3D> for Mat4 {
     fn from(t: Transform3D) -> Mat4 {
+        t.matrix()
+    }
+}
+
+impl From<Transform3D> for DMat4 {
+    fn from(t: Transform3D) -> DMat4 {
         t.m
     }
 }
 
-/// An OpenGL projection with its third row negated: Java3D's convention (depth +1 at near, −1 at far).
-fn java3d_depth(mut m: Mat4) -> Mat4 {
-    m.x_axis.z = -m.x_axis.z;
-    m.y_axis.z = -m.y_axis.z;
-    m.z_axis.z = -m.z_axis.z;
-    m.w_axis.z = -m.w_axis.z;
-    m
-}
-
 /// Java3D's `getDistanceScale`, by which a transformed sphere's radius grows: the length of the longest column of
 /// the upper 3×3 (in f64).
-pub(crate) fn distance_scale(m: glam::Mat3) -> f32 {
-    let m = m.as_dmat3();
-    m.x_axis.length_squared().max(m.y_axis.length_squared()).max(m.z_axis.length_squared()).sqrt() as f32
+pub(crate) fn distance_scale(m: DMat3) -> f64 {
+    m.x_axis.length_squared().max(m.y_axis.length_squared()).max(m.z_axis.length_squared()).sqrt()
 }
 
 #[cfg(test)]
@@ -426,23 +579,24 @@ mod tests {
         assert_eq!(moved, t, "setEuler replaces the translation too");
         assert!(Transform3D::from_euler(Vec3::new(f32::NAN, 0.0, 0.0)).is_err());
         let (p, q) = (t, Transform3D::from_scale_non_uniform(Vec3::new(2.0, 3.0, 4.0)).unwrap());
-        let (pm, qm) = (p.matrix(), q.matrix());
-        assert_eq!(Transform3D::mul_transpose_left(&p, &q).unwrap().matrix(), pm.transpose() * qm);
-        assert_eq!(Transform3D::mul_transpose_right(&p, &q).unwrap().matrix(), pm * qm.transpose());
-        assert_eq!(Transform3D::mul_transpose_both(&p, &q).unwrap().matrix(), pm.transpose() * qm.transpose());
-        assert_eq!(p.transpose().matrix(), pm.transpose());
+        let (pm, qm) = (p.matrix_f64(), q.matrix_f64());
+        assert_eq!(Transform3D::mul_transpose_left(&p, &q).unwrap().matrix_f64(), pm.transpose() * qm);
+        assert_eq!(Transform3D::mul_transpose_right(&p, &q).unwrap().matrix_f64(), pm * qm.transpose());
+        assert_eq!(Transform3D::mul_transpose_both(&p, &q).unwrap().matrix_f64(), pm.transpose() * qm.transpose());
+        assert_eq!(p.transpose().matrix_f64(), pm.transpose());
     }
 
     #[test]
     fn the_distance_scale_is_java3ds_longest_column() {
-        let m = Mat3::from_diagonal(Vec3::new(2.0, -7.0, 3.0));
+        let m = DMat3::from_diagonal(DVec3::new(2.0, -7.0, 3.0));
         assert_eq!(distance_scale(m), 7.0);
         assert!(
-            (distance_scale(Mat3::from_rotation_y(0.7) * Mat3::from_diagonal(Vec3::splat(10.0))) - 10.0).abs() < 1e-5
+            (distance_scale(DMat3::from_rotation_y(0.7) * DMat3::from_diagonal(DVec3::splat(10.0))) - 10.0).abs()
+                < 1e-12
         );
         // A shear [[1, 1], [0, 1]]: its longest column is (1, 1, 0).
-        let shear = Mat3::from_cols(Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Z);
-        assert!((distance_scale(shear) - 2f32.sqrt()).abs() < 1e-6);
+        let shear = DMat3::from_cols(DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Z);
+        assert!((distance_scale(shear) - 2f64.sqrt()).abs() < 1e-15);
     }
 
     #[test]

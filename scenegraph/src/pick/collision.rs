@@ -1,7 +1,7 @@
 //! Collision detection between an armed node (or a volume) and the rest of the scene, by bounds or by geometry
 //! (triangle–triangle), through the same BVHs picking uses. Behaviors' collision wakeups ask these queries.
 
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 use super::intersect::triangles_intersect;
 use super::shape::PickShape;
@@ -141,7 +141,8 @@ impl CollisionDetector {
         let gb = self.geometries(u, nb)?;
         let Some(inv_b) = invert(wb) else { return Ok(false) };
         let Some(inv_a) = invert(wa) else { return Ok(false) };
-        let a_to_b = inv_b * wa;
+        // Composed in f64, rounded once (instances far from the origin keep their relative placement).
+        let (a_to_b, inv_a) = ((inv_b * wa).as_mat4(), inv_a.as_mat4());
         let overlap =
             self.tool.instances.candidates[a].world_box.intersection(&self.tool.instances.candidates[b].world_box);
         for x in &ga {
@@ -208,6 +209,6 @@ fn triangle(g: &GeometryArray, prims: &[u32], p: usize) -> [Vec3; 3] {
     ]
 }
 
-fn invert(m: Mat4) -> Option<Mat4> {
-    crate::Transform3D::from_mat4(m).ok()?.invert().ok().map(|t| t.matrix())
+fn invert(m: glam::DMat4) -> Option<glam::DMat4> {
+    crate::Transform3D::from_dmat4(m).ok()?.invert().ok().map(|t| t.matrix_f64())
 }

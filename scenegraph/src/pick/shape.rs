@@ -1,6 +1,6 @@
 //! [`PickShape`]: Java3D's pick shapes, checked at construction.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::error::{Result, SceneGraphError};
 use crate::math::bounds::{BoundingBox, Bounds};
@@ -8,21 +8,25 @@ use crate::math::bounds::{BoundingBox, Bounds};
 /// What to pick with (Java3D `PickRay`, `PickSegment`, `PickPoint`, `PickBounds`, `PickCylinderRay`,
 /// `PickCylinderSegment`, `PickConeRay`, `PickConeSegment`). Built through the constructors, which refuse a zero or
 /// non-finite direction, a negative radius and a cone angle outside (0, π/2).
+///
+/// Rays and segments are double precision, as Java3D's `Point3d`/`Vector3d` (their constructors take `Vec3` or
+/// `DVec3`): they are moved into a shape's local space in f64, so a ray through a vertex as the graph places it far
+/// from the origin still meets that vertex.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PickShape {
     /// A ray from `origin` along the unit `direction`.
     Ray {
         /// Start.
-        origin: Vec3,
+        origin: DVec3,
         /// Unit direction.
-        direction: Vec3,
+        direction: DVec3,
     },
     /// The segment from `start` to `end`.
     Segment {
         /// Start.
-        start: Vec3,
+        start: DVec3,
         /// End.
-        end: Vec3,
+        end: DVec3,
     },
     /// A point; geometry within the tool's tolerance of it is picked.
     Point {
@@ -83,6 +87,33 @@ fn finite(p: Vec3, what: &'static str) -> Result<Vec3> {
     if p.is_finite() { Ok(p) } else { Err(SceneGraphError::NonFinite { what }) }
 }
 
+/// A finite f64 point that f32 can hold too (bounds and the broad phase are f32).
+fn finite64(p: DVec3, what: &'static str) -> Result<DVec3> {
+    if p.is_finite() && p.as_vec3().is_finite() { Ok(p) } else { Err(SceneGraphError::NonFinite { what }) }
+}
+
+fn unit64(direction: DVec3) -> Result<DVec3> {
+    if !direction.is_finite() {
+        return Err(SceneGraphError::NonFinite { what: "pick direction" });
+    }
+    direction.try_normalize().ok_or(SceneGraphError::InvalidParameter {
+        name: "direction",
+        reason: "a pick ray needs a non-zero direction".into(),
+    })
+}
+
+fn segment64(start: DVec3, end: DVec3) -> Result<(DVec3, DVec3)> {
+    let (s, e) = (finite64(start, "segment start")?, finite64(end, "segment end")?);
+    let d = e - s;
+    if s == e || !d.as_vec3().is_finite() || d.try_normalize().is_none() {
+        return Err(SceneGraphError::InvalidParameter {
+            name: "segment",
+            reason: "start and end must differ by a finite, non-zero vector".into(),
+        });
+    }
+    Ok((s, e))
+}
+
 fn radius(r: f32) -> Result<f32> {
     if !r.is_finite() {
         return Err(SceneGraphError::NonFinite { what: "pick radius" });
@@ -115,14 +146,14 @@ fn segment(start: Vec3, end: Vec3) -> Result<(Vec3, Vec3)> {
 }
 
 impl PickShape {
-    /// Java3D `PickRay`.
-    pub fn ray(origin: Vec3, direction: Vec3) -> Result<Self> {
-        Ok(PickShape::Ray { origin: finite(origin, "ray origin")?, direction: unit(direction)? })
+    /// Java3D `PickRay` (f32 or f64 points: `Vec3` or `DVec3`).
+    pub fn ray(origin: impl Into<DVec3>, direction: impl Into<DVec3>) -> Result<Self> {
+        Ok(PickShape::Ray { origin: finite64(origin.into(), "ray origin")?, direction: unit64(direction.into())? })
     }
 
-    /// Java3D `PickSegment`.
-    pub fn segment(start: Vec3, end: Vec3) -> Result<Self> {
-        let (start, end) = segment(start, end)?;
+    /// Java3D `PickSegment` (f32 or f64 points).
+    pub fn segment(start: impl Into<DVec3>, end: impl Into<DVec3>) -> Result<Self> {
+        let (start, end) = segment64(start.into(), end.into())?;
         Ok(PickShape::Segment { start, end })
     }
 
@@ -187,10 +218,17 @@ impl PickShape {
         };
         match self {
             PickShape::Ray { origin, direction } => {
-                finite(*origin, "ray origin")?;
-                unit_dir(*direction)
+                finite64(*origin, "ray origin")?;
+                let d = unit64(*direction)?;
+                if (direction.length() - 1.0).abs() > 1e-4 {
+                    return Err(SceneGraphError::InvalidParameter {
+                        name: "direction",
+                        reason: format!("{d} is not of unit length (the constructors normalize it)"),
+                    });
+                }
+                Ok(())
             }
-            PickShape::Segment { start, end } => segment(*start, *end).map(|_| ()),
+            PickShape::Segment { start, end } => segment64(*start, *end).map(|_| ()),
             PickShape::Point { point } => finite(*point, "pick point").map(|_| ()),
             PickShape::Bounds(b) => PickShape::bounds(b.clone()).map(|_| ()),
             PickShape::CylinderRay { origin, direction, radius: r } => {
@@ -218,27 +256,43 @@ impl PickShape {
     pub(crate) fn axis(&self, tolerance: f32) -> Option<Axis> {
         let seg = |s: Vec3, e: Vec3| ((e - s).normalize(), (e - s).length());
         Some(match *self {
-            PickShape::Ray { origin, direction } => {
-                Axis { origin, dir: direction, len: f32::INFINITY, r0: tolerance, slope: 0.0, exact: true, end: None }
-            }
+            PickShape::Ray { origin, direction } => Axis {
+                origin: origin.as_vec3(),
+                dir: direction.as_vec3().normalize(),
+                len: f32::INFINITY,
+                r0: tolerance,
+                slope: 0.0,
+                exact: true,
+                precise: Precise { origin, dir: direction, end: None, len: f64::INFINITY },
+            },
             PickShape::Segment { start, end } => {
-                let (dir, len) = seg(start, end);
-                Axis { origin: start, dir, len, r0: tolerance, slope: 0.0, exact: true, end: Some(end) }
+                let d = end - start;
+                // The f32 axis (broad phase) from the f64 one: a unit direction even where f32 ends would coincide.
+                let (dir, len) = (d.normalize().as_vec3().normalize(), d.length() as f32);
+                Axis {
+                    origin: start.as_vec3(),
+                    dir,
+                    len,
+                    r0: tolerance,
+                    slope: 0.0,
+                    exact: true,
+                    precise: Precise { origin: start, dir: d.normalize(), end: Some(end), len: d.length() },
+                }
             }
             PickShape::CylinderRay { origin, direction, radius } => {
-                Axis { origin, dir: direction, len: f32::INFINITY, r0: radius, slope: 0.0, exact: false, end: None }
+                Axis::from_f32(origin, direction, f32::INFINITY, radius, 0.0, None)
             }
             PickShape::CylinderSegment { start, end, radius } => {
                 let (dir, len) = seg(start, end);
-                Axis { origin: start, dir, len, r0: radius, slope: 0.0, exact: false, end: Some(end) }
+                Axis::from_f32(start, dir, len, radius, 0.0, Some(end))
             }
             PickShape::ConeRay { origin, direction, half_angle } => {
                 let slope = half_angle.tan();
-                Axis { origin, dir: direction, len: f32::INFINITY, r0: 0.0, slope, exact: false, end: None }
+                Axis::from_f32(origin, direction, f32::INFINITY, 0.0, slope, None)
             }
             PickShape::ConeSegment { start, end, half_angle } => {
                 let (dir, len) = seg(start, end);
-                Axis { origin: start, dir, len, r0: 0.0, slope: half_angle.tan(), exact: false, end: Some(end) }
+                Axis::from_f32(start, dir, len, 0.0, half_angle.tan(), Some(end))
             }
             PickShape::Point { .. } | PickShape::Bounds(_) => return None,
         })
@@ -264,11 +318,28 @@ pub(crate) struct Axis {
     pub(crate) slope: f32,
     /// A plain ray or segment: triangles use the exact watertight test.
     pub(crate) exact: bool,
-    /// The end point of a segment, as given (`origin + dir·len` rounds).
-    pub(crate) end: Option<Vec3>,
+    /// The axis in double precision, as the shape gives it, with a segment's end as given (`origin + dir·len`
+    /// rounds); the exact ray and segment tests use it.
+    pub(crate) precise: Precise,
+}
+
+/// An axis in f64: origin, unit direction, the segment's end and length (infinite for a ray).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Precise {
+    pub(crate) origin: DVec3,
+    pub(crate) dir: DVec3,
+    pub(crate) end: Option<DVec3>,
+    pub(crate) len: f64,
 }
 
 impl Axis {
+    /// A tube or cone axis (not exact), its f64 form widened from f32.
+    fn from_f32(origin: Vec3, dir: Vec3, len: f32, r0: f32, slope: f32, end: Option<Vec3>) -> Axis {
+        let precise =
+            Precise { origin: origin.as_dvec3(), dir: dir.as_dvec3(), end: end.map(|e| e.as_dvec3()), len: len as f64 };
+        Axis { origin, dir, len, r0, slope, exact: false, precise }
+    }
+
     pub(crate) fn radius_at(&self, s: f32) -> f32 {
         self.r0 + self.slope * s
     }

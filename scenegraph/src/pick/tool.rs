@@ -1,7 +1,7 @@
 //! [`PickTool`]: Java3D's picking queries (any, closest, all, all sorted) in BOUNDS or GEOMETRY mode, returning
 //! [`PickInfo`]s, over BVHs cached per geometry and a top-level BVH over instance world bounds.
 
-use glam::{Mat3, Mat4, Vec3, Vec4};
+use glam::{DMat3, DMat4, DVec3, Mat3, Mat4, Vec3, Vec4};
 use obvhs::aabb::Aabb;
 
 use super::bvh::{PrimitiveBvh, SlabRay, aabb_of, prefetch_slice};
@@ -180,11 +180,11 @@ pub struct IntersectionInfo {
     pub vertex_indices: Vec<u32>,
     /// Barycentric weights of those vertices at the intersection.
     pub weights: Vec<f32>,
-    /// The intersection point in world coordinates.
-    pub point: Vec3,
+    /// The intersection point in world coordinates (f64, as Java3D's `Point3d`).
+    pub point: DVec3,
     /// Distance from the pick shape's origin (the start of a ray or segment, the apex of a cone, the centre of
-    /// bounds or the pick point).
-    pub distance: f32,
+    /// bounds or the pick point), in f64: exact rays and segments compute it in f64 from the local geometry.
+    pub distance: f64,
     /// The interpolated normal in world coordinates, if the geometry has normals.
     pub normal: Option<Vec3>,
     /// The interpolated colour, if the geometry has colours.
@@ -200,12 +200,12 @@ pub struct PickInfo {
     pub path: Option<ScenePath>,
     /// The picked node.
     pub node: Option<NodeId>,
-    /// The instance's local-to-world transform.
-    pub local_to_vworld: Option<Mat4>,
+    /// The instance's local-to-world transform (f64, as composed).
+    pub local_to_vworld: Option<DMat4>,
     /// The closest intersection point, in world coordinates.
-    pub closest_point: Option<Vec3>,
+    pub closest_point: Option<DVec3>,
     /// The distance to it.
-    pub closest_distance: Option<f32>,
+    pub closest_distance: Option<f64>,
     /// The closest intersection, or all of them (sorted by distance) with `all_geometry_info`.
     pub intersections: Vec<IntersectionInfo>,
 }
@@ -347,8 +347,8 @@ pub(crate) struct Candidate {
     pub(crate) node: NodeId,
     pub(crate) locale: LocaleId,
     pub(crate) links: Vec<NodeId>,
-    pub(crate) world: Mat4,
-    pub(crate) inverse: Option<Mat4>,
+    pub(crate) world: DMat4,
+    pub(crate) inverse: Option<DMat4>,
     pub(crate) world_box: BoundingBox,
 }
 
@@ -471,9 +471,9 @@ impl PickTool {
 
     /// Java3D `pickAllSorted`: every instance, closest first.
     pub fn pick_all_sorted(&mut self, u: &VirtualUniverse) -> Result<Vec<PickInfo>> {
-        let mut found: Vec<(f32, usize, Vec<IntersectionInfo>)> = Vec::new();
+        let mut found: Vec<(f64, usize, Vec<IntersectionInfo>)> = Vec::new();
         self.search(u, Query::All, |ci, hits| {
-            let d = hits.iter().map(|h| h.distance).fold(f32::INFINITY, f32::min);
+            let d = hits.iter().map(|h| h.distance).fold(f64::INFINITY, f64::min);
             found.push((d, ci, hits));
             true
         })?;
@@ -524,11 +524,11 @@ impl PickTool {
                 node: i.node,
                 locale: i.locale,
                 links: i.links.to_vec(),
-                world: i.local_to_vworld,
-                inverse: crate::Transform3D::from_mat4(i.local_to_vworld)
+                world: i.local_to_vworld_f64,
+                inverse: crate::Transform3D::from_dmat4(i.local_to_vworld_f64)
                     .ok()
                     .and_then(|t| t.invert().ok())
-                    .map(|t| t.matrix()),
+                    .map(|t| t.matrix_f64()),
                 world_box: local.transformed(&i.local_to_vworld),
             });
         });
@@ -621,10 +621,11 @@ impl PickTool {
         self.refresh_instances(u)?;
         let mut cands = std::mem::take(&mut self.scratch);
         self.broad_phase(&mut cands);
-        let mut best = f32::INFINITY;
+        let mut best = f64::INFINITY;
         let mut result = Ok(());
         for &(ci, lower_bound) in &cands {
-            if query == Query::Closest && lower_bound > best {
+            // The broad phase's bound is f32 and conservative: compare with a margin of its rounding.
+            if query == Query::Closest && (lower_bound as f64) > best * (1.0 + 1e-6) + 1e-6 {
                 break;
             }
             let hits = match self.mode {
@@ -641,7 +642,7 @@ impl PickTool {
                 continue;
             }
             if query == Query::Closest {
-                let d = hits.iter().map(|h| h.distance).fold(f32::INFINITY, f32::min);
+                let d = hits.iter().map(|h| h.distance).fold(f64::INFINITY, f64::min);
                 if d >= best {
                     continue;
                 }
@@ -684,13 +685,13 @@ impl PickTool {
         let (point, distance) = match self.shape.axis(self.tolerance) {
             Some(axis) => {
                 let s = axis_meets_box(&axis, b.lower, b.upper)?;
-                (axis.at(s), s)
+                (axis.at(s).as_dvec3(), s as f64)
             }
             None => {
                 let v = self.volume_bounds();
                 let c = v.center();
                 let p = c.clamp(b.lower, b.upper);
-                (p, (p - c).length())
+                (p.as_dvec3(), (p - c).length() as f64)
             }
         };
         Some(IntersectionInfo {
@@ -791,19 +792,19 @@ fn far_param(axis: &Axis, lo: Vec3, hi: Vec3) -> f32 {
 fn narrow_phase(
     shape: &PickShape,
     tolerance: f32,
-    world: &Mat4,
-    inverse: &Mat4,
+    world64: &DMat4,
+    inverse64: &DMat4,
     g: &GeometryArray,
     bvh: &GeometryBvh,
     all: bool,
 ) -> Vec<IntersectionInfo> {
     let mut out = Vec::new();
-    let inv = *inverse;
+    let (world, inv) = (&world64.as_mat4(), inverse64.as_mat4());
     let d = g.data();
     let n = bvh.arity();
     let to_world = |i: u32| world.transform_point3(d.coordinate(i as usize));
     let mut normal_m: Option<Option<Mat3>> = None;
-    let mut push = |prim: usize, weights: Vec<f32>, point: Vec3, distance: f32| {
+    let mut push = |prim: usize, weights: Vec<f32>, point: DVec3, distance: f64| {
         let normal_m = *normal_m.get_or_insert_with(|| {
             if d.format().normals { crate::math::transform::normal_matrix(*world) } else { None }
         });
@@ -834,23 +835,25 @@ fn narrow_phase(
     };
     if let Some(axis) = shape.axis(tolerance) {
         if axis.exact && bvh.class == PrimitiveClass::Triangles {
-            // Ray or segment against triangles: the watertight test in local space. A ray's local direction keeps
-            // the world's parameter, so t is the world distance. A segment runs from its local start to its local
-            // end (unnormalised, as Java3D's), t in [0, 1] with ends inclusive to the rounding of its set-up, so a
-            // segment ending or starting exactly on the surface hits it.
-            let o = inv.transform_point3(axis.origin);
-            let (dir, t_min, mut t_max, scale) = match axis.end {
-                Some(end) => {
-                    (inv.transform_point3(end) - o, -SEGMENT_END_TOLERANCE, 1.0 + SEGMENT_END_TOLERANCE, axis.len)
-                }
-                None => (inv.transform_vector3(axis.dir), 0.0, axis.len, 1.0),
+            // Ray or segment against triangles: the watertight test in local space. The shape is moved there in
+            // f64 (components within the rounding of that move of zero are zero, so a ray through a border vertex
+            // or edge as the graph places it lies on it), then rounded to f32 for the test. A ray's local direction
+            // keeps the world's parameter, so t is the world distance. A segment runs from its local start to its
+            // local end (unnormalised, as Java3D's), t in [0, 1] with ends inclusive to the rounding of its set-up,
+            // so a segment ending or starting exactly on the surface hits it. Hits' distances are recomputed in f64
+            // on the local triangle's plane.
+            let p = axis.precise;
+            let o64 = snap_point(inverse64, p.origin);
+            let (dir64, t_min, mut t_max) = match p.end {
+                Some(end) => (snap_point(inverse64, end) - o64, -SEGMENT_END_TOLERANCE, 1.0 + SEGMENT_END_TOLERANCE),
+                None => (snap_vector(inverse64, p.dir), 0.0, axis.len),
             };
+            let (o, dir) = (o64.as_vec3(), dir64.as_vec3());
             let wr = WatertightRay::new(o, dir);
             let slab = SlabRay::new(o, dir);
             // Closest: only the last hit matters (the range shrinks to each), so no list is kept.
             let mut found: Vec<(usize, f32, [f32; 3])> = Vec::new();
             let mut closest: Option<(usize, f32, [f32; 3])> = None;
-            let slots = bvh.bvh.slot_primitives();
             let prefetch = |first: usize, count: usize| {
                 if let Some(tris) = bvh.slot_triangles.get(first..first + count) {
                     prefetch_slice(tris);
@@ -860,24 +863,32 @@ fn narrow_phase(
                 let [a, b, c] = bvh.slot_triangles[slot];
                 if let Some(h) = wr.intersect(a, b, c, t_min, *t_max) {
                     if all {
-                        found.push((slots[slot] as usize, h.t, h.weights));
+                        found.push((slot, h.t, h.weights));
                     } else {
                         *t_max = h.t;
-                        closest = Some((slots[slot] as usize, h.t, h.weights));
+                        closest = Some((slot, h.t, h.weights));
                     }
                 }
                 true
             });
-            for (prim, t, w) in found.into_iter().chain(closest) {
-                let s = match axis.end {
-                    Some(_) => t.clamp(0.0, 1.0) * scale,
-                    None => t,
+            let slots = bvh.bvh.slot_primitives();
+            for (slot, t32, w) in found.into_iter().chain(closest) {
+                let [a, b, c] = bvh.slot_triangles[slot].map(|v| v.as_dvec3());
+                let n = (b - a).cross(c - a);
+                let denom = n.dot(dir64);
+                let t = if denom != 0.0 { n.dot(a - o64) / denom } else { t32 as f64 };
+                let t = if t.is_finite() { t } else { t32 as f64 };
+                let (point, s) = match p.end {
+                    Some(end) => {
+                        let u = t.clamp(0.0, 1.0);
+                        (if u >= 1.0 { end } else { p.origin + (end - p.origin) * u }, u * p.len)
+                    }
+                    None => {
+                        let s = t.max(0.0);
+                        (p.origin + p.dir * s, s)
+                    }
                 };
-                let point = match axis.end {
-                    Some(end) if t >= 1.0 => end,
-                    _ => axis.at(s),
-                };
-                push(prim, w.to_vec(), point, s);
+                push(slots[slot] as usize, w.to_vec(), point, s);
             }
             if all {
                 dedupe_crossings(&mut out, d);
@@ -908,7 +919,7 @@ fn narrow_phase(
                     let tri = [to_world(v[0]), to_world(v[1]), to_world(v[2])];
                     let (s, q, w) = closest_segment_triangle(axis.origin, axis.dir, axis.len, tri);
                     if (axis.at(s) - q).length() <= axis.radius_at(s) {
-                        push(prim, w.to_vec(), q, s);
+                        push(prim, w.to_vec(), q.as_dvec3(), s as f64);
                     }
                 }
                 PrimitiveClass::Lines => {
@@ -916,14 +927,14 @@ fn narrow_phase(
                     let (s, t) = closest_segment_segment(axis.origin, axis.dir, axis.len, a, b - a, 1.0);
                     let q = a + (b - a) * t;
                     if (axis.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
-                        push(prim, vec![1.0 - t, t], q, s);
+                        push(prim, vec![1.0 - t, t], q.as_dvec3(), s as f64);
                     }
                 }
                 PrimitiveClass::Points => {
                     let q = to_world(v[0]);
                     let s = (q - axis.origin).dot(axis.dir).clamp(0.0, axis.len);
                     if (axis.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
-                        push(prim, vec![1.0], q, s);
+                        push(prim, vec![1.0], q.as_dvec3(), s as f64);
                     }
                 }
             }
@@ -949,7 +960,7 @@ fn narrow_phase(
                 let tri = [to_world(v[0]), to_world(v[1]), to_world(v[2])];
                 if volume_meets_triangle(&vol, tri) {
                     let (p, w) = closest_point_triangle(center, tri[0], tri[1], tri[2]);
-                    push(prim, w.to_vec(), p, (p - center).length());
+                    push(prim, w.to_vec(), p.as_dvec3(), (p - center).length() as f64);
                 }
             }
             PrimitiveClass::Lines => {
@@ -958,13 +969,13 @@ fn narrow_phase(
                     let (_, t_closest) = closest_segment_segment(center, Vec3::ZERO, 0.0, a, b - a, 1.0);
                     let t = if vol.contains_point(a + (b - a) * t_closest) { t_closest } else { t };
                     let p = a + (b - a) * t;
-                    push(prim, vec![1.0 - t, t], p, (p - center).length());
+                    push(prim, vec![1.0 - t, t], p.as_dvec3(), (p - center).length() as f64);
                 }
             }
             PrimitiveClass::Points => {
                 let p = to_world(v[0]);
                 if vol.contains_point(p) {
-                    push(prim, vec![1.0], p, (p - center).length());
+                    push(prim, vec![1.0], p.as_dvec3(), (p - center).length() as f64);
                 }
             }
         }
@@ -1002,6 +1013,27 @@ fn dedupe_crossings_by(hits: &mut Vec<IntersectionInfo>, coordinate: impl Fn(&In
             true
         }
     });
+}
+
+/// The rounding bound of moving `p` by `m` in f64, per component (a generous multiple of the unit roundoff).
+fn rounding_bound(m: &DMat4, p: DVec3, w: f64) -> DVec3 {
+    let a = DMat3::from_mat4(*m);
+    let abs = DMat3::from_cols(a.x_axis.abs(), a.y_axis.abs(), a.z_axis.abs());
+    (abs * p.abs() + m.w_axis.truncate().abs() * w) * (32.0 * f64::EPSILON)
+}
+
+/// `m · p` in f64, with the components that lie within the rounding of that product of zero set to zero.
+fn snap_point(m: &DMat4, p: DVec3) -> DVec3 {
+    let q = m.transform_point3(p);
+    let bound = rounding_bound(m, p, 1.0);
+    DVec3::select(q.abs().cmple(bound), DVec3::ZERO, q)
+}
+
+/// `m · v` (a direction) in f64, components within its rounding of zero set to zero.
+fn snap_vector(m: &DMat4, v: DVec3) -> DVec3 {
+    let q = m.transform_vector3(v);
+    let bound = rounding_bound(m, v, 0.0);
+    DVec3::select(q.abs().cmple(bound), DVec3::ZERO, q)
 }
 
 fn world_box(world: &Mat4, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
