@@ -671,3 +671,36 @@ fn java3d_scheduling_scales_the_activation_radius_with_the_platform() {
     u.tick(80, &[]).unwrap();
     assert!(u.is_behavior_active(b).unwrap(), "under a scale of 10 the radius is 100");
 }
+
+#[test]
+fn an_interpolators_alpha_pauses_and_resumes_on_the_universe_clock() {
+    // Java3D `alpha.pause()` / `alpha.resume()`: the motion stops at the pause and continues from there.
+    let (mut u, root, _) = world();
+    let tg = u.new_transform_group(Transform3D::IDENTITY);
+    u.set_capability(tg, Capability::AllowTransformWrite).unwrap();
+    attach(&mut u, root, &[tg]);
+    let alpha = Alpha::builder().loop_count(1).increasing(1000, 0).build().unwrap();
+    let n = run_interpolator(
+        &mut u,
+        root,
+        Box::new(PositionInterpolator::new(alpha, tg, Transform3D::IDENTITY, 0.0, 10.0).unwrap()),
+        &[0, 200],
+    );
+    let x = |u: &VirtualUniverse| u.transform(tg).unwrap().translation().x;
+    assert!((x(&u) - 2.0).abs() < 1e-5);
+    u.pause_alpha(n).unwrap();
+    assert!(u.is_alpha_paused(n).unwrap());
+    u.tick(600, &[]).unwrap();
+    assert!((x(&u) - 2.0).abs() < 1e-5, "held while paused: {}", x(&u));
+    u.resume_alpha(n).unwrap();
+    u.tick(900, &[]).unwrap();
+    assert!((x(&u) - 5.0).abs() < 1e-5, "300 ms after resuming at 600 from 200 → 0.5: {}", x(&u));
+    assert!(!u.is_alpha_paused(n).unwrap());
+    // A behavior without an Alpha, and a clock that has not ticked, are errors.
+    assert!(u.pause_alpha(root).is_err());
+    let (mut fresh, root2, _) = world();
+    let tg2 = fresh.new_transform_group(Transform3D::IDENTITY);
+    attach(&mut fresh, root2, &[tg2]);
+    let b = fresh.new_behavior(Box::new(PositionInterpolator::with_defaults(Alpha::default(), tg2)), big()).unwrap();
+    assert!(fresh.pause_alpha(b).is_err(), "Java3D refuses a pause time ≤ 0");
+}

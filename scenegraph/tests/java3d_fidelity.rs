@@ -218,3 +218,101 @@ fn short_constructors_take_java3ds_defaults_and_colour_targets_are_honoured() {
         assert_eq!(m.specular, want(&[ColorTarget::Specular], d.specular), "{t:?}");
     }
 }
+
+/// The singular values of a 3×3 from the eigenvalues of mᵀm by the closed trigonometric form (independent of the
+/// crate's Jacobi iteration), largest first.
+fn singular_values(m: glam::DMat3) -> [f64; 3] {
+    let a = m.transpose() * m;
+    let e = |r: usize, c: usize| a.col(c)[r];
+    let p1 = e(0, 1).powi(2) + e(0, 2).powi(2) + e(1, 2).powi(2);
+    let q = (e(0, 0) + e(1, 1) + e(2, 2)) / 3.0;
+    let p2 = (e(0, 0) - q).powi(2) + (e(1, 1) - q).powi(2) + (e(2, 2) - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let b = (a - glam::DMat3::IDENTITY * q) * (1.0 / p);
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    let l2 = 3.0 * q - l1 - l3;
+    [l1.sqrt(), l2.sqrt(), l3.sqrt()]
+}
+
+#[test]
+fn get_scale_is_the_svd_as_in_java3d_and_set_scale_factors_it_out() {
+    use glam::{DMat3, DMat4, DVec3};
+    // A general matrix: getScale() is its largest singular value, not its longest column.
+    let rows = [[1.0, 2.0, 0.5], [-0.5, 3.0, 2.0], [2.0, 0.25, -1.0]];
+    let m3 = DMat3::from_cols_array_2d(&rows).transpose();
+    let t = Transform3D::from_dmat4(DMat4::from_mat3(m3)).unwrap();
+    let sv = singular_values(m3);
+    assert!((t.max_scale() - sv[0]).abs() < 1e-12, "{} vs {}", t.max_scale(), sv[0]);
+    let longest = m3.x_axis.length().max(m3.y_axis.length()).max(m3.z_axis.length());
+    assert!((t.max_scale() - longest).abs() > 1e-3, "the column length is not Java3D's scale");
+    let mut s = t.scale_f64().to_array();
+    s.sort_by(|a, b| b.total_cmp(a));
+    for k in 0..3 {
+        assert!((s[k] - sv[k]).abs() < 1e-12);
+    }
+    // A shear, then setScale(1): the polar rotation stays (m01 = a / √(4 + a²) for [[1, a], [0, 1]]).
+    let a = 2.0 / 3.0;
+    let shear = DMat3::from_cols(DVec3::X, DVec3::new(a, 1.0, 0.0), DVec3::Z);
+    let mut t = Transform3D::from_dmat4(DMat4::from_mat3(shear)).unwrap();
+    t.set_scale(1.0).unwrap();
+    let m = t.matrix_f64();
+    assert!((m.col(1).x - a / (4.0f64 + a * a).sqrt()).abs() < 1e-12, "m01 = {}", m.col(1).x);
+    assert!((DMat3::from_mat4(m).determinant() - 1.0).abs() < 1e-12, "a rotation");
+    // Orthogonal matrices keep Java3D's column-length scales, on their axes.
+    let r = Transform3D::from_scale_rotation_translation(Vec3::new(1.0, 2.0, 3.0), Quat::from_rotation_y(0.4), Vec3::X)
+        .unwrap();
+    assert!(r.scale_f64().abs_diff_eq(DVec3::new(1.0, 2.0, 3.0), 1e-6));
+}
+
+#[test]
+fn normalize_orthogonalises_a_drifted_rotation_and_keeps_its_scale() {
+    use glam::{DMat3, DMat4, DVec3};
+    // A rotation times scale 2, perturbed as accumulated products drift.
+    let drift =
+        DMat3::from_cols(DVec3::new(1e-4, -2e-4, 0.0), DVec3::new(0.0, 3e-4, 1e-4), DVec3::new(2e-4, 0.0, -1e-4));
+    let m = DMat3::from_rotation_x(0.9) * DMat3::from_diagonal(DVec3::splat(2.0)) + drift;
+    let mut t = Transform3D::from_dmat4(DMat4::from_mat3(m)).unwrap();
+    t.normalize();
+    let n = DMat3::from_mat4(t.matrix_f64());
+    let c = [n.x_axis, n.y_axis, n.z_axis];
+    for i in 0..3 {
+        for j in i + 1..3 {
+            assert!(c[i].dot(c[j]).abs() < 1e-12, "columns {i} and {j} are orthogonal");
+        }
+    }
+    let sv = singular_values(m);
+    // The scale kept: the columns' lengths are the singular values (Java3D: rot · diag(scales)).
+    let mut lengths = c.map(|v| v.length());
+    lengths.sort_by(|a, b| b.total_cmp(a));
+    assert!((0..3).all(|k| (lengths[k] - sv[k]).abs() < 1e-12), "{lengths:?} vs {sv:?}");
+    assert!((n - DMat3::from_rotation_x(0.9) * 2.0).abs().to_cols_array().iter().all(|d| *d < 1e-3));
+}
+
+#[test]
+fn get_type_gives_java3ds_bits() {
+    use scenegraph::math::transform_type::TransformType as T;
+    let bits = |t: Transform3D| t.get_type().0;
+    assert_eq!(bits(Transform3D::IDENTITY), 0x02 | 0x04 | 0x08 | 0x10 | 0x20 | 0x40 | 0x80);
+    assert_eq!(bits(Transform3D::rot_x(0.5)), 0x10 | 0x20 | 0x40 | 0x80);
+    assert_eq!(bits(Transform3D::from_translation(Vec3::ONE).unwrap()), 0x08 | 0x20 | 0x40 | 0x80);
+    assert_eq!(bits(Transform3D::from_scale(3.0).unwrap()), 0x04 | 0x40 | 0x80);
+    let mut rs = Transform3D::rot_y(0.3);
+    rs.set_scale(2.0).unwrap();
+    rs.set_translation(Vec3::X).unwrap();
+    assert_eq!(bits(rs), 0x40 | 0x80, "congruent, affine");
+    assert_eq!(bits(Transform3D::from_scale_non_uniform(Vec3::new(1.0, 2.0, 3.0)).unwrap()), 0x80);
+    assert_eq!(
+        bits(Transform3D::from_scale_non_uniform(Vec3::new(-1.0, 1.0, 1.0)).unwrap()),
+        0x10 | 0x20 | 0x40 | 0x80 | 0x100
+    );
+    let p = Transform3D::perspective(1.0, 1.0, 1.0, 10.0).unwrap();
+    assert_eq!(bits(p) & 0x80, 0, "a projection is not affine");
+    assert_eq!(Transform3D::IDENTITY.get_best_type(), T::IDENTITY);
+    assert_eq!(rs.get_best_type(), T::CONGRUENT);
+    assert!(
+        rs.is_congruent() && !Transform3D::from_scale_non_uniform(Vec3::new(1.0, 2.0, 1.0)).unwrap().is_congruent()
+    );
+}

@@ -15,7 +15,7 @@ use scenegraph::{
 };
 
 use crate::error::ViewerError;
-use crate::mesh::{self, GpuMesh, MeshSource, Topology, Vertex};
+use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
 use crate::sprites::{self, POINT_BYTES, PointStreams};
 use crate::textures::TextureCache;
 
@@ -164,6 +164,8 @@ pub struct Renderer {
     warned_no_view: bool,
     /// Describes the adapter in use.
     pub adapter_info: String,
+    /// The largest buffer a mesh part may take (the device's `max_buffer_size`, at most 2³² − 4 bytes).
+    max_buffer_bytes: usize,
 }
 
 impl Renderer {
@@ -256,6 +258,8 @@ impl Renderer {
         });
         let (color, depth) = targets(&device, width, height);
         let textures = TextureCache::new(&device, &queue);
+        let max_buffer_bytes =
+            usize::try_from(device.limits().max_buffer_size.min(u32::MAX as u64 - 3)).unwrap_or(usize::MAX);
         Ok(Self {
             device,
             queue,
@@ -273,6 +277,7 @@ impl Renderer {
             points: PointStreams::default(),
             textures,
             universe: 0,
+            max_buffer_bytes,
             stats: RenderStats::default(),
             last_draws: Vec::new(),
             last_background: Vec3::ZERO,
@@ -405,6 +410,13 @@ impl Renderer {
         Ok(&self.pipelines[&key])
     }
 
+    /// Lowers the largest buffer a mesh part may take (tests split small meshes as big ones are split).
+    #[doc(hidden)]
+    pub fn set_max_buffer_bytes(&mut self, bytes: usize) {
+        self.max_buffer_bytes = bytes.clamp(1024, self.max_buffer_bytes.max(1024));
+        self.meshes.clear();
+    }
+
     /// A GPU buffer holding `bytes`.
     fn buffer_with(&self, label: &str, usage: wgpu::BufferUsages, bytes: &[u8]) -> wgpu::Buffer {
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -496,12 +508,14 @@ impl Renderer {
         let key = (MeshSource::Geometry(id), topology);
         match self.meshes.get(&key) {
             Some(m) if m.version == g.version() && m.topology_version == g.topology_version() => {}
-            Some(m) if m.topology_version == g.topology_version() && m.vertex_count == g.vertex_count() => {
+            Some(m)
+                if m.is_whole() && m.topology_version == g.topology_version() && m.vertex_count == g.vertex_count() =>
+            {
                 let range = g.changes_since(m.version).unwrap_or(0..0);
                 let verts = mesh::vertices(g, range.clone());
                 let bytes: &[u8] = bytemuck::cast_slice(&verts);
                 let offset = (range.start * std::mem::size_of::<Vertex>()) as u64;
-                self.queue.write_buffer(&m.vertices, offset, bytes);
+                self.queue.write_buffer(&m.parts[0].vertices, offset, bytes);
                 self.stats.bytes_uploaded += bytes.len();
                 self.meshes.get_mut(&key).expect("present").version = g.version();
             }
@@ -545,9 +559,12 @@ impl Renderer {
             let mesh = GpuMesh {
                 version: 0,
                 topology_version: 0,
-                vertices: self.buffer_with("sprite template", wgpu::BufferUsages::VERTEX, vbytes),
+                parts: vec![MeshPart {
+                    vertices: self.buffer_with("sprite template", wgpu::BufferUsages::VERTEX, vbytes),
+                    indices: self.buffer_with("sprite template indices", wgpu::BufferUsages::INDEX, ibytes),
+                    index_count: indices.len() as u32,
+                }],
                 vertex_count: verts.len(),
-                indices: self.buffer_with("sprite template indices", wgpu::BufferUsages::INDEX, ibytes),
                 index_count: indices.len() as u32,
             };
             self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
@@ -563,23 +580,39 @@ impl Renderer {
             self.meshes.remove(&key);
             return;
         }
-        let verts = mesh::vertices(g, 0..g.vertex_count());
-        let vbytes: &[u8] = bytemuck::cast_slice(&verts);
-        let ibytes: &[u8] = bytemuck::cast_slice(&indices);
-        let vertices = self.buffer_with("vertices", wgpu::BufferUsages::VERTEX, vbytes);
-        let index_buffer = self.buffer_with("indices", wgpu::BufferUsages::INDEX, ibytes);
-        self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
+        let vertex_bytes = g.vertex_count().saturating_mul(std::mem::size_of::<Vertex>());
+        let max = self.max_buffer_bytes;
+        let parts = if vertex_bytes <= max && indices.len().saturating_mul(4) <= max {
+            let verts = mesh::vertices(g, 0..g.vertex_count());
+            vec![self.part(bytemuck::cast_slice(&verts), &indices)]
+        } else {
+            // Beyond one buffer of the device: parts of whole primitives, each with its own vertices.
+            mesh::split(&indices, mesh::group(key.1), g.vertex_count(), max)
+                .into_iter()
+                .map(|(used, idx)| self.part(bytemuck::cast_slice(&mesh::vertices_at(g, &used)), &idx))
+                .collect()
+        };
         self.meshes.insert(
             key,
             GpuMesh {
                 version: versions.0,
                 topology_version: versions.1,
-                vertices,
+                parts,
                 vertex_count: g.vertex_count(),
-                indices: index_buffer,
-                index_count: indices.len() as u32,
+                index_count: u32::try_from(indices.len()).unwrap_or(u32::MAX),
             },
         );
+    }
+
+    /// One mesh part's buffers.
+    fn part(&mut self, vbytes: &[u8], indices: &[u32]) -> MeshPart {
+        let ibytes: &[u8] = bytemuck::cast_slice(indices);
+        self.stats.bytes_uploaded += vbytes.len() + ibytes.len();
+        MeshPart {
+            vertices: self.buffer_with("vertices", wgpu::BufferUsages::VERTEX, vbytes),
+            indices: self.buffer_with("indices", wgpu::BufferUsages::INDEX, ibytes),
+            index_count: indices.len() as u32,
+        }
     }
 
     /// Renders a frame of the universe through `view` (the first view when `None`; a default view, with a
@@ -1032,11 +1065,14 @@ impl Renderer {
             let mesh = &self.meshes[&d.mesh];
             pass.set_pipeline(&self.pipelines[&d.key]);
             pass.set_bind_group(1, group, &[]);
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_vertex_buffer(1, instances.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             let instances = d.sprite.map_or(d.instances.len() as u32, |(_, n)| n);
-            pass.draw_indexed(0..d.count, 0, 0..instances);
+            for part in &mesh.parts {
+                pass.set_vertex_buffer(0, part.vertices.slice(..));
+                pass.set_index_buffer(part.indices.slice(..), wgpu::IndexFormat::Uint32);
+                let count = if mesh.is_whole() { d.count } else { part.index_count };
+                pass.draw_indexed(0..count, 0, 0..instances);
+            }
         }
         draws.len()
     }

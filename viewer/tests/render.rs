@@ -397,3 +397,49 @@ fn a_scene_far_from_the_origin_renders_as_at_the_origin() {
     let differ = near.pixels().zip(far.pixels()).filter(|(a, b)| (0..3).any(|c| a.0[c].abs_diff(b.0[c]) > 6)).count();
     assert!(differ <= 8, "{differ} pixels differ between the scene at the origin and at 1e6");
 }
+
+/// A lit, coloured 64×64 height grid (indexed triangles) in front of the camera.
+fn grid_scene() -> (VirtualUniverse, NodeId) {
+    let (mut u, root) = world();
+    let n = 64usize;
+    let (mut coords, mut colors, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for z in 0..n {
+        for x in 0..n {
+            let (fx, fz) = (x as f32 / (n - 1) as f32 * 2.0 - 1.0, z as f32 / (n - 1) as f32 * 2.0 - 1.0);
+            coords.extend_from_slice(&[fx, 0.2 * (fx * 5.0).sin() * (fz * 3.0).cos() + fz * 0.6, -fz * 0.5]);
+            colors.extend_from_slice(&[0.5 + 0.5 * fx, 0.5 + 0.5 * fz, 0.3]);
+        }
+    }
+    for z in 0..n - 1 {
+        for x in 0..n - 1 {
+            let i = (z * n + x) as u32;
+            let (r, d) = (i + 1, i + n as u32);
+            idx.extend_from_slice(&[i, r, d, r, d + 1, d]);
+        }
+    }
+    let g =
+        GeometryBuilder::new(Primitive::Triangles).coordinates(coords).colors3(colors).indices(idx).build().unwrap();
+    let g = u.add_geometry(g);
+    let app = u.add_appearance(
+        Appearance::new().with_polygon(PolygonAttributes { cull_face: CullFace::None, ..Default::default() }),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    (u, root)
+}
+
+#[test]
+fn geometry_beyond_one_buffer_is_split_and_draws_the_same_picture() {
+    // The device's buffer limit (256 MB: a 4097² terrain's 800 MB of vertices) splits a mesh into parts of whole
+    // triangles; lowered to 4 KB here, a 64² grid becomes ~100 parts and must look the same.
+    let (mut u, _) = grid_scene();
+    let mut r = viewer::Renderer::new_headless(SIZE, SIZE).unwrap();
+    let whole = r.render(&mut u, None).unwrap();
+    r.set_max_buffer_bytes(4096);
+    let split = r.render(&mut u, None).unwrap();
+    assert!(r.stats.bytes_uploaded > 64 * 64 * 48, "uploaded again, in parts");
+    let covered = whole.pixels().filter(|p| p.0[..3] != [0, 0, 0]).count();
+    assert!(covered > 1000, "the grid covers the frame ({covered} pixels)");
+    assert_eq!(whole, split, "the same picture from one buffer and from parts");
+}

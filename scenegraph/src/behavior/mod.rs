@@ -63,6 +63,12 @@ pub trait Behavior: 'static {
         ctx: &mut BehaviorContext<'_>,
         triggered: &[WakeupCriterion],
     ) -> Option<WakeupCondition>;
+
+    /// The [`Alpha`](crate::interpolate::Alpha) that drives this behavior, if it has one (the interpolators do), so
+    /// [`VirtualUniverse::pause_alpha`](crate::VirtualUniverse::pause_alpha) can pause it on the universe's clock.
+    fn alpha_mut(&mut self) -> Option<&mut crate::interpolate::Alpha> {
+        None
+    }
 }
 
 /// What a behavior sees while it runs: the universe (mutable), its own node, the clock, the input of this tick.

@@ -140,6 +140,38 @@ impl VirtualUniverse {
         self.behaviors.time_ms
     }
 
+    /// Java3D `Alpha.pause()`: pauses the Alpha of an interpolator behavior at the universe's clock (the time of
+    /// the last tick; Java3D reads its own clock), so its target holds still until
+    /// [`resume_alpha`](Self::resume_alpha). An error for a behavior without an Alpha, or before the first tick
+    /// (Java3D refuses a pause time ≤ 0).
+    pub fn pause_alpha(&mut self, id: NodeId) -> Result<()> {
+        let now = self.behaviors.time_ms;
+        self.behavior_alpha(id)?.pause(now)
+    }
+
+    /// Java3D `Alpha.resume()`: resumes a paused Alpha at the universe's clock; its start time moves by the
+    /// paused interval, so the motion continues where it stopped.
+    pub fn resume_alpha(&mut self, id: NodeId) -> Result<()> {
+        let now = self.behaviors.time_ms;
+        self.behavior_alpha(id)?.resume(now)
+    }
+
+    /// Whether the behavior's Alpha is paused (Java3D `Alpha.isPaused()`).
+    pub fn is_alpha_paused(&mut self, id: NodeId) -> Result<bool> {
+        Ok(self.behavior_alpha(id)?.is_paused())
+    }
+
+    fn behavior_alpha(&mut self, id: NodeId) -> Result<&mut crate::interpolate::Alpha> {
+        self.behavior_data_mut(id)?;
+        let slot = self.behaviors.slots.get_mut(&id);
+        slot.and_then(|s| s.code.as_mut()).and_then(|c| c.alpha_mut()).ok_or_else(|| {
+            SceneGraphError::InvalidParameter {
+                name: "behavior",
+                reason: "the behavior has no Alpha (or is running)".into(),
+            }
+        })
+    }
+
     /// The frame number of the last tick.
     pub fn frame(&self) -> u64 {
         self.behaviors.frame

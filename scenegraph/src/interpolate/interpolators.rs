@@ -64,6 +64,10 @@ impl<C: TransformCurve> Interpolator<C> {
 }
 
 impl<C: TransformCurve> Behavior for Interpolator<C> {
+    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
+        Some(&mut self.alpha)
+    }
+
     fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
         every_frame()
     }
@@ -221,6 +225,10 @@ impl ColorInterpolator {
 }
 
 impl Behavior for ColorInterpolator {
+    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
+        Some(&mut self.alpha)
+    }
+
     fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
         every_frame()
     }
@@ -277,6 +285,10 @@ impl TransparencyInterpolator {
 }
 
 impl Behavior for TransparencyInterpolator {
+    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
+        Some(&mut self.alpha)
+    }
+
     fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
         every_frame()
     }
@@ -339,6 +351,10 @@ impl SwitchValueInterpolator {
 }
 
 impl Behavior for SwitchValueInterpolator {
+    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
+        Some(&mut self.alpha)
+    }
+
     fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
         every_frame()
     }
@@ -389,6 +405,10 @@ impl MorphInterpolator {
 }
 
 impl Behavior for MorphInterpolator {
+    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
+        Some(&mut self.alpha)
+    }
+
     fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
         every_frame()
     }
