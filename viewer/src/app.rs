@@ -227,8 +227,7 @@ impl Running {
             let img = self.renderer.read_frame()?;
             if self.screenshot {
                 self.screenshot = false;
-                self.screenshots += 1;
-                let path = PathBuf::from(format!("screenshot-{:03}.png", self.screenshots));
+                let path = next_free_screenshot(std::path::Path::new("."), &mut self.screenshots);
                 img.save(&path)?;
                 self.status.message = format!("wrote {}", path.display());
             }
@@ -390,11 +389,80 @@ impl ApplicationHandler for App {
             event,
             WindowEvent::CursorMoved { .. } | WindowEvent::MouseInput { .. } | WindowEvent::MouseWheel { .. }
         );
-        // egui keeps what it uses (a drag on the panel); cursor moves always reach the orbit so drags end cleanly.
-        if !response.consumed || matches!(event, WindowEvent::CursorMoved { .. }) {
+        let kind = match &event {
+            WindowEvent::CursorMoved { .. } => PointerEvent::Move,
+            WindowEvent::MouseInput { state: ElementState::Released, .. } => PointerEvent::Release,
+            WindowEvent::MouseInput { .. } => PointerEvent::Press,
+            _ => PointerEvent::Other,
+        };
+        if reaches_core(kind, response.consumed, r.frames) {
             r.input(&event, &self.options.record_dir);
         } else if pointer {
             r.window.request_redraw();
         }
+    }
+}
+
+/// The next `screenshot-NNN.png` in `dir` that does not exist yet (an earlier run's screenshots are never
+/// overwritten), counting on from `last`.
+fn next_free_screenshot(dir: &std::path::Path, last: &mut u32) -> PathBuf {
+    loop {
+        *last = last.saturating_add(1);
+        let path = dir.join(format!("screenshot-{:03}.png", *last));
+        if !path.exists() || *last == u32::MAX {
+            return path;
+        }
+    }
+}
+
+/// What a window event is, for deciding who gets it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PointerEvent {
+    Move,
+    Press,
+    Release,
+    Other,
+}
+
+/// Whether a window event reaches the core's behaviors (the orbit) besides egui. egui keeps what it uses (a press on
+/// the panel); a press before the first frame is drawn is egui's too (the panel's area is not known yet, and a press
+/// there would start an orbit and move a slider at once); cursor moves and button releases always reach the core,
+/// so every drag ends at its release.
+fn reaches_core(kind: PointerEvent, consumed_by_egui: bool, frames_drawn: u32) -> bool {
+    match kind {
+        PointerEvent::Move | PointerEvent::Release => true,
+        PointerEvent::Press => !consumed_by_egui && frames_drawn > 0,
+        PointerEvent::Other => !consumed_by_egui,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn screenshots_never_overwrite_an_earlier_runs() {
+        let dir = std::env::temp_dir().join(format!("viewer-shots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for n in [1, 2, 4] {
+            std::fs::write(dir.join(format!("screenshot-{n:03}.png")), b"earlier run").unwrap();
+        }
+        let mut last = 0;
+        assert_eq!(next_free_screenshot(&dir, &mut last), dir.join("screenshot-003.png"));
+        std::fs::write(dir.join("screenshot-003.png"), b"this run").unwrap();
+        assert_eq!(next_free_screenshot(&dir, &mut last), dir.join("screenshot-005.png"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_release_always_ends_a_drag_and_egui_keeps_its_presses() {
+        // The stuck orbit: a press before the first frame (egui does not know the panel yet) went to both, the
+        // release over the panel only to egui, and the orbit kept turning with no button held.
+        assert!(!reaches_core(PointerEvent::Press, false, 0), "no press reaches the orbit before a frame");
+        assert!(reaches_core(PointerEvent::Release, true, 5), "a release egui used still ends the orbit's drag");
+        assert!(reaches_core(PointerEvent::Move, true, 5));
+        assert!(!reaches_core(PointerEvent::Press, true, 5), "a press on the panel stays egui's");
+        assert!(reaches_core(PointerEvent::Press, false, 5));
+        assert!(!reaches_core(PointerEvent::Other, true, 5) && reaches_core(PointerEvent::Other, false, 0));
     }
 }
