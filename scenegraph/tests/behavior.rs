@@ -704,3 +704,39 @@ fn an_interpolators_alpha_pauses_and_resumes_on_the_universe_clock() {
     let b = fresh.new_behavior(Box::new(PositionInterpolator::with_defaults(Alpha::default(), tg2)), big()).unwrap();
     assert!(fresh.pause_alpha(b).is_err(), "Java3D refuses a pause time ≤ 0");
 }
+
+#[test]
+fn distance_lod_switches_by_the_viewers_distance_in_local_units() {
+    use scenegraph::behavior::DistanceLod;
+    let (mut u, root, eye) = world();
+    // The LOD and its Switch under a scale-2 TransformGroup: distances are in its local units (world / 2).
+    let scaled = u.new_transform_group(Transform3D::from_scale(2.0).unwrap());
+    let sw = u.new_switch(WhichChild::None);
+    u.set_capability(sw, Capability::AllowSwitchWrite).unwrap();
+    for _ in 0..3 {
+        let g = u.new_group();
+        u.add_child(sw, g).unwrap();
+    }
+    let lod =
+        u.new_behavior(Box::new(DistanceLod::new(vec![10.0, 50.0], Vec3::ZERO, vec![sw]).unwrap()), big()).unwrap();
+    u.add_child(scaled, sw).unwrap();
+    u.add_child(scaled, lod).unwrap();
+    attach(&mut u, root, &[scaled]);
+    let mut t = 0;
+    let mut at = |u: &mut VirtualUniverse, z: f32| {
+        u.set_transform(eye, Transform3D::from_translation(Vec3::new(0.0, 0.0, z)).unwrap()).unwrap();
+        // Two frames: the first initializes the behavior (Java3D's too), the next processes its frame wakeup.
+        for _ in 0..2 {
+            t += 10;
+            u.tick(t, &[]).unwrap();
+        }
+        u.which_child(sw).unwrap().clone()
+    };
+    assert_eq!(at(&mut u, 19.0), WhichChild::Index(0), "19 world = 9.5 local ≤ 10");
+    assert_eq!(at(&mut u, 21.0), WhichChild::Index(1));
+    assert_eq!(at(&mut u, 100.0), WhichChild::Index(1), "50 local is still level 1 (≤)");
+    assert_eq!(at(&mut u, 101.0), WhichChild::Index(2));
+    assert!(DistanceLod::new(vec![5.0, 1.0], Vec3::ZERO, vec![]).is_err(), "distances must ascend");
+    assert!(DistanceLod::new(vec![f32::NAN], Vec3::ZERO, vec![]).is_err());
+    assert!(DistanceLod::new(vec![], Vec3::ZERO, vec![]).is_err());
+}

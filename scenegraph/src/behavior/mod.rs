@@ -2,11 +2,13 @@
 //! explicit clock (`universe.tick(time_ms, events)`), so the same inputs give the same frames.
 
 pub mod input;
+pub mod lod;
 pub mod navigation;
 pub(crate) mod scheduler;
 pub mod wakeup;
 
 pub use input::{InputEvent, InputMask, Key, MouseButton};
+pub use lod::DistanceLod;
 pub use navigation::{KeyNavigatorBehavior, OrbitBehavior};
 pub use scheduler::TickReport;
 pub use wakeup::{CollisionArmed, WakeupCondition, WakeupCriterion};
