@@ -256,3 +256,36 @@ fn collisions_by_bounds_and_by_geometry() {
         d.colliding_with_bounds(&u, &vol, CollisionMode::Geometry).unwrap().into_iter().map(|p| p.node).collect();
     assert_eq!(hits, vec![c]);
 }
+
+#[test]
+fn removed_geometry_leaves_the_pick_tools_cache_and_empty_updates_change_nothing() {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    u.set_all_capabilities(root).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut tool = PickTool::new(PickShape::ray(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z).unwrap());
+    // Ten terrain changes: each replaces the shape and its geometry, as the demo's panel does.
+    for k in 0..10 {
+        let bg = u.new_branch_group();
+        u.set_capability(bg, Capability::AllowDetach).unwrap();
+        let g = u.add_geometry(color_cube(1.0 + k as f32 * 0.1));
+        let s = u.new_shape(&[g], None).unwrap();
+        u.add_child(bg, s).unwrap();
+        u.add_child(root, bg).unwrap();
+        assert!(tool.pick_closest(&u).unwrap().is_some());
+        u.delete_subgraph(bg).unwrap();
+        u.remove_geometry(g).unwrap();
+    }
+    assert!(tool.pick_closest(&u).unwrap().is_none());
+    assert_eq!(tool.cached_geometry_count(), 0, "no BVH of a removed geometry is kept");
+    // An empty by-reference update: no new version, bounds and caches stay.
+    let g = u.add_geometry(
+        GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3 * 1000]).by_reference().build().unwrap(),
+    );
+    let v = u.geometry(g).unwrap().version();
+    let changes = u.change_version();
+    let r = u.update_geometry(g, &mut |_: &mut VertexData| 0..0).unwrap();
+    assert!(r.is_empty());
+    assert_eq!(u.geometry(g).unwrap().version(), v);
+    assert_eq!(u.change_version(), changes);
+}

@@ -154,6 +154,8 @@ pub struct Renderer {
     textures: TextureCache,
     /// The universe the mesh cache belongs to (handles of two universes can be equal).
     universe: u64,
+    /// The universe's removal counter when the caches were last pruned.
+    removals: u64,
     /// Statistics of the last frame.
     pub stats: RenderStats,
     /// The last frame's draw list (replayed by the benchmark's bare frame).
@@ -277,6 +279,7 @@ impl Renderer {
             points: PointStreams::default(),
             textures,
             universe: 0,
+            removals: 0,
             max_buffer_bytes,
             stats: RenderStats::default(),
             last_draws: Vec::new(),
@@ -410,6 +413,12 @@ impl Renderer {
         Ok(&self.pipelines[&key])
     }
 
+    /// How many meshes the GPU cache holds (for tests of its eviction).
+    #[doc(hidden)]
+    pub fn cached_mesh_count(&self) -> usize {
+        self.meshes.len()
+    }
+
     /// Lowers the largest buffer a mesh part may take (tests split small meshes as big ones are split).
     #[doc(hidden)]
     pub fn set_max_buffer_bytes(&mut self, bytes: usize) {
@@ -498,6 +507,17 @@ impl Renderer {
             self.meshes.clear();
             self.points.clear();
             self.universe = u.id();
+        }
+        if self.removals != u.removal_version() {
+            // Free the GPU buffers of geometries and Morphs that are gone (every terrain change of the panel
+            // removes the old terrain's geometry).
+            self.meshes.retain(|(source, _), _| match source {
+                MeshSource::Geometry(id) => u.geometry(*id).is_ok(),
+                MeshSource::Morph(node) => u.node_kind(*node).is_ok(),
+                MeshSource::Sprite(_) => true,
+            });
+            self.points.retain(|id| u.geometry(id).is_ok());
+            self.removals = u.removal_version();
         }
     }
 

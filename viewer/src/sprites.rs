@@ -107,6 +107,11 @@ impl PointStreams {
         self.streams.clear();
     }
 
+    /// Keeps the streams of the geometries `keep` accepts (the others are gone from the universe).
+    pub fn retain(&mut self, mut keep: impl FnMut(GeometryId) -> bool) {
+        self.streams.retain(|id, _| keep(*id));
+    }
+
     /// The buffer of a geometry's points, once [`update`](Self::update) made it.
     pub fn buffer(&self, id: GeometryId) -> Option<wgpu::Buffer> {
         self.streams.get(&id).map(|s| s.buffer.clone())

@@ -443,3 +443,26 @@ fn geometry_beyond_one_buffer_is_split_and_draws_the_same_picture() {
     assert!(covered > 1000, "the grid covers the frame ({covered} pixels)");
     assert_eq!(whole, split, "the same picture from one buffer and from parts");
 }
+
+#[test]
+fn removed_geometry_frees_its_gpu_mesh() {
+    // Every terrain change of the demo's panel removes the old geometry: its buffers must go with it.
+    let (mut u, root) = world();
+    u.set_all_capabilities(root).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = viewer::Renderer::new_headless(SIZE, SIZE).unwrap();
+    for k in 0..6 {
+        let bg = u.new_branch_group();
+        u.set_capability(bg, Capability::AllowDetach).unwrap();
+        let g = u.add_geometry(color_cube(0.3 + k as f32 * 0.05));
+        let s = u.new_shape(&[g], None).unwrap();
+        u.add_child(bg, s).unwrap();
+        u.add_child(root, bg).unwrap();
+        let img = r.render(&mut u, None).unwrap();
+        assert_ne!(centre(&img), [0, 0, 0, 255], "the cube is drawn");
+        u.delete_subgraph(bg).unwrap();
+        u.remove_geometry(g).unwrap();
+    }
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.cached_mesh_count(), 0, "no mesh of a removed geometry is kept");
+}

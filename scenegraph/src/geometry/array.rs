@@ -252,6 +252,10 @@ impl GeometryArray {
         // Replaced by data of the same shape: every vertex may have changed.
         let replaced = self.data.buffer_ptr() != buffer;
         let range = if !replaced && range.start <= range.end && range.end <= n { range } else { 0..n };
+        if range.is_empty() {
+            // Nothing written: no new version, the bounds and every consumer's cache stay valid.
+            return Ok(range);
+        }
         self.record_change(range.clone());
         match self.data.first_non_finite(range.clone()) {
             Some(_) => Err(SceneGraphError::NonFinite { what: "coordinates written by the geometry updater" }),

@@ -36,6 +36,7 @@ impl VirtualUniverse {
             return Err(SceneGraphError::InUse { kind: "geometry", users });
         }
         self.geometry_users.remove(id);
+        self.removal_version += 1;
         Ok(self.geometries.remove(id).expect("checked above"))
     }
 
@@ -58,8 +59,11 @@ impl VirtualUniverse {
         updater: &mut U,
     ) -> Result<Range<usize>> {
         let result = self.geometry_mut(id)?.update_data(updater);
-        // Even a NonFinite report means the data changed: the bounds must follow.
-        if !matches!(result, Err(SceneGraphError::ByReference(_) | SceneGraphError::CapabilityNotSet { .. })) {
+        // Even a NonFinite report means the data changed: the bounds must follow. An empty update changes nothing.
+        let unchanged = matches!(&result, Ok(r) if r.is_empty());
+        if !unchanged
+            && !matches!(result, Err(SceneGraphError::ByReference(_) | SceneGraphError::CapabilityNotSet { .. }))
+        {
             self.geometry_changed(id);
         }
         result
@@ -119,6 +123,7 @@ impl VirtualUniverse {
             return Err(SceneGraphError::InUse { kind: "appearance", users });
         }
         self.appearance_users.remove(id);
+        self.removal_version += 1;
         Ok(self.appearances.remove(id).expect("checked above"))
     }
 

@@ -345,6 +345,7 @@ impl VirtualUniverse {
                 _ => {}
             }
         }
+        self.removal_version += 1;
         Ok(())
     }
 }

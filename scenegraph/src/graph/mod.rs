@@ -143,6 +143,8 @@ pub struct VirtualUniverse {
     pub(crate) structure_version: u64,
     /// Bumped when a transform, bounds or geometry changes.
     pub(crate) change_version: u64,
+    /// Bumped when a geometry, an appearance or a node is removed (caches keyed by handles drop theirs).
+    pub(crate) removal_version: u64,
     /// Behavior code, armed wakeups and the clock.
     pub(crate) behaviors: crate::behavior::scheduler::Behaviors,
     /// Distinguishes universes, so caches keyed by handles (a renderer's, a pick tool's) never mix two of them.
@@ -177,6 +179,7 @@ impl VirtualUniverse {
             default_locale,
             structure_version: 0,
             change_version: 0,
+            removal_version: 0,
             behaviors: Default::default(),
             id,
         }
@@ -217,6 +220,12 @@ impl VirtualUniverse {
     /// rebuild when it moves.
     pub fn structure_version(&self) -> u64 {
         self.structure_version
+    }
+
+    /// A counter bumped whenever a geometry, an appearance or a node is removed: caches keyed by handles (a
+    /// renderer's meshes, a pick tool's BVHs) drop the entries of what is gone when it moves.
+    pub fn removal_version(&self) -> u64 {
+        self.removal_version
     }
 
     /// A counter bumped whenever transforms, bounds or geometry change; caches refit when it moves.

@@ -395,6 +395,8 @@ pub struct PickTool {
     pub(crate) collision: bool,
     /// The universe the caches belong to.
     universe: u64,
+    /// The universe's removal counter when the geometry cache was last pruned.
+    removals: u64,
     /// The broad phase's candidate list, kept between picks to save its allocation.
     scratch: Vec<(usize, f32)>,
 }
@@ -412,8 +414,15 @@ impl PickTool {
             instances: InstanceCache::default(),
             collision: false,
             universe: 0,
+            removals: 0,
             scratch: Vec::new(),
         }
+    }
+
+    /// How many geometry BVHs the tool holds (for tests of its cache).
+    #[doc(hidden)]
+    pub fn cached_geometry_count(&self) -> usize {
+        self.geometry.len()
     }
 
     /// Replaces the pick shape (the caches stay).
@@ -488,6 +497,11 @@ impl PickTool {
             self.geometry.clear();
             self.instances = InstanceCache::default();
             self.universe = u.id();
+        }
+        if self.removals != u.removal_version() {
+            // Drop the BVHs of geometries that are gone (a terrain replaced by another, say).
+            self.geometry.retain(|id, _| u.geometry(*id).is_ok());
+            self.removals = u.removal_version();
         }
         let c = &mut self.instances;
         let same_structure = c.structure == u.structure_version() && c.root == Some(self.root) && c.bvh.is_some();
