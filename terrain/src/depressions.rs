@@ -122,11 +122,14 @@ pub fn depressions_in(map: &HeightMap, filled: &HeightMap) -> crate::Result<Vec<
     }
     let (w, h) = (map.width(), map.height());
     let (f, z) = (map.data(), filled.data());
+    // Nodata cells are outside the map: in no depression, and never a spill point (whatever height they hold).
+    let nodata = map.nodata();
+    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     let cell_area = (map.cell_size() as f64).powi(2);
     let mut seen = vec![false; w * h];
     let mut out = Vec::new();
     for start in 0..w * h {
-        if seen[start] || z[start] <= f[start] {
+        if seen[start] || z[start] <= f[start] || missing(start) {
             continue;
         }
         let level = z[start];
@@ -135,7 +138,7 @@ pub fn depressions_in(map: &HeightMap, filled: &HeightMap) -> crate::Result<Vec<
         seen[start] = true;
         while let Some(i) = queue.pop_front() {
             for j in neighbours(w, h, i, Connectivity::Eight) {
-                if !seen[j] && z[j] > f[j] && z[j] == level {
+                if !seen[j] && !missing(j) && z[j] > f[j] && z[j] == level {
                     seen[j] = true;
                     cells.push(j);
                     queue.push_back(j);
@@ -146,7 +149,8 @@ pub fn depressions_in(map: &HeightMap, filled: &HeightMap) -> crate::Result<Vec<
         let spill = cells
             .iter()
             .flat_map(|&i| neighbours(w, h, i, Connectivity::Eight))
-            .filter(|&j| !(z[j] > f[j] && z[j] == level) && f[j] == level)
+            // A lake cell is below the level, so a neighbour at the level is outside the lake.
+            .filter(|&j| !missing(j) && f[j] == level)
             .min()
             .unwrap_or(cells[0]);
         let volume: f64 = cells.iter().map(|&i| (z[i] - f[i]) as f64).sum::<f64>() * cell_area;
@@ -166,11 +170,17 @@ pub fn depressions_in(map: &HeightMap, filled: &HeightMap) -> crate::Result<Vec<
 /// D8 flow directions of a map (run it on a filled map so every cell reaches the border): for each cell the index it
 /// drains to (steepest drop per distance; flats drain towards their lower border or the map's border by distance),
 /// itself where water leaves the map or stops.
+///
+/// Nodata cells are outside the map (richdem's and pyflwdir's convention): a nodata cell has no direction and points
+/// to itself; flow never enters a nodata cell; a data cell with a nodata neighbour and no lower data neighbour drains
+/// off the map, as a border cell does (the outlets [`fill_depressions`] fills towards).
 pub fn d8_directions(map: &HeightMap) -> Vec<usize> {
     drainage_to(map, Drain::Steepest, true)
 }
 
-/// Flow accumulation over D8 directions: how many cells (itself included) drain through each cell.
+/// Flow accumulation over D8 directions: how many data cells (itself included) drain through each cell; 0 at nodata
+/// cells. On a filled map the accumulations of the outlets (cells that point to themselves) add up to the number
+/// of data cells.
 pub fn flow_accumulation(map: &HeightMap) -> Vec<u32> {
     let to = d8_directions(map);
     let n = to.len();
@@ -180,7 +190,10 @@ pub fn flow_accumulation(map: &HeightMap) -> Vec<u32> {
             indegree[t] += 1;
         }
     }
-    let mut acc = vec![1u32; n];
+    let mut acc = match map.nodata() {
+        Some(mask) => mask.iter().map(|m| u32::from(!*m)).collect(),
+        None => vec![1u32; n],
+    };
     let mut queue: VecDeque<usize> = (0..n).filter(|&i| indegree[i] == 0).collect();
     while let Some(i) = queue.pop_front() {
         let t = to[i];

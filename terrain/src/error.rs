@@ -31,6 +31,14 @@ pub enum TerrainError {
         /// Row.
         y: usize,
     },
+    /// A map whose every cell is nodata: nothing to compute on.
+    #[error("the {width}×{height} map has no data cell: every cell is nodata")]
+    AllNodata {
+        /// Width in cells.
+        width: usize,
+        /// Height in cells.
+        height: usize,
+    },
     /// Data whose length does not match the dimensions.
     #[error("{len} heights do not fill a {width}×{height} map")]
     SizeMismatch {
@@ -66,11 +74,21 @@ pub enum TerrainError {
         /// What is wrong.
         reason: String,
     },
+    /// A multi-band image read without choosing a band.
+    #[error("{path}: the image has {bands} bands; choose one (ReadLimits::band)")]
+    MultiBand {
+        /// The file.
+        path: PathBuf,
+        /// How many bands it has.
+        bands: u16,
+    },
     /// An extension we do not read or write.
-    #[error("{path}: unknown file type (use .png, .r32, .npy, .asc, .tif or .json)")]
+    #[error("{path}: unknown file type (use {known})")]
     UnknownFormat {
         /// The file.
         path: PathBuf,
+        /// The extensions that would do, for the message (e.g. ".png, .npy or .tif").
+        known: &'static str,
     },
 }
 

@@ -1,6 +1,7 @@
 //! [`HeightMap`]: a grid of f32 heights with a cell size.
 
 use crate::error::{Result, TerrainError};
+use crate::georeference::Georeference;
 
 /// The most cells a map may have (2³⁰, 4 GiB of heights): larger sizes are refused before anything is allocated.
 pub const MAX_CELLS: usize = 1 << 30;
@@ -14,7 +15,8 @@ pub fn checked_cells(width: u64, height: u64, limit: usize) -> Result<usize> {
 }
 
 /// A grid of heights, row-major: `height(x, y)` is column `x`, row `y`. Any width × height, not only 2ⁿ + 1.
-/// Cells may be masked out as nodata (from a GeoTIFF); their heights are kept as read.
+/// Cells may be masked out as nodata (from a GeoTIFF); their heights are kept as read. A map read from a GeoTIFF
+/// carries its georeference, which maps derived from it keep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeightMap {
     width: usize,
@@ -22,6 +24,7 @@ pub struct HeightMap {
     cell_size: f32,
     data: Vec<f32>,
     nodata: Option<Vec<bool>>,
+    georeference: Option<Box<Georeference>>,
 }
 
 impl HeightMap {
@@ -44,7 +47,7 @@ impl HeightMap {
         if let Some(i) = data.iter().position(|h| !h.is_finite()) {
             return Err(TerrainError::NonFinite { x: i % width, y: i / width });
         }
-        Ok(Self { width, height, cell_size, data, nodata: None })
+        Ok(Self { width, height, cell_size, data, nodata: None, georeference: None })
     }
 
     /// A flat map (its size checked before anything is allocated).
@@ -63,13 +66,28 @@ impl HeightMap {
         Self::new(width, height, data, 1.0)
     }
 
-    /// Marks nodata cells (`true` = no data); the mask must cover the map.
+    /// Marks nodata cells (`true` = no data); the mask must cover the map and leave at least one data cell (a map
+    /// with no data is refused with [`TerrainError::AllNodata`]).
     pub fn with_nodata(mut self, mask: Vec<bool>) -> Result<Self> {
         if mask.len() != self.data.len() {
             return Err(TerrainError::SizeMismatch { len: mask.len(), width: self.width, height: self.height });
         }
+        if mask.iter().all(|m| *m) {
+            return Err(TerrainError::AllNodata { width: self.width, height: self.height });
+        }
         self.nodata = mask.iter().any(|m| *m).then_some(mask);
         Ok(self)
+    }
+
+    /// Attaches a georeference (the GeoTIFF tags that place the map).
+    pub fn with_georeference(mut self, georeference: Georeference) -> Self {
+        self.georeference = Some(Box::new(georeference));
+        self
+    }
+
+    /// The georeference, for a map read from a GeoTIFF (or derived from one).
+    pub fn georeference(&self) -> Option<&Georeference> {
+        self.georeference.as_deref()
     }
 
     /// Columns.
@@ -151,6 +169,7 @@ impl HeightMap {
             cell_size: self.cell_size,
             data,
             nodata: self.nodata.clone(),
+            georeference: self.georeference.clone(),
         }
     }
 
@@ -158,6 +177,7 @@ impl HeightMap {
     pub fn with_data(&self, data: Vec<f32>) -> Result<HeightMap> {
         let mut m = HeightMap::new(self.width, self.height, data, self.cell_size)?;
         m.nodata = self.nodata.clone();
+        m.georeference = self.georeference.clone();
         Ok(m)
     }
 }
@@ -182,6 +202,7 @@ mod tests {
         assert!(matches!(HeightMap::flat(1 << 32, 1 << 32, 0.0), Err(TerrainError::TooLarge { .. })));
         assert!(matches!(HeightMap::flat(1 << 20, 1 << 20, 0.0), Err(TerrainError::TooLarge { .. })));
         assert!(matches!(HeightMap::flat(usize::MAX, 2, 0.0), Err(TerrainError::TooLarge { .. })));
+        assert!(matches!(m.clone().with_nodata(vec![true; 6]), Err(TerrainError::AllNodata { width: 3, height: 2 })));
         let m = m.clone().with_nodata(vec![false, false, false, false, false, true]).unwrap();
         assert_eq!(m.min_max(), (1.0, 5.0));
     }

@@ -1,14 +1,15 @@
 //! Height-map files, chosen by extension: 16-bit greyscale PNG (default; the height range rides in text chunks so a
 //! round trip is exact to 1/65535 of it), 8-bit PNG, any image (colour → luminance), raw little-endian f32 `.r32`
-//! (square), NumPy `.npy` (2-D f32 or f64), GeoTIFF DEMs (float32 or int16, with the GDAL nodata value kept as a
-//! mask), ESRI ASCII grids `.asc` (read and written, with their NODATA_value), and the generator's parameters as
-//! `.json`.
+//! (square), NumPy `.npy` (2-D f32 or f64, NaN = nodata), GeoTIFF DEMs (any integer or float samples, the GDAL
+//! nodata value kept as a mask and the georeference kept on the map; written as float32), ESRI ASCII grids `.asc`
+//! (read and written, with their NODATA_value), and the generator's parameters as `.json`.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 mod ascii_grid;
+mod geotiff;
 
 use crate::error::{Result, TerrainError};
 use crate::generate::{FractalParams, generate};
@@ -17,6 +18,8 @@ use crate::heightmap::HeightMap;
 const KEY_MIN: &str = "terrain:min";
 const KEY_MAX: &str = "terrain:max";
 const KEY_CELL: &str = "terrain:cell-size";
+/// Present (value "0") when value 0 marks nodata cells and data cells span 1..=65535.
+const KEY_NODATA: &str = "terrain:nodata";
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> TerrainError + '_ {
     move |source| TerrainError::Io { path: path.to_path_buf(), source }
@@ -30,18 +33,21 @@ fn extension(path: &Path) -> String {
     path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
-/// What a reader may allocate: the most cells a file may declare. A header is checked against it and against the
-/// file's length (a compressed image cannot hold more than ~1032 raw bytes per compressed byte) before any buffer
-/// is allocated, and refused with the size in the message.
+/// What a reader may allocate, and which band it reads: the most cells a file may declare. A header is checked
+/// against it and against the file's length (a compressed image cannot hold more than ~1032 raw bytes per
+/// compressed byte) before any buffer is allocated, and refused with the size in the message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ReadLimits {
     /// The most cells (width × height) a map may have.
     pub max_cells: usize,
+    /// The band (from 1) of a multi-band GeoTIFF to read; `None` refuses a multi-band file with
+    /// [`TerrainError::MultiBand`] rather than reading one band silently.
+    pub band: Option<u16>,
 }
 
 impl Default for ReadLimits {
     fn default() -> Self {
-        ReadLimits { max_cells: crate::heightmap::MAX_CELLS }
+        ReadLimits { max_cells: crate::heightmap::MAX_CELLS, band: None }
     }
 }
 
@@ -76,7 +82,7 @@ pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<HeightMa
         "jpg" | "jpeg" => load_image(path, limits),
         "r32" => load_r32(path, limits),
         "npy" => load_npy(path, limits),
-        "tif" | "tiff" => load_geotiff(path, limits),
+        "tif" | "tiff" => geotiff::load(path, limits),
         "asc" => ascii_grid::load(path, limits),
         "json" => {
             let p = load_params(path)?;
@@ -84,15 +90,23 @@ pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<HeightMa
             crate::heightmap::checked_cells(side, side, limits.max_cells)?;
             generate(&p)
         }
-        _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf() }),
+        _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf(), known: READS }),
     }
 }
+
+/// The extensions [`load`] reads, for messages.
+pub const READS: &str = ".png, .jpg, .r32, .npy, .tif, .asc or .json";
+
+/// The extensions [`save`] writes, for messages.
+pub const WRITES: &str = ".png, .r32, .npy, .tif or .asc";
 
 fn file_len(path: &Path) -> Result<u64> {
     Ok(std::fs::metadata(path).map_err(io_err(path))?.len())
 }
 
-/// Saves a height map; `.png` is 16-bit with the range stored, `.r32` needs a square map, `.npy` is f32.
+/// Saves a height map; `.png` is 16-bit with the range stored (value 0 reserved for nodata when the map has some),
+/// `.r32` needs a square map (and keeps no mask), `.npy` is f32 with NaN at nodata cells, `.tif` a float32 GeoTIFF
+/// with the GDAL nodata tag and the map's georeference, `.asc` an ESRI grid with its NODATA_value.
 pub fn save(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     match extension(path).as_str() {
@@ -100,18 +114,28 @@ pub fn save(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
         "r32" => save_r32(map, path),
         "npy" => save_npy(map, path),
         "asc" => ascii_grid::save(map, path),
-        _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf() }),
+        "tif" | "tiff" => geotiff::save(map, path),
+        _ => Err(TerrainError::UnknownFormat { path: path.to_path_buf(), known: WRITES }),
     }
 }
 
-/// Writes a 16-bit greyscale PNG: heights scaled to 0..65535 over their range, which text chunks record.
+/// Writes a 16-bit greyscale PNG: heights scaled to 0..65535 over their range, which text chunks record. A map with
+/// nodata cells writes them as 0 and its data cells over 1..65535, with a `terrain:nodata` text chunk saying 0 is
+/// nodata.
 pub fn save_png16(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let (lo, hi) = map.min_max();
     let span = if hi > lo { hi - lo } else { 1.0 };
+    let mask = map.nodata();
+    // With nodata, data cells take 1..=65535 and 0 marks nodata.
+    let (base, steps) = if mask.is_some() { (1.0, 65534.0) } else { (0.0, 65535.0) };
     let mut bytes = Vec::with_capacity(map.data().len() * 2);
-    for h in map.data() {
-        let v = (((h - lo) / span) * 65535.0).round().clamp(0.0, 65535.0) as u16;
+    for (i, h) in map.data().iter().enumerate() {
+        let v = if mask.is_some_and(|m| m[i]) {
+            0
+        } else {
+            (base + ((h - lo) / span * steps).round()).clamp(base, 65535.0) as u16
+        };
         bytes.extend_from_slice(&v.to_be_bytes());
     }
     let file = File::create(path).map_err(io_err(path))?;
@@ -123,6 +147,9 @@ pub fn save_png16(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
     enc.add_text_chunk(KEY_MIN.into(), format!("{lo:.9e}")).map_err(png_err)?;
     enc.add_text_chunk(KEY_MAX.into(), format!("{hi:.9e}")).map_err(png_err)?;
     enc.add_text_chunk(KEY_CELL.into(), format!("{:.9e}", map.cell_size())).map_err(png_err)?;
+    if mask.is_some() {
+        enc.add_text_chunk(KEY_NODATA.into(), "0".into()).map_err(png_err)?;
+    }
     let mut w = enc.write_header().map_err(png_err)?;
     w.write_image_data(&bytes).map_err(png_err)?;
     w.finish().map_err(png_err)
@@ -149,6 +176,7 @@ fn load_png(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
         info.uncompressed_latin1_text.iter().find(|t| t.keyword == k).and_then(|t| t.text.trim().parse::<f32>().ok())
     };
     let (lo, hi, cell) = (text(KEY_MIN), text(KEY_MAX), text(KEY_CELL));
+    let masked = text(KEY_NODATA) == Some(0.0);
     let ours = info.color_type == png::ColorType::Grayscale
         && info.bit_depth == png::BitDepth::Sixteen
         && lo.is_some()
@@ -163,12 +191,15 @@ fn load_png(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     reader.next_frame(&mut buf).map_err(|e| format_err(path, e.to_string()))?;
     let (lo, hi) = (lo.unwrap_or(0.0), hi.unwrap_or(1.0));
     let span = if hi > lo { hi - lo } else { 0.0 };
-    let data: Vec<f32> = buf
-        .chunks_exact(2)
-        .take(w * h)
-        .map(|b| lo + u16::from_be_bytes([b[0], b[1]]) as f32 / 65535.0 * span)
-        .collect();
-    HeightMap::new(w, h, data, cell.filter(|c| *c > 0.0).unwrap_or(1.0))
+    let cell = cell.filter(|c| *c > 0.0).unwrap_or(1.0);
+    let values = buf.chunks_exact(2).take(w * h).map(|b| u16::from_be_bytes([b[0], b[1]]));
+    if !masked {
+        let data = values.map(|v| lo + v as f32 / 65535.0 * span).collect();
+        return HeightMap::new(w, h, data, cell);
+    }
+    let (data, mask): (Vec<f32>, Vec<bool>) =
+        values.map(|v| if v == 0 { (0.0, true) } else { (lo + (v - 1) as f32 / 65534.0 * span, false) }).unzip();
+    HeightMap::new(w, h, data, cell)?.with_nodata(mask)
 }
 
 /// Any image the `image` crate decodes: converted to 16-bit luminance, heights in 0..1.
@@ -247,8 +278,19 @@ fn load_npy(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
         return Err(format_err(path, format!("dtype {type_str} is not float32 or float64")));
     };
     let (rows, cols) = (rows as usize, cols as usize);
-    let data = if fortran { (0..rows * cols).map(|i| data[(i % cols) * rows + i / cols]).collect() } else { data };
-    HeightMap::new(cols, rows, data, 1.0)
+    let mut data: Vec<f32> =
+        if fortran { (0..rows * cols).map(|i| data[(i % cols) * rows + i / cols]).collect() } else { data };
+    // NaN marks a nodata cell (as [`save`] writes them); an infinite height is still refused.
+    let mask: Vec<bool> = data.iter().map(|v| v.is_nan()).collect();
+    if !mask.iter().any(|m| *m) {
+        return HeightMap::new(cols, rows, data, 1.0);
+    }
+    for (v, m) in data.iter_mut().zip(&mask) {
+        if *m {
+            *v = 0.0;
+        }
+    }
+    HeightMap::new(cols, rows, data, 1.0)?.with_nodata(mask)
 }
 
 /// Refuses a `.npy` header whose shape overflows or exceeds the limit before npyz reads it: npyz 0.9 multiplies the
@@ -291,40 +333,11 @@ fn save_npy(map: &HeightMap, path: &Path) -> Result<()> {
     let shape = [map.height() as u64, map.width() as u64];
     let mut w =
         npyz::WriteOptions::new().default_dtype().shape(&shape).writer(file).begin_nd().map_err(io_err(path))?;
-    w.extend(map.data().iter().copied()).map_err(io_err(path))?;
+    // Nodata cells are written as NaN, which [`load`] reads back as nodata.
+    let mask = map.nodata();
+    let values = map.data().iter().enumerate().map(|(i, h)| if mask.is_some_and(|m| m[i]) { f32::NAN } else { *h });
+    w.extend(values).map_err(io_err(path))?;
     w.finish().map_err(io_err(path))
-}
-
-fn load_geotiff(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
-    use tiff::decoder::{Decoder, DecodingResult};
-    use tiff::tags::Tag;
-    let terr = |e: tiff::TiffError| format_err(path, e.to_string());
-    let file = File::open(path).map_err(io_err(path))?;
-    let mut dec = Decoder::new(BufReader::new(file)).map_err(terr)?;
-    let (w, h) = dec.dimensions().map_err(terr)?;
-    // Strips may be compressed: the raw samples (at most 8 bytes each) must fit what the file can inflate to.
-    check_header(path, w as u64, h as u64, 1, file_len(path)?.saturating_mul(INFLATE_RATIO), limits)?;
-    let nodata: Option<f64> =
-        dec.get_tag_ascii_string(Tag::GdalNodata).ok().and_then(|s| s.trim().trim_end_matches('\0').parse().ok());
-    let cell = match dec.find_tag(Tag::ModelPixelScaleTag) {
-        Ok(Some(v)) => v.into_f64_vec().ok().and_then(|v| v.first().copied()).unwrap_or(1.0) as f32,
-        _ => 1.0,
-    };
-    let values: Vec<f64> = match dec.read_image().map_err(terr)? {
-        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::F64(v) => v,
-        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
-        _ => return Err(format_err(path, "unsupported sample type (float32, float64, int16, uint16, int32)")),
-    };
-    let (w, h) = (w as usize, h as usize);
-    if values.len() != w * h {
-        return Err(format_err(path, "only single-band DEMs are read"));
-    }
-    let mask: Vec<bool> = values.iter().map(|v| nodata.is_some_and(|n| *v == n) || !v.is_finite()).collect();
-    let data: Vec<f32> = values.iter().zip(&mask).map(|(v, m)| if *m { 0.0 } else { *v as f32 }).collect();
-    HeightMap::new(w, h, data, if cell > 0.0 && cell.is_finite() { cell } else { 1.0 })?.with_nodata(mask)
 }
 
 /// Reads generator parameters from JSON.

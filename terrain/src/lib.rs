@@ -2,10 +2,12 @@
 //! triangle split shared by the mesh and terrain following. Built on the `scenegraph` core; the algorithms work on
 //! plain grids and need no scene.
 
+pub mod d8_codes;
 pub mod depressions;
 pub mod error;
 pub mod facet;
 pub mod generate;
+pub mod georeference;
 pub mod grid;
 pub mod heightmap;
 pub mod io;

@@ -83,6 +83,29 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// D8 flow directions (steepest descent; flats drain towards their outlet; cells beside the border or nodata
+    /// with no lower neighbour drain off the map) as codes: esri (1 E, 2 SE, 4 S, ..., 128 NE) or richdem (1 W,
+    /// 2 NW, 3 N, ..., 8 SW); 0 is no flow (a pit, or off the map). Nodata stays nodata. Run it on a filled map
+    /// (`terrain fill`) so that every cell drains off the map.
+    D8 {
+        /// The map.
+        input: PathBuf,
+        /// Output directions (.npy keeps them exact).
+        #[arg(long)]
+        out: PathBuf,
+        /// esri or richdem.
+        #[arg(long, default_value = "esri")]
+        encoding: String,
+    },
+    /// D8 flow accumulation: how many data cells drain through each cell, itself included (exact up to 2^24 in the
+    /// f32 output). Nodata stays nodata. Run it on a filled map (`terrain fill`).
+    Accumulation {
+        /// The map.
+        input: PathBuf,
+        /// Output accumulation (.npy keeps it exact).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print a map's size, cell size, height range and nodata count.
     Info {
         /// The map.
@@ -169,6 +192,26 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             let volume: f64 = lakes.iter().map(|d| d.volume).sum();
             Ok(format!("{} depressions, {volume:.3} of water when full; wrote {}", lakes.len(), out.display()))
         }
+        Command::D8 { input, out, encoding } => {
+            let encoding: terrain::d8_codes::D8Encoding = encoding.parse()?;
+            let m = io::load(&input)?;
+            let pb = spinner("directing");
+            let to = terrain::depressions::d8_directions(&m);
+            let codes = terrain::d8_codes::d8_codes(&to, m.width(), encoding)?;
+            pb.finish_and_clear();
+            let outlets = (0..to.len()).filter(|&i| to[i] == i && !m.nodata().is_some_and(|k| k[i])).count();
+            io::save(&m.with_data(codes.iter().map(|c| *c as f32).collect())?, &out)?;
+            Ok(format!("{outlets} cells without a downstream neighbour; wrote {}", out.display()))
+        }
+        Command::Accumulation { input, out } => {
+            let m = io::load(&input)?;
+            let pb = spinner("accumulating");
+            let acc = terrain::depressions::flow_accumulation(&m);
+            pb.finish_and_clear();
+            let most = acc.iter().copied().max().unwrap_or(0);
+            io::save(&m.with_data(acc.iter().map(|a| *a as f32).collect())?, &out)?;
+            Ok(format!("at most {most} cells through one cell; wrote {}", out.display()))
+        }
         Command::Info { input } => {
             let m = io::load(&input)?;
             Ok(describe(&input, &m))
@@ -180,7 +223,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
                 Some("glb") => {
                     terrain::mesh::write_glb(&terrain::mesh::terrain_geometry(&m, &ColorRamp::default())?, &out)?
                 }
-                _ => return Err(TerrainError::UnknownFormat { path: out }),
+                _ => return Err(TerrainError::UnknownFormat { path: out, known: ".obj or .glb" }),
             }
             Ok(format!("wrote {}", out.display()))
         }

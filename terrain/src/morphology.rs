@@ -1,8 +1,10 @@
 //! Grey-scale morphology on height maps: erosion, dilation, opening, closing, white and black top-hat and the
 //! morphological gradient, with flat structuring elements (disc, square, any boolean footprint) and a non-flat ball.
 //!
-//! Cells outside the map are ignored, which for flat elements equals scipy.ndimage's `mode='nearest'`. Results equal
-//! scipy.ndimage's `grey_erosion`, `grey_dilation`, `grey_opening`, `grey_closing`, `white_tophat`, `black_tophat` and
+//! Cells outside the map are ignored, which for flat elements equals scipy.ndimage's `mode='nearest'`; nodata cells
+//! are ignored the same way (a data cell's result uses its data neighbours only) and stay nodata, their heights kept
+//! as read (scipy with nodata cells set to +∞ for erosions and −∞ for dilations). Results equal scipy.ndimage's
+//! `grey_erosion`, `grey_dilation`, `grey_opening`, `grey_closing`, `white_tophat`, `black_tophat` and
 //! `morphological_gradient` (footprint for flat elements, structure for the ball) bit for bit; the tests compare with
 //! fixtures a committed script made with scipy. Flat elements run in O(1) per cell per distinct row run (van Herk /
 //! Gil-Werman running extrema over the element's row runs: a square is one run, a disc of radius r at most r + 1),
@@ -216,16 +218,41 @@ impl StructuringElement {
 pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<HeightMap> {
     let offsets = se.offsets_within(map.width(), map.height())?;
     let flat = se.is_flat();
-    let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
     let f = map.data();
-    // Extrema of finite heights are finite (flat elements); the ball adds finite offsets, and differences can
-    // overflow, so those results are checked.
-    let plain = |v: Vec<f32>| if flat { Ok(map.with_finite_data(v)) } else { map.with_data(v) };
-    let out: Vec<f32> = match op {
-        MorphOp::Erosion => return plain(run(f, true)),
-        MorphOp::Dilation => return plain(run(f, false)),
-        MorphOp::Opening => return plain(run(&run(f, true), false)),
-        MorphOp::Closing => return plain(run(&run(f, false), true)),
+    let Some(mask) = map.nodata() else {
+        let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
+        // Extrema of finite heights are finite (flat elements); the ball adds finite offsets, and differences can
+        // overflow, so those results are checked.
+        let plain = |v: Vec<f32>| if flat { Ok(map.with_finite_data(v)) } else { map.with_data(v) };
+        return match op {
+            MorphOp::Erosion => plain(run(f, true)),
+            MorphOp::Dilation => plain(run(f, false)),
+            MorphOp::Opening => plain(run(&run(f, true), false)),
+            MorphOp::Closing => plain(run(&run(f, false), true)),
+            _ => map.with_data(derived(f, op, run)),
+        };
+    };
+    // Nodata cells are ignored as cells beyond the border are: each pass sees them as the identity of its extremum
+    // (+∞ for an erosion, −∞ for a dilation), so a data cell's result uses data cells only.
+    let run = |data: &[f32], min: bool| {
+        let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+        let masked: Vec<f32> = data.iter().zip(mask).map(|(v, m)| if *m { identity } else { *v }).collect();
+        extremum(&masked, map.width(), map.height(), &offsets, flat, min)
+    };
+    let mut out = derived(f, op, run);
+    // Nodata cells keep their heights as read. A data cell whose element reaches no data cell (only possible for a
+    // footprint without its centre) has no result: refused as a non-finite height.
+    for (o, (v, m)) in out.iter_mut().zip(f.iter().zip(mask)) {
+        if *m {
+            *o = *v;
+        }
+    }
+    map.with_data(out)
+}
+
+/// Operation `op` from the erosion / dilation pass `run` (`run(data, true)` erodes).
+fn derived(f: &[f32], op: MorphOp, run: impl Fn(&[f32], bool) -> Vec<f32>) -> Vec<f32> {
+    match op {
         MorphOp::WhiteTopHat => {
             let o = run(&run(f, true), false);
             f.iter().zip(&o).map(|(a, b)| a - b).collect()
@@ -238,8 +265,11 @@ pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<He
             let (d, e) = (run(f, false), run(f, true));
             d.iter().zip(&e).map(|(a, b)| a - b).collect()
         }
-    };
-    map.with_data(out)
+        MorphOp::Erosion => run(f, true),
+        MorphOp::Dilation => run(f, false),
+        MorphOp::Opening => run(&run(f, true), false),
+        MorphOp::Closing => run(&run(f, false), true),
+    }
 }
 
 /// Erosion (`min`) or dilation over the offsets. Dilation uses the reflected element, as scipy does.

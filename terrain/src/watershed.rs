@@ -48,9 +48,15 @@ pub struct Minimum {
 
 /// Every regional minimum (connectivity `c` both for the flat region and its neighbours), numbered in raster order of
 /// their first cell, and the label image (0 outside minima, minimum `k` labelled `k + 1`).
+///
+/// Nodata cells are outside the map: they belong to no minimum (label 0) and, like cells beyond the border, are
+/// neither lower nor higher than a data cell, so a flat of data cells whose data neighbours are all higher is a
+/// minimum even where it touches nodata (equal to `skimage.morphology.local_minima` with nodata cells at +∞).
 pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u32>) {
     let (w, h, f) = (map.width(), map.height(), map.data());
-    let mut seen = vec![false; w * h];
+    let mut seen = map.nodata().map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
+    let missing = seen.clone();
+    let has_nodata = map.nodata().is_some();
     let mut labels = vec![0u32; w * h];
     let mut minima = Vec::new();
     for start in 0..w * h {
@@ -65,6 +71,9 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
         let mut minimum = true;
         while let Some(i) = queue.pop_front() {
             for j in neighbours(w, h, i, c) {
+                if has_nodata && missing[j] {
+                    continue;
+                }
                 if f[j] < v {
                     minimum = false;
                 } else if f[j] == v && !seen[j] {
@@ -99,27 +108,41 @@ pub enum Drain {
 /// Where each cell's rain runs: the index of the neighbour it drains to, or itself for cells of a regional minimum.
 /// Ties go to the first neighbour in [`NEIGHBOURS`] order. Cells of a flat region that is not a minimum drain towards
 /// the region's lower border by distance (breadth first from the cells that have a lower neighbour), never by scan
-/// order.
+/// order. Nodata cells are outside the map: no cell drains into one, and each points to itself (it has no
+/// direction; [`regional_minima`] gives it no label).
 pub fn drainage(map: &HeightMap, rule: Drain) -> Vec<usize> {
     drainage_to(map, rule, false)
 }
 
 /// [`drainage`], optionally with the map's border as an outlet: border cells with no lower neighbour drain off the
-/// map (they point to themselves) and the flats around them drain towards them.
+/// map (they point to themselves) and the flats around them drain towards them. Nodata cells are outside the map:
+/// they point to themselves, no cell drains into one, and with border outlets a data cell with a nodata neighbour
+/// (8-connected) is a border cell (as [`crate::depressions::fill_depressions`] treats it).
 pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) -> Vec<usize> {
     let (w, h, f) = (map.width(), map.height(), map.data());
+    let nodata = map.nodata();
+    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     let mut to: Vec<usize> = (0..w * h).collect();
-    let mut resolved = vec![false; w * h];
+    // Nodata cells are resolved from the start (to themselves) and never enter the queue.
+    let mut resolved = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
     let mut queue = VecDeque::new();
     for i in 0..w * h {
+        if missing(i) {
+            continue;
+        }
         let (x, y) = ((i % w) as isize, (i / w) as isize);
         let mut best: Option<(f32, usize)> = None;
+        let mut beside_nodata = false;
         for &(dx, dy) in &NEIGHBOURS {
             let (xx, yy) = (x + dx, y + dy);
             if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
                 continue;
             }
             let j = yy as usize * w + xx as usize;
+            if missing(j) {
+                beside_nodata = true;
+                continue;
+            }
             if f[j] >= f[i] {
                 continue;
             }
@@ -135,7 +158,7 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
             to[i] = j;
             resolved[i] = true;
             queue.push_back(i);
-        } else if border_outlets && (x == 0 || y == 0 || x == w as isize - 1 || y == h as isize - 1) {
+        } else if border_outlets && (beside_nodata || x == 0 || y == 0 || x == w as isize - 1 || y == h as isize - 1) {
             resolved[i] = true;
             queue.push_back(i);
         }
@@ -154,14 +177,19 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
 }
 
 /// The watershed by rain simulation: every cell gets the label (1-based) of the regional minimum (8-connected) its
-/// rain reaches by following [`drainage`]. Returns the labels and the minima.
+/// rain reaches by following [`drainage`]; nodata cells get 0 (every data cell reaches a minimum of data cells).
+/// Returns the labels and the minima.
 pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) {
     let (minima, min_labels) = regional_minima(map, Connectivity::Eight);
     let to = drainage(map, rule);
     let n = to.len();
+    let nodata = map.nodata();
     let mut label = min_labels.clone();
     let mut path = Vec::new();
     for start in 0..n {
+        if nodata.is_some_and(|m| m[start]) {
+            continue;
+        }
         let mut i = start;
         while label[i] == 0 {
             path.push(i);
@@ -195,6 +223,10 @@ pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
 /// queue by (height, arrival order), seeded with the markers in raster order, labelling each cell as it is first
 /// reached. Without markers, the regional minima of the same connectivity are the markers. The queue is the same
 /// binary heap as scikit-image's (same sift rules), so even ties between markers resolve identically.
+///
+/// Nodata cells are outside the map, as scikit-image's `mask=valid`: markers on them are dropped, the flood never
+/// enters them, and they keep label 0 (as do data cells that no marker reaches through data cells). Markers all on
+/// nodata are refused like no marker.
 pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity) -> Result<Vec<u32>> {
     let (w, h, f) = (map.width(), map.height(), map.data());
     let mut out = match markers {
@@ -202,6 +234,23 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
         Some(m) => return Err(TerrainError::SizeMismatch { len: m.len(), width: w, height: h }),
         None => regional_minima(map, c).1,
     };
+    // Nodata cells are marked taken for the flood (label u32::MAX, reserved on a map with nodata), cleared to 0 at
+    // the end: the flood's inner loop stays as without nodata.
+    const OUTSIDE: u32 = u32::MAX;
+    let nodata = map.nodata();
+    if let Some(mask) = nodata {
+        if out.contains(&OUTSIDE) {
+            return Err(TerrainError::InvalidParameter {
+                name: "markers",
+                reason: format!("label {OUTSIDE} is reserved on a map with nodata"),
+            });
+        }
+        for (l, m) in out.iter_mut().zip(mask) {
+            if *m {
+                *l = 0;
+            }
+        }
+    }
     if out.iter().all(|l| *l == 0) {
         return Err(TerrainError::InvalidParameter { name: "markers", reason: "no marker to flood from".into() });
     }
@@ -209,6 +258,13 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
     for (i, l) in out.iter().enumerate() {
         if *l != 0 {
             heap.push(Item::new(f[i], 0, i));
+        }
+    }
+    if let Some(mask) = nodata {
+        for (l, m) in out.iter_mut().zip(mask) {
+            if *m {
+                *l = OUTSIDE;
+            }
         }
     }
     let offsets: Vec<isize> = c.offsets().iter().map(|&(dx, dy)| dy * w as isize + dx).collect();
@@ -232,6 +288,11 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
             for j in neighbours(w, h, i, c) {
                 visit(j, &mut out, &mut heap);
             }
+        }
+    }
+    if nodata.is_some() {
+        for l in out.iter_mut().filter(|l| **l == OUTSIDE) {
+            *l = 0;
         }
     }
     Ok(out)

@@ -112,7 +112,7 @@ fn load_checked(path: &Path, limits: &ReadLimits) -> Result<(), String> {
 #[test]
 fn every_seed_loads_or_is_refused_without_panicking() {
     let dir = scratch("seeds");
-    let limits = ReadLimits { max_cells: 1 << 20 };
+    let limits = ReadLimits { max_cells: 1 << 20, ..ReadLimits::default() };
     for (k, (ext, bytes)) in corpus().iter().enumerate() {
         let p = dir.join(format!("seed{k}.{ext}"));
         std::fs::write(&p, bytes).unwrap();
@@ -127,7 +127,7 @@ fn mutated_files_never_panic_and_what_loads_is_within_the_limit() {
     let iters = env("TERRAIN_FUZZ_ITERS", 3000);
     let mut rng = ChaCha8Rng::seed_from_u64(env("TERRAIN_FUZZ_SEED", 12));
     let dir = scratch("mutants");
-    let limits = ReadLimits { max_cells: 1 << 20 };
+    let limits = ReadLimits { max_cells: 1 << 20, ..ReadLimits::default() };
     let silence = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let mut failures = Vec::new();

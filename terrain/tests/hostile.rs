@@ -139,7 +139,7 @@ fn file_headers_are_checked_before_anything_is_allocated() {
     let ok = d.join("ok.npy");
     terrain::io::save(&hills(), &ok).unwrap();
     assert!(terrain::io::load(&ok).is_ok());
-    let tight = terrain::io::ReadLimits { max_cells: 100 };
+    let tight = terrain::io::ReadLimits { max_cells: 100, ..Default::default() };
     assert!(terrain::io::load_with(&ok, &tight).is_err(), "17 × 13 cells are more than 100");
     // A missing input with an enormous element: a clear error, at once.
     let out = Command::new(env!("CARGO_BIN_EXE_terrain"))

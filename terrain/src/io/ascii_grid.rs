@@ -3,8 +3,8 @@
 //! north edge down. Cells equal to `NODATA_value` (or not finite) are nodata.
 //!
 //! The header is checked against the limit and against the file's length (each value takes at least two bytes)
-//! before the heights are allocated; a count of values other than `ncols × nrows`, a bad number, or a map with no
-//! data cell is refused with the line it is on.
+//! before the heights are allocated; a count of values other than `ncols × nrows` or a bad number is refused with
+//! the line it is on, a map with no data cell with [`crate::TerrainError::AllNodata`].
 
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -85,9 +85,6 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     }
     if data.len() != cells {
         return Err(format_err(path, format!("{} values for {w}×{h} cells", data.len())));
-    }
-    if mask.iter().all(|m| *m) {
-        return Err(format_err(path, "every cell is nodata: the map has no data"));
     }
     HeightMap::new(w, h, data, cell as f32)?.with_nodata(mask)
 }
