@@ -146,7 +146,12 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
                 let pb = spinner("generating");
                 let map = generate(&params)?;
                 pb.finish_and_clear();
-                io::save(&map, &out)?;
+                io::save(&map, &out).map_err(|e| match e {
+                    TerrainError::UnknownFormat { path, .. } => {
+                        TerrainError::UnknownFormat { path, known: ".png, .r32, .npy, .tif, .asc or .json" }
+                    }
+                    e => e,
+                })?;
             }
             Ok(format!("wrote {} ({size}×{size})", out.display()))
         }
@@ -247,8 +252,15 @@ fn describe(path: &std::path::Path, m: &HeightMap) -> String {
     } else {
         format!("heights {lo} .. {hi} (mean {:.4} over {count} data cells)", sum / count as f64)
     };
+    // A geographic raster's cell size is in metres at its centre latitude; say so.
+    let geographic = m
+        .georeference()
+        .filter(|g| g.is_geographic())
+        .and_then(|g| g.centre_latitude(m.height()))
+        .map(|lat| format!(" m (geographic: degrees converted at latitude {lat:.4})"))
+        .unwrap_or_default();
     format!(
-        "{}: {}×{} cells, cell size {}, {heights}, {nodata} nodata cells ({share:.2} %)",
+        "{}: {}×{} cells, cell size {}{geographic}, {heights}, {nodata} nodata cells ({share:.2} %)",
         path.display(),
         m.width(),
         m.height(),
