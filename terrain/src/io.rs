@@ -1,6 +1,6 @@
 //! Height-map files, chosen by extension: 16-bit greyscale PNG (default; the height range rides in text chunks so a
 //! round trip is exact to 1/65535 of it), 8-bit PNG, any image (colour → luminance), raw little-endian f32 `.r32`
-//! (square), NumPy `.npy` (2-D f32 or f64, NaN = nodata), GeoTIFF DEMs (any integer or float samples, the GDAL
+//! (square, NaN = nodata), NumPy `.npy` (2-D f32 or f64, NaN = nodata), GeoTIFF DEMs (any integer or float samples, the GDAL
 //! nodata value kept as a mask and the georeference kept on the map; written as float32), ESRI ASCII grids `.asc`
 //! (read and written, with their NODATA_value), and the generator's parameters as `.json`.
 
@@ -105,7 +105,7 @@ fn file_len(path: &Path) -> Result<u64> {
 }
 
 /// Saves a height map; `.png` is 16-bit with the range stored (value 0 reserved for nodata when the map has some),
-/// `.r32` needs a square map (and keeps no mask), `.npy` is f32 with NaN at nodata cells, `.tif` a float32 GeoTIFF
+/// `.r32` needs a square map, `.r32` and `.npy` are f32 with NaN at nodata cells, `.tif` a float32 GeoTIFF
 /// with the GDAL nodata tag and the map's georeference, `.asc` an ESRI grid with its NODATA_value.
 pub fn save(map: &HeightMap, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
@@ -236,8 +236,30 @@ fn load_r32(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     if side * side != n || n == 0 {
         return Err(format_err(path, format!("{n} values is not a square map")));
     }
-    let data = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-    HeightMap::new(side, side, data, 1.0)
+    let mut data: Vec<f32> = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    match nan_as_nodata(&mut data) {
+        None => HeightMap::new(side, side, data, 1.0),
+        Some(mask) => HeightMap::new(side, side, data, 1.0)?.with_nodata(mask),
+    }
+}
+
+/// Takes NaN heights as nodata (as the `.npy` and `.r32` writers mark them): the mask, if any is NaN, with those
+/// heights set to 0. Infinite heights stay, for [`HeightMap::new`] to refuse.
+fn nan_as_nodata(data: &mut [f32]) -> Option<Vec<bool>> {
+    if !data.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    let mask: Vec<bool> = data.iter().map(|v| v.is_nan()).collect();
+    for v in data.iter_mut().filter(|v| v.is_nan()) {
+        *v = 0.0;
+    }
+    Some(mask)
+}
+
+/// The heights to write, NaN at nodata cells.
+fn with_nan_at_nodata(map: &HeightMap) -> impl Iterator<Item = f32> + '_ {
+    let mask = map.nodata();
+    map.data().iter().enumerate().map(move |(i, h)| if mask.is_some_and(|m| m[i]) { f32::NAN } else { *h })
 }
 
 fn save_r32(map: &HeightMap, path: &Path) -> Result<()> {
@@ -248,7 +270,7 @@ fn save_r32(map: &HeightMap, path: &Path) -> Result<()> {
         });
     }
     let mut w = BufWriter::new(File::create(path).map_err(io_err(path))?);
-    for h in map.data() {
+    for h in with_nan_at_nodata(map) {
         w.write_all(&h.to_le_bytes()).map_err(io_err(path))?;
     }
     w.flush().map_err(io_err(path))
@@ -281,16 +303,10 @@ fn load_npy(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     let mut data: Vec<f32> =
         if fortran { (0..rows * cols).map(|i| data[(i % cols) * rows + i / cols]).collect() } else { data };
     // NaN marks a nodata cell (as [`save`] writes them); an infinite height is still refused.
-    let mask: Vec<bool> = data.iter().map(|v| v.is_nan()).collect();
-    if !mask.iter().any(|m| *m) {
-        return HeightMap::new(cols, rows, data, 1.0);
+    match nan_as_nodata(&mut data) {
+        None => HeightMap::new(cols, rows, data, 1.0),
+        Some(mask) => HeightMap::new(cols, rows, data, 1.0)?.with_nodata(mask),
     }
-    for (v, m) in data.iter_mut().zip(&mask) {
-        if *m {
-            *v = 0.0;
-        }
-    }
-    HeightMap::new(cols, rows, data, 1.0)?.with_nodata(mask)
 }
 
 /// Refuses a `.npy` header whose shape overflows or exceeds the limit before npyz reads it: npyz 0.9 multiplies the
@@ -334,9 +350,7 @@ fn save_npy(map: &HeightMap, path: &Path) -> Result<()> {
     let mut w =
         npyz::WriteOptions::new().default_dtype().shape(&shape).writer(file).begin_nd().map_err(io_err(path))?;
     // Nodata cells are written as NaN, which [`load`] reads back as nodata.
-    let mask = map.nodata();
-    let values = map.data().iter().enumerate().map(|(i, h)| if mask.is_some_and(|m| m[i]) { f32::NAN } else { *h });
-    w.extend(values).map_err(io_err(path))?;
+    w.extend(with_nan_at_nodata(map)).map_err(io_err(path))?;
     w.finish().map_err(io_err(path))
 }
 

@@ -14,6 +14,9 @@ use terrain::{FractalMethod, FractalParams, HeightMap, TerrainError, generate, i
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The band (from 1) to read from a multi-band GeoTIFF (one is refused without it).
+    #[arg(long, global = true)]
+    band: Option<u16>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -129,6 +132,8 @@ fn spinner(msg: &str) -> indicatif::ProgressBar {
 }
 
 fn run(cli: Cli) -> Result<String, TerrainError> {
+    let limits = io::ReadLimits { band: cli.band, ..io::ReadLimits::default() };
+    let load = |path: &PathBuf| io::load_with(path, &limits);
     match cli.command {
         Command::Generate { size, seed, roughness, amplitude, method, out } => {
             let n = size.checked_sub(1).filter(|n| n.is_power_of_two()).ok_or_else(|| {
@@ -158,7 +163,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         Command::Filter { op, se, input, output } => {
             let op: MorphOp = op.parse()?;
             let se: StructuringElement = se.parse()?;
-            let map = io::load(&input)?;
+            let map = load(&input)?;
             let pb = spinner("filtering");
             let out = apply(&map, op, &se)?;
             pb.finish_and_clear();
@@ -167,7 +172,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         }
         Command::Watershed { input, out, method, steepest, lines } => {
             use terrain::watershed::{Connectivity, Drain, flood_watershed, rain_watershed, watershed_lines};
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             let pb = spinner("segmenting");
             let labels = match method.as_str() {
                 "rain" => rain_watershed(&m, if steepest { Drain::Steepest } else { Drain::Lowest }).0,
@@ -189,7 +194,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             Ok(format!("{basins} basins; wrote {}", out.display()))
         }
         Command::Fill { input, out } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             // One fill serves the output and the list of lakes.
             let filled = terrain::depressions::fill_depressions(&m);
             let lakes = terrain::depressions::depressions_in(&m, &filled)?;
@@ -199,7 +204,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         }
         Command::D8 { input, out, encoding } => {
             let encoding: terrain::d8_codes::D8Encoding = encoding.parse()?;
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             let pb = spinner("directing");
             let to = terrain::depressions::d8_directions(&m);
             let codes = terrain::d8_codes::d8_codes(&to, m.width(), encoding)?;
@@ -209,7 +214,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             Ok(format!("{outlets} cells without a downstream neighbour; wrote {}", out.display()))
         }
         Command::Accumulation { input, out } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             let pb = spinner("accumulating");
             let acc = terrain::depressions::flow_accumulation(&m);
             pb.finish_and_clear();
@@ -218,11 +223,11 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             Ok(format!("at most {most} cells through one cell; wrote {}", out.display()))
         }
         Command::Info { input } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             Ok(describe(&input, &m))
         }
         Command::Mesh { input, out } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             match out.extension().and_then(|e| e.to_str()) {
                 Some("obj") => write_obj(&m, &out)?,
                 Some("glb") => {

@@ -54,9 +54,8 @@ pub struct Minimum {
 /// minimum even where it touches nodata (equal to `skimage.morphology.local_minima` with nodata cells at +∞).
 pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u32>) {
     let (w, h, f) = (map.width(), map.height(), map.data());
-    let mut seen = map.nodata().map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
-    let missing = seen.clone();
-    let has_nodata = map.nodata().is_some();
+    let nodata = map.nodata();
+    let mut seen = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
     let mut labels = vec![0u32; w * h];
     let mut minima = Vec::new();
     for start in 0..w * h {
@@ -71,7 +70,7 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
         let mut minimum = true;
         while let Some(i) = queue.pop_front() {
             for j in neighbours(w, h, i, c) {
-                if has_nodata && missing[j] {
+                if nodata.is_some_and(|m| m[j]) {
                     continue;
                 }
                 if f[j] < v {

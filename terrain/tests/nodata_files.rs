@@ -30,11 +30,17 @@ fn count(m: &HeightMap) -> usize {
 
 #[test]
 fn every_writer_keeps_the_mask() {
-    let m = holed();
+    // Square, for .r32.
+    let full = holed();
+    let side = full.height().min(full.width());
+    let (data, mask): (Vec<f32>, Vec<bool>) = (0..side * side)
+        .map(|i| (full.at(i % side, i / side), full.nodata().unwrap()[(i / side) * full.width() + i % side]))
+        .unzip();
+    let m = HeightMap::new(side, side, data, 1.0).unwrap().with_nodata(mask).unwrap();
     let mask = m.nodata().unwrap();
     assert!(count(&m) > 100);
     let (lo, hi) = m.min_max();
-    for ext in ["npy", "tif", "asc", "png"] {
+    for ext in ["npy", "tif", "asc", "png", "r32"] {
         let p = tmp(&format!("holed.{ext}"));
         save(&m, &p).unwrap();
         let back = load(&p).unwrap();
@@ -162,6 +168,12 @@ fn a_multi_band_tiff_needs_a_band() {
             assert!(matches!(band(b), Err(TerrainError::InvalidParameter { name: "band", .. })), "{f}: band {b}");
         }
     }
+    let bin = env!("CARGO_BIN_EXE_terrain");
+    let planar = here("tests/fixtures/bands_planar_u16.tif");
+    let out = Command::new(bin).arg("info").arg(&planar).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("3 bands"));
+    let out = Command::new(bin).args(["info", "--band", "3"]).arg(&planar).output().unwrap();
+    assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("heights 7 .. 7"));
     // A band of a single-band file: only band 1 exists.
     let single = here("tests/fixtures/dem_u16.tif");
     assert!(load_with(&single, &ReadLimits { band: Some(1), ..ReadLimits::default() }).is_ok());
