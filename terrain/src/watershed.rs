@@ -205,8 +205,9 @@ pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) 
     (label, minima)
 }
 
-/// Watershed lines: cells with a 4-neighbour of a smaller label (one cell thick, on the higher-labelled side). Only
-/// whole rows of `width` labels form the grid: with a width of 0, or for a trailing partial row, no line.
+/// Watershed lines: cells with a 4-neighbour of a smaller label (one cell thick, on the higher-labelled side). Label
+/// 0 (nodata, or a cell no marker reached) is no basin: a basin's edge against it is not a line. Only whole rows of
+/// `width` labels form the grid: with a width of 0, or for a trailing partial row, no line.
 pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
     if width == 0 {
         return vec![false; labels.len()];
@@ -214,7 +215,9 @@ pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
     let h = labels.len() / width;
     let whole = width * h;
     (0..labels.len())
-        .map(|i| i < whole && neighbours(width, h, i, Connectivity::Four).any(|j| labels[j] < labels[i]))
+        .map(|i| {
+            i < whole && neighbours(width, h, i, Connectivity::Four).any(|j| labels[j] != 0 && labels[j] < labels[i])
+        })
         .collect()
 }
 

@@ -7,7 +7,9 @@ use std::path::Path;
 use terrain::HeightMap;
 use terrain::depressions::{d8_directions, depressions, fill_depressions, flow_accumulation, merge_tree};
 use terrain::morphology::{MorphOp, StructuringElement, apply};
-use terrain::watershed::{Connectivity, Drain, NEIGHBOURS, flood_watershed, rain_watershed, regional_minima};
+use terrain::watershed::{
+    Connectivity, Drain, NEIGHBOURS, flood_watershed, rain_watershed, regional_minima, watershed_lines,
+};
 
 fn load(dir: &str, name: &str) -> HeightMap {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(dir).join(name);
@@ -80,6 +82,9 @@ fn a_nodata_frame_is_the_border() {
             let ((lm, _), (lf, _)) = (rain_watershed(&m, rule), rain_watershed(&f, rule));
             assert_eq!(crop(&lf, &m), lm, "{input} {rule:?}: rain");
             assert!(frame_cells(&f).all(|i| lf[i] == 0));
+            let (wm, wf) = (watershed_lines(&lm, m.width()), watershed_lines(&lf, f.width()));
+            assert_eq!(crop(&wf, &m), wm, "{input} {rule:?}: no line along the nodata frame");
+            assert!(frame_cells(&f).all(|i| !wf[i]));
         }
         // Depressions and the merge tree.
         let (pm, pf) = (depressions(&m), depressions(&f));

@@ -65,8 +65,8 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
         return Err(format_err(path, format!("{} samples for {w}×{h} cells", values.len())));
     }
     let mask: Vec<bool> = values.iter().map(|v| nodata.is_some_and(|n| *v == n) || !v.is_finite()).collect();
-    let data: Vec<f32> =
-        values.iter().zip(&mask).map(|(v, m)| if *m || v.abs() > f32::MAX as f64 { 0.0 } else { *v as f32 }).collect();
+    // A height beyond f32's range becomes infinite, which HeightMap::new refuses with its cell.
+    let data: Vec<f32> = values.iter().zip(&mask).map(|(v, m)| if *m { 0.0 } else { *v as f32 }).collect();
     let cell = cell_size(&georeference, h as usize);
     let map = HeightMap::new(w as usize, h as usize, data, cell)?.with_nodata(mask)?;
     Ok(match georeference {
