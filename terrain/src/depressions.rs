@@ -182,18 +182,35 @@ pub fn d8_directions(map: &HeightMap) -> Vec<usize> {
 /// cells. On a filled map the accumulations of the outlets (cells that point to themselves) add up to the number
 /// of data cells.
 pub fn flow_accumulation(map: &HeightMap) -> Vec<u32> {
-    let to = d8_directions(map);
+    accumulate(&d8_directions(map), map.nodata()).expect("D8 directions of the map point into it")
+}
+
+/// Flow accumulation over any directions `to` (each cell's downstream cell, itself for an outlet or pit), for
+/// instance D8 grids from another tool: how many data cells drain through each cell, itself included, 0 at the
+/// `nodata` cells (which must not be downstream of a data cell). Cells on a cycle are not counted downstream of it.
+/// A direction outside the grid, a mask of another length, or a data cell draining into nodata is refused.
+pub fn accumulate(to: &[usize], nodata: Option<&[bool]>) -> crate::Result<Vec<u32>> {
     let n = to.len();
+    let bad = |reason: String| Err(crate::TerrainError::InvalidParameter { name: "directions", reason });
+    if let Some(m) = nodata
+        && m.len() != n
+    {
+        return bad(format!("a mask of {} cells for {n} directions", m.len()));
+    }
+    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     let mut indegree = vec![0u32; n];
     for (i, &t) in to.iter().enumerate() {
+        if t >= n {
+            return bad(format!("cell {i} drains to {t}, outside the {n} cells"));
+        }
         if t != i {
+            if missing(t) && !missing(i) {
+                return bad(format!("data cell {i} drains into nodata cell {t}"));
+            }
             indegree[t] += 1;
         }
     }
-    let mut acc = match map.nodata() {
-        Some(mask) => mask.iter().map(|m| u32::from(!*m)).collect(),
-        None => vec![1u32; n],
-    };
+    let mut acc: Vec<u32> = (0..n).map(|i| u32::from(!missing(i))).collect();
     let mut queue: VecDeque<usize> = (0..n).filter(|&i| indegree[i] == 0).collect();
     while let Some(i) = queue.pop_front() {
         let t = to[i];
@@ -205,7 +222,7 @@ pub fn flow_accumulation(map: &HeightMap) -> Vec<u32> {
             }
         }
     }
-    acc
+    Ok(acc)
 }
 
 #[cfg(test)]

@@ -1,11 +1,13 @@
 //! A nodata cell is outside the map, for every algorithm: on a real DEM crop and on quantised noise, each with a
-//! ragged nodata border and holes, the results on data cells equal scipy's and scikit-image's with the nodata cells
-//! masked (fixtures by `tests/fixtures/make_nodata_fixtures.py`; NaN in a fixture marks nodata), and every output
+//! ragged nodata border and holes, the results on data cells equal scipy's, scikit-image's and pyflwdir's with the
+//! nodata cells masked (fixtures by `tests/fixtures/make_nodata_fixtures.py`; NaN in a fixture marks nodata), and every output
 //! keeps the input's mask.
 
 use std::path::Path;
 
 use terrain::HeightMap;
+use terrain::d8_codes::{D8Encoding, d8_codes};
+use terrain::depressions::{accumulate, fill_depressions};
 use terrain::morphology::{MorphOp, StructuringElement, apply};
 use terrain::watershed::{Connectivity, flood_watershed, regional_minima};
 
@@ -101,4 +103,64 @@ fn regional_minima_and_flooding_match_skimage_with_a_mask() {
         only_nodata[0] = 1;
         assert!(flood_watershed(&map, Some(&only_nodata), Connectivity::Eight).is_err());
     }
+}
+
+#[test]
+fn filling_matches_pyflwdir_from_the_edge_of_the_data() {
+    for input in INPUTS {
+        let map = load(&format!("{input}.input.npy"));
+        let mask = map.nodata().unwrap();
+        let want = load(&format!("{input}.filled.npy"));
+        assert_eq!(want.nodata(), Some(mask));
+        let got = fill_depressions(&map);
+        let diff = (0..mask.len()).filter(|&i| !mask[i] && got.data()[i].to_bits() != want.data()[i].to_bits()).count();
+        assert_eq!(diff, 0, "{input}: {diff} data cells differ");
+        let raised = (0..mask.len()).filter(|&i| !mask[i] && got.data()[i] > map.data()[i]).count();
+        assert!(raised > 10, "{input}: the fixture has depressions ({raised} cells raised)");
+    }
+}
+
+/// ESRI codes (pyflwdir's, 0 = no flow) to downstream indices; a step off the grid is an outlet.
+fn decode_esri(codes: &[u32], w: usize, h: usize) -> Vec<usize> {
+    let step = |c: u32| match c {
+        1 => (1, 0),
+        2 => (1, 1),
+        4 => (0, 1),
+        8 => (-1, 1),
+        16 => (-1, 0),
+        32 => (-1, -1),
+        64 => (0, -1),
+        128 => (1, -1),
+        _ => (0, 0),
+    };
+    (0..codes.len())
+        .map(|i| {
+            let (dx, dy) = step(codes[i]);
+            let (x, y) = ((i % w) as isize + dx, (i / w) as isize + dy);
+            if x < 0 || y < 0 || x >= w as isize || y >= h as isize { i } else { y as usize * w + x as usize }
+        })
+        .collect()
+}
+
+#[test]
+fn accumulation_over_pyflwdir_directions_matches_its_upstream_area() {
+    for input in INPUTS {
+        let map = load(&format!("{input}.input.npy"));
+        let mask = map.nodata().unwrap();
+        let codes = labels(&format!("{input}.pyflwdir_d8.npy"));
+        let to = decode_esri(&codes, map.width(), map.height());
+        assert!((0..to.len()).all(|i| !mask[i] || to[i] == i || codes[i] == 0));
+        // Our ESRI table is pyflwdir's: encoding the decoded directions gives its codes back on data cells.
+        let again = d8_codes(&to, map.width(), D8Encoding::Esri).unwrap();
+        assert!((0..to.len()).all(|i| mask[i] || again[i] as u32 == codes[i]), "{input}: ESRI codes");
+        let got = accumulate(&to, Some(mask)).unwrap();
+        let want = labels(&format!("{input}.pyflwdir_upstream.npy"));
+        assert_eq!(got, want, "{input}: accumulation (0 at nodata)");
+        assert!(got.iter().copied().max().unwrap() > 100);
+    }
+    // Directions out of the grid, into nodata, or a mask of another size are refused.
+    assert!(accumulate(&[0, 5], None).is_err());
+    assert!(accumulate(&[1, 1], Some(&[false, true])).is_err());
+    assert!(accumulate(&[0, 1], Some(&[false])).is_err());
+    assert_eq!(accumulate(&[1, 0, 1], None).unwrap()[2], 1, "a cycle: counted once each, not around");
 }
