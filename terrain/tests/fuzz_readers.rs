@@ -104,6 +104,11 @@ fn load_checked(path: &Path, limits: &ReadLimits) -> Result<(), String> {
             if !(m.cell_size().is_finite() && m.cell_size() > 0.0) {
                 return Err(format!("cell size {}", m.cell_size()));
             }
+            if let Some(mask) = m.nodata()
+                && (mask.len() != cells || mask.iter().all(|b| *b))
+            {
+                return Err(format!("a mask of {} cells, all nodata: {}", mask.len(), mask.iter().all(|b| *b)));
+            }
             Ok(())
         }
     }
@@ -139,7 +144,9 @@ fn mutated_files_never_panic_and_what_loads_is_within_the_limit() {
         mutate(&mut rng, &mut data, donor);
         let p = dir.join(format!("m.{ext}"));
         std::fs::write(&p, &data).unwrap();
-        match load_checked(&p, &limits) {
+        // Every third mutant chooses a band, so multi-band files are read (and their band checked) too.
+        let band = (n % 3 == 2).then_some(1 + (n / 3 % 3) as u16);
+        match load_checked(&p, &ReadLimits { band, ..limits }) {
             Ok(()) => loaded += 1,
             Err(e) => {
                 let keep = dir.join(format!("failure{n}.{ext}"));
