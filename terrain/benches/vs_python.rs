@@ -1,6 +1,7 @@
 //! Side by side with the Python libraries terrain people use, in one run: grey erosion (3×3 square and radius-10
 //! disc on 4096×4096) against scipy.ndimage, the flooding watershed against scikit-image and depression filling
-//! against richdem (1024×1024), plus the 3×3 erosion against memory bandwidth (a plain copy of the map).
+//! against richdem (1024×1024), plus the 3×3 erosion against memory bandwidth (a plain copy of the map) and on the
+//! same map with nodata (the masked path; no Python counterpart).
 //!
 //! `cargo bench -p terrain --bench vs_python` (the Python side needs numpy, scipy, scikit-image and py-richdem;
 //! without them only our figures print).
@@ -28,6 +29,18 @@ fn crop(m: &HeightMap, n: usize) -> HeightMap {
     HeightMap::new(n, n, data, 1.0).unwrap()
 }
 
+/// `m` with nodata: an 8-cell frame and about one cell in twenty inside (the masked morphology path).
+fn holed(m: &HeightMap) -> HeightMap {
+    let (w, h) = (m.width(), m.height());
+    let mask = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            x < 8 || y < 8 || x + 8 >= w || y + 8 >= h || (i as u64).wrapping_mul(2_654_435_761).is_multiple_of(20)
+        })
+        .collect();
+    m.clone().with_nodata(mask).unwrap()
+}
+
 fn main() {
     let params = FractalParams { amplitude: 200.0, roughness: 0.55, ..FractalParams::new(12, 2026) };
     let big = crop(&generate(&params).unwrap(), 4096);
@@ -38,6 +51,7 @@ fn main() {
     terrain::io::save(&big, &pb).unwrap();
     terrain::io::save(&small, &ps).unwrap();
 
+    let holed_big = holed(&big);
     let threads = rayon::current_num_threads();
     println!("terrain vs Python, {threads} threads (best of several runs)");
     let copy = best(5, || {
@@ -46,6 +60,10 @@ fn main() {
     });
     let ours = [
         ("erosion_3x3_4096", best(3, || drop(apply(&big, MorphOp::Erosion, &StructuringElement::Square(3)).unwrap()))),
+        (
+            "erosion_3x3_nodata",
+            best(3, || drop(apply(&holed_big, MorphOp::Erosion, &StructuringElement::Square(3)).unwrap())),
+        ),
         (
             "erosion_disc10_4096",
             best(1, || drop(apply(&big, MorphOp::Erosion, &StructuringElement::Disc(10.0)).unwrap())),

@@ -75,7 +75,7 @@ pub enum TerrainError {
         reason: String,
     },
     /// A multi-band image read without choosing a band.
-    #[error("{path}: the image has {bands} bands; choose one (ReadLimits::band)")]
+    #[error("{path}: the image has {bands} bands; choose one (--band N, or ReadLimits::band)")]
     MultiBand {
         /// The file.
         path: PathBuf,

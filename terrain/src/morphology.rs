@@ -218,12 +218,14 @@ impl StructuringElement {
 pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<HeightMap> {
     let offsets = se.offsets_within(map.width(), map.height())?;
     let flat = se.is_flat();
+    // A flat element holding its centre gives every cell a finite extremum (the cell sees itself); without its
+    // centre a cell may see no cell (beyond the border, or only nodata), and the ball's sums and all differences can
+    // overflow: those results are checked, a non-finite one refused.
+    let finite = flat && offsets.iter().any(|&(dx, dy, _)| dx == 0 && dy == 0);
     let f = map.data();
     let Some(mask) = map.nodata() else {
         let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
-        // Extrema of finite heights are finite (flat elements); the ball adds finite offsets, and differences can
-        // overflow, so those results are checked.
-        let plain = |v: Vec<f32>| if flat { Ok(map.with_finite_data(v)) } else { map.with_data(v) };
+        let plain = |v: Vec<f32>| if finite { Ok(map.with_finite_data(v)) } else { map.with_data(v) };
         return match op {
             MorphOp::Erosion => plain(run(f, true)),
             MorphOp::Dilation => plain(run(f, false)),
@@ -236,18 +238,21 @@ pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<He
     // (+∞ for an erosion, −∞ for a dilation), so a data cell's result uses data cells only.
     let run = |data: &[f32], min: bool| {
         let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
-        let masked: Vec<f32> = data.iter().zip(mask).map(|(v, m)| if *m { identity } else { *v }).collect();
+        let masked: Vec<f32> = data.par_iter().zip(mask).map(|(v, m)| if *m { identity } else { *v }).collect();
         extremum(&masked, map.width(), map.height(), &offsets, flat, min)
     };
     let mut out = derived(f, op, run);
-    // Nodata cells keep their heights as read. A data cell whose element reaches no data cell (only possible for a
-    // footprint without its centre) has no result: refused as a non-finite height.
-    for (o, (v, m)) in out.iter_mut().zip(f.iter().zip(mask)) {
+    // Nodata cells keep their heights as read.
+    out.par_iter_mut().zip(f.par_iter().zip(mask)).for_each(|(o, (v, m))| {
         if *m {
             *o = *v;
         }
+    });
+    if finite && matches!(op, MorphOp::Erosion | MorphOp::Dilation | MorphOp::Opening | MorphOp::Closing) {
+        Ok(map.with_finite_data(out))
+    } else {
+        map.with_data(out)
     }
-    map.with_data(out)
 }
 
 /// Operation `op` from the erosion / dilation pass `run` (`run(data, true)` erodes).
@@ -454,6 +459,22 @@ mod tests {
         assert!("disc:0".parse::<StructuringElement>().is_err());
         assert_eq!("square:3".parse::<StructuringElement>().unwrap(), StructuringElement::Square(3));
         assert!("closing".parse::<MorphOp>().is_ok() && "smudge".parse::<MorphOp>().is_err());
+    }
+
+    #[test]
+    fn an_element_without_its_centre_that_sees_no_cell_is_refused() {
+        // Only the left neighbour: column 0 sees beyond the border, column 2 sees only nodata.
+        let se = StructuringElement::Footprint { width: 3, height: 1, mask: vec![true, false, false] };
+        let m = HeightMap::new(4, 1, vec![1.0, 2.0, 3.0, 4.0], 1.0).unwrap();
+        assert!(matches!(apply(&m, MorphOp::Erosion, &se), Err(TerrainError::NonFinite { x: 0, y: 0 })));
+        let inner = HeightMap::new(4, 1, vec![1.0, 2.0, 3.0, 4.0], 1.0).unwrap();
+        let holed = inner.with_nodata(vec![false, false, false, true]).unwrap();
+        let two = StructuringElement::Footprint { width: 3, height: 1, mask: vec![true, false, true] };
+        // Columns 0 and 2 see only their right (column 1 and the nodata 3) or left neighbour.
+        let e = apply(&holed, MorphOp::Erosion, &two).unwrap();
+        assert_eq!(&e.data()[..3], &[2.0, 1.0, 2.0]);
+        let shifted = StructuringElement::Footprint { width: 3, height: 1, mask: vec![false, false, true] };
+        assert!(matches!(apply(&holed, MorphOp::Erosion, &shifted), Err(TerrainError::NonFinite { x: 2, y: 0 })));
     }
 
     #[test]

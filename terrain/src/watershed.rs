@@ -228,7 +228,8 @@ pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
 ///
 /// Nodata cells are outside the map, as scikit-image's `mask=valid`: markers on them are dropped, the flood never
 /// enters them, and they keep label 0 (as do data cells that no marker reaches through data cells). Markers all on
-/// nodata are refused like no marker.
+/// nodata are refused like no marker. Without markers, the minima are [`regional_minima`]'s, which ignore nodata
+/// heights (scikit-image's own default markers would compare data cells with the heights nodata cells hold).
 pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity) -> Result<Vec<u32>> {
     let (w, h, f) = (map.width(), map.height(), map.data());
     let mut out = match markers {
