@@ -238,6 +238,10 @@ fn the_command_line_exits_with_an_error_never_a_crash_on_strange_values() {
         cases.push(vec!["filter".into(), "--se".into(), v.into(), "erosion".into(), m.into(), o.into()]);
         cases.push(vec!["filter".into(), "--se".into(), format!("square:{v}"), "dilation".into(), m.into(), o.into()]);
         cases.push(vec!["info".into(), v.into()]);
+        cases.push(vec!["info".into(), "--band".into(), v.into(), m.into()]);
+        cases.push(vec!["d8".into(), m.into(), "--out".into(), o.into(), "--encoding".into(), v.into()]);
+        cases.push(vec!["d8".into(), m.into(), "--out".into(), format!("{o}.{v}")]);
+        cases.push(vec!["accumulation".into(), v.into(), "--out".into(), o.into()]);
     }
     cases.push(vec![
         "filter".into(),
