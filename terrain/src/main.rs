@@ -14,6 +14,9 @@ use terrain::{FractalMethod, FractalParams, HeightMap, TerrainError, generate, i
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The band (from 1) to read from a multi-band GeoTIFF (one is refused without it).
+    #[arg(long, global = true)]
+    band: Option<u16>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -83,6 +86,29 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// D8 flow directions (steepest descent; flats drain towards their outlet; cells beside the border or nodata
+    /// with no lower neighbour drain off the map) as codes: esri (1 E, 2 SE, 4 S, ..., 128 NE) or richdem (1 W,
+    /// 2 NW, 3 N, ..., 8 SW); 0 is no flow (a pit, or off the map). Nodata stays nodata. Run it on a filled map
+    /// (`terrain fill`) so that every cell drains off the map.
+    D8 {
+        /// The map.
+        input: PathBuf,
+        /// Output directions (.npy keeps them exact).
+        #[arg(long)]
+        out: PathBuf,
+        /// esri or richdem.
+        #[arg(long, default_value = "esri")]
+        encoding: String,
+    },
+    /// D8 flow accumulation: how many data cells drain through each cell, itself included (exact up to 2^24 in the
+    /// f32 output). Nodata stays nodata. Run it on a filled map (`terrain fill`).
+    Accumulation {
+        /// The map.
+        input: PathBuf,
+        /// Output accumulation (.npy keeps it exact).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print a map's size, cell size, height range and nodata count.
     Info {
         /// The map.
@@ -106,6 +132,8 @@ fn spinner(msg: &str) -> indicatif::ProgressBar {
 }
 
 fn run(cli: Cli) -> Result<String, TerrainError> {
+    let limits = io::ReadLimits { band: cli.band, ..io::ReadLimits::default() };
+    let load = |path: &PathBuf| io::load_with(path, &limits);
     match cli.command {
         Command::Generate { size, seed, roughness, amplitude, method, out } => {
             let n = size.checked_sub(1).filter(|n| n.is_power_of_two()).ok_or_else(|| {
@@ -123,14 +151,19 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
                 let pb = spinner("generating");
                 let map = generate(&params)?;
                 pb.finish_and_clear();
-                io::save(&map, &out)?;
+                io::save(&map, &out).map_err(|e| match e {
+                    TerrainError::UnknownFormat { path, .. } => {
+                        TerrainError::UnknownFormat { path, known: ".png, .r32, .npy, .tif, .asc or .json" }
+                    }
+                    e => e,
+                })?;
             }
             Ok(format!("wrote {} ({size}×{size})", out.display()))
         }
         Command::Filter { op, se, input, output } => {
             let op: MorphOp = op.parse()?;
             let se: StructuringElement = se.parse()?;
-            let map = io::load(&input)?;
+            let map = load(&input)?;
             let pb = spinner("filtering");
             let out = apply(&map, op, &se)?;
             pb.finish_and_clear();
@@ -139,7 +172,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         }
         Command::Watershed { input, out, method, steepest, lines } => {
             use terrain::watershed::{Connectivity, Drain, flood_watershed, rain_watershed, watershed_lines};
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             let pb = spinner("segmenting");
             let labels = match method.as_str() {
                 "rain" => rain_watershed(&m, if steepest { Drain::Steepest } else { Drain::Lowest }).0,
@@ -161,7 +194,7 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             Ok(format!("{basins} basins; wrote {}", out.display()))
         }
         Command::Fill { input, out } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             // One fill serves the output and the list of lakes.
             let filled = terrain::depressions::fill_depressions(&m);
             let lakes = terrain::depressions::depressions_in(&m, &filled)?;
@@ -169,18 +202,38 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             let volume: f64 = lakes.iter().map(|d| d.volume).sum();
             Ok(format!("{} depressions, {volume:.3} of water when full; wrote {}", lakes.len(), out.display()))
         }
+        Command::D8 { input, out, encoding } => {
+            let encoding: terrain::d8_codes::D8Encoding = encoding.parse()?;
+            let m = load(&input)?;
+            let pb = spinner("directing");
+            let to = terrain::depressions::d8_directions(&m);
+            let codes = terrain::d8_codes::d8_codes(&to, m.width(), encoding)?;
+            pb.finish_and_clear();
+            let outlets = (0..to.len()).filter(|&i| to[i] == i && !m.nodata().is_some_and(|k| k[i])).count();
+            io::save(&m.with_data(codes.iter().map(|c| *c as f32).collect())?, &out)?;
+            Ok(format!("{outlets} cells without a downstream neighbour; wrote {}", out.display()))
+        }
+        Command::Accumulation { input, out } => {
+            let m = load(&input)?;
+            let pb = spinner("accumulating");
+            let acc = terrain::depressions::flow_accumulation(&m);
+            pb.finish_and_clear();
+            let most = acc.iter().copied().max().unwrap_or(0);
+            io::save(&m.with_data(acc.iter().map(|a| *a as f32).collect())?, &out)?;
+            Ok(format!("at most {most} cells through one cell; wrote {}", out.display()))
+        }
         Command::Info { input } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             Ok(describe(&input, &m))
         }
         Command::Mesh { input, out } => {
-            let m = io::load(&input)?;
+            let m = load(&input)?;
             match out.extension().and_then(|e| e.to_str()) {
                 Some("obj") => write_obj(&m, &out)?,
                 Some("glb") => {
                     terrain::mesh::write_glb(&terrain::mesh::terrain_geometry(&m, &ColorRamp::default())?, &out)?
                 }
-                _ => return Err(TerrainError::UnknownFormat { path: out }),
+                _ => return Err(TerrainError::UnknownFormat { path: out, known: ".obj or .glb" }),
             }
             Ok(format!("wrote {}", out.display()))
         }
@@ -204,8 +257,15 @@ fn describe(path: &std::path::Path, m: &HeightMap) -> String {
     } else {
         format!("heights {lo} .. {hi} (mean {:.4} over {count} data cells)", sum / count as f64)
     };
+    // A geographic raster's cell size is in metres at its centre latitude; say so.
+    let geographic = m
+        .georeference()
+        .filter(|g| g.is_geographic())
+        .and_then(|g| g.centre_latitude(m.height()))
+        .map(|lat| format!(" m (geographic: degrees converted at latitude {lat:.4})"))
+        .unwrap_or_default();
     format!(
-        "{}: {}×{} cells, cell size {}, {heights}, {nodata} nodata cells ({share:.2} %)",
+        "{}: {}×{} cells, cell size {}{geographic}, {heights}, {nodata} nodata cells ({share:.2} %)",
         path.display(),
         m.width(),
         m.height(),

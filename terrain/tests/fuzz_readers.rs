@@ -104,6 +104,11 @@ fn load_checked(path: &Path, limits: &ReadLimits) -> Result<(), String> {
             if !(m.cell_size().is_finite() && m.cell_size() > 0.0) {
                 return Err(format!("cell size {}", m.cell_size()));
             }
+            if let Some(mask) = m.nodata()
+                && (mask.len() != cells || mask.iter().all(|b| *b))
+            {
+                return Err(format!("a mask of {} cells, all nodata: {}", mask.len(), mask.iter().all(|b| *b)));
+            }
             Ok(())
         }
     }
@@ -112,7 +117,7 @@ fn load_checked(path: &Path, limits: &ReadLimits) -> Result<(), String> {
 #[test]
 fn every_seed_loads_or_is_refused_without_panicking() {
     let dir = scratch("seeds");
-    let limits = ReadLimits { max_cells: 1 << 20 };
+    let limits = ReadLimits { max_cells: 1 << 20, ..ReadLimits::default() };
     for (k, (ext, bytes)) in corpus().iter().enumerate() {
         let p = dir.join(format!("seed{k}.{ext}"));
         std::fs::write(&p, bytes).unwrap();
@@ -127,7 +132,7 @@ fn mutated_files_never_panic_and_what_loads_is_within_the_limit() {
     let iters = env("TERRAIN_FUZZ_ITERS", 3000);
     let mut rng = ChaCha8Rng::seed_from_u64(env("TERRAIN_FUZZ_SEED", 12));
     let dir = scratch("mutants");
-    let limits = ReadLimits { max_cells: 1 << 20 };
+    let limits = ReadLimits { max_cells: 1 << 20, ..ReadLimits::default() };
     let silence = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let mut failures = Vec::new();
@@ -139,7 +144,9 @@ fn mutated_files_never_panic_and_what_loads_is_within_the_limit() {
         mutate(&mut rng, &mut data, donor);
         let p = dir.join(format!("m.{ext}"));
         std::fs::write(&p, &data).unwrap();
-        match load_checked(&p, &limits) {
+        // Every third mutant chooses a band, so multi-band files are read (and their band checked) too.
+        let band = (n % 3 == 2).then_some(1 + (n / 3 % 3) as u16);
+        match load_checked(&p, &ReadLimits { band, ..limits }) {
             Ok(()) => loaded += 1,
             Err(e) => {
                 let keep = dir.join(format!("failure{n}.{ext}"));
@@ -231,6 +238,10 @@ fn the_command_line_exits_with_an_error_never_a_crash_on_strange_values() {
         cases.push(vec!["filter".into(), "--se".into(), v.into(), "erosion".into(), m.into(), o.into()]);
         cases.push(vec!["filter".into(), "--se".into(), format!("square:{v}"), "dilation".into(), m.into(), o.into()]);
         cases.push(vec!["info".into(), v.into()]);
+        cases.push(vec!["info".into(), "--band".into(), v.into(), m.into()]);
+        cases.push(vec!["d8".into(), m.into(), "--out".into(), o.into(), "--encoding".into(), v.into()]);
+        cases.push(vec!["d8".into(), m.into(), "--out".into(), format!("{o}.{v}")]);
+        cases.push(vec!["accumulation".into(), v.into(), "--out".into(), o.into()]);
     }
     cases.push(vec![
         "filter".into(),
