@@ -1,6 +1,6 @@
 //! The pits drops settle in: the terrain's regional minima (8-connected, plateaus included) and the basin of every
 //! vertex (the thesis's rain watershed, lowest neighbour), with the water each pit has received. A drop settles on
-//! coming near a vertex of an interior minimum; minima touching the border drain off the map, so drops run out
+//! coming near a vertex of an interior minimum; minima touching the border or nodata drain off the map, so drops run out
 //! through them instead (they still settle there if they stop). A later stage turns
 //! these accounts into lakes.
 
@@ -15,7 +15,8 @@ pub struct Pits {
     cell: f32,
     /// Per vertex: its basin (minimum index + 1; 0 where the watershed gives none).
     basin: Vec<u32>,
-    /// Per vertex: its minimum (index + 1) if the vertex belongs to a regional minimum away from the border, else 0.
+    /// Per vertex: its minimum (index + 1) if the vertex belongs to a regional minimum away from the border and
+    /// from nodata, else 0.
     minimum: Vec<u32>,
     /// The lowest vertex of each minimum (column, row).
     pub bottoms: Vec<(usize, usize)>,
@@ -29,9 +30,17 @@ impl Pits {
         let (labels, minima) = rain_watershed(map, Drain::Lowest);
         let mut minimum = vec![0u32; labels.len()];
         let (w, h) = (map.width(), map.height());
+        let nodata = map.nodata();
+        // Outside the map: beyond the border or a nodata cell (the terrain crate's rule for every algorithm).
+        let outside = |x: usize, y: usize| {
+            let on_border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            on_border
+                || nodata.is_some_and(|mask| (y - 1..=y + 1).any(|yy| (x - 1..=x + 1).any(|xx| mask[yy * w + xx])))
+        };
         for (k, m) in minima.iter().enumerate() {
-            // A minimum on the border drains off the map: drops run out through it rather than settle at it.
-            if m.cells.iter().any(|&(x, y)| x == 0 || y == 0 || x == w - 1 || y == h - 1) {
+            // A minimum on the border or beside nodata drains off the map: drops run out through it rather than
+            // settle at it.
+            if m.cells.iter().any(|&(x, y)| outside(x, y)) {
                 continue;
             }
             for &(x, y) in &m.cells {
@@ -107,5 +116,25 @@ impl Pits {
     /// All quanta settled.
     pub fn total(&self) -> u64 {
         self.quanta.iter().sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_minimum_beside_nodata_drains_off_the_map_like_one_on_the_border() {
+        // Two pits in a 9 × 5 map: one in the middle of the left half, one beside a nodata cell on the right.
+        let (w, h) = (9, 5);
+        let mut data = vec![5.0f32; w * h];
+        data[2 * w + 2] = 1.0;
+        data[2 * w + 6] = 1.0;
+        let mut mask = vec![false; w * h];
+        mask[2 * w + 7] = true;
+        let map = HeightMap::new(w, h, data, 1.0).unwrap().with_nodata(mask).unwrap();
+        let pits = Pits::new(&map);
+        assert!(pits.minimum_near(2.0, 2.0, 0.1).is_some(), "the interior pit holds water");
+        assert!(pits.minimum_near(6.0, 2.0, 0.1).is_none(), "the pit beside nodata drains off the map");
     }
 }
