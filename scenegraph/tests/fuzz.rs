@@ -76,7 +76,7 @@ fn pick_shape(k: u16) -> PickShape {
         1 => PickShape::Ray { origin: Vec3::NAN.into(), direction: Vec3::Z.into() },
         2 => PickShape::Segment { start: o.into(), end: o.into() },
         3 => PickShape::bounds(BoundingBox::new(Vec3::splat(-5.0), Vec3::splat(5.0)).unwrap()).unwrap(),
-        4 => PickShape::ConeRay { origin: o, direction: Vec3::ZERO, half_angle: 0.2 },
+        4 => PickShape::ConeRay { origin: o.into(), direction: Vec3::ZERO.into(), half_angle: 0.2 },
         5 => PickShape::point(Vec3::new(0.5, 0.5, 0.0)).unwrap(),
         6 => PickShape::Bounds(Bounds::Sphere(BoundingSphere { center: Vec3::INFINITY, radius: 1.0 })),
         _ => PickShape::cylinder_ray(o, Vec3::NEG_Z, 0.5).unwrap(),

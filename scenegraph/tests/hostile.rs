@@ -337,12 +337,12 @@ fn pick_shape_literals_are_validated_at_the_pick() {
         PickShape::Ray { origin: Vec3::ZERO.into(), direction: Vec3::splat(3.0).into() },
         PickShape::Segment { start: Vec3::ONE.into(), end: Vec3::ONE.into() },
         PickShape::Segment { start: Vec3::splat(-3e38).into(), end: Vec3::splat(3e38).into() },
-        PickShape::Point { point: inf },
-        PickShape::CylinderRay { origin: Vec3::ZERO, direction: Vec3::Z, radius: f32::NAN },
-        PickShape::CylinderSegment { start: nan, end: Vec3::ONE, radius: 1.0 },
-        PickShape::ConeRay { origin: Vec3::ZERO, direction: Vec3::ZERO, half_angle: 0.3 },
-        PickShape::ConeRay { origin: Vec3::ZERO, direction: Vec3::Z, half_angle: f32::NAN },
-        PickShape::ConeSegment { start: Vec3::ONE, end: Vec3::ONE, half_angle: 0.3 },
+        PickShape::Point { point: inf.into() },
+        PickShape::CylinderRay { origin: Vec3::ZERO.into(), direction: Vec3::Z.into(), radius: f32::NAN },
+        PickShape::CylinderSegment { start: nan.into(), end: Vec3::ONE.into(), radius: 1.0 },
+        PickShape::ConeRay { origin: Vec3::ZERO.into(), direction: Vec3::ZERO.into(), half_angle: 0.3 },
+        PickShape::ConeRay { origin: Vec3::ZERO.into(), direction: Vec3::Z.into(), half_angle: f32::NAN },
+        PickShape::ConeSegment { start: Vec3::ONE.into(), end: Vec3::ONE.into(), half_angle: 0.3 },
         PickShape::Bounds(Bounds::Sphere(BoundingSphere { center: nan, radius: 1.0 })),
     ];
     for shape in bad {

@@ -209,3 +209,32 @@ fn a_ray_far_from_the_origin_on_a_border_hits_in_double_precision() {
     let w = u.local_to_vworld_f64(s).unwrap();
     assert!(w.abs_diff_eq(DMat4::from_translation(t) * DMat4::from_scale(DVec3::splat(3.3)), 0.0));
 }
+
+/// Tubes, cones and points keep their precision far from the origin too: they are tested relative to their own
+/// origin, the geometry placed in f64 (in f32 world coordinates, steps of 0.0078 at 1e5 exceed the 0.001 tolerance).
+#[test]
+fn points_and_tubes_far_from_the_origin_pick_within_their_tolerance() {
+    use glam::{DMat4, DVec3};
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let m = DMat4::from_translation(DVec3::new(98765.4321, 12.3456, 43210.987)) * DMat4::from_scale(DVec3::splat(3.3));
+    let tg = u.new_transform_group(Transform3D::from_dmat4(m).unwrap());
+    let g = u.add_geometry(triangles(vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0]));
+    let s = u.new_shape(&[g], None).unwrap();
+    u.add_child(root, tg).unwrap();
+    u.add_child(tg, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let corner = m.transform_point3(DVec3::new(0.0, 0.0, 1.0));
+    let mut tool = PickTool::new(PickShape::point(corner).unwrap());
+    let hit = tool.pick_closest(&u).unwrap().expect("a point on the corner picks it");
+    assert!(hit.closest_distance.unwrap() < 1e-6, "{:?}", hit.closest_distance);
+    for (offset, expect) in [(0.0005, true), (0.0009, true), (0.0015, false)] {
+        tool.set_shape(PickShape::point(corner + DVec3::new(0.0, offset, 0.0)).unwrap());
+        assert_eq!(tool.pick_closest(&u).unwrap().is_some(), expect, "point {offset} above the corner");
+        // A vertical tube of radius 0.001 beside the triangle's border edge x = 0.
+        let edge = m.transform_point3(DVec3::new(0.0, 0.0, 0.5)) - DVec3::new(offset, 0.0, 0.0);
+        let tube = PickShape::cylinder_ray(edge + DVec3::Y * 10.0, DVec3::NEG_Y, 0.001).unwrap();
+        tool.set_shape(tube);
+        assert_eq!(tool.pick_closest(&u).unwrap().is_some(), expect, "tube {offset} beside the edge");
+    }
+}

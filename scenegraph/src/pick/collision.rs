@@ -59,7 +59,7 @@ impl Default for CollisionDetector {
 impl CollisionDetector {
     /// A detector with empty caches.
     pub fn new() -> Self {
-        let mut tool = PickTool::new(PickShape::Point { point: Vec3::ZERO });
+        let mut tool = PickTool::new(PickShape::Point { point: glam::DVec3::ZERO });
         tool.collision = true;
         Self { tool }
     }

@@ -9,9 +9,11 @@ use crate::math::bounds::{BoundingBox, Bounds};
 /// `PickCylinderSegment`, `PickConeRay`, `PickConeSegment`). Built through the constructors, which refuse a zero or
 /// non-finite direction, a negative radius and a cone angle outside (0, π/2).
 ///
-/// Rays and segments are double precision, as Java3D's `Point3d`/`Vector3d` (their constructors take `Vec3` or
-/// `DVec3`): they are moved into a shape's local space in f64, so a ray through a vertex as the graph places it far
-/// from the origin still meets that vertex.
+/// Points and directions are double precision, as Java3D's `Point3d`/`Vector3d` (the constructors take `Vec3` or
+/// `DVec3`): rays and segments are moved into a shape's local space in f64, so a ray through a vertex as the graph
+/// places it far from the origin still meets that vertex; tubes, cones and points are tested in world space
+/// relative to their own origin (the geometry placed in f64, then rounded), so they keep their precision far from
+/// the world's origin too.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PickShape {
     /// A ray from `origin` along the unit `direction`.
@@ -31,60 +33,46 @@ pub enum PickShape {
     /// A point; geometry within the tool's tolerance of it is picked.
     Point {
         /// The point.
-        point: Vec3,
+        point: DVec3,
     },
     /// A bounding volume.
     Bounds(Bounds),
     /// A ray with a radius.
     CylinderRay {
         /// Start.
-        origin: Vec3,
+        origin: DVec3,
         /// Unit direction.
-        direction: Vec3,
+        direction: DVec3,
         /// Radius.
         radius: f32,
     },
     /// A segment with a radius.
     CylinderSegment {
         /// Start.
-        start: Vec3,
+        start: DVec3,
         /// End.
-        end: Vec3,
+        end: DVec3,
         /// Radius.
         radius: f32,
     },
     /// A cone from its apex along the unit direction.
     ConeRay {
         /// Apex.
-        origin: Vec3,
+        origin: DVec3,
         /// Unit axis direction.
-        direction: Vec3,
+        direction: DVec3,
         /// Half-angle in radians, in (0, π/2).
         half_angle: f32,
     },
     /// A cone from `start` (apex) to `end`.
     ConeSegment {
         /// Apex.
-        start: Vec3,
+        start: DVec3,
         /// End of the axis.
-        end: Vec3,
+        end: DVec3,
         /// Half-angle in radians, in (0, π/2).
         half_angle: f32,
     },
-}
-
-fn unit(direction: Vec3) -> Result<Vec3> {
-    if !direction.is_finite() {
-        return Err(SceneGraphError::NonFinite { what: "pick direction" });
-    }
-    direction.try_normalize().ok_or(SceneGraphError::InvalidParameter {
-        name: "direction",
-        reason: "a pick ray needs a non-zero direction".into(),
-    })
-}
-
-fn finite(p: Vec3, what: &'static str) -> Result<Vec3> {
-    if p.is_finite() { Ok(p) } else { Err(SceneGraphError::NonFinite { what }) }
 }
 
 /// A finite f64 point that f32 can hold too (bounds and the broad phase are f32).
@@ -132,19 +120,6 @@ fn angle(a: f32) -> Result<f32> {
     }
 }
 
-fn segment(start: Vec3, end: Vec3) -> Result<(Vec3, Vec3)> {
-    let (s, e) = (finite(start, "segment start")?, finite(end, "segment end")?);
-    // Equal ends, or ends so close or so far apart that the axis has no finite unit direction.
-    let d = e - s;
-    if s == e || !d.is_finite() || d.try_normalize().is_none() {
-        return Err(SceneGraphError::InvalidParameter {
-            name: "segment",
-            reason: "start and end must differ by a finite, non-zero vector".into(),
-        });
-    }
-    Ok((s, e))
-}
-
 impl PickShape {
     /// Java3D `PickRay` (f32 or f64 points: `Vec3` or `DVec3`).
     pub fn ray(origin: impl Into<DVec3>, direction: impl Into<DVec3>) -> Result<Self> {
@@ -158,8 +133,8 @@ impl PickShape {
     }
 
     /// Java3D `PickPoint`.
-    pub fn point(point: Vec3) -> Result<Self> {
-        Ok(PickShape::Point { point: finite(point, "pick point")? })
+    pub fn point(point: impl Into<DVec3>) -> Result<Self> {
+        Ok(PickShape::Point { point: finite64(point.into(), "pick point")? })
     }
 
     /// Java3D `PickBounds`.
@@ -174,40 +149,40 @@ impl PickShape {
     }
 
     /// Java3D `PickCylinderRay`.
-    pub fn cylinder_ray(origin: Vec3, direction: Vec3, r: f32) -> Result<Self> {
+    pub fn cylinder_ray(origin: impl Into<DVec3>, direction: impl Into<DVec3>, r: f32) -> Result<Self> {
         Ok(PickShape::CylinderRay {
-            origin: finite(origin, "ray origin")?,
-            direction: unit(direction)?,
+            origin: finite64(origin.into(), "ray origin")?,
+            direction: unit64(direction.into())?,
             radius: radius(r)?,
         })
     }
 
     /// Java3D `PickCylinderSegment`.
-    pub fn cylinder_segment(start: Vec3, end: Vec3, r: f32) -> Result<Self> {
-        let (start, end) = segment(start, end)?;
+    pub fn cylinder_segment(start: impl Into<DVec3>, end: impl Into<DVec3>, r: f32) -> Result<Self> {
+        let (start, end) = segment64(start.into(), end.into())?;
         Ok(PickShape::CylinderSegment { start, end, radius: radius(r)? })
     }
 
     /// Java3D `PickConeRay`.
-    pub fn cone_ray(origin: Vec3, direction: Vec3, half_angle: f32) -> Result<Self> {
+    pub fn cone_ray(origin: impl Into<DVec3>, direction: impl Into<DVec3>, half_angle: f32) -> Result<Self> {
         Ok(PickShape::ConeRay {
-            origin: finite(origin, "cone apex")?,
-            direction: unit(direction)?,
+            origin: finite64(origin.into(), "cone apex")?,
+            direction: unit64(direction.into())?,
             half_angle: angle(half_angle)?,
         })
     }
 
     /// Java3D `PickConeSegment`.
-    pub fn cone_segment(start: Vec3, end: Vec3, half_angle: f32) -> Result<Self> {
-        let (start, end) = segment(start, end)?;
+    pub fn cone_segment(start: impl Into<DVec3>, end: impl Into<DVec3>, half_angle: f32) -> Result<Self> {
+        let (start, end) = segment64(start.into(), end.into())?;
         Ok(PickShape::ConeSegment { start, end, half_angle: angle(half_angle)? })
     }
 
     /// Checks a shape however it was made (the enum's fields are public): what the constructors refuse is refused,
     /// and a direction must be of unit length (within 1e-4). Every pick runs this first.
     pub fn validate(&self) -> Result<()> {
-        let unit_dir = |d: Vec3| -> Result<()> {
-            unit(d)?;
+        let unit_dir = |d: DVec3| -> Result<()> {
+            unit64(d)?;
             if (d.length() - 1.0).abs() > 1e-4 {
                 return Err(SceneGraphError::InvalidParameter {
                     name: "direction",
@@ -219,34 +194,27 @@ impl PickShape {
         match self {
             PickShape::Ray { origin, direction } => {
                 finite64(*origin, "ray origin")?;
-                let d = unit64(*direction)?;
-                if (direction.length() - 1.0).abs() > 1e-4 {
-                    return Err(SceneGraphError::InvalidParameter {
-                        name: "direction",
-                        reason: format!("{d} is not of unit length (the constructors normalize it)"),
-                    });
-                }
-                Ok(())
+                unit_dir(*direction)
             }
             PickShape::Segment { start, end } => segment64(*start, *end).map(|_| ()),
-            PickShape::Point { point } => finite(*point, "pick point").map(|_| ()),
+            PickShape::Point { point } => finite64(*point, "pick point").map(|_| ()),
             PickShape::Bounds(b) => PickShape::bounds(b.clone()).map(|_| ()),
             PickShape::CylinderRay { origin, direction, radius: r } => {
-                finite(*origin, "ray origin")?;
+                finite64(*origin, "ray origin")?;
                 unit_dir(*direction)?;
                 radius(*r).map(|_| ())
             }
             PickShape::CylinderSegment { start, end, radius: r } => {
-                segment(*start, *end)?;
+                segment64(*start, *end)?;
                 radius(*r).map(|_| ())
             }
             PickShape::ConeRay { origin, direction, half_angle } => {
-                finite(*origin, "cone apex")?;
+                finite64(*origin, "cone apex")?;
                 unit_dir(*direction)?;
                 angle(*half_angle).map(|_| ())
             }
             PickShape::ConeSegment { start, end, half_angle } => {
-                segment(*start, *end)?;
+                segment64(*start, *end)?;
                 angle(*half_angle).map(|_| ())
             }
         }
@@ -254,45 +222,20 @@ impl PickShape {
 
     /// The shape as an axis (origin, unit direction, length) with a radius growing along it, for the ray-like kinds.
     pub(crate) fn axis(&self, tolerance: f32) -> Option<Axis> {
-        let seg = |s: Vec3, e: Vec3| ((e - s).normalize(), (e - s).length());
         Some(match *self {
-            PickShape::Ray { origin, direction } => Axis {
-                origin: origin.as_vec3(),
-                dir: direction.as_vec3().normalize(),
-                len: f32::INFINITY,
-                r0: tolerance,
-                slope: 0.0,
-                exact: true,
-                precise: Precise { origin, dir: direction, end: None, len: f64::INFINITY },
-            },
-            PickShape::Segment { start, end } => {
-                let d = end - start;
-                // The f32 axis (broad phase) from the f64 one: a unit direction even where f32 ends would coincide.
-                let (dir, len) = (d.normalize().as_vec3().normalize(), d.length() as f32);
-                Axis {
-                    origin: start.as_vec3(),
-                    dir,
-                    len,
-                    r0: tolerance,
-                    slope: 0.0,
-                    exact: true,
-                    precise: Precise { origin: start, dir: d.normalize(), end: Some(end), len: d.length() },
-                }
-            }
+            PickShape::Ray { origin, direction } => Axis::new(origin, direction, None, tolerance, 0.0, true),
+            PickShape::Segment { start, end } => Axis::new(start, end - start, Some(end), tolerance, 0.0, true),
             PickShape::CylinderRay { origin, direction, radius } => {
-                Axis::from_f32(origin, direction, f32::INFINITY, radius, 0.0, None)
+                Axis::new(origin, direction, None, radius, 0.0, false)
             }
             PickShape::CylinderSegment { start, end, radius } => {
-                let (dir, len) = seg(start, end);
-                Axis::from_f32(start, dir, len, radius, 0.0, Some(end))
+                Axis::new(start, end - start, Some(end), radius, 0.0, false)
             }
             PickShape::ConeRay { origin, direction, half_angle } => {
-                let slope = half_angle.tan();
-                Axis::from_f32(origin, direction, f32::INFINITY, 0.0, slope, None)
+                Axis::new(origin, direction, None, 0.0, half_angle.tan(), false)
             }
             PickShape::ConeSegment { start, end, half_angle } => {
-                let (dir, len) = seg(start, end);
-                Axis::from_f32(start, dir, len, 0.0, half_angle.tan(), Some(end))
+                Axis::new(start, end - start, Some(end), 0.0, half_angle.tan(), false)
             }
             PickShape::Point { .. } | PickShape::Bounds(_) => return None,
         })
@@ -301,7 +244,12 @@ impl PickShape {
     /// The world box a volume-like shape covers (a point grows by the tolerance).
     pub(crate) fn volume_box(&self, tolerance: f32) -> Option<BoundingBox> {
         match self {
-            PickShape::Point { point } => Some(BoundingBox { lower: *point - tolerance, upper: *point + tolerance }),
+            PickShape::Point { point } => {
+                // Grown by the point's rounding to f32, so the f32 box holds the f64 point's neighbourhood.
+                let p = point.as_vec3();
+                let r = tolerance + p.abs().max_element() * f32::EPSILON;
+                Some(BoundingBox { lower: p - r, upper: p + r })
+            }
             PickShape::Bounds(b) => Some(b.to_box()),
             _ => None,
         }
@@ -333,11 +281,20 @@ pub(crate) struct Precise {
 }
 
 impl Axis {
-    /// A tube or cone axis (not exact), its f64 form widened from f32.
-    fn from_f32(origin: Vec3, dir: Vec3, len: f32, r0: f32, slope: f32, end: Option<Vec3>) -> Axis {
-        let precise =
-            Precise { origin: origin.as_dvec3(), dir: dir.as_dvec3(), end: end.map(|e| e.as_dvec3()), len: len as f64 };
-        Axis { origin, dir, len, r0, slope, exact: false, precise }
+    /// The axis from `origin` along `d` (to `end` for a segment), in f64 and rounded to f32 for the broad phase
+    /// (a unit f32 direction even where the f32 ends of a short segment would coincide).
+    fn new(origin: DVec3, d: DVec3, end: Option<DVec3>, r0: f32, slope: f32, exact: bool) -> Axis {
+        let dir = d.normalize();
+        let len = if end.is_some() { d.length() } else { f64::INFINITY };
+        Axis {
+            origin: origin.as_vec3(),
+            dir: dir.as_vec3().normalize(),
+            len: len as f32,
+            r0,
+            slope,
+            exact,
+            precise: Precise { origin, dir, end, len },
+        }
     }
 
     pub(crate) fn radius_at(&self, s: f32) -> f32 {

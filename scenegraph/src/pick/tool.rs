@@ -594,9 +594,11 @@ impl PickTool {
     fn volume_bounds(&self) -> Bounds {
         match &self.shape {
             PickShape::Bounds(b) => b.clone(),
-            PickShape::Point { point } => {
-                Bounds::Sphere(crate::math::bounds::BoundingSphere { center: *point, radius: self.tolerance })
-            }
+            // Grown by the point's rounding to f32 (the narrow phase tests the f64 point exactly).
+            PickShape::Point { point } => Bounds::Sphere(crate::math::bounds::BoundingSphere {
+                center: point.as_vec3(),
+                radius: self.tolerance + point.as_vec3().abs().max_element() * f32::EPSILON,
+            }),
             _ => Bounds::Box(BoundingBox::EMPTY),
         }
     }
@@ -816,7 +818,6 @@ fn narrow_phase(
     let (world, inv) = (&world64.as_mat4(), inverse64.as_mat4());
     let d = g.data();
     let n = bvh.arity();
-    let to_world = |i: u32| world.transform_point3(d.coordinate(i as usize));
     let mut normal_m: Option<Option<Mat3>> = None;
     let mut push = |prim: usize, weights: Vec<f32>, point: DVec3, distance: f64| {
         let normal_m = *normal_m.get_or_insert_with(|| {
@@ -910,10 +911,14 @@ fn narrow_phase(
             return out;
         }
         // Tubes and cones (and rays against lines and points): world-space tests on the candidates of a local box
-        // query, the box grown by a bound of the local radius.
-        let o = inv.transform_point3(axis.origin);
-        let dir = inv.transform_vector3(axis.dir);
-        let local_axis = Axis { origin: o, dir, ..axis };
+        // query, the box grown by a bound of the local radius. The tests run relative to the axis's origin: the
+        // geometry is placed in f64 and rounded after the origin is taken off, so they keep their precision far
+        // from the world's origin.
+        let base = axis.precise.origin;
+        let rel = |i: u32| (world64.transform_point3(d.coordinate(i as usize).as_dvec3()) - base).as_vec3();
+        let axis_rel = Axis { origin: Vec3::ZERO, ..axis };
+        let o = inverse64.transform_point3(base).as_vec3();
+        let dir = inverse64.transform_vector3(axis.precise.dir).as_vec3();
         let scale = Mat3::from_mat4(inv).to_cols_array().iter().map(|x| x * x).sum::<f32>().sqrt();
         let cand = bvh.bvh.collect(|lo, hi| {
             let far = if axis.len.is_finite() {
@@ -924,77 +929,102 @@ fn narrow_phase(
             };
             let r = axis.radius_at(far.max(0.0)) * scale;
             let g = Vec3::splat(r * 1.0001 + 1e-6 * (lo.abs().max(hi.abs()).max_element() + 1.0));
-            segment_box(local_axis.origin, local_axis.dir, axis.len, lo - g, hi + g).is_some()
+            segment_box(o, dir, axis.len, lo - g, hi + g).is_some()
         });
+        let at = |q: Vec3| base + q.as_dvec3();
         for prim in cand {
             let v = &bvh.prims[prim * n..prim * n + n];
             match bvh.class {
                 PrimitiveClass::Triangles => {
-                    let tri = [to_world(v[0]), to_world(v[1]), to_world(v[2])];
-                    let (s, q, w) = closest_segment_triangle(axis.origin, axis.dir, axis.len, tri);
-                    if (axis.at(s) - q).length() <= axis.radius_at(s) {
-                        push(prim, w.to_vec(), q.as_dvec3(), s as f64);
+                    let tri = [rel(v[0]), rel(v[1]), rel(v[2])];
+                    let (s, q, w) = closest_segment_triangle(Vec3::ZERO, axis.dir, axis.len, tri);
+                    if (axis_rel.at(s) - q).length() <= axis.radius_at(s) {
+                        push(prim, w.to_vec(), at(q), s as f64);
                     }
                 }
                 PrimitiveClass::Lines => {
-                    let (a, b) = (to_world(v[0]), to_world(v[1]));
-                    let (s, t) = closest_segment_segment(axis.origin, axis.dir, axis.len, a, b - a, 1.0);
+                    let (a, b) = (rel(v[0]), rel(v[1]));
+                    let (s, t) = closest_segment_segment(Vec3::ZERO, axis.dir, axis.len, a, b - a, 1.0);
                     let q = a + (b - a) * t;
-                    if (axis.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
-                        push(prim, vec![1.0 - t, t], q.as_dvec3(), s as f64);
+                    if (axis_rel.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
+                        push(prim, vec![1.0 - t, t], at(q), s as f64);
                     }
                 }
                 PrimitiveClass::Points => {
-                    let q = to_world(v[0]);
-                    let s = (q - axis.origin).dot(axis.dir).clamp(0.0, axis.len);
-                    if (axis.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
-                        push(prim, vec![1.0], q.as_dvec3(), s as f64);
+                    let q = rel(v[0]);
+                    let s = q.dot(axis.dir).clamp(0.0, axis.len);
+                    if (axis_rel.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
+                        push(prim, vec![1.0], at(q), s as f64);
                     }
                 }
             }
         }
         return out;
     }
-    // Volumes: a box query in local space, exact tests in world space.
+    // Volumes: a box query in local space, exact tests in world space (a pick point's relative to itself, in f64).
     let Some(q) = shape.volume_box(tolerance) else { return out };
-    let vol = match shape {
-        PickShape::Bounds(b) => b.clone(),
+    let (base, vol) = match shape {
+        PickShape::Bounds(b) => (DVec3::ZERO, b.clone()),
         PickShape::Point { point } => {
-            Bounds::Sphere(crate::math::bounds::BoundingSphere { center: *point, radius: tolerance })
+            (*point, Bounds::Sphere(crate::math::bounds::BoundingSphere { center: Vec3::ZERO, radius: tolerance }))
         }
         _ => unreachable!("axis shapes handled above"),
     };
+    let rel = |i: u32| (world64.transform_point3(d.coordinate(i as usize).as_dvec3()) - base).as_vec3();
+    let at = |q: Vec3| base + q.as_dvec3();
     let center = vol.center();
-    let local_q = q.transformed(&inv);
+    let local_q = box_to_local(&q, inverse64);
     let cand = bvh.bvh.collect(|lo, hi| local_q.intersects_box(&BoundingBox { lower: lo, upper: hi }));
     for prim in cand {
         let v = &bvh.prims[prim * n..prim * n + n];
         match bvh.class {
             PrimitiveClass::Triangles => {
-                let tri = [to_world(v[0]), to_world(v[1]), to_world(v[2])];
+                let tri = [rel(v[0]), rel(v[1]), rel(v[2])];
                 if volume_meets_triangle(&vol, tri) {
                     let (p, w) = closest_point_triangle(center, tri[0], tri[1], tri[2]);
-                    push(prim, w.to_vec(), p.as_dvec3(), (p - center).length() as f64);
+                    push(prim, w.to_vec(), at(p), (p - center).length() as f64);
                 }
             }
             PrimitiveClass::Lines => {
-                let (a, b) = (to_world(v[0]), to_world(v[1]));
+                let (a, b) = (rel(v[0]), rel(v[1]));
                 if let Some(t) = volume_meets_segment(&vol, a, b) {
                     let (_, t_closest) = closest_segment_segment(center, Vec3::ZERO, 0.0, a, b - a, 1.0);
                     let t = if vol.contains_point(a + (b - a) * t_closest) { t_closest } else { t };
                     let p = a + (b - a) * t;
-                    push(prim, vec![1.0 - t, t], p.as_dvec3(), (p - center).length() as f64);
+                    push(prim, vec![1.0 - t, t], at(p), (p - center).length() as f64);
                 }
             }
             PrimitiveClass::Points => {
-                let p = to_world(v[0]);
+                let p = rel(v[0]);
                 if vol.contains_point(p) {
-                    push(prim, vec![1.0], p.as_dvec3(), (p - center).length() as f64);
+                    push(prim, vec![1.0], at(p), (p - center).length() as f64);
                 }
             }
         }
     }
     out
+}
+
+/// A world box carried into local space in f64 (its eight corners), rounded outwards to f32.
+fn box_to_local(b: &BoundingBox, inverse64: &DMat4) -> BoundingBox {
+    if b.is_empty() {
+        return *b;
+    }
+    let (lo, hi) = (b.lower.as_dvec3(), b.upper.as_dvec3());
+    let mut min = DVec3::splat(f64::INFINITY);
+    let mut max = DVec3::splat(f64::NEG_INFINITY);
+    for k in 0..8 {
+        let c = DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let p = inverse64.transform_point3(c);
+        min = min.min(p);
+        max = max.max(p);
+    }
+    let pad = (max - min).max(min.abs().max(max.abs())) * 1e-6;
+    BoundingBox { lower: (min - pad).as_vec3(), upper: (max + pad).as_vec3() }
 }
 
 /// The tie rule: a ray exactly through an edge or a vertex is accepted by every triangle there (so it never slips
