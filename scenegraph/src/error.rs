@@ -47,6 +47,10 @@ pub enum SceneGraphError {
     /// An operation that Java3D restricts on live or compiled objects (`RestrictedAccessException`).
     #[error("restricted on a live or compiled object: {0}")]
     RestrictedAccess(&'static str),
+    /// A scene path that does not describe an instance: a Link missing, one that does not reference the
+    /// SharedGroup the path passes, or Links the node is not below.
+    #[error("invalid scene path: {0}")]
+    InvalidPath(&'static str),
     /// The node is of the wrong kind for the operation.
     #[error("expected a {expected} node, found a {found} node")]
     WrongNodeKind {

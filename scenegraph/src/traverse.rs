@@ -37,7 +37,7 @@ impl ScenePath {
             let top = seg[0];
             out.splice(0..0, seg);
             if matches!(u.node_kind(top)?, NodeKind::SharedGroup(_)) {
-                let link = *links.next().ok_or(SceneGraphError::RestrictedAccess("path is missing a Link"))?;
+                let link = *links.next().ok_or(SceneGraphError::InvalidPath("path is missing a Link"))?;
                 segment_end = link;
             } else {
                 return Ok(out);

@@ -296,6 +296,14 @@ fn shared_subgraphs_have_one_world_transform_per_instance() {
         assert!(nodes.contains(&links[i]) && nodes.contains(&sg));
     }
     assert!(matches!(u.local_to_vworld(s), Err(SceneGraphError::RestrictedAccess(_))));
+    // Malformed paths are their own error, not a restricted access.
+    let mut no_link = inst[0].path.clone();
+    no_link.links.clear();
+    assert!(matches!(u.local_to_vworld_path(&no_link), Err(SceneGraphError::InvalidPath(_))));
+    assert!(matches!(no_link.nodes(&u), Err(SceneGraphError::InvalidPath(_))));
+    let mut extra = inst[0].path.clone();
+    extra.links.insert(0, links[1]);
+    assert!(matches!(u.local_to_vworld_path(&extra), Err(SceneGraphError::InvalidPath(_))));
     // Bounds: each link reports the shared group's bounds; the root holds all three copies.
     u.update();
     let b = u.bounds(root).unwrap().to_box();

@@ -207,15 +207,9 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
     Ok(w)
 }
 
+/// `--element`, parsed and validated by the terrain crate (the same syntax and checks as `terrain filter --se`).
 fn element(s: &str) -> Result<StructuringElement, String> {
-    let bad = || format!("--element {s:?}: use disc:R, square:N or ball:R");
-    let (kind, size) = s.split_once(':').ok_or_else(bad)?;
-    Ok(match kind {
-        "disc" => StructuringElement::Disc(size.parse().map_err(|_| bad())?),
-        "square" => StructuringElement::Square(size.parse().map_err(|_| bad())?),
-        "ball" => StructuringElement::Ball(size.parse().map_err(|_| bad())?),
-        _ => return Err(bad()),
-    })
+    s.parse::<StructuringElement>().map_err(|e| format!("--element: {e}"))
 }
 
 fn params(cli: &Cli) -> Result<DemoParams, String> {
@@ -344,6 +338,21 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("viewer: error: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_element_flag_uses_the_terrain_crates_parser_and_its_validation() {
+        assert_eq!(element("disc:1.5").unwrap(), StructuringElement::Disc(1.5));
+        assert_eq!(element("square:3").unwrap(), StructuringElement::Square(3));
+        // Values the old hand-written parser took without validation.
+        for bad in ["disc:-1", "disc:NaN", "ball:inf", "square:0", "ring:2", "disc"] {
+            assert!(element(bad).is_err(), "{bad}");
         }
     }
 }

@@ -19,7 +19,10 @@ use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
 use crate::sprites::{self, POINT_BYTES, PointStreams};
 use crate::textures::TextureCache;
 
-const MAX_LIGHTS: usize = 8;
+/// Lights the scene may hold in its uniform (the mask of a draw is 32 bits); the shader's array takes this size.
+const MAX_LIGHTS: usize = 32;
+/// Lights that light one shape at most (Java3D's per-shape selection, as its renderer's 8 hardware lights).
+const LIGHTS_PER_SHAPE: usize = 8;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -200,7 +203,9 @@ impl Renderer {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shape shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(
+                include_str!("shader.wgsl").replace("SCENE_LIGHTS", &MAX_LIGHTS.to_string()).into(),
+            ),
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(ViewerError::Pipeline(e.to_string()));
@@ -847,10 +852,12 @@ impl Renderer {
                 l.bounds.as_ref().is_some_and(|b| b.intersects(&world_bounds))
                     && (l.scope.is_empty() || l.scope.iter().any(|g| path.contains(g)))
             };
+            // Each shape takes the (at most 8) lights that influence it, as Java3D selects them per shape.
             let light_mask = directional
                 .iter()
                 .enumerate()
                 .filter(|(_, k)| influences(&lights[**k]))
+                .take(LIGHTS_PER_SHAPE)
                 .fold(0u32, |m, (slot, _)| m | (1 << slot));
             let ambient_light: Vec3 =
                 lights.iter().filter(|l| l.gpu.is_none() && influences(l)).map(|l| l.ambient).sum();
@@ -882,7 +889,12 @@ impl Renderer {
                 (Some(_), TextureMode::Decal) => 3,
                 (Some(_), TextureMode::Blend) => 4,
             };
-            let nm = glam::Mat3::from_mat4(world).inverse().transpose();
+            // The core's guarded inverse transpose; a singular (flattened) transform keeps the cofactor matrix,
+            // which has the same directions wherever the inverse exists and stays finite where it does not.
+            let nm = scenegraph::math::transform::normal_matrix(world).unwrap_or_else(|| {
+                let m = glam::Mat3::from_mat4(world);
+                glam::Mat3::from_cols(m.y_axis.cross(m.z_axis), m.z_axis.cross(m.x_axis), m.x_axis.cross(m.y_axis))
+            });
             let instance = InstanceData {
                 model: world.to_cols_array_2d(),
                 normal: [

@@ -26,7 +26,8 @@ struct Globals {
     fog_color: vec4<f32>,
     // x: front or density, y: back.
     fog_params: vec4<f32>,
-    lights: array<Light, 8>,
+    // SCENE_LIGHTS is replaced by the renderer's constant when the shader is built (one definition).
+    lights: array<Light, SCENE_LIGHTS>,
 };
 
 struct Object {

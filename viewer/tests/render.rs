@@ -466,3 +466,49 @@ fn removed_geometry_frees_its_gpu_mesh() {
     r.render(&mut u, None).unwrap();
     assert_eq!(r.cached_mesh_count(), 0, "no mesh of a removed geometry is kept");
 }
+
+#[test]
+fn each_shape_takes_the_lights_that_influence_it_beyond_eight_in_the_scene() {
+    // Twelve small quads in a row, each lit only by its own directional light (bounds around it): Java3D selects
+    // lights per shape, so the ninth to twelfth quads are lit too (they were dark when the scene kept 8 lights).
+    let (mut u, root) = world();
+    let n = 12;
+    for k in 0..n {
+        let x = -1.1 + 2.2 * (k as f32 + 0.5) / n as f32;
+        let g = u.add_geometry(
+            GeometryBuilder::new(Primitive::Quads)
+                .coordinates(vec![x - 0.08, -0.3, 0.0, x + 0.08, -0.3, 0.0, x + 0.08, 0.3, 0.0, x - 0.08, 0.3, 0.0])
+                .normals([0.0, 0.0, 1.0].repeat(4))
+                .build()
+                .unwrap(),
+        );
+        let app = u.add_appearance(
+            Appearance::new()
+                .with_material(Material { specular: Vec3::ZERO, ..Material::with_diffuse(Vec3::ONE) })
+                .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong }),
+        );
+        let s = u.new_shape(&[g], Some(app)).unwrap();
+        u.add_child(root, s).unwrap();
+        let light = u
+            .new_light(
+                Light::directional(Vec3::ONE, -Vec3::Z)
+                    .with_influencing_bounds(BoundingSphere::new(Vec3::new(x, 0.0, 0.0), 0.09).unwrap()),
+            )
+            .unwrap();
+        u.add_child(root, light).unwrap();
+    }
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = viewer::Renderer::new_headless(256, 64).unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    // Probe each quad's centre column across the middle row.
+    let lit: Vec<bool> = (0..n)
+        .map(|k| {
+            let x = -1.1 + 2.2 * (k as f32 + 0.5) / n as f32;
+            // The camera at z = 3 with Java3D's default 45° field of view: x maps to the frame linearly.
+            let half = 3.0 * (std::f32::consts::FRAC_PI_4 / 2.0).tan();
+            let px = ((x / half * 0.5 + 0.5) * 256.0) as u32;
+            img.get_pixel(px.min(255), 32).0[0] > 200
+        })
+        .collect();
+    assert!(lit.iter().all(|l| *l), "every quad lit by its own light: {lit:?}");
+}

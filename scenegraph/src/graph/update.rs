@@ -165,9 +165,9 @@ impl VirtualUniverse {
                 NodeKind::SharedGroup(d) => {
                     let link = *links
                         .next()
-                        .ok_or(SceneGraphError::RestrictedAccess("the path is missing the Link into a SharedGroup"))?;
+                        .ok_or(SceneGraphError::InvalidPath("the path is missing the Link into a SharedGroup"))?;
                     if !d.links.contains(&link) {
-                        return Err(SceneGraphError::RestrictedAccess(
+                        return Err(SceneGraphError::InvalidPath(
                             "a Link in the path does not reference that SharedGroup",
                         ));
                     }
@@ -175,7 +175,7 @@ impl VirtualUniverse {
                 }
                 _ => {
                     if links.next().is_some() {
-                        return Err(SceneGraphError::RestrictedAccess("the path has Links the node is not below"));
+                        return Err(SceneGraphError::InvalidPath("the path has Links the node is not below"));
                     }
                     return Ok(self.locale_matrix(root) * m);
                 }

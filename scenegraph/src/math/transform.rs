@@ -489,8 +489,9 @@ impl Transform3D {
     }
 }
 
-/// The inverse transpose of the upper 3×3, for normals; `None` where it is singular.
-pub(crate) fn normal_matrix(m: Mat4) -> Option<Mat3> {
+/// The inverse transpose of the upper 3×3, for normals; `None` where it is singular (renderers and picking share
+/// this guard).
+pub fn normal_matrix(m: Mat4) -> Option<Mat3> {
     let m3 = Mat3::from_mat4(m);
     let det = m3.determinant();
     if det == 0.0 || !det.is_finite() { None } else { Some(m3.inverse().transpose()) }
