@@ -40,6 +40,7 @@ pub mod lake_mesh;
 pub mod lakes;
 pub mod merge;
 pub mod params;
+pub mod pbf;
 pub mod pits;
 pub mod runoff;
 pub mod scenario;
