@@ -12,15 +12,9 @@ fn fixture(name: &str) -> terrain::HeightMap {
 
 #[test]
 fn every_operation_and_element_matches_scipy_exactly() {
-    let ops = [
-        ("erosion", MorphOp::Erosion),
-        ("dilation", MorphOp::Dilation),
-        ("opening", MorphOp::Opening),
-        ("closing", MorphOp::Closing),
-        ("white-tophat", MorphOp::WhiteTopHat),
-        ("black-tophat", MorphOp::BlackTopHat),
-        ("gradient", MorphOp::Gradient),
-    ];
+    // The fixtures' names are the CLI's operation names.
+    let ops = ["erosion", "dilation", "opening", "closing", "white-tophat", "black-tophat", "gradient"]
+        .map(|name| (name, name.parse::<MorphOp>().unwrap()));
     let ses = [
         ("disc1.5", StructuringElement::Disc(1.5)),
         ("disc3", StructuringElement::Disc(3.0)),

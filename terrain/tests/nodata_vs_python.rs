@@ -40,15 +40,9 @@ fn the_fixtures_have_a_nodata_border_and_holes() {
 
 #[test]
 fn morphology_ignores_nodata_like_cells_beyond_the_border() {
-    let ops = [
-        ("erosion", MorphOp::Erosion),
-        ("dilation", MorphOp::Dilation),
-        ("opening", MorphOp::Opening),
-        ("closing", MorphOp::Closing),
-        ("white-tophat", MorphOp::WhiteTopHat),
-        ("black-tophat", MorphOp::BlackTopHat),
-        ("gradient", MorphOp::Gradient),
-    ];
+    // The fixtures' names are the CLI's operation names.
+    let ops = ["erosion", "dilation", "opening", "closing", "white-tophat", "black-tophat", "gradient"]
+        .map(|name| (name, name.parse::<MorphOp>().unwrap()));
     let ses = [
         ("disc1.5", StructuringElement::Disc(1.5)),
         ("square4", StructuringElement::Square(4)),

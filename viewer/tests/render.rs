@@ -156,9 +156,14 @@ fn a_scene_without_a_view_renders_from_a_default_one() {
 
 /// A white lit quad, shaded per pixel (Gouraud would light only at its four corners).
 fn lit_quad(u: &mut VirtualUniverse, root: NodeId, z: f32) -> NodeId {
+    lit_rect(u, root, (-1.0, 1.0), (-1.0, 1.0), z)
+}
+
+/// A white Phong rectangle `x.0..x.1 × y.0..y.1` facing +z at depth `z`.
+fn lit_rect(u: &mut VirtualUniverse, root: NodeId, x: (f32, f32), y: (f32, f32), z: f32) -> NodeId {
     let g = u.add_geometry(
         GeometryBuilder::new(Primitive::Quads)
-            .coordinates(vec![-1.0, -1.0, z, 1.0, -1.0, z, 1.0, 1.0, z, -1.0, 1.0, z])
+            .coordinates(vec![x.0, y.0, z, x.1, y.0, z, x.1, y.1, z, x.0, y.1, z])
             .normals([0.0, 0.0, 1.0].repeat(4))
             .build()
             .unwrap(),
@@ -475,20 +480,7 @@ fn each_shape_takes_the_lights_that_influence_it_beyond_eight_in_the_scene() {
     let n = 12;
     for k in 0..n {
         let x = -1.1 + 2.2 * (k as f32 + 0.5) / n as f32;
-        let g = u.add_geometry(
-            GeometryBuilder::new(Primitive::Quads)
-                .coordinates(vec![x - 0.08, -0.3, 0.0, x + 0.08, -0.3, 0.0, x + 0.08, 0.3, 0.0, x - 0.08, 0.3, 0.0])
-                .normals([0.0, 0.0, 1.0].repeat(4))
-                .build()
-                .unwrap(),
-        );
-        let app = u.add_appearance(
-            Appearance::new()
-                .with_material(Material { specular: Vec3::ZERO, ..Material::with_diffuse(Vec3::ONE) })
-                .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong }),
-        );
-        let s = u.new_shape(&[g], Some(app)).unwrap();
-        u.add_child(root, s).unwrap();
+        lit_rect(&mut u, root, (x - 0.08, x + 0.08), (-0.3, 0.3), 0.0);
         let light = u
             .new_light(
                 Light::directional(Vec3::ONE, -Vec3::Z)
