@@ -106,6 +106,10 @@ enum Command {
         /// The critical Weber number of a splash (with --merge).
         #[arg(long, default_value_t = 100.0)]
         weber_critical: f32,
+        /// Particle–particle interaction of the drops on the ground: Position Based Fluids with this many constraint
+        /// passes per step (1 to 100; 3 when given without a value).
+        #[arg(long, num_args = 0..=1, default_missing_value = "3", value_name = "ITERATIONS")]
+        interact: Option<u32>,
         /// Evaporation from the lakes, m/s over their area.
         #[arg(long, default_value_t = 0.0)]
         evaporation: f32,
@@ -242,6 +246,7 @@ fn run(cli: Cli) -> Result<String> {
             levels,
             merge,
             weber_critical,
+            interact,
             evaporation,
             infiltration,
             out,
@@ -262,6 +267,7 @@ fn run(cli: Cli) -> Result<String> {
                 wind: Wind { velocity: wind.unwrap_or([0.0, 0.0]), gustiness: gusts, ..Wind::default() },
                 lakes: !no_lakes,
                 merge: merge.then_some(merge_params),
+                interaction: interact.map(|iterations| water::Interaction { iterations }),
                 evaporation,
                 infiltration,
                 ..WaterParams::default()

@@ -112,6 +112,37 @@ pub struct WaterParams {
     /// whose last quantum soaks in is gone, counted in `infiltrated`.
     #[serde(default)]
     pub infiltration: f32,
+    /// Particle–particle interaction of the drops on the ground ([`crate::pbf`]): each step, after runoff, their
+    /// positions are relaxed by Position Based Fluids' density constraint, so drops occupy space instead of passing
+    /// through each other. Off by default.
+    #[serde(default)]
+    pub interaction: Option<Interaction>,
+}
+
+/// The interaction of the drops on the ground: Position Based Fluids with particles of the quantum's volume
+/// (rest spacing `∛quantum`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Interaction {
+    /// Constraint passes per step (1 to 100).
+    pub iterations: u32,
+}
+
+impl Default for Interaction {
+    fn default() -> Self {
+        Self { iterations: 3 }
+    }
+}
+
+impl Interaction {
+    /// The solver's parameters for a quantum of `quantum` m³.
+    pub fn pbf(&self, quantum: f64) -> crate::pbf::PbfParams {
+        crate::pbf::PbfParams {
+            radius: (quantum.cbrt() / 2.0) as f32,
+            iterations: self.iterations,
+            gravity: glam::Vec3::ZERO,
+            ..Default::default()
+        }
+    }
 }
 
 /// The parameters of merging and splitting (see [`crate::merge`]).
@@ -188,6 +219,7 @@ impl Default for WaterParams {
             merge: None,
             evaporation: 0.0,
             infiltration: 0.0,
+            interaction: None,
         }
     }
 }
@@ -211,6 +243,9 @@ impl WaterParams {
         check_range("settle speed", self.settle_speed, 0.0, 100.0)?;
         check_range("settle time", self.settle_time, 0.0, 60.0)?;
         check_range("settle radius", self.settle_radius, 0.0, 0.5)?;
+        if let Some(i) = &self.interaction {
+            i.pbf(self.quantum).validate()?;
+        }
         if let Some(m) = &self.merge {
             m.validate()?;
         }

@@ -239,6 +239,16 @@ impl Pbf {
         })
     }
 
+    /// Relaxes positions only: the density constraint's passes on `x` as they are (no prediction, no gravity, no
+    /// velocities), for particles another model moves (the rain's drops on the ground).
+    pub fn relax(&mut self, x: &mut [Vec3], ground: &(impl Fn(Vec3) -> Option<(f32, Vec3)> + Sync)) -> Result<()> {
+        let gravity = std::mem::replace(&mut self.params.gravity, Vec3::ZERO);
+        let mut v = vec![Vec3::ZERO; x.len()];
+        let result = self.step(x, &mut v, 1.0, ground);
+        self.params.gravity = gravity;
+        result
+    }
+
     /// The parameters.
     pub fn params(&self) -> &PbfParams {
         &self.params

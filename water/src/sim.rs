@@ -32,6 +32,7 @@ use crate::runoff::{RunoffContext, ground_step};
 use crate::stats::{Balance, Event, EventKind, StepReport};
 use crate::wind::WindField;
 
+mod interaction;
 mod merging;
 
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).
@@ -563,6 +564,9 @@ impl Simulation {
         }
         if let Some(m) = self.params.merge {
             self.merge_pass(positions, &m);
+        }
+        if let Some(i) = self.params.interaction {
+            self.interaction_pass(positions, &i);
         }
         self.substeps += 1;
         self.time = t0 + h as f64;
