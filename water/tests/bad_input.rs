@@ -176,6 +176,7 @@ fn strange_values_of_every_rain_flag_give_an_answer_or_exit_2_never_a_crash() {
         "--weber-critical",
         "--evaporation",
         "--infiltration",
+        "--interact",
         "--wind",
         "--seed",
     ];
