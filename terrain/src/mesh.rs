@@ -154,6 +154,7 @@ pub fn write_glb(g: &GeometryArray, path: &std::path::Path) -> Result<()> {
         byte_length: USize64::from(bin.len()),
         extensions: Default::default(),
         extras: Default::default(),
+        name: None,
         uri: None,
     });
     let accessor = |root: &mut json::Root,
@@ -171,6 +172,7 @@ pub fn write_glb(g: &GeometryArray, path: &std::path::Path) -> Result<()> {
             extensions: Default::default(),
             extras: Default::default(),
             target: Some(Valid(target)),
+            name: None,
         });
         root.push(json::Accessor {
             buffer_view: Some(view),
@@ -184,6 +186,7 @@ pub fn write_glb(g: &GeometryArray, path: &std::path::Path) -> Result<()> {
             max: bounds.map(|b| json::Value::from(b.1.to_vec())),
             normalized: false,
             sparse: None,
+            name: None,
         })
     };
     use json::accessor::{ComponentType as C, Type as T};
@@ -209,9 +212,15 @@ pub fn write_glb(g: &GeometryArray, path: &std::path::Path) -> Result<()> {
             targets: None,
         }],
         weights: None,
+        name: None,
     });
     let node = root.push(json::Node { mesh: Some(mesh), ..Default::default() });
-    root.push(json::Scene { extensions: Default::default(), extras: Default::default(), nodes: vec![node] });
+    root.push(json::Scene {
+        extensions: Default::default(),
+        extras: Default::default(),
+        name: None,
+        nodes: vec![node],
+    });
     let text = json::serialize::to_string(&root)
         .map_err(|e| TerrainError::InvalidParameter { name: "glb", reason: e.to_string() })?;
     let glb = gltf::binary::Glb {
