@@ -48,6 +48,8 @@ pub mod behavior;
 pub mod compile;
 pub mod error;
 pub mod geometry;
+#[cfg(feature = "gltf")]
+pub mod gltf;
 pub mod graph;
 pub mod interpolate;
 pub mod math;

@@ -411,6 +411,11 @@ impl VirtualUniverse {
         Ok(())
     }
 
+    /// Removes a view (its platform node stays).
+    pub fn remove_view(&mut self, id: ViewId) -> Result<View> {
+        self.views.remove(id).ok_or(SceneGraphError::StaleHandle { kind: "view" })
+    }
+
     /// Every view.
     pub fn views(&self) -> impl Iterator<Item = (ViewId, &View)> {
         self.views.iter()
