@@ -37,9 +37,11 @@
 
 mod check;
 pub mod error;
+pub mod export;
 pub mod import;
 pub mod material;
 
 pub use check::MAX_IMPLICIT_ELEMENTS;
 pub use error::GltfError;
+pub use export::{ExportOptions, ExportReport, Skipped, export_file, export_glb, export_gltf};
 pub use import::{ImportOptions, Imported, import_file, import_slice};

@@ -1,0 +1,785 @@
+//! Writing a subgraph as glTF 2.0 (`.gltf` with the buffer as a base64 data URI, or `.glb`).
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use glam::{Mat4, Quat, Vec3, Vec4};
+use gltf::json;
+use json::validation::Checked::Valid;
+use json::validation::USize64;
+
+use super::error::GltfError;
+use super::material::phong_to_pbr;
+use crate::appearance::{BoundaryMode, CullFace, Filter, Texture2D, TextureMode, TransparencyMode};
+use crate::geometry::array::{GeometryArray, Primitive};
+use crate::graph::{AppearanceId, GeometryId, NodeId, VirtualUniverse};
+use crate::math::bounds::Bounds;
+use crate::node::{LightKind, NodeKind, WhichChild};
+
+/// How to export.
+#[derive(Clone, Debug, Default)]
+pub struct ExportOptions {
+    /// Names to write on the glTF nodes made for these scene-graph nodes (scene-graph nodes have none of their
+    /// own); e.g. an import's `nodes_by_name`, inverted.
+    pub names: HashMap<NodeId, String>,
+}
+
+/// A scene-graph node glTF cannot hold, left out of the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skipped {
+    /// The node.
+    pub node: NodeId,
+    /// Its kind ("Background", "Fog", "Behavior", ...).
+    pub kind: &'static str,
+    /// Why, and what was lost with it.
+    pub reason: String,
+}
+
+/// What an export left out or approximated: nothing is dropped silently.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExportReport {
+    /// Nodes (and their subgraphs) not in the file.
+    pub skipped: Vec<Skipped>,
+    /// Things written, but not exactly: one sentence each.
+    pub approximations: Vec<String>,
+}
+
+impl ExportReport {
+    /// Whether the file holds the subgraph exactly.
+    pub fn is_lossless(&self) -> bool {
+        self.skipped.is_empty() && self.approximations.is_empty()
+    }
+}
+
+/// Exports the subgraph below `top` as a binary glTF (`.glb`).
+///
+/// `top` may be any node. A BranchGroup or Group with no leaves of its own is not written itself: its children
+/// are the scene's roots. TransformGroups become nodes with a matrix; the Shape3Ds directly below a group become
+/// the primitives of one mesh on that group's node, reused by every node with the same shapes (shared
+/// geometry stays shared). Quads are written as triangles, strips and fans as glTF strips and fans (one
+/// primitive per strip). Appearances become metallic-roughness materials through the inverse of the
+/// [`material`](super::material) mapping, lights `KHR_lights_punctual` lights. Links are written as a copy of
+/// their SharedGroup's nodes (the meshes reused). What glTF cannot hold is listed in the [`ExportReport`].
+///
+/// ```
+/// use scenegraph::*;
+/// use scenegraph::gltf::{ExportOptions, export_glb, import_slice};
+///
+/// let mut u = VirtualUniverse::new();
+/// let root = u.new_branch_group();
+/// let tg = u.new_transform_group(Transform3D::rot_y(0.5));
+/// let cube = u.add_geometry(color_cube(0.4));
+/// let shape = u.new_shape(&[cube], None)?;
+/// u.add_child(tg, shape)?;
+/// u.add_child(root, tg)?;
+/// let (glb, report) = export_glb(&u, root, &ExportOptions::default())?;
+/// assert!(report.is_lossless(), "{report:?}");
+/// let back = import_slice(&mut u, &glb, None, &Default::default())?;
+/// assert_eq!(u.children(back.root)?.len(), 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn export_glb(
+    u: &VirtualUniverse,
+    top: NodeId,
+    options: &ExportOptions,
+) -> Result<(Vec<u8>, ExportReport), GltfError> {
+    let (root, bin, report) = write(u, top, options, false)?;
+    let text = json::serialize::to_vec(&root).map_err(|e| GltfError::Malformed(e.to_string()))?;
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+        json: std::borrow::Cow::Owned(text),
+        bin: if bin.is_empty() { None } else { Some(std::borrow::Cow::Owned(bin)) },
+    };
+    let bytes = glb.to_vec().map_err(|e| GltfError::Malformed(e.to_string()))?;
+    Ok((bytes, report))
+}
+
+/// Exports the subgraph below `top` as glTF JSON with its one buffer embedded as a base64 data URI; see
+/// [`export_glb`] for what is written.
+pub fn export_gltf(
+    u: &VirtualUniverse,
+    top: NodeId,
+    options: &ExportOptions,
+) -> Result<(String, ExportReport), GltfError> {
+    let (root, _, report) = write(u, top, options, true)?;
+    let text = json::serialize::to_string_pretty(&root).map_err(|e| GltfError::Malformed(e.to_string()))?;
+    Ok((text, report))
+}
+
+/// Exports to a file: binary glTF where the name ends in `.glb`, glTF JSON (buffer embedded) otherwise.
+pub fn export_file(
+    u: &VirtualUniverse,
+    top: NodeId,
+    path: impl AsRef<Path>,
+    options: &ExportOptions,
+) -> Result<ExportReport, GltfError> {
+    let path = path.as_ref();
+    let glb = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let (bytes, report) = if glb {
+        export_glb(u, top, options)?
+    } else {
+        let (text, report) = export_gltf(u, top, options)?;
+        (text.into_bytes(), report)
+    };
+    std::fs::write(path, bytes).map_err(|source| GltfError::Io { path: path.to_path_buf(), source })?;
+    Ok(report)
+}
+
+/// The JSON document, the binary buffer and the report.
+fn write(
+    u: &VirtualUniverse,
+    top: NodeId,
+    options: &ExportOptions,
+    embed: bool,
+) -> Result<(json::Root, Vec<u8>, ExportReport), GltfError> {
+    let mut w = Writer {
+        u,
+        options,
+        root: json::Root::default(),
+        bin: Vec::new(),
+        geometry_prims: HashMap::new(),
+        meshes: HashMap::new(),
+        materials: HashMap::new(),
+        textures: HashMap::new(),
+        lights_used: false,
+        report: ExportReport::default(),
+    };
+    w.root.asset.generator = Some("scenegraph (Java3D-model scene graph)".into());
+    let scene_nodes = w.walk(top)?;
+    w.root.scenes.push(json::Scene { extensions: None, extras: Default::default(), name: None, nodes: scene_nodes });
+    w.root.scene = Some(json::Index::new(0));
+    while !w.bin.len().is_multiple_of(4) {
+        w.bin.push(0);
+    }
+    if !w.bin.is_empty() {
+        let uri = embed.then(|| format!("data:application/octet-stream;base64,{}", base64::encode(&w.bin)));
+        w.root.buffers.push(json::Buffer {
+            byte_length: USize64::from(w.bin.len()),
+            name: None,
+            uri,
+            extensions: None,
+            extras: Default::default(),
+        });
+    }
+    if w.lights_used {
+        w.root.extensions_used.push("KHR_lights_punctual".into());
+    }
+    if w.root
+        .materials
+        .iter()
+        .any(|m| m.pbr_metallic_roughness.base_color_texture.as_ref().is_some_and(|t| t.extensions.is_some()))
+    {
+        w.root.extensions_used.push("KHR_texture_transform".into());
+    }
+    Ok((w.root, w.bin, w.report))
+}
+
+/// Children with their index.
+type Numbered = Vec<(usize, NodeId)>;
+
+/// A mesh's identity: the geometries and appearance of each of its shapes.
+type MeshKey = Vec<(Vec<GeometryId>, Option<AppearanceId>)>;
+
+struct Writer<'a> {
+    u: &'a VirtualUniverse,
+    options: &'a ExportOptions,
+    root: json::Root,
+    bin: Vec<u8>,
+    /// The primitives (without material) written for each geometry.
+    geometry_prims: HashMap<GeometryId, Vec<json::mesh::Primitive>>,
+    meshes: HashMap<MeshKey, json::Index<json::Mesh>>,
+    materials: HashMap<AppearanceId, json::Index<json::Material>>,
+    textures: HashMap<*const Texture2D, json::Index<json::Texture>>,
+    lights_used: bool,
+    report: ExportReport,
+}
+
+fn is_group(k: &NodeKind) -> bool {
+    k.is_group() || matches!(k, NodeKind::Link(_))
+}
+
+impl Writer<'_> {
+    fn skip(&mut self, node: NodeId, kind: &'static str, reason: impl Into<String>) {
+        self.report.skipped.push(Skipped { node, kind, reason: reason.into() });
+    }
+
+    /// Writes the subgraph below `top`; returns the scene's root nodes.
+    fn walk(&mut self, top: NodeId) -> Result<Vec<json::Index<json::Node>>, GltfError> {
+        let kind = self.u.node_kind(top)?;
+        let children = self.u.children(top)?;
+        let bare = matches!(kind, NodeKind::BranchGroup | NodeKind::Group)
+            && !self.options.names.contains_key(&top)
+            && children.iter().all(|&c| self.u.node_kind(c).is_ok_and(is_group));
+        let mut roots = Vec::new();
+        // Work: (scene-graph node, its glTF parent). Iterative, so deep graphs cannot overflow the stack.
+        let mut stack: Vec<(NodeId, Option<json::Index<json::Node>>)> = Vec::new();
+        if bare {
+            stack.extend(children.iter().rev().map(|&c| (c, None)));
+        } else if is_group(kind) {
+            stack.push((top, None));
+        } else {
+            // A leaf on its own: a node holding it.
+            let n = self.new_node(None, None);
+            roots.push(n);
+            self.leaves(n, &[top])?;
+        }
+        while let Some((id, parent)) = stack.pop() {
+            let kind = self.u.node_kind(id)?.clone();
+            let matrix = match &kind {
+                NodeKind::TransformGroup(t) if *t != crate::math::transform::Transform3D::IDENTITY => Some(t.matrix()),
+                _ => None,
+            };
+            let node = self.new_node(matrix, self.options.names.get(&id).cloned());
+            match parent {
+                Some(p) => self.root.nodes[p.value()].children.get_or_insert_with(Vec::new).push(node),
+                None => roots.push(node),
+            }
+            let all: Vec<NodeId> = match &kind {
+                NodeKind::Link(None) => Vec::new(),
+                NodeKind::Link(Some(shared)) => self.u.children(*shared)?.to_vec(),
+                _ => self.u.children(id)?.to_vec(),
+            };
+            let selected: Vec<NodeId> = match &kind {
+                NodeKind::Switch(which) => {
+                    let (on, off): (Numbered, Numbered) =
+                        all.iter().copied().enumerate().partition(|(i, _)| which.selects(*i));
+                    if !off.is_empty() {
+                        let why = match which {
+                            WhichChild::None => "the Switch selects no child".to_owned(),
+                            _ => format!("the Switch selects {which:?}: only the selected children are written"),
+                        };
+                        for (_, c) in off {
+                            let k = self.u.node_kind(c)?.name();
+                            self.skip(c, k, why.clone());
+                        }
+                    }
+                    on.into_iter().map(|(_, c)| c).collect()
+                }
+                NodeKind::OrderedGroup(_) => {
+                    self.report
+                        .approximations
+                        .push(format!("OrderedGroup {id:?}: written as a plain node; glTF has no drawing order"));
+                    all
+                }
+                _ => all,
+            };
+            let (groups, leaves): (Vec<NodeId>, Vec<NodeId>) =
+                selected.into_iter().partition(|&c| self.u.node_kind(c).is_ok_and(is_group));
+            self.leaves(node, &leaves)?;
+            stack.extend(groups.into_iter().rev().map(|c| (c, Some(node))));
+        }
+        Ok(roots)
+    }
+
+    fn new_node(&mut self, matrix: Option<Mat4>, name: Option<String>) -> json::Index<json::Node> {
+        self.root.push(json::Node { matrix: matrix.map(|m| m.to_cols_array()), name, ..Default::default() })
+    }
+
+    /// Writes a group's leaves on its node: shapes as its mesh, lights on it or on child nodes.
+    fn leaves(&mut self, node: json::Index<json::Node>, leaves: &[NodeId]) -> Result<(), GltfError> {
+        let mut key: MeshKey = Vec::new();
+        let mut blended: Vec<(GeometryArray, Option<AppearanceId>)> = Vec::new();
+        for &leaf in leaves {
+            match self.u.node_kind(leaf)? {
+                NodeKind::Shape3D(s) => key.push((s.geometries.clone(), s.appearance)),
+                NodeKind::Morph(m) => {
+                    self.report.approximations.push(format!(
+                        "Morph {leaf:?}: written as its current blend of {} geometries (glTF morph targets \
+                         are not written)",
+                        m.geometries.len()
+                    ));
+                    blended.push((self.u.blended_geometry(leaf)?, m.appearance));
+                }
+                NodeKind::Light(l) => {
+                    let l = l.clone();
+                    self.light(node, leaf, &l)?;
+                }
+                other => {
+                    let (kind, why) = match other {
+                        NodeKind::Background(_) => ("Background", "glTF has no backgrounds"),
+                        NodeKind::Fog(_) => ("Fog", "glTF has no fog"),
+                        NodeKind::Behavior(_) => ("Behavior", "behaviors are code, glTF holds data"),
+                        NodeKind::BoundingLeaf(_) => ("BoundingLeaf", "glTF has no bounding leaves"),
+                        NodeKind::ViewPlatform(_) => ("ViewPlatform", "views are not exported yet"),
+                        _ => (other.name(), "glTF cannot hold it"),
+                    };
+                    self.skip(leaf, kind, why);
+                }
+            }
+        }
+        if key.is_empty() && blended.is_empty() {
+            return Ok(());
+        }
+        let cached = if blended.is_empty() { self.meshes.get(&key).copied() } else { None };
+        let mesh = match cached {
+            Some(m) => m,
+            None => {
+                let mut primitives = Vec::new();
+                for (geometries, appearance) in &key {
+                    let material = match appearance {
+                        Some(a) => Some(self.material(*a)?),
+                        None => None,
+                    };
+                    for &g in geometries {
+                        if !self.geometry_prims.contains_key(&g) {
+                            let prims = self.geometry(self.u.geometry(g)?, g)?;
+                            self.geometry_prims.insert(g, prims);
+                        }
+                        for p in &self.geometry_prims[&g] {
+                            primitives.push(json::mesh::Primitive { material, ..p.clone() });
+                        }
+                    }
+                }
+                for (g, appearance) in &blended {
+                    let material = match appearance {
+                        Some(a) => Some(self.material(*a)?),
+                        None => None,
+                    };
+                    for p in self.geometry(g, GeometryId::default())? {
+                        primitives.push(json::mesh::Primitive { material, ..p });
+                    }
+                }
+                if primitives.is_empty() {
+                    return Ok(());
+                }
+                let m = self.root.push(json::Mesh {
+                    extensions: None,
+                    extras: Default::default(),
+                    name: None,
+                    primitives,
+                    weights: None,
+                });
+                if blended.is_empty() {
+                    self.meshes.insert(key, m);
+                }
+                m
+            }
+        };
+        self.root.nodes[node.value()].mesh = Some(mesh);
+        Ok(())
+    }
+
+    /// Appends bytes as a buffer view (4-aligned).
+    fn view(&mut self, bytes: &[u8], target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.root.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64::from(bytes.len()),
+            byte_offset: Some(USize64::from(offset)),
+            byte_stride: None,
+            name: None,
+            target: target.map(Valid),
+            extensions: None,
+            extras: Default::default(),
+        })
+    }
+
+    fn float_accessor(
+        &mut self,
+        values: &[f32],
+        type_: json::accessor::Type,
+        bounds: bool,
+    ) -> json::Index<json::Accessor> {
+        let dims = type_.multiplicity();
+        let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
+        let view = self.view(&bytes, Some(json::buffer::Target::ArrayBuffer));
+        let (min, max) = if bounds {
+            let mut lo = vec![f32::INFINITY; dims];
+            let mut hi = vec![f32::NEG_INFINITY; dims];
+            for v in values.chunks_exact(dims) {
+                for k in 0..dims {
+                    lo[k] = lo[k].min(v[k]);
+                    hi[k] = hi[k].max(v[k]);
+                }
+            }
+            (Some(json::Value::from(lo)), Some(json::Value::from(hi)))
+        } else {
+            (None, None)
+        };
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64::from(values.len() / dims),
+            component_type: Valid(json::accessor::GenericComponentType(json::accessor::ComponentType::F32)),
+            extensions: None,
+            extras: Default::default(),
+            type_: Valid(type_),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    }
+
+    fn index_accessor(&mut self, indices: &[u32]) -> json::Index<json::Accessor> {
+        let bytes: Vec<u8> = indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes, Some(json::buffer::Target::ElementArrayBuffer));
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64::from(indices.len()),
+            component_type: Valid(json::accessor::GenericComponentType(json::accessor::ComponentType::U32)),
+            extensions: None,
+            extras: Default::default(),
+            type_: Valid(json::accessor::Type::Scalar),
+            min: None,
+            max: None,
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    }
+
+    /// The primitives (without material) for one geometry: shared vertex accessors, one primitive per strip.
+    fn geometry(&mut self, g: &GeometryArray, id: GeometryId) -> Result<Vec<json::mesh::Primitive>, GltfError> {
+        use json::accessor::Type;
+        use json::mesh::{Mode, Semantic};
+        let d = g.data();
+        let n = g.vertex_count();
+        if n == 0 || g.valid_count() == 0 {
+            self.report.approximations.push(format!("geometry {id:?}: empty, not written"));
+            return Ok(Vec::new());
+        }
+        let f = d.format();
+        let mut attributes = BTreeMap::new();
+        let coords: Vec<f32> = (0..n).flat_map(|i| d.coordinate(i).to_array()).collect();
+        attributes.insert(Valid(Semantic::Positions), self.float_accessor(&coords, Type::Vec3, true));
+        if f.normals {
+            let normals: Vec<f32> = (0..n)
+                .flat_map(|i| {
+                    let v = d.normal(i).unwrap_or(Vec3::Z);
+                    v.try_normalize().unwrap_or(Vec3::Z).to_array()
+                })
+                .collect();
+            attributes.insert(Valid(Semantic::Normals), self.float_accessor(&normals, Type::Vec3, false));
+        }
+        match f.color.components() {
+            3 => {
+                let c: Vec<f32> = (0..n).flat_map(|i| d.color(i).unwrap_or(Vec4::ONE).truncate().to_array()).collect();
+                attributes.insert(Valid(Semantic::Colors(0)), self.float_accessor(&c, Type::Vec3, false));
+            }
+            4 => {
+                let c: Vec<f32> = (0..n).flat_map(|i| d.color(i).unwrap_or(Vec4::ONE).to_array()).collect();
+                attributes.insert(Valid(Semantic::Colors(0)), self.float_accessor(&c, Type::Vec4, false));
+            }
+            _ => {}
+        }
+        if f.tex_coord_dim == 3 {
+            self.report.approximations.push(format!("geometry {id:?}: 3D texture coordinates written as 2D (s, t)"));
+        }
+        for set in 0..f.tex_coord_sets as usize {
+            // Java3D's t runs up the image, glTF's v down it.
+            let uv: Vec<f32> = (0..n)
+                .flat_map(|i| {
+                    let t = d.tex_coord(set, i).unwrap_or(Vec3::ZERO);
+                    [t.x, 1.0 - t.y]
+                })
+                .collect();
+            let set32 = u32::try_from(set).unwrap_or(u32::MAX);
+            attributes.insert(Valid(Semantic::TexCoords(set32)), self.float_accessor(&uv, Type::Vec2, false));
+        }
+        // The drawn vertex sequence: the indices, or 0..n, cut to the valid count for list kinds.
+        let valid = g.valid_count();
+        let sequence: Vec<u32> = match g.indices() {
+            Some(ix) => ix[..valid.min(ix.len())].to_vec(),
+            None => (0..valid as u32).collect(),
+        };
+        let plain = g.indices().is_none() && valid == n;
+        let mut out = Vec::new();
+        let mut push = |w: &mut Self, mode: Mode, indices: Option<&[u32]>| {
+            let indices = indices.map(|ix| w.index_accessor(ix));
+            out.push(json::mesh::Primitive {
+                attributes: attributes.clone(),
+                extensions: None,
+                extras: Default::default(),
+                indices,
+                material: None,
+                mode: Valid(mode),
+                targets: None,
+            });
+        };
+        match g.primitive() {
+            Primitive::Points => push(self, Mode::Points, (!plain).then_some(&sequence[..])),
+            Primitive::Lines => push(self, Mode::Lines, (!plain).then_some(&sequence[..])),
+            Primitive::Triangles => push(self, Mode::Triangles, (!plain).then_some(&sequence[..])),
+            Primitive::Quads => {
+                let tris: Vec<u32> =
+                    sequence.chunks_exact(4).flat_map(|q| [q[0], q[1], q[2], q[0], q[2], q[3]]).collect();
+                push(self, Mode::Triangles, Some(&tris[..]));
+            }
+            Primitive::LineStrips(counts) | Primitive::TriangleStrips(counts) | Primitive::TriangleFans(counts) => {
+                let mode = match g.primitive() {
+                    Primitive::LineStrips(_) => Mode::LineStrip,
+                    Primitive::TriangleStrips(_) => Mode::TriangleStrip,
+                    _ => Mode::TriangleFan,
+                };
+                if counts.len() == 1 && plain {
+                    push(self, mode, None);
+                } else {
+                    let mut base = 0usize;
+                    for &c in counts {
+                        let end = base.saturating_add(c as usize).min(sequence.len());
+                        push(self, mode, Some(&sequence[base..end]));
+                        base = end;
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    fn material(&mut self, id: AppearanceId) -> Result<json::Index<json::Material>, GltfError> {
+        if let Some(m) = self.materials.get(&id) {
+            return Ok(*m);
+        }
+        let a = self.u.appearance(id)?.clone();
+        let mut m = json::Material::default();
+        let (base, metallic, roughness) = match &a.material {
+            Some(mat) => {
+                if !mat.lighting_enable {
+                    self.report
+                        .approximations
+                        .push(format!("appearance {id:?}: unlit material written as a lit glTF material"));
+                }
+                let e = mat.emissive.clamp(Vec3::ZERO, Vec3::ONE);
+                if e != mat.emissive {
+                    self.report.approximations.push(format!("appearance {id:?}: emissive clamped to 0–1"));
+                }
+                m.emissive_factor = json::material::EmissiveFactor(e.to_array());
+                phong_to_pbr(mat)
+            }
+            None => {
+                self.report.approximations.push(format!(
+                    "appearance {id:?}: no Material (unlit); its colour is written as a lit base colour"
+                ));
+                (a.coloring.map_or(Vec3::ONE, |c| c.color), 0.0, 1.0)
+            }
+        };
+        let mut alpha = 1.0;
+        if let Some(t) = a.transparency
+            && t.mode != TransparencyMode::None
+            && t.transparency > 0.0
+        {
+            alpha = (1.0 - t.transparency).clamp(0.0, 1.0);
+            m.alpha_mode = Valid(json::material::AlphaMode::Blend);
+        }
+        if let Some(r) = a.rendering
+            && r.alpha_test_value > 0.0
+        {
+            if alpha < 1.0 {
+                self.report.approximations.push(format!(
+                    "appearance {id:?}: both transparent and alpha-tested; written as MASK at full alpha"
+                ));
+                alpha = 1.0;
+            }
+            m.alpha_mode = Valid(json::material::AlphaMode::Mask);
+            m.alpha_cutoff = Some(json::material::AlphaCutoff(r.alpha_test_value));
+        }
+        match a.polygon.map(|p| p.cull_face) {
+            Some(CullFace::None) => m.double_sided = true,
+            Some(CullFace::Front) => self.report.approximations.push(format!(
+                "appearance {id:?}: front-face culling is not in glTF; written single-sided (back culled)"
+            )),
+            _ => {}
+        }
+        m.pbr_metallic_roughness.base_color_factor =
+            json::material::PbrBaseColorFactor([base.x, base.y, base.z, alpha]);
+        m.pbr_metallic_roughness.metallic_factor = json::material::StrengthFactor(metallic);
+        m.pbr_metallic_roughness.roughness_factor = json::material::StrengthFactor(roughness);
+        if let Some(tex) = &a.texture {
+            let attrs = a.texture_attributes.unwrap_or_default();
+            if attrs.mode != TextureMode::Modulate {
+                self.report
+                    .approximations
+                    .push(format!("appearance {id:?}: texture mode {:?} written as glTF's (MODULATE)", attrs.mode));
+            }
+            let index = self.texture(tex)?;
+            let extensions = if attrs.transform == Mat4::IDENTITY {
+                None
+            } else {
+                Some(json::extensions::texture::Info {
+                    texture_transform: Some(self.texture_transform(id, attrs.transform)),
+                })
+            };
+            m.pbr_metallic_roughness.base_color_texture =
+                Some(json::texture::Info { index, tex_coord: 0, extensions, extras: Default::default() });
+        }
+        let index = self.root.push(m);
+        self.materials.insert(id, index);
+        Ok(index)
+    }
+
+    /// KHR_texture_transform for a Java3D texture transform (in (s, t) = (u, 1 − v)): offset, rotation and scale of
+    /// F · M · F; a shear or projective part is reported.
+    fn texture_transform(&mut self, id: AppearanceId, t: Mat4) -> json::extensions::texture::TextureTransform {
+        let flip = Mat4::from_translation(Vec3::Y) * Mat4::from_scale(Vec3::new(1.0, -1.0, 1.0));
+        let m = flip * t * flip;
+        let (c0, c1) = (m.x_axis.truncate().truncate(), m.y_axis.truncate().truncate());
+        let sx = c0.length();
+        let rotation = (-c0.y).atan2(c0.x);
+        let (s, c) = rotation.sin_cos();
+        let sy = c1.dot(glam::Vec2::new(s, c));
+        let rebuilt = Mat4::from_translation(Vec3::new(m.w_axis.x, m.w_axis.y, 0.0))
+            * Mat4::from_rotation_z(-rotation)
+            * Mat4::from_scale(Vec3::new(sx, sy, 1.0));
+        let planar = |a: &Mat4| [a.x_axis.x, a.x_axis.y, a.y_axis.x, a.y_axis.y, a.w_axis.x, a.w_axis.y];
+        if planar(&rebuilt).iter().zip(planar(&m)).any(|(a, b)| (a - b).abs() > 1e-5) {
+            self.report.approximations.push(format!(
+                "appearance {id:?}: the texture transform has a shear or 3D part; written as offset, rotation, scale"
+            ));
+        }
+        use json::extensions::texture::*;
+        TextureTransform {
+            offset: TextureTransformOffset([m.w_axis.x, m.w_axis.y]),
+            rotation: TextureTransformRotation(rotation),
+            scale: TextureTransformScale([sx, sy]),
+            tex_coord: None,
+            extras: Default::default(),
+        }
+    }
+
+    fn texture(&mut self, tex: &std::sync::Arc<Texture2D>) -> Result<json::Index<json::Texture>, GltfError> {
+        let key = std::sync::Arc::as_ptr(tex);
+        if let Some(t) = self.textures.get(&key) {
+            return Ok(*t);
+        }
+        let mut png = Vec::new();
+        tex.image()
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| GltfError::Image { image: self.root.images.len(), reason: e.to_string() })?;
+        let view = self.view(&png, None);
+        let image = self.root.push(json::Image {
+            buffer_view: Some(view),
+            mime_type: Some(json::image::MimeType("image/png".into())),
+            name: None,
+            uri: None,
+            extensions: None,
+            extras: Default::default(),
+        });
+        use json::texture::{MagFilter, MinFilter, WrappingMode};
+        let wrap = |b: BoundaryMode| match b {
+            BoundaryMode::Wrap => WrappingMode::Repeat,
+            BoundaryMode::Clamp => WrappingMode::ClampToEdge,
+        };
+        let min = match (tex.min_filter, tex.mipmaps) {
+            (Filter::Nearest, false) => MinFilter::Nearest,
+            (Filter::Linear, false) => MinFilter::Linear,
+            (Filter::Nearest, true) => MinFilter::NearestMipmapNearest,
+            (Filter::Linear, true) => MinFilter::LinearMipmapLinear,
+        };
+        let sampler = self.root.push(json::texture::Sampler {
+            mag_filter: Some(Valid(match tex.mag_filter {
+                Filter::Nearest => MagFilter::Nearest,
+                Filter::Linear => MagFilter::Linear,
+            })),
+            min_filter: Some(Valid(min)),
+            name: None,
+            wrap_s: Valid(wrap(tex.boundary_s)),
+            wrap_t: Valid(wrap(tex.boundary_t)),
+            extensions: None,
+            extras: Default::default(),
+        });
+        let t = self.root.push(json::Texture {
+            name: None,
+            sampler: Some(sampler),
+            source: image,
+            extensions: None,
+            extras: Default::default(),
+        });
+        self.textures.insert(key, t);
+        Ok(t)
+    }
+
+    /// A light on the group's node when it sits at the origin shining down −z (as glTF's do) and the node has
+    /// none yet, otherwise on a child node placing it.
+    fn light(&mut self, node: json::Index<json::Node>, id: NodeId, l: &crate::node::Light) -> Result<(), GltfError> {
+        use json::extensions::scene::khr_lights_punctual as k;
+        let (type_, position, direction, spot, attenuation) = match &l.kind {
+            LightKind::Ambient => {
+                self.skip(id, "AmbientLight", "KHR_lights_punctual has no ambient light");
+                return Ok(());
+            }
+            LightKind::Directional { direction } => (k::Type::Directional, Vec3::ZERO, *direction, None, None),
+            LightKind::Point { position, attenuation } => {
+                (k::Type::Point, *position, Vec3::NEG_Z, None, Some(*attenuation))
+            }
+            LightKind::Spot { position, attenuation, direction, spread_angle, concentration } => {
+                if *concentration != 0.0 {
+                    self.report.approximations.push(format!(
+                        "light {id:?}: spot concentration {concentration} not in glTF (a hard cone edge is written)"
+                    ));
+                }
+                let outer = spread_angle.clamp(1e-4, std::f32::consts::FRAC_PI_2);
+                let spot = k::Spot { inner_cone_angle: 0.0, outer_cone_angle: outer };
+                (k::Type::Spot, *position, *direction, Some(spot), Some(*attenuation))
+            }
+        };
+        if attenuation.is_some_and(|a| a != Vec3::new(0.0, 0.0, 1.0)) {
+            self.report.approximations.push(format!(
+                "light {id:?}: attenuation {:?} written as glTF's inverse square",
+                attenuation.unwrap_or_default()
+            ));
+        }
+        if !l.enabled {
+            self.report.approximations.push(format!("light {id:?}: disabled, written enabled"));
+        }
+        if !l.scope.is_empty() {
+            self.report.approximations.push(format!("light {id:?}: its scope is not in glTF (it lights all)"));
+        }
+        let range = match &l.influencing_bounds {
+            None => None,
+            Some(Bounds::Sphere(s)) if type_ != k::Type::Directional => {
+                if s.center != position {
+                    self.report.approximations.push(format!(
+                        "light {id:?}: influencing sphere not centred on the light, written as its range"
+                    ));
+                }
+                Some(s.radius)
+            }
+            Some(_) => {
+                self.report.approximations.push(format!(
+                    "light {id:?}: influencing bounds not in glTF (only a point or spot light's range is); dropped"
+                ));
+                None
+            }
+        };
+        let intensity = l.color.max_element().max(1.0);
+        let light = self.root_lights().len();
+        self.root_lights().push(k::Light {
+            color: (l.color / intensity).to_array(),
+            extensions: None,
+            extras: Default::default(),
+            intensity,
+            name: None,
+            range: range.filter(|r| *r > 0.0),
+            spot,
+            type_: Valid(type_),
+        });
+        self.lights_used = true;
+        let ext = json::extensions::scene::Node {
+            khr_lights_punctual: Some(k::KhrLightsPunctual { light: json::Index::new(light as u32) }),
+        };
+        let dir = direction.try_normalize().unwrap_or(Vec3::NEG_Z);
+        let here = position == Vec3::ZERO && dir == Vec3::NEG_Z;
+        if here && self.root.nodes[node.value()].extensions.is_none() {
+            self.root.nodes[node.value()].extensions = Some(ext);
+        } else {
+            let rotation = Quat::from_rotation_arc(Vec3::NEG_Z, dir);
+            let m = Mat4::from_rotation_translation(rotation, position);
+            let child = self.new_node(Some(m), self.options.names.get(&id).cloned());
+            self.root.nodes[child.value()].extensions = Some(ext);
+            self.root.nodes[node.value()].children.get_or_insert_with(Vec::new).push(child);
+        }
+        Ok(())
+    }
+
+    fn root_lights(&mut self) -> &mut Vec<json::extensions::scene::khr_lights_punctual::Light> {
+        let ext = self.root.extensions.get_or_insert_with(Default::default);
+        &mut ext.khr_lights_punctual.get_or_insert_with(Default::default).lights
+    }
+}
