@@ -559,3 +559,33 @@ fn a_glb_imports_like_its_json() {
         }
     }
 }
+
+#[test]
+fn cameras_and_images_the_gltf_crate_would_unwrap() {
+    let e = import(&triangle_asset(|j| {
+        j.set("cameras", r#"[{"type":"perspective","orthographic":{"xmag":1,"ymag":1,"znear":0.1,"zfar":10}}]"#);
+        j.set("nodes/0/camera", "0");
+    }))
+    .unwrap_err();
+    assert!(matches!(e, GltfError::Invalid(_)), "{e}");
+    let e = import(&triangle_asset(|j| j.set("images", r#"[{"bufferView":0}]"#))).unwrap_err();
+    assert!(matches!(e, GltfError::Invalid(_)), "{e}");
+    let e = import(&triangle_asset(|j| j.set("images", r#"[{"name":"nothing"}]"#))).unwrap_err();
+    assert!(matches!(e, GltfError::Invalid(_)), "{e}");
+    // An image that does not decode.
+    let e = import(&triangle_asset(|j| {
+        j.set("images", r#"[{"bufferView":0,"mimeType":"image/png"}]"#);
+        j.set("textures", r#"[{"source":0}]"#);
+        j.set("materials", r#"[{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}]"#);
+        j.set("meshes/0/primitives/0/material", "0");
+    }))
+    .unwrap_err();
+    assert!(matches!(e, GltfError::Image { image: 0, .. }), "{e}");
+    // An orthographic camera imports as a parallel View.
+    let s = import(&triangle_asset(|j| {
+        j.set("cameras", r#"[{"type":"orthographic","orthographic":{"xmag":2,"ymag":1,"znear":0.1,"zfar":10}}]"#);
+        j.set("nodes/0/camera", "0");
+    }))
+    .unwrap();
+    assert_eq!(s.views.len(), 1);
+}

@@ -175,6 +175,12 @@ fn every_kind(u: &mut VirtualUniverse) -> (NodeId, HashMap<NodeId, String>) {
         0.6,
         Vec3::new(0.0, 0.1, 0.0),
     )));
+    let glass = u.add_appearance(
+        Appearance::new()
+            .with_material(Material::with_diffuse(Vec3::new(0.2, 0.9, 0.9)))
+            .with_transparency(TransparencyAttributes { mode: TransparencyMode::Blended, transparency: 0.5 })
+            .with_polygon(PolygonAttributes { cull_face: CullFace::None, ..Default::default() }),
+    );
     let root = u.new_branch_group();
     let a = u.new_transform_group(
         Transform3D::from_scale_rotation_translation(
@@ -186,7 +192,7 @@ fn every_kind(u: &mut VirtualUniverse) -> (NodeId, HashMap<NodeId, String>) {
     );
     u.add_child(root, a).unwrap();
     for (i, &g) in ids.iter().enumerate() {
-        let s = u.new_shape(&[g], (i % 2 == 0).then_some(lit)).unwrap();
+        let s = u.new_shape(&[g], Some(if i % 2 == 0 { lit } else { glass })).unwrap();
         u.add_child(a, s).unwrap();
     }
     // Two nodes drawing the same shapes: one mesh, reused.
@@ -411,7 +417,8 @@ fn links_are_written_as_copies_sharing_one_mesh() {
     let mut u = VirtualUniverse::new();
     let shared = u.new_shared_group();
     let g = u.add_geometry(color_cube(0.5));
-    let s = u.new_shape(&[g], None).unwrap();
+    let look = u.add_appearance(Appearance::new().with_material(Material::default()));
+    let s = u.new_shape(&[g], Some(look)).unwrap();
     let holder = u.new_transform_group(Transform3D::from_translation(Vec3::X).unwrap());
     u.add_child(holder, s).unwrap();
     u.add_child(shared, holder).unwrap();

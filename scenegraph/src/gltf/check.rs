@@ -23,6 +23,31 @@ pub(crate) fn before_validation(root: &json::Root) -> Result<(), GltfError> {
     if !unsupported.is_empty() {
         return Err(GltfError::UnsupportedExtensions(unsupported));
     }
+    // The `gltf` crate unwraps these where its validation lets them through.
+    let mut invalid = Vec::new();
+    for (i, c) in root.cameras.iter().enumerate() {
+        use json::camera::Type;
+        use json::validation::Checked::Valid;
+        match c.type_ {
+            Valid(Type::Perspective) if c.perspective.is_none() => {
+                invalid.push(format!("cameras[{i}]: a perspective camera without \"perspective\""))
+            }
+            Valid(Type::Orthographic) if c.orthographic.is_none() => {
+                invalid.push(format!("cameras[{i}]: an orthographic camera without \"orthographic\""))
+            }
+            _ => {}
+        }
+    }
+    for (i, img) in root.images.iter().enumerate() {
+        match (&img.uri, &img.buffer_view, &img.mime_type) {
+            (None, None, _) => invalid.push(format!("images[{i}]: neither a uri nor a bufferView")),
+            (None, Some(_), None) => invalid.push(format!("images[{i}]: a bufferView image needs a mimeType")),
+            _ => {}
+        }
+    }
+    if !invalid.is_empty() {
+        return Err(GltfError::Invalid(invalid));
+    }
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
             for (semantic, index) in &prim.attributes {

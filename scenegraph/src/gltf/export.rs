@@ -69,7 +69,8 @@ impl ExportReport {
 /// let root = u.new_branch_group();
 /// let tg = u.new_transform_group(Transform3D::rot_y(0.5));
 /// let cube = u.add_geometry(color_cube(0.4));
-/// let shape = u.new_shape(&[cube], None)?;
+/// let look = u.add_appearance(Appearance::new().with_material(Material::default()));
+/// let shape = u.new_shape(&[cube], Some(look))?;
 /// u.add_child(tg, shape)?;
 /// u.add_child(root, tg)?;
 /// let (glb, report) = export_glb(&u, root, &ExportOptions::default())?;
@@ -281,7 +282,15 @@ impl Writer<'_> {
         let mut blended: Vec<(GeometryArray, Option<AppearanceId>)> = Vec::new();
         for &leaf in leaves {
             match self.u.node_kind(leaf)? {
-                NodeKind::Shape3D(s) => key.push((s.geometries.clone(), s.appearance)),
+                NodeKind::Shape3D(s) => {
+                    if s.appearance.is_none() {
+                        self.report.approximations.push(format!(
+                            "Shape3D {leaf:?}: no Appearance (drawn white, unlit); glTF draws it with its default \
+                             material (white, lit)"
+                        ));
+                    }
+                    key.push((s.geometries.clone(), s.appearance))
+                }
                 NodeKind::Morph(m) => {
                     self.report.approximations.push(format!(
                         "Morph {leaf:?}: written as its current blend of {} geometries (glTF morph targets \
@@ -487,7 +496,12 @@ impl Writer<'_> {
         let valid = g.valid_count();
         let sequence: Vec<u32> = match g.indices() {
             Some(ix) => ix[..valid.min(ix.len())].to_vec(),
-            None => (0..valid as u32).collect(),
+            None => {
+                let valid = u32::try_from(valid).map_err(|_| {
+                    crate::SceneGraphError::InvalidGeometry(format!("{valid} vertices do not fit glTF's u32 indices"))
+                })?;
+                (0..valid).collect()
+            }
         };
         let plain = g.indices().is_none() && valid == n;
         let mut out = Vec::new();
@@ -762,7 +776,9 @@ impl Writer<'_> {
         });
         self.lights_used = true;
         let ext = json::extensions::scene::Node {
-            khr_lights_punctual: Some(k::KhrLightsPunctual { light: json::Index::new(light as u32) }),
+            khr_lights_punctual: Some(k::KhrLightsPunctual {
+                light: json::Index::new(u32::try_from(light).unwrap_or(u32::MAX)),
+            }),
         };
         let dir = direction.try_normalize().unwrap_or(Vec3::NEG_Z);
         let here = position == Vec3::ZERO && dir == Vec3::NEG_Z;
