@@ -358,8 +358,16 @@ fn hand_written_assets_survive_export() {
                 let (ta, tb) = (a.texture_attributes.unwrap_or_default(), b.texture_attributes.unwrap_or_default());
                 assert!(ta.transform.abs_diff_eq(tb.transform, 1e-6), "{n}: {} vs {}", ta.transform, tb.transform);
             }
-            // Lights keep kind, colour and where they are; the camera is reported.
-            assert!(report.skipped.iter().any(|s| s.kind == "ViewPlatform"), "{report:?}");
+            // Lights keep kind, colour and where they are; the camera its view and place.
+            assert!(report.is_lossless(), "{report:?}");
+            assert_eq!(back.views.len(), 1);
+            let (va, vb) = (u.view(first.views[0]).unwrap().clone(), u.view(back.views[0]).unwrap().clone());
+            assert!((va.field_of_view - vb.field_of_view).abs() < 1e-6);
+            assert_eq!(
+                (va.front_clip_distance, va.back_clip_distance),
+                (vb.front_clip_distance, vb.back_clip_distance)
+            );
+            assert!(u.view_matrix(first.views[0]).unwrap().abs_diff_eq(u.view_matrix(back.views[0]).unwrap(), 1e-6));
             assert!(back.nodes_by_name.contains_key("sun") && back.nodes_by_name.contains_key("bulb"));
             let light_at = |s: &Imported, n: &str| {
                 let l = u.children(s.nodes_by_name[n]).unwrap()[0];
@@ -396,6 +404,7 @@ fn what_gltf_cannot_hold_is_reported() {
     let (glb, report) = export_glb(&u, root, &ExportOptions::default()).unwrap();
     let skipped: Vec<(NodeId, &str)> = report.skipped.iter().map(|s| (s.node, s.kind)).collect();
     for want in [(bg, "Background"), (fog, "Fog"), (ambient, "AmbientLight"), (off, "Shape3D"), (vp, "ViewPlatform")] {
+        // (The ViewPlatform has no View looking through it: no camera to write.)
         assert!(skipped.contains(&want), "{want:?} not in {skipped:?}");
     }
     assert!(!skipped.iter().any(|(n, _)| *n == on || *n == point || *n == switch), "{report:?}");

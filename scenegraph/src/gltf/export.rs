@@ -303,13 +303,13 @@ impl Writer<'_> {
                     let l = l.clone();
                     self.light(node, leaf, &l)?;
                 }
+                NodeKind::ViewPlatform(_) => self.camera(node, leaf),
                 other => {
                     let (kind, why) = match other {
                         NodeKind::Background(_) => ("Background", "glTF has no backgrounds"),
                         NodeKind::Fog(_) => ("Fog", "glTF has no fog"),
                         NodeKind::Behavior(_) => ("Behavior", "behaviors are code, glTF holds data"),
                         NodeKind::BoundingLeaf(_) => ("BoundingLeaf", "glTF has no bounding leaves"),
-                        NodeKind::ViewPlatform(_) => ("ViewPlatform", "views are not exported yet"),
                         _ => (other.name(), "glTF cannot hold it"),
                     };
                     self.skip(leaf, kind, why);
@@ -792,6 +792,67 @@ impl Writer<'_> {
             self.root.nodes[node.value()].children.get_or_insert_with(Vec::new).push(child);
         }
         Ok(())
+    }
+
+    /// A camera for the first View looking through a ViewPlatform, on the group's node (a platform looks down its
+    /// −z, as a glTF camera does) or, when that node has a camera already, on a child node.
+    fn camera(&mut self, node: json::Index<json::Node>, platform: NodeId) {
+        let views: Vec<crate::node::View> =
+            self.u.views().filter(|(_, v)| v.view_platform == Some(platform)).map(|(_, v)| v.clone()).collect();
+        let Some(v) = views.first() else {
+            self.skip(platform, "ViewPlatform", "no View looks through it: there is no camera to write");
+            return;
+        };
+        if views.len() > 1 {
+            self.report.approximations.push(format!(
+                "ViewPlatform {platform:?}: {} views look through it; the first is written as its camera",
+                views.len()
+            ));
+        }
+        use json::camera::{Orthographic, Perspective, Type};
+        let (type_, perspective, orthographic) = match v.projection_policy {
+            // Java3D's field of view is horizontal; without an aspect ratio glTF's yfov is read with aspect 1,
+            // which gives it back.
+            crate::node::ProjectionPolicy::Perspective => (
+                Type::Perspective,
+                Some(Perspective {
+                    aspect_ratio: None,
+                    yfov: v.field_of_view,
+                    zfar: Some(v.back_clip_distance),
+                    znear: v.front_clip_distance,
+                    extensions: None,
+                    extras: Default::default(),
+                }),
+                None,
+            ),
+            crate::node::ProjectionPolicy::Parallel => (
+                Type::Orthographic,
+                None,
+                Some(Orthographic {
+                    xmag: v.parallel_half_width,
+                    ymag: v.parallel_half_width,
+                    zfar: v.back_clip_distance,
+                    znear: v.front_clip_distance,
+                    extensions: None,
+                    extras: Default::default(),
+                }),
+            ),
+        };
+        let camera = self.root.push(json::Camera {
+            name: None,
+            orthographic,
+            perspective,
+            type_: Valid(type_),
+            extensions: None,
+            extras: Default::default(),
+        });
+        if self.root.nodes[node.value()].camera.is_none() {
+            self.root.nodes[node.value()].camera = Some(camera);
+        } else {
+            let child = self.new_node(None, self.options.names.get(&platform).cloned());
+            self.root.nodes[child.value()].camera = Some(camera);
+            self.root.nodes[node.value()].children.get_or_insert_with(Vec::new).push(child);
+        }
     }
 
     fn root_lights(&mut self) -> &mut Vec<json::extensions::scene::khr_lights_punctual::Light> {
