@@ -589,3 +589,78 @@ fn cameras_and_images_the_gltf_crate_would_unwrap() {
     .unwrap();
     assert_eq!(s.views.len(), 1);
 }
+
+#[test]
+fn changed_numbers_in_the_assets_never_panic() {
+    // Every number in the hand-written assets' JSON (outside the data URIs) turned into 0, 9, 99999999999 and -1:
+    // counts, offsets, strides, indices and modes out of range, each an import or an error.
+    for name in ["hierarchy.gltf", "interleaved_sparse.gltf", "modes.gltf", "materials.gltf"] {
+        let text = std::fs::read_to_string(asset(name)).unwrap();
+        let bytes = text.as_bytes();
+        let mut numbers = Vec::new();
+        let mut i = 0;
+        let mut in_string = false;
+        while i < bytes.len() {
+            match bytes[i] {
+                b'"' => in_string = !in_string,
+                b'0'..=b'9' if !in_string => {
+                    let start = i;
+                    while i < bytes.len() && (bytes[i].is_ascii_digit() || bytes[i] == b'.') {
+                        i += 1;
+                    }
+                    numbers.push(start..i);
+                    continue;
+                }
+                _ => {}
+            }
+            i += 1;
+        }
+        assert!(numbers.len() > 20, "{name}: {} numbers", numbers.len());
+        let mut refused = 0;
+        for r in &numbers {
+            for replacement in ["0", "9", "99999999999", "-1"] {
+                let changed = format!("{}{replacement}{}", &text[..r.start], &text[r.end..]);
+                let mut u = VirtualUniverse::new();
+                if import_slice(&mut u, changed.as_bytes(), None, &ImportOptions::default()).is_err() {
+                    refused += 1;
+                    assert_eq!(u.node_count(), 0);
+                }
+            }
+        }
+        assert!(refused > 0, "{name}: some changes must be refused");
+    }
+}
+
+#[test]
+fn external_files_beside_the_gltf() {
+    let dir = std::env::temp_dir().join(format!("scenegraph-gltf-external-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("sub dir")).unwrap();
+    std::fs::write(dir.join("sub dir/tri angle.bin"), triangle_bytes()).unwrap();
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(1, 1, image::Rgba([9, 8, 7, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    std::fs::write(dir.join("pixel.png"), &png).unwrap();
+    let json = triangle_asset(|j| {
+        // A percent-encoded relative path, as glTF writes spaces.
+        j.set("buffers/0/uri", r#""sub%20dir/tri%20angle.bin""#);
+        j.set("images", r#"[{"uri":"pixel.png"}]"#);
+        j.set("textures", r#"[{"source":0}]"#);
+        j.set("materials", r#"[{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}]"#);
+        j.set("meshes/0/primitives/0/material", "0");
+    });
+    std::fs::write(dir.join("model.gltf"), &json).unwrap();
+    let mut u = VirtualUniverse::new();
+    let s = import_file(&mut u, dir.join("model.gltf"), &ImportOptions::default()).unwrap();
+    let shape = shapes(&u, s.nodes[0].unwrap())[0];
+    assert_eq!(geometry_of(&u, shape).1.data().coordinate(1), Vec3::X);
+    let tex = appearance_of(&u, shape).texture.clone().unwrap();
+    assert_eq!(tex.image().get_pixel(0, 0).0, [9, 8, 7, 255]);
+    // The same bytes from memory cannot reach the files without a base folder, and can with one.
+    assert!(matches!(import(&json), Err(GltfError::BadUri { .. })));
+    assert!(import_slice(&mut u, &json, Some(&dir), &ImportOptions::default()).is_ok());
+    // A missing file is an I/O error naming it.
+    let e = import_file(&mut u, dir.join("absent.gltf"), &ImportOptions::default()).unwrap_err();
+    assert!(matches!(e, GltfError::Io { .. }) && e.to_string().contains("absent.gltf"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

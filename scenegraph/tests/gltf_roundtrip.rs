@@ -457,3 +457,21 @@ fn links_are_written_as_copies_sharing_one_mesh() {
     at.sort_by(|a, b| a.y.total_cmp(&b.y));
     assert_eq!(at, vec![Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 5.0, 0.0)]);
 }
+
+#[test]
+fn files_by_extension() {
+    let mut u = VirtualUniverse::new();
+    let (root, names) = every_kind(&mut u);
+    let dir = std::env::temp_dir().join(format!("scenegraph-gltf-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["scene.glb", "scene.gltf"] {
+        let path = dir.join(name);
+        let report = scenegraph::gltf::export_file(&u, root, &path, &ExportOptions { names: names.clone() }).unwrap();
+        assert!(report.is_lossless(), "{report:?}");
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(bytes.starts_with(b"glTF"), name.ends_with(".glb"), "{name}");
+        let back = scenegraph::gltf::import_file(&mut u, &path, &Default::default()).unwrap();
+        assert_same(&drawn(&u, root), &drawn(&u, back.root));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
