@@ -496,7 +496,9 @@ fn bad_transforms_scenes_and_skipped_features() {
     let e = import(&triangle_asset(|j| j.set("nodes/0/matrix", "[1,0,0,1, 0,1,0,0, 0,0,1,0, 0,0,0,1]"))).unwrap_err();
     assert!(matches!(e, GltfError::BadNode { node: 0, .. }), "not affine: {e}");
     let mut u = VirtualUniverse::new();
-    let e = import_slice(&mut u, &triangle_asset(|_| {}), None, &ImportOptions { scene: Some(3) }).unwrap_err();
+    let e =
+        import_slice(&mut u, &triangle_asset(|_| {}), None, &ImportOptions { scene: Some(3), ..Default::default() })
+            .unwrap_err();
     assert!(matches!(e, GltfError::NoScene { index: Some(3), count: 1 }), "{e}");
     let e = import(&triangle_asset(|j| {
         j.set("scenes", "[]");
@@ -663,4 +665,77 @@ fn external_files_beside_the_gltf() {
     let e = import_file(&mut u, dir.join("absent.gltf"), &ImportOptions::default()).unwrap_err();
     assert!(matches!(e, GltfError::Io { .. }) && e.to_string().contains("absent.gltf"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_animation_as_path_interpolators() {
+    let mut u = VirtualUniverse::new();
+    let path = asset("animated.gltf");
+    // Not asked for: named and warned about, nothing runs.
+    let plain = import_file(&mut u, &path, &ImportOptions::default()).unwrap();
+    assert_eq!(plain.animations, ["walk", "idle"]);
+    assert!(plain.behaviors.is_empty());
+    assert!(plain.warnings.iter().any(|w| w.contains("walk") && w.contains("idle")), "{:?}", plain.warnings);
+    let s = import_file(&mut u, &path, &ImportOptions { animation: Some(0), ..Default::default() }).unwrap();
+    assert_eq!(s.behaviors.len(), 2, "one interpolator per animated node");
+    assert!(s.warnings.iter().any(|w| w.contains("CUBICSPLINE")), "{:?}", s.warnings);
+    assert!(s.warnings.iter().any(|w| w.contains("idle")) && !s.warnings.iter().any(|w| w.contains("walk")));
+    u.add_branch_graph(u.default_locale(), s.root).unwrap();
+    let view = u.new_branch_group();
+    let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
+    u.add_child(view, vp).unwrap();
+    u.add_branch_graph(u.default_locale(), view).unwrap();
+    let (mover, spinner) = (s.nodes_by_name["mover"], s.nodes_by_name["spinner"]);
+    let mut at = |ms: i64| {
+        u.tick(ms, &[]).unwrap();
+        u.tick(ms, &[]).unwrap();
+        (u.transform(mover).unwrap(), u.transform(spinner).unwrap())
+    };
+    // Before the rotation's first key (0.5 s) it holds that key: the identity; the node keeps its translation.
+    let (_, sp) = at(250);
+    assert!(sp.rotation().angle_between(glam::Quat::IDENTITY) < 1e-4, "{}", sp.rotation());
+    assert!(close(sp.translation(), Vec3::new(0.0, 0.0, -3.0)));
+    let (m, _) = at(500);
+    assert!(close(m.translation(), Vec3::new(1.0, 0.0, 0.0)), "{}", m.translation());
+    let (m, sp) = at(1000);
+    assert!(close(m.translation(), Vec3::new(2.0, 0.0, 0.0)));
+    // Halfway between the rotation's keys: 45° about z; the cubic spline's values blended: scale (1, 2, 1).
+    let q = sp.rotation();
+    assert!(q.angle_between(glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_4)) < 1e-4, "{q}");
+    assert!(close(sp.scale(), Vec3::new(1.0, 2.0, 1.0)), "{}", sp.scale());
+    let (m, _) = at(1500);
+    assert!(close(m.translation(), Vec3::new(2.0, 1.0, 0.0)), "{}", m.translation());
+    // It loops: 2.5 s is 0.5 s again.
+    let (m, _) = at(2500);
+    assert!(close(m.translation(), Vec3::new(1.0, 0.0, 0.0)), "{}", m.translation());
+    // An animation that does not exist, and one whose key times go backwards.
+    let e = import_file(&mut u, &path, &ImportOptions { animation: Some(7), ..Default::default() }).unwrap_err();
+    assert!(matches!(e, GltfError::BadAnimation { animation: 7, .. }), "{e}");
+    let e = import(&triangle_asset(|j| {
+        j.set(
+            "animations",
+            r#"[{"channels":[{"sampler":0,"target":{"node":0,"path":"translation"}}],
+                "samplers":[{"input":1,"output":2}]}]"#,
+        );
+        j.set("accessors/1", r#"{"bufferView":0,"componentType":5126,"count":3,"type":"SCALAR","min":[0],"max":[1]}"#);
+        j.set("accessors/2", r#"{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}"#);
+    }));
+    assert!(e.is_ok(), "not asked for, not read");
+    let mut v = VirtualUniverse::new();
+    let bytes = triangle_asset(|j| {
+        j.set(
+            "animations",
+            r#"[{"channels":[{"sampler":0,"target":{"node":0,"path":"translation"}}],
+                "samplers":[{"input":1,"output":2}]}]"#,
+        );
+        // Key times 1, 0, 0 (the triangle's second corner read as floats): not increasing.
+        j.set(
+            "accessors/1",
+            r#"{"bufferView":0,"byteOffset":12,"componentType":5126,"count":3,"type":"SCALAR","min":[0],"max":[1]}"#,
+        );
+        j.set("accessors/2", r#"{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}"#);
+    });
+    let e = import_slice(&mut v, &bytes, None, &ImportOptions { animation: Some(0), ..Default::default() });
+    assert!(matches!(e, Err(GltfError::BadAnimation { animation: 0, .. })), "{:?}", e.err());
+    assert_eq!(v.node_count(), 0);
 }

@@ -106,6 +106,15 @@ pub enum GltfError {
         /// How many vertices the attributes hold.
         vertex_count: usize,
     },
+    /// An animation asked for that does not exist or cannot be read (key times not increasing, values of the
+    /// wrong type or count).
+    #[error("animation {animation}: {reason}")]
+    BadAnimation {
+        /// The animation's index.
+        animation: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// The asset has no scene to import, or the scene asked for does not exist.
     #[error("no scene {index:?} in an asset of {count} scene(s)")]
     NoScene {

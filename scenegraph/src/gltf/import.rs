@@ -28,6 +28,9 @@ use crate::node::{Light, ProjectionPolicy, View, ViewPlatform};
 pub struct ImportOptions {
     /// The scene to import, by index; `None`: the asset's default scene (its first if it names none).
     pub scene: Option<usize>,
+    /// The animation to import, by index, as looping path interpolators (one Behavior per animated node, below
+    /// [`Imported::root`], scheduled everywhere); `None`: no animation (each is named in the warnings).
+    pub animation: Option<usize>,
 }
 
 /// An imported scene: a BranchGroup (not attached to a locale) with one TransformGroup per glTF node.
@@ -44,8 +47,10 @@ pub struct Imported {
     pub meshes: Vec<Vec<GeometryId>>,
     /// The views made for the scene's cameras, in node order.
     pub views: Vec<ViewId>,
-    /// The names of the asset's animations (not imported; unnamed ones as `animation N`).
+    /// The names of the asset's animations (unnamed ones as `animation N`), imported or not.
     pub animations: Vec<String>,
+    /// The interpolator Behaviors of the imported animation, one per animated node.
+    pub behaviors: Vec<NodeId>,
     /// What was skipped or approximated, one sentence each.
     pub warnings: Vec<String>,
 }
@@ -157,6 +162,7 @@ struct Plan {
     materials: Vec<Option<Appearance>>,
     node_count: usize,
     mesh_count: usize,
+    animation: Option<super::animation::Planned>,
     animations: Vec<String>,
     warnings: Vec<String>,
 }
@@ -210,6 +216,7 @@ impl Plan {
             materials: vec![None; doc.materials().len()],
             node_count: n,
             mesh_count: doc.meshes().len(),
+            animation: None,
             animations: Vec::new(),
             warnings: Vec::new(),
         };
@@ -275,8 +282,22 @@ impl Plan {
         for a in doc.animations() {
             plan.animations.push(a.name().map_or_else(|| format!("animation {}", a.index()), str::to_owned));
         }
-        if !plan.animations.is_empty() {
-            plan.warnings.push(format!("animations not imported: {}", plan.animations.join(", ")));
+        if let Some(i) = options.animation {
+            let anim = doc.animations().nth(i).ok_or_else(|| GltfError::BadAnimation {
+                animation: i,
+                reason: format!("there are {} animations", doc.animations().len()),
+            })?;
+            plan.animation = Some(super::animation::read(&anim, buffers, &mut plan.warnings)?);
+        }
+        let skipped: Vec<&str> = plan
+            .animations
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| options.animation != Some(*i))
+            .map(|(_, n)| n.as_str())
+            .collect();
+        if !skipped.is_empty() {
+            plan.warnings.push(format!("animations not imported: {}", skipped.join(", ")));
         }
         let unused: Vec<&str> = doc
             .extensions_used()
@@ -386,7 +407,32 @@ impl Plan {
                 views.push(id);
             }
         }
+        let mut behaviors = Vec::new();
+        if let Some(anim) = self.animation {
+            for track in anim.tracks {
+                let Some(tg) = nodes[track.node] else {
+                    warnings.push(format!("animation: node {} is not in the scene", track.node));
+                    continue;
+                };
+                u.set_capability(tg, crate::graph::Capability::AllowTransformWrite)?;
+                let interpolator = crate::interpolate::RotPosScalePathInterpolator::trs_path(
+                    crate::interpolate::Alpha::new(-1, anim.duration_ms)?,
+                    tg,
+                    Transform3D::IDENTITY,
+                    track.knots,
+                    track.positions,
+                    track.rotations,
+                    track.scales,
+                    crate::interpolate::RotationBlend::Slerp,
+                )?;
+                let everywhere = BoundingSphere::new(Vec3::ZERO, 1.0e30)?;
+                let b = u.new_behavior(Box::new(interpolator), Some(everywhere.into()))?;
+                u.add_child(root, b)?;
+                behaviors.push(b);
+            }
+        }
         Ok(Imported {
+            behaviors,
             root,
             nodes,
             nodes_by_name,

@@ -6,7 +6,9 @@
 //! TRIANGLE_STRIP, TRIANGLE_FAN; indexed or not) with POSITION, NORMAL, COLOR_0 and TEXCOORD_0. A mesh used by
 //! several nodes is one set of geometries shared by their shapes. Materials become Appearances through the
 //! mapping in [`material`]; `KHR_lights_punctual` lights become Lights, cameras a ViewPlatform and a View.
-//! Skins, morph targets and animations are not imported: [`Imported::warnings`] names them.
+//! One animation, chosen by [`ImportOptions::animation`], becomes looping path interpolators (one per animated
+//! node, its channels sampled at their common key times); skins, morph targets and the other animations are not
+//! imported: [`Imported::warnings`] names them.
 //!
 //! Nothing a file holds makes the importer panic or allocate beyond what its buffers hold: buffers, views,
 //! accessors and the node hierarchy are checked before the `gltf` crate's reader runs, and every refusal is a
@@ -35,6 +37,7 @@
 //! # Ok::<(), scenegraph::gltf::GltfError>(())
 //! ```
 
+mod animation;
 mod check;
 pub mod error;
 pub mod export;

@@ -189,6 +189,42 @@ impl Interpolator<PathCurve> {
     }
 }
 
+impl Interpolator<PathCurve> {
+    /// translation · rotation · non-uniform scale at knots, rotations blended as `blend` says: glTF's node
+    /// animation (translation, rotation and scale channels sampled at common knots) in Java3D's path model. Not a
+    /// Java3D class: `RotPosScalePathInterpolator` scales uniformly.
+    ///
+    /// ```
+    /// use scenegraph::interpolate::{Alpha, RotPosScalePathInterpolator, RotationBlend};
+    /// use scenegraph::{Transform3D, VirtualUniverse};
+    /// use glam::{Quat, Vec3};
+    ///
+    /// let mut u = VirtualUniverse::new();
+    /// let tg = u.new_transform_group(Transform3D::IDENTITY);
+    /// let (knots, t, r) = (vec![0.0, 1.0], vec![Vec3::ZERO, Vec3::X], vec![Quat::IDENTITY; 2]);
+    /// let s = vec![Vec3::ONE, Vec3::new(1.0, 3.0, 1.0)];
+    /// let i = RotPosScalePathInterpolator::trs_path(Alpha::new(-1, 1000)?, tg, Transform3D::IDENTITY, knots, t, r, s,
+    ///     RotationBlend::Slerp)?;
+    /// assert_eq!(i.transform_at(0.5).transform_point3(Vec3::Y), Vec3::new(0.5, 2.0, 0.0));
+    /// # Ok::<(), scenegraph::SceneGraphError>(())
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn trs_path(
+        alpha: Alpha,
+        target: NodeId,
+        axis: Transform3D,
+        knots: Vec<f32>,
+        positions: Vec<Vec3>,
+        rotations: Vec<Quat>,
+        scales: Vec<Vec3>,
+        blend: RotationBlend,
+    ) -> Result<Self> {
+        let mut curve = PathCurve::new(knots, Some(positions), Some(rotations), Some(scales))?;
+        curve.set_rotation_blend(blend);
+        Self::with_curve(alpha, target, axis, curve)
+    }
+}
+
 /// A key frame of a TCB spline (Java3D utils' `TCBKeyFrame`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TcbKeyFrame {

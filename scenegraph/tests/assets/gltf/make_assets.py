@@ -230,7 +230,54 @@ def materials():
     write("materials.gltf", b.gltf(doc))
 
 
+def animated():
+    """Two animations: translation (LINEAR), rotation starting late, scale (CUBICSPLINE); and an unused one."""
+    b = Buf()
+    tri = [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]
+    pos = b.view(f32s([c for p in tri for c in p]), target=34962)
+    lo, hi = bounds(tri)
+    t3 = b.view(f32s([0.0, 1.0, 2.0]))
+    moves = b.view(f32s([0, 0, 0, 2, 0, 0, 2, 2, 0]))
+    t2 = b.view(f32s([0.5, 1.5]))
+    s = math.sqrt(0.5)
+    turns = b.view(f32s([0, 0, 0, 1, 0, 0, s, s]))
+    t02 = b.view(f32s([0.0, 2.0]))
+    # CUBICSPLINE: (in-tangent, value, out-tangent) per key
+    grows = b.view(f32s([0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 3, 1, 0, 0, 0]))
+    scalar = lambda v, n, lo_, hi_: {"bufferView": v, "componentType": F32, "count": n, "type": "SCALAR",
+                                     "min": [lo_], "max": [hi_]}
+    doc = {
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [{"name": "mover", "mesh": 0}, {"name": "spinner", "mesh": 0, "translation": [0, 0, -3]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "accessors": [
+            {"bufferView": pos, "componentType": F32, "count": 3, "type": "VEC3", "min": lo, "max": hi},
+            scalar(t3, 3, 0.0, 2.0),
+            {"bufferView": moves, "componentType": F32, "count": 3, "type": "VEC3"},
+            scalar(t2, 2, 0.5, 1.5),
+            {"bufferView": turns, "componentType": F32, "count": 2, "type": "VEC4"},
+            scalar(t02, 2, 0.0, 2.0),
+            {"bufferView": grows, "componentType": F32, "count": 6, "type": "VEC3"},
+        ],
+        "animations": [
+            {"name": "walk", "samplers": [
+                {"input": 1, "output": 2},
+                {"input": 3, "output": 4},
+                {"input": 5, "output": 6, "interpolation": "CUBICSPLINE"},
+            ], "channels": [
+                {"sampler": 0, "target": {"node": 0, "path": "translation"}},
+                {"sampler": 1, "target": {"node": 1, "path": "rotation"}},
+                {"sampler": 2, "target": {"node": 1, "path": "scale"}},
+            ]},
+            {"name": "idle", "samplers": [{"input": 1, "output": 2}],
+             "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]},
+        ],
+    }
+    write("animated.gltf", b.gltf(doc))
+
+
 if __name__ == "__main__":
+    animated()
     hierarchy()
     interleaved_sparse()
     modes()
