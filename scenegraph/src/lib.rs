@@ -6,7 +6,8 @@
 //! BranchGroups attached to a [`Locale`] are live; live and compiled nodes refuse changes whose [`Capability`] is
 //! not set, as Java3D does. World transforms and bounds are cached and recomputed only where something changed.
 //! [`VirtualUniverse::for_each_instance`] is the one walk renderers and picking use: every visible leaf, once per
-//! path through Links, with its local-to-world transform.
+//! path through Links, with its local-to-world transform. With the default `gltf` feature, [`gltf`] reads glTF 2.0
+//! assets into BranchGroups and writes subgraphs back.
 //!
 //! # HelloUniverse
 //!
