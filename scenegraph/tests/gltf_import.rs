@@ -282,6 +282,11 @@ mod serde_like {
     }
 }
 
+/// The bytes of a JSON list of small integers, e.g. "[2, 1]".
+fn gltf_json_u8s(list: &str) -> Vec<u8> {
+    list.trim_matches(['[', ']']).split(',').map(|x| x.trim().parse().unwrap()).collect()
+}
+
 fn import(bytes: &[u8]) -> Result<Imported, GltfError> {
     let mut u = VirtualUniverse::new();
     let before = u.node_count();
@@ -352,6 +357,35 @@ fn views_and_accessors_out_of_bounds() {
     }))
     .unwrap_err();
     assert!(matches!(e, GltfError::BadAccessor { accessor: 0, .. }), "{e}");
+    // Sparse indices that do not increase, that point past the accessor, or that are not integers.
+    for (indices, count) in [("[2, 1]", 2), ("[7]", 1)] {
+        let mut b = triangle_bytes();
+        let ix: Vec<u8> = gltf_json_u8s(indices);
+        b.extend_from_slice(&ix);
+        while !b.len().is_multiple_of(4) {
+            b.push(0);
+        }
+        let e = import(&triangle_asset(|j| {
+            j.set("buffers/0", &format!(r#"{{"byteLength":{},"uri":"{}"}}"#, b.len(), uri(&b)));
+            j.set("bufferViews/1", &format!(r#"{{"buffer":0,"byteOffset":36,"byteLength":{}}}"#, ix.len()));
+            j.set(
+                "accessors/0/sparse",
+                &format!(
+                    r#"{{"count":{count},"indices":{{"bufferView":1,"componentType":5121}},"values":{{"bufferView":0}}}}"#
+                ),
+            );
+        }))
+        .unwrap_err();
+        assert!(matches!(e, GltfError::BadAccessor { accessor: 0, .. }), "{indices}: {e}");
+    }
+    let e = import(&triangle_asset(|j| {
+        j.set(
+            "accessors/0/sparse",
+            r#"{"count":1,"indices":{"bufferView":0,"componentType":5126},"values":{"bufferView":0}}"#,
+        )
+    }))
+    .unwrap_err();
+    assert!(matches!(e, GltfError::Invalid(_) | GltfError::Malformed(_)), "float sparse indices: {e}");
     // Sparse indices past their view.
     let e = import(&triangle_asset(|j| {
         j.set(

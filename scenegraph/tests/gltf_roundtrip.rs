@@ -475,3 +475,29 @@ fn files_by_extension() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn morphs_and_ordered_groups_are_written_approximately_and_say_so() {
+    let mut u = VirtualUniverse::new();
+    let a = u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles).coordinates(square(0.0)[..9].to_vec()).build().unwrap(),
+    );
+    let b = u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles).coordinates(square(2.0)[..9].to_vec()).build().unwrap(),
+    );
+    let look = u.add_appearance(Appearance::new().with_material(Material::default()));
+    let morph = u.new_morph(&[a, b], &[0.25, 0.75], Some(look)).unwrap();
+    let ordered = u.new_ordered_group();
+    u.add_child(ordered, morph).unwrap();
+    let root = u.new_branch_group();
+    u.add_child(root, ordered).unwrap();
+    let (glb, report) = export_glb(&u, root, &ExportOptions::default()).unwrap();
+    assert!(report.skipped.is_empty(), "{report:?}");
+    assert!(report.approximations.iter().any(|a| a.starts_with("Morph")), "{report:?}");
+    assert!(report.approximations.iter().any(|a| a.starts_with("OrderedGroup")), "{report:?}");
+    // The current blend is what is written: z = 0.25·0 + 0.75·2.
+    let back = reimport(&mut u, &glb);
+    let d = drawn(&u, back.root);
+    assert_eq!(d.triangles.len(), 1);
+    assert!(d.triangles[0].iter().all(|v| (v.0.z - 1.5).abs() < 1e-6), "{:?}", d.triangles);
+}

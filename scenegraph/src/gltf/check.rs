@@ -143,7 +143,7 @@ fn fits(offset: usize, stride: usize, count: usize, elem: usize, view_len: usize
 
 /// Every accessor's elements (and its sparse indices and values) lie inside their buffer views; run after
 /// [`views`].
-pub(crate) fn accessors(doc: &Document) -> Result<(), GltfError> {
+pub(crate) fn accessors(doc: &Document, buffers: &[gltf::buffer::Data]) -> Result<(), GltfError> {
     for a in doc.accessors() {
         let bad = |reason: String| GltfError::BadAccessor { accessor: a.index(), reason };
         let elem = a.size();
@@ -168,6 +168,32 @@ pub(crate) fn accessors(doc: &Document) -> Result<(), GltfError> {
             let size = ix.index_type().size();
             fits(ix.offset(), ix.view().stride().unwrap_or(size), s.count(), size, ix.view().length())
                 .map_err(|r| bad(format!("sparse indices: {r}")))?;
+            // The reader applies sparse values while their indices increase and silently drops the rest: refuse
+            // indices that do not strictly increase or that point past the accessor.
+            let stride = ix.view().stride().unwrap_or(size);
+            let start = ix.view().offset() + ix.offset();
+            let end = start + stride * (s.count() - 1) + size;
+            let bytes = buffers
+                .get(ix.view().buffer().index())
+                .and_then(|b| b.get(start..end))
+                .ok_or_else(|| bad("sparse indices outside their buffer".into()))?;
+            use gltf::accessor::sparse::IndexType;
+            use gltf::accessor::util::{ItemIter, SparseIndicesIter};
+            let indices = match ix.index_type() {
+                IndexType::U8 => SparseIndicesIter::U8(ItemIter::new(bytes, stride)),
+                IndexType::U16 => SparseIndicesIter::U16(ItemIter::new(bytes, stride)),
+                IndexType::U32 => SparseIndicesIter::U32(ItemIter::new(bytes, stride)),
+            };
+            let mut previous: Option<u32> = None;
+            for i in indices {
+                if previous.is_some_and(|p| i <= p) || i as usize >= a.count() {
+                    return Err(bad(format!(
+                        "sparse index {i} after {previous:?}: indices must increase and stay below {}",
+                        a.count()
+                    )));
+                }
+                previous = Some(i);
+            }
             let vals = s.values();
             fits(vals.offset(), vals.view().stride().unwrap_or(elem), s.count(), elem, vals.view().length())
                 .map_err(|r| bad(format!("sparse values: {r}")))?;

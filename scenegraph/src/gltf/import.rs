@@ -109,7 +109,7 @@ pub fn import_slice(
     check::hierarchy(&doc)?;
     let buffers = load_buffers(&doc, base, blob)?;
     check::views(&doc, &buffers)?;
-    check::accessors(&doc)?;
+    check::accessors(&doc, &buffers)?;
     let plan = Plan::read(&doc, &buffers, base, options)?;
     plan.build(u)
 }
