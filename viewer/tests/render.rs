@@ -94,10 +94,9 @@ fn a_half_transparent_quad_blends() {
     }
 }
 
-fn lit_sphere(model: ShadeModel) -> image::RgbaImage {
-    let (mut u, root) = world();
-    let g = sphere(&mut u, 6);
-    let app = u.add_appearance(
+/// A dark, shiny material under `model`'s shading, both faces drawn.
+fn shiny(u: &mut VirtualUniverse, model: ShadeModel) -> AppearanceId {
+    u.add_appearance(
         Appearance::new()
             .with_material(Material {
                 diffuse: Vec3::splat(0.3),
@@ -107,7 +106,13 @@ fn lit_sphere(model: ShadeModel) -> image::RgbaImage {
             })
             .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: model })
             .with_polygon(PolygonAttributes { cull_face: CullFace::None, ..Default::default() }),
-    );
+    )
+}
+
+fn lit_sphere(model: ShadeModel) -> image::RgbaImage {
+    let (mut u, root) = world();
+    let g = sphere(&mut u, 6);
+    let app = shiny(&mut u, model);
     let s = u.new_shape(&[g], Some(app)).unwrap();
     let light = u
         .new_light(
@@ -370,16 +375,7 @@ fn lit_sphere_at(offset: glam::DVec3) -> image::RgbaImage {
     u.add_child(far, eye).unwrap();
     u.add_view(View { view_platform: Some(vp), ..View::default() }).unwrap();
     let g = sphere(&mut u, 12);
-    let app = u.add_appearance(
-        Appearance::new()
-            .with_material(Material {
-                diffuse: Vec3::splat(0.3),
-                specular: Vec3::ONE,
-                shininess: 60.0,
-                ..Material::default()
-            })
-            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong }),
-    );
+    let app = shiny(&mut u, ShadeModel::Phong);
     let s = u.new_shape(&[g], Some(app)).unwrap();
     let light = u
         .new_light(
