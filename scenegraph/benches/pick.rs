@@ -90,6 +90,20 @@ fn per_sec(n: usize, d: Duration) -> f64 {
     n as f64 / d.as_secs_f64()
 }
 
+/// One round of closest-hit rays through an obvhs traversal: its time and hit count.
+fn obvhs_round(rays: &[(Vec3, Vec3)], traverse: impl Fn(Ray, &mut RayHit) -> bool) -> (Duration, usize) {
+    let t = Instant::now();
+    let mut hits = 0;
+    for &(o, d) in rays {
+        let mut hit = RayHit::none();
+        if traverse(Ray::new_inf(Vec3A::from(o), Vec3A::from(d)), &mut hit) {
+            hits += 1;
+        }
+        black_box(hit.t);
+    }
+    (t.elapsed(), hits)
+}
+
 fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
     println!("\n{name}: {} triangles, {} rays", tris.len(), rays.len());
     // (a) ours, through the public API.
@@ -157,7 +171,7 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
     let mut wide = Vec::new();
     let (mut hits_a, mut hits_b, mut hits_c, mut hits_d, mut sum_a) = (0usize, 0usize, 0usize, 0usize, 0.0f64);
     for _ in 0..ROUNDS {
-        (hits_a, hits_b, hits_c, hits_d, sum_a) = (0, 0, 0, 0, 0.0);
+        (hits_a, hits_c, sum_a) = (0, 0, 0.0);
         let t = Instant::now();
         for &(o, d) in rays {
             tool.set_shape(PickShape::ray(o, d).unwrap());
@@ -167,16 +181,11 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
             }
         }
         ours.push(t.elapsed());
-        let t = Instant::now();
-        for &(o, d) in rays {
-            let ray = Ray::new_inf(Vec3A::from(o), Vec3A::from(d));
-            let mut hit = RayHit::none();
-            if bvh.ray_traverse(ray, &mut hit, |r, id| otris[bvh.primitive_indices[id] as usize].intersect(r)) {
-                hits_b += 1;
-            }
-            black_box(hit.t);
-        }
-        theirs.push(t.elapsed());
+        let (took, hits) = obvhs_round(rays, |ray, hit| {
+            bvh.ray_traverse(ray, hit, |r, id| otris[bvh.primitive_indices[id] as usize].intersect(r))
+        });
+        theirs.push(took);
+        hits_b = hits;
         let t = Instant::now();
         for &(o, d) in rays {
             let ray = parry3d::query::Ray::new(
@@ -189,16 +198,11 @@ fn run(name: &str, verts: &[Vec3], tris: &[[u32; 3]], rays: &[(Vec3, Vec3)]) {
             }
         }
         parry.push(t.elapsed());
-        let t = Instant::now();
-        for &(o, d) in rays {
-            let ray = Ray::new_inf(Vec3A::from(o), Vec3A::from(d));
-            let mut hit = RayHit::none();
-            if cw.ray_traverse(ray, &mut hit, |r, id| otris[cw.primitive_indices[id] as usize].intersect(r)) {
-                hits_d += 1;
-            }
-            black_box(hit.t);
-        }
-        wide.push(t.elapsed());
+        let (took, hits) = obvhs_round(rays, |ray, hit| {
+            cw.ray_traverse(ray, hit, |r, id| otris[cw.primitive_indices[id] as usize].intersect(r))
+        });
+        wide.push(took);
+        hits_d = hits;
         // The API's fixed cost: rays that miss the whole scene (pointing away from it).
         let t = Instant::now();
         for &(o, d) in rays {

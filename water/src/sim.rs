@@ -93,6 +93,8 @@ pub struct Simulation {
     substeps: u64,
     /// The neighbour grid of merging.
     grid: NeighbourGrid,
+    /// The interaction's solver (its buffers kept from step to step), made for the parameters it holds.
+    pbf: Option<crate::pbf::Pbf>,
 }
 
 /// What happens to a drop in a step.
@@ -196,6 +198,7 @@ impl Simulation {
             epoch: 0,
             substeps: 0,
             grid: NeighbourGrid::default(),
+            pbf: None,
             pits: Pits::new(map),
             map_top: map.min_max().1,
             map: map.clone(),

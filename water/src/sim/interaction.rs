@@ -16,7 +16,12 @@ impl Simulation {
         if on_ground.len() < 2 {
             return;
         }
-        let Ok(mut pbf) = Pbf::new(interaction.pbf(self.params.quantum)) else { return };
+        let wanted = interaction.pbf(self.params.quantum);
+        if self.pbf.as_ref().is_none_or(|p| *p.params() != wanted) {
+            let Ok(pbf) = Pbf::new(wanted) else { return };
+            self.pbf = Some(pbf);
+        }
+        let Some(pbf) = self.pbf.as_mut() else { return };
         let r = pbf.params().radius;
         let map = &self.map;
         // The ground a radius below the surface: a drop's centre on the surface is a radius from it.
