@@ -64,7 +64,7 @@ pub fn facet(map: &HeightMap, id: u32) -> Option<Facet> {
 }
 
 /// Triangle `which` of cell (`cx`, `cz`), or `None` when it touches a nodata vertex (the cell must be inside).
-#[inline]
+#[inline(always)]
 pub fn cell_facet(map: &HeightMap, cx: usize, cz: usize, which: u8) -> Option<Facet> {
     let w = map.width();
     let d = map.data();

@@ -102,6 +102,8 @@ pub struct FallConstants {
     pub cosh_b: f32,
     /// `sinh(g dt / v_t)`.
     pub sinh_b: f32,
+    /// `ln cosh(g dt / v_t)` (in f64, then rounded: the f32 logarithm of a number this close to 1 would not be).
+    pub ln_cosh_b: f32,
     /// `v_t² / g`.
     pub length: f32,
     /// The step, s.
@@ -121,6 +123,7 @@ impl FallConstants {
             tanh_b: b.tanh() as f32,
             cosh_b: b.cosh() as f32,
             sinh_b: b.sinh() as f32,
+            ln_cosh_b: b.cosh().ln() as f32,
             length: vt * vt / g,
             dt,
             g,
@@ -142,7 +145,8 @@ pub fn fall_step(c: &FallConstants, v: [f32; 3], w: [f32; 2]) -> ([f32; 3], [f32
         // v_t (σ + T)/(1 + σT), written as an increment of the exact difference v_t − s so that it keeps
         // converging in f32 down to a few ulps of v_t.
         let s1 = s0 + (c.vt - s0) * (1.0 + sigma) * c.tanh_b / (1.0 + sigma * c.tanh_b);
-        (s1, c.length * (c.cosh_b + sigma * c.sinh_b).ln())
+        // ln(cosh b + σ sinh b) = ln cosh b + ln(1 + σ tanh b).
+        (s1, c.length * (c.ln_cosh_b + ln_1p(sigma * c.tanh_b)))
     } else {
         rising(c, s0)
     };
@@ -174,6 +178,13 @@ pub fn fall_step(c: &FallConstants, v: [f32; 3], w: [f32; 2]) -> ([f32; 3], [f32
     (v1, d)
 }
 
+/// `ln(1 + x)`: five terms of its series where they are exact to f32 (|x| < 0.05, a step of 1/60 s gives
+/// x ≈ 0.025), the library function elsewhere.
+#[inline]
+fn ln_1p(x: f32) -> f32 {
+    if x.abs() < 0.05 { x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * 0.2)))) } else { x.ln_1p() }
+}
+
 /// A drop moving up against gravity and drag (`s < 0`): `s = v_t tan(θ)` rises to 0, then falls as `tanh`.
 fn rising(c: &FallConstants, s0: f32) -> (f32, f32) {
     let (vt, g, dt) = (c.vt as f64, c.g as f64, c.dt as f64);
@@ -203,6 +214,17 @@ pub fn closed_form_fall(vt: f64, g: f64, t: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_short_logarithm_series_is_exact_to_f32() {
+        for k in -1000..=1000 {
+            let x = k as f32 * 1e-4;
+            let exact = (x as f64).ln_1p();
+            let got = ln_1p(x) as f64;
+            assert!((got - exact).abs() <= 2e-7 * exact.abs() + 1e-12, "{x}: {got} vs {exact}");
+        }
+        assert!((ln_1p(0.5) - 0.5f32.ln_1p()).abs() < 1e-7);
+    }
 
     fn run(vt: f32, dt: f32, seconds: f32, w: [f32; 2]) -> ([f32; 3], [f32; 3], f32) {
         let c = FallConstants::new(vt, 9.81, dt);

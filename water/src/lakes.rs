@@ -63,6 +63,9 @@ pub struct Lakes {
     /// Per node, the fraction of a quantum of evaporation owed (carried to the next step).
     evaporation_carry: Vec<f64>,
     evaporated: u64,
+    /// At least every level a refresh gave a lake (levels only fall between refreshes): nothing at or above it is
+    /// under water.
+    level_bound: f32,
 }
 
 /// One lake: a node whose layers up from its pits are all merged.
@@ -124,6 +127,7 @@ impl Lakes {
             listed: vec![false; n],
             evaporation_carry: vec![0.0; n],
             evaporated: 0,
+            level_bound: f32::NEG_INFINITY,
             tree,
         }
     }
@@ -282,6 +286,7 @@ impl Lakes {
             self.listed[t] = false;
             let l = self.tree.level_for(t, self.water(t) as f64 * self.quantum);
             self.level[t] = if self.full[t] { self.tree.end_level(t) } else { l };
+            self.level_bound = self.level_bound.max(self.level[t]);
         }
         tops.sort_unstable();
         tops
@@ -294,6 +299,13 @@ impl Lakes {
             n = self.up[n] as usize;
         }
         n
+    }
+
+    /// A height at or above which nothing is under water (as of the last refresh): a quick test before
+    /// [`Lakes::at_cell`].
+    #[inline]
+    pub fn level_bound(&self) -> f32 {
+        self.level_bound
     }
 
     /// The lake over vertex `cell` (a raster index) of height `z`, and its level, as of the last refresh: `None`
@@ -626,6 +638,9 @@ mod tests {
             for cell in 0..w * h {
                 let z = m.data()[cell];
                 assert_eq!(once.at_cell(cell, z), drip.at_cell(cell, z), "cell {cell}");
+                if let Some((_, level)) = once.at_cell(cell, z) {
+                    assert!(level <= once.level_bound(), "nothing is under water above the bound");
+                }
             }
             // Flooded cells lie below their lake's level; dry cells of a lake's basins above it.
             for lake in once.lakes() {

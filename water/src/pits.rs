@@ -68,9 +68,10 @@ impl Pits {
         self.quanta.is_empty()
     }
 
-    /// The vertex nearest to world (x, z), and the squared distance to it in cells.
+    /// The vertex nearest to world (x, z) (a raster index) and the squared distance to it in cells, if over the
+    /// grid.
     #[inline]
-    fn nearest(&self, x: f32, z: f32) -> Option<(usize, f32)> {
+    pub fn nearest(&self, x: f32, z: f32) -> Option<(usize, f32)> {
         let (gx, gz) = (x / self.cell + 0.5, z / self.cell + 0.5);
         if !(gx >= 0.0 && gz >= 0.0) {
             return None;
@@ -101,6 +102,12 @@ impl Pits {
     #[inline]
     pub fn minimum_near(&self, x: f32, z: f32, radius: f32) -> Option<usize> {
         let (v, d2) = self.nearest(x, z)?;
+        self.minimum_within(v, d2, radius)
+    }
+
+    /// [`Pits::minimum_near`] given the nearest vertex `v` and the squared distance `d2` to it, in cells.
+    #[inline]
+    pub fn minimum_within(&self, v: usize, d2: f32, radius: f32) -> Option<usize> {
         let m = self.minimum[v];
         (m != 0 && d2 <= radius * radius).then(|| m as usize - 1)
     }

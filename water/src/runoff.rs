@@ -61,6 +61,13 @@ pub fn ground_step(
     dt: f32,
     start: Option<Tri>,
 ) -> GroundStep {
+    if start.is_none()
+        && ctx.model == RunoffModel::Plane
+        && (ctx.shear == 0.0 || wind == [0.0, 0.0])
+        && plane_piece(ctx, pos, vel, dt)
+    {
+        return GroundStep { left_after: None, capped: false };
+    }
     let map = ctx.map;
     let Some(mut tri) = start.or_else(|| locate(map, pos[0], pos[2])) else {
         return GroundStep { left_after: Some(0.0), capped: false };
@@ -114,10 +121,10 @@ pub fn ground_step(
         }
         if tau == t_edge {
             splits += 1;
-            let Some(next) = neighbour(map, tri, edge).filter(|n| cell_facet(map, n.0, n.1, n.2).is_some()) else {
+            let Some((next, nf)) = neighbour(map, tri, edge).and_then(|n| Some((n, cell_facet(map, n.0, n.1, n.2)?)))
+            else {
                 return finish_left(&f, pos, vel, p, v, dt as f64 - left);
             };
-            let nf = cell_facet(map, next.0, next.1, next.2).expect("checked above");
             v = project(gr, [nf.gx as f64, nf.gz as f64], v);
             tri = next;
             f = nf;
@@ -150,6 +157,62 @@ pub fn ground_step(
     }
     write_back(&f, map, pos, vel, p, v);
     GroundStep { left_after: None, capped }
+}
+
+/// The common case of a plane-model step, in f32 and without loops: a moving drop whose one piece stays strictly
+/// inside its triangle and in which friction does not turn the motion round. Writes the drop and returns `true`;
+/// `false` (nothing written) sends the drop through the general step, which gives the same kinematics in f64.
+#[inline]
+fn plane_piece(ctx: &RunoffContext<'_>, pos: &mut [f32; 3], vel: &mut [f32; 3], dt: f32) -> bool {
+    let map = ctx.map;
+    let (w, h) = (map.width(), map.height());
+    let c = map.cell_size();
+    let ic = 1.0 / c;
+    let (gu, gs) = (pos[0] * ic, pos[2] * ic);
+    // Strictly inside the grid (the far borders and beyond go the general way).
+    if !(gu >= 0.0 && gs >= 0.0 && gu < (w - 1) as f32 && gs < (h - 1) as f32) {
+        return false;
+    }
+    let (cx, cz) = (gu as usize, gs as usize);
+    let (u, s) = (gu - cx as f32, gs - cz as f32);
+    let which = if s >= u { 0 } else { 1 };
+    let Some(f) = cell_facet(map, cx, cz, which) else { return false };
+    let (vx, vz) = (vel[0], vel[2]);
+    let speed2 = vx * vx + vz * vz;
+    if speed2 == 0.0 {
+        return false;
+    }
+    // The plane model's acceleration (see the module docs), as `acceleration` computes it in f64.
+    let (g, mu) = (ctx.g as f32, ctx.mu as f32);
+    let (gx, gz) = (f.gx, f.gz);
+    let n2 = 1.0 + gx * gx + gz * gz;
+    let along = gx * vx + gz * vz;
+    let fr = mu * g / (n2 * (speed2 + along * along)).sqrt();
+    let gn = g / n2;
+    let (ax, az) = (-gn * gx - fr * vx, -gn * gz - fr * vz);
+    // Friction would turn the motion round within the step: the general step stops it exactly there.
+    let va = vx * ax + vz * az;
+    if va < 0.0 && -va < dt * (ax * ax + az * az) {
+        return false;
+    }
+    let (x1, z1) = (pos[0] + vx * dt + 0.5 * ax * dt * dt, pos[2] + vz * dt + 0.5 * az * dt * dt);
+    // Inside the triangle all along: each edge function e(t) = e0 + l t + q t² is at most the larger of its
+    // ends plus |q| dt²/4 over the step (cell units); a margin keeps rounding away from the edges.
+    let (u1, s1) = (x1 * ic - cx as f32, z1 * ic - cz as f32);
+    let bulge = 0.125 * (ax.abs() + az.abs()) * ic * dt * dt + 1e-5;
+    let inside = |e0: f32, e1: f32| e0.max(e1) + bulge < 0.0;
+    let ok = if which == 0 {
+        inside(-u, -u1) && inside(s - 1.0, s1 - 1.0) && inside(u - s, u1 - s1)
+    } else {
+        inside(-s, -s1) && inside(u - 1.0, u1 - 1.0) && inside(s - u, s1 - u1)
+    };
+    if !ok {
+        return false;
+    }
+    let (vx1, vz1) = (vx + ax * dt, vz + az * dt);
+    *pos = [x1, f.height(map, x1, z1), z1];
+    *vel = [vx1, gx * vx1 + gz * vz1, vz1];
+    true
 }
 
 /// When a piece starting at `p` first crosses the map's border (within `t_max`).
@@ -243,7 +306,7 @@ fn stop_time(model: RunoffModel, v: [f64; 2], a: [f64; 2]) -> (f64, bool) {
             }
             let t = -va / aa;
             let r = [v[0] + a[0] * t, v[1] + a[1] * t];
-            let rest = (r[0] * r[0] + r[1] * r[1]).sqrt() <= 1e-9 + 1e-6 * (v[0].hypot(v[1]));
+            let rest = (r[0] * r[0] + r[1] * r[1]).sqrt() <= 1e-9 + 1e-6 * (v[0] * v[0] + v[1] * v[1]).sqrt();
             (t, rest)
         }
         RunoffModel::ThesisPerAxis => {
@@ -433,6 +496,41 @@ mod tests {
         let t = 20.0 / 60.0;
         let a = 9.81 * (0.5 - 0.1) / 1.25;
         assert!(((dx * dx + dz * dz).sqrt() as f64 - 0.5 * a * t * t).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_f32_single_piece_path_agrees_with_the_general_step() {
+        // A rough map (hash heights) and moving drops everywhere: where the single-piece path takes a drop, the
+        // general step (forced by naming the triangle) gives the same place and velocity to f32 rounding.
+        let (w, h) = (33, 33);
+        let hash = |i: u64| ((i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as f32) / (1u64 << 24) as f32;
+        let data = (0..w * h).map(|i| 3.0 * hash(i as u64)).collect();
+        let map = HeightMap::new(w, h, data, 0.5).unwrap();
+        let c = ctx(&map, 0.1, RunoffModel::Plane);
+        let (mut fast, mut general) = (0, 0);
+        for k in 0..20_000u64 {
+            let p0 = [15.9 * hash(3 * k + 1), 0.0, 15.9 * hash(3 * k + 2)];
+            let speed = 4.0 * hash(3 * k + 3);
+            let dir = 6.283 * hash(7 * k + 5);
+            let v0 = [speed * dir.cos(), 0.0, speed * dir.sin()];
+            let (mut pa, mut va) = (p0, v0);
+            if !plane_piece(&c, &mut pa, &mut va, 1.0 / 60.0) {
+                general += 1;
+                assert_eq!((pa, va), (p0, v0), "nothing written when declined");
+                continue;
+            }
+            fast += 1;
+            let tri = locate(&map, p0[0], p0[2]);
+            let (mut pb, mut vb) = (p0, v0);
+            let s = ground_step(&c, &mut pb, &mut vb, [0.0, 0.0], 1.0 / 60.0, tri);
+            assert_eq!(s, GroundStep { left_after: None, capped: false });
+            for i in 0..3 {
+                assert!((pa[i] - pb[i]).abs() < 2e-5, "{k}: position {pa:?} vs {pb:?}");
+                assert!((va[i] - vb[i]).abs() < 2e-4 * (1.0 + vb[i].abs()), "{k}: velocity {va:?} vs {vb:?}");
+            }
+            assert_eq!(locate(&map, pa[0], pa[2]), tri, "{k}: it stayed on its triangle");
+        }
+        assert!(fast > 5_000 && general > 1_000, "both paths exercised: {fast} single-piece, {general} general");
     }
 
     #[test]

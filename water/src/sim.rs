@@ -128,9 +128,21 @@ impl Ctx<'_> {
     #[inline]
     fn lake_under(&self, p: glam::Vec3) -> Option<usize> {
         let lakes = self.lakes?;
-        let v = self.pits.vertex_near(p.x, p.z)?;
+        if p.y >= lakes.level_bound() {
+            return None;
+        }
+        self.lake_at(self.pits.vertex_near(p.x, p.z)?, p.y)
+    }
+
+    /// [`Ctx::lake_under`] for a point at height `y` whose nearest vertex is `v`.
+    #[inline]
+    fn lake_at(&self, v: usize, y: f32) -> Option<usize> {
+        let lakes = self.lakes?;
+        if y >= lakes.level_bound() {
+            return None;
+        }
         let (_, level) = lakes.at_cell(v, self.map.data()[v])?;
-        if p.y < level { self.pits.basin_of(v) } else { None }
+        if y < level { self.pits.basin_of(v) } else { None }
     }
 }
 
@@ -1078,17 +1090,21 @@ fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize,
         event(out, EventKind::Settle, d.id, pos, speed, ctx.time + h as f64);
         Fate::Settled(pit)
     };
-    if let Some(pit) = ctx.lake_under(pos) {
-        // It ran into a lake.
-        return settle(pit, out);
-    }
-    if let Some(pit) = ctx.pits.minimum_near(pos.x, pos.z, p.settle_radius) {
-        return settle(pit, out);
+    // The nearest vertex, once for the three tests.
+    let near = ctx.pits.nearest(pos.x, pos.z);
+    if let Some((v, d2)) = near {
+        if let Some(pit) = ctx.lake_at(v, pos.y) {
+            // It ran into a lake.
+            return settle(pit, out);
+        }
+        if let Some(pit) = ctx.pits.minimum_within(v, d2, p.settle_radius) {
+            return settle(pit, out);
+        }
     }
     if speed < p.settle_speed {
         *d.still_ms = d.still_ms.saturating_add((h * 1000.0).round() as u16);
         if *d.still_ms as f32 >= p.settle_time * 1000.0 {
-            return settle(ctx.pits.basin_at(pos.x, pos.z).unwrap_or(0), out);
+            return settle(near.and_then(|(v, _)| ctx.pits.basin_of(v)).unwrap_or(0), out);
         }
     } else {
         *d.still_ms = 0;
