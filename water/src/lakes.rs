@@ -63,6 +63,10 @@ pub struct Lakes {
     /// Per node, the fraction of a quantum of evaporation owed (carried to the next step).
     evaporation_carry: Vec<f64>,
     evaporated: u64,
+    /// The nodes whose own layer holds water (with a flag each), so that evaporation visits the lakes and not
+    /// every node of the tree.
+    wet: Vec<u32>,
+    is_wet: Vec<bool>,
     /// At least every level a refresh gave a lake (levels only fall between refreshes): nothing at or above it is
     /// under water.
     level_bound: f32,
@@ -128,6 +132,8 @@ impl Lakes {
             evaporation_carry: vec![0.0; n],
             evaporated: 0,
             level_bound: f32::NEG_INFINITY,
+            wet: Vec::new(),
+            is_wet: vec![false; n],
             tree,
         }
     }
@@ -190,6 +196,9 @@ impl Lakes {
             if !self.full[n] && self.merged(n) {
                 let t = q.min(self.own_cap[n] - self.own[n]);
                 self.own[n] += t;
+                if t > 0 && !std::mem::replace(&mut self.is_wet[n], true) {
+                    self.wet.push(n as u32);
+                }
                 self.stored += t;
                 q -= t;
                 self.touch(n);
@@ -445,7 +454,7 @@ impl Lakes {
         if !(rate > 0.0 && dt > 0.0 && rate.is_finite() && dt.is_finite()) {
             return 0;
         }
-        let tops: Vec<usize> = (0..self.tree.len()).filter(|&n| self.is_top_lake(n)).collect();
+        let tops = self.top_lakes();
         let mut removed = 0;
         let mut unfilled = false;
         for t in tops {
@@ -464,7 +473,24 @@ impl Lakes {
         }
         self.stored -= removed;
         self.evaporated += removed;
+        // Forget the layers that dried up.
+        let (own, is_wet) = (&self.own, &mut self.is_wet);
+        self.wet.retain(|&w| {
+            let keep = own[w as usize] > 0;
+            is_wet[w as usize] = keep;
+            keep
+        });
         removed
+    }
+
+    /// Every top lake holding water, in node order: the lake over each node whose own layer is wet (a lake's
+    /// water is in the own layers of its nodes), without visiting the dry rest of the tree.
+    fn top_lakes(&self) -> Vec<usize> {
+        let mut tops: Vec<usize> =
+            self.wet.iter().map(|&w| self.top(w as usize)).filter(|&t| self.is_top_lake(t)).collect();
+        tops.sort_unstable();
+        tops.dedup();
+        tops
     }
 
     /// Takes up to `k` quanta from merged node `n`'s water: its own layer first, then, when that is empty, from its
@@ -601,6 +627,33 @@ mod tests {
         assert!(lakes.lakes().is_empty());
         assert!(lakes.levels(m.data()).iter().all(|l| l.is_nan()));
         assert_eq!(lakes.evaporated(), 8 + 1 + before);
+    }
+
+    #[test]
+    fn evaporation_finds_every_lake_from_the_wet_layers() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..6 {
+            let (w, h) = (12 + (rng.next_u32() % 8) as usize, 11 + (rng.next_u32() % 8) as usize);
+            let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
+            let m = HeightMap::new(w, h, data, 1.0).unwrap();
+            let tree = Arc::new(LakeTree::new(&m));
+            let mut lakes = Lakes::new(tree.clone(), 0.001);
+            for round in 0..60 {
+                for _ in 0..3 {
+                    let p = (rng.next_u32() as usize) % tree.pits();
+                    lakes.pour(p, (rng.next_u32() % 4000) as u64);
+                }
+                lakes.refresh();
+                let all: Vec<usize> = (0..tree.len()).filter(|&n| lakes.is_top_lake(n)).collect();
+                assert_eq!(lakes.top_lakes(), all, "round {round}");
+                lakes.evaporate(0.002 * (1 + rng.next_u32() % 50) as f64, 1.0);
+                lakes.refresh();
+                let all: Vec<usize> = (0..tree.len()).filter(|&n| lakes.is_top_lake(n)).collect();
+                assert_eq!(lakes.top_lakes(), all, "round {round}, after evaporation");
+            }
+            assert!(lakes.evaporated() > 0);
+        }
     }
 
     #[test]
