@@ -501,3 +501,69 @@ fn morphs_and_ordered_groups_are_written_approximately_and_say_so() {
     assert_eq!(d.triangles.len(), 1);
     assert!(d.triangles[0].iter().all(|v| (v.0.z - 1.5).abs() < 1e-6), "{:?}", d.triangles);
 }
+
+/// The Khronos glTF-Validator (npm `gltf-validator`, run by `scripts/gltf_validate.js` under node) finds no error
+/// and no warning in the exports: every geometry kind (GLB and JSON with embedded buffers), the hand-written assets
+/// (hierarchy, all modes, materials with a texture, lights and a camera) written back, and a Morph in an
+/// OrderedGroup. Runs where node finds the validator (`scripts/validate_gltf.sh` installs it and sets `NODE_PATH`);
+/// elsewhere it says so and checks nothing more.
+#[test]
+fn exports_pass_the_khronos_validator() {
+    let dir = std::env::temp_dir().join(format!("gltf-validate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut files = Vec::new();
+    let mut write = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        files.push(p);
+    };
+    let mut u = VirtualUniverse::new();
+    let (root, names) = every_kind(&mut u);
+    let options = ExportOptions { names };
+    write("every_kind.glb", &export_glb(&u, root, &options).unwrap().0);
+    write("every_kind.gltf", export_gltf(&u, root, &options).unwrap().0.as_bytes());
+    for name in ["hierarchy.gltf", "interleaved_sparse.gltf", "modes.gltf", "materials.gltf"] {
+        let mut u = VirtualUniverse::new();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/gltf").join(name);
+        let first = scenegraph::gltf::import_file(&mut u, &path, &Default::default()).unwrap();
+        let names: HashMap<NodeId, String> = first.nodes_by_name.iter().map(|(k, &v)| (v, k.clone())).collect();
+        let glb = export_glb(&u, first.root, &ExportOptions { names }).unwrap().0;
+        write(&format!("{}.glb", name.trim_end_matches(".gltf")), &glb);
+    }
+    let mut u = VirtualUniverse::new();
+    let a = u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles).coordinates(square(0.0)[..9].to_vec()).build().unwrap(),
+    );
+    let b = u.add_geometry(
+        GeometryBuilder::new(Primitive::Triangles).coordinates(square(2.0)[..9].to_vec()).build().unwrap(),
+    );
+    let morph = u.new_morph(&[a, b], &[0.25, 0.75], None).unwrap();
+    let ordered = u.new_ordered_group();
+    u.add_child(ordered, morph).unwrap();
+    let root = u.new_branch_group();
+    u.add_child(root, ordered).unwrap();
+    write("morph.glb", &export_glb(&u, root, &ExportOptions::default()).unwrap().0);
+
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/gltf_validate.js");
+    let out = match std::process::Command::new("node").arg(&script).args(&files).output() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("glTF-Validator not run: node not found ({e}); scripts/validate_gltf.sh installs both");
+            return;
+        }
+    };
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() && stderr.contains("Cannot find module") {
+        eprintln!("glTF-Validator not run: the npm package gltf-validator is not installed (scripts/validate_gltf.sh)");
+        return;
+    }
+    assert!(out.status.success(), "the validator failed: {stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), files.len(), "one report a file: {stdout}");
+    for line in lines {
+        assert!(line.contains(r#""errors":0,"warnings":0,"#), "the validator reports problems: {line}");
+    }
+    eprintln!("glTF-Validator: {} exports, 0 errors, 0 warnings", files.len());
+    std::fs::remove_dir_all(&dir).ok();
+}

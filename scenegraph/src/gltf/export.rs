@@ -652,7 +652,8 @@ impl Writer<'_> {
             offset: TextureTransformOffset([m.w_axis.x, m.w_axis.y]),
             rotation: TextureTransformRotation(rotation),
             scale: TextureTransformScale([sx, sy]),
-            tex_coord: None,
+            // The set the texture info names (gltf-json writes `None` as `null`, which the validator refuses).
+            tex_coord: Some(0),
             extras: Default::default(),
         }
     }
