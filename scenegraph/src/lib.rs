@@ -55,6 +55,8 @@ pub mod graph;
 pub mod interpolate;
 pub mod math;
 pub mod node;
+#[cfg(feature = "obj")]
+pub mod obj;
 pub mod pick;
 pub mod shapes;
 pub mod traverse;

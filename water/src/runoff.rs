@@ -511,7 +511,7 @@ mod tests {
         for k in 0..20_000u64 {
             let p0 = [15.9 * hash(3 * k + 1), 0.0, 15.9 * hash(3 * k + 2)];
             let speed = 4.0 * hash(3 * k + 3);
-            let dir = 6.283 * hash(7 * k + 5);
+            let dir = std::f32::consts::TAU * hash(7 * k + 5);
             let v0 = [speed * dir.cos(), 0.0, speed * dir.sin()];
             let (mut pa, mut va) = (p0, v0);
             if !plane_piece(&c, &mut pa, &mut va, 1.0 / 60.0) {
