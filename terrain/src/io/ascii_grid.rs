@@ -5,12 +5,17 @@
 //! The header is checked against the limit and against the file's length (each value takes at least two bytes)
 //! before the heights are allocated; a count of values other than `ncols × nrows` or a bad number is refused with
 //! the line it is on, a map with no data cell with [`crate::TerrainError::AllNodata`].
+//!
+//! The lower-left corner becomes the map's georeference (a pixel scale and the upper-left tie point, as a GeoTIFF
+//! holds them), so a GeoTIFF written from the map is placed where the grid was; writing puts a georeferenced map's
+//! corner back (`xllcorner`, `yllcorner`), and a map without one (or with a rotation) at the origin.
 
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use super::{ReadLimits, format_err, io_err};
 use crate::error::Result;
+use crate::georeference::Georeference;
 use crate::heightmap::HeightMap;
 
 /// The nodata value written when no height equals it (ESRI's customary −9999).
@@ -25,6 +30,8 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     let text = std::fs::read_to_string(path).map_err(io_err(path))?;
     let mut lines = text.lines().enumerate();
     let (mut ncols, mut nrows, mut cell, mut nodata) = (None, None, None, None);
+    // The lower-left corner (or the lower-left cell's centre, flagged), in the grid's own coordinates.
+    let (mut xll, mut yll): (Option<(f64, bool)>, Option<(f64, bool)>) = (None, None);
     let mut first_data: Option<(usize, &str)> = None;
     for (n, line) in lines.by_ref() {
         let mut parts = line.split_whitespace();
@@ -44,9 +51,10 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
             "nrows" => nrows = Some(count(path, n, "nrows", value)?),
             "cellsize" => cell = Some(number("cellsize")?),
             "nodata_value" => nodata = Some(number("NODATA_value")?),
-            "xllcorner" | "yllcorner" | "xllcenter" | "yllcenter" => {
-                number(key)?;
-            }
+            "xllcorner" => xll = Some((number(key)?, false)),
+            "xllcenter" => xll = Some((number(key)?, true)),
+            "yllcorner" => yll = Some((number(key)?, false)),
+            "yllcenter" => yll = Some((number(key)?, true)),
             "dx" | "dy" => {
                 return Err(format_err(path, format!("line {}: separate dx/dy cell sizes are not supported", n + 1)));
             }
@@ -86,7 +94,51 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     if data.len() != cells {
         return Err(format_err(path, format!("{} values for {w}×{h} cells", data.len())));
     }
-    HeightMap::new(w, h, data, cell as f32)?.with_nodata(mask)
+    for (name, v) in [("xll", xll), ("yll", yll)] {
+        if let Some((v, _)) = v
+            && !v.is_finite()
+        {
+            return Err(format_err(path, format!("{name} {v} is not a finite coordinate")));
+        }
+    }
+    let map = HeightMap::new(w, h, data, cell as f32)?.with_nodata(mask)?;
+    Ok(match (xll, yll) {
+        (Some(x), Some(y)) => map.with_georeference(corner_georeference(x, y, cell, h)),
+        _ => map,
+    })
+}
+
+/// A GeoTIFF-style georeference for a grid whose lower-left corner (or lower-left cell centre) is at (x, y): the
+/// pixel scale and the tie point of the raster's upper-left corner (pixel-is-area, as GeoTIFF's default).
+fn corner_georeference(x: (f64, bool), y: (f64, bool), cell: f64, rows: usize) -> Georeference {
+    let corner = |(v, centre): (f64, bool)| if centre { v - 0.5 * cell } else { v };
+    let (x0, y0) = (corner(x), corner(y) + rows as f64 * cell);
+    Georeference {
+        pixel_scale: Some(vec![cell, cell, 0.0]),
+        tiepoints: Some(vec![0.0, 0.0, 0.0, x0, y0, 0.0]),
+        ..Georeference::default()
+    }
+}
+
+/// The lower-left corner a georeference puts the map at, where it is an axis-aligned grid of square cells (a
+/// pixel scale and a tie point, or a transformation without rotation); `None` otherwise.
+fn lower_left(g: &Georeference, rows: usize, cell: f64) -> Option<(f64, f64)> {
+    let (sx, sy) = match (&g.pixel_scale, &g.transformation) {
+        (Some(s), _) if s.len() >= 2 => (s[0], s[1]),
+        (None, Some(t)) if t.len() == 16 && t[1] == 0.0 && t[4] == 0.0 => (t[0], -t[5]),
+        _ => return None,
+    };
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    if !(same(sx, cell) && same(sy, cell)) {
+        return None;
+    }
+    let (x0, y0) = match (&g.tiepoints, &g.transformation) {
+        (Some(t), _) if t.len() >= 6 => (t[3] - t[0] * sx, t[4] + t[1] * sy),
+        (_, Some(t)) if t.len() == 16 => (t[3], t[7]),
+        _ => return None,
+    };
+    let (x, y) = (x0, y0 - rows as f64 * sy);
+    (x.is_finite() && y.is_finite()).then_some((x, y))
 }
 
 fn count(path: &Path, line: usize, what: &str, value: &str) -> Result<usize> {
@@ -108,8 +160,11 @@ pub(super) fn save(map: &HeightMap, path: &Path) -> Result<()> {
     let io = |e| io_err(path)(e);
     writeln!(w, "ncols {}", map.width()).map_err(io)?;
     writeln!(w, "nrows {}", map.height()).map_err(io)?;
-    writeln!(w, "xllcorner 0").map_err(io)?;
-    writeln!(w, "yllcorner 0").map_err(io)?;
+    // Where the map's georeference places it (a map without one, or with a rotation, at the origin).
+    let (xll, yll) =
+        map.georeference().and_then(|g| lower_left(g, map.height(), map.cell_size() as f64)).unwrap_or((0.0, 0.0));
+    writeln!(w, "xllcorner {xll}").map_err(io)?;
+    writeln!(w, "yllcorner {yll}").map_err(io)?;
     writeln!(w, "cellsize {}", map.cell_size()).map_err(io)?;
     writeln!(w, "NODATA_value {nodata}").map_err(io)?;
     for (y, row) in map.data().chunks_exact(map.width()).enumerate() {
@@ -160,6 +215,32 @@ mod tests {
         let back = load(&q, &ReadLimits::default()).unwrap();
         assert!(back.nodata().is_none_or(|m| !m.iter().any(|b| *b)));
         assert_eq!(back.data(), &[-9999.0, 1.0]);
+    }
+
+    #[test]
+    fn the_lower_left_corner_is_kept_through_asc_and_geotiff() {
+        let p = tmp("geo.asc", "ncols 3\nnrows 2\nxllcenter 500015\nyllcenter 4100015\ncellsize 30\n1 2 3\n4 5 6\n");
+        let m = load(&p, &ReadLimits::default()).unwrap();
+        // Centre of the lower-left cell at (500015, 4100015): its corner at (500000, 4100000), the upper-left
+        // corner 2 rows of 30 higher.
+        let g = m.georeference().unwrap();
+        assert_eq!(g.pixel_scale.as_deref(), Some(&[30.0, 30.0, 0.0][..]));
+        assert_eq!(g.tiepoints.as_deref(), Some(&[0.0, 0.0, 0.0, 500000.0, 4100060.0, 0.0][..]));
+        let q = p.with_file_name("geo2.asc");
+        save(&m, &q).unwrap();
+        let text = std::fs::read_to_string(&q).unwrap();
+        assert!(text.contains("xllcorner 500000\nyllcorner 4100000\n"), "{text}");
+        // Through a GeoTIFF and back.
+        let t = p.with_file_name("geo.tif");
+        crate::io::save(&m, &t).unwrap();
+        let back = crate::io::load(&t).unwrap();
+        save(&back, &q).unwrap();
+        assert!(std::fs::read_to_string(&q).unwrap().contains("xllcorner 500000\nyllcorner 4100000\n"));
+        // A map without a georeference is written at the origin; a non-finite corner is refused.
+        save(&HeightMap::flat(2, 2, 1.0).unwrap(), &q).unwrap();
+        assert!(std::fs::read_to_string(&q).unwrap().contains("xllcorner 0\nyllcorner 0\n"));
+        let bad = tmp("nan.asc", "ncols 1\nnrows 1\nxllcorner nan\nyllcorner 0\ncellsize 1\n1\n");
+        assert!(load(&bad, &ReadLimits::default()).unwrap_err().to_string().contains("finite"));
     }
 
     #[test]
