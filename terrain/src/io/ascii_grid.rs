@@ -18,6 +18,9 @@ use crate::error::Result;
 use crate::georeference::Georeference;
 use crate::heightmap::HeightMap;
 
+/// A header coordinate and whether it is of the lower-left cell's centre (`xllcenter`) rather than its corner.
+type Corner = (f64, bool);
+
 /// The nodata value written when no height equals it (ESRI's customary −9999).
 const NODATA: f32 = -9999.0;
 
@@ -31,7 +34,7 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
     let mut lines = text.lines().enumerate();
     let (mut ncols, mut nrows, mut cell, mut nodata) = (None, None, None, None);
     // The lower-left corner (or the lower-left cell's centre, flagged), in the grid's own coordinates.
-    let (mut xll, mut yll): (Option<(f64, bool)>, Option<(f64, bool)>) = (None, None);
+    let (mut xll, mut yll): (Option<Corner>, Option<Corner>) = (None, None);
     let mut first_data: Option<(usize, &str)> = None;
     for (n, line) in lines.by_ref() {
         let mut parts = line.split_whitespace();
@@ -110,8 +113,8 @@ pub(super) fn load(path: &Path, limits: &ReadLimits) -> Result<HeightMap> {
 
 /// A GeoTIFF-style georeference for a grid whose lower-left corner (or lower-left cell centre) is at (x, y): the
 /// pixel scale and the tie point of the raster's upper-left corner (pixel-is-area, as GeoTIFF's default).
-fn corner_georeference(x: (f64, bool), y: (f64, bool), cell: f64, rows: usize) -> Georeference {
-    let corner = |(v, centre): (f64, bool)| if centre { v - 0.5 * cell } else { v };
+fn corner_georeference(x: Corner, y: Corner, cell: f64, rows: usize) -> Georeference {
+    let corner = |(v, centre): Corner| if centre { v - 0.5 * cell } else { v };
     let (x0, y0) = (corner(x), corner(y) + rows as f64 * cell);
     Georeference {
         pixel_scale: Some(vec![cell, cell, 0.0]),
