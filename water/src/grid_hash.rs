@@ -187,6 +187,36 @@ impl NeighbourGrid {
         }
     }
 
+    /// Every query's neighbours within `radius` as one flat list in compressed rows (query `i`'s are
+    /// `neighbours[starts[i]..starts[i + 1]]`, itself included when it is a drop of the grid), each in
+    /// [`NeighbourGrid::for_each_near`]'s order. Parallel over chunks of queries, one list a chunk joined in
+    /// order: the same result on every thread count.
+    pub fn neighbour_lists(&self, queries: &[Vec3], radius: f32, starts: &mut Vec<u32>, neighbours: &mut Vec<u32>) {
+        use rayon::prelude::*;
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = queries
+            .par_chunks(1024)
+            .map(|chunk| {
+                let (mut near, mut counts) = (Vec::new(), Vec::with_capacity(chunk.len()));
+                for q in chunk {
+                    let before = near.len();
+                    self.for_each_near(*q, radius, |j| near.push(j as u32));
+                    counts.push((near.len() - before) as u32);
+                }
+                (near, counts)
+            })
+            .collect();
+        starts.clear();
+        starts.push(0);
+        neighbours.clear();
+        for (near, counts) in &chunks {
+            neighbours.extend_from_slice(near);
+            for &c in counts {
+                let last = *starts.last().unwrap_or(&0);
+                starts.push(last + c);
+            }
+        }
+    }
+
     /// The selected drops in bucket order: visiting them in this order, neighbouring queries read neighbouring
     /// memory.
     pub fn order(&self) -> &[u32] {

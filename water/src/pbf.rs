@@ -326,31 +326,7 @@ impl Pbf {
         self.flat.clear();
         self.flat.extend(predicted.iter().flat_map(|q| q.to_array()));
         self.grid.build(&self.flat, n, |_| true, h);
-        let grid = &self.grid;
-        // One list per chunk of particles (not one per particle), each with its particles' counts, then joined
-        // in order: the same neighbour order as a single pass.
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = predicted
-            .par_chunks(1024)
-            .map(|chunk| {
-                let (mut near, mut counts) = (Vec::new(), Vec::with_capacity(chunk.len()));
-                for q in chunk {
-                    let before = near.len();
-                    grid.for_each_near(*q, h, |j| near.push(j as u32));
-                    counts.push((near.len() - before) as u32);
-                }
-                (near, counts)
-            })
-            .collect();
-        self.starts.clear();
-        self.starts.push(0);
-        self.neighbours.clear();
-        for (near, counts) in &chunks {
-            self.neighbours.extend_from_slice(near);
-            for &c in counts {
-                let last = *self.starts.last().unwrap_or(&0);
-                self.starts.push(last + c);
-            }
-        }
+        self.grid.neighbour_lists(&predicted, h, &mut self.starts, &mut self.neighbours);
         let (starts, nbrs) = (&self.starts, &self.neighbours);
         let k = self.kernels;
         let (rho0, eps, w_dq, lattice) = (self.rest_density, self.epsilon, self.w_dq, self.lattice);
