@@ -3,6 +3,10 @@
 //! and a Behavior woken every frame steps the simulation through `update_geometry` — the array is written in place
 //! and the changed range recorded, with no other copy of the positions.
 //!
+//! Coloured by phase ([`WaterLook::color_by_phase`]), the PointArray also holds a by-reference RGB colour per drop
+//! (the core's colours are f32: 12 bytes a drop in memory), written in the same update as the positions over the
+//! same range; the renderer packs them to 4 bytes a drop on upload.
+//!
 //! The Behavior runs a fixed-step accumulator on the universe clock (`tick(time_ms)`): the same ticks give the same
 //! frames, windowed or headless. At most [`WaterControls::max_substeps`] steps run a frame; a larger backlog is
 //! dropped and counted.
@@ -33,6 +37,7 @@
 //! ```
 
 use std::cell::RefCell;
+use std::ops::Range;
 use std::rc::Rc;
 use std::sync::Arc;
 
@@ -40,9 +45,14 @@ use glam::Vec3;
 use scenegraph::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCriterion};
 use scenegraph::*;
 
-use crate::error::Result;
+use crate::drops::Phase;
+use crate::error::{Result, WaterError, check_range};
 use crate::lake_mesh::LakeMesh;
 use crate::sim::Simulation;
+
+/// The default colours of the phases, indexed by [`Phase`]: air blue-white, ground deep blue, resting orange.
+pub const PHASE_COLORS: [Vec3; 3] =
+    [Vec3::new(0.85, 0.95, 1.0), Vec3::new(0.1, 0.3, 0.95), Vec3::new(0.95, 0.45, 0.15)];
 
 /// How the drops look.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,11 +65,22 @@ pub struct WaterLook {
     pub color: Vec3,
     /// Texture the drops with the thesis's transparent rounded water image (MODULATE, alpha-tested).
     pub textured: bool,
+    /// Colour each drop by its [`Phase`] from `phase_colors` (a per-drop colour array) instead of `color`.
+    pub color_by_phase: bool,
+    /// RGB colours (0..1) of the phases air, ground and resting.
+    pub phase_colors: [Vec3; 3],
 }
 
 impl Default for WaterLook {
     fn default() -> Self {
-        WaterLook { shape: SpriteShape::Billboard, size: 1.5, color: Vec3::new(0.55, 0.72, 1.0), textured: true }
+        WaterLook {
+            shape: SpriteShape::Billboard,
+            size: 1.5,
+            color: Vec3::new(0.55, 0.72, 1.0),
+            textured: true,
+            color_by_phase: false,
+            phase_colors: PHASE_COLORS,
+        }
     }
 }
 
@@ -102,6 +123,8 @@ pub struct WaterRun {
     accumulator: f64,
     last_ms: Option<i64>,
     lakes: Option<LakeSurfaces>,
+    /// The phase colours written with the positions, while colouring by phase.
+    palette: Option<[Vec3; 3]>,
 }
 
 /// The lakes' surfaces in the scene: the layout of their triangles and the geometry holding them.
@@ -119,8 +142,10 @@ pub struct WaterScene {
     pub branch: NodeId,
     /// The Shape3D drawing the drops.
     pub shape: NodeId,
-    /// The by-reference PointArray of drop positions.
+    /// The by-reference PointArray of drop positions (and, with [`Self::phase_colors`], colours).
     pub geometry: GeometryId,
+    /// Whether the PointArray holds a colour per drop (colouring by phase can be switched on live).
+    pub phase_colors: bool,
     /// The drops' appearance (its point sprite and material may change while live).
     pub appearance: AppearanceId,
     /// The stepping Behavior.
@@ -134,16 +159,35 @@ pub struct WaterScene {
 
 impl WaterScene {
     /// Builds the drops' geometry, shape, appearance and behavior for `sim` under a new detachable BranchGroup
-    /// (not yet attached). The shape is not pickable.
+    /// (not yet attached). The shape is not pickable. The geometry holds colours when `look.color_by_phase`.
     pub fn build(u: &mut VirtualUniverse, sim: Simulation, look: &WaterLook) -> Result<WaterScene> {
+        Self::build_inner(u, sim, look, look.color_by_phase)
+    }
+
+    /// [`build`](Self::build) with the colour array whatever the look, so that [`set_look`](Self::set_look) can
+    /// switch colouring by phase on and off live (12 bytes a drop of capacity more).
+    pub fn build_with_phase_colors(u: &mut VirtualUniverse, sim: Simulation, look: &WaterLook) -> Result<WaterScene> {
+        Self::build_inner(u, sim, look, true)
+    }
+
+    fn build_inner(u: &mut VirtualUniverse, sim: Simulation, look: &WaterLook, colors: bool) -> Result<WaterScene> {
         let positions = sim.new_positions();
-        let mut g = GeometryBuilder::new(Primitive::Points).coordinates(positions).by_reference().build()?;
+        let mut builder = GeometryBuilder::new(Primitive::Points).coordinates(positions);
+        if colors {
+            builder = builder.colors3(vec![0.0; 3 * sim.params().capacity]);
+        }
+        let mut g = builder.by_reference().build()?;
         g.set_capability(Capability::AllowRefDataWrite)?;
         g.set_capability(Capability::AllowCountWrite)?;
         g.set_valid_count(sim.live())?;
         let geometry = u.add_geometry(g);
         let appearance = u.add_appearance(appearance_for(look)?);
-        for c in [Capability::AllowPointAttributesWrite, Capability::AllowMaterialWrite] {
+        let caps = [
+            Capability::AllowPointAttributesWrite,
+            Capability::AllowMaterialWrite,
+            Capability::AllowRenderingAttributesWrite,
+        ];
+        for c in caps {
             u.set_appearance_capability(appearance, c)?;
         }
         let shape = u.new_shape(&[geometry], Some(appearance))?;
@@ -182,6 +226,7 @@ impl WaterScene {
             accumulator: 0.0,
             last_ms: None,
             lakes: surfaces,
+            palette: (colors && look.color_by_phase).then_some(look.phase_colors),
         }));
         let bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?;
         let behavior = u.new_behavior(Box::new(StepBehavior { run: run.clone(), geometry }), Some(bounds.into()))?;
@@ -192,9 +237,10 @@ impl WaterScene {
             u.add_child(branch, lake_shape)?;
         }
         u.add_child(branch, behavior)?;
-        let scene = WaterScene { branch, shape, geometry, appearance, behavior, lakes, run };
-        // Lakes poured before the scene was built.
+        let scene = WaterScene { branch, shape, geometry, phase_colors: colors, appearance, behavior, lakes, run };
+        // Lakes poured before the scene was built, and the colours of drops placed before.
         redraw_lakes(u, &mut scene.run.borrow_mut())?;
+        recolor(u, geometry, &scene.run.borrow())?;
         Ok(scene)
     }
 
@@ -208,26 +254,74 @@ impl WaterScene {
         Ok(())
     }
 
-    /// Changes the drops' look on a live scene.
+    /// Changes the drops' look on a live scene (not its texture). Colouring by phase needs a scene built with the
+    /// colour array; switched on, every live drop's colour is written at once.
     pub fn set_look(&self, u: &mut VirtualUniverse, look: &WaterLook) -> Result<()> {
+        if look.color_by_phase && !self.phase_colors {
+            return Err(WaterError::InvalidParameter {
+                name: "color_by_phase",
+                reason: "the scene was built without a colour array (build it with colouring by phase)".into(),
+            });
+        }
         let a = appearance_for(look)?;
         u.update_appearance(self.appearance, |live| {
             live.point = a.point;
             live.material = a.material;
+            live.rendering.get_or_insert_with(RenderingAttributes::default).ignore_vertex_colors = !look.color_by_phase;
         })?;
+        let mut run = self.run.borrow_mut();
+        let palette = look.color_by_phase.then_some(look.phase_colors);
+        if run.palette != palette {
+            run.palette = palette;
+            recolor(u, self.geometry, &run)?;
+        }
         Ok(())
     }
 }
 
+/// Writes the colours of drops `range` from their phases (`colors`: 3 floats a drop); returns the range written.
+pub fn write_phase_colors(
+    colors: &mut [f32],
+    phases: &[Phase],
+    range: Range<usize>,
+    palette: &[Vec3; 3],
+) -> Range<usize> {
+    let end = range.end.min(phases.len()).min(colors.len() / 3);
+    let start = range.start.min(end);
+    for (c, p) in colors[3 * start..3 * end].chunks_exact_mut(3).zip(&phases[start..end]) {
+        c.copy_from_slice(&palette[*p as usize].to_array());
+    }
+    start..end
+}
+
+/// Writes every live drop's colour (colouring by phase on), in one update.
+fn recolor(u: &mut VirtualUniverse, geometry: GeometryId, run: &WaterRun) -> Result<(), SceneGraphError> {
+    let Some(palette) = run.palette else { return Ok(()) };
+    let phases = &run.sim.drops().phase;
+    u.update_geometry(geometry, &mut |data: &mut VertexData| match data.colors_mut() {
+        Some(colors) => write_phase_colors(colors, phases, 0..phases.len(), &palette),
+        None => 0..0,
+    })?;
+    Ok(())
+}
+
 /// The appearance of drops: a sprite per point, a lit material, optionally the rounded water texture.
+/// Coloured by phase, the material is white (the drops' colours replace its diffuse colour) and the geometry's
+/// colours are used; otherwise they are ignored.
 pub fn appearance_for(look: &WaterLook) -> Result<Appearance> {
     let sprite = PointSprite { shape: look.shape, size: look.size };
     sprite.validate()?;
+    for (name, c) in [("color", look.color)].into_iter().chain(look.phase_colors.map(|c| ("phase_colors", c))) {
+        for v in c.to_array() {
+            check_range(name, v, 0.0, 1.0)?;
+        }
+    }
+    let tint = if look.color_by_phase { Vec3::ONE } else { look.color };
     let mut a = Appearance::new();
     a.point = Some(PointAttributes { sprite: Some(sprite), ..PointAttributes::default() });
     a.material = Some(Material {
-        ambient: look.color * 0.6,
-        diffuse: look.color,
+        ambient: tint * 0.6,
+        diffuse: tint,
         specular: Vec3::splat(0.6),
         shininess: 48.0,
         ..Material::default()
@@ -235,8 +329,12 @@ pub fn appearance_for(look: &WaterLook) -> Result<Appearance> {
     if look.textured {
         a.texture = Some(Arc::new(drop_texture()?));
         a.texture_attributes = Some(TextureAttributes { mode: TextureMode::Modulate, ..TextureAttributes::default() });
-        a.rendering = Some(RenderingAttributes { alpha_test_value: 0.35, ..RenderingAttributes::default() });
     }
+    a.rendering = Some(RenderingAttributes {
+        alpha_test_value: if look.textured { 0.35 } else { 0.0 },
+        ignore_vertex_colors: !look.color_by_phase,
+        ..RenderingAttributes::default()
+    });
     Ok(a)
 }
 
@@ -319,6 +417,10 @@ fn run_steps(
             match run.sim.step(coords, dt) {
                 Ok(r) => {
                     result = Ok(r.live);
+                    // The colours of the same drops, in the same update.
+                    if let (Some(palette), Some(colors)) = (run.palette, data.colors_mut()) {
+                        write_phase_colors(colors, &run.sim.drops().phase, r.changed.clone(), &palette);
+                    }
                     r.changed
                 }
                 Err(e) => {
