@@ -96,6 +96,8 @@ pub struct WaterDemo {
     pub shape: SpriteShape,
     /// Drawn size, m.
     pub size: f32,
+    /// Colour the drops by phase (air, ground, resting) instead of one water colour.
+    pub color_by_phase: bool,
     /// Runoff model.
     pub runoff: RunoffModel,
     /// Friction coefficient.
@@ -141,6 +143,7 @@ impl Default for WaterDemo {
             infiltration_mm_h: 0.0,
             shape: SpriteShape::Billboard,
             size: 2.2,
+            color_by_phase: false,
             runoff: RunoffModel::Plane,
             mu: 0.1,
             wind_speed: 0.0,
@@ -202,7 +205,7 @@ impl WaterDemo {
 
     /// The drops' look.
     pub fn look(&self) -> WaterLook {
-        WaterLook { shape: self.shape, size: self.size, ..WaterLook::default() }
+        WaterLook { shape: self.shape, size: self.size, color_by_phase: self.color_by_phase, ..WaterLook::default() }
     }
 
     /// The simulation of this rain on `map`.
@@ -464,7 +467,8 @@ fn attach_water(
     if !w.rain {
         return Ok(None);
     }
-    let water = WaterScene::build(u, w.simulation(map)?, &w.look())?;
+    // With the colour array, so that the panel switches colouring by phase live.
+    let water = WaterScene::build_with_phase_colors(u, w.simulation(map)?, &w.look())?;
     {
         let mut run = water.run.borrow_mut();
         run.controls.paused = w.paused;
@@ -672,6 +676,24 @@ mod tests {
         s.apply(&p).unwrap();
         assert!(s.water.is_none());
         s.universe.check_invariants().unwrap();
+    }
+
+    #[test]
+    fn colour_by_phase_switches_live_without_clearing_the_water() {
+        let mut s = DemoScene::build(&small()).unwrap();
+        let emitted = s.water_status().unwrap().balance.emitted.drops;
+        let mut p = s.params.clone();
+        p.water.color_by_phase = true;
+        s.apply(&p).unwrap();
+        assert_eq!(s.water_status().unwrap().balance.emitted.drops, emitted, "the same drops");
+        let w = s.water.as_ref().unwrap();
+        let run = w.run.borrow();
+        let g = s.universe.geometry(w.geometry).unwrap();
+        let colors = g.data().colors().unwrap();
+        for (i, phase) in run.sim.drops().phase.iter().enumerate() {
+            assert_eq!(colors[3 * i..3 * i + 3], water::scene::PHASE_COLORS[*phase as usize].to_array());
+        }
+        assert!(!s.universe.appearance(w.appearance).unwrap().rendering.unwrap().ignore_vertex_colors);
     }
 
     #[test]

@@ -114,6 +114,9 @@ struct Cli {
     /// Drawn drop size, m.
     #[arg(long, default_value_t = WaterDemo::default().size)]
     drop_size: f32,
+    /// Colour the drops by phase: in the air blue-white, on the ground deep blue, resting orange.
+    #[arg(long)]
+    color_by_phase: bool,
     /// Friction coefficient of runoff.
     #[arg(long, default_value_t = WaterDemo::default().mu)]
     mu: f32,
@@ -176,6 +179,7 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
             (_, DropShape::Sphere) => SpriteShape::Sphere,
         },
         size: cli.drop_size,
+        color_by_phase: cli.color_by_phase,
         mu: cli.mu,
         runoff: match (cli.thesis_mode, cli.runoff) {
             (true, _) | (_, Runoff::Thesis) => water::RunoffModel::ThesisPerAxis,

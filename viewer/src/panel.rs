@@ -1,6 +1,6 @@
 //! The demo's egui panel: terrain size, roughness and seed, morphology operation and structuring element,
 //! watershed colouring, render mode, shading model, transparency, spin, and the frame rate; and the Water section:
-//! rain, drops, runoff, wind, the simulation's controls and its live figures.
+//! rain, drops (shape, size, colour by phase), runoff, wind, the simulation's controls and its live figures.
 
 use scenegraph::{PolygonMode, ShadeModel, SpriteShape};
 use terrain::morphology::{MorphOp, StructuringElement};
@@ -150,6 +150,8 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.radio_value(&mut w.shape, SpriteShape::Sphere, "sphere");
     });
     ui.add(egui::Slider::new(&mut w.size, 0.2..=8.0).text("drop size (m)"));
+    ui.checkbox(&mut w.color_by_phase, "colour by phase")
+        .on_hover_text("air blue-white · ground deep blue · resting orange");
     ui.horizontal(|ui| {
         ui.label("runoff");
         ui.radio_value(&mut w.runoff, RunoffModel::Plane, "plane");

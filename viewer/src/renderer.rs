@@ -3,7 +3,8 @@
 //! FILL, LINE and POINT polygon modes, blended transparency drawn back to front after opaque shapes, back-face
 //! culling, textures (MODULATE, REPLACE, DECAL, BLEND), the alpha test, fog, the background colour or image, Switch
 //! masks (through the core's traversal), and point sprites: a point geometry whose appearance has a
-//! [`PointSprite`](scenegraph::PointSprite) is drawn as one instanced call of a box, sphere or billboard per point.
+//! [`PointSprite`](scenegraph::PointSprite) is drawn as one instanced call of a box, sphere or billboard per point,
+//! in the point's own colour when the geometry has colours.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -16,7 +17,7 @@ use scenegraph::{
 
 use crate::error::ViewerError;
 use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
-use crate::sprites::{self, POINT_BYTES, PointStreams};
+use crate::sprites::{self, COLOR_BYTES, POINT_BYTES, PointStreams};
 use crate::textures::TextureCache;
 
 /// Lights the scene may hold in its uniform (the mask of a draw is 32 bits); the shader's array takes this size.
@@ -122,6 +123,8 @@ struct PipelineKey {
     background: bool,
     /// A point sprite: the template per vertex, the points per instance.
     sprite: bool,
+    /// A point sprite with a colour per point (a second instance stream).
+    sprite_colors: bool,
 }
 
 /// One draw call of a frame.
@@ -135,6 +138,14 @@ struct Draw {
     instances: Vec<InstanceData>,
     /// A point-sprite draw: the geometry whose points are the instances, and how many are drawn.
     sprite: Option<(GeometryId, u32)>,
+}
+
+/// What one draw binds besides its mesh.
+struct DrawResources {
+    instances: wgpu::Buffer,
+    /// A coloured sprite's colour stream.
+    colors: Option<wgpu::Buffer>,
+    group: wgpu::BindGroup,
 }
 
 /// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
@@ -333,6 +344,7 @@ impl Renderer {
                 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4
             ];
             let point_attributes = wgpu::vertex_attr_array![11 => Float32x3];
+            let color_attributes = wgpu::vertex_attr_array![12 => Unorm8x4];
             let per_vertex = wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<Vertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
@@ -353,22 +365,29 @@ impl Renderer {
                     step_mode: wgpu::VertexStepMode::Instance,
                     attributes: &point_attributes,
                 }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: COLOR_BYTES as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &color_attributes,
+                }),
             ];
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
                 layout: Some(&self.layout),
                 vertex: wgpu::VertexState {
                     module: &self.shader,
-                    entry_point: Some(match (key.background, key.sprite) {
-                        (true, _) => "vs_background",
-                        (false, true) => "vs_sprite",
-                        (false, false) => "vs_main",
+                    entry_point: Some(match (key.background, key.sprite, key.sprite_colors) {
+                        (true, ..) => "vs_background",
+                        (false, true, true) => "vs_sprite_colored",
+                        (false, true, false) => "vs_sprite",
+                        (false, false, _) => "vs_main",
                     }),
                     compilation_options: Default::default(),
-                    buffers: match (key.background, key.sprite) {
-                        (true, _) => &[],
-                        (false, true) => &sprite_buffers,
-                        (false, false) => &vertex_buffers,
+                    buffers: match (key.background, key.sprite, key.sprite_colors) {
+                        (true, ..) => &[],
+                        (false, true, true) => &sprite_buffers,
+                        (false, true, false) => &sprite_buffers[..2],
+                        (false, false, _) => &vertex_buffers,
                     },
                 },
                 primitive: wgpu::PrimitiveState {
@@ -927,13 +946,19 @@ impl Renderer {
                 depth_write: rendering.depth_write && !blend,
                 background: false,
                 sprite: false,
+                sprite_colors: false,
             };
             let depth = view_m.transform_point3(centre).z;
             for &(source, g) in &parts {
+                let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
                 if let (Some(s), MeshSource::Geometry(id)) = (sprite, source)
                     && *g.primitive() == Primitive::Points
                     && g.indices().is_none()
                 {
+                    let (key, object) = (
+                        PipelineKey { sprite_colors: use_colors, ..key },
+                        Object { flags: [shade, lit, use_colors as u32, light_mask], ..object },
+                    );
                     let d = self.sprite_draw(id, g, s, key, object, &world, app.texture.clone(), depth);
                     if let Some(d) = d {
                         draws.push(d);
@@ -945,7 +970,6 @@ impl Renderer {
                     (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
                     _ => Topology::Points,
                 };
-                let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
                 let count = match source {
                     MeshSource::Geometry(id) => self.mesh(id, g, topology),
                     MeshSource::Morph(node) => self.morph_mesh(u, node, topology)?,
@@ -1004,6 +1028,7 @@ impl Renderer {
                     depth_write: false,
                     background: true,
                     sprite: false,
+                    sprite_colors: false,
                 };
                 self.pipeline(key)?;
                 Some((key, self.object_group(&Object::plain([1.0; 4]), Some(image))))
@@ -1029,8 +1054,9 @@ impl Renderer {
         Ok(())
     }
 
-    /// The one instanced draw of a point geometry drawn as sprites: brings its points up to date on the GPU (only
-    /// the changed range) and draws the template once per valid point, with the shape's transform in the uniform.
+    /// The one instanced draw of a point geometry drawn as sprites: brings its points (and their colours, when
+    /// `key.sprite_colors`) up to date on the GPU (only the changed range) and draws the template once per valid
+    /// point, with the shape's transform in the uniform.
     #[allow(clippy::too_many_arguments)]
     fn sprite_draw(
         &mut self,
@@ -1043,7 +1069,7 @@ impl Renderer {
         texture: Option<Arc<Texture2D>>,
         depth: f32,
     ) -> Option<Draw> {
-        let written = self.points.update(&self.device, &self.queue, id, g);
+        let written = self.points.update(&self.device, &self.queue, id, g, key.sprite_colors);
         self.stats.bytes_uploaded += written;
         let points = g.valid_count().min(g.vertex_count()) as u32;
         if points == 0 {
@@ -1070,34 +1096,34 @@ impl Renderer {
         })
     }
 
-    /// The per-draw GPU resources of a draw list: its instance buffer and its uniform/texture bind group.
-    fn draw_resources(&mut self, draws: &[Draw]) -> Vec<(wgpu::Buffer, wgpu::BindGroup)> {
+    /// The per-draw GPU resources of a draw list: its instance buffer (and a sprite's colour stream) and its
+    /// uniform/texture bind group.
+    fn draw_resources(&mut self, draws: &[Draw]) -> Vec<DrawResources> {
         draws
             .iter()
             .map(|d| {
-                let instances = match d.sprite.and_then(|(g, _)| self.points.buffer(g)) {
-                    Some(points) => points,
-                    None => {
-                        self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances))
-                    }
+                let (instances, colors) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
+                    Some(streams) => streams,
+                    None => (
+                        self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)),
+                        None,
+                    ),
                 };
-                (instances, self.object_group(&d.object, d.texture.as_ref()))
+                DrawResources { instances, colors, group: self.object_group(&d.object, d.texture.as_ref()) }
             })
             .collect()
     }
 
     /// Records a draw list into a pass; returns the number of draw calls.
-    fn issue(
-        &self,
-        pass: &mut wgpu::RenderPass<'_>,
-        draws: &[Draw],
-        resources: &[(wgpu::Buffer, wgpu::BindGroup)],
-    ) -> usize {
-        for (d, (instances, group)) in draws.iter().zip(resources) {
+    fn issue(&self, pass: &mut wgpu::RenderPass<'_>, draws: &[Draw], resources: &[DrawResources]) -> usize {
+        for (d, r) in draws.iter().zip(resources) {
             let mesh = &self.meshes[&d.mesh];
             pass.set_pipeline(&self.pipelines[&d.key]);
-            pass.set_bind_group(1, group, &[]);
-            pass.set_vertex_buffer(1, instances.slice(..));
+            pass.set_bind_group(1, &r.group, &[]);
+            pass.set_vertex_buffer(1, r.instances.slice(..));
+            if let (true, Some(colors)) = (d.key.sprite_colors, &r.colors) {
+                pass.set_vertex_buffer(2, colors.slice(..));
+            }
             let instances = d.sprite.map_or(d.instances.len() as u32, |(_, n)| n);
             for part in &mesh.parts {
                 pass.set_vertex_buffer(0, part.vertices.slice(..));

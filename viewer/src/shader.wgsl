@@ -152,6 +152,19 @@ fn vs_main(in: VertexIn, inst: InstanceIn) -> VertexOut {
 // are scaled in the shape's local coordinates; a billboard spans the eye's right and up axes.
 @vertex
 fn vs_sprite(in: VertexIn, @location(11) point: vec3<f32>) -> VertexOut {
+    return sprite_out(in, point);
+}
+
+// A point sprite with a colour per point (RGBA8 in its own instance stream): the point's colour replaces the
+// template's white vertex colour.
+@vertex
+fn vs_sprite_colored(in: VertexIn, @location(11) point: vec3<f32>, @location(12) color: vec4<f32>) -> VertexOut {
+    var v = in;
+    v.color = color;
+    return sprite_out(v, point);
+}
+
+fn sprite_out(in: VertexIn, point: vec3<f32>) -> VertexOut {
     let size = object.sprite.x;
     if (object.sprite.y > 1.5) {
         let centre = (object.model * vec4<f32>(point, 1.0)).xyz;

@@ -1,6 +1,7 @@
 //! World-sized point sprites (our extension to Java3D): the template meshes drawn once per point, and the points
-//! themselves kept on the GPU per geometry as an instance stream of 12 bytes a point, written again only over the
-//! range a by-reference update reports.
+//! themselves kept on the GPU per geometry as an instance stream of 12 bytes a point (and, for a geometry with
+//! per-vertex colours, a second stream of 4: the colour packed as RGBA8), written again only over the range a
+//! by-reference update reports.
 
 use std::collections::HashMap;
 use std::f32::consts::{PI, TAU};
@@ -11,6 +12,8 @@ use crate::mesh::Vertex;
 
 /// Bytes per point in the instance stream (Float32x3).
 pub(crate) const POINT_BYTES: usize = 12;
+/// Bytes per point in the colour stream (Unorm8x4: the core's f32 colours packed on upload).
+pub(crate) const COLOR_BYTES: usize = 4;
 
 /// Stacks and slices of the sphere template: 2·16 + 6·32 = 224 triangles.
 const SPHERE_STACKS: usize = 8;
@@ -89,9 +92,11 @@ fn unit_sphere() -> (Vec<Vertex>, Vec<u32>) {
 /// One geometry's points on the GPU.
 struct PointStream {
     buffer: wgpu::Buffer,
-    /// Points the buffer holds room for.
+    /// The points' colours, for a stream made with colours.
+    colors: Option<wgpu::Buffer>,
+    /// Points the buffers hold room for.
     capacity: usize,
-    /// The geometry version the buffer holds.
+    /// The geometry version the buffers hold.
     version: u64,
 }
 
@@ -112,29 +117,45 @@ impl PointStreams {
         self.streams.retain(|id, _| keep(*id));
     }
 
-    /// The buffer of a geometry's points, once [`update`](Self::update) made it.
-    pub fn buffer(&self, id: GeometryId) -> Option<wgpu::Buffer> {
-        self.streams.get(&id).map(|s| s.buffer.clone())
+    /// The buffers of a geometry's points and colours, once [`update`](Self::update) made them.
+    pub fn buffers(&self, id: GeometryId) -> Option<(wgpu::Buffer, Option<wgpu::Buffer>)> {
+        self.streams.get(&id).map(|s| (s.buffer.clone(), s.colors.clone()))
     }
 
-    /// Brings a geometry's points up to date on the GPU and returns the bytes written: everything
-    /// the first time or when the buffer is too small (it grows to at least twice its size), otherwise only the
-    /// range changed since the version it holds.
-    pub fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, id: GeometryId, g: &GeometryArray) -> usize {
+    /// Brings a geometry's points (and, with `colors`, their colours) up to date on the GPU and returns the bytes
+    /// written: everything the first time, when the buffer is too small (it grows to at least twice its size) or
+    /// when `colors` changed, otherwise only the range changed since the version it holds.
+    pub fn update(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        id: GeometryId,
+        g: &GeometryArray,
+        colors: bool,
+    ) -> usize {
         let n = g.vertex_count();
         let fresh = match self.streams.get(&id) {
-            Some(s) if s.capacity >= n => None,
+            Some(s) if s.capacity >= n && s.colors.is_some() == colors => None,
+            Some(s) if s.capacity >= n => Some(s.capacity),
             old => Some(n.max(old.map_or(0, |s| 2 * s.capacity)).max(1)),
         };
         let range = match fresh {
             Some(capacity) => {
-                let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("sprite points"),
-                    size: (capacity * POINT_BYTES) as u64,
-                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                self.streams.insert(id, PointStream { buffer, capacity, version: g.version() });
+                let buffer = |label, bytes: usize| {
+                    device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some(label),
+                        size: (capacity * bytes) as u64,
+                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    })
+                };
+                let stream = PointStream {
+                    buffer: buffer("sprite points", POINT_BYTES),
+                    colors: colors.then(|| buffer("sprite colours", COLOR_BYTES)),
+                    capacity,
+                    version: g.version(),
+                };
+                self.streams.insert(id, stream);
                 0..n
             }
             None => {
@@ -144,7 +165,14 @@ impl PointStreams {
         };
         let stream = self.streams.get_mut(&id).expect("inserted above");
         stream.version = g.version();
-        if range.is_empty() { 0 } else { write_points(queue, &stream.buffer, g, range) }
+        if range.is_empty() {
+            return 0;
+        }
+        let mut written = write_points(queue, &stream.buffer, g, range.clone());
+        if let Some(buffer) = &stream.colors {
+            written += write_colors(queue, buffer, g, range);
+        }
+        written
     }
 }
 
@@ -165,6 +193,21 @@ fn write_points(queue: &wgpu::Queue, buffer: &wgpu::Buffer, g: &GeometryArray, r
             bytes.len()
         }
     }
+}
+
+/// Packs the colours of points `range` as RGBA8 (alpha 1 for RGB colours, each channel clamped to 0..1) and writes
+/// them at their place in `buffer`; returns the bytes written.
+fn write_colors(queue: &wgpu::Queue, buffer: &wgpu::Buffer, g: &GeometryArray, range: std::ops::Range<usize>) -> usize {
+    let offset = (range.start * COLOR_BYTES) as u64;
+    let packed: Vec<[u8; 4]> = range.map(|i| pack_rgba8(g.data().color(i).unwrap_or(glam::Vec4::ONE))).collect();
+    let bytes: &[u8] = bytemuck::cast_slice(&packed);
+    queue.write_buffer(buffer, offset, bytes);
+    bytes.len()
+}
+
+/// A colour as four bytes (NaN as 0).
+pub(crate) fn pack_rgba8(c: glam::Vec4) -> [u8; 4] {
+    c.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
 #[cfg(test)]
@@ -195,5 +238,11 @@ mod tests {
         assert_eq!(template(SpriteShape::Box).0.len(), 24);
         assert!(check_outward_ccw(SpriteShape::Sphere) >= 64);
         assert_eq!(check_outward_ccw(SpriteShape::Billboard), 2);
+    }
+
+    #[test]
+    fn colours_pack_to_rounded_clamped_bytes() {
+        assert_eq!(pack_rgba8(glam::Vec4::new(1.0, 0.5, 0.0, 1.0)), [255, 128, 0, 255]);
+        assert_eq!(pack_rgba8(glam::Vec4::new(2.0, -1.0, f32::NAN, 0.2)), [255, 0, 0, 51]);
     }
 }

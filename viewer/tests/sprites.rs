@@ -235,3 +235,128 @@ fn the_valid_count_limits_the_sprites_drawn() {
     r.render(&mut u, None).unwrap();
     assert_eq!((r.stats.draw_calls, r.stats.triangles), (0, 0), "nothing to draw");
 }
+
+fn colored_points(coords: &[Vec3], colors: &[Vec3]) -> GeometryArray {
+    let mut g = GeometryBuilder::new(Primitive::Points)
+        .coordinates(coords.iter().flat_map(|p| p.to_array()).collect())
+        .colors3(colors.iter().flat_map(|c| c.to_array()).collect())
+        .by_reference()
+        .build()
+        .unwrap();
+    g.set_capability(Capability::AllowRefDataWrite).unwrap();
+    g
+}
+
+#[test]
+fn sprites_take_their_points_colours_unless_told_to_ignore_them() {
+    let colors = [Vec3::X, Vec3::Y, Vec3::Z];
+    for shape in [SpriteShape::Box, SpriteShape::Sphere, SpriteShape::Billboard] {
+        for ignore in [false, true] {
+            let (mut u, root) = world();
+            let g = u.add_geometry(colored_points(&PTS, &colors));
+            let app = sprite_appearance(shape, 0.3, Vec3::ONE)
+                .with_rendering(RenderingAttributes { ignore_vertex_colors: ignore, ..Default::default() });
+            let a = u.add_appearance(app);
+            let s = u.new_shape(&[g], Some(a)).unwrap();
+            u.add_child(root, s).unwrap();
+            let img = render(&mut u, root);
+            for (p, c) in PTS.iter().zip(colors) {
+                let (x, y) = pixel(*p);
+                let want = if ignore { [255; 3] } else { [c.x, c.y, c.z].map(|v| (v * 255.0) as u8) };
+                assert_eq!(img.get_pixel(x, y).0[..3], want, "{shape:?}, ignore {ignore}, at {p}");
+            }
+        }
+    }
+}
+
+#[test]
+fn changed_coloured_points_upload_sixteen_bytes_each() {
+    let (mut u, root) = world();
+    let pts: Vec<Vec3> =
+        (0..1000).map(|i| Vec3::new((i % 40) as f32 * 0.05 - 1.0, (i / 40) as f32 * 0.05 - 0.6, 0.0)).collect();
+    let g = u.add_geometry(colored_points(&pts, &vec![Vec3::ONE; 1000]));
+    let a = u.add_appearance(sprite_appearance(SpriteShape::Billboard, 0.02, Vec3::ONE));
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    r.render(&mut u, None).unwrap();
+    assert!(r.stats.bytes_uploaded >= 16_000, "the first frame uploads every point and colour");
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 0, "nothing changed");
+    u.update_geometry(g, &mut |d: &mut VertexData| {
+        let c = d.colors_mut().unwrap();
+        c[3 * 500..3 * 520].fill(0.5);
+        500..520
+    })
+    .unwrap();
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.bytes_uploaded, 20 * 16, "20 points: 12 bytes of position, 4 of RGBA8 colour");
+}
+
+/// Pixels of `img` nearest (in chromaticity) to each of `colors`, among those brighter than the background.
+fn nearest_counts(img: &image::RgbaImage, colors: &[Vec3]) -> Vec<usize> {
+    let mut counts = vec![0; colors.len()];
+    for p in img.pixels() {
+        let c = Vec3::new(p.0[0] as f32, p.0[1] as f32, p.0[2] as f32);
+        if c.max_element() < 24.0 {
+            continue;
+        }
+        let chroma = c / c.max_element();
+        let nearest = (0..colors.len())
+            .min_by(|&a, &b| {
+                let d = |k: usize| (colors[k] / colors[k].max_element() - chroma).length();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        counts[nearest] += 1;
+    }
+    counts
+}
+
+#[test]
+fn water_drops_in_the_air_and_on_the_ground_are_drawn_in_their_phase_colours() {
+    use water::scene::{PHASE_COLORS, WaterLook, WaterScene};
+    use water::*;
+    let frame = |color_by_phase: bool| {
+        // Rain on a plane tilted along x: drops fall and run off, so both phases are always there.
+        let n = 33;
+        let map = terrain::HeightMap::new(n, n, (0..n * n).map(|k| 0.25 * (k % n) as f32).collect(), 1.0).unwrap();
+        let mut sim = Simulation::new(&map, WaterParams { capacity: 3000, ..WaterParams::default() }).unwrap();
+        let rain = RainEmitter { start: StartHeight::AboveTerrain(8.0), ..RainEmitter::default() };
+        sim.add_emitter(Emitter::Rain(rain)).unwrap();
+        let mut u = VirtualUniverse::new();
+        let root = u.new_branch_group();
+        let look = WaterLook { color_by_phase, ..WaterLook::default() };
+        let water = WaterScene::build(&mut u, sim, &look).unwrap();
+        u.add_child(root, water.branch).unwrap();
+        let light = Light::ambient(Vec3::ONE).with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 1e4).unwrap());
+        let light = u.new_light(light).unwrap();
+        u.add_child(root, light).unwrap();
+        let to_eye = Transform3D::look_at(Vec3::new(16.0, 8.0, 60.0), Vec3::new(16.0, 5.0, 16.0), Vec3::Y).unwrap();
+        let eye = u.new_transform_group(to_eye.invert().unwrap());
+        let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
+        u.add_child(eye, vp).unwrap();
+        u.add_child(root, eye).unwrap();
+        u.add_view(View { view_platform: Some(vp), back_clip_distance: 200.0, ..View::default() }).unwrap();
+        u.add_branch_graph(u.default_locale(), root).unwrap();
+        water.advance(&mut u, 3.0).unwrap();
+        let run = water.run.borrow();
+        let phases = &run.sim.drops().phase;
+        let air = phases.iter().filter(|p| **p == Phase::Air).count();
+        let ground = phases.iter().filter(|p| **p == Phase::Ground).count();
+        assert!(air > 100 && ground > 100, "both phases: {air} in the air, {ground} on the ground");
+        drop(run);
+        let mut r = Renderer::new_headless(160, 120).unwrap();
+        let img = r.render(&mut u, None).unwrap();
+        let c = nearest_counts(&img, &[PHASE_COLORS[0], PHASE_COLORS[1], WaterLook::default().color]);
+        [c[0], c[1], c[2]]
+    };
+    let [air, ground, water] = frame(true);
+    eprintln!("coloured by phase: {air} air, {ground} ground, {water} water-coloured pixels");
+    assert!(air > 100 && ground > 100, "coloured by phase: {air} air pixels, {ground} ground pixels, {water} other");
+    assert!(water < (air + ground) / 10, "the water colour is gone: {water} of {}", air + ground + water);
+    let [air, ground, water] = frame(false);
+    eprintln!("one colour: {air} air, {ground} ground, {water} water-coloured pixels");
+    assert!(ground == 0 && water > 100, "one water colour: {air} air-like, {ground} ground-like, {water} water");
+}
