@@ -127,7 +127,9 @@ fn scene(n: usize, case: Case) -> Result<(VirtualUniverse, GeometryId), SceneGra
     u.add_child(root, sun)?;
     let mut b = GeometryBuilder::new(Primitive::Points).coordinates(drop_positions(n));
     if case.colored {
-        b = b.colors3((0..n).flat_map(|i| if i % 2 == 0 { [0.55, 0.85, 1.0] } else { [0.1, 0.3, 0.95] }).collect());
+        b = b.colors3(
+            (0..n).flat_map(|i| if i.is_multiple_of(2) { [0.55, 0.85, 1.0] } else { [0.1, 0.3, 0.95] }).collect(),
+        );
     }
     let mut g = b.by_reference().build()?;
     g.set_capability(Capability::AllowRefDataWrite)?;
@@ -158,7 +160,7 @@ fn fall(u: &mut VirtualUniverse, g: GeometryId, frame: usize) -> Result<(), Scen
         let n = c.len() / 3;
         if let Some(colors) = d.colors_mut() {
             for (i, rgb) in colors.chunks_exact_mut(3).enumerate() {
-                let air = (i + frame) % 2 == 0;
+                let air = (i + frame).is_multiple_of(2);
                 rgb.copy_from_slice(if air { &[0.55, 0.85, 1.0] } else { &[0.1, 0.3, 0.95] });
             }
         }
