@@ -49,26 +49,32 @@ fn main() {
     println!("neighbour search: {n} positions, radius {h} m, {threads} threads");
 
     let (mut grid, mut starts, mut near) = (NeighbourGrid::default(), Vec::new(), Vec::new());
-    let mut ours = || {
-        grid.build(&flat, n, |_| true, h);
-        grid.neighbour_lists(&positions, h, &mut starts, &mut near);
-    };
     let mut lists: Vec<Vec<usize>> = Vec::new();
-    let mut parallel = || neighborhood_search_spatial_hashing_parallel::<i64, f32>(&domain, &theirs_pos, h, &mut lists);
     let mut flat_list = FlatNeighborhoodList::default();
-    let mut sequential =
-        || neighborhood_search_spatial_hashing_flat::<i64, f32>(&domain, &theirs_pos, h, &mut flat_list);
-    // Warm up, and check that both find the same pairs (splashsurf leaves a particle out of its own list).
-    ours();
-    parallel();
-    sequential();
-    let (ours_pairs, theirs_pairs) = (near.len() - n, lists.iter().map(Vec::len).sum::<usize>());
-    println!("  pairs: ours {ours_pairs} (itself left out), splashsurf {theirs_pairs}, flat {}", flat_list.neighbors.len());
     let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..7 {
-        a.push(time(&mut ours));
-        b.push(time(&mut parallel));
-        c.push(time(&mut sequential));
+    // Round 0 warms up and is not counted.
+    for round in 0..8 {
+        let ours = time(&mut || {
+            grid.build(&flat, n, |_| true, h);
+            grid.neighbour_lists(&positions, h, &mut starts, &mut near);
+        });
+        let parallel =
+            time(&mut || neighborhood_search_spatial_hashing_parallel::<i64, f32>(&domain, &theirs_pos, h, &mut lists));
+        let sequential =
+            time(&mut || neighborhood_search_spatial_hashing_flat::<i64, f32>(&domain, &theirs_pos, h, &mut flat_list));
+        if round == 0 {
+            // Both find the same pairs (splashsurf leaves a particle out of its own list).
+            let theirs: usize = lists.iter().map(Vec::len).sum();
+            println!(
+                "  pairs: ours {} (itself left out), splashsurf {theirs}, flat {}",
+                near.len() - n,
+                flat_list.neighbors.len()
+            );
+            continue;
+        }
+        a.push(ours);
+        b.push(parallel);
+        c.push(sequential);
     }
     let (a, b, c) = (median(a) * 1e3, median(b) * 1e3, median(c) * 1e3);
     println!("  ours (grid build + flat lists)        {a:8.2} ms");
