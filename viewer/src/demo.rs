@@ -264,6 +264,8 @@ impl DemoParams {
 pub struct DemoScene {
     /// The universe.
     pub universe: VirtualUniverse,
+    /// The scene's BranchGroup (lights, background, view platform, the terrain and the water below it).
+    pub root: NodeId,
     /// The terrain's height map (after the morphology operation).
     pub map: HeightMap,
     /// The terrain's shape.
@@ -359,6 +361,7 @@ impl DemoScene {
         let water = attach_water(&mut u, water_root, &map, &params.water)?;
         Ok(DemoScene {
             universe: u,
+            root,
             map,
             terrain,
             eye,

@@ -65,6 +65,10 @@ struct Cli {
     /// Draw the control panel over headless frames too.
     #[arg(long)]
     panel: bool,
+    /// Write the demo scene (terrain, water, lights, camera) as glTF 2.0 (.glb or .gltf) after --frames frames
+    /// of simulation, and list what glTF cannot hold; nothing is rendered.
+    #[arg(long)]
+    export: Option<PathBuf>,
     /// Show this height-map file (a DEM, PNG16, .npy, .asc: anything `terrain` reads) instead of a fractal.
     #[arg(long)]
     terrain: Option<PathBuf>,
@@ -292,6 +296,25 @@ fn headless(
     ))
 }
 
+/// `--export`: the demo scene after `frames` frames of 16 ms, written as glTF.
+fn export(cli: &Cli, params: &DemoParams, path: &std::path::Path) -> Result<String, Box<dyn std::error::Error>> {
+    let mut scene = DemoScene::build(params)?;
+    for f in 0..cli.frames.unwrap_or(1) {
+        scene.universe.tick(f * 16, &[])?;
+    }
+    let report =
+        scenegraph::gltf::export_file(&scene.universe, scene.root, path, &scenegraph::gltf::ExportOptions::default())?;
+    let mut lines = vec![format!(
+        "exported {} ({} node(s) not in the file, {} approximation(s))",
+        path.display(),
+        report.skipped.len(),
+        report.approximations.len()
+    )];
+    lines.extend(report.skipped.iter().map(|s| format!("  not in the file: {}: {}", s.kind, s.reason)));
+    lines.extend(report.approximations.iter().map(|a| format!("  approximated: {a}")));
+    Ok(lines.join("\n"))
+}
+
 fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
     let (w, h) = cli
         .size
@@ -309,6 +332,9 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
         return Err(format!("--out {}: the directory {} does not exist", cli.out.display(), dir.display()).into());
     }
     let params = params(&cli)?;
+    if let Some(path) = &cli.export {
+        return export(&cli, &params, path);
+    }
     let record = match (&cli.record, &cli.gif) {
         (Some(d), _) => Some(RecordTarget::Directory(d.clone())),
         (None, Some(g)) => Some(RecordTarget::Gif(g.clone())),

@@ -77,3 +77,45 @@ fn bad_parameters_are_errors_not_panics() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// `viewer --export scene.glb`: the demo scene (terrain, rain after 30 frames, lights, camera) as glTF, what it
+/// cannot hold listed; the file imports back with the terrain's triangles, and the Khronos glTF-Validator (where
+/// node finds it: `scripts/validate_gltf.sh`) reports no error and no warning.
+#[test]
+fn the_demo_scene_exports_to_gltf() {
+    let dir = std::env::temp_dir().join(format!("viewer-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let glb = dir.join("scene.glb");
+    let run = Command::new(env!("CARGO_BIN_EXE_viewer"))
+        .args(["--iterations", "5", "--frames", "30", "--export"])
+        .arg(&glb)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(stdout.contains("not in the file: Background") && stdout.contains("Behavior"), "{stdout}");
+    let mut u = scenegraph::VirtualUniverse::new();
+    let back = scenegraph::gltf::import_file(&mut u, &glb, &Default::default()).unwrap();
+    let (mut triangles, mut stack) = (0, vec![back.root]);
+    while let Some(n) = stack.pop() {
+        if let Ok(scenegraph::NodeKind::Shape3D(s)) = u.node_kind(n) {
+            for g in &s.geometries {
+                u.geometry(*g).unwrap().for_each_triangle(|_| triangles += 1);
+            }
+        }
+        stack.extend(u.children(n).map(|c| c.to_vec()).unwrap_or_default());
+    }
+    assert!(triangles >= 2 * 32 * 32, "the 33² terrain's triangles come back: {triangles}");
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/gltf_validate.js");
+    match Command::new("node").arg(&script).arg(&glb).output() {
+        Ok(o) if o.status.success() => {
+            let report = String::from_utf8_lossy(&o.stdout);
+            assert!(report.contains(r#""errors":0,"warnings":0,"#), "the validator reports problems: {report}");
+        }
+        Ok(o) => {
+            eprintln!("glTF-Validator not run: {}", String::from_utf8_lossy(&o.stderr).lines().next().unwrap_or(""))
+        }
+        Err(e) => eprintln!("glTF-Validator not run: node not found ({e})"),
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

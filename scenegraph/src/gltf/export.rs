@@ -189,7 +189,8 @@ struct Writer<'a> {
     /// The primitives (without material) written for each geometry.
     geometry_prims: HashMap<GeometryId, Vec<json::mesh::Primitive>>,
     meshes: HashMap<MeshKey, json::Index<json::Mesh>>,
-    materials: HashMap<AppearanceId, json::Index<json::Material>>,
+    /// Materials by appearance and whether the primitive has texture coordinates.
+    materials: HashMap<(AppearanceId, bool), json::Index<json::Material>>,
     textures: HashMap<*const Texture2D, json::Index<json::Texture>>,
     lights_used: bool,
     report: ExportReport,
@@ -325,26 +326,20 @@ impl Writer<'_> {
             None => {
                 let mut primitives = Vec::new();
                 for (geometries, appearance) in &key {
-                    let material = match appearance {
-                        Some(a) => Some(self.material(*a)?),
-                        None => None,
-                    };
                     for &g in geometries {
                         if !self.geometry_prims.contains_key(&g) {
                             let prims = self.geometry(self.u.geometry(g)?, g)?;
                             self.geometry_prims.insert(g, prims);
                         }
-                        for p in &self.geometry_prims[&g] {
-                            primitives.push(json::mesh::Primitive { material, ..p.clone() });
+                        for p in self.geometry_prims[&g].clone() {
+                            let material = self.material_for(*appearance, &p)?;
+                            primitives.push(json::mesh::Primitive { material, ..p });
                         }
                     }
                 }
                 for (g, appearance) in &blended {
-                    let material = match appearance {
-                        Some(a) => Some(self.material(*a)?),
-                        None => None,
-                    };
                     for p in self.geometry(g, GeometryId::default())? {
+                        let material = self.material_for(*appearance, &p)?;
                         primitives.push(json::mesh::Primitive { material, ..p });
                     }
                 }
@@ -547,11 +542,29 @@ impl Writer<'_> {
         Ok(out)
     }
 
-    fn material(&mut self, id: AppearanceId) -> Result<json::Index<json::Material>, GltfError> {
-        if let Some(m) = self.materials.get(&id) {
+    /// The material of `appearance` for primitive `p`: without its texture where `p` has no texture coordinates
+    /// (a texture then needs TEXCOORD_0 in glTF; sprites and generated coordinates have none).
+    fn material_for(
+        &mut self,
+        appearance: Option<AppearanceId>,
+        p: &json::mesh::Primitive,
+    ) -> Result<Option<json::Index<json::Material>>, GltfError> {
+        let Some(a) = appearance else { return Ok(None) };
+        let has_uv = p.attributes.contains_key(&Valid(json::mesh::Semantic::TexCoords(0)));
+        self.material(a, has_uv).map(Some)
+    }
+
+    fn material(&mut self, id: AppearanceId, textured: bool) -> Result<json::Index<json::Material>, GltfError> {
+        if let Some(m) = self.materials.get(&(id, textured)) {
             return Ok(*m);
         }
         let a = self.u.appearance(id)?.clone();
+        if !textured && a.texture.is_some() {
+            self.report.approximations.push(format!(
+                "appearance {id:?}: its texture is left out on geometry without texture coordinates (glTF needs \
+                 TEXCOORD_0; point sprites and generated coordinates have none)"
+            ));
+        }
         let mut m = json::Material::default();
         let (base, metallic, roughness) = match &a.material {
             Some(mat) => {
@@ -605,7 +618,7 @@ impl Writer<'_> {
             json::material::PbrBaseColorFactor([base.x, base.y, base.z, alpha]);
         m.pbr_metallic_roughness.metallic_factor = json::material::StrengthFactor(metallic);
         m.pbr_metallic_roughness.roughness_factor = json::material::StrengthFactor(roughness);
-        if let Some(tex) = &a.texture {
+        if let Some(tex) = a.texture.as_ref().filter(|_| textured) {
             let attrs = a.texture_attributes.unwrap_or_default();
             if attrs.mode != TextureMode::Modulate {
                 self.report
@@ -624,7 +637,7 @@ impl Writer<'_> {
                 Some(json::texture::Info { index, tex_coord: 0, extensions, extras: Default::default() });
         }
         let index = self.root.push(m);
-        self.materials.insert(id, index);
+        self.materials.insert((id, textured), index);
         Ok(index)
     }
 
