@@ -14,6 +14,7 @@ pub mod app;
 pub mod demo;
 pub mod error;
 mod mesh;
+pub mod model;
 pub mod overlay;
 pub mod panel;
 mod present;

@@ -43,6 +43,9 @@ enum Runoff {
 #[derive(Parser)]
 #[command(name = "viewer", about = "The terrain demo, in a window or headless, rendered with wgpu")]
 struct Cli {
+    /// A model to show instead of the demo (.gltf, .glb or .obj), framed by its bounds, its first animation
+    /// playing; headless for now (`--headless --frames N --out frame.png`).
+    model: Option<PathBuf>,
     /// Render without a window (also what happens when no display is available).
     #[arg(long)]
     headless: bool,
@@ -296,6 +299,31 @@ fn headless(
     ))
 }
 
+/// A model in its own scene, `--frames` frames of 16 ms (its animation playing), the last written to `--out`.
+fn show_model(cli: &Cli, path: &std::path::Path, w: u32, h: u32) -> Result<String, Box<dyn std::error::Error>> {
+    let mut scene = viewer::model::ModelScene::open(path)?;
+    for warning in &scene.warnings {
+        eprintln!("viewer: {}: {warning}", path.display());
+    }
+    let mut renderer = Renderer::new_headless(w, h)?;
+    let mut img = None;
+    for f in 0..cli.frames.unwrap_or(1) {
+        scene.universe.tick(f * 16, &[])?;
+        renderer.draw(&mut scene.universe, None)?;
+        img = Some(renderer.read_frame()?);
+    }
+    let img = img.expect("at least one frame");
+    img.save(&cli.out).map_err(|e| format!("cannot write {}: {e}", cli.out.display()))?;
+    Ok(format!(
+        "wrote {} ({w}×{h}, {} triangles, {} draw calls) of {} on {}",
+        cli.out.display(),
+        renderer.stats.triangles,
+        renderer.stats.draw_calls,
+        path.display(),
+        renderer.adapter_info
+    ))
+}
+
 /// `--export`: the demo scene after `frames` frames of 16 ms, written as glTF.
 fn export(cli: &Cli, params: &DemoParams, path: &std::path::Path) -> Result<String, Box<dyn std::error::Error>> {
     let mut scene = DemoScene::build(params)?;
@@ -330,6 +358,12 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
         && !dir.is_dir()
     {
         return Err(format!("--out {}: the directory {} does not exist", cli.out.display(), dir.display()).into());
+    }
+    if let Some(model) = &cli.model {
+        if !cli.headless {
+            return Err("a model opens headless for now: add --headless (and --frames N --out FILE)".into());
+        }
+        return show_model(&cli, model, w, h);
     }
     let params = params(&cli)?;
     if let Some(path) = &cli.export {

@@ -119,3 +119,51 @@ fn the_demo_scene_exports_to_gltf() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `viewer MODEL --headless`: a glTF asset and an OBJ file framed by their bounds (the model covers a good part of
+/// the frame, the background the rest); an animated asset's frames differ as its animation plays; an unknown
+/// extension is a clear error.
+#[test]
+fn models_open_headless_framed_by_their_bounds() {
+    let dir = std::env::temp_dir().join(format!("viewer-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenegraph/tests/assets/gltf");
+    let obj = dir.join("cube.obj");
+    std::fs::write(
+        &obj,
+        "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
+         f 1 4 3 2\nf 5 6 7 8\nf 1 5 8 4\nf 2 3 7 6\nf 1 2 6 5\nf 4 8 7 3\n",
+    )
+    .unwrap();
+    let render = |model: &std::path::Path, frames: &str, out: &std::path::Path| {
+        let run = Command::new(env!("CARGO_BIN_EXE_viewer"))
+            .arg(model)
+            .args(["--headless", "--size", "160x120", "--frames", frames, "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}: {}", model.display(), String::from_utf8_lossy(&run.stderr));
+        image::open(out).unwrap().to_rgba8()
+    };
+    for model in [obj.clone(), assets.join("hierarchy.gltf")] {
+        let img = render(&model, "1", &dir.join("frame.png"));
+        // The model's pixels span a good part of the frame, around its centre, without filling it.
+        let sky = img.get_pixel(0, 0).0;
+        let covered: Vec<(u32, u32)> =
+            img.enumerate_pixels().filter(|(_, _, p)| p.0 != sky).map(|(x, y, _)| (x, y)).collect();
+        let (x0, x1) = (covered.iter().map(|c| c.0).min().unwrap(), covered.iter().map(|c| c.0).max().unwrap());
+        let (y0, y1) = (covered.iter().map(|c| c.1).min().unwrap(), covered.iter().map(|c| c.1).max().unwrap());
+        let what = format!("{}: {} pixels in x {x0}..{x1}, y {y0}..{y1}", model.display(), covered.len());
+        assert!(x1 - x0 > 160 * 3 / 10 || y1 - y0 > 120 * 3 / 10, "{what}");
+        assert!(x0 > 0 && y0 > 0 && x1 < 159 && y1 < 119, "framed, not cropped: {what}");
+        assert!(((x0 + x1) as i32 - 160).abs() < 40 && ((y0 + y1) as i32 - 120).abs() < 30, "centred: {what}");
+    }
+    let (a, b) = (
+        render(&assets.join("animated.gltf"), "2", &dir.join("a.png")),
+        render(&assets.join("animated.gltf"), "40", &dir.join("b.png")),
+    );
+    assert_ne!(a, b, "the animation moves the model between frame 2 and frame 40");
+    let bad = Command::new(env!("CARGO_BIN_EXE_viewer")).args(["x.stl", "--headless"]).output().unwrap();
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains(".gltf, .glb or .obj"));
+    std::fs::remove_dir_all(&dir).ok();
+}
