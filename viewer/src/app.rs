@@ -15,8 +15,9 @@ use winit::window::{Window, WindowId};
 
 use crate::demo::{DemoParams, DemoScene};
 use crate::error::ViewerError;
+use crate::model::ModelScene;
 use crate::overlay::Overlay;
-use crate::panel::{PanelStatus, demo_panel};
+use crate::panel::{PanelStatus, demo_panel, model_panel};
 use crate::present::Present;
 use crate::record::{RecordTarget, Recorder};
 use crate::renderer::Renderer;
@@ -37,6 +38,23 @@ pub struct WindowOptions {
     pub record_dir: PathBuf,
     /// The demo's starting parameters.
     pub params: DemoParams,
+    /// A model file to show instead of the demo (see [`crate::model`]); the panel then shows only the figures.
+    pub model: Option<PathBuf>,
+}
+
+/// What the window shows.
+enum Shown {
+    Demo(Box<DemoScene>),
+    Model(Box<ModelScene>),
+}
+
+impl Shown {
+    fn universe(&mut self) -> &mut scenegraph::VirtualUniverse {
+        match self {
+            Shown::Demo(d) => &mut d.universe,
+            Shown::Model(m) => &mut m.universe,
+        }
+    }
 }
 
 /// Why the window did not run.
@@ -75,7 +93,7 @@ struct Running {
     present: Present,
     overlay: Overlay,
     egui: egui_winit::State,
-    scene: DemoScene,
+    scene: Shown,
     params: DemoParams,
     status: PanelStatus,
     events: Vec<InputEvent>,
@@ -130,7 +148,10 @@ impl Running {
             None,
             Some(renderer.device().limits().max_texture_dimension_2d as usize),
         );
-        let scene = DemoScene::build(&o.params).map_err(WindowError::Failed)?;
+        let scene = match &o.model {
+            Some(path) => Shown::Model(Box::new(ModelScene::open(path).map_err(WindowError::Failed)?)),
+            None => Shown::Demo(Box::new(DemoScene::build(&o.params).map_err(WindowError::Failed)?)),
+        };
         let recorder = o.record.as_ref().map(|t| t.open(16)).transpose().map_err(failed)?;
         let now = Instant::now();
         Ok(Self {
@@ -220,8 +241,8 @@ impl Running {
     fn frame(&mut self, read_back: bool) -> Result<Option<image::RgbaImage>, Box<dyn std::error::Error>> {
         let now = self.start.elapsed().as_millis() as i64;
         let events = std::mem::take(&mut self.events);
-        self.scene.universe.tick(now, &events)?;
-        self.renderer.draw(&mut self.scene.universe, None)?;
+        self.scene.universe().tick(now, &events)?;
+        self.renderer.draw(self.scene.universe(), None)?;
         let mut frame = None;
         if read_back || self.screenshot || self.recorder.is_some() {
             let img = self.renderer.read_frame()?;
@@ -238,7 +259,9 @@ impl Running {
         }
         self.status.triangles = self.renderer.stats.triangles;
         self.status.draw_calls = self.renderer.stats.draw_calls;
-        self.status.water = self.scene.water_status();
+        if let Shown::Demo(d) = &self.scene {
+            self.status.water = d.water_status();
+        }
         self.status.recording = self.recorder.as_ref().map(|r| r.target().display().to_string());
         let surface_texture = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
@@ -252,7 +275,7 @@ impl Running {
             let view = t.texture.create_view(&Default::default());
             self.present.copy(self.renderer.device(), self.renderer.queue(), self.renderer.color_texture(), &view);
             let input = self.egui.take_egui_input(&self.window);
-            let (params, status) = (&mut self.params, &self.status);
+            let (params, status, demo) = (&mut self.params, &self.status, matches!(self.scene, Shown::Demo(_)));
             let output = self.overlay.paint(
                 self.renderer.device(),
                 self.renderer.queue(),
@@ -260,18 +283,23 @@ impl Running {
                 [self.config.width, self.config.height],
                 self.window.scale_factor() as f32,
                 input,
-                |ctx| demo_panel(ctx, params, status),
+                |ctx| {
+                    if demo { demo_panel(ctx, params, status) } else { model_panel(ctx, status) }
+                },
             )?;
             self.egui.handle_platform_output(&self.window, output);
             self.window.pre_present_notify();
             self.renderer.queue().present(t);
         }
         // Apply the panel's changes once a drag is over (a terrain rebuild per slider step would stall).
-        if self.params != self.scene.params && !self.overlay.ctx.input(|i| i.pointer.any_down()) {
+        if let Shown::Demo(scene) = &mut self.scene
+            && self.params != scene.params
+            && !self.overlay.ctx.input(|i| i.pointer.any_down())
+        {
             let params = self.params.clone();
-            if let Err(e) = self.scene.apply(&params) {
+            if let Err(e) = scene.apply(&params) {
                 self.status.message = format!("cannot apply: {e}");
-                self.params = self.scene.params.clone();
+                self.params = scene.params.clone();
             }
         }
         self.frames += 1;

@@ -44,7 +44,7 @@ enum Runoff {
 #[command(name = "viewer", about = "The terrain demo, in a window or headless, rendered with wgpu")]
 struct Cli {
     /// A model to show instead of the demo (.gltf, .glb or .obj), framed by its bounds, its first animation
-    /// playing; headless for now (`--headless --frames N --out frame.png`).
+    /// playing, in a window (orbit with the mouse) or headless.
     model: Option<PathBuf>,
     /// Render without a window (also what happens when no display is available).
     #[arg(long)]
@@ -359,12 +359,6 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
     {
         return Err(format!("--out {}: the directory {} does not exist", cli.out.display(), dir.display()).into());
     }
-    if let Some(model) = &cli.model {
-        if !cli.headless {
-            return Err("a model opens headless for now: add --headless (and --frames N --out FILE)".into());
-        }
-        return show_model(&cli, model, w, h);
-    }
     let params = params(&cli)?;
     if let Some(path) = &cli.export {
         return export(&cli, &params, path);
@@ -383,6 +377,7 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
             record: record.clone(),
             record_dir: cli.record.clone().unwrap_or_else(|| PathBuf::from("recording")),
             params: params.clone(),
+            model: cli.model.clone(),
         };
         match run_window(options) {
             Ok(summary) => return Ok(summary),
@@ -390,7 +385,10 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
             Err(WindowError::Failed(e)) => return Err(e),
         }
     }
-    headless(&cli, w, h, &params, record.as_ref())
+    match &cli.model {
+        Some(model) => show_model(&cli, model, w, h),
+        None => headless(&cli, w, h, &params, record.as_ref()),
+    }
 }
 
 fn main() -> ExitCode {

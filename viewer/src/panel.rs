@@ -59,6 +59,18 @@ const OPS: [(MorphOp, &str); 7] = [
     (MorphOp::Gradient, "gradient"),
 ];
 
+/// The panel over a model (`viewer MODEL`): the figures only (the demo's controls act on the terrain).
+pub fn model_panel(ctx: &egui::Context, status: &PanelStatus) {
+    egui::Window::new("Model").default_pos([12.0, 12.0]).resizable(false).show(ctx, |ui| {
+        let fps = if status.fps > 0.0 { format!("{:.1} fps · ", status.fps) } else { String::new() };
+        ui.label(format!("{fps}{} triangles · {} draws", status.triangles, status.draw_calls));
+        ui.label("drag to orbit, wheel to zoom; S or F12 screenshot, R record");
+        if !status.message.is_empty() {
+            ui.label(&status.message);
+        }
+    });
+}
+
 /// Draws the panel, editing `params` in place.
 pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelStatus) {
     egui::Window::new("Terrain").default_pos([12.0, 12.0]).resizable(false).vscroll(true).show(ctx, |ui| {

@@ -215,6 +215,26 @@ fn the_panels_water_controls_change_the_simulation() {
 }
 
 #[test]
+fn a_model_opens_in_a_window() {
+    let x = Xvfb::start(7);
+    let dir = scratch("model");
+    let out = dir.join("model.png");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenegraph/tests/assets/gltf/animated.gltf");
+    let run = viewer()
+        .env("DISPLAY", &x.display)
+        .arg(&model)
+        .args(["--size", "400x300", "--frames", "3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    assert!(stdout.starts_with("window: 3 frames"), "{stdout}");
+    let sky = sky_pixels(&out);
+    assert!(sky < 400 * 300 && sky > 400 * 300 / 2, "the model is in the frame, with room around it: {sky} sky pixels");
+}
+
+#[test]
 fn without_a_display_it_says_so_and_renders_headless() {
     let dir = scratch("nodisplay");
     let out = dir.join("frame.png");
