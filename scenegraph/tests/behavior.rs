@@ -539,6 +539,38 @@ fn orbit_and_key_navigation() {
     u.tick(2100, &[]).unwrap();
     let p = u.transform(eye).unwrap().translation();
     assert!((p - Vec3::new(0.0, 0.0, -5.0)).length() < 1e-4, "one second of Up at 5 units/s: {p:?}");
+    // Home goes back to the start.
+    u.tick(2200, &[InputEvent::KeyPressed(Key::Home), InputEvent::KeyReleased(Key::Home)]).unwrap();
+    assert!(u.transform(eye).unwrap().translation().length() < 1e-6);
+}
+
+#[test]
+fn orbit_goes_home_with_the_home_key() {
+    let (mut u, root, eye) = world();
+    let mut orbit = OrbitBehavior::new(eye, Vec3::new(1.0, 2.0, 3.0), 10.0);
+    orbit.yaw = 0.3;
+    let start = orbit.transform();
+    let n = u.new_behavior(Box::new(orbit), big()).unwrap();
+    attach(&mut u, root, &[n]);
+    u.tick(0, &[]).unwrap();
+    let drag = [
+        InputEvent::MouseButton { button: MouseButton::Right, pressed: true, x: 100.0, y: 100.0 },
+        InputEvent::MouseMoved { x: 180.0, y: 130.0 },
+        InputEvent::MouseButton { button: MouseButton::Right, pressed: false, x: 180.0, y: 130.0 },
+        InputEvent::MouseWheel { delta: 3.0 },
+    ];
+    u.tick(10, &drag).unwrap();
+    assert!(!u.transform(eye).unwrap().matrix().abs_diff_eq(start, 1e-3), "moved away");
+    u.tick(20, &[InputEvent::KeyPressed(Key::Home)]).unwrap();
+    assert!(u.transform(eye).unwrap().matrix().abs_diff_eq(start, 1e-5), "home is where it started");
+    // A home set later is the one Home goes to.
+    let mut o = OrbitBehavior::new(eye, Vec3::ZERO, 10.0);
+    o.distance = 4.0;
+    o.set_home();
+    o.handle(&InputEvent::MouseWheel { delta: 5.0 });
+    assert!(o.distance < 4.0);
+    o.go_home();
+    assert_eq!(o.distance, 4.0);
 }
 
 #[test]

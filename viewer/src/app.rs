@@ -17,7 +17,7 @@ use crate::demo::{DemoParams, DemoScene};
 use crate::error::ViewerError;
 use crate::model::ModelScene;
 use crate::overlay::Overlay;
-use crate::panel::{PanelStatus, demo_panel, model_panel};
+use crate::panel::{PanelStatus, demo_panel, help_overlay, model_panel};
 use crate::present::Present;
 use crate::record::{RecordTarget, Recorder};
 use crate::renderer::Renderer;
@@ -217,6 +217,7 @@ impl Running {
                     match key {
                         Key::Char('s') | Key::Other(KEY_F12) => self.screenshot = true,
                         Key::Char('r') => self.toggle_recording(record_dir),
+                        Key::Char('?') | Key::Other(KEY_F1) => self.status.help = !self.status.help,
                         _ => {}
                     }
                 }
@@ -284,7 +285,12 @@ impl Running {
                 self.window.scale_factor() as f32,
                 input,
                 |ctx| {
-                    if demo { demo_panel(ctx, params, status) } else { model_panel(ctx, status) }
+                    if demo {
+                        demo_panel(ctx, params, status)
+                    } else {
+                        model_panel(ctx, status)
+                    }
+                    help_overlay(ctx, status);
                 },
             )?;
             self.egui.handle_platform_output(&self.window, output);
@@ -315,6 +321,8 @@ impl Running {
 
 /// winit's code for F12, kept in the core's `Key::Other`.
 const KEY_F12: u32 = 0xF12;
+/// winit's code for F1 (the help overlay).
+const KEY_F1: u32 = 0xF1;
 
 fn core_key(k: &WinitKey) -> Key {
     match k {
@@ -334,6 +342,7 @@ fn core_key(k: &WinitKey) -> Key {
             NamedKey::Space => Key::Space,
             NamedKey::Enter => Key::Enter,
             NamedKey::F12 => Key::Other(KEY_F12),
+            NamedKey::F1 => Key::Other(KEY_F1),
             _ => Key::Other(0),
         },
         WinitKey::Character(s) => s.chars().next().map_or(Key::Other(0), |c| Key::Char(c.to_ascii_lowercase())),

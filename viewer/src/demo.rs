@@ -14,7 +14,7 @@
 //! ```
 
 use glam::Vec3;
-use scenegraph::behavior::OrbitBehavior;
+use scenegraph::behavior::{KeyNavigatorBehavior, OrbitBehavior};
 use scenegraph::interpolate::{Alpha, RotationInterpolator};
 use scenegraph::*;
 use terrain::grid::ColorRamp;
@@ -28,6 +28,10 @@ use water::{
 
 /// The terrain's width in world units, whatever its resolution.
 pub const WORLD_SIZE: f32 = 512.0;
+
+/// The home view's distance from the terrain's centre, in world sizes: the whole terrain (its near corner
+/// included) in a 16:9 frame from the home pitch and yaw.
+pub const HOME_DISTANCE: f32 = 2.3;
 
 /// What the demo shows; every field is one control of the window's panel.
 #[derive(Clone, Debug, PartialEq)]
@@ -331,16 +335,28 @@ impl DemoScene {
         for n in [sun, sky, background] {
             u.add_child(root, n)?;
         }
+        // The camera rig: the keys walk it (the core's KeyNavigatorBehavior on `walk`), the mouse orbits the eye
+        // within it (OrbitBehavior on `eye`); Home brings both back to the view that frames the terrain.
+        let walk = u.new_transform_group(Transform3D::IDENTITY);
         let eye = u.new_transform_group(Transform3D::IDENTITY);
-        u.set_capability(eye, Capability::AllowTransformWrite)?;
+        for tg in [walk, eye] {
+            u.set_capability(tg, Capability::AllowTransformWrite)?;
+        }
         let vp = u.new_view_platform(ViewPlatform { activation_radius: WORLD_SIZE * 10.0 })?;
         u.add_child(eye, vp)?;
-        u.add_child(root, eye)?;
-        let mut orbit = OrbitBehavior::new(eye, Vec3::new(0.0, WORLD_SIZE * 0.02, 0.0), WORLD_SIZE * 1.7);
+        u.add_child(walk, eye)?;
+        u.add_child(root, walk)?;
+        let mut orbit = OrbitBehavior::new(eye, Vec3::new(0.0, -WORLD_SIZE * 0.1, 0.0), WORLD_SIZE * HOME_DISTANCE);
         orbit.pitch = -0.6;
         orbit.yaw = 0.6;
-        let b = u.new_behavior(Box::new(orbit), Some(everywhere.clone()))?;
-        u.add_child(root, b)?;
+        let mut keys = KeyNavigatorBehavior::new(walk, Vec3::ZERO);
+        keys.speed = WORLD_SIZE * 0.25;
+        keys.turn_rate = 0.8;
+        let orbit = u.new_behavior(Box::new(orbit), Some(everywhere.clone()))?;
+        let keys = u.new_behavior(Box::new(keys), Some(everywhere.clone()))?;
+        for b in [orbit, keys] {
+            u.add_child(root, b)?;
+        }
         let turn = RotationInterpolator::new(
             Alpha::new(-1, 60_000)?,
             turntable,

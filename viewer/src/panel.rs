@@ -46,6 +46,8 @@ pub struct PanelStatus {
     /// The last message (a screenshot written, an error).
     pub message: String,
     /// The water's figures, when it rains.
+    /// Whether the help overlay (F1 or ?) is shown.
+    pub help: bool,
     pub water: Option<WaterStatus>,
 }
 
@@ -59,12 +61,42 @@ const OPS: [(MorphOp, &str); 7] = [
     (MorphOp::Gradient, "gradient"),
 ];
 
+/// The keys, as the help overlay lists them.
+pub const KEYS_HELP: &[(&str, &str)] = &[
+    ("left drag", "orbit around the centre"),
+    ("right drag", "move the centre"),
+    ("wheel, middle drag", "zoom"),
+    ("↑ ↓", "walk forward, back (Shift runs)"),
+    ("← →", "turn (Alt: step sideways)"),
+    ("PageUp PageDown", "look up, down (Alt: rise, sink)"),
+    ("Home", "back to the view that frames the terrain"),
+    ("S, F12", "screenshot"),
+    ("R", "start or stop recording"),
+    ("F1, ?", "this help"),
+];
+
+/// The help overlay, when `status.help` is on.
+pub fn help_overlay(ctx: &egui::Context, status: &PanelStatus) {
+    if !status.help {
+        return;
+    }
+    egui::Window::new("Keys").anchor(egui::Align2::RIGHT_TOP, [-12.0, 12.0]).resizable(false).show(ctx, |ui| {
+        egui::Grid::new("keys").num_columns(2).show(ui, |ui| {
+            for (key, what) in KEYS_HELP {
+                ui.label(*key);
+                ui.label(*what);
+                ui.end_row();
+            }
+        });
+    });
+}
+
 /// The panel over a model (`viewer MODEL`): the figures only (the demo's controls act on the terrain).
 pub fn model_panel(ctx: &egui::Context, status: &PanelStatus) {
     egui::Window::new("Model").default_pos([12.0, 12.0]).resizable(false).show(ctx, |ui| {
         let fps = if status.fps > 0.0 { format!("{:.1} fps · ", status.fps) } else { String::new() };
         ui.label(format!("{fps}{} triangles · {} draws", status.triangles, status.draw_calls));
-        ui.label("drag to orbit, wheel to zoom; S or F12 screenshot, R record");
+        ui.label("drag to orbit, wheel to zoom; F1 or ? lists the keys");
         if !status.message.is_empty() {
             ui.label(&status.message);
         }
@@ -232,5 +264,24 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         if let Some(e) = &s.error {
             ui.colored_label(egui::Color32::RED, e);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_help_overlay_lists_the_keys_when_on() {
+        let ctx = egui::Context::default();
+        let shapes = |help: bool| {
+            let status = PanelStatus { help, ..Default::default() };
+            let mut out = ctx.run_ui(Default::default(), |ui| help_overlay(ui.ctx(), &status));
+            out.textures_delta.clear();
+            out.shapes.len()
+        };
+        let _ = shapes(true);
+        assert!(shapes(true) > KEYS_HELP.len(), "a label per key and its meaning");
+        assert_eq!(shapes(false), 0);
     }
 }

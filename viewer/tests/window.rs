@@ -175,6 +175,53 @@ fn drags_clicks_and_keys_reach_the_window() {
     assert!(status.success() && stdout.contains("window closed"), "{stdout}");
 }
 
+/// Arrow keys walk the camera rig (the core's KeyNavigatorBehavior), Home comes back to the view that frames the
+/// whole terrain (no terrain pixel on the frame's edge).
+#[test]
+fn keys_walk_and_home_frames_the_terrain() {
+    let x = Xvfb::start(3);
+    let dir = scratch("walk");
+    let (mut child, window) = open_window(&x, &dir, &["--iterations", "5", "--size", "800x450", "--no-rain"]);
+    let w = window.as_str();
+    let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
+    let take = |k: usize| {
+        xdotool(&x, &["key", "F12"]);
+        wait_for(|| shot(k).exists(), "a screenshot");
+        std::thread::sleep(Duration::from_millis(300));
+        image::open(shot(k)).unwrap().to_rgba8()
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+    let home = take(1);
+    // The panel covers the left; the terrain must not touch the other three edges.
+    let sky = *home.get_pixel(799, 0);
+    let edge = (300..800).flat_map(|x| [(x, 0), (x, 449)]).chain((0..450).map(|y| (799, y)));
+    let touching = edge.filter(|&(x, y)| *home.get_pixel(x, y) != sky).count();
+    assert!(touching == 0, "the home view frames the terrain ({touching} edge pixels are not sky)");
+    // Hold Up: the rig walks forward, the view changes.
+    xdotool(&x, &["mousemove", "--window", w, "600", "250"]);
+    xdotool(&x, &["keydown", "Up"]);
+    std::thread::sleep(Duration::from_millis(1200));
+    xdotool(&x, &["keyup", "Up"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let walked = take(2);
+    let moved = home.pixels().zip(walked.pixels()).filter(|(p, q)| p != q).count();
+    assert!(moved > 800 * 450 / 10, "Up walked the camera ({moved} pixels changed)");
+    // Home: the first view again (the panel's figures may differ).
+    xdotool(&x, &["key", "Home"]);
+    std::thread::sleep(Duration::from_millis(800));
+    let back = take(3);
+    let differ = (300..800)
+        .flat_map(|x| (0..450).map(move |y| (x, y)))
+        .filter(|&(x, y)| home.get_pixel(x, y) != back.get_pixel(x, y))
+        .count();
+    assert!(differ < 800 * 450 / 200, "Home is the first view again ({differ} pixels differ)");
+    // F1 toggles the keys' overlay (drawn on the window only, so not in screenshots; `panel::tests` checks it).
+    xdotool(&x, &["key", "F1"]);
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(&x, &["key", "Escape"]);
+    assert!(child.wait().unwrap().success());
+}
+
 #[test]
 fn the_panels_water_controls_change_the_simulation() {
     let x = Xvfb::start(2);

@@ -11,7 +11,9 @@ use super::{Behavior, BehaviorContext};
 use crate::graph::NodeId;
 use crate::math::transform::Transform3D;
 
-/// Rotate (left drag), translate (right drag) and zoom (middle drag, wheel) the view around a centre of rotation.
+/// Rotate (left drag), translate (right drag) and zoom (middle drag, wheel) the view around a centre of rotation;
+/// the Home key goes back to the home view (Java3D's `goHome`: the state the behavior started in, or the one
+/// [`OrbitBehavior::set_home`] saved).
 ///
 /// The target TransformGroup gets `T(center) · R_y(yaw) · R_x(pitch) · T(0, 0, distance)`: the eye looks at the
 /// centre from `distance` away. It needs `ALLOW_TRANSFORM_WRITE` once live.
@@ -33,6 +35,7 @@ pub struct OrbitBehavior {
     /// Zoom factor exponent per wheel line (and per 100 pixels of middle drag).
     pub zoom_speed: f32,
     drag: Option<(MouseButton, f32, f32)>,
+    home: Option<(Vec3, f32, f32, f32)>,
 }
 
 impl OrbitBehavior {
@@ -48,7 +51,22 @@ impl OrbitBehavior {
             translate_speed: 0.002,
             zoom_speed: 0.1,
             drag: None,
+            home: None,
         }
+    }
+
+    /// Makes the current centre, distance, yaw and pitch the home view (Java3D `setHomeTransform` and
+    /// `setHomeRotationCenter` in one).
+    pub fn set_home(&mut self) {
+        self.home = Some((self.center, self.distance, self.yaw, self.pitch));
+    }
+
+    /// Goes back to the home view (Java3D `goHome`); the home is the starting state unless set.
+    pub fn go_home(&mut self) {
+        if let Some((c, d, y, p)) = self.home {
+            (self.center, self.distance, self.yaw, self.pitch) = (c, d, y, p);
+        }
+        self.drag = None;
     }
 
     /// The view platform transform for the current state.
@@ -100,6 +118,7 @@ impl OrbitBehavior {
                 }
             }
             InputEvent::MouseWheel { delta } => self.zoom(-delta),
+            InputEvent::KeyPressed(Key::Home) => self.go_home(),
             _ => {}
         }
     }
@@ -116,8 +135,11 @@ impl OrbitBehavior {
 
 impl Behavior for OrbitBehavior {
     fn initialize(&mut self, ctx: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+        if self.home.is_none() {
+            self.set_home();
+        }
         self.write(ctx);
-        Some(WakeupCriterion::Input(InputMask::MOUSE).into())
+        Some(WakeupCriterion::Input(InputMask::ALL).into())
     }
 
     fn process_stimulus(&mut self, ctx: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
@@ -126,13 +148,14 @@ impl Behavior for OrbitBehavior {
             self.handle(e);
         }
         self.write(ctx);
-        Some(WakeupCriterion::Input(InputMask::MOUSE).into())
+        Some(WakeupCriterion::Input(InputMask::ALL).into())
     }
 }
 
 /// Walk with the keys, as Java3D's `KeyNavigatorBehavior`: Up/Down move forward and back, Left/Right turn,
 /// PageUp/PageDown look up and down, Alt+Left/Right step sideways, Alt+PageUp/PageDown rise and sink; Shift runs.
-/// Movement is per second of the universe's clock while a key is held.
+/// Movement is per second of the universe's clock while a key is held. Home goes back to where it started (not in
+/// Java3D's).
 #[derive(Clone, Debug)]
 pub struct KeyNavigatorBehavior {
     target: NodeId,
@@ -148,6 +171,7 @@ pub struct KeyNavigatorBehavior {
     pub turn_rate: f32,
     held: HashSet<Key>,
     last_time: Option<i64>,
+    home: Option<(Vec3, f32, f32)>,
 }
 
 impl KeyNavigatorBehavior {
@@ -162,6 +186,7 @@ impl KeyNavigatorBehavior {
             turn_rate: 1.0,
             held: HashSet::new(),
             last_time: None,
+            home: None,
         }
     }
 
@@ -198,6 +223,11 @@ impl KeyNavigatorBehavior {
     /// Applies a key event.
     pub fn handle(&mut self, e: &InputEvent) {
         match e {
+            InputEvent::KeyPressed(Key::Home) => {
+                if let Some((p, y, t)) = self.home {
+                    (self.position, self.yaw, self.pitch) = (p, y, t);
+                }
+            }
             InputEvent::KeyPressed(k) => {
                 self.held.insert(*k);
             }
@@ -216,6 +246,7 @@ impl KeyNavigatorBehavior {
 impl Behavior for KeyNavigatorBehavior {
     fn initialize(&mut self, ctx: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
         self.last_time = Some(ctx.time_ms);
+        self.home.get_or_insert((self.position, self.yaw, self.pitch));
         let r = Transform3D::from_mat4(self.transform()).and_then(|t| ctx.universe.set_transform(self.target, t));
         ctx.check(r);
         Self::wake()
