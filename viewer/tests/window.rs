@@ -96,6 +96,15 @@ fn open_window(x: &Xvfb, dir: &Path, args: &[&str]) -> (Child, String) {
     (child, window)
 }
 
+/// Presses `key` (a screenshot key) and reads the `k`-th screenshot the window writes into `dir`.
+fn screenshot(x: &Xvfb, dir: &Path, key: &str, k: usize) -> image::RgbaImage {
+    let shot = dir.join(format!("screenshot-{k:03}.png"));
+    xdotool(x, &["key", key]);
+    wait_for(|| shot.exists(), "a screenshot");
+    std::thread::sleep(Duration::from_millis(300));
+    image::open(&shot).unwrap().to_rgba8()
+}
+
 /// Pixels of the sky colour in a frame (the background of the demo).
 fn sky_pixels(path: &Path) -> usize {
     let img = image::open(path).unwrap().to_rgba8();
@@ -183,13 +192,7 @@ fn keys_walk_and_home_frames_the_terrain() {
     let dir = scratch("walk");
     let (mut child, window) = open_window(&x, &dir, &["--iterations", "5", "--size", "800x450", "--no-rain"]);
     let w = window.as_str();
-    let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
-    let take = |k: usize| {
-        xdotool(&x, &["key", "F12"]);
-        wait_for(|| shot(k).exists(), "a screenshot");
-        std::thread::sleep(Duration::from_millis(300));
-        image::open(shot(k)).unwrap().to_rgba8()
-    };
+    let take = |k: usize| screenshot(&x, &dir, "F12", k);
     std::thread::sleep(Duration::from_millis(1500));
     let home = take(1);
     // The panel covers the left; the terrain must not touch the other three edges.
@@ -229,13 +232,7 @@ fn the_panels_water_controls_change_the_simulation() {
     let (mut child, window) =
         open_window(&x, &dir, &["--iterations", "7", "--size", "800x700", "--drop-size", "4", "--warmup", "3"]);
     let w = window.as_str();
-    let shot = |k: usize| dir.join(format!("screenshot-{k:03}.png"));
-    let take = |k: usize| {
-        xdotool(&x, &["key", "s"]);
-        wait_for(|| shot(k).exists(), "a screenshot");
-        std::thread::sleep(Duration::from_millis(300));
-        image::open(shot(k)).unwrap().to_rgba8()
-    };
+    let take = |k: usize| screenshot(&x, &dir, "s", k);
     let differ =
         |a: &image::RgbaImage, b: &image::RgbaImage| a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
     // A first screenshot: the window is up and drawing.
