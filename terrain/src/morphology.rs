@@ -6,10 +6,14 @@
 //! as read (scipy with nodata cells set to +∞ for erosions and −∞ for dilations). Results equal scipy.ndimage's
 //! `grey_erosion`, `grey_dilation`, `grey_opening`, `grey_closing`, `white_tophat`, `black_tophat` and
 //! `morphological_gradient` (footprint for flat elements, structure for the ball) bit for bit; the tests compare with
-//! fixtures a committed script made with scipy. Flat elements run in O(1) per cell per distinct row run (van Herk /
-//! Gil-Werman running extrema over the element's row runs: a square is one run, a disc of radius r at most r + 1),
-//! rows in parallel with rayon; the result never depends on the thread count. The ball is applied directly, O(k)
-//! per cell, in f32 as scipy computes for float32 maps.
+//! fixtures a committed script made with scipy. Flat elements are separable into row runs: each distinct run's
+//! running extremum along a row is computed once per row (a 3-wide run in one pass over shifted slices, other short
+//! runs one pass per offset, the centred runs of a disc or odd square one pass per radius, the others in O(1) per
+//! cell by van Herk / Gil-Werman), and a result row is the extremum of the element's rows of those (a square: the
+//! column extremum of row extrema), in bands of rows in parallel with rayon; the result never depends on the thread
+//! count. Nodata is masked row by row as rows are read; openings, closings and top-hats run both passes in one sweep
+//! (the first pass's rows feed the second as they are made, the top-hat's difference taken as rows are stored). The
+//! ball is applied directly, O(k) per cell, in f32 as scipy computes for float32 maps.
 
 use rayon::prelude::*;
 
@@ -222,32 +226,42 @@ pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<He
     // centre a cell may see no cell (beyond the border, or only nodata), and the ball's sums and all differences can
     // overflow: those results are checked, a non-finite one refused.
     let finite = flat && offsets.iter().any(|&(dx, dy, _)| dx == 0 && dy == 0);
-    let f = map.data();
-    let Some(mask) = map.nodata() else {
-        let run = |data: &[f32], min: bool| extremum(data, map.width(), map.height(), &offsets, flat, min);
-        let plain = |v: Vec<f32>| if finite { Ok(map.with_finite_data(v)) } else { map.with_data(v) };
-        return match op {
-            MorphOp::Erosion => plain(run(f, true)),
-            MorphOp::Dilation => plain(run(f, false)),
-            MorphOp::Opening => plain(run(&run(f, true), false)),
-            MorphOp::Closing => plain(run(&run(f, false), true)),
-            _ => map.with_data(derived(f, op, run)),
-        };
-    };
+    let (f, mask) = (map.data(), map.nodata());
     // Nodata cells are ignored as cells beyond the border are: each pass sees them as the identity of its extremum
     // (+∞ for an erosion, −∞ for a dilation), so a data cell's result uses data cells only.
-    let run = |data: &[f32], min: bool| {
-        let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
-        let masked: Vec<f32> = data.par_iter().zip(mask).map(|(v, m)| if *m { identity } else { *v }).collect();
-        extremum(&masked, map.width(), map.height(), &offsets, flat, min)
+    let run = |data: &[f32], min: bool, finish: Finish| {
+        extremum(data, mask, map.width(), map.height(), &offsets, flat, min, finish)
     };
-    let mut out = derived(f, op, run);
-    // Nodata cells keep their heights as read.
-    out.par_iter_mut().zip(f.par_iter().zip(mask)).for_each(|(o, (v, m))| {
-        if *m {
-            *o = *v;
+    // Flat openings, closings and top-hats: both passes in one sweep (the intermediate map is never stored).
+    let reflected: Vec<Offset> = offsets.iter().map(|&(x, y, s)| (-x, -y, s)).collect();
+    let two = |first_min: bool, finish: Finish| {
+        let element = |min: bool| (if min { &offsets[..] } else { &reflected[..] }, min);
+        flat_two_passes(f, mask, map.width(), map.height(), element(first_min), element(!first_min), finish)
+    };
+    let mut out = match op {
+        MorphOp::Opening if flat => two(true, Finish::Keep),
+        MorphOp::Closing if flat => two(false, Finish::Keep),
+        MorphOp::WhiteTopHat if flat => two(true, Finish::SubtractFrom(f)),
+        MorphOp::BlackTopHat if flat => two(false, Finish::Subtract(f)),
+        MorphOp::Erosion => run(f, true, Finish::Keep),
+        MorphOp::Dilation => run(f, false, Finish::Keep),
+        MorphOp::Opening => run(&run(f, true, Finish::Keep), false, Finish::Keep),
+        MorphOp::Closing => run(&run(f, false, Finish::Keep), true, Finish::Keep),
+        MorphOp::WhiteTopHat => run(&run(f, true, Finish::Keep), false, Finish::SubtractFrom(f)),
+        MorphOp::BlackTopHat => run(&run(f, false, Finish::Keep), true, Finish::Subtract(f)),
+        MorphOp::Gradient => {
+            let e = run(f, true, Finish::Keep);
+            run(f, false, Finish::Subtract(&e))
         }
-    });
+    };
+    if let Some(mask) = mask {
+        // Nodata cells keep their heights as read.
+        out.par_iter_mut().zip(f.par_iter().zip(mask)).for_each(|(o, (v, m))| {
+            if *m {
+                *o = *v;
+            }
+        });
+    }
     if finite && matches!(op, MorphOp::Erosion | MorphOp::Dilation | MorphOp::Opening | MorphOp::Closing) {
         Ok(map.with_finite_data(out))
     } else {
@@ -255,33 +269,40 @@ pub fn apply(map: &HeightMap, op: MorphOp, se: &StructuringElement) -> Result<He
     }
 }
 
-/// Operation `op` from the erosion / dilation pass `run` (`run(data, true)` erodes).
-fn derived(f: &[f32], op: MorphOp, run: impl Fn(&[f32], bool) -> Vec<f32>) -> Vec<f32> {
-    match op {
-        MorphOp::WhiteTopHat => {
-            let o = run(&run(f, true), false);
-            f.iter().zip(&o).map(|(a, b)| a - b).collect()
-        }
-        MorphOp::BlackTopHat => {
-            let c = run(&run(f, false), true);
-            c.iter().zip(f).map(|(a, b)| a - b).collect()
-        }
-        MorphOp::Gradient => {
-            let (d, e) = (run(f, false), run(f, true));
-            d.iter().zip(&e).map(|(a, b)| a - b).collect()
-        }
-        MorphOp::Erosion => run(f, true),
-        MorphOp::Dilation => run(f, false),
-        MorphOp::Opening => run(&run(f, true), false),
-        MorphOp::Closing => run(&run(f, false), true),
-    }
-}
-
-/// Erosion (`min`) or dilation over the offsets. Dilation uses the reflected element, as scipy does.
-fn extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], flat: bool, min: bool) -> Vec<f32> {
+/// Erosion (`min`) or dilation over the offsets, cells under `mask` ignored, `finish` applied to the result.
+/// Dilation uses the reflected element, as scipy does.
+#[allow(clippy::too_many_arguments)]
+fn extremum(
+    f: &[f32],
+    mask: Option<&[bool]>,
+    w: usize,
+    h: usize,
+    offsets: &[Offset],
+    flat: bool,
+    min: bool,
+    finish: Finish,
+) -> Vec<f32> {
     let offsets: Vec<Offset> =
         if min { offsets.to_vec() } else { offsets.iter().map(|&(x, y, s)| (-x, -y, s)).collect() };
-    if flat { flat_extremum(f, w, h, &offsets, min) } else { direct_extremum(f, w, h, &offsets, min) }
+    if flat {
+        return flat_extremum(f, mask, w, h, &offsets, min, finish);
+    }
+    let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+    let masked: Vec<f32>;
+    let src = match mask {
+        Some(mask) => {
+            masked = f.par_iter().zip(mask).map(|(v, m)| if *m { identity } else { *v }).collect();
+            &masked
+        }
+        None => f,
+    };
+    let mut out = direct_extremum(src, w, h, &offsets, min);
+    match finish {
+        Finish::Keep => {}
+        Finish::SubtractFrom(other) => out.par_iter_mut().zip(other).for_each(|(a, v)| *a = v - *a),
+        Finish::Subtract(other) => out.par_iter_mut().zip(other).for_each(|(a, v)| *a -= v),
+    }
+    out
 }
 
 /// Non-flat: O(k) per cell, in the map's f32 with the heights rounded to f32 (`value ∓ height`), as scipy computes
@@ -306,66 +327,267 @@ fn direct_extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], min: bool)
     out
 }
 
-/// Flat: split the element into row runs (dy, x0..=x1); compute each distinct window's running extremum along
-/// every row once (van Herk / Gil-Werman), then take the extremum over the element's rows.
-fn flat_extremum(f: &[f32], w: usize, h: usize, offsets: &[Offset], min: bool) -> Vec<f32> {
-    let mut runs: Vec<(isize, isize, isize)> = Vec::new();
-    let mut sorted: Vec<(isize, isize)> = offsets.iter().map(|&(x, y, _)| (y, x)).collect();
-    sorted.sort_unstable();
-    for (y, x) in sorted {
-        match runs.last_mut() {
-            Some((ry, _, x1)) if *ry == y && *x1 + 1 == x => *x1 = x,
-            _ => runs.push((y, x, x)),
-        }
-    }
-    let mut windows: Vec<(isize, isize)> = runs.iter().map(|&(_, a, b)| (a, b)).collect();
-    windows.sort_unstable();
-    windows.dedup();
-    let idx: Vec<(isize, usize)> =
-        runs.iter().map(|&(dy, a, b)| (dy, windows.binary_search(&(a, b)).expect("listed"))).collect();
-    let (dy_min, dy_max) = (idx.iter().map(|r| r.0).min().unwrap_or(0), idx.iter().map(|r| r.0).max().unwrap_or(0));
-    let span = (dy_max - dy_min + 1) as usize;
-    let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
-    let mut out = vec![identity; w * h];
-    // Bands of rows in parallel; in each, a ring of the element's rows holds every window's running extremum of an
-    // input row, computed once per band.
-    let band = h.div_ceil(rayon::current_num_threads() * 4).max(16);
-    out.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
-        let y0 = b * band;
-        let rows = chunk.len() / w;
-        let nwin = windows.len();
-        let mut ring = vec![identity; span * nwin * w];
-        let mut ring_row = vec![isize::MIN; span];
-        let mut scratch = Scratch::default();
-        for (r, o) in chunk.chunks_mut(w).enumerate() {
-            let y = (y0 + r) as isize;
-            for &(dy, k) in &idx {
-                let yy = y + dy;
-                if yy < 0 || yy >= h as isize {
-                    continue;
-                }
-                let slot = yy.rem_euclid(span as isize) as usize;
-                if ring_row[slot] != yy {
-                    ring_row[slot] = yy;
-                    let src = &f[yy as usize * w..yy as usize * w + w];
-                    for (wi, &(a, bb)) in windows.iter().enumerate() {
-                        let dst = &mut ring[(slot * nwin + wi) * w..(slot * nwin + wi + 1) * w];
-                        running_extremum(src, a, bb, min, dst, &mut scratch);
-                    }
-                }
-                let src = &ring[(slot * nwin + k) * w..(slot * nwin + k + 1) * w];
-                if min {
-                    for (a, v) in o.iter_mut().zip(src) {
-                        *a = a.min(*v);
-                    }
-                } else {
-                    for (a, v) in o.iter_mut().zip(src) {
-                        *a = a.max(*v);
-                    }
-                }
+/// What a flat pass does with each result row before it stores it: nothing, or a difference with a map of the same
+/// size (the top-hats and the gradient, fused into their last pass instead of a pass of their own).
+#[derive(Clone, Copy)]
+enum Finish<'a> {
+    /// The extremum itself.
+    Keep,
+    /// `other − extremum` (the white top-hat: the map minus its opening).
+    SubtractFrom(&'a [f32]),
+    /// `extremum − other` (the black top-hat: closing minus the map; the gradient: dilation minus erosion).
+    Subtract(&'a [f32]),
+}
+
+/// A flat element split into row runs (dy, x0..=x1) for one pass (erosion if `min`): each distinct window's running
+/// extremum along an input row is computed once (short windows directly over shifted slices, centred ones one pass
+/// a radius, others van Herk / Gil-Werman), and a result row is the extremum over the element's rows of those: a
+/// square is the column extremum of its row extrema.
+struct Element {
+    windows: Vec<(isize, isize)>,
+    /// (dy, window) per run.
+    runs: Vec<(isize, usize)>,
+    dy_min: isize,
+    dy_max: isize,
+    /// Windows all centred (discs, odd squares): every width from one pass per radius.
+    centred: bool,
+    min: bool,
+    identity: f32,
+}
+
+impl Element {
+    fn new(offsets: &[Offset], min: bool) -> Self {
+        let mut runs: Vec<(isize, isize, isize)> = Vec::new();
+        let mut sorted: Vec<(isize, isize)> = offsets.iter().map(|&(x, y, _)| (y, x)).collect();
+        sorted.sort_unstable();
+        for (y, x) in sorted {
+            match runs.last_mut() {
+                Some((ry, _, x1)) if *ry == y && *x1 + 1 == x => *x1 = x,
+                _ => runs.push((y, x, x)),
             }
         }
-        let _ = rows;
+        let mut windows: Vec<(isize, isize)> = runs.iter().map(|&(_, a, b)| (a, b)).collect();
+        windows.sort_unstable();
+        windows.dedup();
+        let runs: Vec<(isize, usize)> =
+            runs.iter().map(|&(dy, a, b)| (dy, windows.binary_search(&(a, b)).expect("listed"))).collect();
+        let dy_min = runs.iter().map(|r| r.0).min().unwrap_or(0);
+        let dy_max = runs.iter().map(|r| r.0).max().unwrap_or(0);
+        let centred = windows.iter().all(|&(a, b)| a == -b);
+        let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+        Element { windows, runs, dy_min, dy_max, centred, min, identity }
+    }
+}
+
+/// One band's sweep of an [`Element`] down a `w × h` map: a ring of the element's rows holds every window's running
+/// extremum of the input rows loaded so far. Input rows are loaded once each, in increasing order.
+struct Sweep<'e> {
+    e: &'e Element,
+    w: usize,
+    h: usize,
+    span: usize,
+    ring: Vec<f32>,
+    /// The next input row to load.
+    next: usize,
+    scratch: Scratch,
+    /// Where in the ring the rows of the result row being made start.
+    rows: Vec<usize>,
+}
+
+impl<'e> Sweep<'e> {
+    fn new(e: &'e Element, w: usize, h: usize) -> Self {
+        let span = (e.dy_max - e.dy_min + 1) as usize;
+        Sweep {
+            e,
+            w,
+            h,
+            span,
+            ring: vec![e.identity; span * e.windows.len() * w],
+            next: 0,
+            scratch: Scratch::default(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// The input rows result row `y` needs that are not loaded yet.
+    fn need(&self, y: usize) -> std::ops::Range<usize> {
+        let lo = (y as isize + self.e.dy_min).clamp(0, self.h as isize) as usize;
+        let hi = (y as isize + self.e.dy_max + 1).clamp(0, self.h as isize) as usize;
+        lo.max(self.next)..hi.max(lo.max(self.next))
+    }
+
+    /// Loads input row `yy` (its cells to ignore already the identity).
+    fn load(&mut self, yy: usize, src: &[f32]) {
+        let (w, nwin) = (self.w, self.e.windows.len());
+        let slot = yy % self.span;
+        let dst = &mut self.ring[slot * nwin * w..(slot + 1) * nwin * w];
+        if self.e.centred {
+            centred_extrema(src, &self.e.windows, self.e.min, dst, &mut self.scratch);
+        } else {
+            for (k, &(a, b)) in self.e.windows.iter().enumerate() {
+                running_extremum(src, a, b, self.e.min, &mut dst[k * w..(k + 1) * w], &mut self.scratch);
+            }
+        }
+        self.next = yy + 1;
+    }
+
+    /// Result row `y` into `o`, every row of [`Sweep::need`] loaded.
+    fn emit(&mut self, y: usize, o: &mut [f32]) {
+        let (w, nwin) = (self.w, self.e.windows.len());
+        self.rows.clear();
+        for &(dy, k) in &self.e.runs {
+            let yy = y as isize + dy;
+            if yy >= 0 && yy < self.h as isize {
+                self.rows.push((yy as usize % self.span * nwin + k) * w);
+            }
+        }
+        let row = |i: usize| &self.ring[self.rows[i]..self.rows[i] + w];
+        // Ring rows never hold NaN (extrema start from the identity), so copying the first equals taking its
+        // extremum with the identity; the first three rows in one pass, then one pass a row.
+        let min = self.e.min;
+        let done = match self.rows.len() {
+            0 => {
+                o.fill(self.e.identity);
+                0
+            }
+            1 => {
+                o.copy_from_slice(row(0));
+                1
+            }
+            2 if min => {
+                o.iter_mut().zip(row(0).iter().zip(row(1))).for_each(|(a, (u, v))| *a = u.min(*v));
+                2
+            }
+            2 => {
+                o.iter_mut().zip(row(0).iter().zip(row(1))).for_each(|(a, (u, v))| *a = u.max(*v));
+                2
+            }
+            _ => {
+                let three = o.iter_mut().zip(row(0).iter().zip(row(1)).zip(row(2)));
+                if min {
+                    three.for_each(|(a, ((u, v), x))| *a = u.min(*v).min(*x));
+                } else {
+                    three.for_each(|(a, ((u, v), x))| *a = u.max(*v).max(*x));
+                }
+                3
+            }
+        };
+        for i in done..self.rows.len() {
+            if min {
+                o.iter_mut().zip(row(i)).for_each(|(a, v)| *a = a.min(*v));
+            } else {
+                o.iter_mut().zip(row(i)).for_each(|(a, v)| *a = a.max(*v));
+            }
+        }
+    }
+}
+
+/// Row `y` of `f` into `buf` with the cells under `mask` set to `identity`, or the row itself without a mask.
+fn source_row<'a>(
+    f: &'a [f32],
+    mask: Option<&[bool]>,
+    w: usize,
+    y: usize,
+    identity: f32,
+    buf: &'a mut [f32],
+) -> &'a [f32] {
+    let row = &f[y * w..(y + 1) * w];
+    match mask {
+        Some(m) => {
+            for ((d, v), m) in buf.iter_mut().zip(row).zip(&m[y * w..(y + 1) * w]) {
+                *d = if *m { identity } else { *v };
+            }
+            buf
+        }
+        None => row,
+    }
+}
+
+/// Applies `finish` to result row `y`.
+fn finish_row(o: &mut [f32], finish: Finish, y: usize) {
+    let (w, at) = (o.len(), y * o.len());
+    match finish {
+        Finish::Keep => {}
+        Finish::SubtractFrom(other) => o.iter_mut().zip(&other[at..at + w]).for_each(|(a, v)| *a = v - *a),
+        Finish::Subtract(other) => o.iter_mut().zip(&other[at..at + w]).for_each(|(a, v)| *a -= v),
+    }
+}
+
+/// Bands of rows for the parallel sweeps: a few per thread (each recomputes the rows it shares with the band above).
+fn band_rows(h: usize) -> usize {
+    h.div_ceil(rayon::current_num_threads() * 4).max(16)
+}
+
+/// One flat pass (erosion if `min`) over `offsets`, cells under `mask` ignored (read as the extremum's identity,
+/// row by row, without a masked copy of the map), `finish` applied to each result row as it is stored.
+fn flat_extremum(
+    f: &[f32],
+    mask: Option<&[bool]>,
+    w: usize,
+    h: usize,
+    offsets: &[Offset],
+    min: bool,
+    finish: Finish,
+) -> Vec<f32> {
+    let e = Element::new(offsets, min);
+    // Zeroed memory comes from the allocator as untouched pages: each cell is written once, by its band.
+    let mut out = vec![0.0f32; w * h];
+    let band = band_rows(h);
+    out.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
+        let mut sweep = Sweep::new(&e, w, h);
+        let mut buf = vec![0.0f32; if mask.is_some() { w } else { 0 }];
+        for (r, o) in chunk.chunks_mut(w).enumerate() {
+            let y = b * band + r;
+            for yy in sweep.need(y) {
+                let src = source_row(f, mask, w, yy, e.identity, &mut buf);
+                sweep.load(yy, src);
+            }
+            sweep.emit(y, o);
+            finish_row(o, finish, y);
+        }
+    });
+    out
+}
+
+/// Two flat passes in one sweep (the opening, closing and top-hats): the first pass's result rows feed the second
+/// as they are made, a band at a time, so the intermediate map is never stored. Each pass ignores the cells under
+/// `mask` as [`flat_extremum`] does; the result equals the two passes run one after the other.
+#[allow(clippy::too_many_arguments)]
+fn flat_two_passes(
+    f: &[f32],
+    mask: Option<&[bool]>,
+    w: usize,
+    h: usize,
+    first: (&[Offset], bool),
+    second: (&[Offset], bool),
+    finish: Finish,
+) -> Vec<f32> {
+    let (e1, e2) = (Element::new(first.0, first.1), Element::new(second.0, second.1));
+    let mut out = vec![0.0f32; w * h];
+    let band = band_rows(h);
+    out.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
+        let (mut s1, mut s2) = (Sweep::new(&e1, w, h), Sweep::new(&e2, w, h));
+        let mut buf = vec![0.0f32; if mask.is_some() { w } else { 0 }];
+        let mut mid = vec![0.0f32; w];
+        for (r, o) in chunk.chunks_mut(w).enumerate() {
+            let y = b * band + r;
+            for y2 in s2.need(y) {
+                for y1 in s1.need(y2) {
+                    let src = source_row(f, mask, w, y1, e1.identity, &mut buf);
+                    s1.load(y1, src);
+                }
+                s1.emit(y2, &mut mid);
+                if let Some(m) = mask {
+                    mid.iter_mut()
+                        .zip(&m[y2 * w..(y2 + 1) * w])
+                        .filter(|(_, m)| **m)
+                        .for_each(|(v, _)| *v = e2.identity);
+                }
+                s2.load(y2, &mid);
+            }
+            s2.emit(y, o);
+            finish_row(o, finish, y);
+        }
     });
     out
 }
@@ -377,25 +599,94 @@ struct Scratch {
     h: Vec<f32>,
 }
 
+/// The running extrema of `row` over centred windows `[−m, m]` (cells outside ignored), window `k` of `windows`
+/// into `dst[k·n ..][.. n]`: radius 1 directly, then radius m + 1 as the extremum of radius m one cell left and one
+/// right (the two cover it for m ≥ 1; at a row's end the one inside covers it alone), one vectorised pass a radius.
+fn centred_extrema(row: &[f32], windows: &[(isize, isize)], min: bool, dst: &mut [f32], scratch: &mut Scratch) {
+    let n = row.len();
+    let top = windows.iter().map(|w| w.1).max().unwrap_or(0) as usize;
+    let store = |m: usize, level: &[f32], dst: &mut [f32]| {
+        for (k, &(_, b)) in windows.iter().enumerate() {
+            if b as usize == m {
+                dst[k * n..(k + 1) * n].copy_from_slice(level);
+            }
+        }
+    };
+    store(0, row, dst);
+    if top == 0 {
+        return;
+    }
+    let (mut cur, mut next) = (std::mem::take(&mut scratch.g), std::mem::take(&mut scratch.h));
+    cur.resize(n, 0.0);
+    next.resize(n, 0.0);
+    running_extremum(row, -1, 1, min, &mut cur, scratch);
+    for m in 1..=top {
+        store(m, &cur, dst);
+        if m == top {
+            break;
+        }
+        if n >= 2 {
+            let inner = next[1..n - 1].iter_mut().zip(cur[..n - 2].iter().zip(&cur[2..]));
+            if min {
+                inner.for_each(|(o, (l, r))| *o = l.min(*r));
+            } else {
+                inner.for_each(|(o, (l, r))| *o = l.max(*r));
+            }
+            (next[0], next[n - 1]) = (cur[1], cur[n - 2]);
+        } else {
+            next.copy_from_slice(&cur);
+        }
+        std::mem::swap(&mut cur, &mut next);
+    }
+    (scratch.g, scratch.h) = (cur, next);
+}
+
+/// Windows up to this long are taken directly over shifted slices (k vectorised passes); longer ones by van Herk.
+const SHORT_WINDOW: usize = 8;
+
 /// `out[i] = extremum of row[i + a ..= i + b]` (cells outside ignored), in O(1) per cell (van Herk / Gil-Werman):
 /// blocks of the window's length, prefix extrema forward and suffix extrema backward.
 fn running_extremum(row: &[f32], a: isize, b: isize, min: bool, out: &mut [f32], scratch: &mut Scratch) {
     let n = row.len() as isize;
     let k = (b - a + 1) as usize;
     let identity = if min { f32::INFINITY } else { f32::NEG_INFINITY };
-    let pick = |x: f32, y: f32| if min { x.min(y) } else { x.max(y) };
-    if k <= 4 {
-        // Short windows: directly, cheaper than the two sweeps.
-        for i in 0..n {
-            let (lo, hi) = ((i + a).max(0), (i + b).min(n - 1));
-            let mut v = identity;
-            for j in lo..=hi {
-                v = pick(v, row[j as usize]);
+    if a == -1 && b == 1 && n >= 2 {
+        // The 3-wide window (3×3 squares, the 8-neighbourhood): one pass over three shifted slices, ends apart.
+        let n = n as usize;
+        let pick = |x: f32, y: f32| if min { x.min(y) } else { x.max(y) };
+        let inner = out[1..n - 1].iter_mut().zip(row[..n - 2].iter().zip(&row[1..n - 1]).zip(&row[2..]));
+        if min {
+            inner.for_each(|(o, ((l, c), r))| *o = l.min(*c).min(*r));
+        } else {
+            inner.for_each(|(o, ((l, c), r))| *o = l.max(*c).max(*r));
+        }
+        (out[0], out[n - 1]) = (pick(row[0], row[1]), pick(row[n - 2], row[n - 1]));
+        return;
+    }
+    if k <= SHORT_WINDOW {
+        // Short windows: one pass per offset d over the cells i whose i + d is inside the row, each a loop over
+        // two contiguous slices that vectorises.
+        out.fill(identity);
+        for d in a..=b {
+            let (lo, hi) = ((-d).max(0).min(n), (n - d).min(n).max(0));
+            if lo >= hi {
+                continue;
             }
-            out[i as usize] = v;
+            let (lo, hi) = (lo as usize, hi as usize);
+            let src = &row[(lo as isize + d) as usize..(hi as isize + d) as usize];
+            if min {
+                for (o, v) in out[lo..hi].iter_mut().zip(src) {
+                    *o = o.min(*v);
+                }
+            } else {
+                for (o, v) in out[lo..hi].iter_mut().zip(src) {
+                    *o = o.max(*v);
+                }
+            }
         }
         return;
     }
+    let pick = |x: f32, y: f32| if min { x.min(y) } else { x.max(y) };
     // Padded index p = j − a: covers j from a to n − 1 + b.
     let len = (n + b - a) as usize;
     let get = |p: usize| {
@@ -444,7 +735,172 @@ mod tests {
         ] {
             let offs = se.offsets().unwrap();
             for min in [true, false] {
-                assert_eq!(extremum(&f, w, h, &offs, true, min), brute(&f, w, h, &offs, min), "{se:?} min={min}");
+                let fast = extremum(&f, None, w, h, &offs, true, min, Finish::Keep);
+                assert_eq!(fast, brute(&f, w, h, &offs, min), "{se:?} min={min}");
+            }
+        }
+    }
+
+    /// A reproducible stream of heights with many ties (a 64-bit LCG's high bits, 0.25 steps in −50 ..= 50).
+    fn random(n: usize, seed: u64) -> Vec<u64> {
+        let mut s = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                s >> 33
+            })
+            .collect()
+    }
+
+    fn random_map(w: usize, h: usize, seed: u64) -> Vec<f32> {
+        random(w * h, seed).iter().map(|r| (r % 401) as f32 * 0.25 - 50.0).collect()
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Elements covering the short-window passes, van Herk windows (longer than [`SHORT_WINDOW`]), even squares,
+    /// discs of several row runs and footprints with holes or without their centre.
+    fn elements() -> Vec<StructuringElement> {
+        vec![
+            StructuringElement::Disc(1.0),
+            StructuringElement::Disc(1.5),
+            StructuringElement::Disc(2.5),
+            StructuringElement::Disc(5.3),
+            StructuringElement::Square(1),
+            StructuringElement::Square(2),
+            StructuringElement::Square(3),
+            StructuringElement::Square(8),
+            StructuringElement::Square(11),
+            StructuringElement::Footprint {
+                width: 5,
+                height: 2,
+                mask: vec![true, false, true, true, false, false, true, false, false, true],
+            },
+            StructuringElement::Footprint {
+                width: 3,
+                height: 3,
+                mask: vec![false, true, false, false, false, false, true, false, true],
+            },
+            StructuringElement::Footprint { width: 13, height: 1, mask: (0..13).map(|i| i != 6).collect() },
+        ]
+    }
+
+    #[test]
+    fn the_row_passes_equal_brute_force_on_random_maps_with_and_without_nodata() {
+        let sizes = [(1, 1), (1, 9), (9, 1), (1, 40), (40, 1), (2, 3), (23, 17), (37, 5), (5, 41), (64, 3)];
+        for (si, &(w, h)) in sizes.iter().enumerate() {
+            let f = random_map(w, h, si as u64);
+            let sparse: Vec<bool> = random(w * h, 100 + si as u64).iter().map(|r| r % 5 == 0).collect();
+            let mut dense: Vec<bool> = vec![true; w * h];
+            dense[(w * h) / 2] = false;
+            for se in elements() {
+                let offs = se.offsets_within(w, h).unwrap();
+                for min in [true, false] {
+                    let fast = extremum(&f, None, w, h, &offs, true, min, Finish::Keep);
+                    assert_eq!(bits(&fast), bits(&brute(&f, w, h, &offs, min)), "{w}×{h} {se:?} min={min}");
+                    for mask in [&sparse, &dense] {
+                        let id = if min { f32::INFINITY } else { f32::NEG_INFINITY };
+                        let masked: Vec<f32> = f.iter().zip(mask).map(|(v, m)| if *m { id } else { *v }).collect();
+                        let fast = extremum(&f, Some(mask), w, h, &offs, true, min, Finish::Keep);
+                        let slow = brute(&masked, w, h, &offs, min);
+                        assert_eq!(bits(&fast), bits(&slow), "{w}×{h} {se:?} min={min} with nodata");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn two_passes_in_one_sweep_equal_two_sweeps() {
+        // Odd sizes, 1×N and N×1, with and without nodata, on one thread (one band) and three (bands of 16 rows).
+        for (si, &(w, h)) in [(1, 1), (1, 30), (30, 1), (23, 17), (7, 53), (40, 40)].iter().enumerate() {
+            let f = random_map(w, h, 50 + si as u64);
+            let mask: Vec<bool> = random(w * h, 60 + si as u64).iter().map(|r| r % 4 == 0).collect();
+            for se in elements() {
+                let offs = se.offsets_within(w, h).unwrap();
+                let refl: Vec<Offset> = offs.iter().map(|&(x, y, s)| (-x, -y, s)).collect();
+                for first_min in [true, false] {
+                    let pick = |min: bool| (if min { &offs[..] } else { &refl[..] }, min);
+                    for m in [None, Some(&mask[..])] {
+                        let one = extremum(&f, m, w, h, &offs, true, first_min, Finish::Keep);
+                        let two = extremum(&one, m, w, h, &offs, true, !first_min, Finish::SubtractFrom(&f));
+                        for threads in [1, 3] {
+                            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                            let fused = pool.install(|| {
+                                flat_two_passes(
+                                    &f,
+                                    m,
+                                    w,
+                                    h,
+                                    pick(first_min),
+                                    pick(!first_min),
+                                    Finish::SubtractFrom(&f),
+                                )
+                            });
+                            let what = format!(
+                                "{w}×{h} {se:?} first_min={first_min} nodata={} threads={threads}",
+                                m.is_some()
+                            );
+                            assert_eq!(bits(&fused), bits(&two), "{what}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bands_do_not_change_the_result() {
+        // 100 rows: one band with one thread, seven 16-row bands with three, each recomputing the rows above it.
+        let (w, h) = (19, 100);
+        let f = random_map(w, h, 7);
+        let mask: Vec<bool> = random(w * h, 8).iter().map(|r| r % 7 == 0).collect();
+        for se in [StructuringElement::Square(3), StructuringElement::Disc(4.5), StructuringElement::Square(12)] {
+            let offs = se.offsets_within(w, h).unwrap();
+            let on = |threads: usize, m: Option<&[bool]>| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                pool.install(|| extremum(&f, m, w, h, &offs, true, true, Finish::Keep))
+            };
+            assert_eq!(bits(&on(1, None)), bits(&on(3, None)), "{se:?}");
+            assert_eq!(bits(&on(1, Some(&mask))), bits(&on(3, Some(&mask))), "{se:?} with nodata");
+            assert_eq!(bits(&on(3, None)), bits(&brute(&f, w, h, &offs, true)), "{se:?}");
+        }
+    }
+
+    #[test]
+    fn fused_differences_equal_the_separate_ones_with_and_without_nodata() {
+        for &(w, h) in &[(31, 22), (1, 17), (17, 1)] {
+            let f = random_map(w, h, (w * h) as u64);
+            let plain = HeightMap::new(w, h, f.clone(), 1.0).unwrap();
+            let mask: Vec<bool> = random(w * h, 3).iter().map(|r| r % 6 == 0).collect();
+            let holed = plain.clone().with_nodata(mask.clone()).unwrap();
+            for m in [&plain, &holed] {
+                for se in [StructuringElement::Square(3), StructuringElement::Disc(2.0), StructuringElement::Ball(1.5)]
+                {
+                    let get = |op| apply(m, op, &se).unwrap().into_data();
+                    let (e, d, o, c) =
+                        (get(MorphOp::Erosion), get(MorphOp::Dilation), get(MorphOp::Opening), get(MorphOp::Closing));
+                    let keep = |v: Vec<f32>| -> Vec<u32> {
+                        let nodata = m.nodata();
+                        v.iter()
+                            .enumerate()
+                            .map(|(i, x)| if nodata.is_some_and(|n| n[i]) { f[i] } else { *x }.to_bits())
+                            .collect()
+                    };
+                    let white: Vec<f32> = f.iter().zip(&o).map(|(a, b)| a - b).collect();
+                    let black: Vec<f32> = c.iter().zip(&f).map(|(a, b)| a - b).collect();
+                    let grad: Vec<f32> = d.iter().zip(&e).map(|(a, b)| a - b).collect();
+                    assert_eq!(bits(&get(MorphOp::WhiteTopHat)), keep(white), "{w}×{h} {se:?}");
+                    assert_eq!(bits(&get(MorphOp::BlackTopHat)), keep(black), "{w}×{h} {se:?}");
+                    assert_eq!(bits(&get(MorphOp::Gradient)), keep(grad), "{w}×{h} {se:?}");
+                    if m.nodata().is_some() {
+                        assert!(
+                            mask.iter().enumerate().filter(|(_, n)| **n).all(|(i, _)| e[i] == f[i] && o[i] == f[i])
+                        );
+                    }
+                }
             }
         }
     }
