@@ -1,12 +1,18 @@
 //! Side by side with the Python libraries terrain people use, in one run: grey erosion (3×3 square and radius-10
-//! disc on 4096×4096) against scipy.ndimage, the flooding watershed against scikit-image and depression filling
-//! against richdem (1024×1024), plus the 3×3 erosion against memory bandwidth (a plain copy of the map) and on the
-//! same map with nodata (the masked path; no Python counterpart).
+//! disc on 4096×4096) and the 3×3 white top-hat against scipy.ndimage, the flooding watershed against scikit-image
+//! and depression filling against richdem (1024×1024), plus the 3×3 erosion against memory bandwidth (a plain copy of
+//! the map) and on the same map with nodata (the masked path; no Python counterpart).
 //!
-//! `cargo bench -p terrain --bench vs_python` (the Python side needs numpy, scipy, scikit-image and py-richdem;
-//! without them only our figures print).
+//! Each case takes turns, round after round: ours on every rayon thread, ours on one thread (as
+//! `RAYON_NUM_THREADS=1`: a one-thread pool), then the Python library (single-threaded) in a process that stays up
+//! between turns; the figures are medians over the rounds (`VS_PYTHON_ROUNDS`, default 3, at least 3).
+//!
+//! `cargo bench -p terrain --bench vs_python`; `PYTHON=/path/to/python` picks the interpreter (default `python3`;
+//! the Python side needs numpy, scipy, scikit-image and richdem; without one only its cases lack a Python figure,
+//! without numpy or scipy only our figures print).
 
-use std::process::Command;
+use std::io::{BufRead, BufReader, Write};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Instant;
 
 use terrain::depressions::fill_depressions;
@@ -14,14 +20,16 @@ use terrain::morphology::{MorphOp, StructuringElement, apply};
 use terrain::watershed::{Connectivity, flood_watershed};
 use terrain::{FractalParams, HeightMap, generate};
 
-fn best(runs: usize, mut f: impl FnMut()) -> f64 {
-    (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+fn time(f: &mut (dyn FnMut() + Send)) -> f64 {
+    let t = Instant::now();
+    f();
+    t.elapsed().as_secs_f64()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
 }
 
 fn crop(m: &HeightMap, n: usize) -> HeightMap {
@@ -41,6 +49,52 @@ fn holed(m: &HeightMap) -> HeightMap {
     m.clone().with_nodata(mask).unwrap()
 }
 
+/// The Python side: a process that times one named case per line written to it.
+struct Python {
+    child: Child,
+    stdin: ChildStdin,
+    stdout: BufReader<ChildStdout>,
+}
+
+impl Python {
+    fn start(big: &std::path::Path, small: &std::path::Path) -> Option<Python> {
+        let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+        let mut child = Command::new(&python)
+            .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/benches/compare.py"))
+            .args([big, small])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .ok()?;
+        let (stdin, stdout) = (child.stdin.take()?, child.stdout.take()?);
+        let mut p = Python { child, stdin, stdout: BufReader::new(stdout) };
+        match p.read_line() {
+            Some(v) if v.get("ready").is_some() => Some(p),
+            _ => None,
+        }
+    }
+
+    fn read_line(&mut self) -> Option<serde_json::Value> {
+        let mut line = String::new();
+        self.stdout.read_line(&mut line).ok().filter(|n| *n > 0)?;
+        serde_json::from_str(&line).ok()
+    }
+
+    /// One timing of `name`, or `None` when Python lacks its library (or has gone).
+    fn time(&mut self, name: &str) -> Option<f64> {
+        writeln!(self.stdin, "{name}").ok()?;
+        self.stdin.flush().ok()?;
+        self.read_line()?.get(name)?.as_f64()
+    }
+}
+
+impl Drop for Python {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
 fn main() {
     let params = FractalParams { amplitude: 200.0, roughness: 0.55, ..FractalParams::new(12, 2026) };
     let big = crop(&generate(&params).unwrap(), 4096);
@@ -50,57 +104,70 @@ fn main() {
     let (pb, ps) = (dir.join("big.npy"), dir.join("small.npy"));
     terrain::io::save(&big, &pb).unwrap();
     terrain::io::save(&small, &ps).unwrap();
-
     let holed_big = holed(&big);
-    let threads = rayon::current_num_threads();
-    println!("terrain vs Python, {threads} threads (best of several runs)");
-    let copy = best(5, || {
-        let v = big.data().to_vec();
-        std::hint::black_box(v);
-    });
-    let ours = [
-        ("erosion_3x3_4096", best(3, || drop(apply(&big, MorphOp::Erosion, &StructuringElement::Square(3)).unwrap()))),
-        (
-            "erosion_3x3_nodata",
-            best(3, || drop(apply(&holed_big, MorphOp::Erosion, &StructuringElement::Square(3)).unwrap())),
-        ),
-        (
-            "erosion_disc10_4096",
-            best(1, || drop(apply(&big, MorphOp::Erosion, &StructuringElement::Disc(10.0)).unwrap())),
-        ),
-        (
-            "erosion_3x3_1024",
-            best(5, || drop(apply(&small, MorphOp::Erosion, &StructuringElement::Square(3)).unwrap())),
-        ),
-        ("flood_watershed_1024", best(2, || drop(flood_watershed(&small, None, Connectivity::Eight).unwrap()))),
-        ("fill_1024", best(3, || drop(fill_depressions(&small)))),
+    let rounds = std::env::var("VS_PYTHON_ROUNDS").ok().and_then(|s| s.parse().ok()).unwrap_or(3usize).max(3);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let mut python = Python::start(&pb, &ps);
+
+    let square = StructuringElement::Square(3);
+    let disc = StructuringElement::Disc(10.0);
+    type Case<'a> = (&'a str, Box<dyn FnMut() + Send + 'a>);
+    let mut cases: Vec<Case> = vec![
+        ("copy_4096", Box::new(|| drop(std::hint::black_box(big.data().to_vec())))),
+        ("erosion_3x3_4096", Box::new(|| drop(apply(&big, MorphOp::Erosion, &square).unwrap()))),
+        ("erosion_3x3_nodata", Box::new(|| drop(apply(&holed_big, MorphOp::Erosion, &square).unwrap()))),
+        ("white_tophat_3x3_4096", Box::new(|| drop(apply(&big, MorphOp::WhiteTopHat, &square).unwrap()))),
+        ("erosion_disc10_4096", Box::new(|| drop(apply(&big, MorphOp::Erosion, &disc).unwrap()))),
+        ("erosion_3x3_1024", Box::new(|| drop(apply(&small, MorphOp::Erosion, &square).unwrap()))),
+        ("flood_watershed_1024", Box::new(|| drop(flood_watershed(&small, None, Connectivity::Eight).unwrap()))),
+        ("fill_1024", Box::new(|| drop(fill_depressions(&small)))),
     ];
-    let py = Command::new("python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/benches/compare.py"))
-        .args([&pb, &ps])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .and_then(|s| {
-            s.lines().rev().find(|l| l.starts_with('{')).and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        });
-    println!("{:<22} {:>12} {:>12} {:>10}", "", "ours (ms)", "python (ms)", "speed-up");
-    for (name, t) in ours {
-        let theirs = py.as_ref().and_then(|v| v.get(name)).and_then(|v| v.as_f64());
-        match theirs {
-            Some(p) => println!("{name:<22} {:>12.1} {:>12.1} {:>9.2}x", t * 1e3, p * 1e3, p / t),
-            None => println!("{name:<22} {:>12.1} {:>12} {:>10}", t * 1e3, "-", "-"),
+    // (ours, ours on one thread, theirs) per case, one entry a round.
+    let mut times: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = vec![Default::default(); cases.len()];
+    for _ in 0..rounds {
+        for ((name, f), (ours, single, theirs)) in cases.iter_mut().zip(&mut times) {
+            ours.push(time(f));
+            single.push(one.install(|| time(f)));
+            if let Some(t) = python.as_mut().and_then(|p| p.time(name)) {
+                theirs.push(t);
+            }
         }
     }
-    if py.is_none() {
-        println!("(python3 with numpy, scipy, scikit-image and py-richdem not found: no side-by-side figures)");
-    }
-    let e3 = ours[0].1;
+    drop(python);
+    let threads = rayon::current_num_threads();
     println!(
-        "memory bandwidth: copying the 4096² map takes {:.1} ms; the 3×3 erosion takes {:.2}× that",
-        copy * 1e3,
-        e3 / copy
+        "terrain vs Python: medians of {rounds} rounds taking turns (ours on {threads} threads, ours on 1, Python)"
+    );
+    println!(
+        "{:<22} {:>10} {:>10} {:>10} {:>9} {:>9}",
+        "", "ours (ms)", "1 thr (ms)", "py (ms)", "speed-up", "1 thread"
+    );
+    let med: Vec<(f64, f64, Option<f64>)> =
+        times.into_iter().map(|(o, s, t)| (median(o), median(s), (!t.is_empty()).then(|| median(t)))).collect();
+    for ((name, _), &(o, s, t)) in cases.iter().zip(&med) {
+        match t {
+            Some(p) => println!(
+                "{name:<22} {:>10.1} {:>10.1} {:>10.1} {:>8.2}x {:>8.2}x",
+                o * 1e3,
+                s * 1e3,
+                p * 1e3,
+                p / o,
+                p / s
+            ),
+            None => println!("{name:<22} {:>10.1} {:>10.1} {:>10} {:>9} {:>9}", o * 1e3, s * 1e3, "-", "-", "-"),
+        }
+    }
+    if med.iter().all(|m| m.2.is_none()) {
+        println!("(no Python with numpy and scipy: set PYTHON to one that has them, with scikit-image and richdem)");
+    }
+    let (copy, e3, th) = (med[0], med[1], med[3]);
+    println!(
+        "the 3×3 erosion takes {:.2}× the time of copying the map ({:.2}× on one thread); the 3×3 white top-hat {:.2}× \
+         the erosion's ({:.2}× on one thread)",
+        e3.0 / copy.0,
+        e3.1 / copy.1,
+        th.0 / e3.0,
+        th.1 / e3.1
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
