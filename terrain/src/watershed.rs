@@ -58,14 +58,18 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
     let mut seen = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
     let mut labels = vec![0u32; w * h];
     let mut minima = Vec::new();
+    // One region and one queue for all starts (most regions are one cell).
+    let (mut region, mut queue) = (Vec::new(), VecDeque::new());
     for start in 0..w * h {
         if seen[start] {
             continue;
         }
         // Flood the flat region of `start`, noting whether any neighbour is lower.
         let v = f[start];
-        let mut region = vec![start];
-        let mut queue = VecDeque::from([start]);
+        region.clear();
+        region.push(start);
+        queue.clear();
+        queue.push_back(start);
         seen[start] = true;
         let mut minimum = true;
         while let Some(i) = queue.pop_front() {
@@ -223,8 +227,11 @@ pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
 
 /// Meyer's flooding watershed, equal to `skimage.segmentation.watershed(image, markers, connectivity)`: a priority
 /// queue by (height, arrival order), seeded with the markers in raster order, labelling each cell as it is first
-/// reached. Without markers, the regional minima of the same connectivity are the markers. The queue is the same
-/// binary heap as scikit-image's (same sift rules), so even ties between markers resolve identically.
+/// reached. Without markers, the regional minima of the same connectivity are the markers. Every entry's key is
+/// unique but among markers of one height, which scikit-image's binary heap orders by its structure: the flood runs
+/// the same heap (same sift rules) until the last such tie has been popped, so even those ties resolve identically,
+/// then goes on with a bucket queue over the heights' ranks (a radix sort once; first in, first out in a bucket is
+/// arrival order), which pops the remaining keys in the same order.
 ///
 /// Nodata cells are outside the map, as scikit-image's `mask=valid`: markers on them are dropped, the flood never
 /// enters them, and they keep label 0 (as do data cells that no marker reaches through data cells). Markers all on
@@ -239,7 +246,6 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
     };
     // Nodata cells are marked taken for the flood (label u32::MAX, reserved on a map with nodata), cleared to 0 at
     // the end: the flood's inner loop stays as without nodata.
-    const OUTSIDE: u32 = u32::MAX;
     let nodata = map.nodata();
     if let Some(mask) = nodata {
         if out.contains(&OUTSIDE) {
@@ -257,12 +263,6 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
     if out.iter().all(|l| *l == 0) {
         return Err(TerrainError::InvalidParameter { name: "markers", reason: "no marker to flood from".into() });
     }
-    let mut heap = SkHeap::default();
-    for (i, l) in out.iter().enumerate() {
-        if *l != 0 {
-            heap.push(Item::new(f[i], 0, i));
-        }
-    }
     if let Some(mask) = nodata {
         for (l, m) in out.iter_mut().zip(mask) {
             if *m {
@@ -270,35 +270,179 @@ pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity
             }
         }
     }
-    let offsets: Vec<isize> = c.offsets().iter().map(|&(dx, dy)| dy * w as isize + dx).collect();
-    let mut age = 1u32;
-    while let Some(e) = heap.pop() {
-        let i = e.index as usize;
-        let (x, y) = (i % w, i / w);
-        let value = e.height();
-        let mut visit = |j: usize, out: &mut Vec<u32>, heap: &mut SkHeap| {
-            if out[j] == 0 {
-                age += 1;
-                out[j] = out[i];
-                heap.push(Item::new(f[j].max(value), age, j));
-            }
-        };
-        if x > 0 && y > 0 && x + 1 < w && y + 1 < h {
-            for &o in &offsets {
-                visit((i as isize + o) as usize, &mut out, &mut heap);
-            }
-        } else {
-            for j in neighbours(w, h, i, c) {
-                visit(j, &mut out, &mut heap);
-            }
-        }
-    }
+    // The heap's order is its keys' order except among markers of one height (all age 0), which its structure
+    // orders. Ties among markers of one label do not change the labels: such a tie pops as one block (no other key
+    // falls between), each of its cells labels the same neighbours with the same label whatever the order, and the
+    // entries they queue (same cells, same heights) differ only in arrival order within a block of arrivals, which
+    // again holds one label, and so on. So the heap runs until the last tie between markers of different labels
+    // has been popped, then a bucket queue takes over.
+    let marker = |l: u32| l != 0 && (nodata.is_none() || l != OUTSIDE);
+    let mut marker_keys: Vec<(u32, u32)> =
+        out.iter().zip(f).filter(|(l, _)| marker(**l)).map(|(l, v)| (order_key(*v), *l)).collect();
+    marker_keys.sort_unstable();
+    let last_tie =
+        marker_keys.windows(2).rev().find(|p| p[0].0 == p[1].0 && p[0].1 != p[1].1).map(|p| (p[0].0 as u64) << 32);
+    flood(f, &mut out, w, h, c, nodata.is_some(), last_tie);
     if nodata.is_some() {
         for l in out.iter_mut().filter(|l| **l == OUTSIDE) {
             *l = 0;
         }
     }
     Ok(out)
+}
+
+/// Label `OUTSIDE` marks nodata cells during the flood.
+const OUTSIDE: u32 = u32::MAX;
+
+/// Floods `out` (markers non-zero, nodata `OUTSIDE` where `outside`, else `OUTSIDE` is a marker's label like any
+/// other) from its markers: scikit-image's heap while its top key is at most `heap_until` (`None`: not at all), then
+/// the bucket queue, which pops in key order (all keys left unique).
+fn flood(f: &[f32], out: &mut [u32], w: usize, h: usize, c: Connectivity, outside: bool, heap_until: Option<u64>) {
+    let offsets: Vec<isize> = c.offsets().iter().map(|&(dx, dy)| dy * w as isize + dx).collect();
+    let interior = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        x > 0 && y > 0 && x + 1 < w && y + 1 < h
+    };
+    let mut heap = SkHeap::default();
+    for (i, l) in out.iter().enumerate() {
+        if *l != 0 && !(outside && *l == OUTSIDE) {
+            heap.push(Item::new(f[i], 0, i));
+        }
+    }
+    let mut age = 1u32;
+    while let Some(until) = heap_until
+        && heap.data.first().is_some_and(|t| t.key <= until)
+    {
+        let e = heap.pop().expect("non-empty");
+        let i = e.index as usize;
+        let value = e.height();
+        let mut visit = |j: usize, out: &mut [u32], heap: &mut SkHeap| {
+            if out[j] == 0 {
+                age += 1;
+                out[j] = out[i];
+                heap.push(Item::new(f[j].max(value), age, j));
+            }
+        };
+        if interior(i) {
+            for &o in &offsets {
+                visit((i as isize + o) as usize, out, &mut heap);
+            }
+        } else {
+            for j in neighbours(w, h, i, c) {
+                visit(j, out, &mut heap);
+            }
+        }
+    }
+    let mut rest = std::mem::take(&mut heap.data);
+    if rest.is_empty() {
+        return;
+    }
+    rest.sort_unstable_by_key(|e| e.key);
+    let (rank, heights) = ranks(f);
+    let mut queue = Buckets::new(heights.len(), f.len());
+    for e in rest {
+        let r = heights.binary_search(&((e.key >> 32) as u32)).expect("a height of the map");
+        queue.push(e.index, r as u32);
+    }
+    while let Some((i, r)) = queue.pop() {
+        let visit = |j: usize, out: &mut [u32], queue: &mut Buckets| {
+            if out[j] == 0 {
+                out[j] = out[i];
+                queue.push(j as u32, rank[j].max(r));
+            }
+        };
+        if interior(i) {
+            for &o in &offsets {
+                visit((i as isize + o) as usize, out, &mut queue);
+            }
+        } else {
+            for j in neighbours(w, h, i, c) {
+                visit(j, out, &mut queue);
+            }
+        }
+    }
+}
+
+/// Each cell's rank among the map's distinct heights (in [`order_key`] order) and those heights' keys, ascending:
+/// an LSD radix sort of (key, cell) in three passes of 11 bits.
+fn ranks(f: &[f32]) -> (Vec<u32>, Vec<u32>) {
+    let n = f.len();
+    let mut a: Vec<u64> = f.iter().enumerate().map(|(i, v)| ((order_key(*v) as u64) << 32) | i as u64).collect();
+    let mut b = vec![0u64; n];
+    for shift in [32u32, 43, 54] {
+        let mut start = vec![0usize; 2048];
+        for x in &a {
+            start[((x >> shift) & 2047) as usize] += 1;
+        }
+        let mut sum = 0;
+        for s in start.iter_mut() {
+            (*s, sum) = (sum, sum + *s);
+        }
+        for x in &a {
+            let d = ((x >> shift) & 2047) as usize;
+            b[start[d]] = *x;
+            start[d] += 1;
+        }
+        std::mem::swap(&mut a, &mut b);
+    }
+    let mut rank = vec![0u32; n];
+    let mut heights: Vec<u32> = Vec::new();
+    for x in &a {
+        let k = (x >> 32) as u32;
+        if heights.last() != Some(&k) {
+            heights.push(k);
+        }
+        rank[(x & 0xffff_ffff) as usize] = heights.len() as u32 - 1;
+    }
+    (rank, heights)
+}
+
+/// A monotone bucket queue over height ranks, first in first out within a bucket; each cell is queued at most once
+/// (the flood labels a cell as it queues it), so one `next` link a cell chains the buckets.
+struct Buckets {
+    head: Vec<u32>,
+    tail: Vec<u32>,
+    next: Vec<u32>,
+    current: usize,
+}
+
+impl Buckets {
+    const NONE: u32 = u32::MAX;
+
+    fn new(ranks: usize, cells: usize) -> Self {
+        Buckets {
+            head: vec![Self::NONE; ranks],
+            tail: vec![Self::NONE; ranks],
+            next: vec![Self::NONE; cells],
+            current: 0,
+        }
+    }
+
+    /// Queues `cell` at `rank`, never below the rank last popped.
+    fn push(&mut self, cell: u32, rank: u32) {
+        let r = rank as usize;
+        debug_assert!(r >= self.current);
+        self.next[cell as usize] = Self::NONE;
+        if self.head[r] == Self::NONE {
+            self.head[r] = cell;
+        } else {
+            self.next[self.tail[r] as usize] = cell;
+        }
+        self.tail[r] = cell;
+    }
+
+    /// The first cell of the lowest non-empty bucket, with its rank.
+    fn pop(&mut self) -> Option<(usize, u32)> {
+        while self.current < self.head.len() {
+            let c = self.head[self.current];
+            if c != Self::NONE {
+                self.head[self.current] = self.next[c as usize];
+                return Some((c as usize, self.current as u32));
+            }
+            self.current += 1;
+        }
+        None
+    }
 }
 
 /// A heap entry: height and arrival order packed into one key (the height's order-preserving bits high, the age
@@ -393,6 +537,72 @@ impl SkHeap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The flood on scikit-image's heap alone, as before the bucket queue.
+    fn heap_only(map: &HeightMap, markers: &[u32], c: Connectivity) -> Vec<u32> {
+        let mut out = markers.to_vec();
+        if let Some(mask) = map.nodata() {
+            out.iter_mut().zip(mask).filter(|(_, m)| **m).for_each(|(l, _)| *l = OUTSIDE);
+        }
+        flood(map.data(), &mut out, map.width(), map.height(), c, map.nodata().is_some(), Some(u64::MAX));
+        out.iter().map(|l| if map.nodata().is_some() && *l == OUTSIDE { 0 } else { *l }).collect()
+    }
+
+    #[test]
+    fn the_bucket_queue_floods_as_the_heap_does() {
+        // Quantised noise full of ties (3, 20 or 1000 levels) and distinct heights, markers from the minima and sparse
+        // random ones (many at one height, few labels), with and without nodata, on odd sizes, 1×N and N×1.
+        let mut s = 12_345u64;
+        let mut rnd = move || {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            s >> 33
+        };
+        let mut checked = 0;
+        for &(w, h) in &[(1, 1), (1, 37), (41, 1), (23, 17), (64, 48)] {
+            for levels in [3u64, 20, 1000, 0] {
+                let n = w * h;
+                let data: Vec<f32> = (0..n)
+                    .map(|i| if levels == 0 { ((i * 7919) % n) as f32 } else { (rnd() % levels) as f32 * 0.5 })
+                    .collect();
+                let nodata: Vec<bool> = (0..n).map(|_| rnd() % 7 == 0).collect();
+                let plain = HeightMap::new(w, h, data, 1.0).unwrap();
+                let holed = plain.clone().with_nodata(nodata).ok();
+                for map in std::iter::once(plain).chain(holed) {
+                    for c in [Connectivity::Four, Connectivity::Eight] {
+                        let random: Vec<u32> =
+                            (0..n).map(|_| if rnd() % 9 == 0 { (rnd() % 5 + 1) as u32 } else { 0 }).collect();
+                        // One label per height: ties only within a label, so no heap at all.
+                        let by_height: Vec<u32> = (0..n)
+                            .map(|i| if rnd() % 6 == 0 { (map.data()[i] * 2.0) as u32 % 4 + 1 } else { 0 })
+                            .collect();
+                        for markers in [regional_minima(&map, c).1, random, by_height] {
+                            let Ok(fast) = flood_watershed(&map, Some(&markers), c) else { continue };
+                            assert_eq!(fast, heap_only(&map, &markers, c), "{w}×{h}, {levels} levels, {c:?}");
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100, "{checked} floods compared");
+    }
+
+    #[test]
+    fn ties_between_markers_of_different_labels_keep_the_heaps_order() {
+        // Three markers at height 0, pushed in raster order: the heap pops the first, then the last (moved to the
+        // root), then the middle one, so the cell between the middle and the last marker goes to the last.
+        let m = HeightMap::new(5, 1, vec![0.0, 9.0, 0.0, 9.0, 0.0], 1.0).unwrap();
+        let got = flood_watershed(&m, Some(&[1, 0, 2, 0, 3]), Connectivity::Four).unwrap();
+        assert_eq!(got, vec![1, 1, 2, 3, 3]);
+        assert_eq!(got, heap_only(&m, &[1, 0, 2, 0, 3], Connectivity::Four));
+    }
+
+    #[test]
+    fn a_marker_may_be_labelled_u32_max_without_nodata() {
+        let m = HeightMap::new(3, 1, vec![0.0, 1.0, 0.5], 1.0).unwrap();
+        let got = flood_watershed(&m, Some(&[u32::MAX, 0, 0]), Connectivity::Four).unwrap();
+        assert_eq!(got, vec![u32::MAX; 3]);
+    }
 
     #[test]
     fn two_valleys_split_at_the_ridge() {
