@@ -2,6 +2,7 @@
 //! mouse drag through the core's behavior, takes panel clicks, writes screenshots and recordings on S and R, quits
 //! on Escape; without a display the binary says so and renders headless.
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -114,24 +115,24 @@ fn sky_pixels(path: &Path) -> usize {
 
 const DEMO: [&str; 4] = ["--iterations", "5", "--size", "800x500"];
 
+/// Runs the viewer in a window with `args` for three frames, the last written to `out`.
+fn three_frames(x: &Xvfb, args: &[&OsStr], out: &Path) {
+    let run =
+        viewer().env("DISPLAY", &x.display).args(args).args(["--frames", "3", "--out"]).arg(out).output().unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    assert!(stdout.starts_with("window: 3 frames"), "{stdout}");
+}
+
 #[test]
 fn a_window_runs_the_demo_records_and_writes_its_last_frame() {
     let x = Xvfb::start(0);
     let dir = scratch("frames");
     let out = dir.join("last.png");
     let frames = dir.join("frames");
-    let run = viewer()
-        .env("DISPLAY", &x.display)
-        .args(DEMO)
-        .args(["--frames", "3", "--record"])
-        .arg(&frames)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
-    assert!(stdout.starts_with("window: 3 frames"), "{stdout}");
+    let mut args: Vec<&OsStr> = DEMO.iter().map(|a| a.as_ref()).collect();
+    args.extend([OsStr::new("--record"), frames.as_os_str()]);
+    three_frames(&x, &args, &out);
     let img = image::open(&out).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (800, 500));
     assert!(sky_pixels(&out) < 800 * 500 * 9 / 10, "the terrain is in the frame");
@@ -264,16 +265,7 @@ fn a_model_opens_in_a_window() {
     let dir = scratch("model");
     let out = dir.join("model.png");
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenegraph/tests/assets/gltf/animated.gltf");
-    let run = viewer()
-        .env("DISPLAY", &x.display)
-        .arg(&model)
-        .args(["--size", "400x300", "--frames", "3", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
-    assert!(stdout.starts_with("window: 3 frames"), "{stdout}");
+    three_frames(&x, &[model.as_os_str(), OsStr::new("--size"), OsStr::new("400x300")], &out);
     let sky = sky_pixels(&out);
     assert!(sky < 400 * 300 && sky > 400 * 300 / 2, "the model is in the frame, with room around it: {sky} sky pixels");
 }
