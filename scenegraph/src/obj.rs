@@ -206,26 +206,20 @@ fn import(
             .chunks_exact(3)
             .flat_map(|p| ((Vec3::new(p[0], p[1], p[2]) + offset) * scale).to_array())
             .collect();
-        let normals = if mesh.normals.len() == mesh.positions.len() {
-            mesh.normals.clone()
-        } else {
-            generate_normals(&coords, &mesh.indices, options.crease_angle)
-        };
-        let (coords, normals, indices, corner_source) = if mesh.normals.len() == mesh.positions.len() {
-            (coords, normals, mesh.indices.clone(), None)
-        } else {
-            // Generated normals belong to corners: one vertex per corner.
-            let corners = mesh.indices.len();
-            let c: Vec<f32> =
-                mesh.indices.iter().flat_map(|&i| coords[3 * i as usize..3 * i as usize + 3].to_vec()).collect();
-            (c, normals, (0..corners as u32).collect(), Some(&mesh.indices))
-        };
+        // With normals in the file, its vertices as they are; otherwise the generated normals belong to corners:
+        // one vertex per corner, every attribute gathered through the corner's index.
+        let corner_source = (mesh.normals.len() != mesh.positions.len()).then_some(&mesh.indices);
         let per_vertex = |data: &[f32], k: usize| -> Vec<f32> {
             match corner_source {
                 None => data.to_vec(),
-                Some(ix) => ix.iter().flat_map(|&i| data[k * i as usize..k * i as usize + k].to_vec()).collect(),
+                Some(ix) => ix.iter().flat_map(|&i| &data[k * i as usize..k * i as usize + k]).copied().collect(),
             }
         };
+        let (normals, indices) = match corner_source {
+            None => (mesh.normals.clone(), mesh.indices.clone()),
+            Some(ix) => (generate_normals(&coords, ix, options.crease_angle), (0..ix.len() as u32).collect()),
+        };
+        let coords = per_vertex(&coords, 3);
         let mut b = GeometryBuilder::new(Primitive::Triangles).coordinates(coords).normals(normals).indices(indices);
         if mesh.texcoords.len() / 2 == mesh.positions.len() / 3 && !mesh.texcoords.is_empty() {
             b = b.tex_coords2(per_vertex(&mesh.texcoords, 2));

@@ -98,10 +98,6 @@ pub struct FallConstants {
     pub k: f32,
     /// `tanh(g dt / v_t)`.
     pub tanh_b: f32,
-    /// `cosh(g dt / v_t)`.
-    pub cosh_b: f32,
-    /// `sinh(g dt / v_t)`.
-    pub sinh_b: f32,
     /// `ln cosh(g dt / v_t)` (in f64, then rounded: the f32 logarithm of a number this close to 1 would not be).
     pub ln_cosh_b: f32,
     /// `v_t² / g`.
@@ -121,8 +117,6 @@ impl FallConstants {
             inv_vt: 1.0 / vt,
             k: g / (vt * vt),
             tanh_b: b.tanh() as f32,
-            cosh_b: b.cosh() as f32,
-            sinh_b: b.sinh() as f32,
             ln_cosh_b: b.cosh().ln() as f32,
             length: vt * vt / g,
             dt,

@@ -127,10 +127,6 @@ impl Ctx<'_> {
     /// below its level.
     #[inline]
     fn lake_under(&self, p: glam::Vec3) -> Option<usize> {
-        let lakes = self.lakes?;
-        if p.y >= lakes.level_bound() {
-            return None;
-        }
         self.lake_at(self.pits.vertex_near(p.x, p.z)?, p.y)
     }
 
