@@ -573,6 +573,47 @@ fn orbit_goes_home_with_the_home_key() {
     assert_eq!(o.distance, 4.0);
 }
 
+/// Java3D `setRotationCenter`: the view does not move when the centre does; later drags turn the eye about the new
+/// centre (its distance to it kept); Home undoes it. The universe hands the behavior back by type.
+#[test]
+fn a_new_rotation_center_keeps_the_view_and_later_turns_about_it() {
+    let (mut u, root, eye) = world();
+    let mut orbit = OrbitBehavior::new(eye, Vec3::ZERO, 10.0);
+    orbit.yaw = 0.4;
+    let n = u.new_behavior(Box::new(orbit), big()).unwrap();
+    attach(&mut u, root, &[n]);
+    u.tick(0, &[]).unwrap();
+    let before = u.transform(eye).unwrap().matrix();
+    // A point in front of the eye, off the view's axis.
+    let center = before.transform_point3(Vec3::new(1.5, -0.5, -6.0));
+    assert!(u.behavior_mut::<OrbitBehavior>(n).unwrap().set_rotation_center(center));
+    let o = u.behavior::<OrbitBehavior>(n).unwrap();
+    assert_eq!(o.rotation_center(), center);
+    assert!((o.distance - 6.0).abs() < 1e-4, "the centre's depth along the view: {}", o.distance);
+    assert!(o.transform().abs_diff_eq(before, 1e-4), "the view stays where it was");
+    let drag = [
+        InputEvent::MouseButton { button: MouseButton::Left, pressed: true, x: 100.0, y: 100.0 },
+        InputEvent::MouseMoved { x: 160.0, y: 120.0 },
+        InputEvent::MouseButton { button: MouseButton::Left, pressed: false, x: 160.0, y: 120.0 },
+    ];
+    u.tick(10, &drag).unwrap();
+    let after = u.transform(eye).unwrap().matrix();
+    let (e0, e1) = (before.transform_point3(Vec3::ZERO), after.transform_point3(Vec3::ZERO));
+    assert!((e0 - e1).length() > 0.5, "the drag moved the eye");
+    assert!(((e0 - center).length() - (e1 - center).length()).abs() < 1e-3, "about the new centre");
+    // A centre behind the eye, or not finite, is refused and changes nothing.
+    let o = u.behavior_mut::<OrbitBehavior>(n).unwrap();
+    let kept = o.transform();
+    assert!(!o.set_rotation_center(after.transform_point3(Vec3::new(0.0, 0.0, 3.0))));
+    assert!(!o.set_rotation_center(Vec3::NAN));
+    assert_eq!(o.transform(), kept);
+    o.go_home();
+    assert!(o.transform().abs_diff_eq(before, 1e-4), "home drops the offset");
+    // The wrong type, or a node that is not a behavior, is an error.
+    assert!(u.behavior::<KeyNavigatorBehavior>(n).is_err());
+    assert!(u.behavior_mut::<OrbitBehavior>(eye).is_err());
+}
+
 #[test]
 fn an_elapsed_time_of_zero_or_less_is_an_error_not_a_wakeup_every_frame() {
     // Java3D's WakeupOnElapsedTime throws for ms <= 0; a behavior asking for it is reported and waits for nothing.

@@ -55,7 +55,7 @@ use crate::math::bounds::Bounds;
 /// assert_eq!(ran, 3, "initialized on the first tick, then run every frame after it");
 /// # Ok::<(), SceneGraphError>(())
 /// ```
-pub trait Behavior: 'static {
+pub trait Behavior: std::any::Any {
     /// Called once when the behavior first ticks live; returns the first wakeup condition.
     fn initialize(&mut self, ctx: &mut BehaviorContext<'_>) -> Option<WakeupCondition>;
 

@@ -34,6 +34,9 @@ pub struct OrbitBehavior {
     pub translate_speed: f32,
     /// Zoom factor exponent per wheel line (and per 100 pixels of middle drag).
     pub zoom_speed: f32,
+    /// Offset of the eye across the view (x right, y up in the rotated frame), left by
+    /// [`set_rotation_center`](Self::set_rotation_center) so that the view stays where it is.
+    offset: Vec3,
     drag: Option<(MouseButton, f32, f32)>,
     home: Option<(Vec3, f32, f32, f32)>,
 }
@@ -50,6 +53,7 @@ impl OrbitBehavior {
             rotate_speed: 0.01,
             translate_speed: 0.002,
             zoom_speed: 0.1,
+            offset: Vec3::ZERO,
             drag: None,
             home: None,
         }
@@ -65,15 +69,39 @@ impl OrbitBehavior {
     pub fn go_home(&mut self) {
         if let Some((c, d, y, p)) = self.home {
             (self.center, self.distance, self.yaw, self.pitch) = (c, d, y, p);
+            self.offset = Vec3::ZERO;
         }
         self.drag = None;
+    }
+
+    /// Java3D `setRotationCenter`: later rotations turn about `center` (in the target's parent's coordinates), and
+    /// the view does not move now — the eye keeps its place and direction, `distance` becomes the centre's depth
+    /// along the view and the rest of the difference an offset across it. Zooming then moves the eye along its
+    /// view direction, as Java3D's does. A non-finite centre, or one not in front of the eye, is ignored
+    /// (returns false).
+    pub fn set_rotation_center(&mut self, center: Vec3) -> bool {
+        let rot = Quat::from_rotation_y(self.yaw) * Quat::from_rotation_x(self.pitch);
+        let eye = self.center + rot * (self.offset + Vec3::new(0.0, 0.0, self.distance));
+        let local = rot.inverse() * (eye - center);
+        if !(center.is_finite() && local.is_finite() && local.z > 1e-3) {
+            return false;
+        }
+        self.center = center;
+        self.distance = local.z;
+        self.offset = Vec3::new(local.x, local.y, 0.0);
+        true
+    }
+
+    /// The centre rotations turn about (Java3D `getRotationCenter`).
+    pub fn rotation_center(&self) -> Vec3 {
+        self.center
     }
 
     /// The view platform transform for the current state.
     pub fn transform(&self) -> Mat4 {
         Mat4::from_translation(self.center)
             * Mat4::from_quat(Quat::from_rotation_y(self.yaw) * Quat::from_rotation_x(self.pitch))
-            * Mat4::from_translation(Vec3::new(0.0, 0.0, self.distance))
+            * Mat4::from_translation(self.offset + Vec3::new(0.0, 0.0, self.distance))
     }
 
     /// Applies one event to the state (no scene access; the behavior then writes the transform). An event with a
@@ -87,10 +115,10 @@ impl OrbitBehavior {
         if !finite {
             return;
         }
-        let before = (self.center, self.distance, self.yaw, self.pitch);
+        let before = (self.center, self.distance, self.yaw, self.pitch, self.offset);
         self.apply(e);
         if !(self.center.is_finite() && self.distance.is_finite() && self.yaw.is_finite() && self.pitch.is_finite()) {
-            (self.center, self.distance, self.yaw, self.pitch) = before;
+            (self.center, self.distance, self.yaw, self.pitch, self.offset) = before;
         }
     }
 

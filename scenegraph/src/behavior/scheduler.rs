@@ -172,6 +172,40 @@ impl VirtualUniverse {
         })
     }
 
+    /// The code of behavior `id` as its own type, to call its methods once the universe owns it (Java3D code keeps
+    /// a reference to call, say, `OrbitBehavior.setRotationCenter`). An error when the node is not a behavior, the
+    /// code is of another type, or it is running (from inside its own `process_stimulus`).
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use scenegraph::*;
+    /// use scenegraph::behavior::navigation::OrbitBehavior;
+    ///
+    /// let mut u = VirtualUniverse::new();
+    /// let eye = u.new_transform_group(Transform3D::IDENTITY);
+    /// let orbit = u.new_behavior(Box::new(OrbitBehavior::new(eye, Vec3::ZERO, 10.0)), None)?;
+    /// u.behavior_mut::<OrbitBehavior>(orbit)?.distance = 20.0;
+    /// assert_eq!(u.behavior::<OrbitBehavior>(orbit)?.distance, 20.0);
+    /// # Ok::<(), SceneGraphError>(())
+    /// ```
+    pub fn behavior_mut<T: Behavior>(&mut self, id: NodeId) -> Result<&mut T> {
+        self.behavior_data_mut(id)?;
+        let code = self.behaviors.slots.get_mut(&id).and_then(|s| s.code.as_mut());
+        let any: Option<&mut dyn std::any::Any> = code.map(|c| &mut **c as &mut dyn std::any::Any);
+        any.and_then(|c| c.downcast_mut::<T>()).ok_or_else(|| wrong_behavior::<T>())
+    }
+
+    /// The code of behavior `id` as its own type (see [`behavior_mut`](Self::behavior_mut)).
+    pub fn behavior<T: Behavior>(&self, id: NodeId) -> Result<&T> {
+        match &self.node(id)?.kind {
+            NodeKind::Behavior(_) => {}
+            other => return Err(SceneGraphError::WrongNodeKind { expected: "Behavior", found: other.name() }),
+        }
+        let code = self.behaviors.slots.get(&id).and_then(|s| s.code.as_ref());
+        let any: Option<&dyn std::any::Any> = code.map(|c| &**c as &dyn std::any::Any);
+        any.and_then(|c| c.downcast_ref::<T>()).ok_or_else(|| wrong_behavior::<T>())
+    }
+
     /// The frame number of the last tick.
     pub fn frame(&self) -> u64 {
         self.behaviors.frame
@@ -465,5 +499,12 @@ impl VirtualUniverse {
             let _ = id;
             c.triggered |= fired;
         }
+    }
+}
+
+fn wrong_behavior<T>() -> SceneGraphError {
+    SceneGraphError::InvalidParameter {
+        name: "behavior",
+        reason: format!("the behavior is not a {} (or is running)", std::any::type_name::<T>()),
     }
 }

@@ -2,11 +2,13 @@
 //! watertight ray–triangle test with one tie rule: a ray through a shared edge or vertex is reported exactly once.
 
 mod bvh;
+mod canvas;
 mod collision;
 mod intersect;
 mod shape;
 mod tool;
 
+pub use canvas::PickCanvas;
 pub use collision::{CollisionDetector, CollisionMode};
 pub use shape::PickShape;
 pub use tool::{IntersectionInfo, PickFlags, PickInfo, PickMode, PickRoot, PickTool};
