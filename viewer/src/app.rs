@@ -15,9 +15,12 @@ use winit::window::{Window, WindowId};
 
 use crate::demo::{DemoParams, DemoScene};
 use crate::error::ViewerError;
+use crate::hover::{Hover, set_orbit_center};
 use crate::model::ModelScene;
 use crate::overlay::Overlay;
+use crate::pacing::{InputPacer, Pace};
 use crate::panel::{PanelStatus, demo_panel, help_overlay, model_panel};
+use crate::prepare::Worker;
 use crate::present::Present;
 use crate::record::{RecordTarget, Recorder};
 use crate::renderer::Renderer;
@@ -40,6 +43,8 @@ pub struct WindowOptions {
     pub params: DemoParams,
     /// A model file to show instead of the demo (see [`crate::model`]); the panel then shows only the figures.
     pub model: Option<PathBuf>,
+    /// When to anti-alias.
+    pub msaa: crate::renderer::Msaa,
 }
 
 /// What the window shows.
@@ -104,7 +109,19 @@ struct Running {
     recorder: Option<Recorder>,
     screenshot: bool,
     screenshots: u32,
+    hover: Hover,
+    /// Where a left press that reached the orbit went down (a release close by is a click).
+    press: Option<(f32, f32)>,
+    /// A click to turn into the orbit's centre on the next frame.
+    click: Option<(f32, f32)>,
+    /// A new terrain or rain being made off the frame loop, and the frame count when it started.
+    worker: Option<(Worker, u32)>,
+    /// Input held back to the next frame.
+    pacer: InputPacer<WindowEvent>,
 }
+
+/// How far (pixels) the cursor may move between press and release for a click rather than a drag.
+const CLICK_SLOP: f32 = 4.0;
 
 impl Running {
     fn new(event_loop: &ActiveEventLoop, o: &WindowOptions) -> Result<Self, WindowError> {
@@ -127,7 +144,8 @@ impl Running {
         .map_err(|e| no_display(&e))?;
         let size = window.inner_size();
         let (w, h) = (size.width.max(1), size.height.max(1));
-        let renderer = Renderer::from_adapter(&adapter, w, h).map_err(|e| WindowError::Failed(e.into()))?;
+        let mut renderer = Renderer::from_adapter(&adapter, w, h).map_err(|e| WindowError::Failed(e.into()))?;
+        renderer.use_msaa(o.msaa);
         let caps = surface.get_capabilities(&adapter);
         // A linear (non-sRGB) format shows the offscreen RGBA8 values as they are, like headless frames.
         let format = caps.formats.iter().copied().find(|f| !f.is_srgb()).or(caps.formats.first().copied());
@@ -173,6 +191,11 @@ impl Running {
             recorder,
             screenshot: false,
             screenshots: 0,
+            hover: Hover::default(),
+            press: None,
+            click: None,
+            worker: None,
+            pacer: InputPacer::default(),
         })
     }
 
@@ -202,7 +225,17 @@ impl Running {
                     winit::event::MouseButton::Middle => Some(MouseButton::Middle),
                     _ => None,
                 };
-                button.map(|button| InputEvent::MouseButton { button, pressed: *state == ElementState::Pressed, x, y })
+                let pressed = *state == ElementState::Pressed;
+                if button == Some(MouseButton::Left) {
+                    if pressed {
+                        self.press = Some((x, y));
+                    } else if let Some((px, py)) = self.press.take()
+                        && (x - px).hypot(y - py) <= CLICK_SLOP
+                    {
+                        self.click = Some((x, y));
+                    }
+                }
+                button.map(|button| InputEvent::MouseButton { button, pressed, x, y })
             }
             WindowEvent::MouseWheel { delta, .. } => Some(InputEvent::MouseWheel {
                 delta: match delta {
@@ -238,11 +271,92 @@ impl Running {
         }
     }
 
+    /// Reads the terrain under the cursor into the panel's status (not over the panel itself), and turns a click
+    /// into the orbit's centre.
+    fn pick_under_cursor(&mut self) {
+        let Shown::Demo(scene) = &mut self.scene else { return };
+        let size = (self.config.width, self.config.height);
+        let over_panel = self.overlay.ctx.is_pointer_over_egui();
+        let cursor = (self.cursor.0 as f64, self.cursor.1 as f64);
+        if !over_panel {
+            match self.hover.probe(scene, size, cursor) {
+                Ok(info) => self.status.hover = info,
+                Err(e) => self.status.message = format!("pick: {e}"),
+            }
+        }
+        if let Some((x, y)) = self.click.take() {
+            match self.hover.probe(scene, size, (x as f64, y as f64)) {
+                Ok(Some(info)) => match set_orbit_center(scene, info.world) {
+                    Ok(true) => {
+                        self.status.message = format!("orbit centre: {}", info.text());
+                        self.status.orbit_center = Some(info.world);
+                    }
+                    Ok(false) => {}
+                    Err(e) => self.status.message = format!("orbit centre: {e}"),
+                },
+                Ok(None) => {}
+                Err(e) => self.status.message = format!("pick: {e}"),
+            }
+        }
+    }
+
+    /// Applies the panel's changes once a drag is over (a rebuild per slider step would stall): what changes in
+    /// place at once, a new terrain or rain on the worker thread — the old scene stays live meanwhile, the panel
+    /// shows the worker's progress and can cancel it, and the scene takes the result in when it is done.
+    fn apply_panel(&mut self) {
+        let Shown::Demo(scene) = &mut self.scene else { return };
+        if self.status.cancel.take()
+            && let Some((w, _)) = self.worker.take()
+        {
+            w.cancel();
+            self.params = scene.params.clone();
+            self.status.message = "cancelled".into();
+        }
+        let dragging = self.overlay.ctx.input(|i| i.pointer.any_down());
+        if self.params != scene.params && !dragging {
+            if scene.needs_job(&self.params) {
+                if self.worker.as_ref().is_none_or(|(w, _)| *w.params() != self.params) {
+                    // A newer change replaces a job still running.
+                    if let Some((old, _)) = self.worker.take() {
+                        old.cancel();
+                    }
+                    self.worker = Some((Worker::start(scene.job(&self.params)), self.frames));
+                }
+            } else if let Err(e) = scene.apply(&self.params.clone()) {
+                self.status.message = format!("cannot apply: {e}");
+                self.params = scene.params.clone();
+            }
+        }
+        self.status.work = None;
+        if let Some((worker, started)) = &mut self.worker {
+            let (step, done) = worker.progress();
+            self.status.work = Some((step, done, worker.elapsed()));
+            if let Some(result) = worker.try_finish() {
+                let (seconds, meanwhile) = (worker.elapsed(), self.frames - *started);
+                self.worker = None;
+                self.status.work = None;
+                match result.map_err(|e| e as Box<dyn std::error::Error>).and_then(|p| scene.install(p)) {
+                    Ok(()) => println!(
+                        "viewer: made the {}×{} terrain in {seconds:.2} s off the frame loop ({meanwhile} frames drawn \
+                         meanwhile)",
+                        scene.map.width(),
+                        scene.map.height()
+                    ),
+                    Err(e) => {
+                        self.status.message = format!("cannot apply: {e}");
+                        self.params = scene.params.clone();
+                    }
+                }
+            }
+        }
+    }
+
     /// Advances the behaviors, draws, presents with the panel on top; returns the frame when it was read back.
     fn frame(&mut self, read_back: bool) -> Result<Option<image::RgbaImage>, Box<dyn std::error::Error>> {
         let now = self.start.elapsed().as_millis() as i64;
         let events = std::mem::take(&mut self.events);
         self.scene.universe().tick(now, &events)?;
+        self.pick_under_cursor();
         self.renderer.draw(self.scene.universe(), None)?;
         let mut frame = None;
         if read_back || self.screenshot || self.recorder.is_some() {
@@ -297,17 +411,7 @@ impl Running {
             self.window.pre_present_notify();
             self.renderer.queue().present(t);
         }
-        // Apply the panel's changes once a drag is over (a terrain rebuild per slider step would stall).
-        if let Shown::Demo(scene) = &mut self.scene
-            && self.params != scene.params
-            && !self.overlay.ctx.input(|i| i.pointer.any_down())
-        {
-            let params = self.params.clone();
-            if let Err(e) = scene.apply(&params) {
-                self.status.message = format!("cannot apply: {e}");
-                self.params = scene.params.clone();
-            }
-        }
+        self.apply_panel();
         self.frames += 1;
         self.fps_window.1 += 1;
         let elapsed = self.fps_window.0.elapsed().as_secs_f32();
@@ -366,20 +470,45 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, id: WindowId, event: WindowEvent) {
+        let Some(r) = &mut self.running else { return };
+        // Input paced to the frames (see `pacing`): what this frame must not see yet waits for the next.
+        let pace = match &event {
+            WindowEvent::MouseInput { state: ElementState::Pressed, .. } => Some(Pace::Press),
+            WindowEvent::MouseInput { state: ElementState::Released, .. } => Some(Pace::Release),
+            WindowEvent::CursorMoved { .. } => Some(Pace::Move),
+            WindowEvent::MouseWheel { .. } | WindowEvent::KeyboardInput { .. } => Some(Pace::Other),
+            _ => None,
+        };
+        let event = match pace {
+            Some(pace) => match r.pacer.offer(pace, event) {
+                Some(e) => e,
+                None => {
+                    r.window.request_redraw();
+                    return;
+                }
+            },
+            None => event,
+        };
+        self.route(event_loop, id, event);
+    }
+}
+
+impl App {
+    /// A window event this frame may see: to egui, then to the window's own handling and the core's input.
+    fn route(&mut self, event_loop: &ActiveEventLoop, id: WindowId, event: WindowEvent) {
         let Some(r) = &mut self.running else { return };
         let response = r.egui.on_window_event(&r.window, &event);
         match &event {
             WindowEvent::CloseRequested => {
-                let frames = r.frames;
-                self.outcome = Some(Ok(format!("window closed after {frames} frames")));
+                self.outcome = Some(Ok(format!("window closed after {} frames{}", r.frames, r.status.summary())));
                 event_loop.exit();
                 return;
             }
             WindowEvent::KeyboardInput { event: k, .. }
                 if k.logical_key == WinitKey::Named(NamedKey::Escape) && k.state == ElementState::Pressed =>
             {
-                self.outcome = Some(Ok(format!("window closed after {} frames", r.frames)));
+                self.outcome = Some(Ok(format!("window closed after {} frames{}", r.frames, r.status.summary())));
                 event_loop.exit();
                 return;
             }
@@ -418,6 +547,7 @@ impl ApplicationHandler for App {
                         event_loop.exit();
                     }
                 }
+                self.replay_deferred(event_loop, id);
                 return;
             }
             _ => {}
@@ -436,6 +566,20 @@ impl ApplicationHandler for App {
             r.input(&event, &self.options.record_dir);
         } else if pointer {
             r.window.request_redraw();
+        }
+    }
+}
+
+impl App {
+    /// After a frame: the input held back from it goes on now.
+    fn replay_deferred(&mut self, event_loop: &ActiveEventLoop, window: WindowId) {
+        let Some(r) = &mut self.running else { return };
+        let ready = r.pacer.frame_done();
+        if r.pacer.is_holding() {
+            r.window.request_redraw();
+        }
+        for event in ready {
+            self.route(event_loop, window, event);
         }
     }
 }

@@ -22,6 +22,8 @@ use terrain::morphology::{MorphOp, StructuringElement};
 use terrain::watershed::{Drain, rain_watershed, watershed_lines};
 use terrain::{FractalParams, HeightMap, generate};
 use water::scene::{WaterLook, WaterScene};
+
+use crate::prepare::{Job, JobError, Prepared, Progress};
 use water::{
     Diameter, Emitter, Intensity, RainEmitter, RunoffModel, Schedule, Simulation, StartHeight, WaterParams, Wind,
 };
@@ -276,6 +278,8 @@ pub struct DemoScene {
     pub terrain: NodeId,
     /// The TransformGroup above the view platform (the orbit behavior drives it).
     pub eye: NodeId,
+    /// The orbit behavior (`universe.behavior_mut::<OrbitBehavior>(orbit)` reaches its methods).
+    pub orbit: NodeId,
     /// An empty, extendable group where the water module's rain and lakes will attach (in the terrain's grid
     /// coordinates: x and z in cells, y in height units).
     pub water_root: NodeId,
@@ -309,7 +313,8 @@ impl DemoScene {
         ] {
             u.set_appearance_capability(appearance, c)?;
         }
-        let (map, terrain_branch, terrain) = terrain_branch(&mut u, params, appearance)?;
+        let (map, geometry) = terrain_mesh(params, &Progress::new(4)).map_err(unsend)?;
+        let (terrain_branch, terrain) = terrain_nodes(&mut u, geometry, appearance)?;
         let turntable = u.new_transform_group(Transform3D::IDENTITY);
         u.set_capability(turntable, Capability::AllowTransformWrite)?;
         let place = u.new_transform_group(placement(&map, params.terrain_file.is_some())?);
@@ -374,13 +379,15 @@ impl DemoScene {
             ..View::default()
         })?;
         u.add_branch_graph(u.default_locale(), root)?;
-        let water = attach_water(&mut u, water_root, &map, &params.water)?;
+        let sim = if params.water.rain { Some(params.water.simulation(&map)?) } else { None };
+        let water = attach_water(&mut u, water_root, sim, &params.water)?;
         Ok(DemoScene {
             universe: u,
             root,
             map,
             terrain,
             eye,
+            orbit,
             water_root,
             params: params.clone(),
             place,
@@ -393,11 +400,48 @@ impl DemoScene {
     }
 
     /// Changes the live scene to `params`: the terrain is rebuilt only when its own parameters changed (the old
-    /// geometry is freed), appearance and spin changes are applied in place.
+    /// geometry is freed), the rain when the terrain or its own parameters changed; appearance and spin changes
+    /// are applied in place. The window does the rebuilding part on a worker thread instead (see
+    /// [`job`](Self::job) and [`install`](Self::install)); this does all of it here.
     pub fn apply(&mut self, params: &DemoParams) -> Result<(), Box<dyn std::error::Error>> {
+        if self.needs_job(params) {
+            let job = self.job(params);
+            let progress = Progress::new(job.steps());
+            let prepared = job.run(&progress).map_err(unsend)?;
+            self.install(prepared)
+        } else {
+            self.apply_in_place(params, false)
+        }
+    }
+
+    /// Whether `params` need a new terrain or a new rain (what [`job`](Self::job) makes).
+    pub fn needs_job(&self, params: &DemoParams) -> bool {
+        params.terrain_differs(&self.params) || self.water_differs(params)
+    }
+
+    fn water_differs(&self, params: &DemoParams) -> bool {
+        let w = &params.water;
+        w.rebuild_differs(&self.params.water) || (self.water.is_none() && w.rain)
+    }
+
+    /// What a worker needs to make the terrain and rain of `params` (the current map goes with it when the terrain
+    /// stays).
+    pub fn job(&self, params: &DemoParams) -> Job {
+        let terrain = params.terrain_differs(&self.params);
+        Job {
+            params: params.clone(),
+            map: (!terrain).then(|| self.map.clone()),
+            water: terrain || self.water_differs(params),
+        }
+    }
+
+    /// Takes in what a job made: swaps the terrain (freeing the old geometry) and the rain, then applies the rest
+    /// of its parameters in place.
+    pub fn install(&mut self, prepared: Prepared) -> Result<(), Box<dyn std::error::Error>> {
+        let Prepared { params, terrain, water } = prepared;
         let u = &mut self.universe;
-        if params.terrain_differs(&self.params) {
-            let (map, branch, shape) = terrain_branch(u, params, self.appearance)?;
+        if let Some((map, geometry)) = terrain {
+            let (branch, shape) = terrain_nodes(u, geometry, self.appearance)?;
             let old_geometries = match u.node_kind(self.terrain)? {
                 NodeKind::Shape3D(s) => s.geometries.clone(),
                 _ => Vec::new(),
@@ -412,15 +456,23 @@ impl DemoScene {
             self.terrain_branch = branch;
             self.terrain = shape;
         }
-        // The water follows the terrain: rebuilt (drops and counters cleared) when the terrain or the rain changed,
-        // its physics, look and controls changed in place otherwise.
-        let w = &params.water;
-        if params.terrain_differs(&self.params) || w.rebuild_differs(&self.params.water) || self.water.is_none() {
+        let rebuilt = water.is_some();
+        if let Some(sim) = water {
+            // The water follows the terrain: rebuilt (drops and counters cleared).
             if let Some(old) = self.water.take() {
                 detach_water(u, &old)?;
             }
-            self.water = attach_water(u, self.water_root, &self.map, w)?;
-        } else if let Some(water) = &self.water {
+            self.water = attach_water(u, self.water_root, sim, &params.water)?;
+        }
+        self.apply_in_place(&params, rebuilt)
+    }
+
+    /// Applies what changes in place: the rain's physics, look and controls (unless it was just `rebuilt` with
+    /// them), the terrain's appearance and the spin.
+    fn apply_in_place(&mut self, params: &DemoParams, rebuilt: bool) -> Result<(), Box<dyn std::error::Error>> {
+        let u = &mut self.universe;
+        let w = &params.water;
+        if let Some(water) = self.water.as_ref().filter(|_| !rebuilt) {
             if w.physics() != self.params.water.physics() {
                 water.run.borrow_mut().sim.set_physics(w.physics())?;
             }
@@ -452,6 +504,11 @@ impl DemoScene {
 }
 
 impl DemoScene {
+    /// The detachable BranchGroup holding the terrain's shape (a pick root for the terrain alone).
+    pub fn terrain_branch(&self) -> NodeId {
+        self.terrain_branch
+    }
+
     /// The water's live figures, when it rains.
     pub fn water_status(&self) -> Option<crate::panel::WaterStatus> {
         let w = self.water.as_ref()?;
@@ -476,18 +533,21 @@ impl DemoScene {
     }
 }
 
-/// Builds the rain on `map` under `root`, warmed up; `None` when the rain is off.
+/// A worker's error as the scene's.
+fn unsend(e: JobError) -> Box<dyn std::error::Error> {
+    e
+}
+
+/// Puts the rain of `sim` under `root`, warmed up; `None` when there is no rain.
 fn attach_water(
     u: &mut VirtualUniverse,
     root: NodeId,
-    map: &HeightMap,
+    sim: Option<Simulation>,
     w: &WaterDemo,
 ) -> Result<Option<WaterScene>, Box<dyn std::error::Error>> {
-    if !w.rain {
-        return Ok(None);
-    }
+    let Some(sim) = sim else { return Ok(None) };
     // With the colour array, so that the panel switches colouring by phase live.
-    let water = WaterScene::build_with_phase_colors(u, w.simulation(map)?, &w.look())?;
+    let water = WaterScene::build_with_phase_colors(u, sim, &w.look())?;
     {
         let mut run = water.run.borrow_mut();
         run.controls.paused = w.paused;
@@ -537,12 +597,9 @@ fn placement(map: &HeightMap, from_file: bool) -> scenegraph::Result<Transform3D
     )
 }
 
-/// Generates the terrain of `p` and a detachable BranchGroup holding its shape.
-fn terrain_branch(
-    u: &mut VirtualUniverse,
-    p: &DemoParams,
-    appearance: AppearanceId,
-) -> Result<(HeightMap, NodeId, NodeId), Box<dyn std::error::Error>> {
+/// Makes the terrain of `p` — generated or read, filtered, meshed and coloured — reporting each step to
+/// `progress` (this runs on a worker thread for the window).
+pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(HeightMap, GeometryArray), JobError> {
     let size = (1usize << p.iterations.clamp(1, 12)) as f32;
     let fp = FractalParams {
         roughness: p.roughness,
@@ -551,25 +608,43 @@ fn terrain_branch(
         ..FractalParams::new(p.iterations, p.seed)
     };
     let mut map = match &p.terrain_file {
-        Some(path) => terrain::io::load(path)?,
-        None => generate(&fp)?,
+        Some(path) => {
+            progress.begin("reading the terrain")?;
+            terrain::io::load(path)?
+        }
+        None => {
+            progress.begin("generating the terrain")?;
+            generate(&fp)?
+        }
     };
     if map.width() < 2 || map.height() < 2 {
         return Err(format!("a {}×{} map has no cell to draw", map.width(), map.height()).into());
     }
     if let Some(op) = p.morphology {
+        progress.begin("morphology")?;
         map = terrain::morphology::apply(&map, op, &p.element)?;
     }
+    progress.begin("mesh")?;
     let mut g = terrain::mesh::terrain_geometry(&map, &ColorRamp::default())?;
     if p.basins {
+        progress.begin("watershed basins")?;
         g.set_colors(0, &basin_colors(&map))?;
     }
-    let g = u.add_geometry(g);
+    Ok((map, g))
+}
+
+/// A detachable BranchGroup holding the terrain's shape of `geometry`; returns the branch and the shape.
+fn terrain_nodes(
+    u: &mut VirtualUniverse,
+    geometry: GeometryArray,
+    appearance: AppearanceId,
+) -> scenegraph::Result<(NodeId, NodeId)> {
+    let g = u.add_geometry(geometry);
     let shape = u.new_shape(&[g], Some(appearance))?;
     let branch = u.new_branch_group();
     u.set_capability(branch, Capability::AllowDetach)?;
     u.add_child(branch, shape)?;
-    Ok((map, branch, shape))
+    Ok((branch, shape))
 }
 
 /// Per-vertex RGB colours of the rain-watershed basins: one hue per basin, shaded by height, watershed lines dark.

@@ -8,15 +8,21 @@
 //!   sphere or billboard per point.
 //! - [`app`] is the winit window: orbit through the core's `OrbitBehavior`, the egui [`panel`], screenshots and
 //!   recording ([`record`]); [`overlay`] paints egui over windowed or headless frames.
+//! - [`hover`] reads the terrain under the cursor through the core's `PickCanvas` (a click sets the orbit's
+//!   centre).
+//! - [`prepare`] makes new terrains and rains on a worker thread, with progress and cancel, for the window.
 //! - [`demo`] is the default scene: a fractal terrain, lit and Phong-shaded, with a place for the water module.
 
 pub mod app;
 pub mod demo;
 pub mod error;
+pub mod hover;
 mod mesh;
 pub mod model;
 pub mod overlay;
+mod pacing;
 pub mod panel;
+pub mod prepare;
 mod present;
 pub mod record;
 pub mod renderer;

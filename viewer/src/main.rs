@@ -12,6 +12,24 @@ use viewer::demo::{DemoParams, DemoScene, WaterDemo};
 use viewer::overlay::{Overlay, still_input};
 use viewer::panel::{PanelStatus, demo_panel};
 use viewer::record::RecordTarget;
+use viewer::renderer::Msaa;
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MsaaArg {
+    Auto,
+    On,
+    Off,
+}
+
+impl From<MsaaArg> for Msaa {
+    fn from(m: MsaaArg) -> Msaa {
+        match m {
+            MsaaArg::Auto => Msaa::Auto,
+            MsaaArg::On => Msaa::On,
+            MsaaArg::Off => Msaa::Off,
+        }
+    }
+}
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Mode {
@@ -106,6 +124,10 @@ struct Cli {
     /// Turn the terrain (one turn a minute).
     #[arg(long)]
     spin: bool,
+    /// Anti-aliasing: auto (4× MSAA on a GPU, none on a software rasteriser, where it costs 3× the frame time),
+    /// on (4× wherever supported) or off.
+    #[arg(long, value_enum, default_value = "auto")]
+    msaa: MsaaArg,
     /// Rain rate, mm/h.
     #[arg(long, default_value_t = WaterDemo::default().rate_mm_h)]
     rain: f32,
@@ -260,6 +282,7 @@ fn headless(
 ) -> Result<String, Box<dyn std::error::Error>> {
     let mut scene = DemoScene::build(params)?;
     let mut renderer = Renderer::new_headless(w, h)?;
+    let samples = renderer.use_msaa(cli.msaa.into());
     let mut recorder = record.map(|t| t.open(16)).transpose()?;
     let mut overlay = cli.panel.then(|| Overlay::new(renderer.device(), wgpu::TextureFormat::Rgba8Unorm));
     let frames = cli.frames.unwrap_or(1) as u32;
@@ -291,10 +314,11 @@ fn headless(
     let recorded =
         recorder.map_or(String::new(), |r| format!("; {} frames recorded to {}", r.frames(), r.target().display()));
     Ok(format!(
-        "wrote {} ({w}×{h}, {} triangles, {} draw calls) on {}{recorded}",
+        "wrote {} ({w}×{h}, {} triangles, {} draw calls, {}) on {}{recorded}",
         cli.out.display(),
         renderer.stats.triangles,
         renderer.stats.draw_calls,
+        msaa_text(samples),
         renderer.adapter_info
     ))
 }
@@ -306,6 +330,7 @@ fn show_model(cli: &Cli, path: &std::path::Path, w: u32, h: u32) -> Result<Strin
         eprintln!("viewer: {}: {warning}", path.display());
     }
     let mut renderer = Renderer::new_headless(w, h)?;
+    renderer.use_msaa(cli.msaa.into());
     let mut img = None;
     for f in 0..cli.frames.unwrap_or(1) {
         scene.universe.tick(f * 16, &[])?;
@@ -378,6 +403,7 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
             record_dir: cli.record.clone().unwrap_or_else(|| PathBuf::from("recording")),
             params: params.clone(),
             model: cli.model.clone(),
+            msaa: cli.msaa.into(),
         };
         match run_window(options) {
             Ok(summary) => return Ok(summary),
@@ -402,6 +428,11 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// How a frame was anti-aliased, for the summary line.
+fn msaa_text(samples: u32) -> String {
+    if samples > 1 { format!("MSAA {samples}×") } else { "no MSAA".to_string() }
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@ use terrain::morphology::{MorphOp, StructuringElement};
 use water::RunoffModel;
 
 use crate::demo::{DemoParams, WaterDemo};
+use crate::hover::HoverInfo;
 
 /// The water's live figures.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -45,10 +46,33 @@ pub struct PanelStatus {
     pub recording: Option<String>,
     /// The last message (a screenshot written, an error).
     pub message: String,
-    /// The water's figures, when it rains.
     /// Whether the help overlay (F1 or ?) is shown.
     pub help: bool,
+    /// The water's figures, when it rains.
     pub water: Option<WaterStatus>,
+    /// The terrain under the cursor (the core's PickCanvas on the terrain).
+    pub hover: Option<HoverInfo>,
+    /// The last point a click made the orbit's centre (world coordinates).
+    pub orbit_center: Option<glam::DVec3>,
+    /// A terrain or rain being made on the worker thread: its step, the fraction done, seconds so far.
+    pub work: Option<(&'static str, f32, f32)>,
+    /// Set by the panel's Cancel button (the window stops the worker and clears it).
+    pub cancel: std::cell::Cell<bool>,
+}
+
+impl PanelStatus {
+    /// What the window prints when it closes besides its frame count: the terrain under the cursor and the orbit
+    /// centre a click set, when there are.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        if let Some(h) = &self.hover {
+            s += &format!("; under the cursor: {}", h.text());
+        }
+        if let Some(c) = self.orbit_center {
+            s += &format!("; orbit centre ({:.3}, {:.3}, {:.3})", c.x, c.y, c.z);
+        }
+        s
+    }
 }
 
 const OPS: [(MorphOp, &str); 7] = [
@@ -65,6 +89,8 @@ const OPS: [(MorphOp, &str); 7] = [
 pub const KEYS_HELP: &[(&str, &str)] = &[
     ("left drag", "orbit around the centre"),
     ("right drag", "move the centre"),
+    ("left click", "orbit around the point clicked"),
+    ("hover", "height, slope, basin, water depth under the cursor"),
     ("wheel, middle drag", "zoom"),
     ("↑ ↓", "walk forward, back (Shift runs)"),
     ("← →", "turn (Alt: step sideways)"),
@@ -164,6 +190,27 @@ pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelSt
         egui::CollapsingHeader::new("Water").default_open(false).show(ui, |ui| {
             water_section(ui, &mut params.water, status.water.as_ref());
         });
+        // Below the controls, so that these lines (changing with the cursor) never move them.
+        if let Some((step, done, seconds)) = status.work {
+            ui.horizontal(|ui| {
+                let bar = egui::ProgressBar::new(done).text(format!("{step}… {seconds:.1} s")).desired_width(180.0);
+                ui.add(bar);
+                if ui.button("Cancel").clicked() {
+                    status.cancel.set(true);
+                }
+            });
+        }
+        match &status.hover {
+            Some(h) => {
+                let basin = h.basin.map_or("none".to_string(), |b| b.to_string());
+                ui.label(format!("under the cursor: height {:.2}, slope {:.1}°", h.height, h.slope_deg));
+                let water = h.water_depth.map_or("dry".to_string(), |d| format!("water {d:.3} deep"));
+                ui.label(format!("basin {basin} · {water} · x {:.1}, z {:.1}", h.map.0, h.map.1));
+            }
+            None => {
+                ui.label("under the cursor: sky");
+            }
+        }
         // Last, so that a message (a screenshot written) never moves the controls above.
         if !status.message.is_empty() {
             ui.label(&status.message);

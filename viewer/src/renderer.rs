@@ -148,6 +148,18 @@ struct DrawResources {
     group: wgpu::BindGroup,
 }
 
+/// When to anti-alias (see [`Renderer::set_msaa`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Msaa {
+    /// 4× on a GPU; off on a software rasteriser (Mesa's llvmpipe draws 4× samples about 3× slower).
+    #[default]
+    Auto,
+    /// 4× wherever the adapter supports it.
+    On,
+    /// One sample a pixel.
+    Off,
+}
+
 /// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
 pub struct Renderer {
     device: wgpu::Device,
@@ -156,6 +168,14 @@ pub struct Renderer {
     height: u32,
     color: wgpu::Texture,
     depth: wgpu::Texture,
+    /// The multisampled colour target the passes draw into and resolve to `color` (with MSAA on).
+    msaa_color: Option<wgpu::Texture>,
+    /// Samples per pixel of the passes (1, or 4 with MSAA on).
+    samples: u32,
+    /// The largest of 4 and 1 that both target formats support with this adapter.
+    max_samples: u32,
+    /// Whether the adapter is a software rasteriser (a CPU).
+    software: bool,
     shader: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     globals: wgpu::Buffer,
@@ -274,7 +294,8 @@ impl Renderer {
             layout: &globals_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
         });
-        let (color, depth) = targets(&device, width, height);
+        let (color, depth, msaa_color) = targets(&device, width, height, 1);
+        let max_samples = supported_samples(adapter);
         let textures = TextureCache::new(&device, &queue);
         let max_buffer_bytes =
             usize::try_from(device.limits().max_buffer_size.min(u32::MAX as u64 - 3)).unwrap_or(usize::MAX);
@@ -285,6 +306,10 @@ impl Renderer {
             height,
             color,
             depth,
+            msaa_color,
+            samples: 1,
+            max_samples,
+            software: info.device_type == wgpu::DeviceType::Cpu,
             shader,
             layout,
             globals,
@@ -330,10 +355,43 @@ impl Renderer {
     pub fn resize(&mut self, width: u32, height: u32) -> Result<(), ViewerError> {
         check_size(width, height)?;
         if (width, height) != (self.width, self.height) {
-            (self.color, self.depth) = targets(&self.device, width, height);
+            (self.color, self.depth, self.msaa_color) = targets(&self.device, width, height, self.samples);
             (self.width, self.height) = (width, height);
         }
         Ok(())
+    }
+
+    /// Multisample anti-aliasing: 4 samples a pixel (`true`) where the adapter supports them for the colour and
+    /// depth targets, else 1; returns the samples now in use. Off by default for the library (frames are then
+    /// exact to compare); the viewer turns it on unless `--no-msaa`.
+    pub fn set_msaa(&mut self, on: bool) -> u32 {
+        let samples = if on { self.max_samples } else { 1 };
+        if samples != self.samples {
+            self.samples = samples;
+            (self.color, self.depth, self.msaa_color) = targets(&self.device, self.width, self.height, samples);
+            // Pipelines carry their sample count.
+            self.pipelines.clear();
+        }
+        samples
+    }
+
+    /// Samples per pixel the frames are drawn with (1 without MSAA).
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// Applies a [`Msaa`] choice; returns the samples now in use.
+    pub fn use_msaa(&mut self, msaa: Msaa) -> u32 {
+        self.set_msaa(match msaa {
+            Msaa::Auto => !self.software,
+            Msaa::On => true,
+            Msaa::Off => false,
+        })
+    }
+
+    /// Whether the adapter is a software rasteriser (Mesa's llvmpipe on a machine without a GPU).
+    pub fn is_software(&self) -> bool {
+        self.software
     }
 
     fn pipeline(&mut self, key: PipelineKey) -> Result<&wgpu::RenderPipeline, ViewerError> {
@@ -415,7 +473,7 @@ impl Renderer {
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
-                multisample: Default::default(),
+                multisample: wgpu::MultisampleState { count: self.samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module: &self.shader,
                     entry_point: Some(if key.background { "fs_background" } else { "fs_main" }),
@@ -496,12 +554,19 @@ impl Renderer {
     ) {
         let color_view = self.color.create_view(&Default::default());
         let depth_view = self.depth.create_view(&Default::default());
+        // With MSAA the pass draws into the multisampled target and resolves into the colour target at its end
+        // (every pass clears, so the samples need not be kept).
+        let msaa_view = self.msaa_color.as_ref().map(|t| t.create_view(&Default::default()));
+        let (view, resolve_target, store) = match &msaa_view {
+            Some(m) => (m, Some(&color_view), wgpu::StoreOp::Discard),
+            None => (&color_view, None, wgpu::StoreOp::Store),
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("shapes"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &color_view,
+                view,
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color {
                         r: clear.x as f64,
@@ -509,7 +574,7 @@ impl Renderer {
                         b: clear.z as f64,
                         a: 1.0,
                     }),
-                    store: wgpu::StoreOp::Store,
+                    store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -1215,14 +1280,26 @@ fn check_size(width: u32, height: u32) -> Result<(), ViewerError> {
     Ok(())
 }
 
-/// The offscreen colour (also sampled when a window presents it) and depth targets.
-fn targets(device: &wgpu::Device, width: u32, height: u32) -> (wgpu::Texture, wgpu::Texture) {
-    let target = |format, usage| {
+/// 4 when the adapter can multisample both targets 4×, else 1.
+fn supported_samples(adapter: &wgpu::Adapter) -> u32 {
+    let ok = |f| adapter.get_texture_format_features(f).flags.sample_count_supported(4);
+    if ok(COLOR_FORMAT) && ok(DEPTH_FORMAT) { 4 } else { 1 }
+}
+
+/// The offscreen colour target (also sampled when a window presents it), the depth target, and with `samples` > 1
+/// the multisampled colour target that resolves into the first (the depth target then has `samples` too).
+fn targets(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+    samples: u32,
+) -> (wgpu::Texture, wgpu::Texture, Option<wgpu::Texture>) {
+    let target = |format, usage, sample_count| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: None,
             size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
             mip_level_count: 1,
-            sample_count: 1,
+            sample_count,
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
@@ -1231,7 +1308,9 @@ fn targets(device: &wgpu::Device, width: u32, height: u32) -> (wgpu::Texture, wg
     };
     let usage =
         wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING;
-    (target(COLOR_FORMAT, usage), target(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT))
+    let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
+    let msaa = (samples > 1).then(|| target(COLOR_FORMAT, attachment, samples));
+    (target(COLOR_FORMAT, usage, 1), target(DEPTH_FORMAT, attachment, samples), msaa)
 }
 
 /// The six planes (a, b, c, d; inside where ax + by + cz + d ≥ 0) of a view-projection with depth 0..1.

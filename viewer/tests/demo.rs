@@ -167,3 +167,36 @@ fn models_open_headless_framed_by_their_bounds() {
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains(".gltf, .glb or .obj"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--msaa on` draws 4× samples (the terrain's silhouette against the sky gets blended pixels), `off` one, and
+/// `auto` none on the software rasteriser CI has (4× costs it about three times the frame time).
+#[test]
+fn msaa_is_chosen_by_flag_and_by_adapter() {
+    let dir = std::env::temp_dir().join(format!("viewer-msaa-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |mode: &str| {
+        let out = dir.join(format!("{mode}.png"));
+        let r = headless(&["--no-rain", "--msaa", mode], &out);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        (String::from_utf8_lossy(&r.stdout).to_string(), image::open(&out).unwrap().to_rgba8())
+    };
+    let (on, smooth) = run("on");
+    let (off, hard) = run("off");
+    let (auto, _) = run("auto");
+    assert!(off.contains("no MSAA"), "{off}");
+    if on.contains("MSAA 4×") {
+        assert_ne!(smooth, hard, "4× samples change the edges");
+    } else {
+        assert!(on.contains("no MSAA"), "an adapter without 4× samples draws one: {on}");
+    }
+    if auto.contains("llvmpipe") || auto.contains("lavapipe") {
+        assert!(auto.contains("no MSAA"), "auto is off on a software rasteriser: {auto}");
+    }
+    assert!(run_bad().contains("--msaa"));
+}
+
+fn run_bad() -> String {
+    let r = Command::new(env!("CARGO_BIN_EXE_viewer")).args(["--headless", "--msaa", "sometimes"]).output().unwrap();
+    assert!(!r.status.success());
+    String::from_utf8_lossy(&r.stderr).to_string()
+}

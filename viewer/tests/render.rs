@@ -500,3 +500,38 @@ fn each_shape_takes_the_lights_that_influence_it_beyond_eight_in_the_scene() {
         .collect();
     assert!(lit.iter().all(|l| *l), "every quad lit by its own light: {lit:?}");
 }
+
+/// MSAA 4× smooths a silhouette: without it every pixel is the triangle's or the background's; with it the edge
+/// pixels take the fraction of samples covered (stair steps become ramps), the interior and the background stay.
+#[test]
+fn msaa_smooths_the_stair_steps_of_a_silhouette() {
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let white = unlit(&mut u, Vec3::ONE);
+    let s = u.new_shape(&[g], Some(white)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    assert_eq!(r.samples(), 1, "off by default in the library");
+    let hard = r.render(&mut u, None).unwrap();
+    let samples = r.set_msaa(true);
+    let smooth = r.render(&mut u, None).unwrap();
+    let partial = |img: &image::RgbaImage| img.pixels().filter(|p| p.0[0] > 0 && p.0[0] < 255).count();
+    assert_eq!(partial(&hard), 0, "one sample: no pixel is partly covered");
+    assert_eq!(centre(&smooth), [255, 255, 255, 255]);
+    assert_eq!(smooth.get_pixel(1, 1).0, [0, 0, 0, 255]);
+    if samples == 1 {
+        // An adapter without 4× samples for these formats: MSAA stays off and the frame is the same.
+        assert_eq!(hard, smooth);
+        return;
+    }
+    assert_eq!(samples, 4);
+    // The two slanted edges cross about 2 × SIZE/2 rows: most of their pixels are partly covered.
+    let edges = partial(&smooth);
+    assert!(edges > SIZE as usize / 2, "{edges} edge pixels blended");
+    let differ = hard.pixels().zip(smooth.pixels()).filter(|(a, b)| a != b).count();
+    assert!(differ <= edges + SIZE as usize, "only the edges change ({differ} pixels)");
+    // Back off: the exact frame again.
+    assert_eq!(r.set_msaa(false), 1);
+    assert_eq!(r.render(&mut u, None).unwrap(), hard);
+}

@@ -226,6 +226,91 @@ fn keys_walk_and_home_frames_the_terrain() {
     assert!(child.wait().unwrap().success());
 }
 
+/// A number after `key` in `text` ("height 12.5 at ..." → 12.5).
+fn number_after(text: &str, key: &str) -> f32 {
+    let at = text.find(key).unwrap_or_else(|| panic!("no {key:?} in {text}")) + key.len();
+    let end = text[at..].find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-')).map_or(text.len(), |e| at + e);
+    text[at..end].parse().unwrap_or_else(|e| panic!("{key:?} in {text}: {e}"))
+}
+
+/// Hovering reads the terrain under the cursor through the core's PickCanvas (the window's summary prints the
+/// panel's state): the height there is the terrain's own (`terrain::grid::surface_at` on the same map); over the
+/// sky there is none; a click makes the point the orbit's centre.
+#[test]
+fn hovering_reads_the_terrain_and_a_click_sets_the_orbit_centre() {
+    let x = Xvfb::start(4);
+    let dir = scratch("hover");
+    let (mut child, window) = open_window(&x, &dir, &["--iterations", "5", "--size", "800x450", "--no-rain"]);
+    let w = window.as_str();
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&x, &["mousemove", "--window", w, "600", "240"]);
+    std::thread::sleep(Duration::from_millis(600));
+    xdotool(&x, &["click", "1"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(&x, &["key", "Escape"]);
+    assert!(child.wait().unwrap().success());
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
+    let (h, px, pz) =
+        (number_after(&stdout, "height "), number_after(&stdout, " at x "), number_after(&stdout, ", z "));
+    let params = viewer::demo::DemoParams { iterations: 5, ..Default::default() };
+    let scene = viewer::demo::DemoScene::build(&params).unwrap();
+    let surface = terrain::grid::surface_at(&scene.map, px, pz).expect("the point is on the map");
+    assert!((surface.height - h).abs() < 2e-3, "picked {h} at ({px}, {pz}), the terrain is {} there", surface.height);
+    assert!(stdout.contains("orbit centre ("), "the click set the orbit centre: {stdout}");
+    // Over the sky (the top-right corner of the home view), nothing is under the cursor.
+    let (mut child, window) = open_window(&x, &dir, &["--iterations", "5", "--size", "800x450", "--no-rain"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&x, &["mousemove", "--window", &window, "795", "5"]);
+    std::thread::sleep(Duration::from_millis(600));
+    xdotool(&x, &["key", "Escape"]);
+    assert!(child.wait().unwrap().success());
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
+    assert!(stdout.contains("window closed") && !stdout.contains("under the cursor"), "{stdout}");
+}
+
+/// A click on the size slider's rail makes a 2049² (or 1025²) terrain on the worker thread: the old scene keeps drawing
+/// meanwhile (the window logs how many frames it drew while the worker ran), then the new terrain is shown.
+#[test]
+fn a_new_terrain_is_made_off_the_frame_loop() {
+    let x = Xvfb::start(5);
+    let dir = scratch("worker");
+    let (mut child, window) =
+        open_window(&x, &dir, &["--iterations", "5", "--size", "800x450", "--no-rain", "--msaa", "off"]);
+    let w = window.as_str();
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = screenshot(&x, &dir, "F12", 1);
+    // The size slider's rail (the panel's second row), near its right end: 2^11 (or 2^10, a step left).
+    xdotool(&x, &["mousemove", "--window", w, "113", "80", "click", "1"]);
+    xdotool(&x, &["mousemove", "--window", w, "600", "300"]);
+    // Read the log as it comes (to its end, so the window can still write to it).
+    let reader = child.stdout.take().unwrap();
+    let (send, lines) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufRead::lines(std::io::BufReader::new(reader)).map_while(Result::ok) {
+            let _ = send.send(line);
+        }
+    });
+    let start = Instant::now();
+    let stdout = loop {
+        let left = Duration::from_secs(120).saturating_sub(start.elapsed());
+        let line = lines.recv_timeout(left).expect("a terrain made within two minutes");
+        if line.contains("off the frame loop") {
+            break line;
+        }
+    };
+    assert!(stdout.contains("made the 2049×2049 terrain") || stdout.contains("made the 1025×1025 terrain"), "{stdout}");
+    let meanwhile = number_after(&stdout, "off the frame loop (") as u32;
+    assert!(meanwhile >= 2, "frames kept coming while the worker ran: {stdout}");
+    std::thread::sleep(Duration::from_millis(500));
+    let after = screenshot(&x, &dir, "F12", 2);
+    let differ = before.pixels().zip(after.pixels()).filter(|(p, q)| p != q).count();
+    assert!(differ > 800 * 450 / 10, "the new terrain is shown ({differ} pixels changed)");
+    xdotool(&x, &["key", "Escape"]);
+    assert!(child.wait().unwrap().success());
+}
+
 #[test]
 fn the_panels_water_controls_change_the_simulation() {
     let x = Xvfb::start(2);
