@@ -44,7 +44,9 @@ pub struct WindowOptions {
     /// A model file to show instead of the demo (see [`crate::model`]); the panel then shows only the figures.
     pub model: Option<PathBuf>,
     /// When to anti-alias.
-    pub msaa: crate::renderer::Msaa,
+    pub msaa: crate::renderer::Setting,
+    /// When to draw the sun's shadows.
+    pub shadows: crate::renderer::Setting,
 }
 
 /// What the window shows.
@@ -146,6 +148,7 @@ impl Running {
         let (w, h) = (size.width.max(1), size.height.max(1));
         let mut renderer = Renderer::from_adapter(&adapter, w, h).map_err(|e| WindowError::Failed(e.into()))?;
         renderer.use_msaa(o.msaa);
+        renderer.use_shadows(o.shadows);
         let caps = surface.get_capabilities(&adapter);
         // A linear (non-sRGB) format shows the offscreen RGBA8 values as they are, like headless frames.
         let format = caps.formats.iter().copied().find(|f| !f.is_srgb()).or(caps.formats.first().copied());

@@ -26,6 +26,7 @@ pub mod prepare;
 mod present;
 pub mod record;
 pub mod renderer;
+mod shadow;
 mod sprites;
 mod textures;
 

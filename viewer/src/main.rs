@@ -12,21 +12,21 @@ use viewer::demo::{DemoParams, DemoScene, WaterDemo};
 use viewer::overlay::{Overlay, still_input};
 use viewer::panel::{PanelStatus, demo_panel};
 use viewer::record::RecordTarget;
-use viewer::renderer::Msaa;
+use viewer::renderer::Setting;
 
 #[derive(Clone, Copy, ValueEnum)]
-enum MsaaArg {
+enum SettingArg {
     Auto,
     On,
     Off,
 }
 
-impl From<MsaaArg> for Msaa {
-    fn from(m: MsaaArg) -> Msaa {
+impl From<SettingArg> for Setting {
+    fn from(m: SettingArg) -> Setting {
         match m {
-            MsaaArg::Auto => Msaa::Auto,
-            MsaaArg::On => Msaa::On,
-            MsaaArg::Off => Msaa::Off,
+            SettingArg::Auto => Setting::Auto,
+            SettingArg::On => Setting::On,
+            SettingArg::Off => Setting::Off,
         }
     }
 }
@@ -127,7 +127,11 @@ struct Cli {
     /// Anti-aliasing: auto (4× MSAA on a GPU, none on a software rasteriser, where it costs 3× the frame time),
     /// on (4× wherever supported) or off.
     #[arg(long, value_enum, default_value = "auto")]
-    msaa: MsaaArg,
+    msaa: SettingArg,
+    /// The sun's shadows: on (the default; they cost a software rasteriser about a fifth of the frame time), off, or
+    /// auto (on a GPU only).
+    #[arg(long, value_enum, default_value = "on")]
+    shadows: SettingArg,
     /// Rain rate, mm/h.
     #[arg(long, default_value_t = WaterDemo::default().rate_mm_h)]
     rain: f32,
@@ -283,6 +287,7 @@ fn headless(
     let mut scene = DemoScene::build(params)?;
     let mut renderer = Renderer::new_headless(w, h)?;
     let samples = renderer.use_msaa(cli.msaa.into());
+    let shadows = renderer.use_shadows(cli.shadows.into());
     let mut recorder = record.map(|t| t.open(16)).transpose()?;
     let mut overlay = cli.panel.then(|| Overlay::new(renderer.device(), wgpu::TextureFormat::Rgba8Unorm));
     let frames = cli.frames.unwrap_or(1) as u32;
@@ -314,11 +319,12 @@ fn headless(
     let recorded =
         recorder.map_or(String::new(), |r| format!("; {} frames recorded to {}", r.frames(), r.target().display()));
     Ok(format!(
-        "wrote {} ({w}×{h}, {} triangles, {} draw calls, {}) on {}{recorded}",
+        "wrote {} ({w}×{h}, {} triangles, {} draw calls, {}, {}) on {}{recorded}",
         cli.out.display(),
         renderer.stats.triangles,
         renderer.stats.draw_calls,
         msaa_text(samples),
+        if shadows { "shadows" } else { "no shadows" },
         renderer.adapter_info
     ))
 }
@@ -331,6 +337,7 @@ fn show_model(cli: &Cli, path: &std::path::Path, w: u32, h: u32) -> Result<Strin
     }
     let mut renderer = Renderer::new_headless(w, h)?;
     renderer.use_msaa(cli.msaa.into());
+    renderer.use_shadows(cli.shadows.into());
     let mut img = None;
     for f in 0..cli.frames.unwrap_or(1) {
         scene.universe.tick(f * 16, &[])?;
@@ -404,6 +411,7 @@ fn run(cli: Cli) -> Result<String, Box<dyn std::error::Error>> {
             params: params.clone(),
             model: cli.model.clone(),
             msaa: cli.msaa.into(),
+            shadows: cli.shadows.into(),
         };
         match run_window(options) {
             Ok(summary) => return Ok(summary),

@@ -17,6 +17,7 @@ use scenegraph::{
 
 use crate::error::ViewerError;
 use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
+use crate::shadow::{ShadowMap, light_matrix};
 use crate::sprites::{self, COLOR_BYTES, POINT_BYTES, PointStreams};
 use crate::textures::TextureCache;
 
@@ -49,6 +50,10 @@ struct Globals {
     counts: [u32; 4],
     fog_color: [f32; 4],
     fog_params: [f32; 4],
+    /// Eye-relative world to the shadow map's clip space (depth 0..1).
+    shadow_matrix: [[f32; 4]; 4],
+    /// x: depth bias, y: one texel of the map in its 0..1 coordinates.
+    shadow_params: [f32; 4],
     lights: [GpuLight; MAX_LIGHTS],
 }
 
@@ -148,16 +153,27 @@ struct DrawResources {
     group: wgpu::BindGroup,
 }
 
-/// When to anti-alias (see [`Renderer::set_msaa`]).
+/// When to use a feature that costs a software rasteriser dearly (MSAA, shadows): see [`Renderer::use_msaa`] and
+/// [`Renderer::use_shadows`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Msaa {
-    /// 4× on a GPU; off on a software rasteriser (Mesa's llvmpipe draws 4× samples about 3× slower).
+pub enum Setting {
+    /// On a GPU; off on a software rasteriser (Mesa's llvmpipe draws 4× samples about 3× slower).
     #[default]
     Auto,
-    /// 4× wherever the adapter supports it.
+    /// Always (4× MSAA wherever the adapter supports it).
     On,
-    /// One sample a pixel.
+    /// Never.
     Off,
+}
+
+impl Setting {
+    fn on(self, software: bool) -> bool {
+        match self {
+            Setting::Auto => !software,
+            Setting::On => true,
+            Setting::Off => false,
+        }
+    }
 }
 
 /// The renderer: a device, an offscreen target, and caches of pipelines and uploaded geometry.
@@ -179,8 +195,14 @@ pub struct Renderer {
     shader: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     globals: wgpu::Buffer,
+    globals_layout: wgpu::BindGroupLayout,
     globals_group: wgpu::BindGroup,
     object_layout: wgpu::BindGroupLayout,
+    /// The sun's shadow map (1 texel while shadows are off), its pass's layout and bind group (the uniforms only).
+    shadow: ShadowMap,
+    shadows: bool,
+    shadow_layout: wgpu::PipelineLayout,
+    shadow_group: wgpu::BindGroup,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     meshes: HashMap<(MeshSource, Topology), GpuMesh>,
     /// The points of sprite geometries, one instance stream per geometry.
@@ -252,9 +274,19 @@ impl Renderer {
             count: None,
         };
         let stages = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let [shadow_texture, shadow_sampler] = ShadowMap::layout_entries(stages);
         let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("globals"),
-            entries: &[uniform_entry(stages)],
+            entries: &[uniform_entry(stages), shadow_texture, shadow_sampler],
+        });
+        let shadow_uniforms = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow pass"),
+            entries: &[uniform_entry(wgpu::ShaderStages::VERTEX)],
+        });
+        let shadow_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow pass"),
+            bind_group_layouts: &[Some(&shadow_uniforms)],
+            immediate_size: 0,
         });
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("object"),
@@ -289,9 +321,11 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let globals_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
-            layout: &globals_layout,
+        let shadow = ShadowMap::new(&device, 1);
+        let globals_group = globals_group(&device, &globals_layout, &globals, &shadow);
+        let shadow_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow pass"),
+            layout: &shadow_uniforms,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
         });
         let (color, depth, msaa_color) = targets(&device, width, height, 1);
@@ -313,8 +347,13 @@ impl Renderer {
             shader,
             layout,
             globals,
+            globals_layout,
             globals_group,
             object_layout,
+            shadow,
+            shadows: false,
+            shadow_layout,
+            shadow_group,
             pipelines: HashMap::new(),
             meshes: HashMap::new(),
             points: PointStreams::default(),
@@ -380,13 +419,30 @@ impl Renderer {
         self.samples
     }
 
-    /// Applies a [`Msaa`] choice; returns the samples now in use.
-    pub fn use_msaa(&mut self, msaa: Msaa) -> u32 {
-        self.set_msaa(match msaa {
-            Msaa::Auto => !self.software,
-            Msaa::On => true,
-            Msaa::Off => false,
-        })
+    /// Shadows from the scene's brightest directional light (a 2048² shadow map of the opaque triangles in view,
+    /// 3 × 3 percentage-closer filtered); off by default for the library, on in the viewer (`--shadows`).
+    pub fn set_shadows(&mut self, on: bool) {
+        if on != self.shadows {
+            self.shadows = on;
+            self.shadow = ShadowMap::new(&self.device, if on { SHADOW_MAP_SIZE } else { 1 });
+            self.globals_group = globals_group(&self.device, &self.globals_layout, &self.globals, &self.shadow);
+        }
+    }
+
+    /// Whether shadows are on.
+    pub fn shadows(&self) -> bool {
+        self.shadows
+    }
+
+    /// Applies a [`Setting`] to MSAA; returns the samples now in use.
+    pub fn use_msaa(&mut self, msaa: Setting) -> u32 {
+        self.set_msaa(msaa.on(self.software))
+    }
+
+    /// Applies a [`Setting`] to shadows; returns whether they are on.
+    pub fn use_shadows(&mut self, shadows: Setting) -> bool {
+        self.set_shadows(shadows.on(self.software));
+        self.shadows
     }
 
     /// Whether the adapter is a software rasteriser (Mesa's llvmpipe on a machine without a GPU).
@@ -864,6 +920,8 @@ impl Renderer {
             counts: [directional.len() as u32, fog_kind, 0, 0],
             fog_color: fog.as_ref().map_or(Vec3::ZERO, |f| f.0.color).extend(1.0).to_array(),
             fog_params,
+            shadow_matrix: Mat4::IDENTITY.to_cols_array_2d(),
+            shadow_params: [self.shadow.bias(), 1.0 / self.shadow.size as f32, 0.0, 0.0],
             lights: [GpuLight {
                 position: [0.0; 4],
                 color: [0.0; 4],
@@ -875,8 +933,17 @@ impl Renderer {
         for (slot, &k) in directional.iter().enumerate() {
             globals.lights[slot] = lights[k].gpu.expect("listed lights have a GPU form");
         }
-        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        // The sun: the brightest directional light casts the shadows.
+        let sun = self.shadows.then(|| {
+            let luminance = |c: [f32; 4]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+            (0..directional.len())
+                .filter(|&slot| globals.lights[slot].position[3] == 0.0)
+                .max_by(|&a, &b| luminance(globals.lights[a].color).total_cmp(&luminance(globals.lights[b].color)))
+        });
+        let sun = sun.flatten();
         let frustum = frustum_planes(proj * view_m);
+        // What the shadow map must hold: the opaque shapes in view (point sprites aside).
+        let mut shadowed = scenegraph::BoundingBox::EMPTY;
         let any_scope = lights.iter().any(|l| !l.scope.is_empty());
 
         // Draw list: opaque first, blended ones back to front.
@@ -925,6 +992,9 @@ impl Renderer {
             if outside(&frustum, &world_bounds.to_box()) {
                 self.stats.culled += 1;
                 continue;
+            }
+            if sun.is_some() && sprite.is_none() {
+                shadowed = shadowed.combined(&world_bounds.to_box());
             }
             let path = if any_scope {
                 scenegraph::ScenePath { locale: None, links, node }.nodes(u).unwrap_or_default()
@@ -1081,6 +1151,25 @@ impl Renderer {
         for d in &draws {
             self.pipeline(d.key)?;
         }
+        // The sun's view of the scene, when something is in view to shadow.
+        let shadow_matrix = sun.filter(|_| !shadowed.is_empty()).and_then(|slot| {
+            let d = Vec3::from_slice(&globals.lights[slot].position[..3]);
+            light_matrix(d, shadowed.lower, shadowed.upper).map(|m| (slot, m))
+        });
+        if let Some((slot, m)) = shadow_matrix {
+            globals.shadow_matrix = m.to_cols_array_2d();
+            globals.counts[2] = slot as u32 + 1;
+        }
+        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        if shadow_matrix.is_some() {
+            self.shadow.pipeline(
+                &self.device,
+                &self.shader,
+                &self.shadow_layout,
+                std::mem::size_of::<Vertex>() as u64,
+                std::mem::size_of::<InstanceData>() as u64,
+            );
+        }
         let resources = self.draw_resources(&draws);
         // A background image covers the viewport (stretched to it) before any shape.
         let background_draw = match &background_image {
@@ -1103,6 +1192,9 @@ impl Renderer {
         self.textures.prune();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut calls = 0;
+        if shadow_matrix.is_some() {
+            calls += self.record_shadow_pass(&mut encoder, &draws, &resources);
+        }
         self.record_pass(&mut encoder, background, |pass| {
             if let Some((key, group)) = &background_draw {
                 pass.set_pipeline(&self.pipelines[key]);
@@ -1180,6 +1272,48 @@ impl Renderer {
     }
 
     /// Records a draw list into a pass; returns the number of draw calls.
+    /// Draws the opaque triangles of the draw list depth-only from the sun into the shadow map; returns the draw
+    /// calls.
+    fn record_shadow_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        draws: &[Draw],
+        resources: &[DrawResources],
+    ) -> usize {
+        let Some(pipeline) = self.shadow.pipeline.as_ref() else { return 0 };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow map"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.shadow.view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.shadow_group, &[]);
+        let mut calls = 0;
+        for (d, r) in draws.iter().zip(resources) {
+            let casts = d.key.topology == Topology::Triangles && !d.key.blend && !d.key.sprite && !d.key.background;
+            if !casts || d.instances.is_empty() {
+                continue;
+            }
+            let mesh = &self.meshes[&d.mesh];
+            pass.set_vertex_buffer(1, r.instances.slice(..));
+            for part in &mesh.parts {
+                pass.set_vertex_buffer(0, part.vertices.slice(..));
+                pass.set_index_buffer(part.indices.slice(..), wgpu::IndexFormat::Uint32);
+                let count = if mesh.is_whole() { d.count } else { part.index_count };
+                pass.draw_indexed(0..count, 0, 0..d.instances.len() as u32);
+            }
+            calls += 1;
+        }
+        calls
+    }
+
     fn issue(&self, pass: &mut wgpu::RenderPass<'_>, draws: &[Draw], resources: &[DrawResources]) -> usize {
         for (d, r) in draws.iter().zip(resources) {
             let mesh = &self.meshes[&d.mesh];
@@ -1278,6 +1412,27 @@ fn check_size(width: u32, height: u32) -> Result<(), ViewerError> {
         return Err(ViewerError::Size(width, height));
     }
     Ok(())
+}
+
+/// Texels a side of the shadow map.
+const SHADOW_MAP_SIZE: u32 = 2048;
+
+/// The globals group: the uniforms, the shadow map and its comparison sampler.
+fn globals_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    globals: &wgpu::Buffer,
+    shadow: &ShadowMap,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("globals"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&shadow.view) },
+            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&shadow.sampler) },
+        ],
+    })
 }
 
 /// 4 when the adapter can multisample both targets 4×, else 1.

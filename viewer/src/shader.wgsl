@@ -26,6 +26,10 @@ struct Globals {
     fog_color: vec4<f32>,
     // x: front or density, y: back.
     fog_params: vec4<f32>,
+    // Eye-relative world to the shadow map's clip space; counts.z is the shadowing light's index + 1 (0: none).
+    shadow_matrix: mat4x4<f32>,
+    // x: depth bias, y: one texel of the map.
+    shadow_params: vec4<f32>,
     // SCENE_LIGHTS is replaced by the renderer's constant when the shader is built (one definition).
     lights: array<Light, SCENE_LIGHTS>,
 };
@@ -60,6 +64,8 @@ struct Object {
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(0) var<uniform> object: Object;
 @group(1) @binding(1) var tex: texture_2d<f32>;
 @group(1) @binding(2) var tex_sampler: sampler;
@@ -90,6 +96,8 @@ struct VertexOut {
     @location(2) base: vec4<f32>,
     @location(3) lit: vec4<f32>,
     @location(4) uv: vec2<f32>,
+    // GOURAUD: the shadowing light's term, shadowed per pixel.
+    @location(5) sun: vec4<f32>,
 };
 
 fn base_color(vertex_color: vec4<f32>) -> vec4<f32> {
@@ -99,9 +107,41 @@ fn base_color(vertex_color: vec4<f32>) -> vec4<f32> {
     return object.diffuse;
 }
 
+// How much of the sun reaches `world`: 3 × 3 percentage-closer filtering of the shadow map (1 outside it).
+fn sunlit(world: vec3<f32>) -> f32 {
+    let p = globals.shadow_matrix * vec4<f32>(world, 1.0);
+    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
+    if (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || p.z < 0.0 || p.z > 1.0) {
+        return 1.0;
+    }
+    let texel = globals.shadow_params.y;
+    var sum = 0.0;
+    for (var dy = -1; dy <= 1; dy = dy + 1) {
+        for (var dx = -1; dx <= 1; dx = dx + 1) {
+            let at = uv + vec2<f32>(f32(dx), f32(dy)) * texel;
+            sum = sum + textureSampleCompareLevel(shadow_map, shadow_sampler, at, p.z - globals.shadow_params.x);
+        }
+    }
+    return sum / 9.0;
+}
+
+// The lit colour without the shadowing light's term, and that term unshadowed (GOURAUD adds it per pixel).
+struct Lit {
+    color: vec4<f32>,
+    sun: vec3<f32>,
+};
+
 fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
+    let l = lighting(world, n_in, base);
+    return vec4<f32>(l.color.rgb + l.sun * sunlit(world), l.color.a);
+}
+
+fn lighting(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> Lit {
+    var out: Lit;
+    out.sun = vec3<f32>(0.0);
     if (object.flags.y == 0u) {
-        return base;
+        out.color = base;
+        return out;
     }
     let n = normalize(n_in);
     let v = normalize(globals.eye.xyz - world);
@@ -136,9 +176,15 @@ fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
             let h = normalize(l + v);
             spec = pow(max(dot(n, h), 0.0), object.specular.w);
         }
-        color = color + attenuation * light.color.rgb * (base.rgb * ndl + object.specular.rgb * spec);
+        let term = attenuation * light.color.rgb * (base.rgb * ndl + object.specular.rgb * spec);
+        if (i + 1u == globals.counts.z) {
+            out.sun = term;
+        } else {
+            color = color + term;
+        }
     }
-    return vec4<f32>(color, base.a);
+    out.color = vec4<f32>(color, base.a);
+    return out;
 }
 
 @vertex
@@ -187,15 +233,21 @@ fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
     out.base = base_color(in.color);
     out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
     out.lit = vec4<f32>(0.0);
+    out.sun = vec4<f32>(0.0);
     if (object.flags.x == 1u) {
-        out.lit = shade(out.world, out.normal, out.base);
+        let l = lighting(out.world, out.normal, out.base);
+        out.lit = l.color;
+        out.sun = vec4<f32>(l.sun, 0.0);
     }
     return out;
 }
 
 fn surface(in: VertexOut) -> vec4<f32> {
     if (object.flags.x == 1u) {
-        return in.lit;
+        if (globals.counts.z == 0u) {
+            return in.lit;
+        }
+        return vec4<f32>(in.lit.rgb + in.sun.rgb * sunlit(in.world), in.lit.a);
     }
     if (object.flags.x == 0u) {
         // One normal per face, from the screen-space derivatives of the position, turned towards the normal given.
@@ -272,4 +324,11 @@ fn vs_background(@builtin(vertex_index) i: u32) -> BackgroundOut {
 @fragment
 fn fs_background(in: BackgroundOut) -> @location(0) vec4<f32> {
     return vec4<f32>(textureSample(tex, tex_sampler, in.uv).rgb, 1.0);
+}
+
+// The shadow map's pass: the opaque triangles seen from the sun, depth only.
+@vertex
+fn vs_shadow(@location(0) position: vec3<f32>, inst: InstanceIn) -> @builtin(position) vec4<f32> {
+    let model = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
+    return globals.shadow_matrix * model * vec4<f32>(position, 1.0);
 }

@@ -200,3 +200,49 @@ fn run_bad() -> String {
     assert!(!r.status.success());
     String::from_utf8_lossy(&r.stderr).to_string()
 }
+
+/// The sun's shadows on the demo terrain: the lee sides of its ridges get darker, nothing gets lighter.
+#[test]
+fn shadows_darken_the_lee_of_the_terrains_ridges() {
+    let dir = std::env::temp_dir().join(format!("viewer-shadows-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |mode: &str| {
+        let out = dir.join(format!("{mode}.png"));
+        let r = Command::new(env!("CARGO_BIN_EXE_viewer"))
+            .args([
+                "--headless",
+                "--iterations",
+                "8",
+                "--size",
+                "400x300",
+                "--no-rain",
+                "--msaa",
+                "off",
+                "--shadows",
+                mode,
+            ])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        (String::from_utf8_lossy(&r.stdout).to_string(), image::open(&out).unwrap().to_rgba8())
+    };
+    let (on, shadowed) = run("on");
+    let (off, plain) = run("off");
+    assert!(on.contains(", shadows)") && off.contains("no shadows"), "{on}\n{off}");
+    let (mut darker, mut lighter) = (0, 0);
+    for (a, b) in plain.pixels().zip(shadowed.pixels()) {
+        let (sum_a, sum_b) =
+            (a.0[..3].iter().map(|&c| c as i32).sum::<i32>(), b.0[..3].iter().map(|&c| c as i32).sum::<i32>());
+        if sum_b < sum_a - 9 {
+            darker += 1;
+        }
+        if sum_b > sum_a + 3 {
+            lighter += 1;
+        }
+    }
+    // The demo's sun stands 53° high: the steeper lee slopes of a 257² fractal (about 0.2 % of this frame).
+    assert!(darker > 100, "{darker} pixels in shadow");
+    assert_eq!(lighter, 0, "a shadow never lights");
+}

@@ -535,3 +535,66 @@ fn msaa_smooths_the_stair_steps_of_a_silhouette() {
     assert_eq!(r.set_msaa(false), 1);
     assert_eq!(r.render(&mut u, None).unwrap(), hard);
 }
+
+/// The sun's shadow: a floating square lit from the side darkens the ground on its lee side only (and nothing with
+/// shadows off, or for a light that is not the brightest directional one).
+#[test]
+fn the_brightest_directional_light_casts_shadows_on_the_lee_side() {
+    let build = |sun_first: bool| {
+        let (mut u, root) = world();
+        let quad = |u: &mut VirtualUniverse, h: f32, z: f32| {
+            u.add_geometry(
+                GeometryBuilder::new(Primitive::Triangles)
+                    .coordinates(vec![-h, -h, z, h, -h, z, h, h, z, -h, -h, z, h, h, z, -h, h, z])
+                    .normals([0.0, 0.0, 1.0].repeat(6))
+                    .build()
+                    .unwrap(),
+            )
+        };
+        let lit = u.add_appearance(Appearance::new().with_material(Material {
+            diffuse: Vec3::ONE,
+            specular: Vec3::ZERO,
+            ..Material::default()
+        }));
+        for (h, z) in [(2.0, -1.0), (0.3, -0.5)] {
+            let g = quad(&mut u, h, z);
+            let s = u.new_shape(&[g], Some(lit)).unwrap();
+            u.add_child(root, s).unwrap();
+        }
+        let everywhere = BoundingSphere::new(Vec3::ZERO, 100.0).unwrap();
+        // Travelling to +x and −z: the square's shadow falls 0.5 to its +x side on the ground.
+        let sun = Light::directional(Vec3::ONE, Vec3::new(1.0, 0.0, -1.0)).with_influencing_bounds(everywhere);
+        let dim = Light::directional(Vec3::splat(0.2), Vec3::new(-1.0, 0.0, -1.0)).with_influencing_bounds(everywhere);
+        for l in if sun_first { [sun, dim] } else { [dim, sun] } {
+            let l = u.new_light(l).unwrap();
+            u.add_child(root, l).unwrap();
+        }
+        u.add_branch_graph(u.default_locale(), root).unwrap();
+        u
+    };
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    assert!(!r.shadows(), "off by default in the library");
+    let mut u = build(true);
+    let plain = r.render(&mut u, None).unwrap();
+    r.set_shadows(true);
+    let shadowed = r.render(&mut u, None).unwrap();
+    // The ground to the +x side of the square (its lee) and to the −x side (facing the sun).
+    let (lee, sunny) = ((45, 32), (19, 32));
+    let at = |img: &image::RgbaImage, (x, y): (u32, u32)| img.get_pixel(x, y).0[0] as i32;
+    assert!(at(&plain, lee) > 150, "lit without shadows: {}", at(&plain, lee));
+    assert!(
+        at(&shadowed, lee) < at(&plain, lee) - 100,
+        "the lee is in shadow: {} vs {}",
+        at(&shadowed, lee),
+        at(&plain, lee)
+    );
+    assert!((at(&shadowed, sunny) - at(&plain, sunny)).abs() <= 1, "the sunny side stays");
+    assert_eq!(centre(&shadowed), centre(&plain), "the square itself is lit");
+    let changed = plain.pixels().zip(shadowed.pixels()).filter(|(a, b)| a != b).count();
+    assert!(changed < (SIZE * SIZE / 4) as usize, "only the shadow changes ({changed} pixels)");
+    // The light order does not matter: the brightest one casts.
+    let mut u = build(false);
+    assert_eq!(r.render(&mut u, None).unwrap(), shadowed);
+    r.set_shadows(false);
+    assert_eq!(r.render(&mut u, None).unwrap(), plain);
+}
