@@ -12,6 +12,7 @@ pub mod grid;
 pub mod heightmap;
 pub mod io;
 pub mod lakes;
+pub mod lod;
 pub mod mesh;
 pub mod morphology;
 pub mod watershed;

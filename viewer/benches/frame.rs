@@ -4,7 +4,7 @@
 //! the renderer's own overhead; and 100k box drops (a by-reference PointArray drawn as Box sprites, every point
 //! moved each frame) against the 100k cube instances, frames alternating in the same run.
 //!
-//! `cargo bench -p viewer --bench frame [-- NAME]` (NAME: terrain, 100k, 1m or drops; all when left out)
+//! `cargo bench -p viewer --bench frame [-- NAME]` (NAME: terrain, 100k, 1m, drops or lod; all when left out)
 
 use std::time::Instant;
 
@@ -164,5 +164,67 @@ fn main() {
     }
     if run("drops") {
         drops_vs_cubes(w, h, 7);
+    }
+    if run("lod") {
+        lod_vs_full(&mut r, w, h);
+    }
+}
+
+/// The demo terrain by level of detail against its full mesh, at 513², 2049² and 4097² (the full 4097² mesh only
+/// with `LOD_FULL_4097=1`: 800 MB of vertices), frames taking turns (full, LOD, full, …), each frame a tick (the
+/// LOD's choice of chunks) and a render; medians of 5 rounds.
+fn lod_vs_full(r: &mut Renderer, w: u32, h: u32) {
+    println!("  level of detail against the full mesh (one pixel of error at {w}×{h}):");
+    for iterations in [9u32, 11, 12] {
+        let side = (1usize << iterations) + 1;
+        let full_too = iterations < 12 || std::env::var_os("LOD_FULL_4097").is_some();
+        let build = |lod: bool| {
+            let mut p = viewer::demo::DemoParams { iterations, lod, ..Default::default() };
+            p.water.rain = false;
+            let t = Instant::now();
+            let mut s = viewer::demo::DemoScene::build(&p).unwrap();
+            s.set_viewport(w, h);
+            s.universe.tick(0, &[]).unwrap();
+            (s, t.elapsed().as_secs_f64())
+        };
+        let mut lod = build(true);
+        let mut full = full_too.then(|| build(false));
+        let (mut tf, mut tl, mut clock) = (Vec::new(), Vec::new(), 16);
+        let (mut tris_full, mut tris_lod) = (0, 0);
+        for _ in 0..5 {
+            if let Some((f, _)) = &mut full {
+                let t = Instant::now();
+                f.universe.tick(clock, &[]).unwrap();
+                drop(r.render(&mut f.universe, None).unwrap());
+                tf.push(t.elapsed().as_secs_f64());
+                tris_full = r.stats.triangles;
+            }
+            let t = Instant::now();
+            lod.0.universe.tick(clock, &[]).unwrap();
+            drop(r.render(&mut lod.0.universe, None).unwrap());
+            tl.push(t.elapsed().as_secs_f64());
+            tris_lod = r.stats.triangles;
+            clock += 16;
+        }
+        let l = median(tl);
+        match full {
+            Some((_, built)) => {
+                let f = median(tf);
+                println!(
+                    "    {side}²: full {:.0} ms/frame ({tris_full} triangles, built in {built:.1} s), LOD {:.0} ms/frame \
+                     ({tris_lod} triangles, built in {:.1} s): {:.2}x faster",
+                    f * 1e3,
+                    l * 1e3,
+                    lod.1,
+                    f / l
+                );
+            }
+            None => println!(
+                "    {side}²: LOD {:.0} ms/frame ({tris_lod} triangles, {:.1} fps, built in {:.1} s); full mesh not drawn",
+                l * 1e3,
+                1.0 / l,
+                lod.1
+            ),
+        }
     }
 }

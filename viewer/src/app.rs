@@ -358,6 +358,9 @@ impl Running {
     fn frame(&mut self, read_back: bool) -> Result<Option<image::RgbaImage>, Box<dyn std::error::Error>> {
         let now = self.start.elapsed().as_millis() as i64;
         let events = std::mem::take(&mut self.events);
+        if let Shown::Demo(d) = &self.scene {
+            d.set_viewport(self.config.width, self.config.height);
+        }
         self.scene.universe().tick(now, &events)?;
         self.pick_under_cursor();
         self.renderer.draw(self.scene.universe(), None)?;

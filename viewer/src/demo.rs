@@ -13,11 +13,15 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+use std::cell::RefCell;
+use std::rc::Rc;
+
 use glam::Vec3;
 use scenegraph::behavior::{KeyNavigatorBehavior, OrbitBehavior};
 use scenegraph::interpolate::{Alpha, RotationInterpolator};
 use scenegraph::*;
 use terrain::grid::ColorRamp;
+use terrain::lod::{ChunkTree, LodParams, TerrainLod, VertexColors};
 use terrain::morphology::{MorphOp, StructuringElement};
 use terrain::watershed::{Drain, rain_watershed, watershed_lines};
 use terrain::{FractalParams, HeightMap, generate};
@@ -61,6 +65,9 @@ pub struct DemoParams {
     pub transparency: f32,
     /// Turn the terrain slowly (one turn a minute).
     pub spin: bool,
+    /// Draw the terrain by level of detail (chunks chosen per frame within a pixel of error) instead of as one
+    /// full mesh.
+    pub lod: bool,
     /// The rain.
     pub water: WaterDemo,
 }
@@ -253,6 +260,7 @@ impl Default for DemoParams {
             shading: ShadeModel::Phong,
             transparency: 0.0,
             spin: false,
+            lod: false,
             water: WaterDemo::default(),
         }
     }
@@ -260,8 +268,8 @@ impl Default for DemoParams {
 
 impl DemoParams {
     fn terrain_differs(&self, o: &DemoParams) -> bool {
-        (self.iterations, self.roughness, self.seed, self.morphology, &self.element, self.basins)
-            != (o.iterations, o.roughness, o.seed, o.morphology, &o.element, o.basins)
+        (self.iterations, self.roughness, self.seed, self.morphology, &self.element, self.basins, self.lod)
+            != (o.iterations, o.roughness, o.seed, o.morphology, &o.element, o.basins, o.lod)
             || self.terrain_file != o.terrain_file
     }
 }
@@ -293,6 +301,8 @@ pub struct DemoScene {
     pub turntable: NodeId,
     /// The rain, attached under `water_root`.
     pub water: Option<WaterScene>,
+    /// The terrain's level of detail, when it is drawn so (`terrain` is then the Group of its chunks).
+    pub lod: Option<Rc<RefCell<TerrainLod>>>,
 }
 
 /// Builds the demo scene (shorthand for [`DemoScene::build`]).
@@ -313,8 +323,8 @@ impl DemoScene {
         ] {
             u.set_appearance_capability(appearance, c)?;
         }
-        let (map, geometry) = terrain_mesh(params, &Progress::new(4)).map_err(unsend)?;
-        let (terrain_branch, terrain) = terrain_nodes(&mut u, geometry, appearance)?;
+        let (map, mesh) = terrain_mesh(params, &Progress::new(4)).map_err(unsend)?;
+        let (terrain_branch, terrain, lod) = terrain_nodes(&mut u, &map, mesh, appearance)?;
         let turntable = u.new_transform_group(Transform3D::IDENTITY);
         u.set_capability(turntable, Capability::AllowTransformWrite)?;
         let place = u.new_transform_group(placement(&map, params.terrain_file.is_some())?);
@@ -396,6 +406,7 @@ impl DemoScene {
             spin,
             turntable,
             water,
+            lod,
         })
     }
 
@@ -440,8 +451,11 @@ impl DemoScene {
     pub fn install(&mut self, prepared: Prepared) -> Result<(), Box<dyn std::error::Error>> {
         let Prepared { params, terrain, water } = prepared;
         let u = &mut self.universe;
-        if let Some((map, geometry)) = terrain {
-            let (branch, shape) = terrain_nodes(u, geometry, self.appearance)?;
+        if let Some((map, mesh)) = terrain {
+            let (branch, shape, lod) = terrain_nodes(u, &map, mesh, self.appearance)?;
+            if let Some(old) = self.lod.take() {
+                old.borrow_mut().remove(u)?;
+            }
             let old_geometries = match u.node_kind(self.terrain)? {
                 NodeKind::Shape3D(s) => s.geometries.clone(),
                 _ => Vec::new(),
@@ -455,6 +469,7 @@ impl DemoScene {
             self.map = map;
             self.terrain_branch = branch;
             self.terrain = shape;
+            self.lod = lod;
         }
         let rebuilt = water.is_some();
         if let Some(sim) = water {
@@ -504,6 +519,13 @@ impl DemoScene {
 }
 
 impl DemoScene {
+    /// Tells the terrain's level of detail the viewport's size (its pixel error is measured there).
+    pub fn set_viewport(&self, width: u32, height: u32) {
+        if let Some(lod) = &self.lod {
+            lod.borrow_mut().set_viewport(width, height);
+        }
+    }
+
     /// The detachable BranchGroup holding the terrain's shape (a pick root for the terrain alone).
     pub fn terrain_branch(&self) -> NodeId {
         self.terrain_branch
@@ -599,7 +621,7 @@ fn placement(map: &HeightMap, from_file: bool) -> scenegraph::Result<Transform3D
 
 /// Makes the terrain of `p` — generated or read, filtered, meshed and coloured — reporting each step to
 /// `progress` (this runs on a worker thread for the window).
-pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(HeightMap, GeometryArray), JobError> {
+pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(HeightMap, TerrainMesh), JobError> {
     let size = (1usize << p.iterations.clamp(1, 12)) as f32;
     let fp = FractalParams {
         roughness: p.roughness,
@@ -624,27 +646,59 @@ pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(Heigh
         progress.begin("morphology")?;
         map = terrain::morphology::apply(&map, op, &p.element)?;
     }
+    if p.lod {
+        progress.begin("level-of-detail tree")?;
+        let tree = ChunkTree::new(&map, LodParams::default().chunk)?;
+        let colors = if p.basins {
+            progress.begin("watershed basins")?;
+            VertexColors::PerVertex(std::sync::Arc::new(basin_colors(&map)))
+        } else {
+            VertexColors::Ramp(ColorRamp::default())
+        };
+        return Ok((map, TerrainMesh::Lod(tree, colors)));
+    }
     progress.begin("mesh")?;
     let mut g = terrain::mesh::terrain_geometry(&map, &ColorRamp::default())?;
     if p.basins {
         progress.begin("watershed basins")?;
         g.set_colors(0, &basin_colors(&map))?;
     }
-    Ok((map, g))
+    Ok((map, TerrainMesh::Full(g)))
 }
 
-/// A detachable BranchGroup holding the terrain's shape of `geometry`; returns the branch and the shape.
+/// A terrain's drawing, made off the frame loop: one full mesh, or the chunk tree of its level of detail.
+pub enum TerrainMesh {
+    /// The whole grid as one indexed triangle array.
+    Full(GeometryArray),
+    /// Chunks made as the view needs them, and their colours.
+    Lod(ChunkTree, VertexColors),
+}
+
+/// A detachable BranchGroup holding the terrain: the shape of a full mesh, or the Group of a level-of-detail
+/// terrain's chunks (with its Behavior); returns the branch, the shape or Group, and the level of detail.
+#[allow(clippy::type_complexity)]
 fn terrain_nodes(
     u: &mut VirtualUniverse,
-    geometry: GeometryArray,
+    map: &HeightMap,
+    mesh: TerrainMesh,
     appearance: AppearanceId,
-) -> scenegraph::Result<(NodeId, NodeId)> {
-    let g = u.add_geometry(geometry);
-    let shape = u.new_shape(&[g], Some(appearance))?;
+) -> Result<(NodeId, NodeId, Option<Rc<RefCell<TerrainLod>>>), Box<dyn std::error::Error>> {
     let branch = u.new_branch_group();
     u.set_capability(branch, Capability::AllowDetach)?;
-    u.add_child(branch, shape)?;
-    Ok((branch, shape))
+    let (node, lod) = match mesh {
+        TerrainMesh::Full(geometry) => {
+            let g = u.add_geometry(geometry);
+            (u.new_shape(&[g], Some(appearance))?, None)
+        }
+        TerrainMesh::Lod(tree, colors) => {
+            let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?.into();
+            let (lod, group, _) =
+                TerrainLod::attach(u, map.clone(), tree, colors, appearance, LodParams::default(), everywhere)?;
+            (group, Some(lod))
+        }
+    };
+    u.add_child(branch, node)?;
+    Ok((branch, node, lod))
 }
 
 /// Per-vertex RGB colours of the rain-watershed basins: one hue per basin, shaded by height, watershed lines dark.
@@ -737,6 +791,30 @@ mod tests {
         s.apply(&DemoParams { morphology: Some(MorphOp::Erosion), ..small() }).unwrap();
         assert!(s.map.data().iter().zip(&heights).all(|(e, h)| e <= h), "erosion lowers or keeps every height");
         assert!(s.map.data() != heights.as_slice());
+    }
+
+    #[test]
+    fn the_terrain_by_level_of_detail_draws_chunks_picks_and_swaps_cleanly() {
+        let lod = DemoParams { lod: true, iterations: 7, ..small() };
+        let mut s = DemoScene::build(&lod).unwrap();
+        s.set_viewport(320, 180);
+        s.universe.tick(0, &[]).unwrap();
+        let stats = s.lod.as_ref().expect("drawn by level of detail").borrow().stats();
+        assert!(stats.chunks > 0 && stats.triangles > 0, "{stats:?}");
+        // The cursor over the middle reads the full grid's height there, through the chunks.
+        let info = crate::hover::Hover::default().probe(&s, (320, 180), (160.0, 90.0)).unwrap().unwrap();
+        let surface = terrain::grid::surface_at(&s.map, info.map.0, info.map.1).unwrap();
+        assert!((info.height - surface.height).abs() < 1e-4);
+        // Basins colour the chunks too.
+        s.apply(&DemoParams { basins: true, ..lod.clone() }).unwrap();
+        s.universe.tick(20, &[]).unwrap();
+        assert!(s.lod.is_some());
+        // Back to the full mesh: every chunk and its geometry is gone.
+        let chunks = s.universe.children(s.terrain).unwrap().to_vec();
+        s.apply(&DemoParams { lod: false, ..small() }).unwrap();
+        assert!(s.lod.is_none() && chunks.iter().all(|c| s.universe.node_kind(*c).is_err()));
+        assert_eq!(terrain_geometry(&s).vertex_count(), 33 * 33);
+        s.universe.check_invariants().unwrap();
     }
 
     #[test]

@@ -64,9 +64,6 @@ impl Hover {
         canvas.set_shape_location(u, cursor.0, cursor.1)?;
         let Some(hit) = canvas.pick_closest(u)? else { return Ok(None) };
         let (Some(world), Some(to_world)) = (hit.closest_point, hit.local_to_vworld) else { return Ok(None) };
-        if hit.node != Some(scene.terrain) {
-            return Ok(None);
-        }
         let local = to_world.inverse().transform_point3(world);
         let (px, pz) = (local.x as f32, local.z as f32);
         let map = &scene.map;

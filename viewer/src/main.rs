@@ -124,6 +124,9 @@ struct Cli {
     /// Turn the terrain (one turn a minute).
     #[arg(long)]
     spin: bool,
+    /// Draw the terrain by level of detail: chunks chosen every frame within a pixel of height error.
+    #[arg(long)]
+    lod: bool,
     /// Anti-aliasing: auto (4× MSAA on a GPU, none on a software rasteriser, where it costs 3× the frame time),
     /// on (4× wherever supported) or off.
     #[arg(long, value_enum, default_value = "auto")]
@@ -273,6 +276,7 @@ fn params(cli: &Cli) -> Result<DemoParams, String> {
         },
         transparency: cli.transparency,
         spin: cli.spin,
+        lod: cli.lod,
         water: water(cli)?,
     })
 }
@@ -285,6 +289,7 @@ fn headless(
     record: Option<&RecordTarget>,
 ) -> Result<String, Box<dyn std::error::Error>> {
     let mut scene = DemoScene::build(params)?;
+    scene.set_viewport(w, h);
     let mut renderer = Renderer::new_headless(w, h)?;
     let samples = renderer.use_msaa(cli.msaa.into());
     let shadows = renderer.use_shadows(cli.shadows.into());

@@ -181,7 +181,10 @@ pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelSt
             ui.radio_value(&mut params.shading, ShadeModel::Phong, "Phong");
         });
         ui.add(egui::Slider::new(&mut params.transparency, 0.0..=0.9).text("transparency"));
-        ui.checkbox(&mut params.spin, "spin");
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut params.spin, "spin");
+            ui.checkbox(&mut params.lod, "level of detail");
+        });
         ui.separator();
         match &status.recording {
             Some(to) => ui.colored_label(egui::Color32::RED, format!("REC to {to} (R stops)")),

@@ -24,11 +24,10 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
-use scenegraph::GeometryArray;
 use terrain::HeightMap;
 use water::Simulation;
 
-use crate::demo::DemoParams;
+use crate::demo::{DemoParams, TerrainMesh};
 
 /// An error of a job (sent back from the worker's thread).
 pub type JobError = Box<dyn std::error::Error + Send + Sync>;
@@ -99,7 +98,7 @@ pub struct Prepared {
     /// The parameters it was made for.
     pub params: DemoParams,
     /// A new terrain: its map and mesh.
-    pub terrain: Option<(HeightMap, GeometryArray)>,
+    pub terrain: Option<(HeightMap, TerrainMesh)>,
     /// A new rain (`Some(None)`: no rain).
     pub water: Option<Option<Simulation>>,
 }

@@ -1,0 +1,364 @@
+//! The chunk quadtree: every node covers a square of cells, sampled every `step` cells (a leaf samples every cell),
+//! with the largest vertical error its sampled surface makes against the full grid, itself or in its children.
+
+use glam::Vec3;
+use scenegraph::{GeometryArray, GeometryBuilder, Primitive};
+
+use crate::error::{Result, TerrainError};
+use crate::grid::{ColorRamp, cell_triangles};
+use crate::heightmap::HeightMap;
+
+/// One node of the tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChunkNode {
+    /// First vertex column and row it covers.
+    pub x0: usize,
+    /// First vertex row.
+    pub y0: usize,
+    /// Cells a side it covers (a power of two; clipped by the map's edge).
+    pub cells: usize,
+    /// Cells between its samples (1 for a leaf).
+    pub step: usize,
+    /// The largest vertical distance between its sampled surface and the full grid, over it and its descendants
+    /// (so a parent's error is never below a child's).
+    pub error: f32,
+    /// Lowest and highest data height under it.
+    pub min: f32,
+    /// Highest data height under it.
+    pub max: f32,
+    /// Its four children (fewer where the map ends), by index.
+    pub children: Vec<u32>,
+    /// Its parent.
+    pub parent: Option<u32>,
+}
+
+/// A quadtree of chunks over a height map (geomipmapping's levels on a tree, chosen per view by screen-space
+/// error): the root covers the whole map sampled coarsely, each level halves the cells between samples, the leaves
+/// sample every cell.
+#[derive(Clone, Debug)]
+pub struct ChunkTree {
+    nodes: Vec<ChunkNode>,
+    chunk: usize,
+    width: usize,
+    height: usize,
+    cell: f32,
+}
+
+impl ChunkTree {
+    /// The tree of `map` in chunks of `chunk` cells a side (a power of two, at least 2).
+    pub fn new(map: &HeightMap, chunk: usize) -> Result<Self> {
+        if chunk < 2 || !chunk.is_power_of_two() {
+            return Err(TerrainError::InvalidParameter {
+                name: "chunk",
+                reason: format!("{chunk} cells is not a power of two of at least 2"),
+            });
+        }
+        let (w, h) = (map.width(), map.height());
+        if w < 2 || h < 2 {
+            return Err(TerrainError::InvalidParameter { name: "map", reason: format!("a {w}×{h} map has no cell") });
+        }
+        let side = (w - 1).max(h - 1).next_power_of_two().max(chunk);
+        let mut tree = ChunkTree { nodes: Vec::new(), chunk, width: w, height: h, cell: map.cell_size() };
+        tree.build(map, 0, 0, side, None);
+        Ok(tree)
+    }
+
+    /// Adds the node over (`x0`, `y0`) of `cells` cells and its subtree; returns its index.
+    fn build(&mut self, map: &HeightMap, x0: usize, y0: usize, cells: usize, parent: Option<u32>) -> u32 {
+        let id = self.nodes.len() as u32;
+        let step = (cells / self.chunk).max(1);
+        self.nodes.push(ChunkNode {
+            x0,
+            y0,
+            cells,
+            step,
+            error: 0.0,
+            min: f32::INFINITY,
+            max: f32::NEG_INFINITY,
+            children: Vec::new(),
+            parent,
+        });
+        let (own, min, max) = self.own_error(map, id as usize);
+        let mut error = own;
+        let (mut lo, mut hi) = (min, max);
+        if step > 1 {
+            let half = cells / 2;
+            for (dx, dy) in [(0, 0), (half, 0), (0, half), (half, half)] {
+                let (cx, cy) = (x0 + dx, y0 + dy);
+                if cx < self.width - 1 && cy < self.height - 1 {
+                    let c = self.build(map, cx, cy, half, Some(id));
+                    let child = &self.nodes[c as usize];
+                    error = error.max(child.error);
+                    (lo, hi) = (lo.min(child.min), hi.max(child.max));
+                    self.nodes[id as usize].children.push(c);
+                }
+            }
+        }
+        let n = &mut self.nodes[id as usize];
+        (n.error, n.min, n.max) = (error, lo, hi);
+        id
+    }
+
+    /// The node's sample columns (or rows) from `start` over `cells` cells every `step`, clipped to `limit` (the
+    /// last vertex index): the clipped edge is always a sample.
+    fn samples(start: usize, cells: usize, step: usize, limit: usize) -> Vec<usize> {
+        let end = (start + cells).min(limit);
+        let mut s: Vec<usize> = (start..=end).step_by(step).collect();
+        if *s.last().expect("start is a sample") != end {
+            s.push(end);
+        }
+        s
+    }
+
+    fn sample_grid(&self, n: &ChunkNode) -> (Vec<usize>, Vec<usize>) {
+        (Self::samples(n.x0, n.cells, n.step, self.width - 1), Self::samples(n.y0, n.cells, n.step, self.height - 1))
+    }
+
+    /// The largest |full − sampled| height over the node's own vertices, and their data height range.
+    fn own_error(&self, map: &HeightMap, id: usize) -> (f32, f32, f32) {
+        let n = &self.nodes[id];
+        let (xs, ys) = self.sample_grid(n);
+        let nodata = map.nodata();
+        let bad = |x: usize, y: usize| nodata.is_some_and(|m| m[y * self.width + x]);
+        let (mut error, mut lo, mut hi) = (0.0f32, f32::INFINITY, f32::NEG_INFINITY);
+        for (j, pair_y) in ys.windows(2).enumerate() {
+            for (i, pair_x) in xs.windows(2).enumerate() {
+                let (ax, bx, ay, by) = (pair_x[0], pair_x[1], pair_y[0], pair_y[1]);
+                let corner = [(ax, ay), (bx, ay), (ax, by), (bx, by)];
+                if corner.iter().any(|&(x, y)| bad(x, y)) {
+                    continue;
+                }
+                let (h00, h10, h01, h11) = (map.at(ax, ay), map.at(bx, ay), map.at(ax, by), map.at(bx, by));
+                // Every full vertex of the sampled cell (its right and bottom edges belong to the next cells, except
+                // at the node's end).
+                let x_end = if i + 2 == xs.len() { bx } else { bx - 1 };
+                let y_end = if j + 2 == ys.len() { by } else { by - 1 };
+                for y in ay..=y_end {
+                    for x in ax..=x_end {
+                        if bad(x, y) {
+                            continue;
+                        }
+                        let z = map.at(x, y);
+                        (lo, hi) = (lo.min(z), hi.max(z));
+                        if n.step == 1 {
+                            continue;
+                        }
+                        let fx = (x - ax) as f32 / (bx - ax) as f32;
+                        let fz = (y - ay) as f32 / (by - ay) as f32;
+                        // The grid's split: the diagonal from (ax, ay) to (bx, by), as `cell_triangles`.
+                        let s = if fz >= fx {
+                            h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx
+                        } else {
+                            h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz
+                        };
+                        error = error.max((z - s).abs());
+                    }
+                }
+            }
+        }
+        (error, lo, hi)
+    }
+
+    /// The nodes (index 0 is the root).
+    pub fn nodes(&self) -> &[ChunkNode] {
+        &self.nodes
+    }
+
+    /// Cells a side of a chunk.
+    pub fn chunk(&self) -> usize {
+        self.chunk
+    }
+
+    /// The nodes to draw for an eye at `eye` (the map's coordinates: x and z in map units, y height): the coarsest
+    /// whose error, seen from the eye, stays within `max_pixels`, given `pixels_per_radian` (the viewport's width
+    /// over 2 tan(½ horizontal field of view)). Together they cover every cell once.
+    pub fn select(&self, eye: Vec3, pixels_per_radian: f32, max_pixels: f32, out: &mut Vec<u32>) {
+        out.clear();
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = vec![0u32];
+        while let Some(id) = stack.pop() {
+            let n = &self.nodes[id as usize];
+            let enough = n.children.is_empty() || {
+                let d = self.distance(n, eye).max(1e-6);
+                n.error * pixels_per_radian / d <= max_pixels
+            };
+            if enough {
+                out.push(id);
+            } else {
+                stack.extend(n.children.iter().rev());
+            }
+        }
+    }
+
+    /// [`select`](Self::select) for a parallel view: every node seen from the same distance, `pixels_per_unit`
+    /// pixels a height unit.
+    pub fn select_flat(&self, pixels_per_unit: f32, max_pixels: f32, out: &mut Vec<u32>) {
+        out.clear();
+        let mut stack = if self.nodes.is_empty() { vec![] } else { vec![0u32] };
+        while let Some(id) = stack.pop() {
+            let n = &self.nodes[id as usize];
+            if n.children.is_empty() || n.error * pixels_per_unit <= max_pixels {
+                out.push(id);
+            } else {
+                stack.extend(n.children.iter().rev());
+            }
+        }
+    }
+
+    /// Distance from `eye` to the node's box (0 inside it).
+    fn distance(&self, n: &ChunkNode, eye: Vec3) -> f32 {
+        let c = self.cell;
+        let lower = Vec3::new(n.x0 as f32 * c, n.min, n.y0 as f32 * c);
+        let upper = Vec3::new(
+            ((n.x0 + n.cells).min(self.width - 1)) as f32 * c,
+            n.max,
+            ((n.y0 + n.cells).min(self.height - 1)) as f32 * c,
+        );
+        let lower = if lower.y.is_finite() { lower } else { Vec3::new(lower.x, 0.0, lower.z) };
+        let upper = if upper.y.is_finite() { upper } else { Vec3::new(upper.x, 0.0, upper.z) };
+        (eye.clamp(lower, upper) - eye).length()
+    }
+
+    /// The node's geometry: its samples as an indexed triangle array on the grid's split, with the full grid's
+    /// vertex normals and the ramp's colours (heights `lo..hi` spanning the ramp), and a skirt of `skirt` height
+    /// units hanging from its edges inside the map, which hides the cracks beside coarser or finer neighbours.
+    pub fn geometry(
+        &self,
+        map: &HeightMap,
+        id: u32,
+        ramp: &ColorRamp,
+        lo: f32,
+        hi: f32,
+        skirt: f32,
+    ) -> Result<GeometryArray> {
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        self.geometry_with(map, id, &|_, _, z| ramp.at((z - lo) / span), lo, skirt)
+    }
+
+    /// [`geometry`](Self::geometry) with each vertex's colour from `color(x, y, height)` (basin colours, say);
+    /// nodata vertices sit at `lo`.
+    pub fn geometry_with(
+        &self,
+        map: &HeightMap,
+        id: u32,
+        color: &dyn Fn(usize, usize, f32) -> Vec3,
+        lo: f32,
+        skirt: f32,
+    ) -> Result<GeometryArray> {
+        let n = self
+            .nodes
+            .get(id as usize)
+            .ok_or(TerrainError::InvalidParameter { name: "chunk", reason: format!("no node {id}") })?;
+        let (xs, ys) = self.sample_grid(n);
+        let (cols, rows) = (xs.len(), ys.len());
+        let nodata = map.nodata();
+        let w = self.width;
+        let bad = |x: usize, y: usize| nodata.is_some_and(|m| m[y * w + x]);
+        let c = self.cell;
+        let (mut coords, mut normals, mut colors) = (Vec::new(), Vec::new(), Vec::new());
+        let push =
+            |coords: &mut Vec<f32>, normals: &mut Vec<f32>, colors: &mut Vec<f32>, x: usize, y: usize, dy: f32| {
+                let z = if bad(x, y) { lo } else { map.at(x, y) };
+                coords.extend_from_slice(&[x as f32 * c, z - dy, y as f32 * c]);
+                normals.extend_from_slice(&vertex_normal(map, x, y).to_array());
+                colors.extend_from_slice(&color(x, y, z).to_array());
+            };
+        for &y in &ys {
+            for &x in &xs {
+                push(&mut coords, &mut normals, &mut colors, x, y, 0.0);
+            }
+        }
+        let mut indices = Vec::new();
+        for j in 0..rows - 1 {
+            for i in 0..cols - 1 {
+                for t in cell_triangles(i, j, cols) {
+                    let at = |k: u32| (xs[k as usize % cols], ys[k as usize / cols]);
+                    if t.iter().any(|&k| {
+                        let (x, y) = at(k);
+                        bad(x, y)
+                    }) {
+                        continue;
+                    }
+                    indices.extend_from_slice(&t);
+                }
+            }
+        }
+        // Skirts on the edges that meet another chunk (not the map's own border).
+        if skirt > 0.0 {
+            let edges: [(bool, Vec<usize>); 4] = [
+                (n.y0 > 0, (0..cols).collect()),
+                (ys[rows - 1] < self.height - 1, (0..cols).map(|i| (rows - 1) * cols + i).collect()),
+                (n.x0 > 0, (0..rows).map(|j| j * cols).collect()),
+                (xs[cols - 1] < self.width - 1, (0..rows).map(|j| j * cols + cols - 1).collect()),
+            ];
+            for (inner, edge) in edges {
+                if !inner {
+                    continue;
+                }
+                let first = (coords.len() / 3) as u32;
+                for &k in &edge {
+                    push(&mut coords, &mut normals, &mut colors, xs[k % cols], ys[k / cols], skirt);
+                }
+                for (e, pair) in edge.windows(2).enumerate() {
+                    let (a, b) = (pair[0] as u32, pair[1] as u32);
+                    let (a2, b2) = (first + e as u32, first + e as u32 + 1);
+                    let (xa, ya) = (xs[pair[0] % cols], ys[pair[0] / cols]);
+                    let (xb, yb) = (xs[pair[1] % cols], ys[pair[1] / cols]);
+                    if bad(xa, ya) || bad(xb, yb) {
+                        continue;
+                    }
+                    indices.extend_from_slice(&[a, b, b2, a, b2, a2]);
+                }
+            }
+        }
+        if indices.is_empty() {
+            return Err(TerrainError::InvalidParameter {
+                name: "chunk",
+                reason: "no triangle has data at all three corners".into(),
+            });
+        }
+        GeometryBuilder::new(Primitive::Triangles)
+            .coordinates(coords)
+            .normals(normals)
+            .colors3(colors)
+            .indices(indices)
+            .build()
+            .map_err(|e| TerrainError::InvalidParameter { name: "chunk", reason: e.to_string() })
+    }
+
+    /// How deep a node's skirt hangs: its grandparent's error (the coarsest neighbour a view's selection puts beside
+    /// it is rarely more than two levels up), at least its own and a hundredth of a cell.
+    pub fn skirt(&self, id: u32) -> f32 {
+        let mut n = &self.nodes[id as usize];
+        let own = n.error;
+        for _ in 0..2 {
+            if let Some(p) = n.parent {
+                n = &self.nodes[p as usize];
+            }
+        }
+        n.error.max(own).max(0.01 * self.cell)
+    }
+}
+
+/// The full grid's vertex normal at (`x`, `y`): the sum of the face normals of its triangles with data (as
+/// [`terrain_geometry`](crate::mesh::terrain_geometry) makes it), normalized.
+pub fn vertex_normal(map: &HeightMap, x: usize, y: usize) -> Vec3 {
+    let (w, h) = (map.width(), map.height());
+    let nodata = map.nodata();
+    let me = (y * w + x) as u32;
+    let mut n = Vec3::ZERO;
+    for cy in y.saturating_sub(1)..=y.min(h - 2) {
+        for cx in x.saturating_sub(1)..=x.min(w - 2) {
+            for t in cell_triangles(cx, cy, w) {
+                if !t.contains(&me) || nodata.is_some_and(|m| t.iter().any(|&i| m[i as usize])) {
+                    continue;
+                }
+                let p = t.map(|i| crate::grid::vertex(map, i as usize % w, i as usize / w));
+                n += (p[1] - p[0]).cross(p[2] - p[0]);
+            }
+        }
+    }
+    n.normalize_or(Vec3::Y)
+}

@@ -1,0 +1,192 @@
+//! The level-of-detail chunk tree: selections tile the map exactly, errors are exact and grow up the tree, chunk
+//! meshes carry the full grid's normals, and the scene keeps to the view's choice within its cache budget.
+
+use glam::Vec3;
+use scenegraph::*;
+use terrain::grid::ColorRamp;
+use terrain::lod::{ChunkTree, LodParams, TerrainLod, VertexColors};
+use terrain::{FractalParams, HeightMap, generate};
+
+/// Marks the cells the selected nodes cover; every cell must be covered exactly once.
+fn assert_tiles(tree: &ChunkTree, map: &HeightMap, selected: &[u32]) {
+    let (w, h) = (map.width() - 1, map.height() - 1);
+    let mut seen = vec![0u8; w * h];
+    for &id in selected {
+        let n = &tree.nodes()[id as usize];
+        for y in n.y0..(n.y0 + n.cells).min(h) {
+            for x in n.x0..(n.x0 + n.cells).min(w) {
+                seen[y * w + x] += 1;
+            }
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1), "every cell once: {} cells not", seen.iter().filter(|&&s| s != 1).count());
+}
+
+#[test]
+fn every_selection_tiles_the_map_once() {
+    for (w, h) in [(129, 129), (50, 40), (33, 97)] {
+        let full = generate(&FractalParams::new(7, 3)).unwrap();
+        let data: Vec<f32> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| full.at(x, y)).collect();
+        let map = HeightMap::new(w, h, data, 1.0).unwrap();
+        let tree = ChunkTree::new(&map, 8).unwrap();
+        let mut sel = Vec::new();
+        for eye in [Vec3::new(10.0, 30.0, 10.0), Vec3::new(-500.0, 900.0, 40.0), Vec3::new(25.0, 5.0, 20.0)] {
+            for px in [0.25, 1.0, 8.0] {
+                tree.select(eye, 800.0, px, &mut sel);
+                assert_tiles(&tree, &map, &sel);
+            }
+        }
+        tree.select(Vec3::ZERO, 1e9, 1e-9, &mut sel);
+        assert!(sel.iter().all(|&id| tree.nodes()[id as usize].step == 1), "no budget: every leaf");
+        tree.select(Vec3::splat(1e9), 1.0, 1e9, &mut sel);
+        assert_eq!(sel, vec![0], "a huge budget: the root alone");
+    }
+}
+
+#[test]
+fn errors_are_exact_and_grow_up_the_tree() {
+    // A 9 × 9 plane with one spike between the root's samples (every 4 cells with chunks of 2).
+    let mut data = vec![0.0f32; 81];
+    data[9 + 1] = 5.0;
+    let map = HeightMap::new(9, 9, data, 1.0).unwrap();
+    let tree = ChunkTree::new(&map, 2).unwrap();
+    let root = &tree.nodes()[0];
+    assert_eq!((root.cells, root.step), (8, 4));
+    assert_eq!(root.error, 5.0, "the spike is missing from the root's samples");
+    assert_eq!((root.min, root.max), (0.0, 5.0));
+    for n in tree.nodes() {
+        for &c in &n.children {
+            assert!(tree.nodes()[c as usize].error <= n.error);
+        }
+        if n.step == 1 {
+            assert_eq!(n.error, 0.0, "a leaf samples every cell");
+        }
+    }
+    // A tilted plane is exact at every level.
+    let plane: Vec<f32> = (0..33 * 33).map(|i| 0.3 * (i % 33) as f32 + 0.7 * (i / 33) as f32).collect();
+    let tree = ChunkTree::new(&HeightMap::new(33, 33, plane, 1.0).unwrap(), 4).unwrap();
+    assert!(tree.nodes().iter().all(|n| n.error < 1e-4), "planes need no detail");
+    assert!(ChunkTree::new(&map, 3).is_err() && ChunkTree::new(&map, 1).is_err());
+}
+
+#[test]
+fn chunk_meshes_carry_the_full_grids_positions_and_normals() {
+    let map = generate(&FractalParams::new(6, 9)).unwrap();
+    let full = terrain::mesh::terrain_geometry(&map, &ColorRamp::default()).unwrap();
+    let (lo, hi) = map.min_max();
+    let tree = ChunkTree::new(&map, 8).unwrap();
+    let w = map.width();
+    for (id, n) in tree.nodes().iter().enumerate() {
+        let g = tree.geometry(&map, id as u32, &ColorRamp::default(), lo, hi, 0.0).unwrap();
+        let d = g.data();
+        let cols = n.cells / n.step + 1;
+        for k in 0..g.vertex_count() {
+            let (x, y) = (n.x0 + (k % cols) * n.step, n.y0 + (k / cols) * n.step);
+            let full_k = y * w + x;
+            assert_eq!(d.coordinate(k), full.data().coordinate(full_k), "node {id} vertex {k}");
+            let (a, b) = (d.normal(k).unwrap(), full.data().normal(full_k).unwrap());
+            assert!(a.distance(b) < 1e-5, "node {id} vertex {k}: {a} vs {b}");
+        }
+    }
+    // With skirts, inner edges get hanging strips; the map's own border none.
+    let leaf = tree.nodes().iter().position(|n| n.step == 1 && n.x0 > 0 && n.y0 > 0).unwrap() as u32;
+    let plain = tree.geometry(&map, leaf, &ColorRamp::default(), lo, hi, 0.0).unwrap();
+    let skirted = tree.geometry(&map, leaf, &ColorRamp::default(), lo, hi, tree.skirt(leaf)).unwrap();
+    assert!(skirted.vertex_count() > plain.vertex_count());
+    assert!(skirted.bounds().lower.y < plain.bounds().lower.y);
+}
+
+#[test]
+fn nodata_cells_stay_outside_every_chunk() {
+    let map = generate(&FractalParams::new(5, 2)).unwrap();
+    let w = map.width();
+    let mut mask = vec![false; w * w];
+    for y in 5..12 {
+        for x in 7..20 {
+            mask[y * w + x] = true;
+        }
+    }
+    let map = map.with_nodata(mask.clone()).unwrap();
+    let (lo, hi) = map.min_max();
+    let tree = ChunkTree::new(&map, 4).unwrap();
+    let mut sel = Vec::new();
+    tree.select(Vec3::new(16.0, 40.0, 16.0), 600.0, 1.0, &mut sel);
+    for &id in &sel {
+        let n = &tree.nodes()[id as usize];
+        let Ok(g) = tree.geometry(&map, id, &ColorRamp::default(), lo, hi, 0.0) else { continue };
+        let cols = n.cells.min(w - 1 - n.x0) / n.step + 1;
+        for t in g.indices().unwrap().chunks(3) {
+            for &k in t {
+                let (x, y) = (n.x0 + (k as usize % cols) * n.step, n.y0 + (k as usize / cols) * n.step);
+                assert!(!mask[y * w + x], "a triangle touches nodata at ({x}, {y})");
+            }
+        }
+    }
+}
+
+/// In a universe: the Behavior attaches the view's chunks every frame, fewer from farther away, and deletes chunks
+/// past the cache budget with their geometry.
+#[test]
+fn the_scene_follows_the_view_within_its_budget() {
+    let map = generate(&FractalParams::new(8, 4)).unwrap(); // 257²
+    let tree = ChunkTree::new(&map, 16).unwrap();
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let eye = u.new_transform_group(Transform3D::IDENTITY);
+    u.set_capability(eye, Capability::AllowTransformWrite).unwrap();
+    let vp = u.new_view_platform(ViewPlatform { activation_radius: 1e5 }).unwrap();
+    u.add_child(eye, vp).unwrap();
+    u.add_child(root, eye).unwrap();
+    u.add_view(View { view_platform: Some(vp), back_clip_distance: 1e5, ..View::default() }).unwrap();
+    let app = u.add_appearance(Appearance::new());
+    let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, 1e5).unwrap().into();
+    let params = LodParams { cache: 4, ..LodParams::default() };
+    let (lod, group, _) =
+        TerrainLod::attach(&mut u, map, tree, VertexColors::Ramp(ColorRamp::default()), app, params, everywhere)
+            .unwrap();
+    u.add_child(root, group).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let place = |u: &mut VirtualUniverse, p: Vec3| {
+        let t = glam::camera::rh::view::look_at_mat4(p, Vec3::new(128.0, 0.0, 128.0), Vec3::Y).inverse();
+        u.set_transform(eye, Transform3D::from_mat4(t).unwrap()).unwrap();
+    };
+    place(&mut u, Vec3::new(128.0, 60.0, 300.0));
+    u.tick(0, &[]).unwrap();
+    let near = lod.borrow().stats();
+    assert!(near.chunks > 1 && near.triangles > 0);
+    assert_eq!(u.children(group).unwrap().len(), near.chunks + 1, "the chunks and the behavior");
+    place(&mut u, Vec3::new(128.0, 3000.0, 4000.0));
+    u.tick(20, &[]).unwrap();
+    let far = lod.borrow().stats();
+    assert!(far.triangles < near.triangles / 2, "far away, coarser: {far:?} vs {near:?}");
+    for k in 0..12 {
+        place(&mut u, Vec3::new(20.0 * k as f32, 40.0, 20.0 * k as f32));
+        u.tick(40 + k * 20, &[]).unwrap();
+        let s = lod.borrow().stats();
+        let live = s.built - s.evicted;
+        assert!(live <= s.chunks + 4, "{live} chunks kept for {} drawn and a cache of 4", s.chunks);
+    }
+    assert!(lod.borrow().stats().evicted > 0);
+    let kept: Vec<_> = lod.borrow().selected().to_vec();
+    assert!(!kept.is_empty());
+    lod.borrow_mut().remove(&mut u).unwrap();
+    assert_eq!(u.children(group).unwrap().len(), 1, "only the behavior is left");
+}
+
+#[test]
+fn chunks_take_per_vertex_colours_of_the_right_length_only() {
+    let map = generate(&FractalParams::new(5, 6)).unwrap();
+    let n = map.width() * map.height();
+    let tree = ChunkTree::new(&map, 8).unwrap();
+    let mut u = VirtualUniverse::new();
+    let app = u.add_appearance(Appearance::new());
+    let b: Bounds = BoundingSphere::new(Vec3::ZERO, 1e4).unwrap().into();
+    let short = VertexColors::PerVertex(std::sync::Arc::new(vec![0.5; 3 * n - 3]));
+    let p = LodParams::default();
+    assert!(TerrainLod::attach(&mut u, map.clone(), tree.clone(), short, app, p, b.clone()).is_err());
+    let red: Vec<f32> = (0..n).flat_map(|_| [1.0, 0.0, 0.0]).collect();
+    let colors = VertexColors::PerVertex(std::sync::Arc::new(red));
+    let g = tree.geometry_with(&map, 0, &|x, y, _| Vec3::new(x as f32, y as f32, 0.0), 0.0, 0.0).unwrap();
+    assert_eq!(g.data().color(1).map(|c| c.truncate()), Some(Vec3::new(tree.nodes()[0].step as f32, 0.0, 0.0)));
+    assert!(TerrainLod::attach(&mut u, map, tree, colors, app, LodParams { pixel_error: 0.0, ..p }, b).is_err());
+}
