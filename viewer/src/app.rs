@@ -308,6 +308,12 @@ impl Running {
     /// shows the worker's progress and can cancel it, and the scene takes the result in when it is done.
     fn apply_panel(&mut self) {
         let Shown::Demo(scene) = &mut self.scene else { return };
+        if let Some(path) = self.status.save.take() {
+            self.status.message = match terrain::io::save(&scene.map, &path) {
+                Ok(()) => format!("wrote {}", path.display()),
+                Err(e) => format!("cannot save: {e}"),
+            };
+        }
         if self.status.cancel.take()
             && let Some((w, _)) = self.worker.take()
         {

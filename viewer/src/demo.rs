@@ -24,7 +24,7 @@ use terrain::grid::ColorRamp;
 use terrain::lod::{ChunkTree, LodParams, TerrainLod, VertexColors};
 use terrain::morphology::{MorphOp, StructuringElement};
 use terrain::watershed::{Drain, rain_watershed, watershed_lines};
-use terrain::{FractalParams, HeightMap, generate};
+use terrain::{FractalMethod, FractalParams, HeightMap, generate};
 use water::scene::{WaterLook, WaterScene};
 
 use crate::prepare::{Job, JobError, Prepared, Progress};
@@ -68,6 +68,16 @@ pub struct DemoParams {
     /// Draw the terrain by level of detail (chunks chosen per frame within a pixel of error) instead of as one
     /// full mesh.
     pub lod: bool,
+    /// How the fractal is generated (midpoint displacement, the thesis's, or diamond-square).
+    pub method: FractalMethod,
+    /// How the basins are found for the basin colouring.
+    pub watershed: WatershedMethod,
+    /// Tint the depressions (where the filled map stands above the terrain: its lakes at the brim) blue.
+    pub lakes_tinted: bool,
+    /// Morph towards a second terrain of this seed (same size, roughness and filter) through the core's Morph.
+    pub morph_seed: Option<u64>,
+    /// The morph's weight of the second terrain, 0..1.
+    pub morph_weight: f32,
     /// The rain.
     pub water: WaterDemo,
 }
@@ -261,6 +271,11 @@ impl Default for DemoParams {
             transparency: 0.0,
             spin: false,
             lod: false,
+            method: FractalMethod::Midpoint,
+            watershed: WatershedMethod::RainLowest,
+            lakes_tinted: false,
+            morph_seed: None,
+            morph_weight: 0.5,
             water: WaterDemo::default(),
         }
     }
@@ -270,8 +285,22 @@ impl DemoParams {
     fn terrain_differs(&self, o: &DemoParams) -> bool {
         (self.iterations, self.roughness, self.seed, self.morphology, &self.element, self.basins, self.lod)
             != (o.iterations, o.roughness, o.seed, o.morphology, &o.element, o.basins, o.lod)
+            || (self.method, self.watershed, self.lakes_tinted, self.morph_seed)
+                != (o.method, o.watershed, o.lakes_tinted, o.morph_seed)
             || self.terrain_file != o.terrain_file
     }
+}
+
+/// How the basin colouring finds its basins.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WatershedMethod {
+    /// Rain runs to the lowest neighbour (the thesis's rule).
+    #[default]
+    RainLowest,
+    /// Rain runs down the steepest drop (D8).
+    RainSteepest,
+    /// Flooding from the regional minima (Meyer's).
+    Flooding,
 }
 
 /// What the demo builds.
@@ -324,7 +353,7 @@ impl DemoScene {
             u.set_appearance_capability(appearance, c)?;
         }
         let (map, mesh) = terrain_mesh(params, &Progress::new(4)).map_err(unsend)?;
-        let (terrain_branch, terrain, lod) = terrain_nodes(&mut u, &map, mesh, appearance)?;
+        let (terrain_branch, terrain, lod) = terrain_nodes(&mut u, &map, mesh, appearance, params.morph_weight)?;
         let turntable = u.new_transform_group(Transform3D::IDENTITY);
         u.set_capability(turntable, Capability::AllowTransformWrite)?;
         let place = u.new_transform_group(placement(&map, params.terrain_file.is_some())?);
@@ -452,12 +481,13 @@ impl DemoScene {
         let Prepared { params, terrain, water } = prepared;
         let u = &mut self.universe;
         if let Some((map, mesh)) = terrain {
-            let (branch, shape, lod) = terrain_nodes(u, &map, mesh, self.appearance)?;
+            let (branch, shape, lod) = terrain_nodes(u, &map, mesh, self.appearance, params.morph_weight)?;
             if let Some(old) = self.lod.take() {
                 old.borrow_mut().remove(u)?;
             }
             let old_geometries = match u.node_kind(self.terrain)? {
                 NodeKind::Shape3D(s) => s.geometries.clone(),
+                NodeKind::Morph(m) => m.geometries.clone(),
                 _ => Vec::new(),
             };
             u.delete_subgraph(self.terrain_branch)?;
@@ -513,6 +543,10 @@ impl DemoScene {
             a.transparency = app.transparency;
         })?;
         u.set_behavior_enable(self.spin, params.spin)?;
+        if params.morph_weight != self.params.morph_weight && matches!(u.node_kind(self.terrain)?, NodeKind::Morph(_)) {
+            let w = params.morph_weight.clamp(0.0, 1.0);
+            u.set_morph_weights(self.terrain, &[1.0 - w, w])?;
+        }
         self.params = params.clone();
         Ok(())
     }
@@ -622,12 +656,47 @@ fn placement(map: &HeightMap, from_file: bool) -> scenegraph::Result<Transform3D
 /// Makes the terrain of `p` — generated or read, filtered, meshed and coloured — reporting each step to
 /// `progress` (this runs on a worker thread for the window).
 pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(HeightMap, TerrainMesh), JobError> {
+    let map = terrain_map(p, p.seed, progress)?;
+    let colors = vertex_colors(&map, p, progress)?;
+    if p.lod && p.morph_seed.is_none() {
+        progress.begin("level-of-detail tree")?;
+        let tree = ChunkTree::new(&map, LodParams::default().chunk)?;
+        let colors = match colors {
+            Some(c) => VertexColors::PerVertex(std::sync::Arc::new(c)),
+            None => VertexColors::Ramp(ColorRamp::default()),
+        };
+        return Ok((map, TerrainMesh::Lod(tree, colors)));
+    }
+    progress.begin("mesh")?;
+    let mut g = terrain::mesh::terrain_geometry(&map, &ColorRamp::default())?;
+    if let Some(c) = &colors {
+        g.set_colors(0, c)?;
+    }
+    if let Some(seed) = p.morph_seed {
+        // The second terrain: the same size, roughness and filter from another seed (the thesis's morphing).
+        let other = terrain_map(p, seed, progress)?;
+        if (other.width(), other.height()) != (map.width(), map.height()) {
+            return Err("the terrain to morph to has another size".into());
+        }
+        let colors = vertex_colors(&other, p, progress)?;
+        let mut h = terrain::mesh::terrain_geometry(&other, &ColorRamp::default())?;
+        if let Some(c) = &colors {
+            h.set_colors(0, c)?;
+        }
+        return Ok((map, TerrainMesh::Morph(Box::new(g), Box::new(h))));
+    }
+    Ok((map, TerrainMesh::Full(Box::new(g))))
+}
+
+/// The height map of `p` for `seed`: generated (by `p.method`) or read, then filtered.
+fn terrain_map(p: &DemoParams, seed: u64, progress: &Progress) -> Result<HeightMap, JobError> {
     let size = (1usize << p.iterations.clamp(1, 12)) as f32;
     let fp = FractalParams {
         roughness: p.roughness,
         amplitude: size * 0.12,
         cell_size: 1.0,
-        ..FractalParams::new(p.iterations, p.seed)
+        method: p.method,
+        ..FractalParams::new(p.iterations, seed)
     };
     let mut map = match &p.terrain_file {
         Some(path) => {
@@ -646,32 +715,47 @@ pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(Heigh
         progress.begin("morphology")?;
         map = terrain::morphology::apply(&map, op, &p.element)?;
     }
-    if p.lod {
-        progress.begin("level-of-detail tree")?;
-        let tree = ChunkTree::new(&map, LodParams::default().chunk)?;
-        let colors = if p.basins {
-            progress.begin("watershed basins")?;
-            VertexColors::PerVertex(std::sync::Arc::new(basin_colors(&map)))
-        } else {
-            VertexColors::Ramp(ColorRamp::default())
-        };
-        return Ok((map, TerrainMesh::Lod(tree, colors)));
+    Ok(map)
+}
+
+/// The vertex colours when they are not the plain height ramp: the basins', and the depressions tinted.
+fn vertex_colors(map: &HeightMap, p: &DemoParams, progress: &Progress) -> Result<Option<Vec<f32>>, JobError> {
+    if !p.basins && !p.lakes_tinted {
+        return Ok(None);
     }
-    progress.begin("mesh")?;
-    let mut g = terrain::mesh::terrain_geometry(&map, &ColorRamp::default())?;
-    if p.basins {
+    let mut colors = if p.basins {
         progress.begin("watershed basins")?;
-        g.set_colors(0, &basin_colors(&map))?;
+        basin_colors(map, p.watershed)?
+    } else {
+        let (lo, hi) = map.min_max();
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        let ramp = ColorRamp::default();
+        map.data().iter().flat_map(|v| ramp.at((v - lo) / span).to_array()).collect()
+    };
+    if p.lakes_tinted {
+        progress.begin("depressions")?;
+        let filled = terrain::depressions::fill_depressions(map);
+        let depth: Vec<f32> = filled.data().iter().zip(map.data()).map(|(f, h)| (f - h).max(0.0)).collect();
+        let deepest = depth.iter().copied().fold(0.0f32, f32::max);
+        let water = Vec3::new(0.12, 0.32, 0.78);
+        for (k, d) in depth.iter().enumerate() {
+            if *d > 0.0 && deepest > 0.0 {
+                let c = Vec3::from_slice(&colors[3 * k..3 * k + 3]).lerp(water, 0.45 + 0.45 * d / deepest);
+                colors[3 * k..3 * k + 3].copy_from_slice(&c.to_array());
+            }
+        }
     }
-    Ok((map, TerrainMesh::Full(g)))
+    Ok(Some(colors))
 }
 
 /// A terrain's drawing, made off the frame loop: one full mesh, or the chunk tree of its level of detail.
 pub enum TerrainMesh {
     /// The whole grid as one indexed triangle array.
-    Full(GeometryArray),
+    Full(Box<GeometryArray>),
     /// Chunks made as the view needs them, and their colours.
     Lod(ChunkTree, VertexColors),
+    /// A Morph between two terrains' meshes (the second weighted by `morph_weight`).
+    Morph(Box<GeometryArray>, Box<GeometryArray>),
 }
 
 /// A detachable BranchGroup holding the terrain: the shape of a full mesh, or the Group of a level-of-detail
@@ -682,13 +766,21 @@ fn terrain_nodes(
     map: &HeightMap,
     mesh: TerrainMesh,
     appearance: AppearanceId,
+    weight: f32,
 ) -> Result<(NodeId, NodeId, Option<Rc<RefCell<TerrainLod>>>), Box<dyn std::error::Error>> {
     let branch = u.new_branch_group();
     u.set_capability(branch, Capability::AllowDetach)?;
     let (node, lod) = match mesh {
         TerrainMesh::Full(geometry) => {
-            let g = u.add_geometry(geometry);
+            let g = u.add_geometry(*geometry);
             (u.new_shape(&[g], Some(appearance))?, None)
+        }
+        TerrainMesh::Morph(a, b) => {
+            let (ga, gb) = (u.add_geometry(*a), u.add_geometry(*b));
+            let w = weight.clamp(0.0, 1.0);
+            let m = u.new_morph(&[ga, gb], &[1.0 - w, w], Some(appearance))?;
+            u.set_capability(m, Capability::AllowWeightsWrite)?;
+            (m, None)
         }
         TerrainMesh::Lod(tree, colors) => {
             let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?.into();
@@ -701,13 +793,19 @@ fn terrain_nodes(
     Ok((branch, node, lod))
 }
 
-/// Per-vertex RGB colours of the rain-watershed basins: one hue per basin, shaded by height, watershed lines dark.
-fn basin_colors(map: &HeightMap) -> Vec<f32> {
-    let (labels, _) = rain_watershed(map, Drain::Lowest);
+/// Per-vertex RGB colours of the watershed basins: one hue per basin, shaded by height, watershed lines dark.
+fn basin_colors(map: &HeightMap, method: WatershedMethod) -> Result<Vec<f32>, JobError> {
+    let labels = match method {
+        WatershedMethod::RainLowest => rain_watershed(map, Drain::Lowest).0,
+        WatershedMethod::RainSteepest => rain_watershed(map, Drain::Steepest).0,
+        WatershedMethod::Flooding => {
+            terrain::watershed::flood_watershed(map, None, terrain::watershed::Connectivity::Eight)?
+        }
+    };
     let lines = watershed_lines(&labels, map.width());
     let (lo, hi) = map.min_max();
     let span = if hi > lo { hi - lo } else { 1.0 };
-    labels
+    Ok(labels
         .iter()
         .zip(&lines)
         .zip(map.data())
@@ -715,7 +813,7 @@ fn basin_colors(map: &HeightMap) -> Vec<f32> {
             let c = if line { Vec3::splat(0.08) } else { hue(l) * (0.55 + 0.45 * (h - lo) / span) };
             c.to_array()
         })
-        .collect()
+        .collect())
 }
 
 /// A well-spread colour for a label (golden-ratio hues at full saturation).
@@ -814,6 +912,55 @@ mod tests {
         s.apply(&DemoParams { lod: false, ..small() }).unwrap();
         assert!(s.lod.is_none() && chunks.iter().all(|c| s.universe.node_kind(*c).is_err()));
         assert_eq!(terrain_geometry(&s).vertex_count(), 33 * 33);
+        s.universe.check_invariants().unwrap();
+    }
+
+    #[test]
+    fn the_thesis_tools_generate_colour_and_morph() {
+        let base = DemoParams { iterations: 6, ..small() };
+        let mut s = DemoScene::build(&base).unwrap();
+        let midpoint = s.map.data().to_vec();
+        s.apply(&DemoParams { method: FractalMethod::DiamondSquare, ..base.clone() }).unwrap();
+        assert_ne!(s.map.data(), midpoint.as_slice(), "diamond-square makes another terrain");
+        // Basins by each method: the scene's colours are that method's basins.
+        let colours = |s: &DemoScene| terrain_geometry(s).data().colors().unwrap().to_vec();
+        for method in [WatershedMethod::RainLowest, WatershedMethod::RainSteepest, WatershedMethod::Flooding] {
+            s.apply(&DemoParams { basins: true, watershed: method, ..base.clone() }).unwrap();
+            let want = basin_colors(&s.map, method).unwrap();
+            let got = colours(&s);
+            let stride = got.len() / s.map.data().len();
+            let same = (0..s.map.data().len()).all(|k| got[stride * k..stride * k + 3] == want[3 * k..3 * k + 3]);
+            assert!(same, "{method:?}: the scene shows that method's basins");
+        }
+        // Depressions tinted: the vertices under the filled map's lakes turn bluer, the others keep the ramp.
+        s.apply(&base).unwrap();
+        let plain = colours(&s);
+        s.apply(&DemoParams { lakes_tinted: true, ..base.clone() }).unwrap();
+        let tinted = colours(&s);
+        let filled = terrain::depressions::fill_depressions(&s.map);
+        let wet: Vec<bool> = filled.data().iter().zip(s.map.data()).map(|(f, h)| f > h).collect();
+        assert!(wet.iter().any(|w| *w), "a fractal has depressions");
+        let stride = plain.len() / wet.len();
+        for (k, w) in wet.iter().enumerate() {
+            let (a, b) = (&plain[stride * k..stride * k + 3], &tinted[stride * k..stride * k + 3]);
+            if *w {
+                assert!(b[2] - b[0] > a[2] - a[0], "vertex {k} is bluer");
+            } else {
+                assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6), "vertex {k} keeps its colour");
+            }
+        }
+        // Morphing: a Morph of the two terrains; the weight changes in place.
+        let morph = DemoParams { morph_seed: Some(7), morph_weight: 0.25, ..base.clone() };
+        s.apply(&morph).unwrap();
+        let NodeKind::Morph(m) = s.universe.node_kind(s.terrain).unwrap().clone() else { panic!("a Morph") };
+        assert_eq!((m.geometries.len(), m.weights.clone()), (2, vec![0.75, 0.25]));
+        let half = DemoParams { morph_weight: 0.5, ..morph.clone() };
+        assert!(!s.needs_job(&half), "a weight is set in place");
+        s.apply(&half).unwrap();
+        let NodeKind::Morph(m) = s.universe.node_kind(s.terrain).unwrap() else { panic!() };
+        assert_eq!(m.weights, vec![0.5, 0.5]);
+        s.apply(&base).unwrap();
+        assert!(matches!(s.universe.node_kind(s.terrain).unwrap(), NodeKind::Shape3D(_)));
         s.universe.check_invariants().unwrap();
     }
 

@@ -67,7 +67,11 @@ impl Hover {
         let local = to_world.inverse().transform_point3(world);
         let (px, pz) = (local.x as f32, local.z as f32);
         let map = &scene.map;
-        let Some(surface) = surface_at(map, px, pz) else { return Ok(None) };
+        let Some(mut surface) = surface_at(map, px, pz) else { return Ok(None) };
+        if scene.params.morph_seed.is_some() {
+            // A morph shows a blend of two maps: the height is the picked surface's.
+            surface.height = local.y as f32;
+        }
         let c = map.cell_size();
         let (vx, vz) = (
             ((px / c).round().max(0.0) as usize).min(map.width() - 1),

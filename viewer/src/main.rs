@@ -8,7 +8,7 @@ use scenegraph::{PolygonMode, ShadeModel, SpriteShape};
 use terrain::morphology::{MorphOp, StructuringElement};
 use viewer::Renderer;
 use viewer::app::{WindowError, WindowOptions, run_window};
-use viewer::demo::{DemoParams, DemoScene, WaterDemo};
+use viewer::demo::{DemoParams, DemoScene, WaterDemo, WatershedMethod};
 use viewer::overlay::{Overlay, still_input};
 use viewer::panel::{PanelStatus, demo_panel};
 use viewer::record::RecordTarget;
@@ -29,6 +29,19 @@ impl From<SettingArg> for Setting {
             SettingArg::Off => Setting::Off,
         }
     }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Midpoint,
+    DiamondSquare,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum WatershedArg {
+    RainLowest,
+    RainSteepest,
+    Flooding,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -127,6 +140,21 @@ struct Cli {
     /// Draw the terrain by level of detail: chunks chosen every frame within a pixel of height error.
     #[arg(long)]
     lod: bool,
+    /// Fractal method.
+    #[arg(long, value_enum, default_value = "midpoint")]
+    method: MethodArg,
+    /// How `--basins` finds the basins.
+    #[arg(long, value_enum, default_value = "rain-lowest")]
+    watershed: WatershedArg,
+    /// Tint the depressions (the filled map's lakes at the brim) blue.
+    #[arg(long)]
+    lakes_tinted: bool,
+    /// Morph towards the terrain of this seed (same size, roughness and filter) through the core's Morph.
+    #[arg(long)]
+    morph_seed: Option<u64>,
+    /// The morph's weight of the second terrain, 0..1.
+    #[arg(long, default_value_t = 0.5)]
+    morph_weight: f32,
     /// Anti-aliasing: auto (4× MSAA on a GPU, none on a software rasteriser, where it costs 3× the frame time),
     /// on (4× wherever supported) or off.
     #[arg(long, value_enum, default_value = "auto")]
@@ -253,6 +281,9 @@ fn element(s: &str) -> Result<StructuringElement, String> {
 }
 
 fn params(cli: &Cli) -> Result<DemoParams, String> {
+    if !(0.0..=1.0).contains(&cli.morph_weight) {
+        return Err(format!("--morph-weight {} is outside 0..1", cli.morph_weight));
+    }
     if !(0.0..=1.0).contains(&cli.transparency) {
         return Err(format!("--transparency {} is outside 0..1", cli.transparency));
     }
@@ -277,6 +308,18 @@ fn params(cli: &Cli) -> Result<DemoParams, String> {
         transparency: cli.transparency,
         spin: cli.spin,
         lod: cli.lod,
+        method: match cli.method {
+            MethodArg::Midpoint => terrain::FractalMethod::Midpoint,
+            MethodArg::DiamondSquare => terrain::FractalMethod::DiamondSquare,
+        },
+        watershed: match cli.watershed {
+            WatershedArg::RainLowest => WatershedMethod::RainLowest,
+            WatershedArg::RainSteepest => WatershedMethod::RainSteepest,
+            WatershedArg::Flooding => WatershedMethod::Flooding,
+        },
+        lakes_tinted: cli.lakes_tinted,
+        morph_seed: cli.morph_seed,
+        morph_weight: cli.morph_weight,
         water: water(cli)?,
     })
 }

@@ -3,10 +3,11 @@
 //! rain, drops (shape, size, colour by phase), runoff, wind, the simulation's controls and its live figures.
 
 use scenegraph::{PolygonMode, ShadeModel, SpriteShape};
+use terrain::FractalMethod;
 use terrain::morphology::{MorphOp, StructuringElement};
 use water::RunoffModel;
 
-use crate::demo::{DemoParams, WaterDemo};
+use crate::demo::{DemoParams, WaterDemo, WatershedMethod};
 use crate::hover::HoverInfo;
 
 /// The water's live figures.
@@ -58,6 +59,8 @@ pub struct PanelStatus {
     pub work: Option<(&'static str, f32, f32)>,
     /// Set by the panel's Cancel button (the window stops the worker and clears it).
     pub cancel: std::cell::Cell<bool>,
+    /// Set by the panel's save button: where the window writes the terrain's height map.
+    pub save: std::cell::RefCell<Option<std::path::PathBuf>>,
 }
 
 impl PanelStatus {
@@ -193,6 +196,9 @@ pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelSt
         egui::CollapsingHeader::new("Water").default_open(false).show(ui, |ui| {
             water_section(ui, &mut params.water, status.water.as_ref());
         });
+        egui::CollapsingHeader::new("Terrain tools").default_open(false).show(ui, |ui| {
+            tools_section(ui, params, status);
+        });
         // Below the controls, so that these lines (changing with the cursor) never move them.
         if let Some((step, done, seconds)) = status.work {
             ui.horizontal(|ui| {
@@ -219,6 +225,48 @@ pub fn demo_panel(ctx: &egui::Context, params: &mut DemoParams, status: &PanelSt
             ui.label(&status.message);
         }
     });
+}
+
+/// The thesis's other tools: the generation method, the watershed method of the basin colouring, the depressions
+/// tinted, morphing towards a second terrain, loading and saving a height map.
+fn tools_section(ui: &mut egui::Ui, params: &mut DemoParams, status: &PanelStatus) {
+    ui.horizontal(|ui| {
+        ui.label("method");
+        ui.radio_value(&mut params.method, FractalMethod::Midpoint, "midpoint");
+        ui.radio_value(&mut params.method, FractalMethod::DiamondSquare, "diamond-square");
+    });
+    ui.horizontal(|ui| {
+        ui.label("basins by");
+        ui.radio_value(&mut params.watershed, WatershedMethod::RainLowest, "rain (lowest)");
+        ui.radio_value(&mut params.watershed, WatershedMethod::RainSteepest, "rain (steepest)");
+        ui.radio_value(&mut params.watershed, WatershedMethod::Flooding, "flooding");
+    });
+    ui.checkbox(&mut params.lakes_tinted, "tint the depressions (lakes at the brim)");
+    let mut morph = params.morph_seed.is_some();
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut morph, "morph to seed");
+        let mut seed = params.morph_seed.unwrap_or(params.seed.wrapping_add(1));
+        ui.add_enabled(morph, egui::DragValue::new(&mut seed));
+        params.morph_seed = morph.then_some(seed);
+    });
+    ui.add_enabled(morph, egui::Slider::new(&mut params.morph_weight, 0.0..=1.0).text("morph"));
+    let id = egui::Id::unique("terrain file");
+    let mut path: String = ui
+        .data_mut(|d| d.get_temp::<String>(id))
+        .unwrap_or_else(|| params.terrain_file.as_ref().map_or("terrain.tif".into(), |p| p.display().to_string()));
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut path).desired_width(150.0));
+        if ui.button("load").on_hover_text("any format `terrain` reads").clicked() {
+            params.terrain_file = Some(std::path::PathBuf::from(&path));
+        }
+        if ui.button("save").on_hover_text(".tif .asc .npy .png .r32 …").clicked() {
+            *status.save.borrow_mut() = Some(std::path::PathBuf::from(&path));
+        }
+        if params.terrain_file.is_some() && ui.button("fractal").clicked() {
+            params.terrain_file = None;
+        }
+    });
+    ui.data_mut(|d| d.insert_temp(id, path));
 }
 
 fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStatus>) {
