@@ -2,7 +2,7 @@
 //! with the largest vertical error its sampled surface makes against the full grid, itself or in its children.
 
 use glam::Vec3;
-use scenegraph::{GeometryArray, GeometryBuilder, Primitive};
+use scenegraph::GeometryArray;
 
 use crate::error::{Result, TerrainError};
 use crate::grid::{ColorRamp, cell_triangles};
@@ -319,13 +319,7 @@ impl ChunkTree {
                 reason: "no triangle has data at all three corners".into(),
             });
         }
-        GeometryBuilder::new(Primitive::Triangles)
-            .coordinates(coords)
-            .normals(normals)
-            .colors3(colors)
-            .indices(indices)
-            .build()
-            .map_err(|e| TerrainError::InvalidParameter { name: "chunk", reason: e.to_string() })
+        crate::mesh::indexed_triangles(coords, normals, colors, indices, "chunk")
     }
 
     /// How deep a node's skirt hangs: its grandparent's error (the coarsest neighbour a view's selection puts beside
