@@ -111,6 +111,8 @@ pub struct WaterDemo {
     pub merge: bool,
     /// The critical Weber number of a splash.
     pub weber_critical: f32,
+    /// Drops on the ground interact (Position Based Fluids), with this many constraint passes a step.
+    pub interact: Option<u32>,
     /// Evaporation from the lakes, mm/h (of real time: the time-lapse multiplies it like the rain).
     pub evaporation_mm_h: f32,
     /// Infiltration under flowing drops, mm/h (multiplied by the time-lapse too).
@@ -162,6 +164,7 @@ impl Default for WaterDemo {
             time_lapse: 200.0,
             merge: false,
             weber_critical: water::Merge::default().weber_critical,
+            interact: None,
             evaporation_mm_h: 0.0,
             infiltration_mm_h: 0.0,
             shape: SpriteShape::Billboard,
@@ -214,6 +217,10 @@ impl WaterDemo {
             lakes: self.lakes && !self.thesis_mode,
             merge: (self.merge && !self.thesis_mode)
                 .then_some(water::Merge { weber_critical: self.weber_critical, ..water::Merge::default() }),
+            interaction: self
+                .interact
+                .filter(|_| !self.thesis_mode)
+                .map(|iterations| water::Interaction { iterations: iterations.clamp(1, 100) }),
             evaporation: self.evaporation_mm_h / 3.6e6 * self.lapse(),
             infiltration: self.infiltration_mm_h / 3.6e6 * self.lapse(),
             wind: Wind { gustiness: self.gustiness, ..Wind::from_speed_direction(self.wind_speed, self.wind_deg) },
@@ -982,6 +989,16 @@ mod tests {
         p.water.paused = true;
         s.apply(&p).unwrap();
         assert_eq!(s.water.as_ref().unwrap().run.borrow().sim.params().friction, 0.4);
+        // The drops' interaction switches on in place, the water kept.
+        let before = s.water_status().unwrap().balance.emitted.drops;
+        p.water.interact = Some(4);
+        assert!(!s.needs_job(&p));
+        s.apply(&p).unwrap();
+        {
+            let run = s.water.as_ref().unwrap().run.borrow();
+            assert_eq!(run.sim.params().interaction, Some(water::Interaction { iterations: 4 }));
+            assert_eq!(run.sim.balance().emitted.drops, before, "nothing was cleared");
+        }
         for f in 31..=60 {
             s.universe.tick(f * 1000 / 30, &[]).unwrap();
         }

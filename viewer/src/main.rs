@@ -214,6 +214,10 @@ struct Cli {
     /// The critical Weber number of a splash (with --merge).
     #[arg(long, default_value_t = WaterDemo::default().weber_critical)]
     weber_critical: f32,
+    /// Drops on the ground interact (Position Based Fluids) with this many constraint passes a step (1..=100; 3
+    /// when given without a number).
+    #[arg(long, num_args = 0..=1, default_missing_value = "3")]
+    interact: Option<u32>,
     /// Evaporation from the lakes, mm/h.
     #[arg(long, default_value_t = 0.0)]
     evaporation: f32,
@@ -258,12 +262,16 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
         time_lapse: cli.time_lapse,
         merge: cli.merge,
         weber_critical: cli.weber_critical,
+        interact: cli.interact,
         evaporation_mm_h: cli.evaporation,
         infiltration_mm_h: cli.infiltration,
         ..base
     };
     if !(w.time_lapse.is_finite() && (1.0..=1000.0).contains(&w.time_lapse)) {
         return Err(format!("--time-lapse {} must be in 1..=1000", w.time_lapse));
+    }
+    if w.interact.is_some_and(|n| !(1..=100).contains(&n)) {
+        return Err(format!("--interact {} must be in 1..=100 passes", w.interact.unwrap_or(0)));
     }
     if !(w.warmup_s.is_finite() && (0.0..=600.0).contains(&w.warmup_s)) {
         return Err(format!("--warmup {} must be in 0..=600 s", w.warmup_s));

@@ -325,7 +325,14 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
     });
     ui.add(egui::Slider::new(&mut w.evaporation_mm_h, 0.0..=100.0).text("evaporation (mm/h)"));
     ui.add(egui::Slider::new(&mut w.infiltration_mm_h, 0.0..=100.0).text("infiltration (mm/h)"));
-    ui.label("not yet: drop interaction (PBF)");
+    ui.horizontal(|ui| {
+        let mut on = w.interact.is_some();
+        ui.checkbox(&mut on, "drops interact (PBF)")
+            .on_hover_text("Position Based Fluids on the ground drops: they occupy space");
+        let mut passes = w.interact.unwrap_or(3);
+        ui.add_enabled(on, egui::Slider::new(&mut passes, 1..=10).text("passes"));
+        w.interact = on.then_some(passes);
+    });
     if let Some(s) = status {
         let b = &s.balance;
         let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;

@@ -70,6 +70,9 @@ fn bad_parameters_are_errors_not_panics() {
         (&["--transparency", "1.5"][..], "--transparency"),
         (&["--iterations", "0"][..], "iterations"),
         (&["--gif", "/nonexistent-dir/x.gif"][..], "/nonexistent-dir/x.gif"),
+        (&["--interact", "0"][..], "--interact"),
+        (&["--morph-seed", "3", "--morph-weight", "1.5"][..], "--morph-weight"),
+        (&["--msaa", "often"][..], "--msaa"),
     ] {
         let run = headless(args, &out);
         let stderr = String::from_utf8_lossy(&run.stderr);

@@ -311,6 +311,36 @@ fn a_new_terrain_is_made_off_the_frame_loop() {
     assert!(child.wait().unwrap().success());
 }
 
+/// The stuck orbit (issue 17): a press on the panel as the window appears (before its first frame, or just after),
+/// its release, and then moves over the 3-D view with no button held must leave the view still.
+#[test]
+fn a_press_on_the_panel_never_leaves_the_orbit_turning() {
+    let x = Xvfb::start(6);
+    let dir = scratch("stuck");
+    let (mut child, window) = open_window(&x, &dir, &["--iterations", "5", "--size", "800x450", "--no-rain"]);
+    let w = window.as_str();
+    // At once: press on the panel (its figures line, not a control), release.
+    xdotool(&x, &["mousemove", "--window", w, "88", "48", "mousedown", "1"]);
+    xdotool(&x, &["mouseup", "1"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = screenshot(&x, &dir, "F12", 1);
+    // Moves over the view with no button held.
+    for step in 0..10 {
+        let (px, py) = ((400 + 30 * step).to_string(), (150 + 20 * step).to_string());
+        xdotool(&x, &["mousemove", "--window", w, &px, &py]);
+        std::thread::sleep(Duration::from_millis(60));
+    }
+    std::thread::sleep(Duration::from_millis(800));
+    let after = screenshot(&x, &dir, "F12", 2);
+    let turned = (300..800)
+        .flat_map(|x| (0..450).map(move |y| (x, y)))
+        .filter(|&(x, y)| before.get_pixel(x, y) != after.get_pixel(x, y))
+        .count();
+    assert_eq!(turned, 0, "the view stays still after the release ({turned} pixels changed)");
+    xdotool(&x, &["key", "Escape"]);
+    assert!(child.wait().unwrap().success());
+}
+
 #[test]
 fn the_panels_water_controls_change_the_simulation() {
     let x = Xvfb::start(2);
