@@ -15,6 +15,7 @@
 
 pub mod app;
 pub mod demo;
+mod draw_cache;
 pub mod error;
 pub mod hover;
 mod mesh;

@@ -15,6 +15,7 @@ use scenegraph::{
     PrimitiveClass, ShadeModel, SpriteShape, Texture2D, TextureMode, TransparencyMode, ViewId, VirtualUniverse,
 };
 
+use crate::draw_cache::{GroupCache, InstanceArena};
 use crate::error::ViewerError;
 use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
 use crate::shadow::{ShadowMap, light_matrix};
@@ -148,6 +149,8 @@ struct Draw {
 /// What one draw binds besides its mesh.
 struct DrawResources {
     instances: wgpu::Buffer,
+    /// The draw's part of `instances` (the frame's shared instance buffer), or all of it (a sprite's points).
+    range: Option<std::ops::Range<u64>>,
     /// A coloured sprite's colour stream.
     colors: Option<wgpu::Buffer>,
     group: wgpu::BindGroup,
@@ -172,6 +175,16 @@ impl Setting {
             Setting::Auto => !software,
             Setting::On => true,
             Setting::Off => false,
+        }
+    }
+}
+
+impl DrawResources {
+    /// The draw's instances.
+    fn instance_slice(&self) -> wgpu::BufferSlice<'_> {
+        match &self.range {
+            Some(r) => self.instances.slice(r.clone()),
+            None => self.instances.slice(..),
         }
     }
 }
@@ -224,6 +237,10 @@ pub struct Renderer {
     pub adapter_info: String,
     /// The largest buffer a mesh part may take (the device's `max_buffer_size`, at most 2³² − 4 bytes).
     max_buffer_bytes: usize,
+    /// Every draw's instances of a frame, in one buffer kept between frames.
+    arena: InstanceArena,
+    /// Material bind groups reused while their draws' uniforms and textures stay.
+    groups: GroupCache,
 }
 
 impl Renderer {
@@ -361,6 +378,8 @@ impl Renderer {
             universe: 0,
             removals: 0,
             max_buffer_bytes,
+            arena: InstanceArena::default(),
+            groups: GroupCache::default(),
             stats: RenderStats::default(),
             last_draws: Vec::new(),
             last_background: Vec3::ZERO,
@@ -576,9 +595,24 @@ impl Renderer {
         buffer
     }
 
-    /// The bind group of one draw's material uniforms and texture (a white texel when it has none); counts the
-    /// texture's bytes when it is uploaded now.
+    /// The bind group of one draw's material uniforms and texture, kept from earlier frames while they stay the
+    /// same.
     fn object_group(&mut self, object: &Object, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
+        let mut groups = std::mem::take(&mut self.groups);
+        let group = groups.get(bytemuck::bytes_of(object), texture, || self.new_object_group(object, texture));
+        self.groups = groups;
+        group
+    }
+
+    /// How many material bind groups are kept (for tests of their reuse).
+    #[doc(hidden)]
+    pub fn cached_group_count(&self) -> usize {
+        self.groups.len()
+    }
+
+    /// A new bind group of one draw's material uniforms and texture (a white texel when it has none); counts the
+    /// texture's bytes when it is uploaded now.
+    fn new_object_group(&mut self, object: &Object, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
         let buf = self.buffer_with("object", wgpu::BufferUsages::UNIFORM, bytemuck::bytes_of(object));
         let view = match texture {
             Some(t) => {
@@ -1116,7 +1150,14 @@ impl Renderer {
                 }
                 let mut d = Draw {
                     key: PipelineKey { topology, ..key },
-                    object: Object { flags: [shade, lit, use_colors as u32, light_mask], ..object },
+                    // The transform travels per instance: the uniforms of shapes with one appearance stay equal,
+                    // so their draws share one material group.
+                    object: Object {
+                        flags: [shade, lit, use_colors as u32, light_mask],
+                        model: Mat4::IDENTITY.to_cols_array_2d(),
+                        normal: [[0.0; 4]; 3],
+                        ..object
+                    },
                     mesh: (source, topology),
                     texture: app.texture.clone(),
                     depth,
@@ -1206,6 +1247,7 @@ impl Renderer {
         });
         self.stats.draw_calls += calls;
         self.queue.submit([encoder.finish()]);
+        self.groups.end_frame();
         self.last_draws = draws;
         self.last_background = background;
         Ok(())
@@ -1256,22 +1298,30 @@ impl Renderer {
     /// The per-draw GPU resources of a draw list: its instance buffer (and a sprite's colour stream) and its
     /// uniform/texture bind group.
     fn draw_resources(&mut self, draws: &[Draw]) -> Vec<DrawResources> {
-        draws
+        // Every draw's instances back to back, in one write to the frame's instance buffer.
+        let mut bytes: Vec<u8> = Vec::with_capacity(draws.iter().map(|d| d.instances.len()).sum::<usize>() * 112);
+        let ranges: Vec<std::ops::Range<u64>> = draws
             .iter()
             .map(|d| {
-                let (instances, colors) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
-                    Some(streams) => streams,
-                    None => (
-                        self.buffer_with("instances", wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&d.instances)),
-                        None,
-                    ),
+                let start = bytes.len() as u64;
+                bytes.extend_from_slice(bytemuck::cast_slice(&d.instances));
+                start..bytes.len() as u64
+            })
+            .collect();
+        let arena = self.arena.upload(&self.device, &self.queue, &bytes);
+        draws
+            .iter()
+            .zip(ranges)
+            .map(|(d, range)| {
+                let (instances, range, colors) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
+                    Some((points, colors)) => (points, None, colors),
+                    None => (arena.clone(), Some(range), None),
                 };
-                DrawResources { instances, colors, group: self.object_group(&d.object, d.texture.as_ref()) }
+                DrawResources { instances, range, colors, group: self.object_group(&d.object, d.texture.as_ref()) }
             })
             .collect()
     }
 
-    /// Records a draw list into a pass; returns the number of draw calls.
     /// Draws the opaque triangles of the draw list depth-only from the sun into the shadow map; returns the draw
     /// calls.
     fn record_shadow_pass(
@@ -1302,7 +1352,7 @@ impl Renderer {
                 continue;
             }
             let mesh = &self.meshes[&d.mesh];
-            pass.set_vertex_buffer(1, r.instances.slice(..));
+            pass.set_vertex_buffer(1, r.instance_slice());
             for part in &mesh.parts {
                 pass.set_vertex_buffer(0, part.vertices.slice(..));
                 pass.set_index_buffer(part.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -1314,12 +1364,13 @@ impl Renderer {
         calls
     }
 
+    /// Records a draw list into a pass; returns the number of draw calls.
     fn issue(&self, pass: &mut wgpu::RenderPass<'_>, draws: &[Draw], resources: &[DrawResources]) -> usize {
         for (d, r) in draws.iter().zip(resources) {
             let mesh = &self.meshes[&d.mesh];
             pass.set_pipeline(&self.pipelines[&d.key]);
             pass.set_bind_group(1, &r.group, &[]);
-            pass.set_vertex_buffer(1, r.instances.slice(..));
+            pass.set_vertex_buffer(1, r.instance_slice());
             if let (true, Some(colors)) = (d.key.sprite_colors, &r.colors) {
                 pass.set_vertex_buffer(2, colors.slice(..));
             }

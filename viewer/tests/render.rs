@@ -598,3 +598,45 @@ fn the_brightest_directional_light_casts_shadows_on_the_lee_side() {
     r.set_shadows(false);
     assert_eq!(r.render(&mut u, None).unwrap(), plain);
 }
+
+/// Draws keep their GPU resources between frames: forty shapes sharing one appearance bind one material group,
+/// frame after frame, and the groups of draws that are gone are let go.
+#[test]
+fn draws_reuse_their_material_groups_between_frames() {
+    let (mut u, root) = world();
+    let red = unlit(&mut u, Vec3::X);
+    let mut shapes = Vec::new();
+    for k in 0..40 {
+        let g = triangle(&mut u, -0.01 * k as f32);
+        let tg = u.new_transform_group(Transform3D::from_translation(Vec3::new(0.02 * k as f32, 0.0, 0.0)).unwrap());
+        let s = u.new_shape(&[g], Some(red)).unwrap();
+        u.add_child(tg, s).unwrap();
+        let bg = u.new_branch_group();
+        u.set_capability(bg, Capability::AllowDetach).unwrap();
+        u.add_child(bg, tg).unwrap();
+        u.add_child(root, bg).unwrap();
+        shapes.push(bg);
+    }
+    let blue = unlit(&mut u, Vec3::Z);
+    let g = triangle(&mut u, 0.5);
+    let other = u.new_shape(&[g], Some(blue)).unwrap();
+    let other_bg = u.new_branch_group();
+    u.set_capability(other_bg, Capability::AllowDetach).unwrap();
+    u.add_child(other_bg, other).unwrap();
+    u.add_child(root, other_bg).unwrap();
+    u.set_capability(root, Capability::AllowChildrenWrite).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let first = r.render(&mut u, None).unwrap();
+    assert!(r.stats.draw_calls >= 2);
+    assert_eq!(r.cached_group_count(), 2, "one group for the forty red shapes, one for the blue");
+    for _ in 0..3 {
+        assert_eq!(r.render(&mut u, None).unwrap(), first, "the same frame from the kept resources");
+        assert_eq!(r.cached_group_count(), 2);
+    }
+    u.detach(other_bg).unwrap();
+    for _ in 0..3 {
+        r.render(&mut u, None).unwrap();
+    }
+    assert_eq!(r.cached_group_count(), 1, "the blue draw's group went two frames after it did");
+}
