@@ -4,7 +4,7 @@
 
 use glam::{DVec3, Vec3};
 use scenegraph::behavior::navigation::OrbitBehavior;
-use scenegraph::pick::{PickCanvas, PickRoot};
+use scenegraph::pick::{PickCanvas, PickRoot, PickShape};
 use scenegraph::{NodeId, ViewId, VirtualUniverse};
 use terrain::grid::surface_at;
 use terrain::watershed::{Drain, rain_watershed};
@@ -40,12 +40,24 @@ impl HoverInfo {
     }
 }
 
+/// A full terrain mesh of more triangles than this is picked on its grid (`terrain::grid::raycast`, the same
+/// watertight test as picking) rather than through a BVH, whose build would stall the frame loop (a 2049² mesh's
+/// takes seconds); level-of-detail chunks are small and always go through the PickTool.
+pub const BVH_TRIANGLES: usize = 2_200_000;
+
 /// Picks the demo's terrain through its view, keeping the pick structures and the basin labels between frames.
-#[derive(Default)]
 pub struct Hover {
     canvas: Option<PickCanvas>,
     /// The terrain shape the labels belong to, and the labels.
     labels: Option<(NodeId, Vec<u32>)>,
+    /// A full mesh of more triangles than this is picked on its grid ([`BVH_TRIANGLES`] by default).
+    pub grid_above: usize,
+}
+
+impl Default for Hover {
+    fn default() -> Self {
+        Hover { canvas: None, labels: None, grid_above: BVH_TRIANGLES }
+    }
 }
 
 impl Hover {
@@ -59,12 +71,27 @@ impl Hover {
     ) -> Result<Option<HoverInfo>, scenegraph::SceneGraphError> {
         let u = &scene.universe;
         let Some(view) = first_view(u) else { return Ok(None) };
+        let big = scene.lod.is_none()
+            && scene.params.morph_seed.is_none()
+            && scene.map.width().saturating_mul(scene.map.height()).saturating_mul(2) > self.grid_above;
         let canvas = self.canvas_for(view, size)?;
-        canvas.set_root(PickRoot::Branch(scene.terrain_branch()));
-        canvas.set_shape_location(u, cursor.0, cursor.1)?;
-        let Some(hit) = canvas.pick_closest(u)? else { return Ok(None) };
-        let (Some(world), Some(to_world)) = (hit.closest_point, hit.local_to_vworld) else { return Ok(None) };
-        let local = to_world.inverse().transform_point3(world);
+        let (world, local) = if big {
+            // The same watertight test on the grid under the ray: no BVH of millions of triangles to build here.
+            let PickShape::Ray { origin, direction } = canvas.shape_at(u, cursor.0, cursor.1)? else {
+                return Ok(None);
+            };
+            let to_world = u.local_to_vworld_f64(scene.terrain)?;
+            let to_map = to_world.inverse();
+            let (o, d) = (to_map.transform_point3(origin), to_map.transform_vector3(direction));
+            let Some((_, p)) = terrain::grid::raycast(&scene.map, o.as_vec3(), d.as_vec3()) else { return Ok(None) };
+            (to_world.transform_point3(p.as_dvec3()), p.as_dvec3())
+        } else {
+            canvas.set_root(PickRoot::Branch(scene.terrain_branch()));
+            canvas.set_shape_location(u, cursor.0, cursor.1)?;
+            let Some(hit) = canvas.pick_closest(u)? else { return Ok(None) };
+            let (Some(world), Some(to_world)) = (hit.closest_point, hit.local_to_vworld) else { return Ok(None) };
+            (world, to_world.inverse().transform_point3(world))
+        };
         let (px, pz) = (local.x as f32, local.z as f32);
         let map = &scene.map;
         let Some(mut surface) = surface_at(map, px, pz) else { return Ok(None) };
@@ -168,6 +195,24 @@ mod tests {
         assert!(info.text().starts_with("height "));
         // The sky: the top-right corner of the home view.
         assert_eq!(hover.probe(&s, size, (799.0, 1.0)).unwrap(), None);
+    }
+
+    #[test]
+    fn a_big_terrain_is_picked_on_its_grid_where_the_pick_tool_would_hit() {
+        let s = scene();
+        let (mut tool, mut grid) = (Hover::default(), Hover { grid_above: 0, ..Hover::default() });
+        for cursor in [(400.0, 300.0), (250.5, 340.25), (610.0, 200.0), (799.0, 1.0)] {
+            let (a, b) = (tool.probe(&s, (800, 600), cursor).unwrap(), grid.probe(&s, (800, 600), cursor).unwrap());
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    assert!((a.map.0 - b.map.0).hypot(a.map.1 - b.map.1) < 1e-3, "{cursor:?}: {a:?} vs {b:?}");
+                    assert!((a.height - b.height).abs() < 1e-3 && a.basin == b.basin);
+                }
+                (None, None) => {}
+                (a, b) => panic!("{cursor:?}: the PickTool says {a:?}, the grid walk {b:?}"),
+            }
+        }
+        assert!(grid.canvas.as_ref().unwrap().tool().cached_geometry_count() == 0, "no BVH was built");
     }
 
     #[test]
