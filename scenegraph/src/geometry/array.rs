@@ -348,6 +348,11 @@ impl GeometryArray {
         Ok(start..end)
     }
 
+    /// The vertex range of the latest change.
+    pub(crate) fn last_change(&self) -> Option<Range<usize>> {
+        self.changes.back().map(|c| c.1.clone())
+    }
+
     fn record_change(&mut self, range: Range<usize>) {
         self.version += 1;
         if self.changes.len() == CHANGE_LOG_LEN {

@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use super::{AppearanceId, Capability, GeometryId, NodeId, VirtualUniverse};
+use super::{AppearanceId, Capability, Change, GeometryId, NodeId, VirtualUniverse};
 use crate::appearance::Appearance;
 use crate::error::{Result, SceneGraphError};
 use crate::geometry::array::{GeometryArray, GeometryUpdater};
@@ -37,6 +37,7 @@ impl VirtualUniverse {
         }
         self.geometry_users.remove(id);
         self.removal_version += 1;
+        self.record(Change::GeometryRemoved(id));
         Ok(self.geometries.remove(id).expect("checked above"))
     }
 
@@ -65,6 +66,12 @@ impl VirtualUniverse {
             && !matches!(result, Err(SceneGraphError::ByReference(_) | SceneGraphError::CapabilityNotSet { .. }))
         {
             self.geometry_changed(id);
+            // A NonFinite report still wrote: the changed range is the geometry's last logged one.
+            let range = match &result {
+                Ok(r) => r.clone(),
+                Err(_) => self.geometries[id].last_change().unwrap_or(0..self.geometries[id].vertex_count()),
+            };
+            self.record(Change::GeometryData { geometry: id, range });
         }
         result
     }
@@ -73,23 +80,36 @@ impl VirtualUniverse {
     pub fn set_coordinates(&mut self, id: GeometryId, start: usize, coords: &[f32]) -> Result<()> {
         self.geometry_mut(id)?.set_coordinates(start, coords)?;
         self.geometry_changed(id);
+        self.record_written(id, start, coords.len());
         Ok(())
     }
 
     /// Copies normals into copied geometry from vertex `start`.
     pub fn set_normals(&mut self, id: GeometryId, start: usize, normals: &[f32]) -> Result<()> {
-        self.geometry_mut(id)?.set_normals(start, normals)
+        self.geometry_mut(id)?.set_normals(start, normals)?;
+        self.record_written(id, start, normals.len());
+        Ok(())
     }
 
     /// Copies colours into copied geometry from vertex `start`.
     pub fn set_colors(&mut self, id: GeometryId, start: usize, colors: &[f32]) -> Result<()> {
-        self.geometry_mut(id)?.set_colors(start, colors)
+        let g = self.geometry_mut(id)?;
+        let per_vertex = g.format().color.components().max(1);
+        g.set_colors(start, colors)?;
+        self.record(Change::GeometryData { geometry: id, range: start..start + colors.len() / per_vertex });
+        Ok(())
+    }
+
+    /// Records the vertices from `start` that `values` (three a vertex) wrote.
+    fn record_written(&mut self, id: GeometryId, start: usize, values: usize) {
+        self.record(Change::GeometryData { geometry: id, range: start..start + values / 3 });
     }
 
     /// Draws only the first `count` vertices (or indices) of a geometry.
     pub fn set_valid_count(&mut self, id: GeometryId, count: usize) -> Result<()> {
         self.geometry_mut(id)?.set_valid_count(count)?;
         self.geometry_changed(id);
+        self.record(Change::GeometryTopology(id));
         Ok(())
     }
 
@@ -124,6 +144,7 @@ impl VirtualUniverse {
         }
         self.appearance_users.remove(id);
         self.removal_version += 1;
+        self.record(Change::AppearanceRemoved(id));
         Ok(self.appearances.remove(id).expect("checked above"))
     }
 
@@ -145,6 +166,7 @@ impl VirtualUniverse {
             return Err(SceneGraphError::CapabilityNotSet { capability: c, kind: "appearance" });
         }
         *a = new;
+        self.record(Change::AppearanceChanged(id));
         Ok(())
     }
 

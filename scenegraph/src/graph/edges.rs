@@ -5,7 +5,7 @@ use std::collections::HashSet;
 
 use glam::DMat4;
 
-use super::{Capability, LocaleId, NodeId, VirtualUniverse};
+use super::{Capability, Change, LocaleId, NodeId, VirtualUniverse};
 use crate::error::{Result, SceneGraphError};
 use crate::node::NodeKind;
 
@@ -103,6 +103,7 @@ impl VirtualUniverse {
             self.set_live_subtree(child, true);
         }
         self.mark_bounds_dirty(parent);
+        self.record(Change::Attached { parent: Some(parent), child });
     }
 
     fn check_detach_child(&self, parent: NodeId, index: usize) -> Result<NodeId> {
@@ -143,6 +144,7 @@ impl VirtualUniverse {
             self.set_live_subtree(child, false);
         }
         self.mark_bounds_dirty(parent);
+        self.record(Change::Detached { parent: Some(parent), child });
         child
     }
 
@@ -221,6 +223,7 @@ impl VirtualUniverse {
         self.nodes[bg].locale = Some(locale);
         self.locales[locale].branch_graphs.push(bg);
         self.set_live_subtree(bg, true);
+        self.record(Change::Attached { parent: None, child: bg });
         Ok(())
     }
 
@@ -251,6 +254,7 @@ impl VirtualUniverse {
             self.locales[l].branch_graphs.retain(|b| *b != bg);
             self.nodes[bg].locale = None;
             self.set_live_subtree(bg, false);
+            self.record(Change::Detached { parent: None, child: bg });
         }
         Ok(())
     }
@@ -305,6 +309,7 @@ impl VirtualUniverse {
             }
         }
         self.mark_bounds_dirty(link);
+        self.record(Change::Link(link));
         Ok(())
     }
 
@@ -326,6 +331,7 @@ impl VirtualUniverse {
         let mut stack = vec![top];
         while let Some(id) = stack.pop() {
             let node = self.nodes.remove(id).expect("node of the subgraph");
+            self.record(Change::NodeRemoved(id));
             stack.extend(node.children.iter().copied());
             match &node.kind {
                 NodeKind::Link(Some(sg)) => {

@@ -4,6 +4,7 @@
 mod capability;
 mod components;
 mod edges;
+pub mod feed;
 mod handles;
 mod invariants;
 mod live;
@@ -13,6 +14,7 @@ mod update;
 use glam::{DMat4, DVec3, Mat4};
 
 pub use capability::{Capabilities, Capability};
+pub use feed::{Change, ChangeCursor, Changes, FEED_CAPACITY};
 pub use handles::{AppearanceId, GeometryId, LocaleId, NodeId, ViewId};
 use handles::{Arena, SecondaryArena};
 
@@ -145,6 +147,8 @@ pub struct VirtualUniverse {
     pub(crate) change_version: u64,
     /// Bumped when a geometry, an appearance or a node is removed (caches keyed by handles drop theirs).
     pub(crate) removal_version: u64,
+    /// What changed, for the caches that follow the graph (see [`feed`](self::feed)).
+    pub(crate) feed: feed::ChangeFeed,
     /// Behavior code, armed wakeups and the clock.
     pub(crate) behaviors: crate::behavior::scheduler::Behaviors,
     /// Distinguishes universes, so caches keyed by handles (a renderer's, a pick tool's) never mix two of them.
@@ -180,6 +184,7 @@ impl VirtualUniverse {
             structure_version: 0,
             change_version: 0,
             removal_version: 0,
+            feed: Default::default(),
             behaviors: Default::default(),
             id,
         }

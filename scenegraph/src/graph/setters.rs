@@ -1,6 +1,6 @@
 //! Changing nodes: every change checks the capability Java3D asks for once the node is live or compiled.
 
-use super::{AppearanceId, Capability, GeometryId, NodeId, VirtualUniverse};
+use super::{AppearanceId, Capability, Change, GeometryId, NodeId, VirtualUniverse};
 use crate::error::{Result, SceneGraphError};
 use crate::geometry::array::{GeometryArray, GeometryBuilder};
 use crate::math::bounds::Bounds;
@@ -64,6 +64,7 @@ impl VirtualUniverse {
         self.mark_frame_dirty(id);
         self.mark_bounds_dirty(id);
         self.frames[id].stamp = self.change_version;
+        self.record(Change::Transform(id));
         Ok(())
     }
 
@@ -74,6 +75,7 @@ impl VirtualUniverse {
         self.structure_version += 1;
         self.nodes[id].kind = NodeKind::Switch(which);
         self.mark_bounds_dirty(id);
+        self.record(Change::Selection(id));
         Ok(())
     }
 
@@ -103,6 +105,7 @@ impl VirtualUniverse {
         self.check_node_capability(id, Capability::AllowChildIndexOrderWrite)?;
         self.structure_version += 1;
         self.nodes[id].kind = NodeKind::OrderedGroup(order);
+        self.record(Change::Selection(id));
         Ok(())
     }
 
@@ -124,6 +127,7 @@ impl VirtualUniverse {
         n.auto_bounds = bounds.is_none();
         n.user_bounds = bounds.map(Box::new);
         self.mark_bounds_dirty(id);
+        self.record(Change::Bounds(id));
         Ok(())
     }
 
@@ -133,6 +137,7 @@ impl VirtualUniverse {
         self.check_node_capability(id, Capability::AllowAutoComputeBoundsWrite)?;
         self.nodes[id].auto_bounds = auto;
         self.mark_bounds_dirty(id);
+        self.record(Change::Bounds(id));
         Ok(())
     }
 
@@ -146,6 +151,7 @@ impl VirtualUniverse {
         self.check_node_capability(id, Capability::AllowPickableWrite)?;
         self.structure_version += 1;
         self.nodes[id].pickable = pickable;
+        self.record(Change::Flags(id));
         Ok(())
     }
 
@@ -154,6 +160,7 @@ impl VirtualUniverse {
         self.check_node_capability(id, Capability::AllowCollidableWrite)?;
         self.structure_version += 1;
         self.nodes[id].collidable = collidable;
+        self.record(Change::Flags(id));
         Ok(())
     }
 
@@ -218,6 +225,7 @@ impl VirtualUniverse {
             _ => unreachable!(),
         }
         self.mark_bounds_dirty(id);
+        self.record(Change::Components(id));
         Ok(())
     }
 
@@ -231,6 +239,7 @@ impl VirtualUniverse {
             m.weights = weights.to_vec();
         }
         self.mark_bounds_dirty(id);
+        self.record(Change::MorphWeights(id));
         Ok(())
     }
 
@@ -319,6 +328,7 @@ impl VirtualUniverse {
             self.check_node_capability(id, c)?;
         }
         self.nodes[id].kind = NodeKind::Light(new);
+        self.record(Change::Leaf(id));
         Ok(())
     }
 
@@ -333,6 +343,7 @@ impl VirtualUniverse {
             self.check_node_capability(id, c)?;
         }
         self.nodes[id].kind = NodeKind::Fog(new);
+        self.record(Change::Leaf(id));
         Ok(())
     }
 
@@ -349,6 +360,7 @@ impl VirtualUniverse {
             self.check_node_capability(id, c)?;
         }
         self.nodes[id].kind = NodeKind::Background(new);
+        self.record(Change::Leaf(id));
         Ok(())
     }
 
@@ -363,6 +375,7 @@ impl VirtualUniverse {
         }
         self.check_node_capability(id, Capability::AllowPolicyWrite)?;
         self.nodes[id].kind = NodeKind::ViewPlatform(vp);
+        self.record(Change::Leaf(id));
         Ok(())
     }
 }

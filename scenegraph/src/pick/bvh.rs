@@ -18,6 +18,13 @@ pub(crate) struct PrimitiveBvh {
     wide: Vec<WideNode>,
     /// Depth of the wide tree (bounds the traversal stack).
     wide_depth: usize,
+    /// For each binary node, the wide node that has it as a lane ([`EMPTY`]: the root, or folded inside one).
+    lane_of: Vec<u32>,
+    /// For each wide node, the binary node of each lane ([`EMPTY`]: no lane).
+    lanes: Vec<[u32; WIDTH]>,
+    /// For each primitive (by its index among the boxes built from), the binary leaf holding it ([`EMPTY`]: left
+    /// out, its box was empty or not finite).
+    leaf_of: Vec<u32>,
 }
 
 /// A lane with no child.
@@ -253,7 +260,14 @@ impl PrimitiveBvh {
             })
             .collect();
         if kept.is_empty() {
-            return Self { bvh: Bvh2::default(), wide: Vec::new(), wide_depth: 0 };
+            return Self {
+                bvh: Bvh2::default(),
+                wide: Vec::new(),
+                wide_depth: 0,
+                lane_of: Vec::new(),
+                lanes: Vec::new(),
+                leaf_of: vec![EMPTY; boxes.len()],
+            };
         }
         let mut t = Duration::ZERO;
         let params = BvhBuildParams { max_prims_per_leaf: 4, ..BvhBuildParams::fast_build() };
@@ -270,7 +284,15 @@ impl PrimitiveBvh {
             bvh
         };
         bvh.init_parents_if_uninit();
-        let mut me = Self { bvh, wide: Vec::new(), wide_depth: 0 };
+        let mut leaf_of = vec![EMPTY; boxes.len()];
+        for (id, node) in bvh.nodes.iter().enumerate() {
+            if node.is_leaf() {
+                for slot in node.first_index..node.first_index + node.prim_count {
+                    leaf_of[bvh.primitive_indices[slot as usize] as usize] = id as u32;
+                }
+            }
+        }
+        let mut me = Self { bvh, wide: Vec::new(), wide_depth: 0, lane_of: Vec::new(), lanes: Vec::new(), leaf_of };
         me.fold();
         me
     }
@@ -278,13 +300,17 @@ impl PrimitiveBvh {
     /// Derives the wide form from the binary tree (same leaves; boxes quantized outward).
     fn fold(&mut self) {
         self.wide.clear();
+        self.lanes.clear();
         let nodes = &self.bvh.nodes;
+        self.lane_of.clear();
+        self.lane_of.resize(nodes.len(), EMPTY);
         if nodes.is_empty() || nodes[0].is_leaf() {
             return;
         }
         let mut work = vec![(0u32, 0usize, 1usize)];
         self.wide_depth = 0;
         self.wide.push(WideNode::NONE);
+        self.lanes.push([EMPTY; WIDTH]);
         while let Some((b2, slot, depth)) = work.pop() {
             self.wide_depth = self.wide_depth.max(depth);
             // Up to WIDTH descendants: open the largest inner child until there are WIDTH.
@@ -307,14 +333,17 @@ impl PrimitiveBvh {
                 kids.push(nodes[k as usize].first_index + 1);
             }
             let mut lanes = Vec::with_capacity(WIDTH);
-            for &k in &kids {
+            for (lane, &k) in kids.iter().enumerate() {
                 let c = &nodes[k as usize];
+                self.lane_of[k as usize] = slot as u32;
+                self.lanes[slot][lane] = k;
                 if c.is_leaf() {
                     // Leaves hold at most max_prims_per_leaf (≤ 8) primitives.
                     lanes.push((*c.aabb(), c.first_index, c.prim_count.min(EMPTY_LANE as u32 - 1) as u8));
                 } else {
                     let idx = self.wide.len();
                     self.wide.push(WideNode::NONE);
+                    self.lanes.push([EMPTY; WIDTH]);
                     lanes.push((*c.aabb(), idx as u32, 0));
                     work.push((k, idx, depth + 1));
                 }
@@ -326,6 +355,15 @@ impl PrimitiveBvh {
     /// The original primitive index of each slot, in BVH order: leaves cover consecutive slots.
     pub(crate) fn slot_primitives(&self) -> &[u32] {
         &self.bvh.primitive_indices
+    }
+
+    /// The slot (in BVH order) of a primitive, if it is in the tree.
+    pub(crate) fn slot_of(&self, p: u32) -> Option<usize> {
+        let leaf = *self.leaf_of.get(p as usize).filter(|l| **l != EMPTY)?;
+        let node = &self.bvh.nodes[leaf as usize];
+        (node.first_index..node.first_index + node.prim_count)
+            .find(|&slot| self.bvh.primitive_indices[slot as usize] == p)
+            .map(|slot| slot as usize)
     }
 
     /// Refits to moved primitives (same count and order): leaf boxes are recomputed, inner ones merged upward.
@@ -341,6 +379,68 @@ impl PrimitiveBvh {
         }
         self.bvh.refit_all();
         self.fold();
+    }
+
+    /// Refits after the primitives `moved` (indices among the boxes built from) changed their boxes, `box_of`
+    /// giving each primitive's box now: only their leaves, the binary nodes above them and the wide nodes with
+    /// those as lanes are recomputed, so the cost grows with what moved, not with the tree. Returns false, having
+    /// changed nothing, when a moved primitive is not in the tree or its box became empty or not finite: rebuild
+    /// then.
+    pub(crate) fn refit_primitives(&mut self, moved: &[u32], box_of: impl Fn(u32) -> Aabb) -> bool {
+        let usable = |b: &Aabb| b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all();
+        let mut leaves = Vec::with_capacity(moved.len());
+        for &p in moved {
+            match self.leaf_of.get(p as usize) {
+                Some(&leaf) if leaf != EMPTY && usable(&box_of(p)) => leaves.push(leaf),
+                _ => return false,
+            }
+        }
+        leaves.sort_unstable();
+        leaves.dedup();
+        let mut wide_dirty = Vec::new();
+        for &leaf in &leaves {
+            let node = &self.bvh.nodes[leaf as usize];
+            let mut b = Aabb::empty();
+            for slot in node.first_index..node.first_index + node.prim_count {
+                b = b.union(&box_of(self.bvh.primitive_indices[slot as usize]));
+            }
+            self.bvh.nodes[leaf as usize].set_aabb(b);
+        }
+        // Each leaf's whole chain to the root: chains that meet are recomputed again above the meeting point,
+        // after both children are current.
+        for &leaf in &leaves {
+            let mut index = leaf as usize;
+            loop {
+                let node = &self.bvh.nodes[index];
+                if !node.is_leaf() {
+                    let first = *self.bvh.nodes[node.first_index as usize].aabb();
+                    let second = *self.bvh.nodes[node.first_index as usize + 1].aabb();
+                    self.bvh.nodes[index].set_aabb(first.union(&second));
+                }
+                if let Some(&w) = self.lane_of.get(index)
+                    && w != EMPTY
+                {
+                    wide_dirty.push(w);
+                }
+                if index == 0 {
+                    break;
+                }
+                index = self.bvh.parents[index] as usize;
+            }
+        }
+        wide_dirty.sort_unstable();
+        wide_dirty.dedup();
+        for w in wide_dirty {
+            let (node, kids) = (&self.wide[w as usize], &self.lanes[w as usize]);
+            let lanes: Vec<(Aabb, u32, u8)> = kids
+                .iter()
+                .take_while(|k| **k != EMPTY)
+                .enumerate()
+                .map(|(lane, &k)| (*self.bvh.nodes[k as usize].aabb(), node.child[lane], node.count[lane]))
+                .collect();
+            self.wide[w as usize] = WideNode::new(&lanes);
+        }
+        true
     }
 
     /// Visits the primitives whose leaf boxes the ray enters within `[t_min, *t_max]`, nearer boxes first, by their
@@ -589,6 +689,84 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_partial_refit_gives_the_tree_a_full_refit_gives() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut boxes: Vec<Aabb> = (0..5000)
+            .map(|_| {
+                let a = Vec3A::new(next(), next(), next()) * 100.0;
+                Aabb::new(a, a + Vec3A::splat(0.5 + next()))
+            })
+            .collect();
+        let mut partial = PrimitiveBvh::build(&boxes);
+        for round in 0..5 {
+            // A few primitives move far, in one corner or across the scene.
+            let moved: Vec<u32> = (0..40).map(|k| ((k * 131 + round * 17) % boxes.len()) as u32).collect();
+            for &p in &moved {
+                let d = Vec3A::new(next() - 0.5, next() - 0.5, next() - 0.5) * 30.0 * (round + 1) as f32;
+                boxes[p as usize] = Aabb::new(boxes[p as usize].min + d, boxes[p as usize].max + d);
+            }
+            let mut full = partial.clone();
+            full.refit(&boxes);
+            assert!(partial.refit_primitives(&moved, |p| boxes[p as usize]));
+            // The binary tree's boxes are a full refit's; the wide tree keeps its shape (a full refit may fold
+            // it anew) with every lane quantized from the current boxes.
+            for (a, b) in partial.bvh.nodes.iter().zip(&full.bvh.nodes) {
+                assert_eq!(a.aabb(), b.aabb(), "round {round}");
+            }
+            for (w, node) in partial.wide.iter().enumerate() {
+                let lanes: Vec<(Aabb, u32, u8)> = partial.lanes[w]
+                    .iter()
+                    .take_while(|k| **k != EMPTY)
+                    .enumerate()
+                    .map(|(lane, &k)| (*partial.bvh.nodes[k as usize].aabb(), node.child[lane], node.count[lane]))
+                    .collect();
+                assert_eq!(format!("{node:?}"), format!("{:?}", WideNode::new(&lanes)), "round {round}");
+            }
+            // Rays see the same primitives through both trees.
+            for r in 0..50 {
+                let origin = Vec3::new(next() * 160.0 - 30.0, next() * 160.0 - 30.0, -50.0);
+                let dir = Vec3::new(next() - 0.5, next() - 0.5, 1.0).normalize();
+                let ray = SlabRay::new(origin, dir);
+                let hits = |t: &PrimitiveBvh| {
+                    let mut v = Vec::new();
+                    let mut far = f32::INFINITY;
+                    t.ray(
+                        &ray,
+                        0.0,
+                        &mut far,
+                        |_, _| {},
+                        |slot, _| {
+                            v.push(t.slot_primitives()[slot]);
+                            true
+                        },
+                    );
+                    v.sort_unstable();
+                    v
+                };
+                let exact: Vec<u32> = (0..boxes.len() as u32)
+                    .filter(|&p| {
+                        let b = &boxes[p as usize];
+                        ray.entry(b.min, b.max, 0.0, f32::INFINITY).is_some()
+                    })
+                    .collect();
+                let (got, want) = (hits(&partial), hits(&full));
+                assert!(exact.iter().all(|p| got.contains(p)), "round {round} ray {r}: a box the ray meets is missed");
+                assert_eq!(!got.is_empty(), !want.is_empty(), "round {round} ray {r}");
+            }
+        }
+        // A primitive whose box became empty cannot be refitted in place.
+        boxes[7] = Aabb::empty();
+        assert!(!partial.refit_primitives(&[7], |p| boxes[p as usize]));
+        assert!(!partial.refit_primitives(&[5000], |_| Aabb::empty()), "an index past the boxes");
     }
 
     #[test]

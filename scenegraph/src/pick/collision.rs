@@ -5,7 +5,7 @@ use glam::Vec3;
 
 use super::intersect::triangles_intersect;
 use super::shape::PickShape;
-use super::tool::{GeometryBvh, PickMode, PickTool, path_contains};
+use super::tool::{GeometryBvh, MorphBvh, PickMode, PickTool, path_contains};
 use crate::error::Result;
 use crate::geometry::array::{GeometryArray, PrimitiveClass};
 use crate::graph::{GeometryId, NodeId, VirtualUniverse};
@@ -124,11 +124,7 @@ impl CollisionDetector {
                 }
                 s.geometries.iter().map(|&id| Geom::Cached(id)).collect()
             }
-            NodeKind::Morph(_) => {
-                let g = u.blended_geometry(node)?;
-                let b = GeometryBvh::build(&g);
-                vec![Geom::Owned(Box::new((g, b)))]
-            }
+            NodeKind::Morph(_) => vec![Geom::Morph(self.tool.morph_bvh(u, node)?)],
             _ => Vec::new(),
         })
     }
@@ -184,7 +180,7 @@ impl CollisionDetector {
 
 enum Geom {
     Cached(GeometryId),
-    Owned(Box<(GeometryArray, GeometryBvh)>),
+    Morph(MorphBvh),
 }
 
 impl Geom {
@@ -195,7 +191,7 @@ impl Geom {
     ) -> Result<(&'a GeometryArray, &'a GeometryBvh)> {
         Ok(match self {
             Geom::Cached(id) => (u.geometry(*id)?, &d.tool.geometry[id]),
-            Geom::Owned(b) => (&b.0, &b.1),
+            Geom::Morph(b) => (&b.0, &b.1),
         })
     }
 }

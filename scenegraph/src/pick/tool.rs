@@ -12,7 +12,7 @@ use super::intersect::{
 use super::shape::{Axis, PickShape};
 use crate::error::{Result, SceneGraphError};
 use crate::geometry::array::{GeometryArray, PrimitiveClass};
-use crate::graph::{GeometryId, LocaleId, NodeId, VirtualUniverse};
+use crate::graph::{Change, ChangeCursor, Changes, GeometryId, LocaleId, NodeId, VirtualUniverse};
 use crate::math::bounds::{BoundingBox, Bounds};
 use crate::node::NodeKind;
 use crate::traverse::{LeafKind, ScenePath};
@@ -265,6 +265,36 @@ impl GeometryBvh {
         me
     }
 
+    /// Refits the primitives with a corner in the vertex range `changed`; false (nothing changed) when one of
+    /// them became or stopped being pickable, which a refit cannot follow.
+    fn refit_range(&mut self, g: &GeometryArray, changed: std::ops::Range<usize>) -> bool {
+        let arity = self.arity();
+        let (lo, hi) = (changed.start as u32, changed.end as u32);
+        let moved: Vec<u32> = self
+            .prims
+            .chunks_exact(arity)
+            .enumerate()
+            .filter(|(_, p)| p.iter().any(|v| (lo..hi).contains(v)))
+            .map(|(k, _)| k as u32)
+            .collect();
+        let d = g.data();
+        let prims = &self.prims;
+        let box_of = |p: u32| primitive_box(d, &prims[arity * p as usize..arity * (p as usize + 1)]);
+        if !self.bvh.refit_primitives(&moved, box_of) {
+            return false;
+        }
+        if self.class == PrimitiveClass::Triangles {
+            for &p in &moved {
+                if let Some(slot) = self.bvh.slot_of(p) {
+                    let v = &self.prims[3 * p as usize..3 * p as usize + 3];
+                    self.slot_triangles[slot] =
+                        [d.coordinate(v[0] as usize), d.coordinate(v[1] as usize), d.coordinate(v[2] as usize)];
+                }
+            }
+        }
+        true
+    }
+
     fn fill_slots(&mut self, g: &GeometryArray) {
         if self.class != PrimitiveClass::Triangles {
             return;
@@ -282,11 +312,18 @@ impl GeometryBvh {
             .collect();
     }
 
-    /// Brings the BVH in step with the geometry: nothing, a refit (vertices moved), or a rebuild.
+    /// Brings the BVH in step with the geometry: nothing, a refit (vertices moved), or a rebuild. A change of a
+    /// small vertex range refits only the primitives with a corner in it (and the nodes above them).
     pub(crate) fn refresh(&mut self, g: &GeometryArray) {
         if g.topology_version() != self.topology || g.primitive().class() != self.class {
             *self = Self::build(g);
         } else if g.version() != self.version {
+            let n = g.vertex_count();
+            let range = g.changes_since(self.version).unwrap_or(0..n);
+            if range.len().saturating_mul(PARTIAL_REFIT_SHARE) < n && self.refit_range(g, range) {
+                self.version = g.version();
+                return;
+            }
             let boxes = primitive_boxes(g, &self.prims, self.class);
             if excluded(&boxes) != self.excluded {
                 // A primitive became pickable or stopped being: a refit cannot add or drop it.
@@ -310,6 +347,9 @@ fn primitive_indices(g: &GeometryArray, class: PrimitiveClass) -> Vec<u32> {
     v
 }
 
+/// A vertex range at most this fraction (1/N) of the array is refitted primitive by primitive.
+const PARTIAL_REFIT_SHARE: usize = 4;
+
 fn primitive_boxes(g: &GeometryArray, prims: &[u32], class: PrimitiveClass) -> Vec<Aabb> {
     let n = match class {
         PrimitiveClass::Triangles => 3,
@@ -317,16 +357,21 @@ fn primitive_boxes(g: &GeometryArray, prims: &[u32], class: PrimitiveClass) -> V
         PrimitiveClass::Points => 1,
     };
     let d = g.data();
-    prims
-        .chunks_exact(n)
-        .map(|p| {
-            let pts: Vec<Vec3> = p.iter().map(|i| d.coordinate(*i as usize)).collect();
-            // A primitive with a non-finite corner, or a triangle of zero area, gets an empty box: the BVH leaves
-            // it out, so it is never reported.
-            let degenerate = pts.len() == 3 && zero_area(pts[0], pts[1], pts[2]);
-            if pts.iter().all(|q| q.is_finite()) && !degenerate { aabb_of(&pts) } else { Aabb::empty() }
-        })
-        .collect()
+    prims.chunks_exact(n).map(|p| primitive_box(d, p)).collect()
+}
+
+/// The box of one primitive (its vertex indices). A primitive with a non-finite corner, or a triangle of zero
+/// area, gets an empty box: the BVH leaves it out, so it is never reported.
+fn primitive_box(d: &crate::geometry::vertex_data::VertexData, p: &[u32]) -> Aabb {
+    let mut pts = [Vec3::ZERO; 3];
+    let mut finite = true;
+    for (k, &i) in p.iter().enumerate().take(3) {
+        pts[k] = d.coordinate(i as usize);
+        finite &= pts[k].is_finite();
+    }
+    let corners = &pts[..p.len().min(3)];
+    let degenerate = p.len() == 3 && zero_area(pts[0], pts[1], pts[2]);
+    if finite && !degenerate { aabb_of(corners) } else { Aabb::empty() }
 }
 
 /// Whether a triangle's corners are collinear (or coincide), in f64: differences and products of f32 values are
@@ -352,14 +397,90 @@ pub(crate) struct Candidate {
     pub(crate) world_box: BoundingBox,
 }
 
+/// The instances a tool may pick, kept in step with the universe through its change feed.
 #[derive(Default)]
 pub(crate) struct InstanceCache {
-    structure: u64,
-    change: u64,
+    /// False when the list must be walked again (an edge, a Switch, a flag, a shape's components changed, or an
+    /// empty instance may have become pickable).
+    valid: bool,
+    /// Candidates whose world box may have moved (a transform above them, their geometry, bounds or weights).
+    moved: Vec<u32>,
     root: Option<PickRoot>,
     pub(crate) candidates: Vec<Candidate>,
     pub(crate) bvh: Option<PrimitiveBvh>,
+    /// For every node on an instance's path (the instance, its ancestors, the Links above it), the candidates
+    /// below it: a transform change elsewhere (the camera's platform, say) moves nothing.
+    below: rustc_hash::FxHashMap<NodeId, Vec<u32>>,
+    /// For every geometry the candidates draw (a Morph's too), the candidates drawing it.
+    drawn: rustc_hash::FxHashMap<GeometryId, Vec<u32>>,
+    /// Instances left out for an empty box, and the geometries they draw: data written later may make one
+    /// pickable.
+    empty: rustc_hash::FxHashSet<NodeId>,
+    empty_drawn: rustc_hash::FxHashSet<GeometryId>,
 }
+
+impl InstanceCache {
+    /// Notes one change of the universe.
+    fn note(&mut self, c: &Change) {
+        if c.is_structural() {
+            self.valid = false;
+            return;
+        }
+        // A transform moves what is below; it cannot make an empty instance pickable.
+        let (list, appears) = match c {
+            Change::Transform(n) => (self.below.get(n), false),
+            Change::Bounds(n) | Change::MorphWeights(n) => (self.below.get(n), self.empty.contains(n)),
+            Change::GeometryData { geometry, .. } | Change::GeometryTopology(geometry) => {
+                (self.drawn.get(geometry), self.empty_drawn.contains(geometry))
+            }
+            _ => (None, false),
+        };
+        if appears {
+            self.valid = false;
+        }
+        if let Some(l) = list {
+            self.moved.extend_from_slice(l);
+        }
+    }
+
+    /// Brings the moved candidates' transforms and boxes up to date and refits the top-level BVH above them
+    /// only. False when that cannot be done in place (a box became empty, or most of the scene moved): walk then.
+    fn update_moved(&mut self, u: &VirtualUniverse) -> Result<bool> {
+        let mut moved = std::mem::take(&mut self.moved);
+        moved.sort_unstable();
+        moved.dedup();
+        if moved.is_empty() {
+            return Ok(true);
+        }
+        if moved.len() * 2 > self.candidates.len() {
+            return Ok(false);
+        }
+        for &k in &moved {
+            let c = &mut self.candidates[k as usize];
+            let path = ScenePath { locale: Some(c.locale), links: c.links.clone(), node: c.node };
+            let world = u.local_to_vworld_path_f64(&path)?;
+            let local = u.bounds(c.node)?.to_box();
+            if local.is_empty() {
+                return Ok(false);
+            }
+            c.world = world;
+            c.inverse =
+                crate::Transform3D::from_dmat4(world).ok().and_then(|t| t.invert().ok()).map(|t| t.matrix_f64());
+            c.world_box = local.transformed(&world.as_mat4());
+        }
+        let candidates = &self.candidates;
+        let refitted = self.bvh.as_mut().is_some_and(|bvh| {
+            bvh.refit_primitives(&moved, |k| {
+                let b = &candidates[k as usize].world_box;
+                aabb_of(&[b.lower, b.upper])
+            })
+        });
+        Ok(refitted)
+    }
+}
+
+/// A Morph's blended geometry with its BVH, shared with the queries that use it.
+pub(crate) type MorphBvh = std::sync::Arc<(GeometryArray, GeometryBvh)>;
 
 /// Java3D `PickTool`: a pick shape, a mode, flags and a root, plus the BVH caches that make repeated picks fast.
 /// Reuse it: the caches persist across picks (and start afresh when it is used on another universe).
@@ -393,10 +514,14 @@ pub struct PickTool {
     pub(crate) instances: InstanceCache,
     /// Collision detection filters on the collidable flags instead of the pickable ones.
     pub(crate) collision: bool,
+    /// Morph nodes' blended geometries and BVHs, dropped when the weights or a geometry change.
+    morphs: rustc_hash::FxHashMap<NodeId, MorphBvh>,
     /// The universe the caches belong to.
     universe: u64,
-    /// The universe's removal counter when the geometry cache was last pruned.
-    removals: u64,
+    /// The tool's place in the universe's change feed.
+    cursor: Option<ChangeCursor>,
+    /// How many times the instances were walked (for tests of the feed's use).
+    walks: u64,
     /// The broad phase's candidate list, kept between picks to save its allocation.
     scratch: Vec<(usize, f32)>,
 }
@@ -413,8 +538,10 @@ impl PickTool {
             geometry: Default::default(),
             instances: InstanceCache::default(),
             collision: false,
+            morphs: Default::default(),
             universe: 0,
-            removals: 0,
+            cursor: None,
+            walks: 0,
             scratch: Vec::new(),
         }
     }
@@ -423,6 +550,19 @@ impl PickTool {
     #[doc(hidden)]
     pub fn cached_geometry_count(&self) -> usize {
         self.geometry.len()
+    }
+
+    /// How many Morph blends the tool holds (for tests of its cache).
+    #[doc(hidden)]
+    pub fn cached_morph_count(&self) -> usize {
+        self.morphs.len()
+    }
+
+    /// How many times the tool walked the universe's instances (for tests: a change that cannot move what it
+    /// picks, such as the camera's transform, walks nothing).
+    #[doc(hidden)]
+    pub fn instance_walks(&self) -> u64 {
+        self.walks
     }
 
     /// Replaces the pick shape (the caches stay).
@@ -491,23 +631,73 @@ impl PickTool {
         Ok(found.into_iter().map(|(_, ci, hits)| self.info(ci, hits)).collect())
     }
 
-    pub(crate) fn refresh_instances(&mut self, u: &VirtualUniverse) -> Result<()> {
-        if self.universe != u.id() {
+    /// Reads the universe's change feed: drops the caches of what is gone or changed, and notes whether the
+    /// instance list must be walked again or only its boxes refreshed.
+    fn sync(&mut self, u: &VirtualUniverse) {
+        if self.universe != u.id() || self.cursor.is_none() {
             // Handles of two universes can be equal: start the caches afresh.
             self.geometry.clear();
+            self.morphs.clear();
             self.instances = InstanceCache::default();
             self.universe = u.id();
+            self.cursor = Some(u.change_cursor());
+            return;
         }
-        if self.removals != u.removal_version() {
-            // Drop the BVHs of geometries that are gone (a terrain replaced by another, say).
-            self.geometry.retain(|id, _| u.geometry(*id).is_ok());
-            self.removals = u.removal_version();
+        let cursor = self.cursor.as_mut().expect("set above");
+        match u.changes(cursor) {
+            Changes::Lost => {
+                self.geometry.retain(|id, _| u.geometry(*id).is_ok());
+                self.morphs.clear();
+                self.instances.valid = false;
+            }
+            Changes::Since(list) => {
+                for c in list {
+                    self.instances.note(c);
+                    match c {
+                        // A terrain replaced by another, say: its BVH goes with it.
+                        Change::GeometryRemoved(g) => {
+                            self.geometry.remove(g);
+                        }
+                        Change::GeometryData { geometry, .. } | Change::GeometryTopology(geometry)
+                            if !self.morphs.is_empty() =>
+                        {
+                            for n in u.geometry_users(*geometry).unwrap_or_default() {
+                                self.morphs.remove(n);
+                            }
+                        }
+                        Change::NodeRemoved(n) | Change::MorphWeights(n) | Change::Components(n) => {
+                            self.morphs.remove(n);
+                        }
+                        _ => {}
+                    }
+                }
+            }
         }
+    }
+
+    /// A Morph's blended geometry and its BVH, blended and built again only after its weights or geometries
+    /// changed.
+    pub(crate) fn morph_bvh(&mut self, u: &VirtualUniverse, node: NodeId) -> Result<MorphBvh> {
+        if let Some(m) = self.morphs.get(&node) {
+            return Ok(m.clone());
+        }
+        let g = u.blended_geometry(node)?;
+        let b = GeometryBvh::build(&g);
+        let m = std::sync::Arc::new((g, b));
+        self.morphs.insert(node, m.clone());
+        Ok(m)
+    }
+
+    pub(crate) fn refresh_instances(&mut self, u: &VirtualUniverse) -> Result<()> {
+        self.sync(u);
         let c = &mut self.instances;
-        let same_structure = c.structure == u.structure_version() && c.root == Some(self.root) && c.bvh.is_some();
-        if same_structure && c.change == u.change_version() {
+        let same_structure = c.valid && c.root == Some(self.root) && c.bvh.is_some();
+        if same_structure && c.update_moved(u)? {
             return Ok(());
         }
+        c.moved.clear();
+        self.walks += 1;
+        let c = &mut self.instances;
         let mut cands = Vec::new();
         let root = self.root;
         let collision = self.collision;
@@ -517,6 +707,10 @@ impl PickTool {
         if let PickRoot::Locale(l) = root {
             u.locale(l)?;
         }
+        c.below.clear();
+        c.drawn.clear();
+        c.empty.clear();
+        c.empty_drawn.clear();
         u.for_each_instance(|i| {
             let selected = if collision { i.collidable } else { i.pickable };
             if !selected || !matches!(i.leaf, LeafKind::Shape | LeafKind::Morph) {
@@ -531,8 +725,24 @@ impl PickTool {
                 return;
             }
             let local = u.bounds(i.node).map(|b| b.to_box()).unwrap_or(BoundingBox::EMPTY);
+            let geometries = match u.node_kind(i.node) {
+                Ok(NodeKind::Shape3D(s)) => s.geometries.as_slice(),
+                Ok(NodeKind::Morph(m)) => m.geometries.as_slice(),
+                _ => &[],
+            };
             if local.is_empty() {
+                c.empty.insert(i.node);
+                c.empty_drawn.extend(geometries.iter().copied());
                 return;
+            }
+            // What may move this candidate: every node on its path, its geometries.
+            let index = cands.len() as u32;
+            path_nodes(u, i.node, i.links, |n| {
+                c.below.entry(n).or_default().push(index);
+                true
+            });
+            for g in geometries {
+                c.drawn.entry(*g).or_default().push(index);
             }
             cands.push(Candidate {
                 node: i.node,
@@ -553,8 +763,7 @@ impl PickTool {
             _ => c.bvh = Some(PrimitiveBvh::build(&boxes)),
         }
         c.candidates = cands;
-        c.structure = u.structure_version();
-        c.change = u.change_version();
+        c.valid = true;
         c.root = Some(root);
         Ok(())
     }
@@ -758,8 +967,8 @@ impl PickTool {
                 }
             }
             NodeKind::Morph(_) => {
-                let g = u.blended_geometry(node)?;
-                out = narrow_phase(&self.shape, self.tolerance, &world, &inverse, &g, &GeometryBvh::build(&g), all);
+                let m = self.morph_bvh(u, node)?;
+                out = narrow_phase(&self.shape, self.tolerance, &world, &inverse, &m.0, &m.1, all);
             }
             _ => {}
         }
@@ -775,18 +984,28 @@ enum Query {
 }
 
 pub(crate) fn path_contains(u: &VirtualUniverse, node: NodeId, links: &[NodeId], target: NodeId) -> bool {
+    let mut found = false;
+    path_nodes(u, node, links, |n| {
+        found = n == target;
+        !found
+    });
+    found
+}
+
+/// Visits every node on an instance's path, from the leaf up: its ancestors and, above a SharedGroup, the Link
+/// that reaches it (innermost first) and that Link's ancestors. `visit` returns false to stop.
+fn path_nodes(u: &VirtualUniverse, node: NodeId, links: &[NodeId], mut visit: impl FnMut(NodeId) -> bool) {
     let mut cur = Some(node);
     let mut links = links.iter().rev();
     while let Some(n) = cur {
-        if n == target {
-            return true;
+        if !visit(n) {
+            return;
         }
         cur = match u.parent(n) {
             Ok(Some(p)) => Some(p),
             _ => links.next().copied(),
         };
     }
-    false
 }
 
 /// The smallest axis parameter at which the axis's radius tube may reach the box (conservative), if it may.
