@@ -1,6 +1,7 @@
 //! GPU resources kept from frame to frame: one instance buffer for every draw of a frame (grown when needed, never
-//! made anew per draw), and the material bind groups of the draws, reused while a draw's uniforms and texture stay
-//! the same (a frame of 256 terrain chunks sharing an appearance binds one group, not 256 new ones).
+//! made anew per draw, and written only where its bytes changed), and the material bind groups of the draws, reused
+//! while a draw's uniforms and texture stay the same (a frame of 256 terrain chunks sharing an appearance binds one
+//! group, not 256 new ones).
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -11,11 +12,17 @@ use scenegraph::Texture2D;
 #[derive(Default)]
 pub(crate) struct InstanceArena {
     buffer: Option<wgpu::Buffer>,
+    /// What the buffer holds (from its start), to write only the blocks that change.
+    held: Vec<u8>,
 }
 
+/// The instance buffer is compared and written in blocks of this many bytes.
+const BLOCK: usize = 4096;
+
 impl InstanceArena {
-    /// Writes `bytes` (every draw's instances, back to back) and returns the buffer holding them.
-    pub(crate) fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) -> wgpu::Buffer {
+    /// Writes `bytes` (every draw's instances, back to back) where they differ from what the buffer holds, and
+    /// returns the buffer and how many bytes were written (0 for a frame whose instances did not change).
+    pub(crate) fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) -> (wgpu::Buffer, usize) {
         let needed = (bytes.len() as u64).max(wgpu::COPY_BUFFER_ALIGNMENT);
         if self.buffer.as_ref().is_none_or(|b| b.size() < needed) {
             self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
@@ -24,13 +31,36 @@ impl InstanceArena {
                 usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }));
+            self.held.clear();
         }
         let buffer = self.buffer.clone().expect("made above");
-        if !bytes.is_empty() {
-            queue.write_buffer(&buffer, 0, bytes);
+        let mut written = 0;
+        for run in changed_runs(&self.held, bytes) {
+            // Runs start on a block boundary and end on one or at the end: instance data is whole 4-byte floats,
+            // so offsets and sizes keep wgpu's 4-byte copy alignment.
+            queue.write_buffer(&buffer, run.start as u64, &bytes[run.clone()]);
+            written += run.len();
         }
-        buffer
+        self.held.clear();
+        self.held.extend_from_slice(bytes);
+        (buffer, written)
     }
+}
+
+/// The byte ranges, block by block and merged when adjacent, where `new` differs from `old` (or reaches past it).
+fn changed_runs(old: &[u8], new: &[u8]) -> Vec<std::ops::Range<usize>> {
+    let mut runs: Vec<std::ops::Range<usize>> = Vec::new();
+    for start in (0..new.len()).step_by(BLOCK) {
+        let end = (start + BLOCK).min(new.len());
+        if old.get(start..end) == Some(&new[start..end]) {
+            continue;
+        }
+        match runs.last_mut() {
+            Some(r) if r.end == start => r.end = end,
+            _ => runs.push(start..end),
+        }
+    }
+    runs
 }
 
 /// A draw's material bind group, by its uniform bytes and texture.
@@ -77,5 +107,23 @@ impl GroupCache {
     /// How many groups are kept (for tests).
     pub(crate) fn len(&self) -> usize {
         self.entries.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_changed_blocks_are_written() {
+        let old = vec![1u8; 3 * BLOCK + 100];
+        assert!(changed_runs(&old, &old).is_empty(), "nothing changed, nothing written");
+        let mut new = old.clone();
+        new[BLOCK + 5] = 2;
+        new[2 * BLOCK + 7] = 2;
+        assert_eq!(changed_runs(&old, &new), vec![BLOCK..3 * BLOCK], "two adjacent blocks in one write");
+        new.extend_from_slice(&[3u8; 60]);
+        assert_eq!(changed_runs(&old, &new), vec![BLOCK..3 * BLOCK + 160], "the grown tail joins the run");
+        assert_eq!(changed_runs(&[], &new), vec![0..new.len()], "a new buffer is written whole");
     }
 }

@@ -223,8 +223,10 @@ pub struct Renderer {
     textures: TextureCache,
     /// The universe the mesh cache belongs to (handles of two universes can be equal).
     universe: u64,
-    /// The universe's removal counter when the caches were last pruned.
-    removals: u64,
+    /// The renderer's place in the universe's change feed (removals free GPU buffers).
+    cursor: Option<scenegraph::graph::ChangeCursor>,
+    /// The global uniforms' bytes last written.
+    last_globals: Option<Vec<u8>>,
     /// Statistics of the last frame.
     pub stats: RenderStats,
     /// The last frame's draw list (replayed by the benchmark's bare frame).
@@ -376,7 +378,8 @@ impl Renderer {
             points: PointStreams::default(),
             textures,
             universe: 0,
-            removals: 0,
+            cursor: None,
+            last_globals: None,
             max_buffer_bytes,
             arena: InstanceArena::default(),
             groups: GroupCache::default(),
@@ -576,6 +579,12 @@ impl Renderer {
         self.meshes.len()
     }
 
+    /// The bytes of the vertex and index buffers the GPU mesh cache holds (for tests of its eviction).
+    #[doc(hidden)]
+    pub fn cached_mesh_bytes(&self) -> u64 {
+        self.meshes.values().flat_map(|m| &m.parts).map(|p| p.vertices.size() + p.indices.size()).sum()
+    }
+
     /// Lowers the largest buffer a mesh part may take (tests split small meshes as big ones are split).
     #[doc(hidden)]
     pub fn set_max_buffer_bytes(&mut self, bytes: usize) {
@@ -680,23 +689,50 @@ impl Renderer {
         draw(&mut pass);
     }
 
-    /// Drops the geometry cache when another universe is drawn.
+    /// Drops the geometry cache when another universe is drawn, and frees the GPU buffers of geometries and
+    /// Morphs the universe's change feed reports removed (every terrain change of the panel removes the old
+    /// terrain's geometry).
     fn use_universe(&mut self, u: &VirtualUniverse) {
-        if self.universe != u.id() {
+        use scenegraph::graph::{Change, Changes};
+        if self.universe != u.id() || self.cursor.is_none() {
             self.meshes.clear();
             self.points.clear();
             self.universe = u.id();
+            self.cursor = Some(u.change_cursor());
+            return;
         }
-        if self.removals != u.removal_version() {
-            // Free the GPU buffers of geometries and Morphs that are gone (every terrain change of the panel
-            // removes the old terrain's geometry).
-            self.meshes.retain(|(source, _), _| match source {
-                MeshSource::Geometry(id) => u.geometry(*id).is_ok(),
-                MeshSource::Morph(node) => u.node_kind(*node).is_ok(),
-                MeshSource::Sprite(_) => true,
-            });
-            self.points.retain(|id| u.geometry(id).is_ok());
-            self.removals = u.removal_version();
+        let cursor = self.cursor.as_mut().expect("set above");
+        match u.changes(cursor) {
+            Changes::Lost => {
+                self.meshes.retain(|(source, _), _| match source {
+                    MeshSource::Geometry(id) => u.geometry(*id).is_ok(),
+                    MeshSource::Morph(node) => u.node_kind(*node).is_ok(),
+                    MeshSource::Sprite(_) => true,
+                });
+                self.points.retain(|id| u.geometry(id).is_ok());
+            }
+            Changes::Since(list) => {
+                let removed: Vec<&Change> =
+                    list.iter().filter(|c| matches!(c, Change::GeometryRemoved(_) | Change::NodeRemoved(_))).collect();
+                if removed.is_empty() {
+                    return;
+                }
+                let geometries: std::collections::HashSet<GeometryId> =
+                    removed.iter().filter_map(|c| c.geometry()).collect();
+                let nodes: std::collections::HashSet<scenegraph::NodeId> = removed
+                    .iter()
+                    .filter_map(|c| match c {
+                        Change::NodeRemoved(n) => Some(*n),
+                        _ => None,
+                    })
+                    .collect();
+                self.meshes.retain(|(source, _), _| match source {
+                    MeshSource::Geometry(id) => !geometries.contains(id),
+                    MeshSource::Morph(node) => !nodes.contains(node),
+                    MeshSource::Sprite(_) => true,
+                });
+                self.points.retain(|id| !geometries.contains(&id));
+            }
         }
     }
 
@@ -1201,7 +1237,13 @@ impl Renderer {
             globals.shadow_matrix = m.to_cols_array_2d();
             globals.counts[2] = slot as u32 + 1;
         }
-        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        // Written only when it changed (a still camera over a still scene uploads nothing).
+        let globals_bytes = bytemuck::bytes_of(&globals);
+        if self.last_globals.as_deref() != Some(globals_bytes) {
+            self.queue.write_buffer(&self.globals, 0, globals_bytes);
+            self.stats.bytes_uploaded += globals_bytes.len();
+            self.last_globals = Some(globals_bytes.to_vec());
+        }
         if shadow_matrix.is_some() {
             self.shadow.pipeline(
                 &self.device,
@@ -1299,7 +1341,9 @@ impl Renderer {
     /// uniform/texture bind group.
     fn draw_resources(&mut self, draws: &[Draw]) -> Vec<DrawResources> {
         // Every draw's instances back to back, in one write to the frame's instance buffer.
-        let mut bytes: Vec<u8> = Vec::with_capacity(draws.iter().map(|d| d.instances.len()).sum::<usize>() * 112);
+        let mut bytes: Vec<u8> = Vec::with_capacity(
+            draws.iter().map(|d| d.instances.len()).sum::<usize>() * std::mem::size_of::<InstanceData>(),
+        );
         let ranges: Vec<std::ops::Range<u64>> = draws
             .iter()
             .map(|d| {
@@ -1308,7 +1352,8 @@ impl Renderer {
                 start..bytes.len() as u64
             })
             .collect();
-        let arena = self.arena.upload(&self.device, &self.queue, &bytes);
+        let (arena, written) = self.arena.upload(&self.device, &self.queue, &bytes);
+        self.stats.bytes_uploaded += written;
         draws
             .iter()
             .zip(ranges)

@@ -308,3 +308,23 @@ fn level_of_detail_looks_like_the_full_mesh_with_fewer_triangles() {
         differ as f64 / pixels * 100.0
     );
 }
+
+#[test]
+fn a_hundred_terrain_changes_leave_only_the_live_terrain_in_the_caches() {
+    use scenegraph::pick::{PickShape, PickTool};
+    let mut params = viewer::demo::DemoParams { iterations: 4, ..Default::default() };
+    params.water.rain = false;
+    let mut scene = viewer::demo::build(&params).unwrap();
+    let mut r = viewer::Renderer::new_headless(32, 32).unwrap();
+    let mut tool = PickTool::new(PickShape::ray(glam::DVec3::new(0.1, 1e4, 0.1), glam::DVec3::NEG_Y).unwrap());
+    r.render(&mut scene.universe, None).unwrap();
+    let one_terrain = (r.cached_mesh_count(), r.cached_mesh_bytes());
+    for seed in 0..100 {
+        params.seed = 1000 + seed;
+        scene.apply(&params).unwrap();
+        r.render(&mut scene.universe, None).unwrap();
+        assert!(tool.pick_closest(&scene.universe).unwrap().is_some(), "the terrain under the ray");
+    }
+    assert_eq!((r.cached_mesh_count(), r.cached_mesh_bytes()), one_terrain, "GPU meshes of the live terrain only");
+    assert_eq!(tool.cached_geometry_count(), 1, "the BVH of the live terrain only");
+}

@@ -640,3 +640,41 @@ fn draws_reuse_their_material_groups_between_frames() {
     }
     assert_eq!(r.cached_group_count(), 1, "the blue draw's group went two frames after it did");
 }
+
+#[test]
+fn a_still_scene_uploads_nothing_after_its_first_frame_and_one_moved_instance_little() {
+    // 2 000 small triangles, each under its own TransformGroup: one instanced draw.
+    let (mut u, root) = world();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    let mut groups = Vec::new();
+    for k in 0..2000 {
+        let t =
+            Transform3D::from_translation(Vec3::new((k % 50) as f32 * 0.04 - 1.0, (k / 50) as f32 * 0.05 - 1.0, 0.0))
+                .unwrap()
+                * Transform3D::from_scale(0.01).unwrap();
+        let tg = u.new_transform_group(t);
+        u.set_capability(tg, Capability::AllowTransformWrite).unwrap();
+        let s = u.new_shape(&[g], Some(red)).unwrap();
+        u.add_child(tg, s).unwrap();
+        u.add_child(root, tg).unwrap();
+        groups.push(tg);
+    }
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let first = r.render(&mut u, None).unwrap();
+    assert!(r.stats.bytes_uploaded > 2000 * 64, "the first frame uploads every instance");
+    for _ in 0..3 {
+        let again = r.render(&mut u, None).unwrap();
+        assert_eq!(r.stats.bytes_uploaded, 0, "a still scene uploads nothing");
+        assert_eq!(again, first);
+    }
+    // One instance moves: only the block holding it is written.
+    u.set_transform(groups[1000], Transform3D::from_translation(Vec3::new(0.0, 0.0, 0.5)).unwrap()).unwrap();
+    r.render(&mut u, None).unwrap();
+    assert!(
+        r.stats.bytes_uploaded > 0 && r.stats.bytes_uploaded <= 2 * 4096,
+        "{} bytes for one moved instance",
+        r.stats.bytes_uploaded
+    );
+}
