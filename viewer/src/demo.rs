@@ -316,8 +316,11 @@ pub struct DemoScene {
     pub universe: VirtualUniverse,
     /// The scene's BranchGroup (lights, background, view platform, the terrain and the water below it).
     pub root: NodeId,
-    /// The terrain's height map (after the morphology operation).
-    pub map: HeightMap,
+    /// The terrain's height map (after the morphology operation), shared with a level-of-detail terrain's chunks.
+    pub map: std::sync::Arc<HeightMap>,
+    /// The rain-watershed basin of each vertex of the map (0: none), made with the terrain (off the frame loop
+    /// when a worker makes it) for what the hover reports.
+    pub basin_labels: Vec<u32>,
     /// The terrain's shape.
     pub terrain: NodeId,
     /// The TransformGroup above the view platform (the orbit behavior drives it).
@@ -360,6 +363,7 @@ impl DemoScene {
             u.set_appearance_capability(appearance, c)?;
         }
         let (map, mesh) = terrain_mesh(params, &Progress::new(4)).map_err(unsend)?;
+        let map = std::sync::Arc::new(map);
         let (terrain_branch, terrain, lod) = terrain_nodes(&mut u, &map, mesh, appearance, params.morph_weight)?;
         let turntable = u.new_transform_group(Transform3D::IDENTITY);
         u.set_capability(turntable, Capability::AllowTransformWrite)?;
@@ -430,6 +434,7 @@ impl DemoScene {
         Ok(DemoScene {
             universe: u,
             root,
+            basin_labels: hover_basins(&map),
             map,
             terrain,
             eye,
@@ -487,7 +492,7 @@ impl DemoScene {
     pub fn install(&mut self, prepared: Prepared) -> Result<(), Box<dyn std::error::Error>> {
         let Prepared { params, terrain, water } = prepared;
         let u = &mut self.universe;
-        if let Some((map, mesh)) = terrain {
+        if let Some((map, mesh, basins)) = terrain {
             let (branch, shape, lod) = terrain_nodes(u, &map, mesh, self.appearance, params.morph_weight)?;
             if let Some(old) = self.lod.take() {
                 old.borrow_mut().remove(u)?;
@@ -504,6 +509,7 @@ impl DemoScene {
             u.add_child(self.place, branch)?;
             u.set_transform(self.place, placement(&map, params.terrain_file.is_some())?)?;
             self.map = map;
+            self.basin_labels = basins;
             self.terrain_branch = branch;
             self.terrain = shape;
             self.lod = lod;
@@ -770,7 +776,7 @@ pub enum TerrainMesh {
 #[allow(clippy::type_complexity)]
 fn terrain_nodes(
     u: &mut VirtualUniverse,
-    map: &HeightMap,
+    map: &std::sync::Arc<HeightMap>,
     mesh: TerrainMesh,
     appearance: AppearanceId,
     weight: f32,
@@ -798,6 +804,11 @@ fn terrain_nodes(
     };
     u.add_child(branch, node)?;
     Ok((branch, node, lod))
+}
+
+/// The rain-watershed basins (lowest-neighbour drainage) the hover reports, one label a vertex.
+pub(crate) fn hover_basins(map: &HeightMap) -> Vec<u32> {
+    rain_watershed(map, Drain::Lowest).0
 }
 
 /// Per-vertex RGB colours of the watershed basins: one hue per basin, shaded by height, watershed lines dark.

@@ -5,9 +5,8 @@
 use glam::{DVec3, Vec3};
 use scenegraph::behavior::navigation::OrbitBehavior;
 use scenegraph::pick::{PickCanvas, PickRoot, PickShape};
-use scenegraph::{NodeId, ViewId, VirtualUniverse};
+use scenegraph::{ViewId, VirtualUniverse};
 use terrain::grid::surface_at;
-use terrain::watershed::{Drain, rain_watershed};
 
 use crate::demo::DemoScene;
 
@@ -45,18 +44,17 @@ impl HoverInfo {
 /// takes seconds); level-of-detail chunks are small and always go through the PickTool.
 pub const BVH_TRIANGLES: usize = 2_200_000;
 
-/// Picks the demo's terrain through its view, keeping the pick structures and the basin labels between frames.
+/// Picks the demo's terrain through its view, keeping the pick structures between frames (the basin labels come
+/// with the terrain, made off the frame loop).
 pub struct Hover {
     canvas: Option<PickCanvas>,
-    /// The terrain shape the labels belong to, and the labels.
-    labels: Option<(NodeId, Vec<u32>)>,
     /// A full mesh of more triangles than this is picked on its grid ([`BVH_TRIANGLES`] by default).
     pub grid_above: usize,
 }
 
 impl Default for Hover {
     fn default() -> Self {
-        Hover { canvas: None, labels: None, grid_above: BVH_TRIANGLES }
+        Hover { canvas: None, grid_above: BVH_TRIANGLES }
     }
 }
 
@@ -105,11 +103,7 @@ impl Hover {
             ((pz / c).round().max(0.0) as usize).min(map.height() - 1),
         );
         let cell = vz * map.width() + vx;
-        let labels = match &self.labels {
-            Some((shape, labels)) if *shape == scene.terrain => labels,
-            _ => &self.labels.insert((scene.terrain, rain_watershed(map, Drain::Lowest).0)).1,
-        };
-        let basin = labels.get(cell).copied().filter(|&l| l > 0);
+        let basin = scene.basin_labels.get(cell).copied().filter(|&l| l > 0);
         let water_depth = scene.water.as_ref().and_then(|w| {
             let run = w.run.borrow();
             let (_, level) = run.sim.lakes()?.at_cell(cell, map.at(vx, vz))?;

@@ -88,7 +88,7 @@ impl Progress {
 pub struct Job {
     pub(crate) params: DemoParams,
     /// The scene's map, when the terrain stays and only the rain is made anew.
-    pub(crate) map: Option<HeightMap>,
+    pub(crate) map: Option<Arc<HeightMap>>,
     /// Whether the rain's simulation is made.
     pub(crate) water: bool,
 }
@@ -97,8 +97,8 @@ pub struct Job {
 pub struct Prepared {
     /// The parameters it was made for.
     pub params: DemoParams,
-    /// A new terrain: its map and mesh.
-    pub terrain: Option<(HeightMap, TerrainMesh)>,
+    /// A new terrain: its map, its mesh and the rain-watershed basin of each vertex (for the hover).
+    pub terrain: Option<(Arc<HeightMap>, TerrainMesh, Vec<u32>)>,
     /// A new rain (`Some(None)`: no rain).
     pub water: Option<Option<Simulation>>,
 }
@@ -125,7 +125,9 @@ impl Job {
             Some(map) => (None, map),
             None => {
                 let (map, geometry) = crate::demo::terrain_mesh(&self.params, progress)?;
-                (Some((map.clone(), geometry)), map)
+                let basins = crate::demo::hover_basins(&map);
+                let map = Arc::new(map);
+                (Some((map.clone(), geometry, basins)), map)
             }
         };
         let water = if self.water {

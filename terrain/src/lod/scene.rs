@@ -6,6 +6,7 @@
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::rc::Rc;
+use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 use scenegraph::behavior::wakeup::{WakeupCondition, WakeupCriterion};
@@ -69,7 +70,8 @@ struct Chunk {
 /// A terrain drawn by level of detail (see the module's docs): shared between its Behavior and the application,
 /// which tells it the viewport's size.
 pub struct TerrainLod {
-    map: HeightMap,
+    /// Shared with whoever else holds the map (a viewer's scene): chunks are cut from it as they are needed.
+    map: Arc<HeightMap>,
     tree: ChunkTree,
     colors: VertexColors,
     range: (f32, f32),
@@ -88,13 +90,14 @@ impl TerrainLod {
     /// `scheduling`). Nothing is drawn until the Behavior first runs.
     pub fn attach(
         u: &mut VirtualUniverse,
-        map: HeightMap,
+        map: impl Into<Arc<HeightMap>>,
         tree: ChunkTree,
         colors: VertexColors,
         appearance: AppearanceId,
         params: LodParams,
         scheduling: Bounds,
     ) -> Result<(Rc<RefCell<TerrainLod>>, NodeId, NodeId)> {
+        let map = map.into();
         if let VertexColors::PerVertex(c) = &colors
             && Some(c.len()) != map.width().checked_mul(map.height()).and_then(|n| n.checked_mul(3))
         {
