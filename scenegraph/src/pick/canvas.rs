@@ -4,8 +4,9 @@
 
 use glam::{DMat4, DVec3, DVec4};
 
+use super::info::{PickFlags, PickInfo, PickMode, PickRoot};
 use super::shape::PickShape;
-use super::tool::{PickFlags, PickInfo, PickMode, PickRoot, PickTool};
+use super::tool::PickTool;
 use crate::error::{Result, SceneGraphError};
 use crate::graph::{ViewId, VirtualUniverse};
 use crate::node::view::ProjectionPolicy;

@@ -3,9 +3,11 @@
 
 use glam::Vec3;
 
+use super::cache::{GeometryBvh, MorphBvh, path_contains};
+use super::info::PickMode;
 use super::intersect::triangles_intersect;
 use super::shape::PickShape;
-use super::tool::{GeometryBvh, MorphBvh, PickMode, PickTool, path_contains};
+use super::tool::PickTool;
 use crate::error::Result;
 use crate::geometry::array::{GeometryArray, PrimitiveClass};
 use crate::graph::{GeometryId, NodeId, VirtualUniverse};

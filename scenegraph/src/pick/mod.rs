@@ -2,16 +2,20 @@
 //! watertight ray–triangle test with one tie rule: a ray through a shared edge or vertex is reported exactly once.
 
 mod bvh;
+mod cache;
 mod canvas;
 mod collision;
+mod info;
 mod intersect;
+mod narrow;
 mod shape;
 mod tool;
 
 pub use canvas::PickCanvas;
 pub use collision::{CollisionDetector, CollisionMode};
+pub use info::{IntersectionInfo, PickFlags, PickInfo, PickMode, PickRoot};
 pub use shape::PickShape;
-pub use tool::{IntersectionInfo, PickFlags, PickInfo, PickMode, PickRoot, PickTool};
+pub use tool::PickTool;
 
 /// The watertight two-sided ray–triangle test picking uses (Woop, Benthin, Wald 2013, with exact edge-function signs):
 /// the ray parameter `t` in `[0, t_max]` and the barycentric weights of `v[0]`, `v[1]`, `v[2]`. Other code that must
