@@ -16,26 +16,24 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn time(runs: usize, mut f: impl FnMut()) -> f64 {
-    median(
-        (0..runs)
-            .map(|_| {
-                let t = Instant::now();
-                f();
-                t.elapsed().as_secs_f64()
-            })
-            .collect(),
-    )
-}
-
-/// Times `runs` frames of `u` and as many bare replays of the same frame's wgpu calls, and prints both.
+/// Times `runs` frames of `u` and as many bare replays of the same frame's wgpu calls, taking turns (frame, replay,
+/// frame, …), and prints both with the bytes a frame uploaded after the first.
 fn measure(r: &mut Renderer, u: &mut VirtualUniverse, runs: usize, label: &str) {
     r.render(u, None).unwrap();
-    let full = time(runs, || drop(r.render(u, None).unwrap()));
+    let (mut full, mut bare, mut uploaded) = (Vec::new(), Vec::new(), 0usize);
+    for _ in 0..runs {
+        let t = Instant::now();
+        r.render(u, None).unwrap();
+        full.push(t.elapsed().as_secs_f64());
+        uploaded = uploaded.max(r.stats.bytes_uploaded);
+        let t = Instant::now();
+        drop(r.bare_frame().unwrap());
+        bare.push(t.elapsed().as_secs_f64());
+    }
+    let (full, bare) = (median(full), median(bare));
     let (tris, calls) = (r.stats.triangles, r.stats.draw_calls);
-    let bare = time(runs, || drop(r.bare_frame().unwrap()));
     println!(
-        "  {label}: {:.1} ms/frame ({calls} draw call(s), {tris} triangles, {:.1} M triangles/s); bare replay {:.1} ms: renderer overhead {:.2}x",
+        "  {label}: {:.1} ms/frame ({calls} draw call(s), {tris} triangles, {:.1} M triangles/s, at most {uploaded} bytes uploaded a frame after the first); bare replay {:.1} ms: renderer overhead {:.2}x",
         full * 1e3,
         tris as f64 / full / 1e6,
         bare * 1e3,

@@ -118,6 +118,17 @@ pub struct RenderStats {
     pub culled: usize,
 }
 
+/// What a frame is drawn for besides the scene: a frame of the same key over an unchanged scene is the last one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FrameKey {
+    view: Option<ViewId>,
+    view_m: glam::DMat4,
+    proj: Mat4,
+    size: (u32, u32),
+    msaa: bool,
+    shadows: bool,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     topology: Topology,
@@ -232,6 +243,13 @@ pub struct Renderer {
     /// The last frame's draw list (replayed by the benchmark's bare frame).
     last_draws: Vec<Draw>,
     last_background: Vec3,
+    last_background_image: Option<Arc<Texture2D>>,
+    /// Whether the last frame drew the shadow pass.
+    last_shadowed: bool,
+    /// What the last frame was drawn for, and its statistics (a frame of the same key over an unchanged scene
+    /// replays it).
+    last_key: Option<FrameKey>,
+    last_stats: RenderStats,
     /// Shape instances of the last frame (the next frame's list starts that large).
     last_shapes: usize,
     warned_no_view: bool,
@@ -386,6 +404,10 @@ impl Renderer {
             stats: RenderStats::default(),
             last_draws: Vec::new(),
             last_background: Vec3::ZERO,
+            last_background_image: None,
+            last_shadowed: false,
+            last_key: None,
+            last_stats: RenderStats::default(),
             last_shapes: 0,
             warned_no_view: false,
             adapter_info,
@@ -590,6 +612,7 @@ impl Renderer {
     pub fn set_max_buffer_bytes(&mut self, bytes: usize) {
         self.max_buffer_bytes = bytes.clamp(1024, self.max_buffer_bytes.max(1024));
         self.meshes.clear();
+        self.last_key = None;
     }
 
     /// A GPU buffer holding `bytes`.
@@ -692,14 +715,15 @@ impl Renderer {
     /// Drops the geometry cache when another universe is drawn, and frees the GPU buffers of geometries and
     /// Morphs the universe's change feed reports removed (every terrain change of the panel removes the old
     /// terrain's geometry).
-    fn use_universe(&mut self, u: &VirtualUniverse) {
+    /// Returns whether anything changed since the last frame.
+    fn use_universe(&mut self, u: &VirtualUniverse) -> bool {
         use scenegraph::graph::{Change, Changes};
         if self.universe != u.id() || self.cursor.is_none() {
             self.meshes.clear();
             self.points.clear();
             self.universe = u.id();
             self.cursor = Some(u.change_cursor());
-            return;
+            return true;
         }
         let cursor = self.cursor.as_mut().expect("set above");
         match u.changes(cursor) {
@@ -710,12 +734,13 @@ impl Renderer {
                     MeshSource::Sprite(_) => true,
                 });
                 self.points.retain(|id| u.geometry(id).is_ok());
+                true
             }
             Changes::Since(list) => {
                 let removed: Vec<&Change> =
                     list.iter().filter(|c| matches!(c, Change::GeometryRemoved(_) | Change::NodeRemoved(_))).collect();
                 if removed.is_empty() {
-                    return;
+                    return !list.is_empty();
                 }
                 let geometries: std::collections::HashSet<GeometryId> =
                     removed.iter().filter_map(|c| c.geometry()).collect();
@@ -732,6 +757,7 @@ impl Renderer {
                     MeshSource::Sprite(_) => true,
                 });
                 self.points.retain(|id| !geometries.contains(&id));
+                true
             }
         }
     }
@@ -860,7 +886,7 @@ impl Renderer {
     /// Renders a frame into the offscreen target without reading it back (a window presents it from there).
     pub fn draw(&mut self, u: &mut VirtualUniverse, view: Option<ViewId>) -> Result<(), ViewerError> {
         self.stats = RenderStats::default();
-        self.use_universe(u);
+        let changed = self.use_universe(u);
         u.update();
         let aspect = self.width as f32 / self.height as f32;
         let view = view.or_else(|| u.views().next().map(|(id, _)| id));
@@ -882,6 +908,23 @@ impl Renderer {
                 )
             }
         };
+        // Nothing changed in the scene (its change feed is empty), and the view, the target and the settings are
+        // the last frame's: submit the last frame's draw list again (nothing is walked, batched or uploaded).
+        let key = FrameKey {
+            view,
+            view_m,
+            proj,
+            size: (self.width, self.height),
+            msaa: self.msaa_color.is_some(),
+            shadows: self.shadows,
+        };
+        if !changed && self.last_key == Some(key) {
+            self.stats = RenderStats { draw_calls: 0, bytes_uploaded: 0, ..self.last_stats };
+            let draws = std::mem::take(&mut self.last_draws);
+            let image = self.last_background_image.clone();
+            return self.submit(draws, self.last_background, image, self.last_shadowed);
+        }
+        self.last_key = None;
         // Camera-relative rendering: everything the GPU sees is placed relative to the eye, composed in f64 and
         // rounded once, so a scene far from the origin (a DEM in UTM metres, a locale at 1e6) does not jitter.
         let origin = view_m.inverse().transform_point3(glam::DVec3::ZERO);
@@ -1244,7 +1287,22 @@ impl Renderer {
             self.stats.bytes_uploaded += globals_bytes.len();
             self.last_globals = Some(globals_bytes.to_vec());
         }
-        if shadow_matrix.is_some() {
+        self.submit(draws, background, background_image, shadow_matrix.is_some())?;
+        self.last_key = Some(key);
+        self.last_stats = self.stats;
+        Ok(())
+    }
+
+    /// Makes the draw list's GPU resources (instance data written where it changed, bind groups reused) and
+    /// records and submits the frame: the shadow pass when `shadow`, the background, the draws.
+    fn submit(
+        &mut self,
+        draws: Vec<Draw>,
+        background: Vec3,
+        background_image: Option<Arc<Texture2D>>,
+        shadow: bool,
+    ) -> Result<(), ViewerError> {
+        if shadow {
             self.shadow.pipeline(
                 &self.device,
                 &self.shader,
@@ -1275,7 +1333,7 @@ impl Renderer {
         self.textures.prune();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut calls = 0;
-        if shadow_matrix.is_some() {
+        if shadow {
             calls += self.record_shadow_pass(&mut encoder, &draws, &resources);
         }
         self.record_pass(&mut encoder, background, |pass| {
@@ -1292,6 +1350,8 @@ impl Renderer {
         self.groups.end_frame();
         self.last_draws = draws;
         self.last_background = background;
+        self.last_background_image = background_image;
+        self.last_shadowed = shadow;
         Ok(())
     }
 

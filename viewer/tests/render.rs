@@ -678,3 +678,37 @@ fn a_still_scene_uploads_nothing_after_its_first_frame_and_one_moved_instance_li
         r.stats.bytes_uploaded
     );
 }
+
+#[test]
+fn an_unchanged_frame_replays_the_last_one_and_any_change_draws_anew() {
+    let (mut u, root) = world();
+    u.set_all_capabilities(root).unwrap();
+    let g = triangle(&mut u, 0.0);
+    let red = unlit(&mut u, Vec3::X);
+    u.set_appearance_capability(red, Capability::AllowColoringAttributesWrite).unwrap();
+    let s = u.new_shape(&[g], Some(red)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    let first = r.render(&mut u, None).unwrap();
+    let stats = r.stats;
+    let again = r.render(&mut u, None).unwrap();
+    assert_eq!(again, first);
+    assert_eq!((r.stats.draw_calls, r.stats.triangles, r.stats.bytes_uploaded), (stats.draw_calls, stats.triangles, 0));
+    // An appearance change reaches the next frame.
+    u.update_appearance(red, |a| {
+        a.coloring = Some(ColoringAttributes { color: Vec3::Y, shade_model: ShadeModel::Gouraud })
+    })
+    .unwrap();
+    assert_eq!(centre(&r.render(&mut u, None).unwrap()), [0, 255, 0, 255]);
+    // So does a new shape, and a resize.
+    let blue = unlit(&mut u, Vec3::Z);
+    let near = triangle(&mut u, 1.0);
+    let bg = u.new_branch_group();
+    let s2 = u.new_shape(&[near], Some(blue)).unwrap();
+    u.add_child(bg, s2).unwrap();
+    u.add_child(root, bg).unwrap();
+    assert_eq!(centre(&r.render(&mut u, None).unwrap()), [0, 0, 255, 255]);
+    r.resize(SIZE * 2, SIZE).unwrap();
+    assert_eq!(r.render(&mut u, None).unwrap().width(), SIZE * 2);
+}
