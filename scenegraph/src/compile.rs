@@ -10,7 +10,8 @@ use glam::Mat4;
 use crate::error::{Result, SceneGraphError};
 use crate::geometry::array::{GeometryArray, GeometryBuilder, Primitive, PrimitiveClass};
 use crate::geometry::format::VertexFormat;
-use crate::graph::{AppearanceId, NodeId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::{AppearanceId, NodeId};
 use crate::math::transform::normal_matrix;
 use crate::node::NodeKind;
 

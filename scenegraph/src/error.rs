@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::graph::Capability;
+use crate::capability::Capability;
 
 /// Every way an operation on the scene graph can be refused.
 ///

@@ -46,12 +46,14 @@
 
 pub mod appearance;
 pub mod behavior;
+mod capability;
 pub mod compile;
 pub mod error;
 pub mod geometry;
 #[cfg(feature = "gltf")]
 pub mod gltf;
 pub mod graph;
+mod handles;
 pub mod interpolate;
 pub mod math;
 pub mod node;

@@ -39,7 +39,8 @@ use glam::Vec3;
 use crate::appearance::texture::Texture2D;
 use crate::appearance::{Appearance, Material, TextureAttributes, TransparencyAttributes, TransparencyMode};
 use crate::geometry::array::{GeometryBuilder, Primitive};
-use crate::graph::{NodeId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::NodeId;
 
 /// What went wrong reading an OBJ file.
 #[derive(Debug, thiserror::Error)]

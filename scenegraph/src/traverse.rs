@@ -5,7 +5,8 @@
 use glam::{DMat4, Mat4};
 
 use crate::error::{Result, SceneGraphError};
-use crate::graph::{LocaleId, NodeId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::{LocaleId, NodeId};
 use crate::node::NodeKind;
 
 /// Java3D `SceneGraphPath`, compactly: the locale, the Links passed through (outermost first) and the node. The

@@ -8,7 +8,7 @@ use std::sync::Arc;
 pub use attributes::*;
 pub use texture::{BoundaryMode, Filter, Texture2D};
 
-use crate::graph::{Capabilities, Capability};
+use crate::capability::{Capabilities, Capability};
 
 /// Java3D `Appearance`: a bundle of optional attribute components; `None` means Java3D's default for it.
 ///

@@ -6,7 +6,7 @@ use glam::{DMat3, DVec3, Vec3};
 use super::wakeup::{WakeupCondition, WakeupCriterion};
 use super::{Behavior, BehaviorContext};
 use crate::error::{Result, SceneGraphError};
-use crate::graph::NodeId;
+use crate::handles::NodeId;
 use crate::node::WhichChild;
 
 /// Java3D `DistanceLOD`: every frame, the distance from the first view's platform (the first live platform when no

@@ -14,7 +14,8 @@ pub use scheduler::TickReport;
 pub use wakeup::{CollisionArmed, WakeupCondition, WakeupCriterion};
 
 use crate::error::SceneGraphError;
-use crate::graph::{NodeId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::NodeId;
 use crate::math::bounds::Bounds;
 
 /// User code of a Behavior leaf (Java3D's `Behavior` subclass).

@@ -8,7 +8,7 @@ use glam::{Mat4, Quat, Vec3};
 use super::input::{InputEvent, InputMask, Key, MouseButton};
 use super::wakeup::{WakeupCondition, WakeupCriterion};
 use super::{Behavior, BehaviorContext};
-use crate::graph::NodeId;
+use crate::handles::NodeId;
 use crate::math::transform::Transform3D;
 
 /// Rotate (left drag), translate (right drag) and zoom (middle drag, wheel) the view around a centre of rotation;

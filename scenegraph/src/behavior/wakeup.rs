@@ -4,7 +4,7 @@
 use glam::Mat4;
 
 use super::input::{InputEvent, InputMask};
-use crate::graph::NodeId;
+use crate::handles::NodeId;
 use crate::math::bounds::Bounds;
 use crate::pick::CollisionMode;
 

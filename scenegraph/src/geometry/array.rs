@@ -5,8 +5,8 @@ use std::collections::VecDeque;
 use std::ops::Range;
 use std::sync::OnceLock;
 
+use crate::capability::{Capabilities, Capability};
 use crate::error::{Result, SceneGraphError};
-use crate::graph::{Capabilities, Capability};
 use crate::math::bounds::BoundingBox;
 
 use super::format::{ColorFormat, VertexFormat};

@@ -12,7 +12,8 @@ use super::error::GltfError;
 use super::material::phong_to_pbr;
 use crate::appearance::{BoundaryMode, CullFace, Filter, Texture2D, TextureMode, TransparencyMode};
 use crate::geometry::array::{GeometryArray, Primitive};
-use crate::graph::{AppearanceId, GeometryId, NodeId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::{AppearanceId, GeometryId, NodeId};
 use crate::math::bounds::Bounds;
 use crate::node::{LightKind, NodeKind, WhichChild};
 

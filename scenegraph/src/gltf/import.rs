@@ -18,7 +18,8 @@ use crate::appearance::{
 };
 use crate::error::SceneGraphError;
 use crate::geometry::array::{GeometryArray, GeometryBuilder, Primitive};
-use crate::graph::{AppearanceId, GeometryId, NodeId, ViewId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::{AppearanceId, GeometryId, NodeId, ViewId};
 use crate::math::bounds::BoundingSphere;
 use crate::math::transform::Transform3D;
 use crate::node::{Light, ProjectionPolicy, View, ViewPlatform};

@@ -57,7 +57,12 @@ const COMPACT_EVERY: usize = 4096;
 #[non_exhaustive]
 pub enum Change {
     /// Vertices `range` of a geometry were written (coordinates, normals, colours or texture coordinates).
-    GeometryData { geometry: GeometryId, range: Range<usize> },
+    GeometryData {
+        /// The geometry written.
+        geometry: GeometryId,
+        /// The vertices written.
+        range: Range<usize>,
+    },
     /// What a geometry draws changed shape (its valid count): caches of its primitives are rebuilt, not refitted.
     GeometryTopology(GeometryId),
     /// A geometry was removed from the universe.
@@ -71,9 +76,19 @@ pub enum Change {
     /// A node's user bounds or its auto-compute flag changed.
     Bounds(NodeId),
     /// A child was added under `parent` (`None`: a branch graph added to a locale).
-    Attached { parent: Option<NodeId>, child: NodeId },
+    Attached {
+        /// The new parent.
+        parent: Option<NodeId>,
+        /// The node attached (with its subgraph).
+        child: NodeId,
+    },
     /// A child was taken from `parent` (`None`: a branch graph taken from its locale).
-    Detached { parent: Option<NodeId>, child: NodeId },
+    Detached {
+        /// The former parent.
+        parent: Option<NodeId>,
+        /// The node detached (with its subgraph).
+        child: NodeId,
+    },
     /// A node (and the subgraph below it) was deleted.
     NodeRemoved(NodeId),
     /// A Switch's selection or an OrderedGroup's child order changed.

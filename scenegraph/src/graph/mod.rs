@@ -1,11 +1,10 @@
 //! The universe: an arena of nodes, geometries and appearances addressed by generational handles, the parent/child
 //! and Link edges with their invariants, live and compiled state, and the cached world transforms and bounds.
 
-mod capability;
+mod blend;
 mod components;
 mod edges;
 pub mod feed;
-mod handles;
 mod invariants;
 mod live;
 mod setters;
@@ -13,10 +12,10 @@ mod update;
 
 use glam::{DMat4, DVec3, Mat4};
 
-pub use capability::{Capabilities, Capability};
+pub use crate::capability::{Capabilities, Capability};
+pub use crate::handles::{AppearanceId, GeometryId, LocaleId, NodeId, ViewId};
+use crate::handles::{Arena, SecondaryArena};
 pub use feed::{Change, ChangeCursor, Changes, FEED_CAPACITY};
-pub use handles::{AppearanceId, GeometryId, LocaleId, NodeId, ViewId};
-use handles::{Arena, SecondaryArena};
 
 use crate::appearance::Appearance;
 use crate::error::{Result, SceneGraphError};

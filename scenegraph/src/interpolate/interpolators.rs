@@ -7,7 +7,8 @@ use super::alpha::Alpha;
 use crate::appearance::{ColorTarget, Material, TransparencyAttributes, TransparencyMode};
 use crate::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCriterion};
 use crate::error::{Result, SceneGraphError};
-use crate::graph::{AppearanceId, NodeId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::{AppearanceId, NodeId};
 use crate::math::transform::Transform3D;
 use crate::node::{NodeKind, WhichChild};
 

@@ -6,7 +6,7 @@ use glam::{Mat4, Quat, Vec3};
 use super::alpha::Alpha;
 use super::interpolators::{Interpolator, TransformCurve};
 use crate::error::{Result, SceneGraphError};
-use crate::graph::NodeId;
+use crate::handles::NodeId;
 use crate::math::transform::Transform3D;
 
 /// Checks knots as Java3D does: the first 0, the last 1 (within 1e-4), never decreasing; one value per knot.

@@ -5,7 +5,8 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::appearance::Texture2D;
-use crate::graph::{Capability, NodeId};
+use crate::capability::Capability;
+use crate::handles::NodeId;
 use crate::math::bounds::Bounds;
 
 /// Java3D `Background`: a colour or an image behind everything, where the view is inside the application bounds.

@@ -2,7 +2,8 @@
 
 use glam::Vec3;
 
-use crate::graph::{Capability, NodeId};
+use crate::capability::Capability;
+use crate::handles::NodeId;
 use crate::math::bounds::Bounds;
 
 /// The kind-specific part of a light.

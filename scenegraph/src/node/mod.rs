@@ -7,7 +7,7 @@ pub mod morph;
 pub mod shape;
 pub mod view;
 
-use crate::graph::NodeId;
+use crate::handles::NodeId;
 use crate::math::transform::Transform3D;
 
 pub use environment::{Background, Fog, FogKind};

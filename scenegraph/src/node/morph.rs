@@ -1,6 +1,6 @@
 //! Morph: a weighted blend of several geometries of one format.
 
-use crate::graph::{AppearanceId, GeometryId};
+use crate::handles::{AppearanceId, GeometryId};
 
 /// Java3D `Morph`: draws the per-vertex weighted sum of its geometries (same kind, format and vertex count).
 /// The weights sum to 1.

@@ -1,6 +1,6 @@
 //! Shape3D: geometry plus appearance.
 
-use crate::graph::{AppearanceId, GeometryId};
+use crate::handles::{AppearanceId, GeometryId};
 
 /// Java3D `Shape3D`: a list of geometries of one kind, drawn with one appearance.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 
 use glam::Mat4;
 
-use crate::graph::NodeId;
+use crate::handles::NodeId;
 
 /// Java3D `ViewPlatform`: where a view sits in the scene. Its local-to-world transform places the eye.
 #[derive(Clone, Debug, PartialEq)]

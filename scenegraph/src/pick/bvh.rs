@@ -1,6 +1,11 @@
 //! A BVH over primitive boxes (built by obvhs), with our own conservative traversals: a ray slab test that never
 //! rejects a box the ray touches (Ize's rounding bound, exact handling of zero direction components) and box queries.
 
+#![allow(
+    unsafe_code,
+    reason = "SSE2 lane conversion and prefetch hints in the BVH walk, and an inline traversal stack; each block says why it is sound"
+)]
+
 use std::mem::MaybeUninit;
 use std::time::Duration;
 

@@ -8,7 +8,8 @@ use super::info::{PickFlags, PickInfo, PickMode, PickRoot};
 use super::shape::PickShape;
 use super::tool::PickTool;
 use crate::error::{Result, SceneGraphError};
-use crate::graph::{ViewId, VirtualUniverse};
+use crate::graph::VirtualUniverse;
+use crate::handles::ViewId;
 use crate::node::view::ProjectionPolicy;
 
 /// Java3D `PickCanvas`: a [`PickTool`] whose shape comes from a position on a view's canvas.

@@ -3,7 +3,7 @@
 
 use glam::{DMat4, DVec3, Vec3, Vec4};
 
-use crate::graph::{GeometryId, LocaleId, NodeId};
+use crate::handles::{GeometryId, LocaleId, NodeId};
 use crate::traverse::ScenePath;
 
 /// Whether picking tests bounds only or the geometry itself (Java3D `PickInfo.PICK_BOUNDS` / `PICK_GEOMETRY`).
