@@ -207,6 +207,11 @@ impl ColorRamp {
         Ok(Self { stops })
     }
 
+    /// The stops, by rising position.
+    pub fn stops(&self) -> &[(f32, Vec3)] {
+        &self.stops
+    }
+
     /// The colour at normalised height `t`.
     pub fn at(&self, t: f32) -> Vec3 {
         let s = &self.stops;

@@ -74,6 +74,8 @@ pub struct DemoParams {
     pub watershed: WatershedMethod,
     /// Tint the depressions (where the filled map stands above the terrain: its lakes at the brim) blue.
     pub lakes_tinted: bool,
+    /// The height colour ramp (normalised height to colour).
+    pub ramp: ColorRamp,
     /// Morph towards a second terrain of this seed (same size, roughness and filter) through the core's Morph.
     pub morph_seed: Option<u64>,
     /// The morph's weight of the second terrain, 0..1.
@@ -281,6 +283,7 @@ impl Default for DemoParams {
             method: FractalMethod::Midpoint,
             watershed: WatershedMethod::RainLowest,
             lakes_tinted: false,
+            ramp: ColorRamp::default(),
             morph_seed: None,
             morph_weight: 0.5,
             water: WaterDemo::default(),
@@ -295,6 +298,7 @@ impl DemoParams {
             || (self.method, self.watershed, self.lakes_tinted, self.morph_seed)
                 != (o.method, o.watershed, o.lakes_tinted, o.morph_seed)
             || self.terrain_file != o.terrain_file
+            || self.ramp != o.ramp
     }
 }
 
@@ -676,12 +680,12 @@ pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(Heigh
         let tree = ChunkTree::new(&map, LodParams::default().chunk)?;
         let colors = match colors {
             Some(c) => VertexColors::PerVertex(std::sync::Arc::new(c)),
-            None => VertexColors::Ramp(ColorRamp::default()),
+            None => VertexColors::Ramp(p.ramp.clone()),
         };
         return Ok((map, TerrainMesh::Lod(tree, colors)));
     }
     progress.begin("mesh")?;
-    let mut g = terrain::mesh::terrain_geometry(&map, &ColorRamp::default())?;
+    let mut g = terrain::mesh::terrain_geometry(&map, &p.ramp)?;
     if let Some(c) = &colors {
         g.set_colors(0, c)?;
     }
@@ -692,7 +696,7 @@ pub(crate) fn terrain_mesh(p: &DemoParams, progress: &Progress) -> Result<(Heigh
             return Err("the terrain to morph to has another size".into());
         }
         let colors = vertex_colors(&other, p, progress)?;
-        let mut h = terrain::mesh::terrain_geometry(&other, &ColorRamp::default())?;
+        let mut h = terrain::mesh::terrain_geometry(&other, &p.ramp)?;
         if let Some(c) = &colors {
             h.set_colors(0, c)?;
         }
@@ -742,8 +746,7 @@ fn vertex_colors(map: &HeightMap, p: &DemoParams, progress: &Progress) -> Result
     } else {
         let (lo, hi) = map.min_max();
         let span = if hi > lo { hi - lo } else { 1.0 };
-        let ramp = ColorRamp::default();
-        map.data().iter().flat_map(|v| ramp.at((v - lo) / span).to_array()).collect()
+        map.data().iter().flat_map(|v| p.ramp.at((v - lo) / span).to_array()).collect()
     };
     if p.lakes_tinted {
         progress.begin("depressions")?;
@@ -855,6 +858,19 @@ mod tests {
 
     fn small() -> DemoParams {
         DemoParams { iterations: 5, ..DemoParams::default() }
+    }
+
+    #[test]
+    fn an_edited_colour_ramp_recolours_the_terrain() {
+        let mut s = DemoScene::build(&small()).unwrap();
+        let before = terrain_geometry(&s).data().color(0).unwrap();
+        let red = ColorRamp::new(vec![(0.0, Vec3::X), (1.0, Vec3::X)]).unwrap();
+        let p = DemoParams { ramp: red, ..small() };
+        assert!(s.needs_job(&p), "a new ramp is a new terrain mesh");
+        s.apply(&p).unwrap();
+        let g = terrain_geometry(&s);
+        assert!((0..g.vertex_count()).all(|i| g.data().color(i).unwrap().truncate() == Vec3::X));
+        assert_ne!(before.truncate(), Vec3::X);
     }
 
     fn terrain_geometry(s: &DemoScene) -> &GeometryArray {

@@ -149,6 +149,10 @@ struct Cli {
     /// Tint the depressions (the filled map's lakes at the brim) blue.
     #[arg(long)]
     lakes_tinted: bool,
+    /// The height colour ramp: stops `POSITION:RRGGBB`, comma-separated, positions in 0..1 (0 the lowest height),
+    /// e.g. `0:1f5c29,0.6:8c7350,1:f7f7fa`.
+    #[arg(long)]
+    ramp: Option<String>,
     /// Morph towards the terrain of this seed (same size, roughness and filter) through the core's Morph.
     #[arg(long)]
     morph_seed: Option<u64>,
@@ -288,6 +292,25 @@ fn element(s: &str) -> Result<StructuringElement, String> {
     s.parse::<StructuringElement>().map_err(|e| format!("--element: {e}"))
 }
 
+/// Parses `--ramp`: `POSITION:RRGGBB` stops, comma-separated.
+fn ramp(text: &str) -> Result<terrain::grid::ColorRamp, String> {
+    let stop = |s: &str| -> Option<(f32, glam::Vec3)> {
+        let (t, hex) = s.trim().split_once(':')?;
+        let t: f32 = t.trim().parse().ok().filter(|t: &f32| (0.0..=1.0).contains(t))?;
+        let hex = hex.trim().trim_start_matches('#');
+        if hex.len() != 6 || !hex.is_ascii() {
+            return None;
+        }
+        let byte = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).ok().map(|b| b as f32 / 255.0);
+        Some((t, glam::Vec3::new(byte(0)?, byte(2)?, byte(4)?)))
+    };
+    let stops = text
+        .split(',')
+        .map(|s| stop(s).ok_or_else(|| format!("--ramp: '{s}' is not POSITION:RRGGBB with a position in 0..1")))
+        .collect::<Result<Vec<_>, _>>()?;
+    terrain::grid::ColorRamp::new(stops).map_err(|e| format!("--ramp: {e}"))
+}
+
 fn params(cli: &Cli) -> Result<DemoParams, String> {
     if !(0.0..=1.0).contains(&cli.morph_weight) {
         return Err(format!("--morph-weight {} is outside 0..1", cli.morph_weight));
@@ -326,6 +349,10 @@ fn params(cli: &Cli) -> Result<DemoParams, String> {
             WatershedArg::Flooding => WatershedMethod::Flooding,
         },
         lakes_tinted: cli.lakes_tinted,
+        ramp: match &cli.ramp {
+            Some(r) => ramp(r)?,
+            None => terrain::grid::ColorRamp::default(),
+        },
         morph_seed: cli.morph_seed,
         morph_weight: cli.morph_weight,
         water: water(cli)?,

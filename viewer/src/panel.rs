@@ -267,6 +267,47 @@ fn tools_section(ui: &mut egui::Ui, params: &mut DemoParams, status: &PanelStatu
         }
     });
     ui.data_mut(|d| d.insert_temp(id, path));
+    ramp_editor(ui, &mut params.ramp);
+}
+
+/// The height colour ramp: each stop's position (0 lowest, 1 highest) and colour; stops can be added and removed.
+fn ramp_editor(ui: &mut egui::Ui, ramp: &mut terrain::grid::ColorRamp) {
+    let mut stops = ramp.stops().to_vec();
+    let mut changed = false;
+    ui.label("height colours");
+    let mut remove = None;
+    for (k, (t, c)) in stops.iter_mut().enumerate() {
+        ui.horizontal(|ui| {
+            changed |= ui.add(egui::DragValue::new(t).range(0.0..=1.0).speed(0.005).fixed_decimals(2)).changed();
+            let mut rgb = c.to_array();
+            if ui.color_edit_button_rgb(&mut rgb).changed() {
+                *c = glam::Vec3::from_array(rgb);
+                changed = true;
+            }
+            if ui.small_button("−").on_hover_text("remove this stop").clicked() {
+                remove = Some(k);
+            }
+        });
+    }
+    if let Some(k) = remove.filter(|_| stops.len() > 1) {
+        stops.remove(k);
+        changed = true;
+    }
+    ui.horizontal(|ui| {
+        if ui.button("add a stop").clicked() {
+            let (t, c) = stops.last().copied().unwrap_or((1.0, glam::Vec3::ONE));
+            stops.push(((t + 1.0) / 2.0, c));
+            changed = true;
+        }
+        if ui.button("default colours").clicked() {
+            stops = terrain::grid::ColorRamp::default().stops().to_vec();
+            changed = true;
+        }
+    });
+    // A new ramp makes a new terrain mesh (on the worker, as every terrain change).
+    if changed && let Ok(r) = terrain::grid::ColorRamp::new(stops) {
+        *ramp = r;
+    }
 }
 
 fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStatus>) {

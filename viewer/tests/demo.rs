@@ -73,6 +73,10 @@ fn bad_parameters_are_errors_not_panics() {
         (&["--interact", "0"][..], "--interact"),
         (&["--morph-seed", "3", "--morph-weight", "1.5"][..], "--morph-weight"),
         (&["--msaa", "often"][..], "--msaa"),
+        (&["--ramp", "0:zz0000,1:ffffff"][..], "--ramp"),
+        (&["--ramp", "1.5:ff0000"][..], "--ramp"),
+        (&["--ramp", "NaN:ff0000"][..], "--ramp"),
+        (&["--ramp", "0:ffé000"][..], "--ramp"),
     ] {
         let run = headless(args, &out);
         let stderr = String::from_utf8_lossy(&run.stderr);
@@ -327,4 +331,50 @@ fn a_hundred_terrain_changes_leave_only_the_live_terrain_in_the_caches() {
     }
     assert_eq!((r.cached_mesh_count(), r.cached_mesh_bytes()), one_terrain, "GPU meshes of the live terrain only");
     assert_eq!(tool.cached_geometry_count(), 1, "the BVH of the live terrain only");
+}
+
+#[test]
+fn the_largest_generated_terrain_renders_headless() {
+    // 4097² (`--iterations 12`, what `terrain generate` makes at its largest): 800 MB of vertices, beyond one
+    // buffer of the device, drawn in parts (this panicked once).
+    let out = std::env::temp_dir().join(format!("viewer-4097-{}.png", std::process::id()));
+    let run = Command::new(env!("CARGO_BIN_EXE_viewer"))
+        .args([
+            "--headless",
+            "--iterations",
+            "12",
+            "--no-rain",
+            "--size",
+            "160x90",
+            "--msaa",
+            "off",
+            "--shadows",
+            "off",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let said = String::from_utf8_lossy(&run.stdout);
+    assert!(said.contains("33554432 triangles"), "{said}");
+    let img = image::open(&out).unwrap().to_rgba8();
+    let sky = img.get_pixel(0, 0).0;
+    let terrain = img.pixels().filter(|p| p.0 != sky).count();
+    assert!(terrain > 160 * 90 / 5, "the terrain fills a good part of the frame ({terrain} pixels)");
+    std::fs::remove_file(&out).ok();
+}
+
+#[test]
+fn a_colour_ramp_from_the_command_line_colours_the_terrain() {
+    let out = std::env::temp_dir().join(format!("viewer-ramp-{}.png", std::process::id()));
+    let run = headless(&["--no-rain", "--shadows", "off", "--ramp", "0:ff0000, 1:#ff0000"], &out);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let img = image::open(&out).unwrap().to_rgba8();
+    let sky = img.get_pixel(0, 0).0;
+    let terrain: Vec<_> = img.pixels().filter(|p| p.0 != sky).collect();
+    assert!(!terrain.is_empty());
+    let red = terrain.iter().filter(|p| p.0[0] > 2 * p.0[1].max(p.0[2])).count();
+    assert!(red * 10 >= terrain.len() * 9, "{red} of {} terrain pixels are red", terrain.len());
+    std::fs::remove_file(&out).ok();
 }
