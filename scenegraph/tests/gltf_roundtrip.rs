@@ -24,10 +24,15 @@ fn drawn(u: &VirtualUniverse, top: NodeId) -> Drawn {
     let mut out = Drawn::default();
     let mut stack = vec![top];
     while let Some(n) = stack.pop() {
-        if let NodeKind::Shape3D(s) = u.node_kind(n).unwrap() {
+        // A shape's geometries, or a Morph's blend.
+        let geometries: Vec<GeometryArray> = match u.node_kind(n).unwrap() {
+            NodeKind::Shape3D(s) => s.geometries.iter().map(|g| u.geometry(*g).unwrap().clone()).collect(),
+            NodeKind::Morph(_) => vec![u.blended_geometry(n).unwrap()],
+            _ => Vec::new(),
+        };
+        if !geometries.is_empty() {
             let m = u.local_to_vworld(n).unwrap();
-            for &g in &s.geometries {
-                let g = u.geometry(g).unwrap();
+            for g in &geometries {
                 let d = g.data();
                 let v = |i: u32| -> V {
                     let i = i as usize;
@@ -477,7 +482,7 @@ fn files_by_extension() {
 }
 
 #[test]
-fn morphs_and_ordered_groups_are_written_approximately_and_say_so() {
+fn morphs_keep_their_targets_and_ordered_groups_are_written_approximately() {
     let mut u = VirtualUniverse::new();
     let a = u.add_geometry(
         GeometryBuilder::new(Primitive::Triangles).coordinates(square(0.0)[..9].to_vec()).build().unwrap(),
@@ -493,13 +498,29 @@ fn morphs_and_ordered_groups_are_written_approximately_and_say_so() {
     u.add_child(root, ordered).unwrap();
     let (glb, report) = export_glb(&u, root, &ExportOptions::default()).unwrap();
     assert!(report.skipped.is_empty(), "{report:?}");
-    assert!(report.approximations.iter().any(|a| a.starts_with("Morph")), "{report:?}");
+    assert!(!report.approximations.iter().any(|a| a.starts_with("Morph")), "{report:?}");
     assert!(report.approximations.iter().any(|a| a.starts_with("OrderedGroup")), "{report:?}");
-    // The current blend is what is written: z = 0.25·0 + 0.75·2.
+    // A mesh with one morph target comes back as a Morph of the same two geometries and weights: z = 0.25·0 +
+    // 0.75·2 now, and any other weights later.
     let back = reimport(&mut u, &glb);
     let d = drawn(&u, back.root);
     assert_eq!(d.triangles.len(), 1);
     assert!(d.triangles[0].iter().all(|v| (v.0.z - 1.5).abs() < 1e-6), "{:?}", d.triangles);
+    let mut found = None;
+    let mut stack = vec![back.root];
+    while let Some(n) = stack.pop() {
+        if let NodeKind::Morph(m) = u.node_kind(n).unwrap() {
+            found = Some((n, m.geometries.clone(), m.weights.clone()));
+        }
+        stack.extend(u.children(n).unwrap());
+    }
+    let (node, geometries, weights) = found.expect("a Morph");
+    assert_eq!(geometries.len(), 2);
+    assert!((weights[0] - 0.25).abs() < 1e-6 && (weights[1] - 0.75).abs() < 1e-6, "{weights:?}");
+    let z = |g: GeometryId| u.geometry(g).unwrap().data().coordinate(0).z;
+    assert!((z(geometries[0]) - 0.0).abs() < 1e-6 && (z(geometries[1]) - 2.0).abs() < 1e-6);
+    u.set_morph_weights(node, &[1.0, 0.0]).unwrap();
+    assert!(drawn(&u, back.root).triangles[0].iter().all(|v| v.0.z.abs() < 1e-6));
 }
 
 /// The Khronos glTF-Validator (npm `gltf-validator`, run by `scripts/gltf_validate.js` under node) finds no error

@@ -281,7 +281,9 @@ impl Writer<'_> {
     /// Writes a group's leaves on its node: shapes as its mesh, lights on it or on child nodes.
     fn leaves(&mut self, node: json::Index<json::Node>, leaves: &[NodeId]) -> Result<(), GltfError> {
         let mut key: MeshKey = Vec::new();
-        let mut blended: Vec<(GeometryArray, Option<AppearanceId>)> = Vec::new();
+        // A Morph's geometries, weights and appearance.
+        type MorphLeaf = (Vec<GeometryId>, Vec<f32>, Option<AppearanceId>);
+        let mut morphs: Vec<MorphLeaf> = Vec::new();
         for &leaf in leaves {
             match self.u.node_kind(leaf)? {
                 NodeKind::Shape3D(s) => {
@@ -293,14 +295,7 @@ impl Writer<'_> {
                     }
                     key.push((s.geometries.clone(), s.appearance))
                 }
-                NodeKind::Morph(m) => {
-                    self.report.approximations.push(format!(
-                        "Morph {leaf:?}: written as its current blend of {} geometries (glTF morph targets \
-                         are not written)",
-                        m.geometries.len()
-                    ));
-                    blended.push((self.u.blended_geometry(leaf)?, m.appearance));
-                }
+                NodeKind::Morph(m) => morphs.push((m.geometries.clone(), m.weights.clone(), m.appearance)),
                 NodeKind::Light(l) => {
                     let l = l.clone();
                     self.light(node, leaf, &l)?;
@@ -318,11 +313,18 @@ impl Writer<'_> {
                 }
             }
         }
-        if key.is_empty() && blended.is_empty() {
+        for (geometries, weights, appearance) in morphs {
+            // On a node of its own: a glTF mesh's primitives share one list of targets and weights.
+            if let Some(mesh) = self.morph_mesh(&geometries, &weights, appearance)? {
+                let child = self.new_node(None, None);
+                self.root.nodes[child.value()].mesh = Some(mesh);
+                self.root.nodes[node.value()].children.get_or_insert_with(Vec::new).push(child);
+            }
+        }
+        if key.is_empty() {
             return Ok(());
         }
-        let cached = if blended.is_empty() { self.meshes.get(&key).copied() } else { None };
-        let mesh = match cached {
+        let mesh = match self.meshes.get(&key).copied() {
             Some(m) => m,
             None => {
                 let mut primitives = Vec::new();
@@ -338,12 +340,6 @@ impl Writer<'_> {
                         }
                     }
                 }
-                for (g, appearance) in &blended {
-                    for p in self.geometry(g, GeometryId::default())? {
-                        let material = self.material_for(*appearance, &p)?;
-                        primitives.push(json::mesh::Primitive { material, ..p });
-                    }
-                }
                 if primitives.is_empty() {
                     return Ok(());
                 }
@@ -354,14 +350,57 @@ impl Writer<'_> {
                     primitives,
                     weights: None,
                 });
-                if blended.is_empty() {
-                    self.meshes.insert(key, m);
-                }
+                self.meshes.insert(key, m);
                 m
             }
         };
         self.root.nodes[node.value()].mesh = Some(mesh);
         Ok(())
+    }
+
+    /// A Morph as a glTF mesh with morph targets: its first geometry is the base, every other one a target of
+    /// displacements from it, and the weights of those (glTF's base + Σ wₖ·(gₖ − g₀) is the Morph's Σ wₖ·gₖ, its
+    /// weights summing to 1). `None` when nothing is drawn.
+    fn morph_mesh(
+        &mut self,
+        geometries: &[GeometryId],
+        weights: &[f32],
+        appearance: Option<AppearanceId>,
+    ) -> Result<Option<json::Index<json::Mesh>>, GltfError> {
+        use json::accessor::Type;
+        let Some(&first) = geometries.first() else { return Ok(None) };
+        let base = self.u.geometry(first)?;
+        let prims = self.geometry(base, first)?;
+        if prims.is_empty() {
+            return Ok(None);
+        }
+        let (n, normals) = (base.vertex_count(), base.format().normals);
+        let unit = |v: Option<Vec3>| v.unwrap_or(Vec3::Z).try_normalize().unwrap_or(Vec3::Z);
+        let mut targets = Vec::new();
+        for &g in &geometries[1..] {
+            let (d0, dk) = (self.u.geometry(first)?.data(), self.u.geometry(g)?.data());
+            let dp: Vec<f32> = (0..n).flat_map(|i| (dk.coordinate(i) - d0.coordinate(i)).to_array()).collect();
+            let dn: Option<Vec<f32>> =
+                normals.then(|| (0..n).flat_map(|i| (unit(dk.normal(i)) - unit(d0.normal(i))).to_array()).collect());
+            targets.push(json::mesh::MorphTarget {
+                positions: Some(self.float_accessor(&dp, Type::Vec3, true)),
+                normals: dn.map(|dn| self.float_accessor(&dn, Type::Vec3, false)),
+                tangents: None,
+            });
+        }
+        let mut primitives = Vec::new();
+        for p in prims {
+            let material = self.material_for(appearance, &p)?;
+            let targets = (!targets.is_empty()).then(|| targets.clone());
+            primitives.push(json::mesh::Primitive { material, targets, ..p });
+        }
+        Ok(Some(self.root.push(json::Mesh {
+            extensions: None,
+            extras: Default::default(),
+            name: None,
+            primitives,
+            weights: (geometries.len() > 1).then(|| weights[1..].to_vec()),
+        })))
     }
 
     /// Appends bytes as a buffer view (4-aligned).

@@ -146,7 +146,11 @@ fn load_buffers(
 }
 
 /// A primitive's geometry and material index (`None`: glTF's default material).
-type PlannedPrimitive = (GeometryArray, Option<usize>);
+/// A primitive's geometry, its morph targets (each the whole geometry displaced) and its material.
+type PlannedPrimitive = (GeometryArray, Vec<GeometryArray>, Option<usize>);
+
+/// The most morph targets a primitive may have (each one is a copy of its geometry).
+const MAX_MORPH_TARGETS: usize = 256;
 
 /// Everything read from the asset, before anything is added to the universe.
 struct Plan {
@@ -155,6 +159,8 @@ struct Plan {
     names: Vec<Option<String>>,
     /// Per glTF node: its mesh, light and camera.
     node_mesh: Vec<Option<usize>>,
+    /// Per node: its morph weights (glTF `node.weights`, else its mesh's, else zeros).
+    node_weights: Vec<Vec<f32>>,
     node_light: Vec<Option<Light>>,
     node_camera: Vec<Option<View>>,
     /// Per used mesh: its primitives' geometry and material (`None`: glTF's default material).
@@ -211,6 +217,7 @@ impl Plan {
             nodes: Vec::new(),
             names: vec![None; n],
             node_mesh: vec![None; n],
+            node_weights: vec![Vec::new(); n],
             node_light: vec![None; n],
             node_camera: vec![None; n],
             meshes: vec![None; doc.meshes().len()],
@@ -229,7 +236,6 @@ impl Plan {
             roots
         };
         let mut skinned = 0usize;
-        let mut morphs = 0usize;
         while let Some((node, parent)) = stack.pop() {
             let i = node.index();
             plan.nodes.push((i, parent, to_transform(&node)?));
@@ -239,13 +245,15 @@ impl Plan {
             }
             if let Some(mesh) = node.mesh() {
                 plan.node_mesh[i] = Some(mesh.index());
+                plan.node_weights[i] = node.weights().or(mesh.weights()).map(<[f32]>::to_vec).unwrap_or_default();
+                if plan.node_weights[i].iter().any(|w| !w.is_finite()) {
+                    return Err(GltfError::BadNode { node: i, reason: "a morph weight is not finite".into() });
+                }
                 if plan.meshes[mesh.index()].is_none() {
                     let mut prims = Vec::new();
                     for prim in mesh.primitives() {
-                        if prim.morph_targets().len() > 0 {
-                            morphs += 1;
-                        }
                         let g = read_primitive(&mesh, &prim, buffers, &mut plan.warnings)?;
+                        let targets = read_targets(&mesh, &prim, buffers, &g)?;
                         let material = prim.material().index();
                         if let Some(m) = material
                             && plan.materials[m].is_none()
@@ -253,7 +261,7 @@ impl Plan {
                             let a = read_material(&prim.material(), buffers, base, &mut textures, &mut plan)?;
                             plan.materials[m] = Some(a);
                         }
-                        prims.push((g, material));
+                        prims.push((g, targets, material));
                     }
                     plan.meshes[mesh.index()] = Some(prims);
                 }
@@ -274,11 +282,6 @@ impl Plan {
         if skinned > 0 {
             plan.warnings
                 .push(format!("{skinned} skinned node(s): skins are not imported, the meshes are drawn unskinned"));
-        }
-        if morphs > 0 {
-            plan.warnings.push(format!(
-                "{morphs} primitive(s) with morph targets: the targets are not imported, the base shape is"
-            ));
         }
         for a in doc.animations() {
             plan.animations.push(a.name().map_or_else(|| format!("animation {}", a.index()), str::to_owned));
@@ -354,11 +357,21 @@ impl Plan {
             })
             .collect();
         let mut default_material = None;
-        let mut meshes: Vec<Vec<(GeometryId, Option<AppearanceId>)>> = vec![Vec::new(); self.mesh_count];
+        // Per mesh, per primitive: its geometry, its morph targets' geometries, its appearance.
+        type BuiltPrimitive = (GeometryId, Vec<GeometryId>, Option<AppearanceId>);
+        let mut meshes: Vec<Vec<BuiltPrimitive>> = vec![Vec::new(); self.mesh_count];
         for (m, prims) in self.meshes.into_iter().enumerate() {
-            for (g, material) in prims.into_iter().flatten() {
+            for (g, targets, material) in prims.into_iter().flatten() {
                 let id = u.add_geometry(g);
                 geometries.push(id);
+                let targets: Vec<GeometryId> = targets
+                    .into_iter()
+                    .map(|t| {
+                        let t = u.add_geometry(t);
+                        geometries.push(t);
+                        t
+                    })
+                    .collect();
                 let a = match material {
                     Some(k) => material_ids[k],
                     None => Some(*default_material.get_or_insert_with(|| {
@@ -372,7 +385,7 @@ impl Plan {
                         id
                     })),
                 };
-                meshes[m].push((id, a));
+                meshes[m].push((id, targets, a));
             }
         }
         let mut nodes: Vec<Option<NodeId>> = vec![None; self.node_count];
@@ -392,9 +405,23 @@ impl Plan {
                 }
             }
             if let Some(m) = self.node_mesh[i] {
-                for &(g, a) in &meshes[m] {
-                    let shape = u.new_shape(&[g], a)?;
-                    u.add_child(tg, shape)?;
+                for (g, targets, a) in &meshes[m] {
+                    if targets.is_empty() {
+                        let shape = u.new_shape(&[*g], *a)?;
+                        u.add_child(tg, shape)?;
+                        continue;
+                    }
+                    // glTF blends base + Σ wₖ·(targetₖ − base); Java3D's Morph Σ wₖ·geometryₖ with weights summing
+                    // to 1: the base takes 1 − Σ wₖ, each target's geometry wₖ (missing weights are 0).
+                    let w: Vec<f32> =
+                        (0..targets.len()).map(|k| self.node_weights[i].get(k).copied().unwrap_or(0.0)).collect();
+                    let mut weights = vec![1.0 - w.iter().sum::<f32>()];
+                    weights.extend(&w);
+                    let mut all = vec![*g];
+                    all.extend(targets);
+                    let morph = u.new_morph(&all, &weights, *a)?;
+                    u.set_capability(morph, crate::capability::Capability::AllowWeightsWrite)?;
+                    u.add_child(tg, morph)?;
                 }
             }
             if let Some(light) = node_light[i].take() {
@@ -437,7 +464,7 @@ impl Plan {
             root,
             nodes,
             nodes_by_name,
-            meshes: meshes.into_iter().map(|p| p.into_iter().map(|(g, _)| g).collect()).collect(),
+            meshes: meshes.into_iter().map(|p| p.into_iter().map(|(g, _, _)| g).collect()).collect(),
             views: views.clone(),
             animations: self.animations,
             warnings,
@@ -473,6 +500,65 @@ fn expect(
             if normalized_ints { " (integers normalized)" } else { "" }
         ))
     }
+}
+
+/// A primitive's morph targets, each as the whole geometry displaced by the target's POSITION (and NORMAL)
+/// displacements. Tangent displacements are not used (the core has no tangents).
+fn read_targets(
+    mesh: &gltf::Mesh,
+    prim: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+    base: &GeometryArray,
+) -> Result<Vec<GeometryArray>, GltfError> {
+    use DataType::F32;
+    use Dimensions::Vec3 as V3;
+    let (m, p) = (mesh.index(), prim.index());
+    let bad = |reason: String| GltfError::BadPrimitive { mesh: m, primitive: p, reason };
+    let targets: Vec<_> = prim.morph_targets().collect();
+    if targets.len() > MAX_MORPH_TARGETS {
+        return Err(bad(format!("{} morph targets (at most {MAX_MORPH_TARGETS} are read)", targets.len())));
+    }
+    let n = base.vertex_count();
+    for (k, t) in targets.iter().enumerate() {
+        for (a, what) in [(t.positions(), "POSITION"), (t.normals(), "NORMAL")] {
+            if let Some(a) = a {
+                expect(&a, &[V3], &[F32], false, what).map_err(|e| bad(format!("morph target {k}: {e}")))?;
+                if a.count() != n {
+                    return Err(bad(format!("morph target {k}: {what} has {} elements, POSITION {n}", a.count())));
+                }
+            }
+        }
+    }
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let d = base.data();
+    let mut out = Vec::with_capacity(targets.len());
+    for (k, (positions, normals, _)) in reader.read_morph_targets().enumerate() {
+        let short = || bad(format!("morph target {k} could not be read"));
+        let mut g = base.clone();
+        if let Some(dp) = positions {
+            let coords: Vec<f32> =
+                dp.zip(0..n).flat_map(|(v, i)| (d.coordinate(i) + Vec3::from_array(v)).to_array()).collect();
+            if coords.len() != 3 * n {
+                return Err(short());
+            }
+            if coords.iter().any(|c| !c.is_finite()) {
+                return Err(bad(format!("morph target {k}: a displaced position is not finite")));
+            }
+            g.set_coordinates(0, &coords).map_err(|e| bad(format!("morph target {k}: {e}")))?;
+        }
+        if let (Some(dn), true) = (normals, base.format().normals) {
+            let normals: Vec<f32> = dn
+                .zip(0..n)
+                .flat_map(|(v, i)| (d.normal(i).unwrap_or(Vec3::Z) + Vec3::from_array(v)).to_array())
+                .collect();
+            if normals.len() != 3 * n {
+                return Err(short());
+            }
+            g.set_normals(0, &normals).map_err(|e| bad(format!("morph target {k}: {e}")))?;
+        }
+        out.push(g);
+    }
+    Ok(out)
 }
 
 fn read_primitive(
