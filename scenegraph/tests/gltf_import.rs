@@ -560,7 +560,7 @@ fn a_glb_imports_like_its_json() {
     // Pack the template as a .glb by hand: JSON chunk + BIN chunk, the buffer without a uri.
     let json = triangle_asset(|j| j.set("buffers/0", r#"{"byteLength":36}"#));
     let mut json = json;
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let bin = triangle_bytes();
@@ -772,4 +772,79 @@ fn an_animation_as_path_interpolators() {
     let e = import_slice(&mut v, &bytes, None, &ImportOptions { animation: Some(0), ..Default::default() });
     assert!(matches!(e, Err(GltfError::BadAnimation { animation: 0, .. })), "{:?}", e.err());
     assert_eq!(v.node_count(), 0);
+}
+
+/// A GLB of one triangle with one morph target (z + 2), mesh weight 0.5, and an animation of its weight from 0 to
+/// 1 over a second; `tamper` edits the JSON first.
+fn morph_glb(tamper: impl Fn(&mut String)) -> Vec<u8> {
+    let mut bin = Vec::new();
+    for f in [
+        0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 0.0, 1.0, 0.0, 1.0,
+    ] {
+        bin.extend_from_slice(&f.to_le_bytes());
+    }
+    let mut json = r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0},"targets":[{"POSITION":1}]}],"weights":[0.5]}],
+        "buffers":[{"byteLength":88}],
+        "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":72},{"buffer":0,"byteOffset":72,"byteLength":16}],
+        "accessors":[
+          {"bufferView":0,"byteOffset":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+          {"bufferView":0,"byteOffset":36,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,2],"max":[0,0,2]},
+          {"bufferView":1,"byteOffset":0,"componentType":5126,"count":2,"type":"SCALAR","min":[0],"max":[1]},
+          {"bufferView":1,"byteOffset":8,"componentType":5126,"count":2,"type":"SCALAR"}],
+        "animations":[{"channels":[{"sampler":0,"target":{"node":0,"path":"weights"}}],
+          "samplers":[{"input":2,"output":3}]}]}"#
+        .to_string();
+    tamper(&mut json);
+    while !json.len().is_multiple_of(4) {
+        json.push(' ');
+    }
+    let mut glb = b"glTF".to_vec();
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&((12 + 8 + json.len() + 8 + bin.len()) as u32).to_le_bytes());
+    glb.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(json.as_bytes());
+    glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&bin);
+    glb
+}
+
+#[test]
+fn morph_targets_become_a_morph_and_their_weight_channel_animates_it() {
+    let mut u = VirtualUniverse::new();
+    let options = ImportOptions { animation: Some(0), ..Default::default() };
+    let s = import_slice(&mut u, &morph_glb(|_| {}), None, &options).unwrap();
+    assert!(!s.warnings.iter().any(|w| w.contains("morph")), "{:?}", s.warnings);
+    let tg = s.nodes[0].unwrap();
+    let morph = u.children(tg).unwrap()[0];
+    let NodeKind::Morph(m) = u.node_kind(morph).unwrap() else { panic!("not a Morph") };
+    assert_eq!(m.geometries.len(), 2);
+    assert_eq!(m.weights, vec![0.5, 0.5], "the mesh's weight 0.5: base 0.5, target 0.5");
+    let z = |u: &VirtualUniverse| u.blended_geometry(morph).unwrap().data().coordinate(1).z;
+    assert!((z(&u) - 1.0).abs() < 1e-6);
+    // The animation's weight runs 0 → 1 over a second.
+    u.add_branch_graph(u.default_locale(), s.root).unwrap();
+    assert_eq!(s.behaviors.len(), 1, "one weights path, no transform path");
+    // Behaviors run where a view platform's activation volume meets their scheduling bounds.
+    let view = u.new_branch_group();
+    let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
+    u.add_child(view, vp).unwrap();
+    u.add_branch_graph(u.default_locale(), view).unwrap();
+    for _ in 0..2 {
+        u.tick(0, &[]).unwrap();
+    }
+    assert!(z(&u).abs() < 1e-6, "at the start the base: {}", z(&u));
+    u.tick(250, &[]).unwrap();
+    assert!((z(&u) - 0.5).abs() < 1e-3, "at 0.25 s a quarter of the way: {}", z(&u));
+    // Bad morph data is a typed error.
+    let short = morph_glb(|j| {
+        *j = j.replacen(r#""count":3,"type":"VEC3","min":[0,0,2]"#, r#""count":2,"type":"VEC3","min":[0,0,2]"#, 1)
+    });
+    let e = import_slice(&mut u, &short, None, &options).unwrap_err();
+    assert!(matches!(e, GltfError::BadPrimitive { .. }), "{e}");
+    let odd = morph_glb(|j| *j = j.replace(r#""count":2,"type":"SCALAR"}"#, r#""count":1,"type":"SCALAR"}"#));
+    let e = import_slice(&mut u, &odd, None, &options).unwrap_err();
+    assert!(matches!(e, GltfError::BadAnimation { .. }), "{e}");
 }

@@ -1,5 +1,9 @@
 //! glTF node animations as path interpolators: each animated node's translation, rotation and scale channels
-//! sampled at the union of their key times, one looping [`RotPosScalePathInterpolator::trs_path`] per node.
+//! sampled at the union of their key times, one looping [`RotPosScalePathInterpolator::trs_path`] per node, and
+//! its morph target weights as a [`MorphWeightsPathInterpolator`] per Morph of its mesh.
+//!
+//! [`RotPosScalePathInterpolator::trs_path`]: crate::interpolate::RotPosScalePathInterpolator::trs_path
+//! [`MorphWeightsPathInterpolator`]: crate::interpolate::MorphWeightsPathInterpolator
 
 use std::collections::{BTreeMap, HashMap};
 
@@ -17,6 +21,10 @@ pub(crate) struct Track {
     pub(crate) positions: Vec<Vec3>,
     pub(crate) rotations: Vec<Quat>,
     pub(crate) scales: Vec<Vec3>,
+    /// Whether a translation, rotation or scale channel animates the node (else only its weights do).
+    pub(crate) moves: bool,
+    /// The morph target weights at each knot, when a channel animates them.
+    pub(crate) weights: Option<Vec<Vec<f32>>>,
 }
 
 /// An animation ready to become interpolators.
@@ -37,6 +45,7 @@ struct NodeChannels {
     translation: Option<Keys<Vec3>>,
     rotation: Option<Keys<Quat>>,
     scale: Option<Keys<Vec3>>,
+    weights: Option<Keys<Vec<f32>>>,
 }
 
 /// The quaternion at unit length; the identity for a zero or non-finite one.
@@ -47,16 +56,21 @@ fn unit(q: Quat) -> Quat {
 
 /// The value at time `t`: `mix` between the keys around it, the first or last key outside them.
 fn sample<T: Copy>(keys: &Keys<T>, t: f32, mix: impl Fn(T, T, f32) -> T) -> T {
+    sample_with(keys, t, mix)
+}
+
+/// [`sample`] for values that are not `Copy` (weight vectors).
+fn sample_with<T: Clone>(keys: &Keys<T>, t: f32, mix: impl Fn(T, T, f32) -> T) -> T {
     let (times, values) = keys;
     let i = times.partition_point(|&x| x <= t);
     if i == 0 {
-        values[0]
+        values[0].clone()
     } else if i >= times.len() {
-        values[times.len() - 1]
+        values[times.len() - 1].clone()
     } else {
         let (t0, t1) = (times[i - 1], times[i]);
         let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
-        mix(values[i - 1], values[i], f)
+        mix(values[i - 1].clone(), values[i].clone(), f)
     }
 }
 
@@ -74,10 +88,6 @@ pub(crate) fn read(
         let c = ch.index();
         let node = ch.target().node();
         let property = ch.target().property();
-        if property == Property::MorphTargetWeights {
-            warnings.push(format!("animation {a} channel {c}: morph target weights are not imported"));
-            continue;
-        }
         let sampler = ch.sampler();
         let (input, output) = (sampler.input(), sampler.output());
         if input.dimensions() != Dimensions::Scalar || input.data_type() != DataType::F32 {
@@ -86,6 +96,15 @@ pub(crate) fn read(
         let ok_output = match property {
             Property::Rotation => {
                 output.dimensions() == Dimensions::Vec4
+                    && (output.data_type() == DataType::F32
+                        || (output.normalized()
+                            && matches!(
+                                output.data_type(),
+                                DataType::I8 | DataType::U8 | DataType::I16 | DataType::U16
+                            )))
+            }
+            Property::MorphTargetWeights => {
+                output.dimensions() == Dimensions::Scalar
                     && (output.data_type() == DataType::F32
                         || (output.normalized()
                             && matches!(
@@ -119,7 +138,16 @@ pub(crate) fn read(
             }
         };
         let want = times.len().checked_mul(per_key).ok_or_else(|| bad(format!("channel {c}: too many keys")))?;
-        if output.count() != want {
+        // Weights: one value a morph target at each key (and tangent).
+        let targets = if property == Property::MorphTargetWeights {
+            if want == 0 || output.count() % want != 0 || output.count() / want == 0 {
+                return Err(bad(format!("channel {c}: {} weights for {} key times", output.count(), times.len())));
+            }
+            output.count() / want
+        } else {
+            1
+        };
+        if output.count() != want * targets {
             return Err(bad(format!("channel {c}: {} values for {} key times", output.count(), times.len())));
         }
         // For CUBICSPLINE each key is (in-tangent, value, out-tangent): keep the values.
@@ -146,7 +174,16 @@ pub(crate) fn read(
                     .collect();
                 entry.rotation.replace((times, q)).is_some()
             }
-            gltf::animation::util::ReadOutputs::MorphTargetWeights(_) => false,
+            gltf::animation::util::ReadOutputs::MorphTargetWeights(v) => {
+                let all: Vec<f32> = v.into_f32().collect();
+                if all.iter().any(|w| !w.is_finite()) {
+                    return Err(bad(format!("channel {c}: a weight is not finite")));
+                }
+                // Each key's group of `targets` weights; for CUBICSPLINE the middle of its three groups.
+                let keys: Vec<Vec<f32>> =
+                    all.chunks_exact(targets).enumerate().filter(|(k, _)| pick(*k)).map(|(_, w)| w.to_vec()).collect();
+                entry.weights.replace((times, keys)).is_some()
+            }
         };
         if taken {
             return Err(bad(format!("channel {c}: node {} has two {property:?} channels", node.index())));
@@ -181,12 +218,17 @@ pub(crate) fn read(
             .iter()
             .map(|&x| ch.scale.as_ref().map_or(Vec3::from(s), |k| sample(k, x, |a, b, f| a.lerp(b, f))))
             .collect();
+        let weights = ch.weights.as_ref().map(|k| {
+            let blend = |a: Vec<f32>, b: Vec<f32>, f: f32| a.iter().zip(&b).map(|(x, y)| x + (y - x) * f).collect();
+            times.iter().map(|&x| sample_with(k, x, blend)).collect()
+        });
         let mut knots: Vec<f32> = times.iter().map(|x| x / duration).collect();
         knots[0] = 0.0;
         if let Some(last) = knots.last_mut() {
             *last = 1.0;
         }
-        tracks.push(Track { node, knots, positions, rotations, scales });
+        let moves = ch.translation.is_some() || ch.rotation.is_some() || ch.scale.is_some();
+        tracks.push(Track { node, knots, positions, rotations, scales, moves, weights });
     }
     Ok(Planned { duration_ms, tracks })
 }

@@ -389,6 +389,8 @@ impl Plan {
             }
         }
         let mut nodes: Vec<Option<NodeId>> = vec![None; self.node_count];
+        // The Morphs made for each glTF node (one per primitive with morph targets).
+        let mut node_morphs: Vec<Vec<NodeId>> = vec![Vec::new(); self.node_count];
         let mut nodes_by_name = HashMap::new();
         let mut node_light = self.node_light;
         let mut node_camera = self.node_camera;
@@ -422,6 +424,7 @@ impl Plan {
                     let morph = u.new_morph(&all, &weights, *a)?;
                     u.set_capability(morph, crate::capability::Capability::AllowWeightsWrite)?;
                     u.add_child(tg, morph)?;
+                    node_morphs[i].push(morph);
                 }
             }
             if let Some(light) = node_light[i].take() {
@@ -442,6 +445,44 @@ impl Plan {
                     warnings.push(format!("animation: node {} is not in the scene", track.node));
                     continue;
                 };
+                let everywhere = BoundingSphere::new(Vec3::ZERO, 1.0e30)?;
+                if let Some(keys) = &track.weights {
+                    if node_morphs[track.node].is_empty() {
+                        warnings.push(format!("animation: node {} has weights but no morph targets", track.node));
+                    }
+                    for &morph in &node_morphs[track.node] {
+                        let targets = match u.node_kind(morph)? {
+                            crate::node::NodeKind::Morph(m) => m.geometries.len().saturating_sub(1),
+                            _ => 0,
+                        };
+                        if keys.iter().any(|w| w.len() != targets) {
+                            warnings.push(format!(
+                                "animation: node {}: {} weights a key for {targets} morph targets; not animated",
+                                track.node,
+                                keys[0].len()
+                            ));
+                            continue;
+                        }
+                        // The Morph's weights: the base takes what the targets leave.
+                        let full: Vec<Vec<f32>> = keys
+                            .iter()
+                            .map(|w| std::iter::once(1.0 - w.iter().sum::<f32>()).chain(w.iter().copied()).collect())
+                            .collect();
+                        let path = crate::interpolate::MorphWeightsPathInterpolator::new(
+                            u,
+                            crate::interpolate::Alpha::new(-1, anim.duration_ms)?,
+                            morph,
+                            track.knots.clone(),
+                            full,
+                        )?;
+                        let b = u.new_behavior(Box::new(path), Some(everywhere.into()))?;
+                        u.add_child(root, b)?;
+                        behaviors.push(b);
+                    }
+                }
+                if !track.moves {
+                    continue;
+                }
                 u.set_capability(tg, crate::graph::Capability::AllowTransformWrite)?;
                 let interpolator = crate::interpolate::RotPosScalePathInterpolator::trs_path(
                     crate::interpolate::Alpha::new(-1, anim.duration_ms)?,
@@ -453,7 +494,6 @@ impl Plan {
                     track.scales,
                     crate::interpolate::RotationBlend::Slerp,
                 )?;
-                let everywhere = BoundingSphere::new(Vec3::ZERO, 1.0e30)?;
                 let b = u.new_behavior(Box::new(interpolator), Some(everywhere.into()))?;
                 u.add_child(root, b)?;
                 behaviors.push(b);

@@ -12,12 +12,12 @@ use crate::handles::{AppearanceId, NodeId};
 use crate::math::transform::Transform3D;
 use crate::node::{NodeKind, WhichChild};
 
-fn every_frame() -> Option<WakeupCondition> {
+pub(super) fn every_frame() -> Option<WakeupCondition> {
     Some(WakeupCriterion::ElapsedFrames(0).into())
 }
 
 /// The alpha value if it changed since the last call (Java3D's `prevAlphaValue` check).
-fn changed(alpha: &Alpha, last: &mut Option<f32>, now: i64) -> Option<f32> {
+pub(super) fn changed(alpha: &Alpha, last: &mut Option<f32>, now: i64) -> Option<f32> {
     let v = alpha.value_now(now);
     if *last == Some(v) {
         None

@@ -11,6 +11,6 @@ pub use interpolators::{
     SwitchValueInterpolator, TransformCurve, TransparencyInterpolator,
 };
 pub use path::{
-    PathCurve, PositionPathInterpolator, RotPosPathInterpolator, RotPosScalePathInterpolator, RotationBlend,
-    RotationPathInterpolator, TcbKeyFrame, TcbSplinePathInterpolator,
+    MorphWeightsPathInterpolator, PathCurve, PositionPathInterpolator, RotPosPathInterpolator,
+    RotPosScalePathInterpolator, RotationBlend, RotationPathInterpolator, TcbKeyFrame, TcbSplinePathInterpolator,
 };

@@ -4,10 +4,98 @@
 use glam::{Mat4, Quat, Vec3};
 
 use super::alpha::Alpha;
-use super::interpolators::{Interpolator, TransformCurve};
+use super::interpolators::{Interpolator, TransformCurve, changed, every_frame};
+use crate::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCriterion};
 use crate::error::{Result, SceneGraphError};
+use crate::graph::VirtualUniverse;
 use crate::handles::NodeId;
 use crate::math::transform::Transform3D;
+use crate::node::NodeKind;
+
+/// Drives a Morph's weights along a path: at each knot a whole set of weights (one per geometry, summing to 1),
+/// blended linearly between knots — glTF's morph weight animations, as Java3D's path interpolators move a
+/// transform. Needs `ALLOW_WEIGHTS_WRITE` once live.
+///
+/// ```
+/// use scenegraph::*;
+/// use scenegraph::interpolate::{Alpha, MorphWeightsPathInterpolator};
+///
+/// let mut u = VirtualUniverse::new();
+/// let tri = |u: &mut VirtualUniverse, z: f32| {
+///     u.add_geometry(
+///         GeometryBuilder::new(Primitive::Triangles)
+///             .coordinates(vec![0.0, 0.0, z, 1.0, 0.0, z, 0.0, 1.0, z])
+///             .build()
+///             .unwrap(),
+///     )
+/// };
+/// let (a, b) = (tri(&mut u, 0.0), tri(&mut u, 1.0));
+/// let morph = u.new_morph(&[a, b], &[1.0, 0.0], None)?;
+/// let path = MorphWeightsPathInterpolator::new(
+///     &u,
+///     Alpha::new(1, 1000)?,
+///     morph,
+///     vec![0.0, 0.5, 1.0],
+///     vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![1.0, 0.0]],
+/// )?;
+/// assert_eq!(path.weights_at(0.25), vec![0.5, 0.5]);
+/// # Ok::<(), SceneGraphError>(())
+/// ```
+pub struct MorphWeightsPathInterpolator {
+    /// The alpha.
+    pub alpha: Alpha,
+    target: NodeId,
+    knots: Vec<f32>,
+    weights: Vec<Vec<f32>>,
+    last: Option<f32>,
+}
+
+impl MorphWeightsPathInterpolator {
+    /// Interpolates the weights of `morph` through `weights` at `knots` (from 0 to 1, never decreasing; one set
+    /// of weights a knot, each one weight per geometry of the Morph, finite, summing to 1).
+    pub fn new(
+        u: &VirtualUniverse,
+        alpha: Alpha,
+        morph: NodeId,
+        knots: Vec<f32>,
+        weights: Vec<Vec<f32>>,
+    ) -> Result<Self> {
+        let count = match &u.node_kind(morph)? {
+            NodeKind::Morph(m) => m.geometries.len(),
+            other => return Err(SceneGraphError::WrongNodeKind { expected: "Morph", found: other.name() }),
+        };
+        check_knots(&knots, weights.len())?;
+        for w in &weights {
+            crate::node::morph::check_weights(w, count)?;
+        }
+        Ok(Self { alpha, target: morph, knots, weights, last: None })
+    }
+
+    /// The weights at `alpha`.
+    pub fn weights_at(&self, alpha: f32) -> Vec<f32> {
+        let (i, f) = segment(&self.knots, alpha);
+        self.weights[i].iter().zip(&self.weights[i + 1]).map(|(a, b)| a + (b - a) * f).collect()
+    }
+}
+
+impl Behavior for MorphWeightsPathInterpolator {
+    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
+        Some(&mut self.alpha)
+    }
+
+    fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
+        every_frame()
+    }
+
+    fn process_stimulus(&mut self, ctx: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
+        if let Some(a) = changed(&self.alpha, &mut self.last, ctx.time_ms) {
+            let w = self.weights_at(a);
+            let r = ctx.universe.set_morph_weights(self.target, &w);
+            ctx.check(r);
+        }
+        every_frame()
+    }
+}
 
 /// Checks knots as Java3D does: the first 0, the last 1 (within 1e-4), never decreasing; one value per knot.
 fn check_knots(knots: &[f32], values: usize) -> Result<()> {
@@ -327,6 +415,30 @@ impl Interpolator<TcbCurve> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_weights_path_refuses_what_a_morph_cannot_take() {
+        use crate::geometry::array::{GeometryBuilder, Primitive};
+        let mut u = VirtualUniverse::new();
+        let g = |u: &mut VirtualUniverse| {
+            u.add_geometry(GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3]).build().expect("a point"))
+        };
+        let (a, b) = (g(&mut u), g(&mut u));
+        let morph = u.new_morph(&[a, b], &[1.0, 0.0], None).unwrap();
+        let group = u.new_group();
+        let alpha = || Alpha::new(1, 1000).unwrap();
+        let make = |k: Vec<f32>, w: Vec<Vec<f32>>| MorphWeightsPathInterpolator::new(&u, alpha(), morph, k, w);
+        assert!(make(vec![0.0, 1.0], vec![vec![1.0, 0.0], vec![0.25, 0.75]]).is_ok());
+        assert!(make(vec![0.0, 1.0], vec![vec![1.0, 0.0], vec![0.5, 0.6]]).is_err(), "not summing to 1");
+        assert!(make(vec![0.0, 1.0], vec![vec![1.0], vec![1.0]]).is_err(), "one weight for two geometries");
+        assert!(make(vec![0.0, f32::NAN], vec![vec![1.0, 0.0], vec![1.0, 0.0]]).is_err());
+        assert!(make(vec![0.0, 1.0], vec![vec![f32::NAN, 1.0], vec![1.0, 0.0]]).is_err());
+        assert!(make(vec![0.0, 0.5], vec![vec![1.0, 0.0], vec![1.0, 0.0]]).is_err(), "knots end at 1");
+        assert!(MorphWeightsPathInterpolator::new(&u, alpha(), group, vec![0.0, 1.0], vec![vec![1.0]; 2]).is_err());
+        let p = make(vec![0.0, 1.0], vec![vec![1.0, 0.0], vec![0.0, 1.0]]).unwrap();
+        assert_eq!(p.weights_at(0.5), vec![0.5, 0.5]);
+        assert_eq!(p.weights_at(2.0), vec![0.0, 1.0]);
+    }
 
     #[test]
     fn segments_follow_java3d() {
