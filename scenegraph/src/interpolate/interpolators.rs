@@ -405,21 +405,46 @@ impl MorphInterpolator {
     }
 }
 
-impl Behavior for MorphInterpolator {
-    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
-        Some(&mut self.alpha)
-    }
+/// The Behavior of a Morph weights interpolator: a type with `alpha`, `last`, `target` fields and a
+/// `weights_at(alpha)` method writes the weights whenever alpha changes.
+macro_rules! morph_weights_behavior {
+    ($t:ty) => {
+        impl $crate::behavior::Behavior for $t {
+            fn alpha_mut(&mut self) -> Option<&mut $crate::interpolate::Alpha> {
+                Some(&mut self.alpha)
+            }
 
-    fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
-        every_frame()
-    }
+            fn initialize(
+                &mut self,
+                _: &mut $crate::behavior::BehaviorContext<'_>,
+            ) -> Option<$crate::behavior::WakeupCondition> {
+                $crate::interpolate::interpolators::every_frame()
+            }
 
-    fn process_stimulus(&mut self, ctx: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
-        if let Some(a) = changed(&self.alpha, &mut self.last, ctx.time_ms) {
-            let w = self.weights_at(a);
-            let r = ctx.universe.set_morph_weights(self.target, &w);
-            ctx.check(r);
+            fn process_stimulus(
+                &mut self,
+                ctx: &mut $crate::behavior::BehaviorContext<'_>,
+                _: &[$crate::behavior::WakeupCriterion],
+            ) -> Option<$crate::behavior::WakeupCondition> {
+                let a = $crate::interpolate::interpolators::changed(&self.alpha, &mut self.last, ctx.time_ms);
+                $crate::interpolate::interpolators::write_weights(ctx, self.target, a.map(|a| self.weights_at(a)))
+            }
         }
-        every_frame()
+    };
+}
+pub(super) use morph_weights_behavior;
+
+morph_weights_behavior!(MorphInterpolator);
+
+/// Writes a Morph's new weights, if any (an error is the behavior's, through `ctx.check`), and waits a frame.
+pub(super) fn write_weights(
+    ctx: &mut BehaviorContext<'_>,
+    morph: NodeId,
+    weights: Option<Vec<f32>>,
+) -> Option<WakeupCondition> {
+    if let Some(w) = weights {
+        let r = ctx.universe.set_morph_weights(morph, &w);
+        ctx.check(r);
     }
+    every_frame()
 }

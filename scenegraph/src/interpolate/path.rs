@@ -4,8 +4,7 @@
 use glam::{Mat4, Quat, Vec3};
 
 use super::alpha::Alpha;
-use super::interpolators::{Interpolator, TransformCurve, changed, every_frame};
-use crate::behavior::{Behavior, BehaviorContext, WakeupCondition, WakeupCriterion};
+use super::interpolators::{Interpolator, TransformCurve};
 use crate::error::{Result, SceneGraphError};
 use crate::graph::VirtualUniverse;
 use crate::handles::NodeId;
@@ -78,24 +77,7 @@ impl MorphWeightsPathInterpolator {
     }
 }
 
-impl Behavior for MorphWeightsPathInterpolator {
-    fn alpha_mut(&mut self) -> Option<&mut Alpha> {
-        Some(&mut self.alpha)
-    }
-
-    fn initialize(&mut self, _: &mut BehaviorContext<'_>) -> Option<WakeupCondition> {
-        every_frame()
-    }
-
-    fn process_stimulus(&mut self, ctx: &mut BehaviorContext<'_>, _: &[WakeupCriterion]) -> Option<WakeupCondition> {
-        if let Some(a) = changed(&self.alpha, &mut self.last, ctx.time_ms) {
-            let w = self.weights_at(a);
-            let r = ctx.universe.set_morph_weights(self.target, &w);
-            ctx.check(r);
-        }
-        every_frame()
-    }
-}
+super::interpolators::morph_weights_behavior!(MorphWeightsPathInterpolator);
 
 /// Checks knots as Java3D does: the first 0, the last 1 (within 1e-4), never decreasing; one value per knot.
 fn check_knots(knots: &[f32], values: usize) -> Result<()> {

@@ -37,16 +37,9 @@ pub struct PickFlags {
 }
 
 impl Default for PickFlags {
+    /// Every flag but ALL_GEOMETRY_INFO.
     fn default() -> Self {
-        Self {
-            scene_graph_path: true,
-            node: true,
-            local_to_vworld: true,
-            closest_intersection_point: true,
-            closest_distance: true,
-            closest_geometry_info: true,
-            all_geometry_info: false,
-        }
+        Self { all_geometry_info: false, ..Self::ALL }
     }
 }
 
