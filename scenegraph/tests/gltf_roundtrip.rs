@@ -564,6 +564,9 @@ fn exports_pass_the_khronos_validator() {
     let root = u.new_branch_group();
     u.add_child(root, ordered).unwrap();
     write("morph.glb", &export_glb(&u, root, &ExportOptions::default()).unwrap().0);
+    let mut u = VirtualUniverse::new();
+    let root = animated_scene(&mut u);
+    write("animated.glb", &export_glb(&u, root, &ExportOptions::default()).unwrap().0);
 
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/gltf_validate.js");
     let out = match std::process::Command::new("node").arg(&script).args(&files).output() {
@@ -587,4 +590,111 @@ fn exports_pass_the_khronos_validator() {
     }
     eprintln!("glTF-Validator: {} exports, 0 errors, 0 warnings", files.len());
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A live universe of `root` with a view platform, so that behaviors run, ticked twice at `ms`.
+fn run_at(u: &mut VirtualUniverse, ms: i64) {
+    u.tick(ms, &[]).unwrap();
+    u.tick(ms, &[]).unwrap();
+}
+
+fn with_view(u: &mut VirtualUniverse, root: NodeId) {
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let view = u.new_branch_group();
+    let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
+    u.add_child(view, vp).unwrap();
+    u.add_branch_graph(u.default_locale(), view).unwrap();
+}
+
+fn first_shape(u: &VirtualUniverse, top: NodeId) -> NodeId {
+    let mut stack = vec![top];
+    while let Some(n) = stack.pop() {
+        if matches!(u.node_kind(n).unwrap(), NodeKind::Shape3D(_)) {
+            return n;
+        }
+        stack.extend(u.children(n).unwrap());
+    }
+    panic!("no shape")
+}
+
+/// Two cubes: one moved out and back (and scaled) by a path over 2 s, one spun by a RotationInterpolator over 4 s,
+/// both looping.
+fn animated_scene(u: &mut VirtualUniverse) -> NodeId {
+    use glam::Quat;
+    use scenegraph::interpolate::{Alpha, RotPosScalePathInterpolator, RotationBlend, RotationInterpolator};
+    let root = u.new_branch_group();
+    // A path moving a cube out and back, and a turntable spinning another, both looping.
+    let (mover, spinner) = (u.new_transform_group(Transform3D::IDENTITY), u.new_transform_group(Transform3D::IDENTITY));
+    for tg in [mover, spinner] {
+        u.set_capability(tg, Capability::AllowTransformWrite).unwrap();
+        let cube = u.add_geometry(color_cube(0.25));
+        let s = u.new_shape(&[cube], None).unwrap();
+        u.add_child(tg, s).unwrap();
+        u.add_child(root, tg).unwrap();
+    }
+    let path = RotPosScalePathInterpolator::trs_path(
+        Alpha::new(-1, 2000).unwrap(),
+        mover,
+        Transform3D::IDENTITY,
+        vec![0.0, 0.5, 1.0],
+        vec![Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), Vec3::ZERO],
+        vec![Quat::IDENTITY; 3],
+        vec![Vec3::ONE, Vec3::splat(2.0), Vec3::ONE],
+        RotationBlend::Slerp,
+    )
+    .unwrap();
+    let spin =
+        RotationInterpolator::new(Alpha::new(-1, 4000).unwrap(), spinner, Transform3D::IDENTITY, 0.0, 6.0).unwrap();
+    let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, 1e6).unwrap().into();
+    for b in
+        [u.new_behavior(Box::new(path), Some(everywhere.clone())), u.new_behavior(Box::new(spin), Some(everywhere))]
+    {
+        let b = b.unwrap();
+        u.add_child(root, b).unwrap();
+    }
+    root
+}
+
+#[test]
+fn interpolators_are_written_as_an_animation_and_come_back() {
+    let mut u = VirtualUniverse::new();
+    let root = animated_scene(&mut u);
+    let (glb, report) = export_glb(&u, root, &ExportOptions::default()).unwrap();
+    assert!(!report.skipped.iter().any(|s| s.kind == "Behavior"), "{report:?}");
+    let json = json_of_glb(&glb);
+    assert_eq!(json.animations.len(), 1);
+    assert_eq!(json.animations[0].channels.len(), 6, "translation, rotation and scale of two nodes");
+    let mut v = VirtualUniverse::new();
+    let options = scenegraph::gltf::ImportOptions { animation: Some(0), ..Default::default() };
+    let back = import_slice(&mut v, &glb, None, &options).unwrap();
+    assert_eq!(back.behaviors.len(), 2);
+    let shapes = |u: &VirtualUniverse, r: NodeId| {
+        let s = first_shape(u, r);
+        let others: Vec<NodeId> = {
+            let mut out = Vec::new();
+            let mut stack = vec![r];
+            while let Some(n) = stack.pop() {
+                if matches!(u.node_kind(n).unwrap(), NodeKind::Shape3D(_)) && n != s {
+                    out.push(n);
+                }
+                stack.extend(u.children(n).unwrap());
+            }
+            out
+        };
+        [s, others[0]]
+    };
+    let ours = shapes(&u, root);
+    with_view(&mut u, root);
+    let theirs = shapes(&v, back.root);
+    with_view(&mut v, back.root);
+    for ms in [0, 300, 500, 1000, 1700, 2500, 3900] {
+        run_at(&mut u, ms);
+        run_at(&mut v, ms);
+        for (a, b) in ours.iter().zip(&theirs) {
+            let (ma, mb) = (u.local_to_vworld(*a).unwrap(), v.local_to_vworld(*b).unwrap());
+            let d = (ma - mb).to_cols_array().iter().map(|x| x.abs()).fold(0.0f32, f32::max);
+            // Sampled at 30 a second and blended linearly: within a few hundredths of the original.
+            assert!(d < 0.03, "at {ms} ms the transforms differ by {d}:\n{ma}\n{mb}");
+        }
+    }
 }

@@ -81,6 +81,14 @@ impl VirtualUniverse {
         Ok(())
     }
 
+    /// Whether a behavior is enabled (Java3D `getEnable`).
+    pub fn behavior_enable(&self, id: NodeId) -> Result<bool> {
+        match &self.node(id)?.kind {
+            NodeKind::Behavior(b) => Ok(b.enabled),
+            other => Err(SceneGraphError::WrongNodeKind { expected: "Behavior", found: other.name() }),
+        }
+    }
+
     /// Sets the scheduling bounds.
     pub fn set_scheduling_bounds(&mut self, id: NodeId, bounds: Option<Bounds>) -> Result<()> {
         self.behavior_data_mut(id)?.scheduling_bounds = bounds;

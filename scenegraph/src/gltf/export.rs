@@ -145,9 +145,12 @@ fn write(
         textures: HashMap::new(),
         lights_used: false,
         report: ExportReport::default(),
+        written: HashMap::new(),
+        sampled: Vec::new(),
     };
     w.root.asset.generator = Some("scenegraph (Java3D-model scene graph)".into());
     let scene_nodes = w.walk(top)?;
+    w.animation()?;
     w.root.scenes.push(json::Scene { extensions: None, extras: Default::default(), name: None, nodes: scene_nodes });
     w.root.scene = Some(json::Index::new(0));
     while !w.bin.len().is_multiple_of(4) {
@@ -195,6 +198,10 @@ struct Writer<'a> {
     textures: HashMap<*const Texture2D, json::Index<json::Texture>>,
     lights_used: bool,
     report: ExportReport,
+    /// The glTF nodes written for each TransformGroup and each Morph (several through Links).
+    written: HashMap<NodeId, Vec<json::Index<json::Node>>>,
+    /// The interpolators met, sampled, with whether each loops for ever, and the behavior node.
+    sampled: Vec<(NodeId, super::export_animation::Sampled, bool)>,
 }
 
 fn is_group(k: &NodeKind) -> bool {
@@ -233,6 +240,9 @@ impl Writer<'_> {
                 _ => None,
             };
             let node = self.new_node(matrix, self.options.names.get(&id).cloned());
+            if matches!(kind, NodeKind::TransformGroup(_)) {
+                self.written.entry(id).or_default().push(node);
+            }
             match parent {
                 Some(p) => self.root.nodes[p.value()].children.get_or_insert_with(Vec::new).push(node),
                 None => roots.push(node),
@@ -282,7 +292,7 @@ impl Writer<'_> {
     fn leaves(&mut self, node: json::Index<json::Node>, leaves: &[NodeId]) -> Result<(), GltfError> {
         let mut key: MeshKey = Vec::new();
         // A Morph's geometries, weights and appearance.
-        type MorphLeaf = (Vec<GeometryId>, Vec<f32>, Option<AppearanceId>);
+        type MorphLeaf = (NodeId, Vec<GeometryId>, Vec<f32>, Option<AppearanceId>);
         let mut morphs: Vec<MorphLeaf> = Vec::new();
         for &leaf in leaves {
             match self.u.node_kind(leaf)? {
@@ -295,7 +305,14 @@ impl Writer<'_> {
                     }
                     key.push((s.geometries.clone(), s.appearance))
                 }
-                NodeKind::Morph(m) => morphs.push((m.geometries.clone(), m.weights.clone(), m.appearance)),
+                NodeKind::Morph(m) => morphs.push((leaf, m.geometries.clone(), m.weights.clone(), m.appearance)),
+                NodeKind::Behavior(_) if !self.u.behavior_enable(leaf)? => {
+                    self.skip(leaf, "Behavior", "disabled (setEnable(false)): nothing runs, nothing is animated")
+                }
+                NodeKind::Behavior(_) if super::export_animation::sample(self.u, leaf).is_some() => {
+                    let (sampled, forever) = super::export_animation::sample(self.u, leaf).expect("checked");
+                    self.sampled.push((leaf, sampled, forever));
+                }
                 NodeKind::Light(l) => {
                     let l = l.clone();
                     self.light(node, leaf, &l)?;
@@ -313,10 +330,11 @@ impl Writer<'_> {
                 }
             }
         }
-        for (geometries, weights, appearance) in morphs {
+        for (leaf, geometries, weights, appearance) in morphs {
             // On a node of its own: a glTF mesh's primitives share one list of targets and weights.
             if let Some(mesh) = self.morph_mesh(&geometries, &weights, appearance)? {
                 let child = self.new_node(None, None);
+                self.written.entry(leaf).or_default().push(child);
                 self.root.nodes[child.value()].mesh = Some(mesh);
                 self.root.nodes[node.value()].children.get_or_insert_with(Vec::new).push(child);
             }
@@ -356,6 +374,132 @@ impl Writer<'_> {
         };
         self.root.nodes[node.value()].mesh = Some(mesh);
         Ok(())
+    }
+
+    /// The interpolators met as one glTF animation (they run together, as the behaviors do): a sampler and a
+    /// channel per animated property of each node written for their targets. An animated node gets TRS in place
+    /// of its matrix (glTF animates only those).
+    fn animation(&mut self) -> Result<(), GltfError> {
+        use super::export_animation::Values;
+        use json::accessor::Type;
+        use json::animation::{Interpolation, Property};
+        let mut sampled = std::mem::take(&mut self.sampled);
+        // One glTF animation loops as a whole: shorter loops are repeated to the least common multiple of the
+        // loops' lengths, when that stays within 8 times the longest and 10 minutes.
+        let loop_ms =
+            |s: &super::export_animation::Sampled| (s.times.last().copied().unwrap_or(0.0) * 1000.0).round() as i64;
+        let longest = sampled.iter().map(|(_, s, _)| loop_ms(s)).max().unwrap_or(0).max(1);
+        let lcm = sampled.iter().map(|(_, s, _)| loop_ms(s).max(1)).try_fold(1i64, |a, b| {
+            let l = a / gcd(a, b) * b;
+            (l <= longest.saturating_mul(8) && l <= 600_000).then_some(l)
+        });
+        for (behavior, s, _) in &mut sampled {
+            let period = loop_ms(s).max(1);
+            match lcm {
+                Some(total) if total > period => s.repeat((total / period) as usize),
+                Some(_) => {}
+                None => self.report.approximations.push(format!(
+                    "Behavior {behavior:?}: its loop ({period} ms) does not divide the animation's ({longest} ms); \
+                     it holds its last value until the animation loops"
+                )),
+            }
+        }
+        let (mut channels, mut samplers) = (Vec::new(), Vec::new());
+        let mut taken: std::collections::HashSet<(usize, u8)> = Default::default();
+        for (behavior, s, forever) in sampled {
+            let Some(nodes) = self.written.get(&s.target).cloned() else {
+                self.skip(behavior, "Behavior", "its target is not in the exported subgraph");
+                continue;
+            };
+            if !forever {
+                self.report
+                    .approximations
+                    .push(format!("Behavior {behavior:?}: its Alpha loops a set number of times; one loop is written"));
+            }
+            // Animation data: views with no target (not vertex buffers).
+            let input = self.floats(&s.times, Type::Scalar, true, None);
+            let outputs: Vec<(Property, json::Index<json::Accessor>)> = match &s.values {
+                Values::Trs(t, r, sc) => {
+                    let t: Vec<f32> = t.iter().flat_map(|v| v.to_array()).collect();
+                    // Consecutive rotations on one hemisphere, so that a blend between them takes the short way.
+                    let mut prev = Quat::IDENTITY;
+                    let r: Vec<f32> = r
+                        .iter()
+                        .flat_map(|q| {
+                            let q = if q.dot(prev) < 0.0 { -*q } else { *q };
+                            prev = q;
+                            q.to_array()
+                        })
+                        .collect();
+                    let sc: Vec<f32> = sc.iter().flat_map(|v| v.to_array()).collect();
+                    vec![
+                        (Property::Translation, self.floats(&t, Type::Vec3, false, None)),
+                        (Property::Rotation, self.floats(&r, Type::Vec4, false, None)),
+                        (Property::Scale, self.floats(&sc, Type::Vec3, false, None)),
+                    ]
+                }
+                Values::Weights(w) => {
+                    // glTF's weights are the targets': every weight but the base's.
+                    if w.first().is_none_or(|w| w.len() < 2) {
+                        continue;
+                    }
+                    let flat: Vec<f32> = w.iter().flat_map(|w| w[1..].to_vec()).collect();
+                    vec![(Property::MorphTargetWeights, self.floats(&flat, Type::Scalar, false, None))]
+                }
+            };
+            for (path, output) in outputs {
+                let sampler = json::Index::new(samplers.len() as u32);
+                samplers.push(json::animation::Sampler {
+                    extensions: None,
+                    extras: Default::default(),
+                    input,
+                    interpolation: Valid(Interpolation::Linear),
+                    output,
+                });
+                for &node in &nodes {
+                    if !taken.insert((node.value(), path as u8)) {
+                        self.report.approximations.push(format!(
+                            "Behavior {behavior:?}: another interpolator animates the same node and property; \
+                             the first is written"
+                        ));
+                        continue;
+                    }
+                    self.trs_in_place_of_matrix(node);
+                    channels.push(json::animation::Channel {
+                        sampler,
+                        target: json::animation::Target {
+                            extensions: None,
+                            extras: Default::default(),
+                            node,
+                            path: Valid(path),
+                        },
+                        extensions: None,
+                        extras: Default::default(),
+                    });
+                }
+            }
+        }
+        if !channels.is_empty() {
+            self.root.push(json::Animation {
+                extensions: None,
+                extras: Default::default(),
+                channels,
+                name: Some("interpolators".into()),
+                samplers,
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes a node's matrix as translation, rotation and scale (an animated node may not have a matrix).
+    fn trs_in_place_of_matrix(&mut self, node: json::Index<json::Node>) {
+        let n = &mut self.root.nodes[node.value()];
+        if let Some(m) = n.matrix.take() {
+            let (s, r, t) = Mat4::from_cols_array(&m).to_scale_rotation_translation();
+            n.translation = Some(t.to_array());
+            n.rotation = Some(json::scene::UnitQuaternion(r.to_array()));
+            n.scale = Some(s.to_array());
+        }
     }
 
     /// A Morph as a glTF mesh with morph targets: its first geometry is the base, every other one a target of
@@ -422,15 +566,27 @@ impl Writer<'_> {
         })
     }
 
+    /// A float accessor of vertex data (its view targets the vertex buffer).
     fn float_accessor(
         &mut self,
         values: &[f32],
         type_: json::accessor::Type,
         bounds: bool,
     ) -> json::Index<json::Accessor> {
+        self.floats(values, type_, bounds, Some(json::buffer::Target::ArrayBuffer))
+    }
+
+    /// A float accessor of `values` (`type_` a value), with its min and max when `bounds`.
+    fn floats(
+        &mut self,
+        values: &[f32],
+        type_: json::accessor::Type,
+        bounds: bool,
+        target: Option<json::buffer::Target>,
+    ) -> json::Index<json::Accessor> {
         let dims = type_.multiplicity();
         let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
-        let view = self.view(&bytes, Some(json::buffer::Target::ArrayBuffer));
+        let view = self.view(&bytes, target);
         let (min, max) = if bounds {
             let mut lo = vec![f32::INFINITY; dims];
             let mut hi = vec![f32::NEG_INFINITY; dims];
@@ -913,4 +1069,9 @@ impl Writer<'_> {
         let ext = self.root.extensions.get_or_insert_with(Default::default);
         &mut ext.khr_lights_punctual.get_or_insert_with(Default::default).lights
     }
+}
+
+/// The greatest common divisor of two positive numbers.
+fn gcd(a: i64, b: i64) -> i64 {
+    if b == 0 { a } else { gcd(b, a % b) }
 }

@@ -41,6 +41,7 @@ mod animation;
 mod check;
 pub mod error;
 pub mod export;
+mod export_animation;
 pub mod import;
 pub mod material;
 

@@ -389,6 +389,11 @@ impl MorphInterpolator {
         Ok(Self { alpha, target: morph, count: n, last: None })
     }
 
+    /// The Morph driven.
+    pub fn target(&self) -> NodeId {
+        self.target
+    }
+
     /// The weights at `alpha`.
     pub fn weights_at(&self, a: f32) -> Vec<f32> {
         let mut w = vec![0.0; self.count];

@@ -70,6 +70,11 @@ impl MorphWeightsPathInterpolator {
         Ok(Self { alpha, target: morph, knots, weights, last: None })
     }
 
+    /// The Morph driven.
+    pub fn target(&self) -> NodeId {
+        self.target
+    }
+
     /// The weights at `alpha`.
     pub fn weights_at(&self, alpha: f32) -> Vec<f32> {
         let (i, f) = segment(&self.knots, alpha);
