@@ -75,6 +75,11 @@ impl MorphWeightsPathInterpolator {
         self.target
     }
 
+    /// The knots.
+    pub fn knots(&self) -> &[f32] {
+        &self.knots
+    }
+
     /// The weights at `alpha`.
     pub fn weights_at(&self, alpha: f32) -> Vec<f32> {
         let (i, f) = segment(&self.knots, alpha);
@@ -158,6 +163,11 @@ pub struct PathCurve {
 }
 
 impl PathCurve {
+    /// The knots (from 0 to 1).
+    pub fn knots(&self) -> &[f32] {
+        &self.knots
+    }
+
     fn new(
         knots: Vec<f32>,
         positions: Option<Vec<Vec3>>,
