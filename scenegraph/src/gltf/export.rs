@@ -309,10 +309,10 @@ impl Writer<'_> {
                 NodeKind::Behavior(_) if !self.u.behavior_enable(leaf)? => {
                     self.skip(leaf, "Behavior", "disabled (setEnable(false)): nothing runs, nothing is animated")
                 }
-                NodeKind::Behavior(_) if super::export_animation::sample(self.u, leaf).is_some() => {
-                    let (sampled, forever) = super::export_animation::sample(self.u, leaf).expect("checked");
-                    self.sampled.push((leaf, sampled, forever));
-                }
+                NodeKind::Behavior(_) => match super::export_animation::sample(self.u, leaf) {
+                    Some((sampled, forever)) => self.sampled.push((leaf, sampled, forever)),
+                    None => self.skip(leaf, "Behavior", "behaviors are code, glTF holds data"),
+                },
                 NodeKind::Light(l) => {
                     let l = l.clone();
                     self.light(node, leaf, &l)?;
@@ -322,7 +322,6 @@ impl Writer<'_> {
                     let (kind, why) = match other {
                         NodeKind::Background(_) => ("Background", "glTF has no backgrounds"),
                         NodeKind::Fog(_) => ("Fog", "glTF has no fog"),
-                        NodeKind::Behavior(_) => ("Behavior", "behaviors are code, glTF holds data"),
                         NodeKind::BoundingLeaf(_) => ("BoundingLeaf", "glTF has no bounding leaves"),
                         _ => (other.name(), "glTF cannot hold it"),
                     };
