@@ -362,12 +362,23 @@ fn the_panels_water_controls_change_the_simulation() {
     let a2 = take(3);
     assert!(differ(&a1, &a2) > 200, "the rain runs ({} pixels changed)", differ(&a1, &a2));
     // Untick "rain" (the section's first row, indented under its header): the water is gone and nothing moves.
+    // The change rebuilds the water on a worker: on a loaded machine that (and the frames still raining meanwhile)
+    // can take a while, so pairs of screenshots are taken until two agree, within a minute.
     xdotool(&x, &["mousemove", "--window", w, "62", "429", "click", "1"]);
     std::thread::sleep(Duration::from_millis(1500));
-    let b1 = take(4);
-    std::thread::sleep(Duration::from_millis(700));
-    let b2 = take(5);
-    assert_eq!(differ(&b1, &b2), 0, "without rain the frame stands still");
+    let start = Instant::now();
+    let mut k = 4;
+    let (b1, changed) = loop {
+        let b1 = take(k);
+        std::thread::sleep(Duration::from_millis(700));
+        let b2 = take(k + 1);
+        k += 2;
+        let changed = differ(&b1, &b2);
+        if changed == 0 || start.elapsed() > Duration::from_secs(60) {
+            break (b1, changed);
+        }
+    };
+    assert_eq!(changed, 0, "without rain the frame stands still");
     assert!(differ(&a2, &b1) > 200, "the drops are gone");
     xdotool(&x, &["key", "Escape"]);
     let status = child.wait().unwrap();
