@@ -131,6 +131,11 @@ fn ns(d: Duration) -> f64 {
 
 fn main() {
     println!("scenegraph benchmark (median of repeated runs, this machine)");
+    // `cargo bench -p scenegraph --bench graph -- feed` runs the change feed's section alone.
+    if std::env::args().skip(1).any(|a| a == "feed") {
+        feed_benches();
+        return;
+    }
     let Scene { mut u, root_tg, leaf_tg } = java3d_scene();
     let nodes = u.node_count();
     let mut shapes = 0usize;

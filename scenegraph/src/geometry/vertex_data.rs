@@ -256,7 +256,10 @@ impl VertexData {
             // One pass over the floats themselves: a by-reference update of many points checks them at memory speed.
             Layout::Separate { coordinates, .. } => {
                 let c = &coordinates[3 * range.start..3 * range.end];
-                // Blocks checked without an early exit vectorize; only a failing block is searched.
+                // The whole range in one vectorized pass; only a failing range is searched, block by block.
+                if all_finite(c) {
+                    return None;
+                }
                 let block = c.chunks(768).position(|b| !all_finite(b))?;
                 let k = c[768 * block..].iter().position(|x| !x.is_finite())?;
                 Some(range.start + (768 * block + k) / 3)
@@ -284,7 +287,46 @@ impl VertexData {
     }
 }
 
-/// Whether every float is finite, in one branch-free pass (vectorized).
+/// Whether every float is finite, at about the speed of reading them.
 pub(crate) fn all_finite(c: &[f32]) -> bool {
-    c.iter().fold(true, |ok, x| ok & x.is_finite())
+    // A sum is finite when every term is (an infinity or a NaN never cancels back to a finite number), so a plain sum
+    // (one add a float, thirty-two independent lanes to hide the adds' latency) answers at once in the usual case.
+    // Only a sum that is not finite — a bad float, or huge finite ones that overflowed — is checked float by float.
+    const LANES: usize = 32;
+    let mut lanes = [0.0f32; LANES];
+    let mut chunks = c.chunks_exact(LANES);
+    for chunk in &mut chunks {
+        for (s, x) in lanes.iter_mut().zip(chunk) {
+            *s += *x;
+        }
+    }
+    let rest: f32 = chunks.remainder().iter().sum();
+    (lanes.iter().sum::<f32>() + rest).is_finite() || c.iter().all(|x| x.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn a_bad_float_anywhere_is_found_and_huge_finite_ones_are_not_bad() {
+        for n in [0usize, 1, 31, 32, 33, 100, 1000] {
+            let good: Vec<f32> = (0..n).map(|i| i as f32 * 0.5 - 7.0).collect();
+            assert!(all_finite(&good), "{n} finite floats");
+            for at in 0..n {
+                for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                    let mut v = good.clone();
+                    v[at] = bad;
+                    assert!(!all_finite(&v), "{bad} at {at} of {n}");
+                }
+            }
+        }
+        // Finite floats whose sum overflows, and infinities that would cancel in a careless check.
+        assert!(all_finite(&vec![f32::MAX; 100]));
+        assert!(all_finite(&[f32::MAX, f32::MAX, -f32::MAX, f32::MIN_POSITIVE]));
+        let mut v = vec![f32::MAX; 64];
+        v[40] = f32::NEG_INFINITY;
+        assert!(!all_finite(&v));
+        assert!(!all_finite(&[f32::INFINITY, f32::NEG_INFINITY]));
+    }
 }
