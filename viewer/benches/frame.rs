@@ -18,10 +18,18 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Times `runs` frames of `u` and as many bare replays of the same frame's wgpu calls, taking turns (frame, replay,
 /// frame, …), and prints both with the bytes a frame uploaded after the first.
-fn measure(r: &mut Renderer, u: &mut VirtualUniverse, runs: usize, label: &str) {
+/// A change made to the scene before frame `k`.
+type Change = dyn FnMut(&mut VirtualUniverse, usize);
+
+/// With `change`, called before each frame, the scene changes every frame: the whole draw list is built and
+/// prepared again (without, an unchanged frame replays the last prepared one).
+fn measure(r: &mut Renderer, u: &mut VirtualUniverse, runs: usize, label: &str, mut change: Option<&mut Change>) {
     r.render(u, None).unwrap();
     let (mut full, mut bare, mut uploaded) = (Vec::new(), Vec::new(), 0usize);
-    for _ in 0..runs {
+    for k in 0..runs {
+        if let Some(f) = change.as_mut() {
+            f(u, k);
+        }
         let t = Instant::now();
         r.render(u, None).unwrap();
         full.push(t.elapsed().as_secs_f64());
@@ -41,8 +49,9 @@ fn measure(r: &mut Renderer, u: &mut VirtualUniverse, runs: usize, label: &str) 
     );
 }
 
-/// 100k cubes at the points of a grid over [-1, 1]², one TransformGroup each, sharing one geometry.
-fn cube_grid(n: usize) -> VirtualUniverse {
+/// 100k cubes at the points of a grid over [-1, 1]², one TransformGroup each, sharing one geometry; and the first
+/// cube's TransformGroup (writable).
+fn cube_grid(n: usize) -> (VirtualUniverse, NodeId) {
     let mut u = VirtualUniverse::new();
     let root = u.new_branch_group();
     let g = u.add_geometry(color_cube(0.002));
@@ -51,14 +60,19 @@ fn cube_grid(n: usize) -> VirtualUniverse {
             color: glam::Vec3::new(0.3, 0.5, 1.0),
             shade_model: ShadeModel::Flat,
         }));
+    let mut first = None;
     for at in grid(n) {
         let tg = u.new_transform_group(Transform3D::from_translation(at).unwrap());
+        if first.is_none() {
+            u.set_capability(tg, Capability::AllowTransformWrite).unwrap();
+            first = Some(tg);
+        }
         let s = u.new_shape(&[g], Some(app)).unwrap();
         u.add_child(tg, s).unwrap();
         u.add_child(root, tg).unwrap();
     }
     u.add_branch_graph(u.default_locale(), root).unwrap();
-    u
+    (u, first.expect("n > 0"))
 }
 
 fn grid(n: usize) -> impl Iterator<Item = glam::Vec3> {
@@ -106,7 +120,7 @@ fn fall(u: &mut VirtualUniverse, g: GeometryId) {
 /// 100k box drops moved every frame against 100k static cube instances, frames alternating, medians over rounds.
 fn drops_vs_cubes(w: u32, h: u32, rounds: usize) {
     let n = 100_000;
-    let mut cubes = cube_grid(n);
+    let (mut cubes, _) = cube_grid(n);
     let (mut drops, g) = box_drops(n);
     let mut rc = Renderer::new_headless(w, h).expect("an adapter");
     let mut rd = Renderer::new_headless(w, h).expect("an adapter");
@@ -152,12 +166,17 @@ fn main() {
     if run("terrain") {
         let mut demo = viewer::demo::build(&viewer::demo::DemoParams::default()).unwrap();
         demo.universe.tick(0, &[]).unwrap();
-        measure(&mut r, &mut demo.universe, 5, "demo terrain 513²");
+        measure(&mut r, &mut demo.universe, 5, "demo terrain 513²", None);
     }
     for (n, name) in [(100_000usize, "100k"), (1_000_000, "1m")] {
         if run(name) {
-            let mut u = cube_grid(n);
-            measure(&mut r, &mut u, 3, &format!("{n} instances"));
+            let (mut u, first) = cube_grid(n);
+            measure(&mut r, &mut u, 3, &format!("{n} instances, static"), None);
+            let mut nudge = move |u: &mut VirtualUniverse, k: usize| {
+                let at = glam::Vec3::new(-1.0, -1.0, 0.001 * (k % 2) as f32);
+                u.set_transform(first, Transform3D::from_translation(at).unwrap()).unwrap();
+            };
+            measure(&mut r, &mut u, 3, &format!("{n} instances, one moved a frame"), Some(&mut nudge));
         }
     }
     if run("drops") {

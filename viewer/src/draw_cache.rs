@@ -1,34 +1,46 @@
-//! GPU resources kept from frame to frame: one instance buffer for every draw of a frame (grown when needed, never
-//! made anew per draw, and written only where its bytes changed), and the material bind groups of the draws, reused
-//! while a draw's uniforms and texture stay the same (a frame of 256 terrain chunks sharing an appearance binds one
-//! group, not 256 new ones).
+//! GPU resources kept from frame to frame: buffers of every draw's data of a frame (its instances; its uniforms, bound
+//! at dynamic offsets), grown when needed, never made anew per draw, and written only where their bytes changed;
+//! and the texture bind groups of the draws, reused while draws keep using their texture.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use scenegraph::Texture2D;
 
-/// The instance data of a frame's draws, in one buffer.
-#[derive(Default)]
-pub(crate) struct InstanceArena {
+/// A buffer of a frame's data for every draw, written where it differs from the last frame's.
+pub(crate) struct DiffBuffer {
+    label: &'static str,
+    usage: wgpu::BufferUsages,
     buffer: Option<wgpu::Buffer>,
     /// What the buffer holds (from its start), to write only the blocks that change.
     held: Vec<u8>,
 }
 
-/// The instance buffer is compared and written in blocks of this many bytes.
+/// The buffers are compared and written in blocks of this many bytes.
 const BLOCK: usize = 4096;
 
-impl InstanceArena {
-    /// Writes `bytes` (every draw's instances, back to back) where they differ from what the buffer holds, and
-    /// returns the buffer and how many bytes were written (0 for a frame whose instances did not change).
-    pub(crate) fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) -> (wgpu::Buffer, usize) {
+impl DiffBuffer {
+    /// An empty buffer for `usage` (copies into it are added).
+    pub(crate) fn new(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        Self { label, usage, buffer: None, held: Vec::new() }
+    }
+
+    /// Writes `bytes` (every draw's data, back to back) where they differ from what the buffer holds, and returns
+    /// the buffer, how many bytes were written (0 for a frame whose data did not change), and whether the buffer
+    /// is a new one (bind groups of the old one must be made again).
+    pub(crate) fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        bytes: &[u8],
+    ) -> (wgpu::Buffer, usize, bool) {
         let needed = (bytes.len() as u64).max(wgpu::COPY_BUFFER_ALIGNMENT);
-        if self.buffer.as_ref().is_none_or(|b| b.size() < needed) {
+        let remade = self.buffer.as_ref().is_none_or(|b| b.size() < needed);
+        if remade {
             self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("instances"),
+                label: Some(self.label),
                 size: needed.next_power_of_two(),
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                usage: self.usage | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }));
             self.held.clear();
@@ -36,14 +48,14 @@ impl InstanceArena {
         let buffer = self.buffer.clone().expect("made above");
         let mut written = 0;
         for run in changed_runs(&self.held, bytes) {
-            // Runs start on a block boundary and end on one or at the end: instance data is whole 4-byte floats,
-            // so offsets and sizes keep wgpu's 4-byte copy alignment.
+            // Runs start on a block boundary and end on one or at the end: the data is whole 4-byte words, so
+            // offsets and sizes keep wgpu's 4-byte copy alignment.
             queue.write_buffer(&buffer, run.start as u64, &bytes[run.clone()]);
             written += run.len();
         }
         self.held.clear();
         self.held.extend_from_slice(bytes);
-        (buffer, written)
+        (buffer, written, remade)
     }
 }
 
@@ -63,30 +75,29 @@ fn changed_runs(old: &[u8], new: &[u8]) -> Vec<std::ops::Range<usize>> {
     runs
 }
 
-/// A draw's material bind group, by its uniform bytes and texture.
+/// A texture's bind group.
 struct Entry {
     group: wgpu::BindGroup,
-    /// Held so that the texture's address (part of the key) cannot be reused while the entry lives.
+    /// Held so that the texture's address (the key) cannot be reused while the entry lives.
     _texture: Option<Arc<Texture2D>>,
     last_frame: u64,
 }
 
-/// Material bind groups kept while their draws keep coming (dropped two frames after their last use).
+/// Texture bind groups kept while their draws keep coming (dropped two frames after their last use).
 #[derive(Default)]
-pub(crate) struct GroupCache {
-    entries: HashMap<(Vec<u8>, usize), Entry>,
+pub(crate) struct TextureGroups {
+    entries: HashMap<usize, Entry>,
     frame: u64,
 }
 
-impl GroupCache {
-    /// The group for `object` (its uniform bytes) and `texture`, made by `make` when there is none.
+impl TextureGroups {
+    /// The group for `texture` (`None`: the white texel), made by `make` when there is none.
     pub(crate) fn get(
         &mut self,
-        object: &[u8],
         texture: Option<&Arc<Texture2D>>,
         make: impl FnOnce() -> wgpu::BindGroup,
     ) -> wgpu::BindGroup {
-        let key = (object.to_vec(), texture.map_or(0, |t| Arc::as_ptr(t) as usize));
+        let key = texture.map_or(0, |t| Arc::as_ptr(t) as usize);
         let frame = self.frame;
         let e = self.entries.entry(key).or_insert_with(|| Entry {
             group: make(),

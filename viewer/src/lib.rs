@@ -16,6 +16,7 @@
 pub mod app;
 pub mod demo;
 mod draw_cache;
+mod draw_list;
 pub mod error;
 pub mod hover;
 mod mesh;
@@ -30,6 +31,7 @@ pub mod renderer;
 mod shadow;
 mod sprites;
 mod textures;
+mod uniforms;
 
 pub use error::ViewerError;
 pub use renderer::{RenderStats, Renderer};

@@ -5,105 +5,29 @@
 //! masks (through the core's traversal), and point sprites: a point geometry whose appearance has a
 //! [`PointSprite`](scenegraph::PointSprite) is drawn as one instanced call of a box, sphere or billboard per point,
 //! in the point's own colour when the geometry has colours.
+//!
+//! A frame runs in three stages: the CPU [draw list](crate::draw_list) built from the scene, *prepare* (the GPU
+//! brought up to date from the list and the change feed: meshes, sprite points, one uniform buffer at dynamic
+//! offsets, one instance buffer, texture groups — each written only where it changed) and *submit* (the prepared
+//! frame recorded and submitted; a frame of an unchanged scene is this stage alone).
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3, Vec4};
-use scenegraph::{
-    CullFace, GeometryArray, GeometryId, LeafKind, LightKind, NodeKind, PointSprite, PolygonMode, Primitive,
-    PrimitiveClass, ShadeModel, SpriteShape, Texture2D, TextureMode, TransparencyMode, ViewId, VirtualUniverse,
-};
+use glam::{Mat4, Vec3};
+use scenegraph::{CullFace, GeometryArray, GeometryId, NodeKind, SpriteShape, Texture2D, ViewId, VirtualUniverse};
 
-use crate::draw_cache::{GroupCache, InstanceArena};
+use crate::draw_cache::{DiffBuffer, TextureGroups};
+use crate::draw_list::{self, Draw, DrawList, PipelineKey};
 use crate::error::ViewerError;
 use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
-use crate::shadow::{ShadowMap, light_matrix};
+use crate::shadow::ShadowMap;
 use crate::sprites::{self, COLOR_BYTES, POINT_BYTES, PointStreams};
 use crate::textures::TextureCache;
+use crate::uniforms::{Globals, InstanceData, MAX_LIGHTS, Object};
 
-/// Lights the scene may hold in its uniform (the mask of a draw is 32 bits); the shader's array takes this size.
-const MAX_LIGHTS: usize = 32;
-/// Lights that light one shape at most (Java3D's per-shape selection, as its renderer's 8 hardware lights).
-const LIGHTS_PER_SHAPE: usize = 8;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct GpuLight {
-    position: [f32; 4],
-    color: [f32; 4],
-    attenuation: [f32; 4],
-    spot: [f32; 4],
-    spot_extra: [f32; 4],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Globals {
-    view_proj: [[f32; 4]; 4],
-    eye: [f32; 4],
-    /// The eye's right and up axes in world coordinates (billboards span them).
-    cam_right: [f32; 4],
-    cam_up: [f32; 4],
-    ambient: [f32; 4],
-    counts: [u32; 4],
-    fog_color: [f32; 4],
-    fog_params: [f32; 4],
-    /// Eye-relative world to the shadow map's clip space (depth 0..1).
-    shadow_matrix: [[f32; 4]; 4],
-    /// x: depth bias, y: one texel of the map in its 0..1 coordinates.
-    shadow_params: [f32; 4],
-    lights: [GpuLight; MAX_LIGHTS],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Object {
-    ambient: [f32; 4],
-    diffuse: [f32; 4],
-    specular: [f32; 4],
-    emissive: [f32; 4],
-    flags: [u32; 4],
-    extra: [u32; 4],
-    blend_color: [f32; 4],
-    tex_transform: [[f32; 4]; 4],
-    /// A sprite draw's local-to-world matrix and normal matrix (columns); unused by other draws.
-    model: [[f32; 4]; 4],
-    normal: [[f32; 4]; 3],
-    /// x: sprite size, y: shape (0 box, 1 sphere, 2 billboard), z: the world scale of a billboard's side.
-    sprite: [f32; 4],
-    /// x: the alpha-test value (fragments at or below it are discarded; 0 = off).
-    alpha_test: [f32; 4],
-}
-
-impl Object {
-    /// A material-less, texture-less object of one colour.
-    fn plain(color: [f32; 4]) -> Self {
-        Self {
-            ambient: [0.0; 4],
-            diffuse: color,
-            specular: [0.0; 4],
-            emissive: [0.0; 4],
-            flags: [1, 0, 0, 0],
-            extra: [0; 4],
-            blend_color: [0.0; 4],
-            tex_transform: Mat4::IDENTITY.to_cols_array_2d(),
-            model: Mat4::IDENTITY.to_cols_array_2d(),
-            normal: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
-            sprite: [0.0; 4],
-            alpha_test: [0.0; 4],
-        }
-    }
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct InstanceData {
-    model: [[f32; 4]; 4],
-    normal: [[f32; 4]; 3],
-}
 
 /// What the last frame cost, for tests and the FPS overlay.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -129,34 +53,6 @@ struct FrameKey {
     shadows: bool,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct PipelineKey {
-    topology: Topology,
-    cull: CullFace,
-    blend: bool,
-    depth_test: bool,
-    depth_write: bool,
-    /// A full-screen background image rather than a shape.
-    background: bool,
-    /// A point sprite: the template per vertex, the points per instance.
-    sprite: bool,
-    /// A point sprite with a colour per point (a second instance stream).
-    sprite_colors: bool,
-}
-
-/// One draw call of a frame.
-struct Draw {
-    key: PipelineKey,
-    object: Object,
-    mesh: (MeshSource, Topology),
-    texture: Option<Arc<Texture2D>>,
-    depth: f32,
-    count: u32,
-    instances: Vec<InstanceData>,
-    /// A point-sprite draw: the geometry whose points are the instances, and how many are drawn.
-    sprite: Option<(GeometryId, u32)>,
-}
-
 /// What one draw binds besides its mesh.
 struct DrawResources {
     instances: wgpu::Buffer,
@@ -164,7 +60,21 @@ struct DrawResources {
     range: Option<std::ops::Range<u64>>,
     /// A coloured sprite's colour stream.
     colors: Option<wgpu::Buffer>,
-    group: wgpu::BindGroup,
+    /// The draw's uniforms: their dynamic offset in the frame's object buffer.
+    offset: u32,
+    /// Its texture and sampler (a white texel without a texture).
+    texture: wgpu::BindGroup,
+}
+
+/// A prepared frame: its draw list with every draw's GPU resources, ready to be recorded (and recorded again while
+/// nothing changes).
+struct GpuFrame {
+    draws: Vec<Draw>,
+    resources: Vec<DrawResources>,
+    background: Vec3,
+    /// The background image's draw: its pipeline, uniforms' offset and texture group.
+    background_draw: Option<(PipelineKey, u32, wgpu::BindGroup)>,
+    shadow: bool,
 }
 
 /// When to use a feature that costs a software rasteriser dearly (MSAA, shadows): see [`Renderer::use_msaa`] and
@@ -222,6 +132,7 @@ pub struct Renderer {
     globals_layout: wgpu::BindGroupLayout,
     globals_group: wgpu::BindGroup,
     object_layout: wgpu::BindGroupLayout,
+    texture_layout: wgpu::BindGroupLayout,
     /// The sun's shadow map (1 texel while shadows are off), its pass's layout and bind group (the uniforms only).
     shadow: ShadowMap,
     shadows: bool,
@@ -240,12 +151,8 @@ pub struct Renderer {
     last_globals: Option<Vec<u8>>,
     /// Statistics of the last frame.
     pub stats: RenderStats,
-    /// The last frame's draw list (replayed by the benchmark's bare frame).
-    last_draws: Vec<Draw>,
-    last_background: Vec3,
-    last_background_image: Option<Arc<Texture2D>>,
-    /// Whether the last frame drew the shadow pass.
-    last_shadowed: bool,
+    /// The last prepared frame (replayed over an unchanged scene, and by the benchmark's bare frame).
+    last_frame: Option<GpuFrame>,
     /// What the last frame was drawn for, and its statistics (a frame of the same key over an unchanged scene
     /// replays it).
     last_key: Option<FrameKey>,
@@ -258,9 +165,14 @@ pub struct Renderer {
     /// The largest buffer a mesh part may take (the device's `max_buffer_size`, at most 2³² − 4 bytes).
     max_buffer_bytes: usize,
     /// Every draw's instances of a frame, in one buffer kept between frames.
-    arena: InstanceArena,
-    /// Material bind groups reused while their draws' uniforms and textures stay.
-    groups: GroupCache,
+    arena: DiffBuffer,
+    /// Every draw's uniforms of a frame, one `object_stride` apart, in one buffer bound at dynamic offsets.
+    objects: DiffBuffer,
+    object_stride: usize,
+    /// The bind group of `objects` (made again when the buffer grows).
+    objects_group: Option<wgpu::BindGroup>,
+    /// Texture bind groups reused while their draws keep coming.
+    groups: TextureGroups,
 }
 
 impl Renderer {
@@ -325,12 +237,26 @@ impl Renderer {
             bind_group_layouts: &[Some(&shadow_uniforms)],
             immediate_size: 0,
         });
+        // Group 1: a draw's uniforms, at its dynamic offset in the frame's one object buffer.
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("object"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: stages,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: std::num::NonZeroU64::new(std::mem::size_of::<Object>() as u64),
+                },
+                count: None,
+            }],
+        });
+        // Group 2: a draw's texture and sampler.
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("texture"),
             entries: &[
-                uniform_entry(stages),
                 wgpu::BindGroupLayoutEntry {
-                    binding: 1,
+                    binding: 0,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Texture {
                         sample_type: wgpu::TextureSampleType::Float { filterable: true },
@@ -340,7 +266,7 @@ impl Renderer {
                     count: None,
                 },
                 wgpu::BindGroupLayoutEntry {
-                    binding: 2,
+                    binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
@@ -349,7 +275,7 @@ impl Renderer {
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shapes"),
-            bind_group_layouts: &[Some(&globals_layout), Some(&object_layout)],
+            bind_group_layouts: &[Some(&globals_layout), Some(&object_layout), Some(&texture_layout)],
             immediate_size: 0,
         });
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
@@ -368,6 +294,8 @@ impl Renderer {
         let (color, depth, msaa_color) = targets(&device, width, height, 1);
         let max_samples = supported_samples(adapter);
         let textures = TextureCache::new(&device, &queue);
+        let alignment = device.limits().min_uniform_buffer_offset_alignment.max(1) as usize;
+        let object_stride = std::mem::size_of::<Object>().div_ceil(alignment) * alignment;
         let max_buffer_bytes =
             usize::try_from(device.limits().max_buffer_size.min(u32::MAX as u64 - 3)).unwrap_or(usize::MAX);
         Ok(Self {
@@ -387,6 +315,7 @@ impl Renderer {
             globals_layout,
             globals_group,
             object_layout,
+            texture_layout,
             shadow,
             shadows: false,
             shadow_layout,
@@ -399,13 +328,13 @@ impl Renderer {
             cursor: None,
             last_globals: None,
             max_buffer_bytes,
-            arena: InstanceArena::default(),
-            groups: GroupCache::default(),
+            arena: DiffBuffer::new("instances", wgpu::BufferUsages::VERTEX),
+            objects: DiffBuffer::new("objects", wgpu::BufferUsages::UNIFORM),
+            object_stride,
+            objects_group: None,
+            groups: TextureGroups::default(),
             stats: RenderStats::default(),
-            last_draws: Vec::new(),
-            last_background: Vec3::ZERO,
-            last_background_image: None,
-            last_shadowed: false,
+            last_frame: None,
             last_key: None,
             last_stats: RenderStats::default(),
             last_shapes: 0,
@@ -627,43 +556,37 @@ impl Renderer {
         buffer
     }
 
-    /// The bind group of one draw's material uniforms and texture, kept from earlier frames while they stay the
-    /// same.
-    fn object_group(&mut self, object: &Object, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
+    /// The bind group of a texture and its sampler (a white texel without one), kept from earlier frames while
+    /// draws keep using it; counts the texture's bytes when it is uploaded now.
+    fn texture_group(&mut self, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
         let mut groups = std::mem::take(&mut self.groups);
-        let group = groups.get(bytemuck::bytes_of(object), texture, || self.new_object_group(object, texture));
+        let group = groups.get(texture, || {
+            let view = match texture {
+                Some(t) => {
+                    let (view, bytes) = self.textures.view(&self.device, &self.queue, t);
+                    self.stats.bytes_uploaded += bytes;
+                    view
+                }
+                None => self.textures.white.clone(),
+            };
+            let sampler = self.textures.sampler(&self.device, texture.map(|t| &**t));
+            self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("texture"),
+                layout: &self.texture_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+                ],
+            })
+        });
         self.groups = groups;
         group
     }
 
-    /// How many material bind groups are kept (for tests of their reuse).
+    /// How many texture bind groups are kept (for tests of their reuse).
     #[doc(hidden)]
     pub fn cached_group_count(&self) -> usize {
         self.groups.len()
-    }
-
-    /// A new bind group of one draw's material uniforms and texture (a white texel when it has none); counts the
-    /// texture's bytes when it is uploaded now.
-    fn new_object_group(&mut self, object: &Object, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
-        let buf = self.buffer_with("object", wgpu::BufferUsages::UNIFORM, bytemuck::bytes_of(object));
-        let view = match texture {
-            Some(t) => {
-                let (view, bytes) = self.textures.view(&self.device, &self.queue, t);
-                self.stats.bytes_uploaded += bytes;
-                view
-            }
-            None => self.textures.white.clone(),
-        };
-        let sampler = self.textures.sampler(&self.device, texture.map(|t| &**t));
-        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("object"),
-            layout: &self.object_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
-            ],
-        })
     }
 
     /// Records one render pass into the offscreen target, cleared to `clear`, with the globals bound, and lets `draw`
@@ -918,390 +841,76 @@ impl Renderer {
             msaa: self.msaa_color.is_some(),
             shadows: self.shadows,
         };
-        if !changed && self.last_key == Some(key) {
+        if !changed
+            && self.last_key == Some(key)
+            && let Some(frame) = self.last_frame.take()
+        {
             self.stats = RenderStats { draw_calls: 0, bytes_uploaded: 0, ..self.last_stats };
-            let draws = std::mem::take(&mut self.last_draws);
-            let image = self.last_background_image.clone();
-            return self.submit(draws, self.last_background, image, self.last_shadowed);
+            self.submit(&frame);
+            self.last_frame = Some(frame);
+            return Ok(());
         }
         self.last_key = None;
-        // Camera-relative rendering: everything the GPU sees is placed relative to the eye, composed in f64 and
-        // rounded once, so a scene far from the origin (a DEM in UTM metres, a locale at 1e6) does not jitter.
-        let origin = view_m.inverse().transform_point3(glam::DVec3::ZERO);
-        let to_origin = glam::DMat4::from_translation(-origin);
-        let view_m = (view_m * glam::DMat4::from_translation(origin)).as_mat4();
-        let relative = |world: &glam::DMat4| (to_origin * *world).as_mat4();
-        let eye_to_world = view_m.inverse();
-        let eye = eye_to_world.transform_point3(Vec3::ZERO);
-        // Lights (with their world influencing bounds and scopes), fog and background.
-        struct SceneLight {
-            gpu: Option<GpuLight>,
-            ambient: Vec3,
-            bounds: Option<scenegraph::Bounds>,
-            scope: Vec<scenegraph::NodeId>,
-        }
-        let mut lights: Vec<SceneLight> = Vec::new();
-        let mut backgrounds: Vec<(Vec3, Option<Arc<Texture2D>>, scenegraph::Bounds)> = Vec::new();
-        let mut fog: Option<(scenegraph::Fog, Option<scenegraph::Bounds>)> = None;
-        let mut shapes = Vec::with_capacity(self.last_shapes);
-        u.for_each_instance(|i| match i.leaf {
-            LeafKind::Light => {
-                if let Ok(NodeKind::Light(l)) = u.node_kind(i.node)
-                    && l.enabled
-                {
-                    let m = relative(&i.local_to_vworld_f64);
-                    let bounds = l.influencing_bounds.as_ref().map(|b| b.transformed(&m));
-                    let spot = |direction: Vec3, spread: f32, concentration: f32| {
-                        [
-                            m.transform_vector3(direction).normalize_or_zero().extend(spread.cos()).to_array(),
-                            [concentration, 0.0, 0.0, 0.0],
-                        ]
-                    };
-                    let none = [[0.0, 0.0, -1.0, -2.0], [0.0; 4]];
-                    let gpu = |position: [f32; 4], attenuation: Vec3, spot: [[f32; 4]; 2]| GpuLight {
-                        position,
-                        color: l.color.extend(1.0).to_array(),
-                        attenuation: attenuation.extend(0.0).to_array(),
-                        spot: spot[0],
-                        spot_extra: spot[1],
-                    };
-                    let (g, ambient) = match l.kind {
-                        LightKind::Ambient => (None, l.color),
-                        LightKind::Directional { direction } => (
-                            Some(gpu(
-                                m.transform_vector3(direction).normalize_or_zero().extend(0.0).to_array(),
-                                Vec3::X,
-                                none,
-                            )),
-                            Vec3::ZERO,
-                        ),
-                        LightKind::Point { position, attenuation } => (
-                            Some(gpu(m.transform_point3(position).extend(1.0).to_array(), attenuation, none)),
-                            Vec3::ZERO,
-                        ),
-                        LightKind::Spot { position, attenuation, direction, spread_angle, concentration } => (
-                            Some(gpu(
-                                m.transform_point3(position).extend(1.0).to_array(),
-                                attenuation,
-                                spot(direction, spread_angle, concentration),
-                            )),
-                            Vec3::ZERO,
-                        ),
-                    };
-                    lights.push(SceneLight { gpu: g, ambient, bounds, scope: l.scope.clone() });
-                }
-            }
-            LeafKind::Background => {
-                if let Ok(NodeKind::Background(b)) = u.node_kind(i.node)
-                    && let Some(bounds) = &b.application_bounds
-                {
-                    backgrounds.push((b.color, b.image.clone(), bounds.transformed(&relative(&i.local_to_vworld_f64))));
-                }
-            }
-            LeafKind::Fog => {
-                if let Ok(NodeKind::Fog(f)) = u.node_kind(i.node)
-                    && fog.is_none()
-                {
-                    let m = relative(&i.local_to_vworld_f64);
-                    fog = Some((f.clone(), f.influencing_bounds.as_ref().map(|b| b.transformed(&m))));
-                }
-            }
-            LeafKind::Shape | LeafKind::Morph => {
-                shapes.push((i.node, i.links.to_vec(), relative(&i.local_to_vworld_f64)))
-            }
-            _ => {}
-        });
-        // Java3D: the background whose application bounds hold the viewer, the one centred nearest when several do.
-        let (background, background_image) = backgrounds
-            .into_iter()
-            .filter(|b| b.2.contains_point(eye))
-            .min_by(|a, b| a.2.center().distance(eye).total_cmp(&b.2.center().distance(eye)))
-            .map_or((Vec3::ZERO, None), |b| (b.0, b.1));
-        self.last_shapes = shapes.len();
-        let directional: Vec<usize> = (0..lights.len()).filter(|&k| lights[k].gpu.is_some()).take(MAX_LIGHTS).collect();
-        let (fog_kind, fog_params) = match fog.as_ref().map(|f| f.0.kind) {
-            Some(scenegraph::FogKind::Linear { front, back }) => (1, [front, back, 0.0, 0.0]),
-            Some(scenegraph::FogKind::Exponential { density }) => (2, [density, 0.0, 0.0, 0.0]),
-            None => (0, [0.0; 4]),
-        };
-        let mut globals = Globals {
-            view_proj: (proj * view_m).to_cols_array_2d(),
-            eye: eye.extend(1.0).to_array(),
-            cam_right: eye_to_world.transform_vector3(Vec3::X).normalize_or_zero().extend(0.0).to_array(),
-            cam_up: eye_to_world.transform_vector3(Vec3::Y).normalize_or_zero().extend(0.0).to_array(),
-            ambient: [1.0; 4],
-            counts: [directional.len() as u32, fog_kind, 0, 0],
-            fog_color: fog.as_ref().map_or(Vec3::ZERO, |f| f.0.color).extend(1.0).to_array(),
-            fog_params,
-            shadow_matrix: Mat4::IDENTITY.to_cols_array_2d(),
+        self.last_frame = None;
+        // 1. The draw list, on the CPU from the scene alone.
+        let input = draw_list::FrameInput {
+            view_m,
+            proj,
+            shadows: self.shadows,
             shadow_params: [self.shadow.bias(), 1.0 / self.shadow.size as f32, 0.0, 0.0],
-            lights: [GpuLight {
-                position: [0.0; 4],
-                color: [0.0; 4],
-                attenuation: [1.0, 0.0, 0.0, 0.0],
-                spot: [0.0, 0.0, -1.0, -2.0],
-                spot_extra: [0.0; 4],
-            }; MAX_LIGHTS],
+            shapes_hint: self.last_shapes,
         };
-        for (slot, &k) in directional.iter().enumerate() {
-            globals.lights[slot] = lights[k].gpu.expect("listed lights have a GPU form");
-        }
-        // The sun: the brightest directional light casts the shadows.
-        let sun = self.shadows.then(|| {
-            let luminance = |c: [f32; 4]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-            (0..directional.len())
-                .filter(|&slot| globals.lights[slot].position[3] == 0.0)
-                .max_by(|&a, &b| luminance(globals.lights[a].color).total_cmp(&luminance(globals.lights[b].color)))
-        });
-        let sun = sun.flatten();
-        let frustum = frustum_planes(proj * view_m);
-        // What the shadow map must hold: the opaque shapes in view (point sprites aside).
-        let mut shadowed = scenegraph::BoundingBox::EMPTY;
-        let any_scope = lights.iter().any(|l| !l.scope.is_empty());
-
-        // Draw list: opaque first, blended ones back to front.
-        // Opaque shapes that share geometry, pipeline, material and texture become one instanced draw (at the place
-        // of the first; only depth-tested, depth-writing opaque draws, whose order does not change the picture).
-        let mut draws: Vec<Draw> = Vec::new();
-        // Keyed by what the draw's uniforms are made of (appearance, light mask, ambient light, fog), not by the
-        // uniform bytes: a small key, hashed once per instance with FxHash.
-        type BatchKey = (PipelineKey, (MeshSource, Topology), Option<scenegraph::AppearanceId>, u32, [u32; 3], bool);
-        let mut slot: rustc_hash::FxHashMap<BatchKey, usize> = Default::default();
-        let u: &VirtualUniverse = u;
-        let no_appearance = scenegraph::Appearance::default();
-        for (node, links, world) in shapes {
-            // A Shape3D draws its geometries; a Morph its blend (described by its first geometry here).
-            let (appearance, parts): (_, Vec<(MeshSource, &GeometryArray)>) = match u.node_kind(node)? {
-                NodeKind::Shape3D(s) => (
-                    s.appearance,
-                    s.geometries.iter().map(|g| Ok((MeshSource::Geometry(*g), u.geometry(*g)?))).collect::<Result<
-                        _,
-                        ViewerError,
-                    >>(
-                    )?,
-                ),
-                NodeKind::Morph(m) => match m.geometries.first() {
-                    Some(g) => (m.appearance, vec![(MeshSource::Morph(node), u.geometry(*g)?)]),
-                    None => continue,
-                },
-                _ => continue,
-            };
-            let app = match appearance {
-                Some(a) => u.appearance(a)?,
-                None => &no_appearance,
-            };
-            let sprite = app.point.and_then(|p| p.sprite).filter(|s| s.size.is_finite() && s.size > 0.0);
-            let mut local_bounds = u.bounds(node)?;
-            if let Some(s) = sprite {
-                // The points' box grows by the sprite's reach (half a box diagonal covers every shape).
-                let mut b = local_bounds.to_box();
-                if !b.is_empty() {
-                    let reach = Vec3::splat(0.5 * 3f32.sqrt() * s.size);
-                    (b.lower, b.upper) = (b.lower - reach, b.upper + reach);
-                }
-                local_bounds = scenegraph::Bounds::Box(b);
-            }
-            let world_bounds = local_bounds.transformed(&world);
-            if outside(&frustum, &world_bounds.to_box()) {
-                self.stats.culled += 1;
-                continue;
-            }
-            if sun.is_some() && sprite.is_none() {
-                shadowed = shadowed.combined(&world_bounds.to_box());
-            }
-            let path = if any_scope {
-                scenegraph::ScenePath { locale: None, links, node }.nodes(u).unwrap_or_default()
-            } else {
-                Vec::new()
-            };
-            // Java3D: a light lights what its influencing bounds meet (nothing without bounds), within its scope.
-            let influences = |l: &SceneLight| {
-                l.bounds.as_ref().is_some_and(|b| b.intersects(&world_bounds))
-                    && (l.scope.is_empty() || l.scope.iter().any(|g| path.contains(g)))
-            };
-            // Each shape takes the (at most 8) lights that influence it, as Java3D selects them per shape.
-            let light_mask = directional
-                .iter()
-                .enumerate()
-                .filter(|(_, k)| influences(&lights[**k]))
-                .take(LIGHTS_PER_SHAPE)
-                .fold(0u32, |m, (slot, _)| m | (1 << slot));
-            let ambient_light: Vec3 =
-                lights.iter().filter(|l| l.gpu.is_none() && influences(l)).map(|l| l.ambient).sum();
-            let fogged = fog.as_ref().is_some_and(|(_, b)| b.as_ref().is_some_and(|b| b.intersects(&world_bounds)));
-            if app.rendering.is_some_and(|r| !r.visible) {
-                continue;
-            }
-            let poly = app.polygon.unwrap_or_default();
-            let transparency = app.transparency.filter(|t| t.mode != TransparencyMode::None);
-            let alpha = 1.0 - transparency.map_or(0.0, |t| t.transparency);
-            let blend = transparency.is_some_and(|t| t.mode != TransparencyMode::ScreenDoor) && alpha < 1.0;
-            let screen_door = transparency.is_some_and(|t| t.mode == TransparencyMode::ScreenDoor);
-            let coloring = app.coloring.unwrap_or_default();
-            let shade = match coloring.shade_model {
-                ShadeModel::Flat => 0,
-                ShadeModel::Gouraud => 1,
-                ShadeModel::Phong => 2,
-            };
-            let (ambient_r, diffuse, specular, emissive, lit) = match app.material {
-                Some(m) if m.lighting_enable => (m.ambient, m.diffuse, m.specular, m.emissive, 1),
-                _ => (Vec3::ZERO, coloring.color, Vec3::ZERO, Vec3::ZERO, 0),
-            };
-            let shininess = app.material.map_or(64.0, |m| m.shininess);
-            let tex_attrs = app.texture_attributes.unwrap_or_default();
-            let tex_mode = match (&app.texture, tex_attrs.mode) {
-                (None, _) => 0,
-                (Some(_), TextureMode::Modulate) => 1,
-                (Some(_), TextureMode::Replace) => 2,
-                (Some(_), TextureMode::Decal) => 3,
-                (Some(_), TextureMode::Blend) => 4,
-            };
-            // The core's guarded inverse transpose; a singular (flattened) transform keeps the cofactor matrix,
-            // which has the same directions wherever the inverse exists and stays finite where it does not.
-            let nm = scenegraph::math::transform::normal_matrix(world).unwrap_or_else(|| {
-                let m = glam::Mat3::from_mat4(world);
-                glam::Mat3::from_cols(m.y_axis.cross(m.z_axis), m.z_axis.cross(m.x_axis), m.x_axis.cross(m.y_axis))
-            });
-            let instance = InstanceData {
-                model: world.to_cols_array_2d(),
-                normal: [
-                    nm.x_axis.extend(0.0).to_array(),
-                    nm.y_axis.extend(0.0).to_array(),
-                    nm.z_axis.extend(0.0).to_array(),
-                ],
-            };
-            let rendering = app.rendering.unwrap_or_default();
-            let centre = world.transform_point3(local_bounds.center());
-            let object = Object {
-                ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
-                diffuse: diffuse.extend(alpha).to_array(),
-                specular: specular.extend(shininess).to_array(),
-                emissive: emissive.extend(0.0).to_array(),
-                flags: [shade, lit, 0, light_mask],
-                extra: [screen_door as u32, fogged as u32, tex_mode, 0],
-                blend_color: tex_attrs.blend_color.to_array(),
-                tex_transform: tex_attrs.transform.to_cols_array_2d(),
-                model: instance.model,
-                normal: instance.normal,
-                sprite: [0.0; 4],
-                alpha_test: [rendering.alpha_test_value, 0.0, 0.0, 0.0],
-            };
-            let key = PipelineKey {
-                topology: Topology::Triangles,
-                cull: poly.cull_face,
-                blend,
-                depth_test: rendering.depth_test,
-                depth_write: rendering.depth_write && !blend,
-                background: false,
-                sprite: false,
-                sprite_colors: false,
-            };
-            let depth = view_m.transform_point3(centre).z;
-            for &(source, g) in &parts {
-                let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
-                if let (Some(s), MeshSource::Geometry(id)) = (sprite, source)
-                    && *g.primitive() == Primitive::Points
-                    && g.indices().is_none()
-                {
-                    let (key, object) = (
-                        PipelineKey { sprite_colors: use_colors, ..key },
-                        Object { flags: [shade, lit, use_colors as u32, light_mask], ..object },
-                    );
-                    let d = self.sprite_draw(id, g, s, key, object, &world, app.texture.clone(), depth);
-                    if let Some(d) = d {
-                        draws.push(d);
-                    }
-                    continue;
-                }
-                let topology = match (g.primitive().class(), poly.mode) {
-                    (PrimitiveClass::Triangles, PolygonMode::Fill) => Topology::Triangles,
-                    (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
-                    _ => Topology::Points,
-                };
-                let count = match source {
-                    MeshSource::Geometry(id) => self.mesh(id, g, topology),
-                    MeshSource::Morph(node) => self.morph_mesh(u, node, topology)?,
-                    MeshSource::Sprite(_) => None,
-                };
-                let Some(count) = count else { continue };
-                if topology == Topology::Triangles {
-                    self.stats.triangles += count as usize / 3;
-                }
-                let mut d = Draw {
-                    key: PipelineKey { topology, ..key },
-                    // The transform travels per instance: the uniforms of shapes with one appearance stay equal,
-                    // so their draws share one material group.
-                    object: Object {
-                        flags: [shade, lit, use_colors as u32, light_mask],
-                        model: Mat4::IDENTITY.to_cols_array_2d(),
-                        normal: [[0.0; 4]; 3],
-                        ..object
-                    },
-                    mesh: (source, topology),
-                    texture: app.texture.clone(),
-                    depth,
-                    count,
-                    instances: Vec::new(),
-                    sprite: None,
-                };
-                if d.key.blend || !d.key.depth_test || !d.key.depth_write {
-                    d.instances.push(instance);
-                    draws.push(d);
-                    continue;
-                }
-                let lighting = (light_mask, ambient_light.to_array().map(f32::to_bits), fogged);
-                match slot.entry((d.key, d.mesh, appearance, lighting.0, lighting.1, lighting.2)) {
-                    std::collections::hash_map::Entry::Occupied(e) => draws[*e.get()].instances.push(instance),
-                    std::collections::hash_map::Entry::Vacant(e) => {
-                        e.insert(draws.len());
-                        d.instances.push(instance);
-                        draws.push(d);
-                    }
-                }
-            }
-        }
-        // Opaque in list order; blended back to front (most negative eye-space z first).
-        draws.sort_by(|a, b| {
-            a.key.blend.cmp(&b.key.blend).then(if a.key.blend {
-                a.depth.total_cmp(&b.depth)
-            } else {
-                std::cmp::Ordering::Equal
-            })
-        });
-        for d in &draws {
-            self.pipeline(d.key)?;
-        }
-        // The sun's view of the scene, when something is in view to shadow.
-        let shadow_matrix = sun.filter(|_| !shadowed.is_empty()).and_then(|slot| {
-            let d = Vec3::from_slice(&globals.lights[slot].position[..3]);
-            light_matrix(d, shadowed.lower, shadowed.upper).map(|m| (slot, m))
-        });
-        if let Some((slot, m)) = shadow_matrix {
-            globals.shadow_matrix = m.to_cols_array_2d();
-            globals.counts[2] = slot as u32 + 1;
-        }
-        // Written only when it changed (a still camera over a still scene uploads nothing).
-        let globals_bytes = bytemuck::bytes_of(&globals);
-        if self.last_globals.as_deref() != Some(globals_bytes) {
-            self.queue.write_buffer(&self.globals, 0, globals_bytes);
-            self.stats.bytes_uploaded += globals_bytes.len();
-            self.last_globals = Some(globals_bytes.to_vec());
-        }
-        self.submit(draws, background, background_image, shadow_matrix.is_some())?;
+        let list = draw_list::build(u, &input)?;
+        self.last_shapes = list.shapes;
+        self.stats.culled = list.culled;
+        // 2. Its GPU resources, synced where they changed.
+        let frame = self.prepare(u, list)?;
+        // 3. Recorded and submitted.
+        self.submit(&frame);
+        self.last_frame = Some(frame);
         self.last_key = Some(key);
         self.last_stats = self.stats;
         Ok(())
     }
 
-    /// Makes the draw list's GPU resources (instance data written where it changed, bind groups reused) and
-    /// records and submits the frame: the shadow pass when `shadow`, the background, the draws.
-    fn submit(
-        &mut self,
-        draws: Vec<Draw>,
-        background: Vec3,
-        background_image: Option<Arc<Texture2D>>,
-        shadow: bool,
-    ) -> Result<(), ViewerError> {
+    /// The prepare stage: brings the GPU up to date for a draw list — meshes uploaded (or their changed vertex
+    /// range written) and draws of nothing left out, sprite points written by changed range, pipelines made, the
+    /// globals written when they changed, every draw's uniforms in one buffer at dynamic offsets and every draw's
+    /// instances in another (both written only in the blocks that changed), texture bind groups reused.
+    fn prepare(&mut self, u: &VirtualUniverse, list: DrawList) -> Result<GpuFrame, ViewerError> {
+        let DrawList { draws: listed, globals, background, background_image, shadow, .. } = list;
+        let mut draws = Vec::with_capacity(listed.len());
+        for mut d in listed {
+            let count = match (d.mesh.0, d.sprite) {
+                (MeshSource::Sprite(shape), Some((id, points))) => {
+                    let written =
+                        self.points.update(&self.device, &self.queue, id, u.geometry(id)?, d.key.sprite_colors);
+                    self.stats.bytes_uploaded += written;
+                    let count = self.sprite_template(shape);
+                    self.stats.triangles += count as usize / 3 * points as usize;
+                    Some(count)
+                }
+                (MeshSource::Geometry(id), _) => {
+                    let count = self.mesh(id, u.geometry(id)?, d.mesh.1);
+                    if d.mesh.1 == Topology::Triangles {
+                        self.stats.triangles += count.unwrap_or(0) as usize / 3 * d.instances.len();
+                    }
+                    count
+                }
+                (MeshSource::Morph(node), _) => {
+                    let count = self.morph_mesh(u, node, d.mesh.1)?;
+                    if d.mesh.1 == Topology::Triangles {
+                        self.stats.triangles += count.unwrap_or(0) as usize / 3 * d.instances.len();
+                    }
+                    count
+                }
+                (MeshSource::Sprite(_), None) => None,
+            };
+            let Some(count) = count else { continue };
+            d.count = count;
+            self.pipeline(d.key)?;
+            draws.push(d);
+        }
         if shadow {
             self.shadow.pipeline(
                 &self.device,
@@ -1311,96 +920,53 @@ impl Renderer {
                 std::mem::size_of::<InstanceData>() as u64,
             );
         }
-        let resources = self.draw_resources(&draws);
-        // A background image covers the viewport (stretched to it) before any shape.
-        let background_draw = match &background_image {
-            Some(image) => {
-                let key = PipelineKey {
-                    topology: Topology::Triangles,
-                    cull: CullFace::None,
-                    blend: false,
-                    depth_test: false,
-                    depth_write: false,
-                    background: true,
-                    sprite: false,
-                    sprite_colors: false,
-                };
-                self.pipeline(key)?;
-                Some((key, self.object_group(&Object::plain([1.0; 4]), Some(image))))
-            }
-            None => None,
-        };
-        self.textures.prune();
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let mut calls = 0;
-        if shadow {
-            calls += self.record_shadow_pass(&mut encoder, &draws, &resources);
+        // Written only when it changed (a still camera over a still scene uploads nothing).
+        let globals_bytes = bytemuck::bytes_of(&globals);
+        if self.last_globals.as_deref() != Some(globals_bytes) {
+            self.queue.write_buffer(&self.globals, 0, globals_bytes);
+            self.stats.bytes_uploaded += globals_bytes.len();
+            self.last_globals = Some(globals_bytes.to_vec());
         }
-        self.record_pass(&mut encoder, background, |pass| {
-            if let Some((key, group)) = &background_draw {
-                pass.set_pipeline(&self.pipelines[key]);
-                pass.set_bind_group(1, group, &[]);
-                pass.draw(0..3, 0..1);
-                calls += 1;
-            }
-            calls += self.issue(pass, &draws, &resources);
-        });
-        self.stats.draw_calls += calls;
-        self.queue.submit([encoder.finish()]);
-        self.groups.end_frame();
-        self.last_draws = draws;
-        self.last_background = background;
-        self.last_background_image = background_image;
-        self.last_shadowed = shadow;
-        Ok(())
-    }
-
-    /// The one instanced draw of a point geometry drawn as sprites: brings its points (and their colours, when
-    /// `key.sprite_colors`) up to date on the GPU (only the changed range) and draws the template once per valid
-    /// point, with the shape's transform in the uniform.
-    #[allow(clippy::too_many_arguments)]
-    fn sprite_draw(
-        &mut self,
-        id: GeometryId,
-        g: &GeometryArray,
-        sprite: PointSprite,
-        key: PipelineKey,
-        object: Object,
-        world: &Mat4,
-        texture: Option<Arc<Texture2D>>,
-        depth: f32,
-    ) -> Option<Draw> {
-        let written = self.points.update(&self.device, &self.queue, id, g, key.sprite_colors);
+        // A background image covers the viewport (stretched to it) before any shape: one more draw's uniforms.
+        let background_key = PipelineKey {
+            topology: Topology::Triangles,
+            cull: CullFace::None,
+            blend: false,
+            depth_test: false,
+            depth_write: false,
+            background: true,
+            sprite: false,
+            sprite_colors: false,
+        };
+        if background_image.is_some() {
+            self.pipeline(background_key)?;
+        }
+        // Every draw's uniforms at its dynamic offset in one buffer, the background's last.
+        let stride = self.object_stride;
+        let plain = Object::plain([1.0; 4]);
+        let objects: Vec<&Object> =
+            draws.iter().map(|d| &d.object).chain(background_image.as_ref().map(|_| &plain)).collect();
+        let mut bytes = vec![0u8; objects.len().max(1) * stride];
+        for (k, o) in objects.iter().enumerate() {
+            bytes[k * stride..k * stride + std::mem::size_of::<Object>()].copy_from_slice(bytemuck::bytes_of(*o));
+        }
+        let (buffer, written, remade) = self.objects.upload(&self.device, &self.queue, &bytes);
         self.stats.bytes_uploaded += written;
-        let points = g.valid_count().min(g.vertex_count()) as u32;
-        if points == 0 {
-            return None;
+        if remade || self.objects_group.is_none() {
+            self.objects_group = Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("objects"),
+                layout: &self.object_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &buffer,
+                        offset: 0,
+                        size: std::num::NonZeroU64::new(std::mem::size_of::<Object>() as u64),
+                    }),
+                }],
+            }));
         }
-        let count = self.sprite_template(sprite.shape);
-        self.stats.triangles += count as usize / 3 * points as usize;
-        let shape = match sprite.shape {
-            SpriteShape::Box => 0.0,
-            SpriteShape::Sphere => 1.0,
-            SpriteShape::Billboard => 2.0,
-        };
-        // A billboard keeps its side in local units: scaled by the transform's mean scale.
-        let scale = glam::Mat3::from_mat4(*world).determinant().abs().cbrt();
-        Some(Draw {
-            key: PipelineKey { sprite: true, ..key },
-            object: Object { sprite: [sprite.size, shape, scale, 0.0], ..object },
-            mesh: (MeshSource::Sprite(sprite.shape), Topology::Triangles),
-            texture,
-            depth,
-            count,
-            instances: Vec::new(),
-            sprite: Some((id, points)),
-        })
-    }
-
-    /// The per-draw GPU resources of a draw list: its instance buffer (and a sprite's colour stream) and its
-    /// uniform/texture bind group.
-    fn draw_resources(&mut self, draws: &[Draw]) -> Vec<DrawResources> {
-        // Every draw's instances back to back, in one write to the frame's instance buffer.
+        // Every draw's instances back to back, in one buffer.
         let mut bytes: Vec<u8> = Vec::with_capacity(
             draws.iter().map(|d| d.instances.len()).sum::<usize>() * std::mem::size_of::<InstanceData>(),
         );
@@ -1412,19 +978,46 @@ impl Renderer {
                 start..bytes.len() as u64
             })
             .collect();
-        let (arena, written) = self.arena.upload(&self.device, &self.queue, &bytes);
+        let (arena, written, _) = self.arena.upload(&self.device, &self.queue, &bytes);
         self.stats.bytes_uploaded += written;
-        draws
-            .iter()
-            .zip(ranges)
-            .map(|(d, range)| {
-                let (instances, range, colors) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
-                    Some((points, colors)) => (points, None, colors),
-                    None => (arena.clone(), Some(range), None),
-                };
-                DrawResources { instances, range, colors, group: self.object_group(&d.object, d.texture.as_ref()) }
-            })
-            .collect()
+        self.textures.prune();
+        let mut resources = Vec::with_capacity(draws.len());
+        for (k, (d, range)) in draws.iter().zip(ranges).enumerate() {
+            let (instances, range, colors) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
+                Some((points, colors)) => (points, None, colors),
+                None => (arena.clone(), Some(range), None),
+            };
+            let texture = self.texture_group(d.texture.as_ref());
+            resources.push(DrawResources { instances, range, colors, offset: (k * stride) as u32, texture });
+        }
+        let background_draw = background_image
+            .as_ref()
+            .map(|image| (background_key, (draws.len() * stride) as u32, self.texture_group(Some(image))));
+        self.groups.end_frame();
+        Ok(GpuFrame { draws, resources, background, background_draw, shadow })
+    }
+
+    /// The submit stage: records a prepared frame — the shadow pass when it has one, the background, the draws —
+    /// and submits it.
+    fn submit(&mut self, frame: &GpuFrame) {
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let mut calls = 0;
+        if frame.shadow {
+            calls += self.record_shadow_pass(&mut encoder, &frame.draws, &frame.resources);
+        }
+        let objects = self.objects_group.as_ref().expect("made by prepare");
+        self.record_pass(&mut encoder, frame.background, |pass| {
+            if let Some((key, offset, group)) = &frame.background_draw {
+                pass.set_pipeline(&self.pipelines[key]);
+                pass.set_bind_group(1, objects, &[*offset]);
+                pass.set_bind_group(2, group, &[]);
+                pass.draw(0..3, 0..1);
+                calls += 1;
+            }
+            calls += self.issue(pass, objects, &frame.draws, &frame.resources);
+        });
+        self.stats.draw_calls += calls;
+        self.queue.submit([encoder.finish()]);
     }
 
     /// Draws the opaque triangles of the draw list depth-only from the sun into the shadow map; returns the draw
@@ -1470,11 +1063,18 @@ impl Renderer {
     }
 
     /// Records a draw list into a pass; returns the number of draw calls.
-    fn issue(&self, pass: &mut wgpu::RenderPass<'_>, draws: &[Draw], resources: &[DrawResources]) -> usize {
+    fn issue(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        objects: &wgpu::BindGroup,
+        draws: &[Draw],
+        resources: &[DrawResources],
+    ) -> usize {
         for (d, r) in draws.iter().zip(resources) {
             let mesh = &self.meshes[&d.mesh];
             pass.set_pipeline(&self.pipelines[&d.key]);
-            pass.set_bind_group(1, &r.group, &[]);
+            pass.set_bind_group(1, objects, &[r.offset]);
+            pass.set_bind_group(2, &r.texture, &[]);
             pass.set_vertex_buffer(1, r.instance_slice());
             if let (true, Some(colors)) = (d.key.sprite_colors, &r.colors) {
                 pass.set_vertex_buffer(2, colors.slice(..));
@@ -1490,20 +1090,18 @@ impl Renderer {
         draws.len()
     }
 
-    /// A bare frame, for the benchmark: the last frame's draw calls issued again with the same buffers, pipelines,
-    /// uniforms and instance data (uploaded again, as a frame does), without traversal, culling, light selection or
-    /// draw-list work — what wgpu alone costs for the same picture, so that `render / bare_frame` is the renderer's
-    /// own overhead.
+    /// A bare frame, for the benchmark: the submit stage alone — the last frame's prepared draws recorded and
+    /// submitted again with the same buffers, pipelines and bind groups, without the draw list or the prepare
+    /// stage — what wgpu alone costs for the same picture, so that `render / bare_frame` is the renderer's own
+    /// overhead. Leaves the statistics as they were.
     #[doc(hidden)]
     pub fn bare_frame(&mut self) -> Result<image::RgbaImage, ViewerError> {
-        let draws = std::mem::take(&mut self.last_draws);
-        let resources = self.draw_resources(&draws);
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        self.record_pass(&mut encoder, self.last_background, |pass| {
-            self.issue(pass, &draws, &resources);
-        });
-        self.queue.submit([encoder.finish()]);
-        self.last_draws = draws;
+        if let Some(frame) = self.last_frame.take() {
+            let stats = self.stats;
+            self.submit(&frame);
+            self.stats = stats;
+            self.last_frame = Some(frame);
+        }
         self.read_frame()
     }
 
@@ -1622,26 +1220,4 @@ fn targets(
     let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
     let msaa = (samples > 1).then(|| target(COLOR_FORMAT, attachment, samples));
     (target(COLOR_FORMAT, usage, 1), target(DEPTH_FORMAT, attachment, samples), msaa)
-}
-
-/// The six planes (a, b, c, d; inside where ax + by + cz + d ≥ 0) of a view-projection with depth 0..1.
-fn frustum_planes(m: Mat4) -> [Vec4; 6] {
-    let (r0, r1, r2, r3) = (m.row(0), m.row(1), m.row(2), m.row(3));
-    [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2]
-}
-
-/// Whether a box lies wholly outside one of the planes.
-fn outside(planes: &[Vec4; 6], b: &scenegraph::BoundingBox) -> bool {
-    if b.is_empty() {
-        return true;
-    }
-    planes.iter().any(|p| {
-        // The corner furthest along the plane's normal.
-        let c = Vec3::new(
-            if p.x >= 0.0 { b.upper.x } else { b.lower.x },
-            if p.y >= 0.0 { b.upper.y } else { b.lower.y },
-            if p.z >= 0.0 { b.upper.z } else { b.lower.z },
-        );
-        p.truncate().dot(c) + p.w < 0.0
-    })
 }

@@ -67,8 +67,8 @@ struct Object {
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(0) var<uniform> object: Object;
-@group(1) @binding(1) var tex: texture_2d<f32>;
-@group(1) @binding(2) var tex_sampler: sampler;
+@group(2) @binding(0) var tex: texture_2d<f32>;
+@group(2) @binding(1) var tex_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,

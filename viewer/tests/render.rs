@@ -602,7 +602,7 @@ fn the_brightest_directional_light_casts_shadows_on_the_lee_side() {
 /// Draws keep their GPU resources between frames: forty shapes sharing one appearance bind one material group,
 /// frame after frame, and the groups of draws that are gone are let go.
 #[test]
-fn draws_reuse_their_material_groups_between_frames() {
+fn draws_reuse_their_uniform_slots_and_texture_groups_between_frames() {
     let (mut u, root) = world();
     let red = unlit(&mut u, Vec3::X);
     let mut shapes = Vec::new();
@@ -629,16 +629,19 @@ fn draws_reuse_their_material_groups_between_frames() {
     let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
     let first = r.render(&mut u, None).unwrap();
     assert!(r.stats.draw_calls >= 2);
-    assert_eq!(r.cached_group_count(), 2, "one group for the forty red shapes, one for the blue");
+    // Uniforms are slots of one buffer at dynamic offsets: the only bind group besides it is the untextured
+    // draws' shared white texel.
+    assert_eq!(r.cached_group_count(), 1, "one texture group for the red and the blue draws");
     for _ in 0..3 {
         assert_eq!(r.render(&mut u, None).unwrap(), first, "the same frame from the kept resources");
-        assert_eq!(r.cached_group_count(), 2);
+        assert_eq!(r.cached_group_count(), 1);
+        assert_eq!(r.stats.bytes_uploaded, 0, "nothing written again");
     }
     u.detach(other_bg).unwrap();
     for _ in 0..3 {
         r.render(&mut u, None).unwrap();
     }
-    assert_eq!(r.cached_group_count(), 1, "the blue draw's group went two frames after it did");
+    assert_eq!(r.cached_group_count(), 1);
 }
 
 #[test]
