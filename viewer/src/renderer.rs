@@ -6,7 +6,7 @@
 //! [`PointSprite`](scenegraph::PointSprite) is drawn as one instanced call of a box, sphere or billboard per point,
 //! in the point's own colour when the geometry has colours.
 //!
-//! A frame runs in three stages: the CPU [draw list](crate::draw_list) built from the scene, *prepare* (the GPU
+//! A frame runs in three stages: the CPU *draw list* (`draw_list.rs`) built from the scene, *prepare* (the GPU
 //! brought up to date from the list and the change feed: meshes, sprite points, one uniform buffer at dynamic
 //! offsets, one instance buffer, texture groups — each written only where it changed) and *submit* (the prepared
 //! frame recorded and submitted; a frame of an unchanged scene is this stage alone).
