@@ -70,12 +70,24 @@ fn main() {
         glb.len() as f64 / 1e6
     );
 
+    // `-- import` or `-- export` runs one half alone (for a profiler).
+    let only = std::env::args().skip(1).find(|a| a == "import" || a == "export");
+    let run = |half: &str| only.as_deref().is_none_or(|o| o == half);
+    if run("import") {
+        import_bench(&glb);
+    }
+    if run("export") {
+        export_bench(&u, root, &glb);
+    }
+}
+
+fn import_bench(glb: &[u8]) {
     let (ours, floor) = in_turns(5, 3, |floor| {
         if floor {
-            black_box(::gltf::import_slice(&glb).expect("the gltf crate reads it"));
+            black_box(::gltf::import_slice(glb).expect("the gltf crate reads it"));
         } else {
             let mut v = VirtualUniverse::new();
-            black_box(import_slice(&mut v, &glb, None, &ImportOptions::default()).expect("an import"));
+            black_box(import_slice(&mut v, glb, None, &ImportOptions::default()).expect("an import"));
         }
     });
     println!(
@@ -84,15 +96,17 @@ fn main() {
         floor.as_secs_f64() * 1e3,
         ours.as_secs_f64() / floor.as_secs_f64()
     );
+}
 
+fn export_bench(u: &VirtualUniverse, root: NodeId, glb: &[u8]) {
     let mut sink = Vec::new();
     let (ours, floor) = in_turns(5, 3, |floor| {
         if floor {
             sink.clear();
-            sink.extend_from_slice(&glb);
+            sink.extend_from_slice(glb);
             black_box(&sink);
         } else {
-            black_box(export_glb(&u, root, &ExportOptions::default()).expect("an export"));
+            black_box(export_glb(u, root, &ExportOptions::default()).expect("an export"));
         }
     });
     println!(

@@ -848,3 +848,81 @@ fn morph_targets_become_a_morph_and_their_weight_channel_animates_it() {
     let e = import_slice(&mut u, &odd, None, &options).unwrap_err();
     assert!(matches!(e, GltfError::BadAnimation { .. }), "{e}");
 }
+
+#[test]
+fn random_byte_mutations_of_a_seed_corpus_never_panic() {
+    // A fuzz target over the importer: the hand-written assets (JSON) and their exports as .glb (binary chunks,
+    // headers, lengths) are the seed corpus; each case flips bytes, overwrites a word with an extreme value,
+    // truncates or repeats a run, from a fixed seed. Every case imports or is a typed error that adds nothing.
+    let mut corpus: Vec<Vec<u8>> = Vec::new();
+    for name in ["hierarchy.gltf", "interleaved_sparse.gltf", "modes.gltf", "materials.gltf", "animated.gltf"] {
+        let text = std::fs::read(asset(name)).unwrap();
+        let mut u = VirtualUniverse::new();
+        let imported = import_slice(&mut u, &text, None, &ImportOptions::default()).unwrap();
+        let (glb, _) = scenegraph::gltf::export_glb(&u, imported.root, &Default::default()).unwrap();
+        corpus.push(text);
+        corpus.push(glb);
+    }
+    let cases: usize = std::env::var("SCENEGRAPH_GLTF_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(3000);
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        // xorshift64*: a fixed, dependency-free stream.
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        state.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    };
+    let (mut imported, mut refused) = (0usize, 0usize);
+    for case in 0..cases {
+        let mut bytes = corpus[case % corpus.len()].clone();
+        for _ in 0..1 + next() % 4 {
+            if bytes.is_empty() {
+                break;
+            }
+            let at = (next() as usize) % bytes.len();
+            match next() % 5 {
+                0 => bytes[at] ^= 1 << (next() % 8),
+                1 => {
+                    let word = [0u32, u32::MAX, 0x7fff_ffff, 0x8000_0000, 4, 0x4e4f_534a][(next() % 6) as usize];
+                    for (k, b) in word.to_le_bytes().into_iter().enumerate() {
+                        if let Some(x) = bytes.get_mut(at + k) {
+                            *x = b;
+                        }
+                    }
+                }
+                2 => bytes.truncate(at),
+                3 => {
+                    let end = (at + 1 + (next() as usize) % 64).min(bytes.len());
+                    let run = bytes[at..end].to_vec();
+                    bytes.splice(at..at, run);
+                }
+                _ => bytes[at] = b"{}[]\",:0-e9"[(next() % 11) as usize],
+            }
+        }
+        let mut u = VirtualUniverse::new();
+        match import_slice(&mut u, &bytes, None, &ImportOptions::default()) {
+            Ok(_) => imported += 1,
+            Err(_) => {
+                refused += 1;
+                assert_eq!(u.node_count(), 0, "case {case}: a refused import added nodes");
+            }
+        }
+    }
+    assert!(refused > cases / 10 && imported > 0, "{imported} imported, {refused} refused");
+}
+
+#[test]
+fn a_glb_header_length_below_its_own_size_is_an_error() {
+    // Found by the byte fuzzer: the `gltf` crate's reader subtracted 12 from this length unchecked.
+    for length in [0u32, 11, u32::MAX] {
+        let mut bytes = b"glTF".to_vec();
+        bytes.extend_from_slice(&2u32.to_le_bytes());
+        bytes.extend_from_slice(&length.to_le_bytes());
+        bytes.extend_from_slice(&[0; 16]);
+        let mut u = VirtualUniverse::new();
+        match import_slice(&mut u, &bytes, None, &ImportOptions::default()) {
+            Err(GltfError::Malformed(m)) => assert!(m.contains("length"), "{m}"),
+            other => panic!("length {length}: {other:?}"),
+        }
+    }
+}

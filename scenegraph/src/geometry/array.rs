@@ -701,7 +701,9 @@ impl GeometryBuilder {
         }
         let count = match &self.indices {
             Some(ix) => {
-                if let Some((pos, &v)) = ix.iter().enumerate().find(|(_, v)| **v as usize >= data.vertex_count) {
+                if !all_below(ix, data.vertex_count)
+                    && let Some((pos, &v)) = ix.iter().enumerate().find(|(_, v)| **v as usize >= data.vertex_count)
+                {
                     return Err(SceneGraphError::IndexOutOfRange {
                         position: pos,
                         value: v,
@@ -741,6 +743,21 @@ impl GeometryBuilder {
             bounds: OnceLock::new(),
         })
     }
+}
+
+/// Whether every index is below `n`, in one branch-free pass over sixteen lanes (vectorized), so that only a list
+/// with a bad index is searched for it.
+fn all_below(ix: &[u32], n: usize) -> bool {
+    let Ok(n) = u32::try_from(n) else { return true };
+    let mut lanes = [0u32; 16];
+    let mut chunks = ix.chunks_exact(16);
+    for chunk in &mut chunks {
+        for (m, v) in lanes.iter_mut().zip(chunk) {
+            *m = (*m).max(*v);
+        }
+    }
+    let largest = chunks.remainder().iter().chain(&lanes).copied().max();
+    largest.is_none_or(|m| m < n)
 }
 
 fn check_format(f: &VertexFormat) -> Result<()> {

@@ -76,7 +76,7 @@ fn sample_with<T: Clone>(keys: &Keys<T>, t: f32, mix: impl Fn(T, T, f32) -> T) -
 
 pub(crate) fn read(
     anim: &gltf::Animation,
-    buffers: &[gltf::buffer::Data],
+    buffers: &super::import::Buffers,
     warnings: &mut Vec<String>,
 ) -> Result<Planned, GltfError> {
     let a = anim.index();
@@ -121,7 +121,7 @@ pub(crate) fn read(
                 output.data_type()
             )));
         }
-        let reader = ch.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let reader = ch.reader(|b| buffers.get(b.index()));
         let times: Vec<f32> = reader.read_inputs().ok_or_else(|| bad(format!("channel {c}: no key times")))?.collect();
         if times.iter().any(|t| !t.is_finite() || *t < 0.0) || times.windows(2).any(|w| w[1] < w[0]) {
             return Err(bad(format!("channel {c}: key times must be finite, non-negative and increasing")));

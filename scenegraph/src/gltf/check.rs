@@ -99,8 +99,22 @@ pub(crate) fn uris(doc: &Document, has_base: bool) -> Result<(), GltfError> {
     Ok(())
 }
 
+/// A .glb header's total length covers at least the header and at most the input (the `gltf` crate's reader
+/// subtracts the header's size from it unchecked).
+pub(crate) fn glb_header(bytes: &[u8]) -> Result<(), GltfError> {
+    let word = |at: usize| bytes.get(at..at + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]) as usize);
+    match word(8) {
+        Some(length) if (12..=bytes.len()).contains(&length) => Ok(()),
+        Some(length) => Err(GltfError::Malformed(format!(
+            "the .glb header gives a length of {length} bytes, for a file of {} (at least 12)",
+            bytes.len()
+        ))),
+        None => Err(GltfError::Malformed(format!("a .glb of {} bytes has no whole header", bytes.len()))),
+    }
+}
+
 /// The buffers hold their declared lengths, and every buffer view lies inside its buffer.
-pub(crate) fn views(doc: &Document, buffers: &[gltf::buffer::Data]) -> Result<(), GltfError> {
+pub(crate) fn views(doc: &Document, buffers: &super::import::Buffers) -> Result<(), GltfError> {
     for b in doc.buffers() {
         let actual = buffers.get(b.index()).map_or(0, |d| d.len());
         if actual < b.length() {
@@ -143,7 +157,7 @@ fn fits(offset: usize, stride: usize, count: usize, elem: usize, view_len: usize
 
 /// Every accessor's elements (and its sparse indices and values) lie inside their buffer views; run after
 /// [`views`].
-pub(crate) fn accessors(doc: &Document, buffers: &[gltf::buffer::Data]) -> Result<(), GltfError> {
+pub(crate) fn accessors(doc: &Document, buffers: &super::import::Buffers) -> Result<(), GltfError> {
     for a in doc.accessors() {
         let bad = |reason: String| GltfError::BadAccessor { accessor: a.index(), reason };
         let elem = a.size();

@@ -1,5 +1,6 @@
 //! Writing a subgraph as glTF 2.0 (`.gltf` with the buffer as a base64 data URI, or `.glb`).
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
@@ -87,12 +88,26 @@ pub fn export_glb(
 ) -> Result<(Vec<u8>, ExportReport), GltfError> {
     let (root, bin, report) = write(u, top, options, false)?;
     let text = json::serialize::to_vec(&root).map_err(|e| GltfError::Malformed(e.to_string()))?;
-    let glb = gltf::binary::Glb {
-        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
-        json: std::borrow::Cow::Owned(text),
-        bin: if bin.is_empty() { None } else { Some(std::borrow::Cow::Owned(bin)) },
-    };
-    let bytes = glb.to_vec().map_err(|e| GltfError::Malformed(e.to_string()))?;
+    // The file is written once, into memory of its final size: header, JSON chunk (padded with spaces), BIN chunk
+    // (the buffer's pieces straight from where the universe stores them, padded with zeros).
+    let json_len = text.len().next_multiple_of(4);
+    let bin_chunk = if bin.len == 0 { 0 } else { 8 + bin.len };
+    let total = 12 + 8 + json_len + bin_chunk;
+    let length = u32::try_from(total).map_err(|_| GltfError::Malformed(format!("a .glb of {total} bytes")))?;
+    let mut bytes = Vec::with_capacity(total);
+    bytes.extend_from_slice(b"glTF");
+    bytes.extend_from_slice(&2u32.to_le_bytes());
+    bytes.extend_from_slice(&length.to_le_bytes());
+    bytes.extend_from_slice(&(json_len as u32).to_le_bytes());
+    bytes.extend_from_slice(b"JSON");
+    bytes.extend_from_slice(&text);
+    bytes.resize(20 + json_len, b' ');
+    if bin.len > 0 {
+        bytes.extend_from_slice(&(bin.len as u32).to_le_bytes());
+        bytes.extend_from_slice(b"BIN\0");
+        bin.write_to(&mut bytes);
+    }
+    debug_assert_eq!(bytes.len(), total);
     Ok((bytes, report))
 }
 
@@ -127,18 +142,69 @@ pub fn export_file(
     Ok(report)
 }
 
+/// The binary buffer as it is made: its pieces at their offsets, each borrowed from the universe where it is
+/// written as stored (copied once, into the file) or owned where it was computed.
+#[derive(Default)]
+struct Bin<'a> {
+    pieces: Vec<(usize, Piece<'a>)>,
+    /// Its length, padded to 4 bytes.
+    len: usize,
+}
+
+/// A piece of the binary buffer.
+enum Piece<'a> {
+    Floats(Cow<'a, [f32]>),
+    Indices(Cow<'a, [u32]>),
+    Bytes(Vec<u8>),
+}
+
+impl Piece<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Piece::Floats(v) => 4 * v.len(),
+            Piece::Indices(v) => 4 * v.len(),
+            Piece::Bytes(v) => v.len(),
+        }
+    }
+}
+
+impl<'a> Bin<'a> {
+    /// Appends a piece at the next 4-byte boundary; returns its offset and length.
+    fn push(&mut self, piece: Piece<'a>) -> (usize, usize) {
+        let offset = self.len;
+        let len = piece.len();
+        self.pieces.push((offset, piece));
+        self.len = (offset + len).next_multiple_of(4);
+        (offset, len)
+    }
+
+    /// Writes the buffer (little-endian, zeros between pieces and at the end) after what `out` holds.
+    fn write_to(&self, out: &mut Vec<u8>) {
+        let start = out.len();
+        for (offset, piece) in &self.pieces {
+            out.resize(start + offset, 0);
+            match piece {
+                Piece::Floats(v) => little_endian(out, v, f32::to_le_bytes),
+                Piece::Indices(v) => little_endian(out, v, u32::to_le_bytes),
+                Piece::Bytes(b) => out.extend_from_slice(b),
+            }
+        }
+        out.resize(start + self.len, 0);
+    }
+}
+
 /// The JSON document, the binary buffer and the report.
-fn write(
-    u: &VirtualUniverse,
+fn write<'a>(
+    u: &'a VirtualUniverse,
     top: NodeId,
-    options: &ExportOptions,
+    options: &'a ExportOptions,
     embed: bool,
-) -> Result<(json::Root, Vec<u8>, ExportReport), GltfError> {
+) -> Result<(json::Root, Bin<'a>, ExportReport), GltfError> {
     let mut w = Writer {
         u,
         options,
         root: json::Root::default(),
-        bin: Vec::new(),
+        bin: Bin::default(),
         geometry_prims: HashMap::new(),
         meshes: HashMap::new(),
         materials: HashMap::new(),
@@ -153,13 +219,14 @@ fn write(
     w.animation()?;
     w.root.scenes.push(json::Scene { extensions: None, extras: Default::default(), name: None, nodes: scene_nodes });
     w.root.scene = Some(json::Index::new(0));
-    while !w.bin.len().is_multiple_of(4) {
-        w.bin.push(0);
-    }
-    if !w.bin.is_empty() {
-        let uri = embed.then(|| format!("data:application/octet-stream;base64,{}", base64::encode(&w.bin)));
+    if w.bin.len > 0 {
+        let uri = embed.then(|| {
+            let mut bytes = Vec::with_capacity(w.bin.len);
+            w.bin.write_to(&mut bytes);
+            format!("data:application/octet-stream;base64,{}", base64::encode(&bytes))
+        });
         w.root.buffers.push(json::Buffer {
-            byte_length: USize64::from(w.bin.len()),
+            byte_length: USize64::from(w.bin.len),
             name: None,
             uri,
             extensions: None,
@@ -189,7 +256,7 @@ struct Writer<'a> {
     u: &'a VirtualUniverse,
     options: &'a ExportOptions,
     root: json::Root,
-    bin: Vec<u8>,
+    bin: Bin<'a>,
     /// The primitives (without material) written for each geometry.
     geometry_prims: HashMap<GeometryId, Vec<json::mesh::Primitive>>,
     meshes: HashMap<MeshKey, json::Index<json::Mesh>>,
@@ -208,7 +275,7 @@ fn is_group(k: &NodeKind) -> bool {
     k.is_group() || matches!(k, NodeKind::Link(_))
 }
 
-impl Writer<'_> {
+impl<'a> Writer<'a> {
     fn skip(&mut self, node: NodeId, kind: &'static str, reason: impl Into<String>) {
         self.report.skipped.push(Skipped { node, kind, reason: reason.into() });
     }
@@ -416,7 +483,7 @@ impl Writer<'_> {
                     .push(format!("Behavior {behavior:?}: its Alpha loops a set number of times; one loop is written"));
             }
             // Animation data: views with no target (not vertex buffers).
-            let input = self.floats(&s.times, Type::Scalar, true, None);
+            let input = self.floats(s.times.clone(), Type::Scalar, true, None);
             let outputs: Vec<(Property, json::Index<json::Accessor>)> = match &s.values {
                 Values::Trs(t, r, sc) => {
                     let t: Vec<f32> = t.iter().flat_map(|v| v.to_array()).collect();
@@ -432,9 +499,9 @@ impl Writer<'_> {
                         .collect();
                     let sc: Vec<f32> = sc.iter().flat_map(|v| v.to_array()).collect();
                     vec![
-                        (Property::Translation, self.floats(&t, Type::Vec3, false, None)),
-                        (Property::Rotation, self.floats(&r, Type::Vec4, false, None)),
-                        (Property::Scale, self.floats(&sc, Type::Vec3, false, None)),
+                        (Property::Translation, self.floats(t, Type::Vec3, false, None)),
+                        (Property::Rotation, self.floats(r, Type::Vec4, false, None)),
+                        (Property::Scale, self.floats(sc, Type::Vec3, false, None)),
                     ]
                 }
                 Values::Weights(w) => {
@@ -443,7 +510,7 @@ impl Writer<'_> {
                         continue;
                     }
                     let flat: Vec<f32> = w.iter().flat_map(|w| w[1..].to_vec()).collect();
-                    vec![(Property::MorphTargetWeights, self.floats(&flat, Type::Scalar, false, None))]
+                    vec![(Property::MorphTargetWeights, self.floats(flat, Type::Scalar, false, None))]
                 }
             };
             for (path, output) in outputs {
@@ -526,8 +593,8 @@ impl Writer<'_> {
             let dn: Option<Vec<f32>> =
                 normals.then(|| (0..n).flat_map(|i| (unit(dk.normal(i)) - unit(d0.normal(i))).to_array()).collect());
             targets.push(json::mesh::MorphTarget {
-                positions: Some(self.float_accessor(&dp, Type::Vec3, true)),
-                normals: dn.map(|dn| self.float_accessor(&dn, Type::Vec3, false)),
+                positions: Some(self.float_accessor(dp, Type::Vec3, true)),
+                normals: dn.map(|dn| self.float_accessor(dn, Type::Vec3, false)),
                 tangents: None,
             });
         }
@@ -546,16 +613,12 @@ impl Writer<'_> {
         })))
     }
 
-    /// Appends bytes as a buffer view (4-aligned).
-    fn view(&mut self, bytes: &[u8], target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
+    /// Appends a piece of the buffer as a buffer view (4-aligned).
+    fn view(&mut self, piece: Piece<'a>, target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
+        let (offset, len) = self.bin.push(piece);
         self.root.push(json::buffer::View {
             buffer: json::Index::new(0),
-            byte_length: USize64::from(bytes.len()),
+            byte_length: USize64::from(len),
             byte_offset: Some(USize64::from(offset)),
             byte_stride: None,
             name: None,
@@ -568,7 +631,7 @@ impl Writer<'_> {
     /// A float accessor of vertex data (its view targets the vertex buffer).
     fn float_accessor(
         &mut self,
-        values: &[f32],
+        values: impl Into<Cow<'a, [f32]>>,
         type_: json::accessor::Type,
         bounds: bool,
     ) -> json::Index<json::Accessor> {
@@ -578,31 +641,25 @@ impl Writer<'_> {
     /// A float accessor of `values` (`type_` a value), with its min and max when `bounds`.
     fn floats(
         &mut self,
-        values: &[f32],
+        values: impl Into<Cow<'a, [f32]>>,
         type_: json::accessor::Type,
         bounds: bool,
         target: Option<json::buffer::Target>,
     ) -> json::Index<json::Accessor> {
+        let values = values.into();
         let dims = type_.multiplicity();
-        let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
-        let view = self.view(&bytes, target);
+        let count = values.len() / dims;
         let (min, max) = if bounds {
-            let mut lo = vec![f32::INFINITY; dims];
-            let mut hi = vec![f32::NEG_INFINITY; dims];
-            for v in values.chunks_exact(dims) {
-                for k in 0..dims {
-                    lo[k] = lo[k].min(v[k]);
-                    hi[k] = hi[k].max(v[k]);
-                }
-            }
+            let (lo, hi) = if dims == 3 { bounds3(&values) } else { bounds_of(&values, dims) };
             (Some(json::Value::from(lo)), Some(json::Value::from(hi)))
         } else {
             (None, None)
         };
+        let view = self.view(Piece::Floats(values), target);
         self.root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: None,
-            count: USize64::from(values.len() / dims),
+            count: USize64::from(count),
             component_type: Valid(json::accessor::GenericComponentType(json::accessor::ComponentType::F32)),
             extensions: None,
             extras: Default::default(),
@@ -615,13 +672,13 @@ impl Writer<'_> {
         })
     }
 
-    fn index_accessor(&mut self, indices: &[u32]) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let view = self.view(&bytes, Some(json::buffer::Target::ElementArrayBuffer));
+    fn index_accessor(&mut self, indices: Cow<'a, [u32]>) -> json::Index<json::Accessor> {
+        let count = indices.len();
+        let view = self.view(Piece::Indices(indices), Some(json::buffer::Target::ElementArrayBuffer));
         self.root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: None,
-            count: USize64::from(indices.len()),
+            count: USize64::from(count),
             component_type: Valid(json::accessor::GenericComponentType(json::accessor::ComponentType::U32)),
             extensions: None,
             extras: Default::default(),
@@ -635,7 +692,7 @@ impl Writer<'_> {
     }
 
     /// The primitives (without material) for one geometry: shared vertex accessors, one primitive per strip.
-    fn geometry(&mut self, g: &GeometryArray, id: GeometryId) -> Result<Vec<json::mesh::Primitive>, GltfError> {
+    fn geometry(&mut self, g: &'a GeometryArray, id: GeometryId) -> Result<Vec<json::mesh::Primitive>, GltfError> {
         use json::accessor::Type;
         use json::mesh::{Mode, Semantic};
         let d = g.data();
@@ -646,25 +703,30 @@ impl Writer<'_> {
         }
         let f = d.format();
         let mut attributes = BTreeMap::new();
-        let coords: Vec<f32> = (0..n).flat_map(|i| d.coordinate(i).to_array()).collect();
-        attributes.insert(Valid(Semantic::Positions), self.float_accessor(&coords, Type::Vec3, true));
+        let coords: Cow<[f32]> = match d.coordinates() {
+            Some(c) => Cow::Borrowed(c),
+            None => Cow::Owned((0..n).flat_map(|i| d.coordinate(i).to_array()).collect()),
+        };
+        attributes.insert(Valid(Semantic::Positions), self.float_accessor(coords, Type::Vec3, true));
         if f.normals {
-            let normals: Vec<f32> = (0..n)
-                .flat_map(|i| {
-                    let v = d.normal(i).unwrap_or(Vec3::Z);
-                    v.try_normalize().unwrap_or(Vec3::Z).to_array()
-                })
-                .collect();
-            attributes.insert(Valid(Semantic::Normals), self.float_accessor(&normals, Type::Vec3, false));
+            // glTF wants unit normals.
+            let unit = |v: Vec3| v.try_normalize().unwrap_or(Vec3::Z).to_array();
+            let normals: Cow<[f32]> = match d.normals() {
+                // Already unit (to well within the validator's tolerance): written as they are stored.
+                Some(nm) if unit_length(nm) => Cow::Borrowed(nm),
+                Some(nm) => Cow::Owned(nm.chunks_exact(3).flat_map(|v| unit(Vec3::new(v[0], v[1], v[2]))).collect()),
+                None => Cow::Owned((0..n).flat_map(|i| unit(d.normal(i).unwrap_or(Vec3::Z))).collect()),
+            };
+            attributes.insert(Valid(Semantic::Normals), self.float_accessor(normals, Type::Vec3, false));
         }
         match f.color.components() {
             3 => {
                 let c: Vec<f32> = (0..n).flat_map(|i| d.color(i).unwrap_or(Vec4::ONE).truncate().to_array()).collect();
-                attributes.insert(Valid(Semantic::Colors(0)), self.float_accessor(&c, Type::Vec3, false));
+                attributes.insert(Valid(Semantic::Colors(0)), self.float_accessor(c, Type::Vec3, false));
             }
             4 => {
                 let c: Vec<f32> = (0..n).flat_map(|i| d.color(i).unwrap_or(Vec4::ONE).to_array()).collect();
-                attributes.insert(Valid(Semantic::Colors(0)), self.float_accessor(&c, Type::Vec4, false));
+                attributes.insert(Valid(Semantic::Colors(0)), self.float_accessor(c, Type::Vec4, false));
             }
             _ => {}
         }
@@ -680,22 +742,30 @@ impl Writer<'_> {
                 })
                 .collect();
             let set32 = u32::try_from(set).unwrap_or(u32::MAX);
-            attributes.insert(Valid(Semantic::TexCoords(set32)), self.float_accessor(&uv, Type::Vec2, false));
+            attributes.insert(Valid(Semantic::TexCoords(set32)), self.float_accessor(uv, Type::Vec2, false));
         }
         // The drawn vertex sequence: the indices, or 0..n, cut to the valid count for list kinds.
         let valid = g.valid_count();
-        let sequence: Vec<u32> = match g.indices() {
-            Some(ix) => ix[..valid.min(ix.len())].to_vec(),
+        let sequence: Cow<'a, [u32]> = match g.indices() {
+            Some(ix) => Cow::Borrowed(&ix[..valid.min(ix.len())]),
             None => {
                 let valid = u32::try_from(valid).map_err(|_| {
                     crate::SceneGraphError::InvalidGeometry(format!("{valid} vertices do not fit glTF's u32 indices"))
                 })?;
-                (0..valid).collect()
+                Cow::Owned((0..valid).collect())
             }
         };
         let plain = g.indices().is_none() && valid == n;
         let mut out = Vec::new();
-        let mut push = |w: &mut Self, mode: Mode, indices: Option<&[u32]>| {
+        // A part of the sequence: borrowed from the geometry where it is its index array.
+        let part = |r: std::ops::Range<usize>| -> Cow<'a, [u32]> {
+            match &sequence {
+                Cow::Borrowed(s) => Cow::Borrowed(&s[r]),
+                Cow::Owned(v) => Cow::Owned(v[r].to_vec()),
+            }
+        };
+        let all = 0..sequence.len();
+        let mut push = |w: &mut Self, mode: Mode, indices: Option<Cow<'a, [u32]>>| {
             let indices = indices.map(|ix| w.index_accessor(ix));
             out.push(json::mesh::Primitive {
                 attributes: attributes.clone(),
@@ -708,13 +778,13 @@ impl Writer<'_> {
             });
         };
         match g.primitive() {
-            Primitive::Points => push(self, Mode::Points, (!plain).then_some(&sequence[..])),
-            Primitive::Lines => push(self, Mode::Lines, (!plain).then_some(&sequence[..])),
-            Primitive::Triangles => push(self, Mode::Triangles, (!plain).then_some(&sequence[..])),
+            Primitive::Points => push(self, Mode::Points, (!plain).then(|| part(all))),
+            Primitive::Lines => push(self, Mode::Lines, (!plain).then(|| part(all))),
+            Primitive::Triangles => push(self, Mode::Triangles, (!plain).then(|| part(all))),
             Primitive::Quads => {
                 let tris: Vec<u32> =
                     sequence.chunks_exact(4).flat_map(|q| [q[0], q[1], q[2], q[0], q[2], q[3]]).collect();
-                push(self, Mode::Triangles, Some(&tris[..]));
+                push(self, Mode::Triangles, Some(Cow::Owned(tris)));
             }
             Primitive::LineStrips(counts) | Primitive::TriangleStrips(counts) | Primitive::TriangleFans(counts) => {
                 let mode = match g.primitive() {
@@ -728,7 +798,7 @@ impl Writer<'_> {
                     let mut base = 0usize;
                     for &c in counts {
                         let end = base.saturating_add(c as usize).min(sequence.len());
-                        push(self, mode, Some(&sequence[base..end]));
+                        push(self, mode, Some(part(base..end)));
                         base = end;
                     }
                 }
@@ -875,7 +945,7 @@ impl Writer<'_> {
         tex.image()
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .map_err(|e| GltfError::Image { image: self.root.images.len(), reason: e.to_string() })?;
-        let view = self.view(&png, None);
+        let view = self.view(Piece::Bytes(png), None);
         let image = self.root.push(json::Image {
             buffer_view: Some(view),
             mime_type: Some(json::image::MimeType("image/png".into())),
@@ -1073,4 +1143,42 @@ impl Writer<'_> {
 /// The greatest common divisor of two positive numbers.
 fn gcd(a: i64, b: i64) -> i64 {
     if b == 0 { a } else { gcd(b, a % b) }
+}
+
+/// Appends `values` as little-endian bytes: one copy on a little-endian machine.
+fn little_endian<T: bytemuck::Pod>(bin: &mut Vec<u8>, values: &[T], encode: fn(T) -> [u8; 4]) {
+    if cfg!(target_endian = "little") {
+        bin.extend_from_slice(bytemuck::cast_slice(values));
+    } else {
+        bin.extend(values.iter().flat_map(|v| encode(*v)));
+    }
+}
+
+/// Whether every 3-vector is of unit length to 1e-6 (in one branch-free pass).
+fn unit_length(values: &[f32]) -> bool {
+    values.chunks_exact(3).fold(true, |ok, v| ok & (((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - 1.0).abs() <= 1e-6))
+}
+
+/// The per-component minimum and maximum of 3-vectors (a glTF POSITION accessor's `min`/`max`).
+fn bounds3(values: &[f32]) -> (Vec<f32>, Vec<f32>) {
+    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    for v in values.chunks_exact(3) {
+        let v = Vec3::new(v[0], v[1], v[2]);
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    (lo.to_array().to_vec(), hi.to_array().to_vec())
+}
+
+/// The per-component minimum and maximum of `dims`-vectors.
+fn bounds_of(values: &[f32], dims: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut lo = vec![f32::INFINITY; dims];
+    let mut hi = vec![f32::NEG_INFINITY; dims];
+    for v in values.chunks_exact(dims) {
+        for k in 0..dims {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    (lo, hi)
 }

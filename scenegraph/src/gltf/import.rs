@@ -1,5 +1,6 @@
 //! Reading glTF 2.0 (`.gltf` with external files or base64 data URIs, and `.glb`) into a BranchGroup.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -102,47 +103,84 @@ pub fn import_slice(
     base: Option<&Path>,
     options: &ImportOptions,
 ) -> Result<Imported, GltfError> {
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes).map_err(from_gltf)?;
+    // A .glb's BIN chunk is read where it lies in `bytes` (not copied); the JSON is parsed alone.
+    let (json, bin) = if bytes.starts_with(b"glTF") {
+        check::glb_header(bytes)?;
+        let glb = gltf::Glb::from_slice(bytes).map_err(from_gltf)?;
+        (glb.json, glb.bin)
+    } else {
+        (Cow::Borrowed(bytes), None)
+    };
+    let gltf::Gltf { document, .. } = gltf::Gltf::from_slice_without_validation(&json).map_err(from_gltf)?;
     let json = document.into_json();
     check::before_validation(&json)?;
     let doc = Document::from_json(json).map_err(from_gltf)?;
     check::uris(&doc, base.is_some())?;
     check::hierarchy(&doc)?;
-    let buffers = load_buffers(&doc, base, blob)?;
+    let buffers = load_buffers(&doc, base, bin)?;
     check::views(&doc, &buffers)?;
     check::accessors(&doc, &buffers)?;
     let plan = Plan::read(&doc, &buffers, base, options)?;
     plan.build(u)
 }
 
-fn load_buffers(
-    doc: &Document,
-    base: Option<&Path>,
-    mut blob: Option<Vec<u8>>,
-) -> Result<Vec<gltf::buffer::Data>, GltfError> {
-    let mut out = Vec::new();
+/// An asset's buffers: the .glb's BIN chunk borrowed from the input, others read from their uris.
+pub(crate) struct Buffers<'a> {
+    data: Vec<Cow<'a, [u8]>>,
+    /// Owned copies in the `gltf` crate's type, made only when an image is read from a buffer view.
+    owned: std::cell::OnceCell<Vec<gltf::buffer::Data>>,
+}
+
+impl Buffers<'_> {
+    /// Buffer `i`'s bytes.
+    pub(crate) fn get(&self, i: usize) -> Option<&[u8]> {
+        self.data.get(i).map(|d| &d[..])
+    }
+
+    /// The buffers as the `gltf` crate's image reader takes them (copied once, at the first call).
+    fn as_gltf(&self) -> &[gltf::buffer::Data] {
+        self.owned.get_or_init(|| self.data.iter().map(|d| gltf::buffer::Data(d.to_vec())).collect())
+    }
+}
+
+fn load_buffers<'a>(doc: &Document, base: Option<&Path>, bin: Option<Cow<'a, [u8]>>) -> Result<Buffers<'a>, GltfError> {
+    let mut bin = bin;
+    let mut data = Vec::new();
     for b in doc.buffers() {
         let uri = match b.source() {
             gltf::buffer::Source::Uri(u) => Some(u),
             gltf::buffer::Source::Bin => None,
         };
-        let data = gltf::buffer::Data::from_source_and_blob(b.source(), base, &mut blob).map_err(|e| match e {
-            gltf::Error::MissingBlob => GltfError::MissingBuffer {
-                buffer: b.index(),
-                reason: "it has no uri, and there is no (unused) .glb BIN chunk".into(),
-            },
-            gltf::Error::Base64(e) => GltfError::BadUri {
-                uri: short_uri(uri.unwrap_or_default()),
-                reason: format!("its base64 does not decode: {e}"),
-            },
-            gltf::Error::Io(source) => {
-                GltfError::Io { path: base.unwrap_or(Path::new("")).join(uri.unwrap_or_default()), source }
+        let bytes = match (b.source(), bin.take()) {
+            // The chunk where it lies, when it is whole 4-byte words (the `gltf` crate's reader pads to them).
+            (gltf::buffer::Source::Bin, Some(chunk)) if chunk.len() % 4 == 0 => chunk,
+            (source, chunk) => {
+                // A uri's buffer leaves the BIN chunk to the next buffer without one.
+                let (mut blob, kept) = match source {
+                    gltf::buffer::Source::Bin => (chunk.map(Cow::into_owned), None),
+                    gltf::buffer::Source::Uri(_) => (None, chunk),
+                };
+                bin = kept;
+                let read = gltf::buffer::Data::from_source_and_blob(source, base, &mut blob).map_err(|e| match e {
+                    gltf::Error::MissingBlob => GltfError::MissingBuffer {
+                        buffer: b.index(),
+                        reason: "it has no uri, and there is no (unused) .glb BIN chunk".into(),
+                    },
+                    gltf::Error::Base64(e) => GltfError::BadUri {
+                        uri: short_uri(uri.unwrap_or_default()),
+                        reason: format!("its base64 does not decode: {e}"),
+                    },
+                    gltf::Error::Io(source) => {
+                        GltfError::Io { path: base.unwrap_or(Path::new("")).join(uri.unwrap_or_default()), source }
+                    }
+                    other => from_gltf(other),
+                })?;
+                Cow::Owned(read.0)
             }
-            other => from_gltf(other),
-        })?;
-        out.push(data);
+        };
+        data.push(bytes);
     }
-    Ok(out)
+    Ok(Buffers { data, owned: std::cell::OnceCell::new() })
 }
 
 /// A primitive's geometry and material index (`None`: glTF's default material).
@@ -203,7 +241,7 @@ fn to_transform(node: &gltf::Node) -> Result<Transform3D, GltfError> {
 impl Plan {
     fn read(
         doc: &Document,
-        buffers: &[gltf::buffer::Data],
+        buffers: &Buffers,
         base: Option<&Path>,
         options: &ImportOptions,
     ) -> Result<Self, GltfError> {
@@ -547,7 +585,7 @@ fn expect(
 fn read_targets(
     mesh: &gltf::Mesh,
     prim: &gltf::Primitive,
-    buffers: &[gltf::buffer::Data],
+    buffers: &Buffers,
     base: &GeometryArray,
 ) -> Result<Vec<GeometryArray>, GltfError> {
     use DataType::F32;
@@ -569,7 +607,7 @@ fn read_targets(
             }
         }
     }
-    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let reader = prim.reader(|b| buffers.get(b.index()));
     let d = base.data();
     let mut out = Vec::with_capacity(targets.len());
     for (k, (positions, normals, _)) in reader.read_morph_targets().enumerate() {
@@ -601,17 +639,65 @@ fn read_targets(
     Ok(out)
 }
 
+/// The bytes of a non-sparse accessor whose elements lie packed one after another in its buffer view (no stride
+/// gap), straight from the buffer; `None` for any other accessor (the `gltf` crate's reader takes those).
+fn packed_bytes<'a>(a: &gltf::Accessor, buffers: &'a Buffers) -> Option<&'a [u8]> {
+    if a.sparse().is_some() || a.normalized() {
+        return None;
+    }
+    let view = a.view()?;
+    let element = a.size();
+    if view.stride().is_some_and(|s| s != element) {
+        return None;
+    }
+    let start = view.offset().checked_add(a.offset())?;
+    let end = start.checked_add(a.count().checked_mul(element)?)?;
+    if end > view.offset().checked_add(view.length())? {
+        return None;
+    }
+    buffers.get(view.buffer().index())?.get(start..end)
+}
+
+/// A packed float accessor's values (glTF is little-endian), read at the speed of copying them.
+fn packed_f32(a: &gltf::Accessor, buffers: &Buffers) -> Option<Vec<f32>> {
+    if a.data_type() != DataType::F32 {
+        return None;
+    }
+    let bytes = packed_bytes(a, buffers)?;
+    Some(little_endian_words(bytes, f32::from_le_bytes))
+}
+
+/// 4-byte little-endian words: one copy of the bytes where they are aligned words on a little-endian machine,
+/// decoded one by one elsewhere.
+fn little_endian_words<T: bytemuck::Pod>(bytes: &[u8], decode: fn([u8; 4]) -> T) -> Vec<T> {
+    match bytemuck::try_cast_slice::<u8, T>(bytes) {
+        Ok(words) if cfg!(target_endian = "little") => words.to_vec(),
+        _ => bytes.chunks_exact(4).map(|b| decode([b[0], b[1], b[2], b[3]])).collect(),
+    }
+}
+
+/// A packed index accessor's values as u32.
+fn packed_indices(a: &gltf::Accessor, buffers: &Buffers) -> Option<Vec<u32>> {
+    let bytes = packed_bytes(a, buffers)?;
+    match a.data_type() {
+        DataType::U32 => Some(little_endian_words(bytes, u32::from_le_bytes)),
+        DataType::U16 => Some(bytes.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]]) as u32).collect()),
+        DataType::U8 => Some(bytes.iter().map(|&b| b as u32).collect()),
+        _ => None,
+    }
+}
+
 fn read_primitive(
     mesh: &gltf::Mesh,
     prim: &gltf::Primitive,
-    buffers: &[gltf::buffer::Data],
+    buffers: &Buffers,
     warnings: &mut Vec<String>,
 ) -> Result<GeometryArray, GltfError> {
     use DataType::{F32, U8, U16, U32};
     use Dimensions::{Scalar, Vec2, Vec3 as V3, Vec4};
     let (m, p) = (mesh.index(), prim.index());
     let bad = |reason: String| GltfError::BadPrimitive { mesh: m, primitive: p, reason };
-    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let reader = prim.reader(|b| buffers.get(b.index()));
     let pos = prim.get(&Semantic::Positions).ok_or_else(|| bad("no POSITION attribute".into()))?;
     expect(&pos, &[V3], &[F32], false, "POSITION").map_err(bad)?;
     let n = pos.count();
@@ -619,12 +705,18 @@ fn read_primitive(
         if a.count() == n { Ok(()) } else { Err(bad(format!("{what} has {} elements, POSITION {n}", a.count()))) }
     };
     let short = |what: &str| bad(format!("{what} could not be read"));
-    let coords: Vec<f32> = reader.read_positions().ok_or_else(|| short("POSITION"))?.flatten().collect();
+    let coords: Vec<f32> = match packed_f32(&pos, buffers) {
+        Some(c) => c,
+        None => reader.read_positions().ok_or_else(|| short("POSITION"))?.flatten().collect(),
+    };
     let mut normals = None;
     if let Some(a) = prim.get(&Semantic::Normals) {
         expect(&a, &[V3], &[F32], false, "NORMAL").map_err(bad)?;
         count_of(&a, "NORMAL")?;
-        normals = Some(reader.read_normals().ok_or_else(|| short("NORMAL"))?.flatten().collect::<Vec<f32>>());
+        normals = Some(match packed_f32(&a, buffers) {
+            Some(n) => n,
+            None => reader.read_normals().ok_or_else(|| short("NORMAL"))?.flatten().collect::<Vec<f32>>(),
+        });
     }
     let mut colors = None;
     if let Some(a) = prim.get(&Semantic::Colors(0)) {
@@ -659,7 +751,10 @@ fn read_primitive(
     let mut indices: Option<Vec<u32>> = match prim.indices() {
         Some(a) => {
             expect(&a, &[Scalar], &[U8, U16, U32], false, "indices").map_err(bad)?;
-            Some(reader.read_indices().ok_or_else(|| short("indices"))?.into_u32().collect())
+            Some(match packed_indices(&a, buffers) {
+                Some(ix) => ix,
+                None => reader.read_indices().ok_or_else(|| short("indices"))?.into_u32().collect(),
+            })
         }
         None => None,
     };
@@ -705,7 +800,7 @@ fn read_primitive(
 
 fn read_material(
     mat: &gltf::Material,
-    buffers: &[gltf::buffer::Data],
+    buffers: &Buffers,
     base: Option<&Path>,
     textures: &mut HashMap<usize, Arc<Texture2D>>,
     plan: &mut Plan,
@@ -798,7 +893,7 @@ fn read_material(
 
 fn read_texture(
     tex: &gltf::Texture,
-    buffers: &[gltf::buffer::Data],
+    buffers: &Buffers,
     base: Option<&Path>,
     warnings: &mut Vec<String>,
 ) -> Result<Texture2D, GltfError> {
@@ -806,7 +901,7 @@ fn read_texture(
     let bad = |reason: String| GltfError::Image { image: img.index(), reason };
     // Data URIs need some base to be read at all; external uris were refused without one already.
     let fallback = PathBuf::new();
-    let data = gltf::image::Data::from_source(img.source(), Some(base.unwrap_or(&fallback)), buffers)
+    let data = gltf::image::Data::from_source(img.source(), Some(base.unwrap_or(&fallback)), buffers.as_gltf())
         .map_err(|e| bad(e.to_string()))?;
     let rgba = to_rgba(&data)
         .ok_or_else(|| bad(format!("{}×{} pixels of {:?} do not add up", data.width, data.height, data.format)))?;
