@@ -122,6 +122,11 @@ fn main() {
         ("flood_watershed_1024", Box::new(|| drop(flood_watershed(&small, None, Connectivity::Eight).unwrap()))),
         ("fill_1024", Box::new(|| drop(fill_depressions(&small)))),
     ];
+    // `VS_PYTHON_ONLY=name,name` runs those cases alone.
+    if let Ok(only) = std::env::var("VS_PYTHON_ONLY") {
+        let names: Vec<&str> = only.split(',').collect();
+        cases.retain(|(name, _)| names.contains(name));
+    }
     // (ours, ours on one thread, theirs) per case, one entry a round.
     let mut times: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = vec![Default::default(); cases.len()];
     for _ in 0..rounds {
@@ -159,6 +164,10 @@ fn main() {
     }
     if med.iter().all(|m| m.2.is_none()) {
         println!("(no Python with numpy and scipy: set PYTHON to one that has them, with scikit-image and richdem)");
+    }
+    if med.len() < 4 {
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
     }
     let (copy, e3, th) = (med[0], med[1], med[3]);
     println!(

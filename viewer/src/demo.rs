@@ -18,7 +18,7 @@ use std::rc::Rc;
 
 use glam::Vec3;
 use scenegraph::behavior::{KeyNavigatorBehavior, OrbitBehavior};
-use scenegraph::interpolate::{Alpha, RotationInterpolator};
+use scenegraph::interpolate::{Alpha, AlphaMode, MorphInterpolator, RotationInterpolator};
 use scenegraph::*;
 use terrain::grid::ColorRamp;
 use terrain::lod::{ChunkTree, LodParams, TerrainLod, VertexColors};
@@ -80,6 +80,11 @@ pub struct DemoParams {
     pub morph_seed: Option<u64>,
     /// The morph's weight of the second terrain, 0..1.
     pub morph_weight: f32,
+    /// The morph runs by itself: the core's MorphInterpolator on an Alpha going 0 → 1 → 0 (the thesis's animated
+    /// morph) instead of the weight.
+    pub morph_animate: bool,
+    /// Seconds of one 0 → 1 → 0 cycle of the animated morph (0.2 to 3600).
+    pub morph_period_s: f32,
     /// The rain.
     pub water: WaterDemo,
 }
@@ -286,6 +291,8 @@ impl Default for DemoParams {
             ramp: ColorRamp::default(),
             morph_seed: None,
             morph_weight: 0.5,
+            morph_animate: false,
+            morph_period_s: 8.0,
             water: WaterDemo::default(),
         }
     }
@@ -346,6 +353,8 @@ pub struct DemoScene {
     pub water: Option<WaterScene>,
     /// The terrain's level of detail, when it is drawn so (`terrain` is then the Group of its chunks).
     pub lod: Option<Rc<RefCell<TerrainLod>>>,
+    /// The MorphInterpolator of a morphing terrain (enabled while the morph is animated).
+    morph_animation: Option<NodeId>,
 }
 
 /// Builds the demo scene (shorthand for [`DemoScene::build`]).
@@ -368,7 +377,7 @@ impl DemoScene {
         }
         let (map, mesh) = terrain_mesh(params, &Progress::new(4)).map_err(unsend)?;
         let map = std::sync::Arc::new(map);
-        let (terrain_branch, terrain, lod) = terrain_nodes(&mut u, &map, mesh, appearance, params.morph_weight)?;
+        let (terrain_branch, terrain, lod, morph_animation) = terrain_nodes(&mut u, &map, mesh, appearance, params)?;
         let turntable = u.new_transform_group(Transform3D::IDENTITY);
         u.set_capability(turntable, Capability::AllowTransformWrite)?;
         let place = u.new_transform_group(placement(&map, params.terrain_file.is_some())?);
@@ -452,6 +461,7 @@ impl DemoScene {
             turntable,
             water,
             lod,
+            morph_animation,
         })
     }
 
@@ -497,7 +507,7 @@ impl DemoScene {
         let Prepared { params, terrain, water } = prepared;
         let u = &mut self.universe;
         if let Some((map, mesh, basins)) = terrain {
-            let (branch, shape, lod) = terrain_nodes(u, &map, mesh, self.appearance, params.morph_weight)?;
+            let (branch, shape, lod, morph_animation) = terrain_nodes(u, &map, mesh, self.appearance, &params)?;
             if let Some(old) = self.lod.take() {
                 old.borrow_mut().remove(u)?;
             }
@@ -517,6 +527,7 @@ impl DemoScene {
             self.terrain_branch = branch;
             self.terrain = shape;
             self.lod = lod;
+            self.morph_animation = morph_animation;
         }
         let rebuilt = water.is_some();
         if let Some(sim) = water {
@@ -560,7 +571,17 @@ impl DemoScene {
             a.transparency = app.transparency;
         })?;
         u.set_behavior_enable(self.spin, params.spin)?;
-        if params.morph_weight != self.params.morph_weight && matches!(u.node_kind(self.terrain)?, NodeKind::Morph(_)) {
+        if let Some(b) = self.morph_animation {
+            if params.morph_period_s != self.params.morph_period_s {
+                u.behavior_mut::<MorphInterpolator>(b)?.alpha = morph_alpha(params.morph_period_s)?;
+            }
+            u.set_behavior_enable(b, params.morph_animate)?;
+        }
+        let stopped = self.params.morph_animate && !params.morph_animate;
+        if (params.morph_weight != self.params.morph_weight || stopped)
+            && !params.morph_animate
+            && matches!(u.node_kind(self.terrain)?, NodeKind::Morph(_))
+        {
             let w = params.morph_weight.clamp(0.0, 1.0);
             u.set_morph_weights(self.terrain, &[1.0 - w, w])?;
         }
@@ -774,16 +795,31 @@ pub enum TerrainMesh {
     Morph(Box<GeometryArray>, Box<GeometryArray>),
 }
 
-/// A detachable BranchGroup holding the terrain: the shape of a full mesh, or the Group of a level-of-detail
-/// terrain's chunks (with its Behavior); returns the branch, the shape or Group, and the level of detail.
+/// The animated morph's Alpha: 0 → 1 over half of `period_s` seconds, back to 0 over the other half, for ever.
+fn morph_alpha(period_s: f32) -> Result<Alpha, SceneGraphError> {
+    let period = if period_s.is_finite() { period_s.clamp(0.2, 3600.0) } else { 8.0 };
+    let half = (period * 500.0).round() as i64;
+    Alpha::builder()
+        .loop_count(-1)
+        .mode(AlphaMode::IncreasingDecreasing)
+        .increasing(half, 0)
+        .decreasing(half, 0)
+        .build()
+}
+
+/// A detachable BranchGroup holding the terrain: the shape of a full mesh, the Morph of two (with its
+/// MorphInterpolator, enabled when the morph is animated), or the Group of a level-of-detail terrain's chunks (with
+/// its Behavior); returns the branch, the shape, Morph or Group, the level of detail and the interpolator.
 #[allow(clippy::type_complexity)]
 fn terrain_nodes(
     u: &mut VirtualUniverse,
     map: &std::sync::Arc<HeightMap>,
     mesh: TerrainMesh,
     appearance: AppearanceId,
-    weight: f32,
-) -> Result<(NodeId, NodeId, Option<Rc<RefCell<TerrainLod>>>), Box<dyn std::error::Error>> {
+    params: &DemoParams,
+) -> Result<(NodeId, NodeId, Option<Rc<RefCell<TerrainLod>>>, Option<NodeId>), Box<dyn std::error::Error>> {
+    let weight = params.morph_weight;
+    let mut animation = None;
     let branch = u.new_branch_group();
     u.set_capability(branch, Capability::AllowDetach)?;
     let (node, lod) = match mesh {
@@ -796,6 +832,12 @@ fn terrain_nodes(
             let w = weight.clamp(0.0, 1.0);
             let m = u.new_morph(&[ga, gb], &[1.0 - w, w], Some(appearance))?;
             u.set_capability(m, Capability::AllowWeightsWrite)?;
+            let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?.into();
+            let interpolator = MorphInterpolator::new(u, morph_alpha(params.morph_period_s)?, m)?;
+            let b = u.new_behavior(Box::new(interpolator), Some(everywhere))?;
+            u.set_behavior_enable(b, params.morph_animate)?;
+            u.add_child(branch, b)?;
+            animation = Some(b);
             (m, None)
         }
         TerrainMesh::Lod(tree, colors) => {
@@ -806,7 +848,7 @@ fn terrain_nodes(
         }
     };
     u.add_child(branch, node)?;
-    Ok((branch, node, lod))
+    Ok((branch, node, lod, animation))
 }
 
 /// The rain-watershed basins (lowest-neighbour drainage) the hover reports, one label a vertex.
@@ -946,6 +988,34 @@ mod tests {
         s.apply(&DemoParams { lod: false, ..small() }).unwrap();
         assert!(s.lod.is_none() && chunks.iter().all(|c| s.universe.node_kind(*c).is_err()));
         assert_eq!(terrain_geometry(&s).vertex_count(), 33 * 33);
+        s.universe.check_invariants().unwrap();
+    }
+
+    #[test]
+    fn an_animated_morph_follows_its_alpha_and_stops_at_the_slider() {
+        let p = DemoParams { iterations: 5, morph_seed: Some(7), morph_animate: true, morph_period_s: 2.0, ..small() };
+        let mut s = DemoScene::build(&p).unwrap();
+        let weights = |s: &DemoScene| match s.universe.node_kind(s.terrain).unwrap() {
+            NodeKind::Morph(m) => m.weights.clone(),
+            _ => panic!("a Morph"),
+        };
+        let close = |a: Vec<f32>, b: [f32; 2]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-3);
+        s.universe.tick(0, &[]).unwrap();
+        s.universe.tick(16, &[]).unwrap();
+        // 0 → 1 over one second, back over the next.
+        for (t, w) in [(500, [0.5, 0.5]), (1000, [0.0, 1.0]), (1500, [0.5, 0.5]), (2250, [0.75, 0.25])] {
+            s.universe.tick(t, &[]).unwrap();
+            assert!(close(weights(&s), w), "at {t} ms: {:?}, not {w:?}", weights(&s));
+        }
+        // Stopped: the slider's weight, and the clock no longer moves it.
+        s.apply(&DemoParams { morph_animate: false, morph_weight: 0.1, ..p.clone() }).unwrap();
+        s.universe.tick(2500, &[]).unwrap();
+        assert!(close(weights(&s), [0.9, 0.1]), "{:?}", weights(&s));
+        // Again, with another period (on the same clock): 3 s into a 4 s cycle is half-way down.
+        s.apply(&DemoParams { morph_period_s: 4.0, ..p.clone() }).unwrap();
+        s.universe.tick(2750, &[]).unwrap();
+        s.universe.tick(3000, &[]).unwrap();
+        assert!(close(weights(&s), [0.5, 0.5]), "{:?}", weights(&s));
         s.universe.check_invariants().unwrap();
     }
 

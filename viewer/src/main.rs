@@ -159,6 +159,10 @@ struct Cli {
     /// The morph's weight of the second terrain, 0..1.
     #[arg(long, default_value_t = 0.5)]
     morph_weight: f32,
+    /// Animate the morph (with --morph-seed): the core's MorphInterpolator on an Alpha, 0 → 1 → 0 every SECONDS
+    /// (0.2 to 3600).
+    #[arg(long, value_name = "SECONDS")]
+    morph_animate: Option<f32>,
     /// Anti-aliasing: auto (4× MSAA on a GPU, none on a software rasteriser, where it costs 3× the frame time),
     /// on (4× wherever supported) or off.
     #[arg(long, value_enum, default_value = "auto")]
@@ -312,6 +316,14 @@ fn ramp(text: &str) -> Result<terrain::grid::ColorRamp, String> {
 }
 
 fn params(cli: &Cli) -> Result<DemoParams, String> {
+    if let Some(p) = cli.morph_animate
+        && !(p.is_finite() && (0.2..=3600.0).contains(&p))
+    {
+        return Err(format!("--morph-animate {p} is outside 0.2..3600 seconds"));
+    }
+    if cli.morph_animate.is_some() && cli.morph_seed.is_none() {
+        return Err("--morph-animate needs --morph-seed (the terrain to morph to)".into());
+    }
     if !(0.0..=1.0).contains(&cli.morph_weight) {
         return Err(format!("--morph-weight {} is outside 0..1", cli.morph_weight));
     }
@@ -355,6 +367,8 @@ fn params(cli: &Cli) -> Result<DemoParams, String> {
         },
         morph_seed: cli.morph_seed,
         morph_weight: cli.morph_weight,
+        morph_animate: cli.morph_animate.is_some(),
+        morph_period_s: cli.morph_animate.unwrap_or(8.0),
         water: water(cli)?,
     })
 }

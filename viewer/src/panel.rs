@@ -249,7 +249,18 @@ fn tools_section(ui: &mut egui::Ui, params: &mut DemoParams, status: &PanelStatu
         ui.add_enabled(morph, egui::DragValue::new(&mut seed));
         params.morph_seed = morph.then_some(seed);
     });
-    ui.add_enabled(morph, egui::Slider::new(&mut params.morph_weight, 0.0..=1.0).text("morph"));
+    ui.add_enabled(
+        morph && !params.morph_animate,
+        egui::Slider::new(&mut params.morph_weight, 0.0..=1.0).text("morph"),
+    );
+    ui.horizontal(|ui| {
+        // The thesis's animated morph: the core's MorphInterpolator on an Alpha, 0 → 1 → 0.
+        ui.add_enabled(morph, egui::Checkbox::new(&mut params.morph_animate, "animate (Alpha)"));
+        ui.add_enabled(
+            morph && params.morph_animate,
+            egui::DragValue::new(&mut params.morph_period_s).range(0.2..=3600.0).suffix(" s a cycle"),
+        );
+    });
     let id = egui::Id::unique("terrain file");
     let mut path: String = ui
         .data_mut(|d| d.get_temp::<String>(id))

@@ -63,6 +63,25 @@ fn record_and_gif_keep_every_frame() {
 }
 
 #[test]
+fn an_animated_morph_moves_the_terrain_between_frames() {
+    // `--morph-animate 2`: 0 → 1 → 0 every 2 s of the universe clock (headless frames are 16 ms apart), so after
+    // 40 frames the weight is about 0.64; the still morph at weight 0 shows the first terrain.
+    let dir = std::env::temp_dir().join(format!("viewer-morph-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (still, animated, again) = (dir.join("still.png"), dir.join("animated.png"), dir.join("again.png"));
+    let morph = ["--morph-seed", "3", "--morph-weight", "0", "--frames", "40"];
+    assert!(headless(&morph, &still).status.success());
+    let run = headless(&[&morph[..], &["--morph-animate", "2"]].concat(), &animated);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(headless(&[&morph[..], &["--morph-animate", "2"]].concat(), &again).status.success());
+    let img = |p: &std::path::Path| image::open(p).unwrap().to_rgba8();
+    let differing = img(&still).pixels().zip(img(&animated).pixels()).filter(|(a, b)| a != b).count();
+    assert!(differing > 1000, "the animated terrain moved: {differing} pixels");
+    assert_eq!(img(&animated), img(&again), "the same frames on the same clock");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn bad_parameters_are_errors_not_panics() {
     let out = std::env::temp_dir().join(format!("viewer-bad-{}.png", std::process::id()));
     for (args, message) in [
@@ -72,6 +91,9 @@ fn bad_parameters_are_errors_not_panics() {
         (&["--gif", "/nonexistent-dir/x.gif"][..], "/nonexistent-dir/x.gif"),
         (&["--interact", "0"][..], "--interact"),
         (&["--morph-seed", "3", "--morph-weight", "1.5"][..], "--morph-weight"),
+        (&["--morph-seed", "3", "--morph-animate", "0.01"][..], "--morph-animate"),
+        (&["--morph-seed", "3", "--morph-animate", "NaN"][..], "--morph-animate"),
+        (&["--morph-animate", "5"][..], "--morph-animate"),
         (&["--msaa", "often"][..], "--msaa"),
         (&["--ramp", "0:zz0000,1:ffffff"][..], "--ramp"),
         (&["--ramp", "1.5:ff0000"][..], "--ramp"),
