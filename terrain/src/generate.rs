@@ -106,6 +106,13 @@ fn uniform(rng: &mut ChaCha8Rng) -> f32 {
 /// assert_ne!(a, d);
 /// ```
 pub fn generate(params: &FractalParams) -> Result<HeightMap> {
+    generate_with_progress(params, &mut |_, _| {})
+}
+
+/// [`generate`], telling `progress` how far it is after each row of each level: `progress(done, total)` in units
+/// of the squares (midpoint) or points (diamond-square) a level sets, `done` rising to `total` (a progress bar's
+/// position and length). The terrain is the same as `generate`'s.
+pub fn generate_with_progress(params: &FractalParams, progress: &mut dyn FnMut(u64, u64)) -> Result<HeightMap> {
     params.check()?;
     let n = params.size();
     let mut h = vec![0.0f32; n * n];
@@ -115,14 +122,43 @@ pub fn generate(params: &FractalParams) -> Result<HeightMap> {
     h[(n - 1) * n] = c[2];
     h[n * n - 1] = c[3];
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let total = work(n, params.method);
+    let mut done = 0u64;
+    let mut tick = |units: u64| {
+        done += units;
+        progress(done, total);
+    };
     match params.method {
-        FractalMethod::Midpoint => midpoint(&mut h, n, params, &mut rng),
-        FractalMethod::DiamondSquare => diamond_square(&mut h, n, params, &mut rng),
+        FractalMethod::Midpoint => midpoint(&mut h, n, params, &mut rng, &mut tick),
+        FractalMethod::DiamondSquare => diamond_square(&mut h, n, params, &mut rng, &mut tick),
     }
     HeightMap::new(n, n, h, params.cell_size)
 }
 
-fn midpoint(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8Rng) {
+/// The units of work `generate_with_progress` reports for a map of side `n`: per level, the squares (midpoint) or
+/// the points set by both steps (diamond-square).
+fn work(n: usize, method: FractalMethod) -> u64 {
+    let mut total = 0u64;
+    let mut side = n - 1;
+    while side > 1 {
+        let half = side / 2;
+        let across = ((n - 1) / side) as u64;
+        total += across * across;
+        if method == FractalMethod::DiamondSquare {
+            total += (0..n).step_by(half).map(|y| square_row_points(n, y, half, side) as u64).sum::<u64>();
+        }
+        side = half;
+    }
+    total
+}
+
+/// The points of row `y` of a diamond-square level's square step.
+fn square_row_points(n: usize, y: usize, half: usize, side: usize) -> usize {
+    let start = if (y / half).is_multiple_of(2) { half } else { 0 };
+    (start..n).step_by(side).len()
+}
+
+fn midpoint(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8Rng, tick: &mut dyn FnMut(u64)) {
     let mut set = vec![false; n * n];
     for i in [0, n - 1, (n - 1) * n, n * n - 1] {
         set[i] = true;
@@ -150,13 +186,14 @@ fn midpoint(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8Rng) {
                     }
                 }
             }
+            tick(((n - 1) / side) as u64);
         }
         amp *= p.roughness;
         side = half;
     }
 }
 
-fn diamond_square(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8Rng) {
+fn diamond_square(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8Rng, tick: &mut dyn FnMut(u64)) {
     let mut amp = p.amplitude;
     let mut side = n - 1;
     while side > 1 {
@@ -170,6 +207,7 @@ fn diamond_square(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8R
                     * 0.25;
                 h[y * n + x] = mean + uniform(rng) * amp;
             }
+            tick(((n - 1) / side) as u64);
         }
         for y in (0..n).step_by(half) {
             let start = if (y / half).is_multiple_of(2) { half } else { 0 };
@@ -194,6 +232,7 @@ fn diamond_square(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8R
                 }
                 h[y * n + x] = sum / count + uniform(rng) * amp;
             }
+            tick(square_row_points(n, y, half, side) as u64);
         }
         amp *= p.roughness;
         side = half;
@@ -202,6 +241,20 @@ fn diamond_square(h: &mut [f32], n: usize, p: &FractalParams, rng: &mut ChaCha8R
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn progress_rises_to_its_total_and_the_terrain_is_the_same() {
+        for method in [FractalMethod::Midpoint, FractalMethod::DiamondSquare] {
+            let p = FractalParams { method, ..FractalParams::new(6, 3) };
+            let mut seen: Vec<(u64, u64)> = Vec::new();
+            let map = generate_with_progress(&p, &mut |d, t| seen.push((d, t))).unwrap();
+            assert_eq!(map, generate(&p).unwrap(), "{method:?}");
+            let total = seen[0].1;
+            assert!(seen.len() > 6, "{method:?}: reported row by row ({} times)", seen.len());
+            assert!(seen.windows(2).all(|w| w[0].0 < w[1].0 && w[1].1 == total), "{method:?}: rising");
+            assert_eq!(seen.last().unwrap().0, total, "{method:?}: ends at its total");
+        }
+    }
     use super::*;
 
     #[test]

@@ -18,5 +18,5 @@ pub mod morphology;
 pub mod watershed;
 
 pub use error::{Result, TerrainError};
-pub use generate::{FractalMethod, FractalParams, generate};
+pub use generate::{FractalMethod, FractalParams, generate, generate_with_progress};
 pub use heightmap::HeightMap;

@@ -124,11 +124,34 @@ enum Command {
     },
 }
 
-fn spinner(msg: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new_spinner();
-    pb.set_message(msg.to_string());
+/// The steps of a command, counted ("filtering (2/3)") with a spinner while each runs: `next` starts the next.
+fn stages(count: u64, first: &str) -> indicatif::ProgressBar {
+    let style = indicatif::ProgressStyle::with_template("{spinner} {msg} ({pos}/{len})")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner());
+    // Cleared when finished or dropped (an error then prints on a clean line).
+    let pb = indicatif::ProgressBar::new(count)
+        .with_style(style)
+        .with_message(first.to_string())
+        .with_finish(indicatif::ProgressFinish::AndClear);
+    pb.set_position(1);
     pb.enable_steady_tick(Duration::from_millis(100));
     pb
+}
+
+/// Starts the next of a command's steps.
+fn next(pb: &indicatif::ProgressBar, step: &str) {
+    pb.inc(1);
+    pb.set_message(step.to_string());
+}
+
+/// A bar of real progress: `len` units of the step `msg`.
+fn bar(msg: &str, len: u64) -> indicatif::ProgressBar {
+    let style = indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {percent:>3}%, {eta} left")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    indicatif::ProgressBar::new(len)
+        .with_style(style)
+        .with_message(msg.to_string())
+        .with_finish(indicatif::ProgressFinish::AndClear)
 }
 
 fn run(cli: Cli) -> Result<String, TerrainError> {
@@ -148,8 +171,12 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
                 generate(&params)?;
                 io::save_params(&params, &out)?;
             } else {
-                let pb = spinner("generating");
-                let map = generate(&params)?;
+                // Real progress: the generator reports each row of each level.
+                let pb = bar("generating", 1);
+                let map = terrain::generate_with_progress(&params, &mut |done, total| {
+                    pb.set_length(total);
+                    pb.set_position(done);
+                })?;
                 pb.finish_and_clear();
                 io::save(&map, &out).map_err(|e| match e {
                     TerrainError::UnknownFormat { path, .. } => {
@@ -163,17 +190,20 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
         Command::Filter { op, se, input, output } => {
             let op: MorphOp = op.parse()?;
             let se: StructuringElement = se.parse()?;
+            let pb = stages(3, "reading");
             let map = load(&input)?;
-            let pb = spinner("filtering");
+            next(&pb, "filtering");
             let out = apply(&map, op, &se)?;
-            pb.finish_and_clear();
+            next(&pb, "writing");
             io::save(&out, &output)?;
+            pb.finish_and_clear();
             Ok(format!("wrote {}", output.display()))
         }
         Command::Watershed { input, out, method, steepest, lines } => {
             use terrain::watershed::{Connectivity, Drain, flood_watershed, rain_watershed, watershed_lines};
+            let pb = stages(3, "reading");
             let m = load(&input)?;
-            let pb = spinner("segmenting");
+            next(&pb, "segmenting");
             let labels = match method.as_str() {
                 "rain" => rain_watershed(&m, if steepest { Drain::Steepest } else { Drain::Lowest }).0,
                 "flood" => flood_watershed(&m, None, Connectivity::Eight)?,
@@ -184,42 +214,52 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
                     });
                 }
             };
-            pb.finish_and_clear();
+            next(&pb, "writing");
             let basins = labels.iter().max().copied().unwrap_or(0);
             io::save(&m.with_data(labels.iter().map(|l| *l as f32).collect())?, &out)?;
             if let Some(path) = lines {
                 let l = watershed_lines(&labels, m.width());
                 io::save(&m.with_data(l.iter().map(|b| *b as u8 as f32).collect())?, &path)?;
             }
+            pb.finish_and_clear();
             Ok(format!("{basins} basins; wrote {}", out.display()))
         }
         Command::Fill { input, out } => {
+            let pb = stages(4, "reading");
             let m = load(&input)?;
             // One fill serves the output and the list of lakes.
+            next(&pb, "filling");
             let filled = terrain::depressions::fill_depressions(&m);
+            next(&pb, "listing depressions");
             let lakes = terrain::depressions::depressions_in(&m, &filled)?;
+            next(&pb, "writing");
             io::save(&filled, &out)?;
+            pb.finish_and_clear();
             let volume: f64 = lakes.iter().map(|d| d.volume).sum();
             Ok(format!("{} depressions, {volume:.3} of water when full; wrote {}", lakes.len(), out.display()))
         }
         Command::D8 { input, out, encoding } => {
             let encoding: terrain::d8_codes::D8Encoding = encoding.parse()?;
+            let pb = stages(3, "reading");
             let m = load(&input)?;
-            let pb = spinner("directing");
+            next(&pb, "directing");
             let to = terrain::depressions::d8_directions(&m);
             let codes = terrain::d8_codes::d8_codes(&to, m.width(), encoding)?;
-            pb.finish_and_clear();
+            next(&pb, "writing");
             let outlets = (0..to.len()).filter(|&i| to[i] == i && !m.nodata().is_some_and(|k| k[i])).count();
             io::save(&m.with_data(codes.iter().map(|c| *c as f32).collect())?, &out)?;
+            pb.finish_and_clear();
             Ok(format!("{outlets} cells without a downstream neighbour; wrote {}", out.display()))
         }
         Command::Accumulation { input, out } => {
+            let pb = stages(3, "reading");
             let m = load(&input)?;
-            let pb = spinner("accumulating");
+            next(&pb, "accumulating");
             let acc = terrain::depressions::flow_accumulation(&m);
-            pb.finish_and_clear();
+            next(&pb, "writing");
             let most = acc.iter().copied().max().unwrap_or(0);
             io::save(&m.with_data(acc.iter().map(|a| *a as f32).collect())?, &out)?;
+            pb.finish_and_clear();
             Ok(format!("at most {most} cells through one cell; wrote {}", out.display()))
         }
         Command::Info { input } => {

@@ -295,9 +295,21 @@ fn run(cli: Cli) -> Result<String> {
             };
             let steps = (seconds / dt).round().max(1.0) as u64;
             let mut step_seconds = 0.0;
-            for _ in 0..steps {
+            // Real progress: simulated time against the run's, with the live drops (drawn a few times a second;
+            // indicatif hides it when standard error is not a terminal, so scripts see only the last line).
+            let bar = indicatif::ProgressBar::new(steps)
+                .with_style(
+                    indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} steps, {eta} left")
+                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                )
+                .with_finish(indicatif::ProgressFinish::AndClear);
+            for k in 0..steps {
                 let r = sim.step(&mut positions, dt)?;
                 step_seconds += r.seconds;
+                bar.set_position(k + 1);
+                if k % 16 == 0 {
+                    bar.set_message(format!("raining: t = {:.2} s, {} drops", sim.time(), r.live));
+                }
                 if let (Some(w), Some(p)) = (csv.as_mut(), stats.as_ref()) {
                     let b = sim.balance();
                     writeln!(
@@ -315,6 +327,7 @@ fn run(cli: Cli) -> Result<String> {
                     .map_err(|e| file_error(p, e))?;
                 }
             }
+            bar.finish_and_clear();
             if let (Some(mut w), Some(p)) = (csv, stats.as_ref()) {
                 w.flush().map_err(|e| file_error(p, e))?;
             }
