@@ -58,28 +58,42 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
     let mut seen = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
     let mut labels = vec![0u32; w * h];
     let mut minima = Vec::new();
+    // Each cell's neighbours compared once, rows in parallel: most cells have a lower neighbour and no equal one,
+    // and are settled without a flood.
+    let flags = neighbour_flags(f, w, h, nodata, c);
     // One region and one queue for all starts (most regions are one cell).
     let (mut region, mut queue) = (Vec::new(), VecDeque::new());
     for start in 0..w * h {
         if seen[start] {
             continue;
         }
-        // Flood the flat region of `start`, noting whether any neighbour is lower.
         let v = f[start];
+        seen[start] = true;
+        if flags[start] & EQUAL == 0 {
+            // A region of one cell: a minimum when no neighbour is lower.
+            if flags[start] & LOWER == 0 {
+                let k = minima.len() as u32 + 1;
+                labels[start] = k;
+                minima.push(Minimum { height: v, cells: vec![(start % w, start / w)] });
+            }
+            continue;
+        }
+        // Flood the flat region of `start`, noting whether any of its cells has a lower neighbour.
         region.clear();
         region.push(start);
         queue.clear();
         queue.push_back(start);
-        seen[start] = true;
         let mut minimum = true;
         while let Some(i) = queue.pop_front() {
+            minimum &= flags[i] & LOWER == 0;
+            if flags[i] & EQUAL == 0 {
+                continue;
+            }
             for j in neighbours(w, h, i, c) {
                 if nodata.is_some_and(|m| m[j]) {
                     continue;
                 }
-                if f[j] < v {
-                    minimum = false;
-                } else if f[j] == v && !seen[j] {
+                if f[j] == v && !seen[j] {
                     seen[j] = true;
                     region.push(j);
                     queue.push_back(j);
@@ -96,6 +110,38 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
         }
     }
     (minima, labels)
+}
+
+/// [`neighbour_flags`]: a data neighbour is strictly lower.
+const LOWER: u8 = 1;
+/// [`neighbour_flags`]: a data neighbour has the same height.
+const EQUAL: u8 = 2;
+
+/// Per cell, whether a data neighbour under `c` is lower ([`LOWER`]) or as high ([`EQUAL`]); rows in parallel.
+fn neighbour_flags(f: &[f32], w: usize, h: usize, nodata: Option<&[bool]>, c: Connectivity) -> Vec<u8> {
+    use rayon::prelude::*;
+    let mut flags = vec![0u8; w * h];
+    let offsets = c.offsets();
+    flags.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
+        for (x, out) in row.iter_mut().enumerate() {
+            let v = f[y * w + x];
+            let mut bits = 0u8;
+            for &(dx, dy) in offsets {
+                let (xx, yy) = (x as isize + dx, y as isize + dy);
+                if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                    continue;
+                }
+                let j = yy as usize * w + xx as usize;
+                if nodata.is_some_and(|m| m[j]) {
+                    continue;
+                }
+                let u = f[j];
+                bits |= (u < v) as u8 * LOWER | (u == v) as u8 * EQUAL;
+            }
+            *out = bits;
+        }
+    });
+    flags
 }
 
 /// How a cell picks where rain runs.
