@@ -136,7 +136,7 @@ fn neighbour_flags(f: &[f32], w: usize, h: usize, nodata: Option<&[bool]>, c: Co
                     continue;
                 }
                 let u = f[j];
-                bits |= (u < v) as u8 * LOWER | (u == v) as u8 * EQUAL;
+                bits |= ((u < v) as u8 * LOWER) | ((u == v) as u8 * EQUAL);
             }
             *out = bits;
         }
