@@ -190,3 +190,72 @@ fn chunks_take_per_vertex_colours_of_the_right_length_only() {
     assert_eq!(g.data().color(1).map(|c| c.truncate()), Some(Vec3::new(tree.nodes()[0].step as f32, 0.0, 0.0)));
     assert!(TerrainLod::attach(&mut u, map, tree, colors, app, LodParams { pixel_error: 0.0, ..p }, b).is_err());
 }
+
+/// Geomorphing: a chunk chosen just past its parent's split shows the parent's surface (nothing pops), half-way
+/// through its morph range it shows half of its own detail, and well inside its level its own heights; with morphing
+/// off, the new chunks show their own heights at once (the pop).
+#[test]
+fn chunks_morph_from_their_parents_surface_to_their_own() {
+    for morph in [true, false] {
+        // A 9 × 9 plane with a spike at (2, 2): a sample of the step-2 chunks, not of the root's step 4.
+        let mut data = vec![0.0f32; 81];
+        data[2 * 9 + 2] = 5.0;
+        let map = HeightMap::new(9, 9, data, 1.0).unwrap();
+        let tree = ChunkTree::new(&map, 2).unwrap();
+        let mut u = VirtualUniverse::new();
+        let root = u.new_branch_group();
+        let eye = u.new_transform_group(Transform3D::IDENTITY);
+        u.set_capability(eye, Capability::AllowTransformWrite).unwrap();
+        let vp = u.new_view_platform(ViewPlatform { activation_radius: 1e7 }).unwrap();
+        u.add_child(eye, vp).unwrap();
+        u.add_child(root, eye).unwrap();
+        let view = View { view_platform: Some(vp), back_clip_distance: 1e7, ..View::default() };
+        let ppr = 1280.0 / (2.0 * (view.field_of_view * 0.5).tan());
+        u.add_view(view).unwrap();
+        let app = u.add_appearance(Appearance::new());
+        let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, 1e7).unwrap().into();
+        let colors = VertexColors::Ramp(ColorRamp::default());
+        let params = LodParams { morph, ..LodParams::default() };
+        let (lod, group, _) = TerrainLod::attach(&mut u, map, tree, colors, app, params, everywhere).unwrap();
+        u.add_child(root, group).unwrap();
+        u.add_branch_graph(u.default_locale(), root).unwrap();
+        // The drawn height at (2, 2): the highest vertex there (skirts hang below).
+        let drawn = |u: &VirtualUniverse| {
+            let mut top = f32::NEG_INFINITY;
+            u.for_each_instance(|i| {
+                if let Ok(NodeKind::Shape3D(s)) = u.node_kind(i.node) {
+                    let g = u.geometry(s.geometries[0]).unwrap();
+                    for k in 0..g.vertex_count() {
+                        let p = g.data().coordinate(k);
+                        if (p.x - 2.0).abs() < 1e-6 && (p.z - 2.0).abs() < 1e-6 {
+                            top = top.max(p.y);
+                        }
+                    }
+                }
+            });
+            top
+        };
+        // Straight above the centre the root's box (heights 0..5) is `height − 5` away, so its error of 5 is seen
+        // as 5·ppr/(height − 5) pixels, its children's (2.5) as half that: past 1 pixel the root splits.
+        let steps: &[(f32, f32)] = if morph {
+            &[(1.01, 0.0), (1.5, 2.5), (100.0, 5.0), (1.5, 2.5), (1.01, 0.0)]
+        } else {
+            &[(1.01, 5.0), (1.5, 5.0)]
+        };
+        let mut t = 0;
+        for &(root_pixels, want) in steps {
+            let height = 5.0 + 5.0 * ppr / root_pixels;
+            u.set_transform(eye, Transform3D::from_translation(Vec3::new(4.0, height, 4.0)).unwrap()).unwrap();
+            for _ in 0..2 {
+                u.tick(t, &[]).unwrap();
+                t += 16;
+            }
+            let got = drawn(&u);
+            assert!(
+                (got - want).abs() < 1e-4,
+                "morph {morph}, the root seen as {root_pixels} px: height {got} at the spike, not {want}"
+            );
+        }
+        assert_eq!(lod.borrow().stats().morphed > 0, morph);
+    }
+}

@@ -1,7 +1,9 @@
 //! Terrain by level of detail: a quadtree of chunks ([`ChunkTree`]) whose levels sample the grid every 1, 2, 4, …
 //! cells, each node knowing the largest height error its samples make; a view draws the coarsest nodes whose error
 //! stays within a pixel ([`ChunkTree::select`]), and [`TerrainLod`] keeps the scene's chunks to that choice every
-//! frame. Skirts hang from the chunks' inner edges so that neighbours of different levels leave no crack.
+//! frame. Skirts hang from the chunks' inner edges so that neighbours of different levels leave no crack, and a
+//! chunk morphs from its parent's surface to its own heights over a pixel of its parent's error, so that a change
+//! of level does not pop.
 //!
 //! ```
 //! use terrain::lod::ChunkTree;

@@ -38,13 +38,20 @@ pub struct LodParams {
     pub pixel_error: f32,
     /// Chunks kept detached for later beyond those drawn.
     pub cache: usize,
+    /// Chunks morph between levels (CDLOD's geomorphing): a chunk just chosen in place of its parent shows the
+    /// parent's surface and takes on its own heights as the parent's error, seen from the eye, grows from one to
+    /// two times `pixel_error`, in sixteenths, so that a change of level never pops.
+    pub morph: bool,
 }
 
 impl Default for LodParams {
     fn default() -> Self {
-        LodParams { chunk: 64, pixel_error: 1.0, cache: 256 }
+        LodParams { chunk: 64, pixel_error: 1.0, cache: 256, morph: true }
     }
 }
+
+/// Morph steps between a chunk's own heights (0) and its parent's surface (`MORPH_STEPS`).
+const MORPH_STEPS: u8 = 16;
 
 /// What the last update drew and did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -57,11 +64,19 @@ pub struct LodStats {
     pub built: usize,
     /// Chunks deleted past the cache budget so far.
     pub evicted: usize,
+    /// Chunk heights rewritten for a new morph step so far.
+    pub morphed: usize,
 }
 
 struct Chunk {
     branch: NodeId,
     geometry: GeometryId,
+    /// Its own coordinates (three floats a vertex) and its vertices' heights on its parent's surface (`None`: the
+    /// root, or morphing off).
+    own: Vec<f32>,
+    parent: Option<Vec<f32>>,
+    /// The morph step shown (0: its own heights).
+    morph: u8,
     triangles: usize,
     attached: bool,
     used: u64,
@@ -201,6 +216,26 @@ impl TerrainLod {
             }
             let chunk = self.chunks.get_mut(&id).expect("made above");
             chunk.used = frame;
+            // Geomorphing: towards the parent's surface while the parent's own error would still nearly do.
+            let step = match (&chunk.parent, self.tree.parent_pixels(id, eye, pixels_per_radian)) {
+                (Some(_), Some(e)) => {
+                    let k = (2.0 - e / self.params.pixel_error).clamp(0.0, 1.0);
+                    (k * MORPH_STEPS as f32).round() as u8
+                }
+                _ => 0,
+            };
+            if step != chunk.morph
+                && let Some(parent) = &chunk.parent
+            {
+                let k = step as f32 / MORPH_STEPS as f32;
+                let mut coords = chunk.own.clone();
+                for (y, target) in coords.iter_mut().skip(1).step_by(3).zip(parent) {
+                    *y += (target - *y) * k;
+                }
+                u.set_coordinates(chunk.geometry, 0, &coords).map_err(scene)?;
+                chunk.morph = step;
+                self.stats.morphed += 1;
+            }
             if !chunk.attached {
                 u.add_child(self.group, chunk.branch).map_err(scene)?;
                 chunk.attached = true;
@@ -244,13 +279,21 @@ impl TerrainLod {
             }
         };
         let triangles = g.indices().map_or(0, |i| i.len() / 3);
+        let parent = if self.params.morph { self.tree.parent_heights(&self.map, id, lo, &g) } else { None };
+        let own =
+            if parent.is_some() { g.data().coordinates().map(<[f32]>::to_vec).unwrap_or_default() } else { Vec::new() };
+        let parent = parent.filter(|_| own.len() == 3 * g.vertex_count());
+        let mut g = g;
+        if parent.is_some() {
+            g.set_capability(Capability::AllowCoordinateWrite).map_err(scene)?;
+        }
         let geometry = u.add_geometry(g);
         let shape = u.new_shape(&[geometry], Some(self.appearance)).map_err(scene)?;
         let branch = u.new_branch_group();
         u.set_capability(branch, Capability::AllowDetach).map_err(scene)?;
         u.add_child(branch, shape).map_err(scene)?;
         self.stats.built += 1;
-        Ok(Chunk { branch, geometry, triangles, attached: false, used: frame })
+        Ok(Chunk { branch, geometry, own, parent, morph: 0, triangles, attached: false, used: frame })
     }
 
     /// Deletes every chunk and its geometry (before the terrain is replaced).

@@ -322,6 +322,61 @@ impl ChunkTree {
         crate::mesh::indexed_triangles(coords, normals, colors, indices, "chunk")
     }
 
+    /// The heights the vertices of `geometry` (node `id`'s, as [`geometry`](Self::geometry) made it) take on the
+    /// node's parent's sampled surface, skirts keeping their depth: what a chunk morphs to as the view nears the
+    /// distance where its parent takes its place, so that a change of level does not pop. `None` for the root; a
+    /// vertex whose parent cell touches nodata keeps its own height.
+    pub fn parent_heights(&self, map: &HeightMap, id: u32, lo: f32, geometry: &GeometryArray) -> Option<Vec<f32>> {
+        let n = self.nodes.get(id as usize)?;
+        let parent = &self.nodes[n.parent? as usize];
+        let (pxs, pys) = self.sample_grid(parent);
+        let nodata = map.nodata();
+        let w = self.width;
+        let bad = |x: usize, y: usize| nodata.is_some_and(|m| m[y * w + x]);
+        let own = |x: usize, y: usize| if bad(x, y) { lo } else { map.at(x, y) };
+        // The parent's sample interval holding `v` (its samples number at least two).
+        let interval = |s: &[usize], v: usize| {
+            let k = s.partition_point(|&a| a <= v).saturating_sub(1).min(s.len() - 2);
+            (s[k], s[k + 1])
+        };
+        let d = geometry.data();
+        let c = self.cell;
+        let heights = (0..geometry.vertex_count())
+            .map(|i| {
+                let p = d.coordinate(i);
+                let (x, y) =
+                    (((p.x / c).round() as usize).min(w - 1), ((p.z / c).round() as usize).min(self.height - 1));
+                let ((ax, bx), (ay, by)) = (interval(&pxs, x), interval(&pys, y));
+                if [(ax, ay), (bx, ay), (ax, by), (bx, by), (x, y)].iter().any(|&(x, y)| bad(x, y)) {
+                    return p.y;
+                }
+                let (h00, h10, h01, h11) = (map.at(ax, ay), map.at(bx, ay), map.at(ax, by), map.at(bx, by));
+                let fx = (x - ax) as f32 / (bx - ax) as f32;
+                let fz = (y - ay) as f32 / (by - ay) as f32;
+                // The grid's split, as `own_error` samples it.
+                let surface = if fz >= fx {
+                    h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx
+                } else {
+                    h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz
+                };
+                // A skirt vertex hangs below its edge vertex: it keeps that depth.
+                surface - (own(x, y) - p.y)
+            })
+            .collect();
+        Some(heights)
+    }
+
+    /// The error of node `id`'s parent seen from `eye` (pixels, as [`select`](Self::select) measures it; for a
+    /// parallel view, `eye` not finite and `pixels_per_radian` pixels a height unit); `None` for the root.
+    pub fn parent_pixels(&self, id: u32, eye: Vec3, pixels_per_radian: f32) -> Option<f32> {
+        let parent = &self.nodes[self.nodes.get(id as usize)?.parent? as usize];
+        Some(if eye.is_finite() {
+            parent.error * pixels_per_radian / self.distance(parent, eye).max(1e-6)
+        } else {
+            parent.error * pixels_per_radian
+        })
+    }
+
     /// How deep a node's skirt hangs: its grandparent's error (the coarsest neighbour a view's selection puts beside
     /// it is rarely more than two levels up), at least its own and a hundredth of a cell.
     pub fn skirt(&self, id: u32) -> f32 {
