@@ -124,28 +124,41 @@ fn nodata_cells_stay_outside_every_chunk() {
     }
 }
 
+/// A live universe with a view on a writable eye TransformGroup, and `map`'s level-of-detail terrain attached:
+/// the universe, the eye, the terrain, its Group and the view's pixels per radian at the terrain's 1280 pixels.
+fn lod_scene(
+    map: HeightMap,
+    tree: ChunkTree,
+    params: LodParams,
+    reach: f32,
+) -> (VirtualUniverse, NodeId, std::rc::Rc<std::cell::RefCell<TerrainLod>>, NodeId, f32) {
+    let mut u = VirtualUniverse::new();
+    let root = u.new_branch_group();
+    let eye = u.new_transform_group(Transform3D::IDENTITY);
+    u.set_capability(eye, Capability::AllowTransformWrite).unwrap();
+    let vp = u.new_view_platform(ViewPlatform { activation_radius: reach }).unwrap();
+    u.add_child(eye, vp).unwrap();
+    u.add_child(root, eye).unwrap();
+    let view = View { view_platform: Some(vp), back_clip_distance: reach, ..View::default() };
+    let ppr = 1280.0 / (2.0 * (view.field_of_view * 0.5).tan());
+    u.add_view(view).unwrap();
+    let app = u.add_appearance(Appearance::new());
+    let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, reach).unwrap().into();
+    let colors = VertexColors::Ramp(ColorRamp::default());
+    let (lod, group, _) = TerrainLod::attach(&mut u, map, tree, colors, app, params, everywhere).unwrap();
+    u.add_child(root, group).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    (u, eye, lod, group, ppr)
+}
+
 /// In a universe: the Behavior attaches the view's chunks every frame, fewer from farther away, and deletes chunks
 /// past the cache budget with their geometry.
 #[test]
 fn the_scene_follows_the_view_within_its_budget() {
     let map = generate(&FractalParams::new(8, 4)).unwrap(); // 257²
     let tree = ChunkTree::new(&map, 16).unwrap();
-    let mut u = VirtualUniverse::new();
-    let root = u.new_branch_group();
-    let eye = u.new_transform_group(Transform3D::IDENTITY);
-    u.set_capability(eye, Capability::AllowTransformWrite).unwrap();
-    let vp = u.new_view_platform(ViewPlatform { activation_radius: 1e5 }).unwrap();
-    u.add_child(eye, vp).unwrap();
-    u.add_child(root, eye).unwrap();
-    u.add_view(View { view_platform: Some(vp), back_clip_distance: 1e5, ..View::default() }).unwrap();
-    let app = u.add_appearance(Appearance::new());
-    let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, 1e5).unwrap().into();
     let params = LodParams { cache: 4, ..LodParams::default() };
-    let (lod, group, _) =
-        TerrainLod::attach(&mut u, map, tree, VertexColors::Ramp(ColorRamp::default()), app, params, everywhere)
-            .unwrap();
-    u.add_child(root, group).unwrap();
-    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let (mut u, eye, lod, group, _) = lod_scene(map, tree, params, 1e5);
     let place = |u: &mut VirtualUniverse, p: Vec3| {
         let t = glam::camera::rh::view::look_at_mat4(p, Vec3::new(128.0, 0.0, 128.0), Vec3::Y).inverse();
         u.set_transform(eye, Transform3D::from_mat4(t).unwrap()).unwrap();
@@ -202,23 +215,7 @@ fn chunks_morph_from_their_parents_surface_to_their_own() {
         data[2 * 9 + 2] = 5.0;
         let map = HeightMap::new(9, 9, data, 1.0).unwrap();
         let tree = ChunkTree::new(&map, 2).unwrap();
-        let mut u = VirtualUniverse::new();
-        let root = u.new_branch_group();
-        let eye = u.new_transform_group(Transform3D::IDENTITY);
-        u.set_capability(eye, Capability::AllowTransformWrite).unwrap();
-        let vp = u.new_view_platform(ViewPlatform { activation_radius: 1e7 }).unwrap();
-        u.add_child(eye, vp).unwrap();
-        u.add_child(root, eye).unwrap();
-        let view = View { view_platform: Some(vp), back_clip_distance: 1e7, ..View::default() };
-        let ppr = 1280.0 / (2.0 * (view.field_of_view * 0.5).tan());
-        u.add_view(view).unwrap();
-        let app = u.add_appearance(Appearance::new());
-        let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, 1e7).unwrap().into();
-        let colors = VertexColors::Ramp(ColorRamp::default());
-        let params = LodParams { morph, ..LodParams::default() };
-        let (lod, group, _) = TerrainLod::attach(&mut u, map, tree, colors, app, params, everywhere).unwrap();
-        u.add_child(root, group).unwrap();
-        u.add_branch_graph(u.default_locale(), root).unwrap();
+        let (mut u, eye, lod, _, ppr) = lod_scene(map, tree, LodParams { morph, ..LodParams::default() }, 1e7);
         // The drawn height at (2, 2): the highest vertex there (skirts hang below).
         let drawn = |u: &VirtualUniverse| {
             let mut top = f32::NEG_INFINITY;

@@ -542,6 +542,8 @@ impl Renderer {
         self.max_buffer_bytes = bytes.clamp(1024, self.max_buffer_bytes.max(1024));
         self.meshes.clear();
         self.last_key = None;
+        // The last prepared frame draws meshes just freed: it is not replayed.
+        self.last_frame = None;
     }
 
     /// A GPU buffer holding `bytes`.
@@ -810,6 +812,10 @@ impl Renderer {
     pub fn draw(&mut self, u: &mut VirtualUniverse, view: Option<ViewId>) -> Result<(), ViewerError> {
         self.stats = RenderStats::default();
         let changed = self.use_universe(u);
+        if changed {
+            // Its meshes may have been freed: the last prepared frame is not replayed.
+            self.last_frame = None;
+        }
         u.update();
         let aspect = self.width as f32 / self.height as f32;
         let view = view.or_else(|| u.views().next().map(|(id, _)| id));
@@ -841,8 +847,7 @@ impl Renderer {
             msaa: self.msaa_color.is_some(),
             shadows: self.shadows,
         };
-        if !changed
-            && self.last_key == Some(key)
+        if self.last_key == Some(key)
             && let Some(frame) = self.last_frame.take()
         {
             self.stats = RenderStats { draw_calls: 0, bytes_uploaded: 0, ..self.last_stats };

@@ -128,7 +128,7 @@ impl ChunkTree {
                 if corner.iter().any(|&(x, y)| bad(x, y)) {
                     continue;
                 }
-                let (h00, h10, h01, h11) = (map.at(ax, ay), map.at(bx, ay), map.at(ax, by), map.at(bx, by));
+                let corners = corner.map(|(x, y)| map.at(x, y));
                 // Every full vertex of the sampled cell (its right and bottom edges belong to the next cells, except
                 // at the node's end).
                 let x_end = if i + 2 == xs.len() { bx } else { bx - 1 };
@@ -143,14 +143,7 @@ impl ChunkTree {
                         if n.step == 1 {
                             continue;
                         }
-                        let fx = (x - ax) as f32 / (bx - ax) as f32;
-                        let fz = (y - ay) as f32 / (by - ay) as f32;
-                        // The grid's split: the diagonal from (ax, ay) to (bx, by), as `cell_triangles`.
-                        let s = if fz >= fx {
-                            h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx
-                        } else {
-                            h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz
-                        };
+                        let s = split_height(corners, (ax, bx, ay, by), x, y);
                         error = error.max((z - s).abs());
                     }
                 }
@@ -350,15 +343,8 @@ impl ChunkTree {
                 if [(ax, ay), (bx, ay), (ax, by), (bx, by), (x, y)].iter().any(|&(x, y)| bad(x, y)) {
                     return p.y;
                 }
-                let (h00, h10, h01, h11) = (map.at(ax, ay), map.at(bx, ay), map.at(ax, by), map.at(bx, by));
-                let fx = (x - ax) as f32 / (bx - ax) as f32;
-                let fz = (y - ay) as f32 / (by - ay) as f32;
-                // The grid's split, as `own_error` samples it.
-                let surface = if fz >= fx {
-                    h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx
-                } else {
-                    h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz
-                };
+                let corners = [map.at(ax, ay), map.at(bx, ay), map.at(ax, by), map.at(bx, by)];
+                let surface = split_height(corners, (ax, bx, ay, by), x, y);
                 // A skirt vertex hangs below its edge vertex: it keeps that depth.
                 surface - (own(x, y) - p.y)
             })
@@ -389,6 +375,19 @@ impl ChunkTree {
         }
         n.error.max(own).max(0.01 * self.cell)
     }
+}
+
+/// The height at vertex (`x`, `y`) of a sampled cell from (`ax`, `ay`) to (`bx`, `by`) with corner heights
+/// `[h00, h10, h01, h11]`, on the grid's split: the diagonal from (ax, ay) to (bx, by), as `cell_triangles`.
+fn split_height(
+    [h00, h10, h01, h11]: [f32; 4],
+    (ax, bx, ay, by): (usize, usize, usize, usize),
+    x: usize,
+    y: usize,
+) -> f32 {
+    let fx = (x - ax) as f32 / (bx - ax) as f32;
+    let fz = (y - ay) as f32 / (by - ay) as f32;
+    if fz >= fx { h00 * (1.0 - fz) + h01 * (fz - fx) + h11 * fx } else { h00 * (1.0 - fx) + h10 * (fx - fz) + h11 * fz }
 }
 
 /// The full grid's vertex normal at (`x`, `y`): the sum of the face normals of its triangles with data (as
