@@ -20,6 +20,7 @@ use crate::uniforms::{Globals, GpuLight, InstanceData, MAX_LIGHTS, Object};
 /// Lights that light one shape at most (Java3D's per-shape selection, as its renderer's 8 hardware lights).
 pub(crate) const LIGHTS_PER_SHAPE: usize = 8;
 
+/// What a draw's render pipeline is made for (the renderer keeps one pipeline a key).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct PipelineKey {
     pub(crate) topology: Topology,
@@ -92,12 +93,6 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
     let eye_to_world = view_m.inverse();
     let eye = eye_to_world.transform_point3(Vec3::ZERO);
     // Lights (with their world influencing bounds and scopes), fog and background.
-    struct SceneLight {
-        gpu: Option<GpuLight>,
-        ambient: Vec3,
-        bounds: Option<scenegraph::Bounds>,
-        scope: Vec<scenegraph::NodeId>,
-    }
     let mut lights: Vec<SceneLight> = Vec::new();
     let mut backgrounds: Vec<(Vec3, Option<Arc<Texture2D>>, scenegraph::Bounds)> = Vec::new();
     let mut fog: Option<(scenegraph::Fog, Option<scenegraph::Bounds>)> = None;
@@ -107,45 +102,7 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
             if let Ok(NodeKind::Light(l)) = u.node_kind(i.node)
                 && l.enabled
             {
-                let m = relative(&i.local_to_vworld_f64);
-                let bounds = l.influencing_bounds.as_ref().map(|b| b.transformed(&m));
-                let spot = |direction: Vec3, spread: f32, concentration: f32| {
-                    [
-                        m.transform_vector3(direction).normalize_or_zero().extend(spread.cos()).to_array(),
-                        [concentration, 0.0, 0.0, 0.0],
-                    ]
-                };
-                let none = [[0.0, 0.0, -1.0, -2.0], [0.0; 4]];
-                let gpu = |position: [f32; 4], attenuation: Vec3, spot: [[f32; 4]; 2]| GpuLight {
-                    position,
-                    color: l.color.extend(1.0).to_array(),
-                    attenuation: attenuation.extend(0.0).to_array(),
-                    spot: spot[0],
-                    spot_extra: spot[1],
-                };
-                let (g, ambient) = match l.kind {
-                    LightKind::Ambient => (None, l.color),
-                    LightKind::Directional { direction } => (
-                        Some(gpu(
-                            m.transform_vector3(direction).normalize_or_zero().extend(0.0).to_array(),
-                            Vec3::X,
-                            none,
-                        )),
-                        Vec3::ZERO,
-                    ),
-                    LightKind::Point { position, attenuation } => {
-                        (Some(gpu(m.transform_point3(position).extend(1.0).to_array(), attenuation, none)), Vec3::ZERO)
-                    }
-                    LightKind::Spot { position, attenuation, direction, spread_angle, concentration } => (
-                        Some(gpu(
-                            m.transform_point3(position).extend(1.0).to_array(),
-                            attenuation,
-                            spot(direction, spread_angle, concentration),
-                        )),
-                        Vec3::ZERO,
-                    ),
-                };
-                lights.push(SceneLight { gpu: g, ambient, bounds, scope: l.scope.clone() });
+                lights.push(scene_light(l, &relative(&i.local_to_vworld_f64)));
             }
         }
         LeafKind::Background => {
@@ -284,70 +241,12 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
         if app.rendering.is_some_and(|r| !r.visible) {
             continue;
         }
-        let poly = app.polygon.unwrap_or_default();
-        let transparency = app.transparency.filter(|t| t.mode != TransparencyMode::None);
-        let alpha = 1.0 - transparency.map_or(0.0, |t| t.transparency);
-        let blend = transparency.is_some_and(|t| t.mode != TransparencyMode::ScreenDoor) && alpha < 1.0;
-        let screen_door = transparency.is_some_and(|t| t.mode == TransparencyMode::ScreenDoor);
-        let coloring = app.coloring.unwrap_or_default();
-        let shade = match coloring.shade_model {
-            ShadeModel::Flat => 0,
-            ShadeModel::Gouraud => 1,
-            ShadeModel::Phong => 2,
-        };
-        let (ambient_r, diffuse, specular, emissive, lit) = match app.material {
-            Some(m) if m.lighting_enable => (m.ambient, m.diffuse, m.specular, m.emissive, 1),
-            _ => (Vec3::ZERO, coloring.color, Vec3::ZERO, Vec3::ZERO, 0),
-        };
-        let shininess = app.material.map_or(64.0, |m| m.shininess);
-        let tex_attrs = app.texture_attributes.unwrap_or_default();
-        let tex_mode = match (&app.texture, tex_attrs.mode) {
-            (None, _) => 0,
-            (Some(_), TextureMode::Modulate) => 1,
-            (Some(_), TextureMode::Replace) => 2,
-            (Some(_), TextureMode::Decal) => 3,
-            (Some(_), TextureMode::Blend) => 4,
-        };
-        // The core's guarded inverse transpose; a singular (flattened) transform keeps the cofactor matrix,
-        // which has the same directions wherever the inverse exists and stays finite where it does not.
-        let nm = scenegraph::math::transform::normal_matrix(world).unwrap_or_else(|| {
-            let m = glam::Mat3::from_mat4(world);
-            glam::Mat3::from_cols(m.y_axis.cross(m.z_axis), m.z_axis.cross(m.x_axis), m.x_axis.cross(m.y_axis))
-        });
-        let instance = InstanceData {
-            model: world.to_cols_array_2d(),
-            normal: [
-                nm.x_axis.extend(0.0).to_array(),
-                nm.y_axis.extend(0.0).to_array(),
-                nm.z_axis.extend(0.0).to_array(),
-            ],
-        };
+        let instance = instance_data(&world);
+        let (object, key) = appearance_uniforms(app, ambient_light, light_mask, fogged, &instance);
         let rendering = app.rendering.unwrap_or_default();
+        let poly = app.polygon.unwrap_or_default();
+        let [shade, lit, _, _] = object.flags;
         let centre = world.transform_point3(local_bounds.center());
-        let object = Object {
-            ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
-            diffuse: diffuse.extend(alpha).to_array(),
-            specular: specular.extend(shininess).to_array(),
-            emissive: emissive.extend(0.0).to_array(),
-            flags: [shade, lit, 0, light_mask],
-            extra: [screen_door as u32, fogged as u32, tex_mode, 0],
-            blend_color: tex_attrs.blend_color.to_array(),
-            tex_transform: tex_attrs.transform.to_cols_array_2d(),
-            model: instance.model,
-            normal: instance.normal,
-            sprite: [0.0; 4],
-            alpha_test: [rendering.alpha_test_value, 0.0, 0.0, 0.0],
-        };
-        let key = PipelineKey {
-            topology: Topology::Triangles,
-            cull: poly.cull_face,
-            blend,
-            depth_test: rendering.depth_test,
-            depth_write: rendering.depth_write && !blend,
-            background: false,
-            sprite: false,
-            sprite_colors: false,
-        };
         let depth = view_m.transform_point3(centre).z;
         for &(source, g) in &parts {
             let use_colors = g.format().color != scenegraph::ColorFormat::None && !rendering.ignore_vertex_colors;
@@ -429,6 +328,130 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
         culled,
         shapes: shape_count,
     })
+}
+
+/// A light of the scene, in the frame's camera-relative world: its GPU form (none for an ambient light), the
+/// ambient colour it adds, its influencing bounds and its scope.
+struct SceneLight {
+    gpu: Option<GpuLight>,
+    ambient: Vec3,
+    bounds: Option<scenegraph::Bounds>,
+    scope: Vec<scenegraph::NodeId>,
+}
+
+/// Light `l` placed by `m` (its local to camera-relative world transform).
+fn scene_light(l: &scenegraph::Light, m: &Mat4) -> SceneLight {
+    let bounds = l.influencing_bounds.as_ref().map(|b| b.transformed(m));
+    let spot = |direction: Vec3, spread: f32, concentration: f32| {
+        [
+            m.transform_vector3(direction).normalize_or_zero().extend(spread.cos()).to_array(),
+            [concentration, 0.0, 0.0, 0.0],
+        ]
+    };
+    let none = [[0.0, 0.0, -1.0, -2.0], [0.0; 4]];
+    let gpu = |position: [f32; 4], attenuation: Vec3, spot: [[f32; 4]; 2]| GpuLight {
+        position,
+        color: l.color.extend(1.0).to_array(),
+        attenuation: attenuation.extend(0.0).to_array(),
+        spot: spot[0],
+        spot_extra: spot[1],
+    };
+    let (g, ambient) = match l.kind {
+        LightKind::Ambient => (None, l.color),
+        LightKind::Directional { direction } => (
+            Some(gpu(m.transform_vector3(direction).normalize_or_zero().extend(0.0).to_array(), Vec3::X, none)),
+            Vec3::ZERO,
+        ),
+        LightKind::Point { position, attenuation } => {
+            (Some(gpu(m.transform_point3(position).extend(1.0).to_array(), attenuation, none)), Vec3::ZERO)
+        }
+        LightKind::Spot { position, attenuation, direction, spread_angle, concentration } => (
+            Some(gpu(
+                m.transform_point3(position).extend(1.0).to_array(),
+                attenuation,
+                spot(direction, spread_angle, concentration),
+            )),
+            Vec3::ZERO,
+        ),
+    };
+    SceneLight { gpu: g, ambient, bounds, scope: l.scope.clone() }
+}
+
+/// A shape instance's data: its (camera-relative) world matrix and the core's guarded normal matrix.
+fn instance_data(world: &Mat4) -> InstanceData {
+    // The core's guarded inverse transpose; a singular (flattened) transform keeps the cofactor matrix,
+    // which has the same directions wherever the inverse exists and stays finite where it does not.
+    let nm = scenegraph::math::transform::normal_matrix(*world).unwrap_or_else(|| {
+        let m = glam::Mat3::from_mat4(*world);
+        glam::Mat3::from_cols(m.y_axis.cross(m.z_axis), m.z_axis.cross(m.x_axis), m.x_axis.cross(m.y_axis))
+    });
+    InstanceData {
+        model: world.to_cols_array_2d(),
+        normal: [nm.x_axis.extend(0.0).to_array(), nm.y_axis.extend(0.0).to_array(), nm.z_axis.extend(0.0).to_array()],
+    }
+}
+
+/// An appearance as the shader takes it — Java3D's material, colouring, transparency, texture and rendering
+/// attributes, the ambient light reaching the shape, its light mask and fog — and the pipeline it needs (for
+/// triangles; the caller sets the topology). The uniforms carry `instance`'s matrices (a point-sprite draw uses
+/// them; other draws take theirs per instance).
+fn appearance_uniforms(
+    app: &scenegraph::Appearance,
+    ambient_light: Vec3,
+    light_mask: u32,
+    fogged: bool,
+    instance: &InstanceData,
+) -> (Object, PipelineKey) {
+    let poly = app.polygon.unwrap_or_default();
+    let transparency = app.transparency.filter(|t| t.mode != TransparencyMode::None);
+    let alpha = 1.0 - transparency.map_or(0.0, |t| t.transparency);
+    let blend = transparency.is_some_and(|t| t.mode != TransparencyMode::ScreenDoor) && alpha < 1.0;
+    let screen_door = transparency.is_some_and(|t| t.mode == TransparencyMode::ScreenDoor);
+    let coloring = app.coloring.unwrap_or_default();
+    let shade = match coloring.shade_model {
+        ShadeModel::Flat => 0,
+        ShadeModel::Gouraud => 1,
+        ShadeModel::Phong => 2,
+    };
+    let (ambient_r, diffuse, specular, emissive, lit) = match app.material {
+        Some(m) if m.lighting_enable => (m.ambient, m.diffuse, m.specular, m.emissive, 1),
+        _ => (Vec3::ZERO, coloring.color, Vec3::ZERO, Vec3::ZERO, 0),
+    };
+    let shininess = app.material.map_or(64.0, |m| m.shininess);
+    let tex_attrs = app.texture_attributes.unwrap_or_default();
+    let tex_mode = match (&app.texture, tex_attrs.mode) {
+        (None, _) => 0,
+        (Some(_), TextureMode::Modulate) => 1,
+        (Some(_), TextureMode::Replace) => 2,
+        (Some(_), TextureMode::Decal) => 3,
+        (Some(_), TextureMode::Blend) => 4,
+    };
+    let rendering = app.rendering.unwrap_or_default();
+    let object = Object {
+        ambient: (ambient_r * ambient_light).extend(1.0).to_array(),
+        diffuse: diffuse.extend(alpha).to_array(),
+        specular: specular.extend(shininess).to_array(),
+        emissive: emissive.extend(0.0).to_array(),
+        flags: [shade, lit, 0, light_mask],
+        extra: [screen_door as u32, fogged as u32, tex_mode, 0],
+        blend_color: tex_attrs.blend_color.to_array(),
+        tex_transform: tex_attrs.transform.to_cols_array_2d(),
+        model: instance.model,
+        normal: instance.normal,
+        sprite: [0.0; 4],
+        alpha_test: [rendering.alpha_test_value, 0.0, 0.0, 0.0],
+    };
+    let key = PipelineKey {
+        topology: Topology::Triangles,
+        cull: poly.cull_face,
+        blend,
+        depth_test: rendering.depth_test,
+        depth_write: rendering.depth_write && !blend,
+        background: false,
+        sprite: false,
+        sprite_colors: false,
+    };
+    (object, key)
 }
 
 /// The one instanced draw of a point geometry drawn as sprites: the template once per valid point, with the
