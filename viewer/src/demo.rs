@@ -120,6 +120,10 @@ pub struct WaterDemo {
     pub weber_critical: f32,
     /// Drops on the ground interact (Position Based Fluids), with this many constraint passes a step.
     pub interact: Option<u32>,
+    /// With the interaction on: drops reaching their pit stay particles and pile up ([`water::LakeMode::Particles`]).
+    pub pool_particles: bool,
+    /// Pooled particles at rest join the lake model.
+    pub convert_at_rest: bool,
     /// Evaporation from the lakes, mm/h (of real time: the time-lapse multiplies it like the rain).
     pub evaporation_mm_h: f32,
     /// Infiltration under flowing drops, mm/h (multiplied by the time-lapse too).
@@ -172,6 +176,8 @@ impl Default for WaterDemo {
             merge: false,
             weber_critical: water::Merge::default().weber_critical,
             interact: None,
+            pool_particles: false,
+            convert_at_rest: true,
             evaporation_mm_h: 0.0,
             infiltration_mm_h: 0.0,
             shape: SpriteShape::Billboard,
@@ -228,6 +234,11 @@ impl WaterDemo {
                 .interact
                 .filter(|_| !self.thesis_mode)
                 .map(|iterations| water::Interaction { iterations: iterations.clamp(1, 100) }),
+            lake_mode: if self.pool_particles && self.interact.is_some() && !self.thesis_mode {
+                water::LakeMode::Particles { convert_at_rest: self.convert_at_rest }
+            } else {
+                water::LakeMode::Levels
+            },
             evaporation: self.evaporation_mm_h / 3.6e6 * self.lapse(),
             infiltration: self.infiltration_mm_h / 3.6e6 * self.lapse(),
             wind: Wind { gustiness: self.gustiness, ..Wind::from_speed_direction(self.wind_speed, self.wind_deg) },
@@ -1096,6 +1107,13 @@ mod tests {
             assert_eq!(run.sim.params().interaction, Some(water::Interaction { iterations: 4 }));
             assert_eq!(run.sim.balance().emitted.drops, before, "nothing was cleared");
         }
+        // Lakes of particles likewise.
+        p.water.pool_particles = true;
+        s.apply(&p).unwrap();
+        assert_eq!(
+            s.water.as_ref().unwrap().run.borrow().sim.params().lake_mode,
+            water::LakeMode::Particles { convert_at_rest: true }
+        );
         for f in 31..=60 {
             s.universe.tick(f * 1000 / 30, &[]).unwrap();
         }

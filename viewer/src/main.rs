@@ -65,6 +65,15 @@ enum DropShape {
     Sphere,
 }
 
+/// What becomes of drops that reach their pit.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LakeModeArg {
+    /// Lake volume on arrival.
+    Levels,
+    /// Particles that pile up.
+    Particles,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Runoff {
     Plane,
@@ -226,6 +235,13 @@ struct Cli {
     /// when given without a number).
     #[arg(long, num_args = 0..=1, default_missing_value = "3")]
     interact: Option<u32>,
+    /// What becomes of drops that reach their pit: lake volume (levels) or particles piling up (particles, with
+    /// --interact).
+    #[arg(long, value_enum, default_value_t = LakeModeArg::Levels)]
+    lake_mode: LakeModeArg,
+    /// With --lake-mode particles: pooled particles at rest join the lake model.
+    #[arg(long)]
+    convert_at_rest: bool,
     /// Evaporation from the lakes, mm/h.
     #[arg(long, default_value_t = 0.0)]
     evaporation: f32,
@@ -271,12 +287,20 @@ fn water(cli: &Cli) -> Result<WaterDemo, String> {
         merge: cli.merge,
         weber_critical: cli.weber_critical,
         interact: cli.interact,
+        pool_particles: cli.lake_mode == LakeModeArg::Particles,
+        convert_at_rest: cli.convert_at_rest,
         evaporation_mm_h: cli.evaporation,
         infiltration_mm_h: cli.infiltration,
         ..base
     };
     if !(w.time_lapse.is_finite() && (1.0..=1000.0).contains(&w.time_lapse)) {
         return Err(format!("--time-lapse {} must be in 1..=1000", w.time_lapse));
+    }
+    if w.pool_particles && w.interact.is_none() {
+        return Err("--lake-mode particles needs --interact (the particles pile up by Position Based Fluids)".into());
+    }
+    if w.convert_at_rest && !w.pool_particles {
+        return Err("--convert-at-rest needs --lake-mode particles".into());
     }
     if w.interact.is_some_and(|n| !(1..=100).contains(&n)) {
         return Err(format!("--interact {} must be in 1..=100 passes", w.interact.unwrap_or(0)));

@@ -345,7 +345,7 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
     });
     ui.add(egui::Slider::new(&mut w.size, 0.2..=8.0).text("drop size (m)"));
     ui.checkbox(&mut w.color_by_phase, "colour by phase")
-        .on_hover_text("air blue-white · ground deep blue · resting orange");
+        .on_hover_text("air blue-white · ground deep blue · pooled (resting) orange");
     ui.horizontal(|ui| {
         ui.label("runoff");
         ui.radio_value(&mut w.runoff, RunoffModel::Plane, "plane");
@@ -385,13 +385,21 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.add_enabled(on, egui::Slider::new(&mut passes, 1..=10).text("passes"));
         w.interact = on.then_some(passes);
     });
+    ui.add_enabled_ui(w.interact.is_some(), |ui| {
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut w.pool_particles, "lakes of particles")
+                .on_hover_text("drops reaching their pit stay particles and pile up into a body with a flat top");
+            ui.add_enabled(w.pool_particles, egui::Checkbox::new(&mut w.convert_at_rest, "convert at rest"))
+                .on_hover_text("pooled particles at rest join the lake model, so their count stays bounded");
+        });
+    });
     if let Some(s) = status {
         let b = &s.balance;
         let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;
         ui.separator();
         ui.label(format!("t {:.1} s · {} drops drawn · {:.1} ms", s.time, s.live, s.step_ms));
         ui.label(format!("emitted {} · refused {}", b.emitted.drops, b.refused.drops));
-        ui.label(format!("in air {} · on ground {}", b.in_air.drops, b.on_ground.drops));
+        ui.label(format!("in air {} · on ground {} · pooled {}", b.in_air.drops, b.on_ground.drops, b.resting.drops));
         match s.lakes {
             Some((n, full, highest, largest)) => {
                 ui.label(format!("in lakes {:.1} m³ · {n} lakes, {full} spilling", m3(b.in_lakes)));

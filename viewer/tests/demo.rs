@@ -90,6 +90,8 @@ fn bad_parameters_are_errors_not_panics() {
         (&["--iterations", "0"][..], "iterations"),
         (&["--gif", "/nonexistent-dir/x.gif"][..], "/nonexistent-dir/x.gif"),
         (&["--interact", "0"][..], "--interact"),
+        (&["--lake-mode", "particles"][..], "--interact"),
+        (&["--convert-at-rest"][..], "--lake-mode"),
         (&["--morph-seed", "3", "--morph-weight", "1.5"][..], "--morph-weight"),
         (&["--morph-seed", "3", "--morph-animate", "0.01"][..], "--morph-animate"),
         (&["--morph-seed", "3", "--morph-animate", "NaN"][..], "--morph-animate"),

@@ -14,7 +14,9 @@ pub enum Phase {
     Air = 0,
     /// Running off on the terrain.
     Ground = 1,
-    /// At rest and kept in the store (a settled drop waiting for a lake; lakes come with a later stage).
+    /// Pooled: arrived in a pit and kept in the store as a particle of a puddle or lake
+    /// ([`LakeMode::Particles`](crate::LakeMode::Particles)); no runoff moves it, the fluid solver does (gravity,
+    /// the density constraint, the terrain as the boundary), its centre a particle radius above the ground.
     Resting = 2,
 }
 

@@ -53,7 +53,7 @@ pub use drops::{Drops, Phase};
 pub use emit::{Diameter, Emitter, Intensity, PointSource, RainEmitter, Region, Schedule, StartHeight};
 pub use error::{Result, WaterError};
 pub use fall::DragLaw;
-pub use params::{Interaction, MAX_CAPACITY, Merge, RunoffModel, WaterParams, Wind};
+pub use params::{Interaction, LakeMode, MAX_CAPACITY, Merge, RunoffModel, WaterParams, Wind};
 pub use pits::Pits;
 pub use sim::Simulation;
 pub use stats::{Balance, Counter, Event, EventKind, StepReport};

@@ -24,6 +24,15 @@ enum Model {
     Thesis,
 }
 
+/// What becomes of drops that reach their pit.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Pooling {
+    /// They become lake volume on arrival.
+    Levels,
+    /// They stay particles and pile up (needs --interact).
+    Particles,
+}
+
 impl From<Model> for RunoffModel {
     fn from(m: Model) -> Self {
         match m {
@@ -110,6 +119,14 @@ enum Command {
         /// passes per step (1 to 100; 3 when given without a value).
         #[arg(long, num_args = 0..=1, default_missing_value = "3", value_name = "ITERATIONS")]
         interact: Option<u32>,
+        /// What becomes of drops that reach their pit: lake volume on arrival (levels), or particles that pile up
+        /// into a body with a flat top (particles; needs --interact).
+        #[arg(long, value_enum, default_value_t = Pooling::Levels)]
+        lake_mode: Pooling,
+        /// With --lake-mode particles: pooled particles at rest, or under a lake's level, join the lake model (the
+        /// particle count stays bounded).
+        #[arg(long)]
+        convert_at_rest: bool,
         /// Evaporation from the lakes, m/s over their area.
         #[arg(long, default_value_t = 0.0)]
         evaporation: f32,
@@ -247,11 +264,19 @@ fn run(cli: Cli) -> Result<String> {
             merge,
             weber_critical,
             interact,
+            lake_mode,
+            convert_at_rest,
             evaporation,
             infiltration,
             out,
             stats,
         } => {
+            if convert_at_rest && lake_mode != Pooling::Particles {
+                return Err(WaterError::InvalidParameter {
+                    name: "convert-at-rest",
+                    reason: "only pooled particles convert: add --lake-mode particles".into(),
+                });
+            }
             if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e6) {
                 return Err(WaterError::InvalidParameter { name: "seconds", reason: format!("{seconds}") });
             }
@@ -268,6 +293,10 @@ fn run(cli: Cli) -> Result<String> {
                 lakes: !no_lakes,
                 merge: merge.then_some(merge_params),
                 interaction: interact.map(|iterations| water::Interaction { iterations }),
+                lake_mode: match lake_mode {
+                    Pooling::Levels => LakeMode::Levels,
+                    Pooling::Particles => LakeMode::Particles { convert_at_rest },
+                },
                 evaporation,
                 infiltration,
                 ..WaterParams::default()

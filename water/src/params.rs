@@ -117,6 +117,28 @@ pub struct WaterParams {
     /// through each other. Off by default.
     #[serde(default)]
     pub interaction: Option<Interaction>,
+    /// Whether drops arriving in a pit become lake volume ([`LakeMode::Levels`], the default) or stay particles
+    /// that pile up ([`LakeMode::Particles`], which needs `interaction`).
+    #[serde(default)]
+    pub lake_mode: LakeMode,
+}
+
+/// What becomes of a drop on the ground that reaches a pit (the minimum's vertex, or still long enough): see
+/// [`WaterParams::lake_mode`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LakeMode {
+    /// The drop's quanta join the lake model on arrival (the lake of its pit rises; with lakes off, its pit's tally).
+    #[default]
+    Levels,
+    /// The drop stays a particle ([`Phase::Resting`](crate::Phase::Resting)): the fluid solver (Position Based
+    /// Fluids with gravity, the terrain as the boundary) piles the pit's particles into a body with a flat top.
+    /// Needs [`WaterParams::interaction`].
+    Particles {
+        /// A pooled particle that stays still for the settle time (below the settle speed), or whose centre is
+        /// under a lake's level, hands its quanta to the lake model and leaves the store, so the particle count
+        /// stays bounded while the lake rises.
+        convert_at_rest: bool,
+    },
 }
 
 /// The interaction of the drops on the ground: Position Based Fluids with particles of the quantum's volume
@@ -134,7 +156,8 @@ impl Default for Interaction {
 }
 
 impl Interaction {
-    /// The solver's parameters for a quantum of `quantum` m³.
+    /// The solver's parameters for a quantum of `quantum` m³ (the drops on the ground: no gravity, the runoff
+    /// moves them).
     pub fn pbf(&self, quantum: f64) -> crate::pbf::PbfParams {
         crate::pbf::PbfParams {
             radius: (quantum.cbrt() / 2.0) as f32,
@@ -142,6 +165,13 @@ impl Interaction {
             gravity: glam::Vec3::ZERO,
             ..Default::default()
         }
+    }
+
+    /// The solver's parameters for pooled particles ([`LakeMode::Particles`]): gravity `g` down and a little
+    /// friction on the ground (2 % of the tangential displacement a projection makes: enough to stop a lone
+    /// particle rocking in a bowl for ever, too little to jam a body's top: a liquid at rest holds no shear).
+    pub fn pool(&self, quantum: f64, g: f32) -> crate::pbf::PbfParams {
+        crate::pbf::PbfParams { gravity: glam::Vec3::new(0.0, -g, 0.0), friction: 0.02, ..self.pbf(quantum) }
     }
 }
 
@@ -220,6 +250,7 @@ impl Default for WaterParams {
             evaporation: 0.0,
             infiltration: 0.0,
             interaction: None,
+            lake_mode: LakeMode::Levels,
         }
     }
 }
@@ -228,10 +259,14 @@ impl WaterParams {
     /// Checks every field, naming the first one out of range.
     ///
     /// ```
-    /// use water::WaterParams;
+    /// use water::{Interaction, LakeMode, WaterParams};
     /// assert!(WaterParams::default().validate().is_ok());
     /// assert!(WaterParams { friction: -0.1, ..WaterParams::default() }.validate().is_err());
     /// assert!(WaterParams { capacity: 0, ..WaterParams::default() }.validate().is_err());
+    /// let pooled = LakeMode::Particles { convert_at_rest: true };
+    /// assert!(WaterParams { lake_mode: pooled, ..WaterParams::default() }.validate().is_err(), "needs interaction");
+    /// let interaction = Some(Interaction::default());
+    /// assert!(WaterParams { lake_mode: pooled, interaction, ..WaterParams::default() }.validate().is_ok());
     /// ```
     pub fn validate(&self) -> Result<()> {
         check_positive("gravity", self.gravity, 1000.0)?;
@@ -245,6 +280,12 @@ impl WaterParams {
         check_range("settle radius", self.settle_radius, 0.0, 0.5)?;
         if let Some(i) = &self.interaction {
             i.pbf(self.quantum).validate()?;
+        }
+        if matches!(self.lake_mode, LakeMode::Particles { .. }) && self.interaction.is_none() {
+            return Err(WaterError::InvalidParameter {
+                name: "lake mode",
+                reason: "particles pile up only with the interaction on (Position Based Fluids)".into(),
+            });
         }
         if let Some(m) = &self.merge {
             m.validate()?;

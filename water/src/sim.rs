@@ -26,7 +26,7 @@ use crate::lakes::Lakes;
 use crate::merge::{
     contact_radius, merged_diameter, overlapping_pairs, partition, ring_radius, splash_velocities, weber,
 };
-use crate::params::{Merge, WaterParams};
+use crate::params::{LakeMode, Merge, WaterParams};
 use crate::pits::Pits;
 use crate::runoff::{RunoffContext, ground_step};
 use crate::stats::{Balance, Event, EventKind, StepReport};
@@ -34,6 +34,7 @@ use crate::wind::WindField;
 
 mod interaction;
 mod merging;
+mod pool;
 
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).
 const CHUNK: usize = 4096;
@@ -95,6 +96,8 @@ pub struct Simulation {
     grid: NeighbourGrid,
     /// The interaction's solver (its buffers kept from step to step), made for the parameters it holds.
     pbf: Option<crate::pbf::Pbf>,
+    /// The solver of the pooled particles ([`LakeMode::Particles`]), likewise.
+    pool: Option<crate::pbf::Pbf>,
 }
 
 /// What happens to a drop in a step.
@@ -120,6 +123,9 @@ struct Ctx<'a> {
     time: f64,
     merge: Option<&'a Merge>,
     classes: &'a [(f32, f32)],
+    /// [`LakeMode::Particles`]: a drop reaching its pit's minimum, or still long enough, is pooled this far above
+    /// the ground (the particle radius) instead of settling.
+    pool_radius: Option<f32>,
 }
 
 impl Ctx<'_> {
@@ -207,6 +213,7 @@ impl Simulation {
             substeps: 0,
             grid: NeighbourGrid::default(),
             pbf: None,
+            pool: None,
             pits: Pits::new(map),
             map_top: map.min_max().1,
             map: map.clone(),
@@ -493,6 +500,7 @@ impl Simulation {
                 time: t0,
                 merge: self.params.merge.as_ref(),
                 classes: &self.classes,
+                pool_radius: self.pool_radius(),
             };
             let Drops { velocity, phase, class, id, still_ms, quanta, soak, .. } = &mut self.drops;
             let (class, id) = (&class[..], &id[..]);
@@ -578,6 +586,12 @@ impl Simulation {
         }
         if let Some(i) = self.params.interaction {
             self.interaction_pass(positions, &i);
+            if let LakeMode::Particles { convert_at_rest } = self.params.lake_mode {
+                self.pool_pass(positions, &i, h, convert_at_rest);
+            }
+        }
+        if self.pool_radius().is_none() && self.balance.resting.drops > 0 {
+            self.dissolve_pool(positions);
         }
         self.substeps += 1;
         self.time = t0 + h as f64;
@@ -682,6 +696,7 @@ impl Simulation {
                 time: birth,
                 merge: self.params.merge.as_ref(),
                 classes: &self.classes,
+                pool_radius: self.pool_radius(),
             };
             let p: &mut [f32; 3] = (&mut positions[3 * i..3 * i + 3]).try_into().expect("three floats");
             let mut r = DropRef {
@@ -1082,9 +1097,21 @@ fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize,
     }
     let pos = glam::Vec3::from(*d.pos);
     let speed = glam::Vec3::from(*d.vel).length();
+    let id = d.id;
     let settle = |pit: usize, out: &mut ChunkOut| {
-        event(out, EventKind::Settle, d.id, pos, speed, ctx.time + h as f64);
+        event(out, EventKind::Settle, id, pos, speed, ctx.time + h as f64);
         Fate::Settled(pit)
+    };
+    // Arrived in its pit: settles, or (particles kept) is pooled a radius above the ground.
+    let arrive = |pit: usize, d: &mut DropRef<'_>, out: &mut ChunkOut| match ctx.pool_radius {
+        Some(r) => {
+            event(out, EventKind::Settle, id, pos, speed, ctx.time + h as f64);
+            *d.phase = Phase::Resting;
+            *d.still_ms = 0;
+            d.pos[1] += r;
+            Fate::Stays
+        }
+        None => settle(pit, out),
     };
     // The nearest vertex, once for the three tests.
     let near = ctx.pits.nearest(pos.x, pos.z);
@@ -1094,13 +1121,13 @@ fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize,
             return settle(pit, out);
         }
         if let Some(pit) = ctx.pits.minimum_within(v, d2, p.settle_radius) {
-            return settle(pit, out);
+            return arrive(pit, d, out);
         }
     }
     if speed < p.settle_speed {
         *d.still_ms = d.still_ms.saturating_add((h * 1000.0).round() as u16);
         if *d.still_ms as f32 >= p.settle_time * 1000.0 {
-            return settle(near.and_then(|(v, _)| ctx.pits.basin_of(v)).unwrap_or(0), out);
+            return arrive(near.and_then(|(v, _)| ctx.pits.basin_of(v)).unwrap_or(0), d, out);
         }
     } else {
         *d.still_ms = 0;

@@ -1,4 +1,5 @@
-//! The mass balance holds exactly at every step (merging and splitting, evaporating and soaking in, or not), and no state is ever non-finite, for random parameter sets and
+//! The mass balance holds exactly at every step (merging and splitting, evaporating and soaking in, interacting and
+//! pooling as particles, or not), and no state is ever non-finite, for random parameter sets and
 //! random step sequences (dt up to 1 s), through resets.
 
 use proptest::prelude::*;
@@ -32,6 +33,7 @@ proptest! {
         merge in any::<bool>(),
         weber_critical in 10.0f32..2000.0,
         losses in any::<bool>(),
+        pool in 0u8..4,
         dts in proptest::collection::vec(0.001f32..1.0, 5..40),
     ) {
         let map = generate(&FractalParams { amplitude: 6.0, ..FractalParams::new(4, seed) }).unwrap();
@@ -47,6 +49,12 @@ proptest! {
             quantum: if merge { 1e-5 } else { 1e-6 },
             evaporation: if losses { 1e-3 } else { 0.0 },
             infiltration: if losses { 5e-3 } else { 0.0 },
+            // 1: interaction; 2: particles kept in pools; 3: and converted at rest.
+            interaction: (pool > 0).then_some(Interaction::default()),
+            lake_mode: match pool {
+                0 | 1 => LakeMode::Levels,
+                _ => LakeMode::Particles { convert_at_rest: pool == 3 },
+            },
             ..WaterParams::default()
         };
         let mut sim = Simulation::new(&map, params).unwrap();
