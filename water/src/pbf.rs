@@ -343,6 +343,8 @@ impl Pbf {
                 _ => (0.0, Vec3::ZERO),
             }
         };
+        // Macklin's s_corr is a constraint value: as a multiplier it is divided by Σ|∇C|².
+        let (s_corr_scale, inv_w_dq) = (-p.s_corr_k / lattice, 1.0 / w_dq);
         for _ in 0..p.iterations {
             // λ from the previous iterate.
             let q = &predicted;
@@ -374,8 +376,7 @@ impl Pbf {
                             continue;
                         }
                         let d = q[i] - q[j];
-                        // Macklin's s_corr is a constraint value: as a multiplier it is divided by Σ|∇C|².
-                        let s = -p.s_corr_k * (k.w(d.length_squared()) / w_dq).powi(p.s_corr_n) / lattice;
+                        let s = s_corr_scale * int_pow(k.w(d.length_squared()) * inv_w_dq, p.s_corr_n);
                         dx += k.grad(d) * (lambda[i] + lambda[j] + s);
                     }
                     dx / rho0
@@ -410,9 +411,31 @@ impl Pbf {
     }
 }
 
+/// `x` to the small positive power `n` by multiplications (`powi` with a runtime exponent is a library call).
+#[inline]
+fn int_pow(x: f32, n: i32) -> f32 {
+    match n {
+        4 => {
+            let x2 = x * x;
+            x2 * x2
+        }
+        _ => (1..n).fold(x, |acc, _| acc * x),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn small_powers_by_multiplication_equal_powi() {
+        for n in 1..=8 {
+            for x in [0.0f32, 0.3, 1.0, 1.7] {
+                let (a, b) = (int_pow(x, n), x.powi(n));
+                assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0), "{x}^{n}: {a} against {b}");
+            }
+        }
+    }
 
     #[test]
     fn the_rest_lattice_has_the_rest_density_and_the_kernels_their_shape() {
