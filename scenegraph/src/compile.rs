@@ -148,6 +148,7 @@ impl VirtualUniverse {
         let format = first.format();
         let (mut coords, mut normals, mut colors) = (Vec::new(), Vec::new(), Vec::new());
         let mut tex: Vec<Vec<f32>> = vec![Vec::new(); format.tex_coord_sets as usize];
+        let mut attrs: Vec<Vec<f32>> = vec![Vec::new(); format.vertex_attrs.count()];
         let mut indices = Vec::new();
         for &(shape, rel) in members {
             let g = self.shape_geometry(shape);
@@ -166,6 +167,9 @@ impl VirtualUniverse {
                 for (set, t) in tex.iter_mut().enumerate() {
                     let tc = d.tex_coord(set, i).unwrap_or_default();
                     t.extend_from_slice(&tc.to_array()[..format.tex_coord_dim as usize]);
+                }
+                for (k, a) in attrs.iter_mut().enumerate() {
+                    a.extend_from_slice(d.vertex_attr(k, i).unwrap_or_default());
                 }
             }
             let mirrored = rel.determinant() < 0.0;
@@ -197,6 +201,9 @@ impl VirtualUniverse {
         }
         for t in tex {
             b = if format.tex_coord_dim == 2 { b.tex_coords2(t) } else { b.tex_coords3(t) };
+        }
+        for (k, a) in attrs.into_iter().enumerate() {
+            b = b.vertex_attr(format.vertex_attrs.size(k) as u8, a);
         }
         b.build()
     }

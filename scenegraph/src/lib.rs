@@ -72,7 +72,7 @@ pub use behavior::{Behavior, BehaviorContext};
 pub use compile::CompileStats;
 pub use error::{Result, SceneGraphError};
 pub use geometry::array::{GeometryArray, GeometryBuilder, GeometryUpdater, Primitive, PrimitiveClass};
-pub use geometry::format::{ColorFormat, VertexFormat};
+pub use geometry::format::{ColorFormat, MAX_VERTEX_ATTRS, VertexAttrs, VertexFormat};
 pub use geometry::vertex_data::{SeparateArrays, VertexData};
 pub use graph::{
     AppearanceId, Capabilities, Capability, GeometryId, Locale, LocaleId, NodeId, ViewId, VirtualUniverse,

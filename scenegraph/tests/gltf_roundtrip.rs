@@ -164,7 +164,13 @@ fn every_kind(u: &mut VirtualUniverse) -> (NodeId, HashMap<NodeId, String>) {
             .build(),
     ];
     // Interleaved, Java3D's T2F_C4F_N3F_V3F.
-    let f = VertexFormat { normals: true, color: ColorFormat::Rgba, tex_coord_dim: 2, tex_coord_sets: 1 };
+    let f = VertexFormat {
+        normals: true,
+        color: ColorFormat::Rgba,
+        tex_coord_dim: 2,
+        tex_coord_sets: 1,
+        ..VertexFormat::COORDINATES
+    };
     let mut inter = Vec::new();
     for i in 0..4 {
         inter.extend_from_slice(&uv[2 * i..2 * i + 2]);

@@ -411,6 +411,55 @@ fn morph_blends_geometries_and_checks_weights() {
 }
 
 #[test]
+fn generic_vertex_attributes_are_checked_blended_and_merged() {
+    let tri = || vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let with = |attrs: Vec<(u8, Vec<f32>)>| {
+        attrs
+            .into_iter()
+            .fold(GeometryBuilder::new(Primitive::Triangles).coordinates(tri()), |b, (n, a)| b.vertex_attr(n, a))
+    };
+    // Java3D's rules: sizes 1 to 4, arrays that fit the vertices, no interleaving; and no NaN.
+    let g = with(vec![(1, vec![1.0, 2.0, 3.0]), (2, vec![0.5; 6])]).build().unwrap();
+    let f = g.format().vertex_attrs;
+    assert_eq!((f.count(), f.size(0), f.size(1)), (2, 1, 2));
+    assert_eq!(g.data().vertex_attr(1, 2), Some(&[0.5, 0.5][..]));
+    assert_eq!(g.data().vertex_attr(2, 0), None);
+    for bad in
+        [vec![(0, vec![])], vec![(5, vec![0.0; 15])], vec![(1, vec![0.0; 2])], vec![(1, vec![0.0, f32::NAN, 0.0])]]
+    {
+        assert!(with(bad.clone()).build().is_err(), "{bad:?}");
+    }
+    assert!(with(vec![(1, vec![0.0; 3]); 9]).build().is_err(), "at most eight attributes");
+    let interleaved = GeometryBuilder::new(Primitive::Triangles)
+        .interleaved(VertexFormat::COORDINATES, tri())
+        .vertex_attr(1, vec![0.0; 3])
+        .by_reference()
+        .build();
+    assert!(interleaved.is_err(), "no vertex attributes in an interleaved array (Java3D)");
+    // A Morph blends them like every other attribute.
+    let mut u = VirtualUniverse::new();
+    let a = u.add_geometry(with(vec![(1, vec![0.0, 1.0, 2.0])]).build().unwrap());
+    let b = u.add_geometry(with(vec![(1, vec![4.0, 5.0, 6.0])]).build().unwrap());
+    let m = u.new_morph(&[a, b], &[0.75, 0.25], None).unwrap();
+    assert_eq!(u.blended_geometry(m).unwrap().data().vertex_attrs(0), Some(&[1.0, 2.0, 3.0][..]));
+    // Compiling merges shapes that share an appearance, their attributes kept vertex by vertex.
+    let root = u.new_branch_group();
+    let app = u.add_appearance(Appearance::new());
+    for g in [a, b] {
+        let s = u.new_shape(&[g], Some(app)).unwrap();
+        u.add_child(root, s).unwrap();
+    }
+    assert_eq!(u.compile(root).unwrap().shapes_created, 1);
+    let merged = u.children(root).unwrap().to_vec();
+    assert_eq!(merged.len(), 1);
+    let NodeKind::Shape3D(s) = u.node_kind(merged[0]).unwrap() else { panic!("a shape") };
+    let g = u.geometry(s.geometries[0]).unwrap();
+    let mut seen: Vec<f32> = g.data().vertex_attrs(0).unwrap().to_vec();
+    seen.sort_by(f32::total_cmp);
+    assert_eq!(seen, vec![0.0, 1.0, 2.0, 4.0, 5.0, 6.0]);
+}
+
+#[test]
 fn lights_fog_background_and_views() {
     let mut u = VirtualUniverse::new();
     let l = u.new_light(Light::spot(Vec3::ONE, Vec3::ZERO, -Vec3::Z, 0.5, 10.0)).unwrap();

@@ -95,7 +95,7 @@ fn box_drops(n: usize) -> (VirtualUniverse, GeometryId) {
         Appearance::new()
             .with_coloring(ColoringAttributes { color: glam::Vec3::new(0.3, 0.5, 1.0), shade_model: ShadeModel::Flat })
             .with_point(PointAttributes {
-                sprite: Some(PointSprite { shape: SpriteShape::Box, size: 0.004 }),
+                sprite: Some(PointSprite::new(SpriteShape::Box, 0.004)),
                 ..Default::default()
             }),
     );

@@ -139,7 +139,7 @@ fn scene(n: usize, case: Case) -> Result<(VirtualUniverse, GeometryId), SceneGra
         Appearance::new()
             .with_material(Material { ambient: blue * 0.6, diffuse: blue, ..Material::default() })
             .with_point(PointAttributes {
-                sprite: Some(PointSprite { shape: case.shape, size: DROP_SIZE }),
+                sprite: Some(PointSprite::new(case.shape, DROP_SIZE)),
                 ..Default::default()
             }),
     );

@@ -134,6 +134,8 @@ pub struct WaterDemo {
     pub size: f32,
     /// Colour the drops by phase (air, ground, resting) instead of one water colour.
     pub color_by_phase: bool,
+    /// Draw each drop at the size of its water (merged drops larger).
+    pub size_by_volume: bool,
     /// Runoff model.
     pub runoff: RunoffModel,
     /// Friction coefficient.
@@ -183,6 +185,7 @@ impl Default for WaterDemo {
             shape: SpriteShape::Billboard,
             size: 2.2,
             color_by_phase: false,
+            size_by_volume: true,
             runoff: RunoffModel::Plane,
             mu: 0.1,
             wind_speed: 0.0,
@@ -253,7 +256,13 @@ impl WaterDemo {
 
     /// The drops' look.
     pub fn look(&self) -> WaterLook {
-        WaterLook { shape: self.shape, size: self.size, color_by_phase: self.color_by_phase, ..WaterLook::default() }
+        WaterLook {
+            shape: self.shape,
+            size: self.size,
+            color_by_phase: self.color_by_phase,
+            size_by_volume: self.size_by_volume,
+            ..WaterLook::default()
+        }
     }
 
     /// The simulation of this rain on `map`.

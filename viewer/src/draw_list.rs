@@ -34,6 +34,8 @@ pub(crate) struct PipelineKey {
     pub(crate) sprite: bool,
     /// A point sprite with a colour per point (a second instance stream).
     pub(crate) sprite_colors: bool,
+    /// A point sprite with a scale per point (another instance stream, from a generic vertex attribute).
+    pub(crate) sprite_scaled: bool,
 }
 
 /// One draw call of a frame.
@@ -48,6 +50,8 @@ pub(crate) struct Draw {
     pub(crate) instances: Vec<InstanceData>,
     /// A point-sprite draw: the geometry whose points are the instances, and how many are drawn.
     pub(crate) sprite: Option<(GeometryId, u32)>,
+    /// A scaled sprite's vertex attribute holding the scales.
+    pub(crate) scale_attr: Option<usize>,
 }
 
 /// What a frame's list is built for besides the scene.
@@ -203,10 +207,12 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
         let sprite = app.point.and_then(|p| p.sprite).filter(|s| s.size.is_finite() && s.size > 0.0);
         let mut local_bounds = u.bounds(node)?;
         if let Some(s) = sprite {
-            // The points' box grows by the sprite's reach (half a box diagonal covers every shape).
+            // The points' box grows by the sprite's reach (half a box diagonal covers every shape), at the largest
+            // scale of any point's.
+            let largest = parts.iter().map(|(_, g)| largest_scale(g, s)).fold(1.0f32, f32::max);
             let mut b = local_bounds.to_box();
             if !b.is_empty() {
-                let reach = Vec3::splat(0.5 * 3f32.sqrt() * s.size);
+                let reach = Vec3::splat(0.5 * 3f32.sqrt() * s.size * largest);
                 (b.lower, b.upper) = (b.lower - reach, b.upper + reach);
             }
             local_bounds = scenegraph::Bounds::Box(b);
@@ -254,8 +260,9 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
                 && *g.primitive() == Primitive::Points
                 && g.indices().is_none()
             {
+                let scaled = scale_attr(g, s).is_some();
                 let (key, object) = (
-                    PipelineKey { sprite_colors: use_colors, ..key },
+                    PipelineKey { sprite_colors: use_colors, sprite_scaled: scaled, ..key },
                     Object { flags: [shade, lit, use_colors as u32, light_mask], ..object },
                 );
                 let d = sprite_draw(id, g, s, key, object, &world, app.texture.clone(), depth);
@@ -285,6 +292,7 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
                 count: 0,
                 instances: Vec::new(),
                 sprite: None,
+                scale_attr: None,
             };
             if d.key.blend || !d.key.depth_test || !d.key.depth_write {
                 d.instances.push(instance);
@@ -450,6 +458,7 @@ fn appearance_uniforms(
         background: false,
         sprite: false,
         sprite_colors: false,
+        sprite_scaled: false,
     };
     (object, key)
 }
@@ -487,7 +496,26 @@ fn sprite_draw(
         count: 0,
         instances: Vec::new(),
         sprite: Some((id, points)),
+        scale_attr: scale_attr(g, sprite),
     })
+}
+
+/// The vertex attribute holding a sprite's per-point scales, when the sprite names one the geometry has (its first
+/// float is the scale).
+pub(crate) fn scale_attr(g: &GeometryArray, sprite: PointSprite) -> Option<usize> {
+    let k = sprite.scale_attr? as usize;
+    (g.format().vertex_attrs.size(k) > 0).then_some(k)
+}
+
+/// The largest per-point scale of a scaled sprite's valid points (1 for an unscaled sprite; scales that are not
+/// finite and positive draw nothing and count as 0).
+fn largest_scale(g: &GeometryArray, sprite: PointSprite) -> f32 {
+    let Some(k) = scale_attr(g, sprite) else { return 1.0 };
+    let size = g.format().vertex_attrs.size(k);
+    let valid = g.valid_count().min(g.vertex_count());
+    g.data()
+        .vertex_attrs(k)
+        .map_or(1.0, |a| a[..size * valid].iter().step_by(size).copied().filter(|v| v.is_finite()).fold(0.0, f32::max))
 }
 
 /// The six planes (a, b, c, d; inside where ax + by + cz + d ≥ 0) of a view-projection with depth 0..1.

@@ -344,8 +344,12 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         ui.radio_value(&mut w.shape, SpriteShape::Sphere, "sphere");
     });
     ui.add(egui::Slider::new(&mut w.size, 0.2..=8.0).text("drop size (m)"));
-    ui.checkbox(&mut w.color_by_phase, "colour by phase")
-        .on_hover_text("air blue-white · ground deep blue · pooled (resting) orange");
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut w.color_by_phase, "colour by phase")
+            .on_hover_text("air blue-white · ground deep blue · pooled (resting) orange");
+        ui.checkbox(&mut w.size_by_volume, "size by volume")
+            .on_hover_text("each drop drawn at the size of its water: merged drops larger, splashes smaller");
+    });
     ui.horizontal(|ui| {
         ui.label("runoff");
         ui.radio_value(&mut w.runoff, RunoffModel::Plane, "plane");

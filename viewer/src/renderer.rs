@@ -22,7 +22,7 @@ use crate::draw_list::{self, Draw, DrawList, PipelineKey};
 use crate::error::ViewerError;
 use crate::mesh::{self, GpuMesh, MeshPart, MeshSource, Topology, Vertex};
 use crate::shadow::ShadowMap;
-use crate::sprites::{self, COLOR_BYTES, POINT_BYTES, PointStreams};
+use crate::sprites::{self, COLOR_BYTES, POINT_BYTES, PointStreams, SCALE_BYTES};
 use crate::textures::TextureCache;
 use crate::uniforms::{Globals, InstanceData, MAX_LIGHTS, Object};
 
@@ -60,6 +60,8 @@ struct DrawResources {
     range: Option<std::ops::Range<u64>>,
     /// A coloured sprite's colour stream.
     colors: Option<wgpu::Buffer>,
+    /// A scaled sprite's scale stream.
+    scales: Option<wgpu::Buffer>,
     /// The draw's uniforms: their dynamic offset in the frame's object buffer.
     offset: u32,
     /// Its texture and sampler (a white texel without a texture).
@@ -432,6 +434,12 @@ impl Renderer {
             ];
             let point_attributes = wgpu::vertex_attr_array![11 => Float32x3];
             let color_attributes = wgpu::vertex_attr_array![12 => Unorm8x4];
+            let scale_attributes = wgpu::vertex_attr_array![13 => Float32];
+            let scale_buffer = wgpu::VertexBufferLayout {
+                array_stride: SCALE_BYTES as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &scale_attributes,
+            };
             let per_vertex = wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<Vertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
@@ -445,36 +453,43 @@ impl Renderer {
                     attributes: &instance_attributes,
                 }),
             ];
-            let sprite_buffers = [
+            // Template, points, then the colours and the scales where the sprite has them, in that order.
+            let mut sprite_buffers = vec![
                 Some(per_vertex),
                 Some(wgpu::VertexBufferLayout {
                     array_stride: POINT_BYTES as u64,
                     step_mode: wgpu::VertexStepMode::Instance,
                     attributes: &point_attributes,
                 }),
-                Some(wgpu::VertexBufferLayout {
+            ];
+            if key.sprite_colors {
+                sprite_buffers.push(Some(wgpu::VertexBufferLayout {
                     array_stride: COLOR_BYTES as u64,
                     step_mode: wgpu::VertexStepMode::Instance,
                     attributes: &color_attributes,
-                }),
-            ];
+                }));
+            }
+            if key.sprite_scaled {
+                sprite_buffers.push(Some(scale_buffer));
+            }
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
                 layout: Some(&self.layout),
                 vertex: wgpu::VertexState {
                     module: &self.shader,
-                    entry_point: Some(match (key.background, key.sprite, key.sprite_colors) {
+                    entry_point: Some(match (key.background, key.sprite, key.sprite_colors, key.sprite_scaled) {
                         (true, ..) => "vs_background",
-                        (false, true, true) => "vs_sprite_colored",
-                        (false, true, false) => "vs_sprite",
-                        (false, false, _) => "vs_main",
+                        (false, true, true, true) => "vs_sprite_colored_scaled",
+                        (false, true, true, false) => "vs_sprite_colored",
+                        (false, true, false, true) => "vs_sprite_scaled",
+                        (false, true, false, false) => "vs_sprite",
+                        (false, false, ..) => "vs_main",
                     }),
                     compilation_options: Default::default(),
-                    buffers: match (key.background, key.sprite, key.sprite_colors) {
-                        (true, ..) => &[],
-                        (false, true, true) => &sprite_buffers,
-                        (false, true, false) => &sprite_buffers[..2],
-                        (false, false, _) => &vertex_buffers,
+                    buffers: match (key.background, key.sprite) {
+                        (true, _) => &[],
+                        (false, true) => &sprite_buffers,
+                        (false, false) => &vertex_buffers,
                     },
                 },
                 primitive: wgpu::PrimitiveState {
@@ -888,8 +903,8 @@ impl Renderer {
         for mut d in listed {
             let count = match (d.mesh.0, d.sprite) {
                 (MeshSource::Sprite(shape), Some((id, points))) => {
-                    let written =
-                        self.points.update(&self.device, &self.queue, id, u.geometry(id)?, d.key.sprite_colors);
+                    let streams = sprites::Streams { colors: d.key.sprite_colors, scale_attr: d.scale_attr };
+                    let written = self.points.update(&self.device, &self.queue, id, u.geometry(id)?, streams);
                     self.stats.bytes_uploaded += written;
                     let count = self.sprite_template(shape);
                     self.stats.triangles += count as usize / 3 * points as usize;
@@ -942,6 +957,7 @@ impl Renderer {
             background: true,
             sprite: false,
             sprite_colors: false,
+            sprite_scaled: false,
         };
         if background_image.is_some() {
             self.pipeline(background_key)?;
@@ -988,12 +1004,13 @@ impl Renderer {
         self.textures.prune();
         let mut resources = Vec::with_capacity(draws.len());
         for (k, (d, range)) in draws.iter().zip(ranges).enumerate() {
-            let (instances, range, colors) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
-                Some((points, colors)) => (points, None, colors),
-                None => (arena.clone(), Some(range), None),
+            let (instances, range, colors, scales) = match d.sprite.and_then(|(g, _)| self.points.buffers(g)) {
+                Some((points, colors, scales)) => (points, None, colors, scales),
+                None => (arena.clone(), Some(range), None, None),
             };
             let texture = self.texture_group(d.texture.as_ref());
-            resources.push(DrawResources { instances, range, colors, offset: (k * stride) as u32, texture });
+            let offset = (k * stride) as u32;
+            resources.push(DrawResources { instances, range, colors, scales, offset, texture });
         }
         let background_draw = background_image
             .as_ref()
@@ -1083,6 +1100,9 @@ impl Renderer {
             pass.set_vertex_buffer(1, r.instance_slice());
             if let (true, Some(colors)) = (d.key.sprite_colors, &r.colors) {
                 pass.set_vertex_buffer(2, colors.slice(..));
+            }
+            if let (true, Some(scales)) = (d.key.sprite_scaled, &r.scales) {
+                pass.set_vertex_buffer(2 + d.key.sprite_colors as u32, scales.slice(..));
             }
             let instances = d.sprite.map_or(d.instances.len() as u32, |(_, n)| n);
             for part in &mesh.parts {

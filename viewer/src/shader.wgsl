@@ -198,7 +198,13 @@ fn vs_main(in: VertexIn, inst: InstanceIn) -> VertexOut {
 // are scaled in the shape's local coordinates; a billboard spans the eye's right and up axes.
 @vertex
 fn vs_sprite(in: VertexIn, @location(11) point: vec3<f32>) -> VertexOut {
-    return sprite_out(in, point);
+    return sprite_out(in, point, 1.0);
+}
+
+// A point sprite with a scale per point (its own instance stream): drawn at the sprite's size times the scale.
+@vertex
+fn vs_sprite_scaled(in: VertexIn, @location(11) point: vec3<f32>, @location(13) scale: f32) -> VertexOut {
+    return sprite_out(in, point, scale);
 }
 
 // A point sprite with a colour per point (RGBA8 in its own instance stream): the point's colour replaces the
@@ -207,11 +213,24 @@ fn vs_sprite(in: VertexIn, @location(11) point: vec3<f32>) -> VertexOut {
 fn vs_sprite_colored(in: VertexIn, @location(11) point: vec3<f32>, @location(12) color: vec4<f32>) -> VertexOut {
     var v = in;
     v.color = color;
-    return sprite_out(v, point);
+    return sprite_out(v, point, 1.0);
 }
 
-fn sprite_out(in: VertexIn, point: vec3<f32>) -> VertexOut {
-    let size = object.sprite.x;
+// A point sprite with a colour and a scale per point.
+@vertex
+fn vs_sprite_colored_scaled(
+    in: VertexIn,
+    @location(11) point: vec3<f32>,
+    @location(12) color: vec4<f32>,
+    @location(13) scale: f32,
+) -> VertexOut {
+    var v = in;
+    v.color = color;
+    return sprite_out(v, point, scale);
+}
+
+fn sprite_out(in: VertexIn, point: vec3<f32>, scale: f32) -> VertexOut {
+    let size = object.sprite.x * scale;
     if (object.sprite.y > 1.5) {
         let centre = (object.model * vec4<f32>(point, 1.0)).xyz;
         let side = size * object.sprite.z;

@@ -89,11 +89,27 @@ fn unit_sphere() -> (Vec<Vertex>, Vec<u32>) {
     (verts, indices)
 }
 
+/// Bytes of one point's scale (an f32).
+pub(crate) const SCALE_BYTES: usize = 4;
+
+/// Which per-point streams a sprite draw reads beside the points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Streams {
+    /// A colour per point.
+    pub colors: bool,
+    /// A scale per point, from this generic vertex attribute's first float.
+    pub scale_attr: Option<usize>,
+}
+
 /// One geometry's points on the GPU.
 struct PointStream {
     buffer: wgpu::Buffer,
     /// The points' colours, for a stream made with colours.
     colors: Option<wgpu::Buffer>,
+    /// The points' scales, for a stream made with scales.
+    scales: Option<wgpu::Buffer>,
+    /// The streams it was made with.
+    streams: Streams,
     /// Points the buffers hold room for.
     capacity: usize,
     /// The geometry version the buffers hold.
@@ -117,25 +133,26 @@ impl PointStreams {
         self.streams.retain(|id, _| keep(*id));
     }
 
-    /// The buffers of a geometry's points and colours, once [`update`](Self::update) made them.
-    pub fn buffers(&self, id: GeometryId) -> Option<(wgpu::Buffer, Option<wgpu::Buffer>)> {
-        self.streams.get(&id).map(|s| (s.buffer.clone(), s.colors.clone()))
+    /// The buffers of a geometry's points, colours and scales, once [`update`](Self::update) made them.
+    pub fn buffers(&self, id: GeometryId) -> Option<(wgpu::Buffer, Option<wgpu::Buffer>, Option<wgpu::Buffer>)> {
+        self.streams.get(&id).map(|s| (s.buffer.clone(), s.colors.clone(), s.scales.clone()))
     }
 
-    /// Brings a geometry's points (and, with `colors`, their colours) up to date on the GPU and returns the bytes
-    /// written: everything the first time, when the buffer is too small (it grows to at least twice its size) or
-    /// when `colors` changed, otherwise only the range changed since the version it holds.
+    /// Brings a geometry's points (and the colours and scales `streams` asks for) up to date on the GPU and
+    /// returns the bytes written: everything the first time, when the buffer is too small (it grows to at least
+    /// twice its size) or when the streams asked for changed, otherwise only the range changed since the version
+    /// it holds.
     pub fn update(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         id: GeometryId,
         g: &GeometryArray,
-        colors: bool,
+        streams: Streams,
     ) -> usize {
         let n = g.vertex_count();
         let fresh = match self.streams.get(&id) {
-            Some(s) if s.capacity >= n && s.colors.is_some() == colors => None,
+            Some(s) if s.capacity >= n && s.streams == streams => None,
             Some(s) if s.capacity >= n => Some(s.capacity),
             old => Some(n.max(old.map_or(0, |s| 2 * s.capacity)).max(1)),
         };
@@ -151,7 +168,9 @@ impl PointStreams {
                 };
                 let stream = PointStream {
                     buffer: buffer("sprite points", POINT_BYTES),
-                    colors: colors.then(|| buffer("sprite colours", COLOR_BYTES)),
+                    colors: streams.colors.then(|| buffer("sprite colours", COLOR_BYTES)),
+                    scales: streams.scale_attr.map(|_| buffer("sprite scales", SCALE_BYTES)),
+                    streams,
                     capacity,
                     version: g.version(),
                 };
@@ -170,7 +189,10 @@ impl PointStreams {
         }
         let mut written = write_points(queue, &stream.buffer, g, range.clone());
         if let Some(buffer) = &stream.colors {
-            written += write_colors(queue, buffer, g, range);
+            written += write_colors(queue, buffer, g, range.clone());
+        }
+        if let (Some(buffer), Some(k)) = (&stream.scales, streams.scale_attr) {
+            written += write_scales(queue, buffer, g, k, range);
         }
         written
     }
@@ -201,6 +223,26 @@ fn write_colors(queue: &wgpu::Queue, buffer: &wgpu::Buffer, g: &GeometryArray, r
     let offset = (range.start * COLOR_BYTES) as u64;
     let packed: Vec<[u8; 4]> = range.map(|i| pack_rgba8(g.data().color(i).unwrap_or(glam::Vec4::ONE))).collect();
     let bytes: &[u8] = bytemuck::cast_slice(&packed);
+    queue.write_buffer(buffer, offset, bytes);
+    bytes.len()
+}
+
+/// Writes the scales of points `range` (the first float of vertex attribute `k`; one that is not finite and
+/// positive as 0, which draws nothing) at their place in `buffer`; returns the bytes written.
+fn write_scales(
+    queue: &wgpu::Queue,
+    buffer: &wgpu::Buffer,
+    g: &GeometryArray,
+    k: usize,
+    range: std::ops::Range<usize>,
+) -> usize {
+    let offset = (range.start * SCALE_BYTES) as u64;
+    let scale = |i: usize| {
+        let v = g.data().vertex_attr(k, i).and_then(|a| a.first().copied()).unwrap_or(1.0);
+        if v.is_finite() && v > 0.0 { v } else { 0.0 }
+    };
+    let scales: Vec<f32> = range.map(scale).collect();
+    let bytes: &[u8] = bytemuck::cast_slice(&scales);
     queue.write_buffer(buffer, offset, bytes);
     bytes.len()
 }

@@ -34,7 +34,7 @@ fn points(coords: &[Vec3]) -> GeometryArray {
 fn sprite_appearance(shape: SpriteShape, size: f32, color: Vec3) -> Appearance {
     Appearance::new()
         .with_coloring(ColoringAttributes { color, shade_model: ShadeModel::Gouraud })
-        .with_point(PointAttributes { sprite: Some(PointSprite { shape, size }), ..Default::default() })
+        .with_point(PointAttributes { sprite: Some(PointSprite::new(shape, size)), ..Default::default() })
 }
 
 /// Draws `pts` as sprites of `app` (live) and returns the frame and its statistics.
@@ -359,4 +359,60 @@ fn water_drops_in_the_air_and_on_the_ground_are_drawn_in_their_phase_colours() {
     let [air, ground, water] = frame(false);
     eprintln!("one colour: {air} air, {ground} ground, {water} water-coloured pixels");
     assert!(ground == 0 && water > 100, "one water colour: {air} air-like, {ground} ground-like, {water} water");
+}
+
+#[test]
+fn sprites_scale_by_a_vertex_attribute_point_by_point() {
+    // Three billboards of side 0.25, the second scaled ×3 by vertex attribute 0, the third by a NaN (not drawn).
+    let g = GeometryBuilder::new(Primitive::Points)
+        .coordinates(PTS.iter().flat_map(|p| p.to_array()).collect())
+        .vertex_attr(1, vec![1.0, 3.0, f32::NAN])
+        .build();
+    assert!(g.is_err(), "a non-finite attribute is refused at build");
+    let mut g = GeometryBuilder::new(Primitive::Points)
+        .coordinates(PTS.iter().flat_map(|p| p.to_array()).collect())
+        .vertex_attr(1, vec![1.0, 3.0, 1.0])
+        .by_reference()
+        .build()
+        .unwrap();
+    g.set_capability(Capability::AllowRefDataWrite).unwrap();
+    let (mut u, root) = world();
+    let g = u.add_geometry(g);
+    let sprite = PointSprite { scale_attr: Some(0), ..PointSprite::new(SpriteShape::Billboard, 0.25) };
+    let app = Appearance::new()
+        .with_coloring(ColoringAttributes { color: Vec3::X, shade_model: ShadeModel::Gouraud })
+        .with_point(PointAttributes { sprite: Some(sprite), ..Default::default() });
+    let a = u.add_appearance(app);
+    let s = u.new_shape(&[g], Some(a)).unwrap();
+    u.add_child(root, s).unwrap();
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    // The red run along the pixel row through a point: the billboard's side in pixels.
+    let red_near = |img: &image::RgbaImage, p: Vec3| {
+        let (cx, cy) = pixel(p);
+        let red = |x: u32| img.get_pixel(x, cy).0 == [255, 0, 0, 255];
+        if !red(cx) {
+            return 0;
+        }
+        let left = (0..cx).rev().take_while(|&x| red(x)).count();
+        let right = (cx + 1..SIZE).take_while(|&x| red(x)).count();
+        (left + 1 + right) as u32
+    };
+    let img = r.render(&mut u, None).unwrap();
+    let (small, big) = (red_near(&img, PTS[0]), red_near(&img, PTS[1]));
+    let ratio = big as f32 / small as f32;
+    assert!(small >= 4 && (2.5..3.5).contains(&ratio), "×3 the side: {small} and {big} pixels wide");
+    // The scales change by reference like the points: the third drawn at 0 (a NaN written into the array draws
+    // nothing), the first grown ×2.
+    u.update_geometry(g, &mut |d: &mut VertexData| {
+        let a = d.vertex_attrs_mut(0).unwrap();
+        a[0] = 2.0;
+        a[2] = f32::NAN;
+        0..3
+    })
+    .unwrap();
+    let img = r.render(&mut u, None).unwrap();
+    let grown = red_near(&img, PTS[0]) as f32 / small as f32;
+    assert!((1.6..2.4).contains(&grown), "×2 the side: {grown}× as wide");
+    assert_eq!(red_near(&img, PTS[2]), 0, "a NaN scale draws nothing");
 }

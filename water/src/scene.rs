@@ -59,7 +59,8 @@ pub const PHASE_COLORS: [Vec3; 3] =
 pub struct WaterLook {
     /// The mesh drawn per drop.
     pub shape: SpriteShape,
-    /// Its size in the map's units (box edge, sphere diameter, billboard side).
+    /// Its size in the map's units (box edge, sphere diameter, billboard side): a one-quantum drop's, with
+    /// `size_by_volume`.
     pub size: f32,
     /// Diffuse colour.
     pub color: Vec3,
@@ -69,6 +70,11 @@ pub struct WaterLook {
     pub color_by_phase: bool,
     /// RGB colours (0..1) of the phases air, ground and resting.
     pub phase_colors: [Vec3; 3],
+    /// Draw each drop at `size × ∛q`, `q` its quanta, so the drawn volume follows the water: a drop that merged
+    /// with an equal one is drawn ∛2 larger (the radius law `D = ∛(D_a³ + D_b³)`), a splash's children and a drop
+    /// soaking away smaller. Off: every drop at `size`. (The scale per drop is a generic vertex attribute of
+    /// the PointArray, [`PointSprite::scale_attr`], written with the positions: 4 bytes a changed drop.)
+    pub size_by_volume: bool,
 }
 
 impl Default for WaterLook {
@@ -80,6 +86,7 @@ impl Default for WaterLook {
             textured: true,
             color_by_phase: false,
             phase_colors: PHASE_COLORS,
+            size_by_volume: true,
         }
     }
 }
@@ -125,6 +132,8 @@ pub struct WaterRun {
     lakes: Option<LakeSurfaces>,
     /// The phase colours written with the positions, while colouring by phase.
     palette: Option<[Vec3; 3]>,
+    /// Whether the drops' scales are written with the positions (drawing by volume).
+    sized: bool,
 }
 
 /// The lakes' surfaces in the scene: the layout of their triangles and the geometry holding them.
@@ -176,6 +185,8 @@ impl WaterScene {
         if colors {
             builder = builder.colors3(vec![0.0; 3 * sim.params().capacity]);
         }
+        // Vertex attribute 0: each drop's drawn scale (see `WaterLook::size_by_volume`).
+        builder = builder.vertex_attr(1, vec![1.0; sim.params().capacity]);
         let mut g = builder.by_reference().build()?;
         g.set_capability(Capability::AllowRefDataWrite)?;
         g.set_capability(Capability::AllowCountWrite)?;
@@ -227,6 +238,7 @@ impl WaterScene {
             last_ms: None,
             lakes: surfaces,
             palette: (colors && look.color_by_phase).then_some(look.phase_colors),
+            sized: look.size_by_volume,
         }));
         let bounds = BoundingSphere::new(Vec3::ZERO, f32::MAX.sqrt())?;
         let behavior = u.new_behavior(Box::new(StepBehavior { run: run.clone(), geometry }), Some(bounds.into()))?;
@@ -241,6 +253,7 @@ impl WaterScene {
         // Lakes poured before the scene was built, and the colours of drops placed before.
         redraw_lakes(u, &mut scene.run.borrow_mut())?;
         recolor(u, geometry, &scene.run.borrow())?;
+        rescale(u, geometry, &scene.run.borrow())?;
         Ok(scene)
     }
 
@@ -275,8 +288,42 @@ impl WaterScene {
             run.palette = palette;
             recolor(u, self.geometry, &run)?;
         }
+        if run.sized != look.size_by_volume {
+            run.sized = look.size_by_volume;
+            rescale(u, self.geometry, &run)?;
+        }
         Ok(())
     }
+}
+
+/// `∛q` for every quanta count a drop can carry (u16), made once.
+fn cube_roots() -> &'static [f32] {
+    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| (0..=u16::MAX as u32).map(|q| (q as f32).cbrt()).collect())
+}
+
+/// Writes the drawn scales `∛q` of drops `range` (`scales`: one float a drop); returns the range written.
+pub fn write_scales(scales: &mut [f32], sim: &Simulation, range: Range<usize>) -> Range<usize> {
+    let d = sim.drops();
+    let end = range.end.min(d.len()).min(scales.len());
+    let start = range.start.min(end);
+    let roots = cube_roots();
+    for (s, q) in scales[start..end].iter_mut().zip(&d.quanta[start..end]) {
+        *s = roots[*q as usize];
+    }
+    start..end
+}
+
+/// Writes every live drop's scale (drawing by volume on), in one update.
+fn rescale(u: &mut VirtualUniverse, geometry: GeometryId, run: &WaterRun) -> Result<(), SceneGraphError> {
+    if !run.sized {
+        return Ok(());
+    }
+    u.update_geometry(geometry, &mut |data: &mut VertexData| match data.vertex_attrs_mut(0) {
+        Some(scales) => write_scales(scales, &run.sim, 0..run.sim.live()),
+        None => 0..0,
+    })?;
+    Ok(())
 }
 
 /// Writes the colours of drops `range` from their phases (`colors`: 3 floats a drop); returns the range written.
@@ -309,7 +356,8 @@ fn recolor(u: &mut VirtualUniverse, geometry: GeometryId, run: &WaterRun) -> Res
 /// Coloured by phase, the material is white (the drops' colours replace its diffuse colour) and the geometry's
 /// colours are used; otherwise they are ignored.
 pub fn appearance_for(look: &WaterLook) -> Result<Appearance> {
-    let sprite = PointSprite { shape: look.shape, size: look.size };
+    let sprite =
+        PointSprite { scale_attr: look.size_by_volume.then_some(0), ..PointSprite::new(look.shape, look.size) };
     sprite.validate()?;
     for (name, c) in [("color", look.color)].into_iter().chain(look.phase_colors.map(|c| ("phase_colors", c))) {
         for v in c.to_array() {
@@ -420,6 +468,10 @@ fn run_steps(
                     // The colours of the same drops, in the same update.
                     if let (Some(palette), Some(colors)) = (run.palette, data.colors_mut()) {
                         write_phase_colors(colors, &run.sim.drops().phase, r.changed.clone(), &palette);
+                    }
+                    // And their scales.
+                    if let (true, Some(scales)) = (run.sized, data.vertex_attrs_mut(0)) {
+                        write_scales(scales, &run.sim, r.changed.clone());
                     }
                     r.changed
                 }

@@ -197,9 +197,18 @@ pub struct PointSprite {
     pub shape: SpriteShape,
     /// In the shape's local units: the box edge, the sphere diameter, the billboard side.
     pub size: f32,
+    /// The generic vertex attribute ([`VertexAttrs`](crate::VertexAttrs)) whose first float scales each point's
+    /// sprite (drawn `size × scale`; a scale that is not finite and positive draws nothing), so points can differ in
+    /// size — a drop that merged with another drawn larger. `None`: every point at `size`.
+    pub scale_attr: Option<u8>,
 }
 
 impl PointSprite {
+    /// A sprite of `shape` and `size`, every point the same size.
+    pub fn new(shape: SpriteShape, size: f32) -> Self {
+        Self { shape, size, scale_attr: None }
+    }
+
     /// Refuses a size that is not finite and positive.
     pub fn validate(&self) -> crate::Result<()> {
         if self.size.is_finite() && self.size > 0.0 {

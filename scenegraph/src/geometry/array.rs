@@ -9,8 +9,8 @@ use crate::capability::{Capabilities, Capability};
 use crate::error::{Result, SceneGraphError};
 use crate::math::bounds::BoundingBox;
 
-use super::format::{ColorFormat, VertexFormat};
-use super::vertex_data::{Layout, VertexData};
+use super::format::{ColorFormat, MAX_VERTEX_ATTRS, VertexAttrs, VertexFormat};
+use super::vertex_data::{Layout, VertexData, all_finite};
 
 /// The primitive a geometry array draws, with the strip counts of the strip and fan kinds.
 ///
@@ -551,6 +551,7 @@ pub struct GeometryBuilder {
     normals: Option<Vec<f32>>,
     colors: Option<(ColorFormat, Vec<f32>)>,
     tex_coords: Vec<(u8, Vec<f32>)>,
+    vertex_attrs: Vec<(u8, Vec<f32>)>,
     interleaved: Option<(VertexFormat, Vec<f32>)>,
     indices: Option<Vec<u32>>,
     by_reference: bool,
@@ -565,6 +566,7 @@ impl GeometryBuilder {
             normals: None,
             colors: None,
             tex_coords: Vec::new(),
+            vertex_attrs: Vec::new(),
             interleaved: None,
             indices: None,
             by_reference: false,
@@ -607,6 +609,25 @@ impl GeometryBuilder {
         self
     }
 
+    /// Adds a generic vertex attribute of `size` floats a vertex (1 to 4; Java3D `VERTEX_ATTRIBUTES`), numbered in
+    /// the order added.
+    ///
+    /// ```
+    /// use scenegraph::{GeometryBuilder, Primitive};
+    /// let points = GeometryBuilder::new(Primitive::Points)
+    ///     .coordinates(vec![0.0; 6])
+    ///     .vertex_attr(1, vec![1.0, 2.5])
+    ///     .by_reference()
+    ///     .build()
+    ///     .unwrap();
+    /// assert_eq!(points.data().vertex_attr(0, 1), Some(&[2.5][..]));
+    /// assert!(GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 6]).vertex_attr(5, vec![0.0; 10]).build().is_err());
+    /// ```
+    pub fn vertex_attr(mut self, size: u8, data: Vec<f32>) -> Self {
+        self.vertex_attrs.push((size, data));
+        self
+    }
+
     /// All attributes in one interleaved array of `format` (Java3D `INTERLEAVED`, order T/C/N/V); replaces the
     /// separate arrays.
     pub fn interleaved(mut self, format: VertexFormat, data: Vec<f32>) -> Self {
@@ -631,6 +652,12 @@ impl GeometryBuilder {
         let data = match self.interleaved {
             Some((format, d)) => {
                 check_format(&format)?;
+                if format.vertex_attrs.count() > 0 || !self.vertex_attrs.is_empty() {
+                    // Java3D: "VERTEX_ATTRIBUTES is not supported in INTERLEAVED mode".
+                    return Err(SceneGraphError::InvalidGeometry(
+                        "generic vertex attributes need separate arrays, not an interleaved one".into(),
+                    ));
+                }
                 let stride = format.stride();
                 if d.len() % stride != 0 {
                     return Err(SceneGraphError::InvalidGeometry(format!(
@@ -681,8 +708,25 @@ impl GeometryBuilder {
                     }
                     check("texture coordinates", t.len(), *d as usize)?;
                 }
-                let format =
-                    VertexFormat { normals: self.normals.is_some(), color, tex_coord_dim: dim, tex_coord_sets: sets };
+                let sizes: Vec<u8> = self.vertex_attrs.iter().map(|a| a.0).collect();
+                let Some(vertex_attrs) = VertexAttrs::new(&sizes) else {
+                    return Err(SceneGraphError::InvalidGeometry(format!(
+                        "vertex attribute sizes {sizes:?} (each 1 to 4 floats, at most {MAX_VERTEX_ATTRS} attributes)"
+                    )));
+                };
+                for (size, a) in &self.vertex_attrs {
+                    check("vertex attribute", a.len(), *size as usize)?;
+                    if !all_finite(a) {
+                        return Err(SceneGraphError::NonFinite { what: "vertex attributes" });
+                    }
+                }
+                let format = VertexFormat {
+                    normals: self.normals.is_some(),
+                    color,
+                    tex_coord_dim: dim,
+                    tex_coord_sets: sets,
+                    vertex_attrs,
+                };
                 VertexData {
                     format,
                     vertex_count: n,
@@ -691,6 +735,7 @@ impl GeometryBuilder {
                         normals: self.normals.unwrap_or_default(),
                         colors: self.colors.map(|c| c.1).unwrap_or_default(),
                         tex_coords: self.tex_coords.into_iter().map(|t| t.1).collect(),
+                        vertex_attrs: self.vertex_attrs.into_iter().map(|a| a.1).collect(),
                     },
                 }
             }
@@ -839,7 +884,13 @@ mod tests {
 
     #[test]
     fn interleaved_and_separate_read_the_same() {
-        let f = VertexFormat { normals: true, color: ColorFormat::Rgba, tex_coord_dim: 2, tex_coord_sets: 1 };
+        let f = VertexFormat {
+            normals: true,
+            color: ColorFormat::Rgba,
+            tex_coord_dim: 2,
+            tex_coord_sets: 1,
+            ..VertexFormat::COORDINATES
+        };
         let mut d = Vec::new();
         for i in 0..4 {
             let x = i as f32;
@@ -934,7 +985,13 @@ mod tests {
                 let d = VertexData {
                     format: VertexFormat::COORDINATES,
                     vertex_count: n,
-                    layout: Layout::Separate { coordinates: bad, normals: vec![], colors: vec![], tex_coords: vec![] },
+                    layout: Layout::Separate {
+                        coordinates: bad,
+                        normals: vec![],
+                        colors: vec![],
+                        tex_coords: vec![],
+                        vertex_attrs: vec![],
+                    },
                 };
                 assert_eq!(d.first_non_finite(0..n), Some(1));
                 assert_eq!(d.first_non_finite(2..n), Some(n - 1));

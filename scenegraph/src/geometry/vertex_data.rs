@@ -10,7 +10,13 @@ use super::format::{ColorFormat, VertexFormat};
 /// How the attributes are laid out in memory.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Layout {
-    Separate { coordinates: Vec<f32>, normals: Vec<f32>, colors: Vec<f32>, tex_coords: Vec<Vec<f32>> },
+    Separate {
+        coordinates: Vec<f32>,
+        normals: Vec<f32>,
+        colors: Vec<f32>,
+        tex_coords: Vec<Vec<f32>>,
+        vertex_attrs: Vec<Vec<f32>>,
+    },
     Interleaved(Vec<f32>),
 }
 
@@ -25,6 +31,8 @@ pub struct SeparateArrays {
     pub colors: Vec<f32>,
     /// One array per texture coordinate set.
     pub tex_coords: Vec<Vec<f32>>,
+    /// One array per generic vertex attribute.
+    pub vertex_attrs: Vec<Vec<f32>>,
 }
 
 /// The vertex attributes of a geometry array.
@@ -106,6 +114,31 @@ impl VertexData {
             }
         };
         Some(Vec3::new(s[0], s[1], if dim == 3 { s[2] } else { 0.0 }))
+    }
+
+    /// Vertex `i`'s generic attribute `k` (its 1 to 4 floats), if the format has it.
+    pub fn vertex_attr(&self, k: usize, i: usize) -> Option<&[f32]> {
+        let n = self.format.vertex_attrs.size(k);
+        match &self.layout {
+            Layout::Separate { vertex_attrs, .. } if n > 0 => vertex_attrs.get(k)?.get(n * i..n * i + n),
+            _ => None,
+        }
+    }
+
+    /// Generic attribute `k`'s whole array (its size in floats a vertex), if the format has it.
+    pub fn vertex_attrs(&self, k: usize) -> Option<&[f32]> {
+        match &self.layout {
+            Layout::Separate { vertex_attrs, .. } => vertex_attrs.get(k).map(Vec::as_slice),
+            Layout::Interleaved(_) => None,
+        }
+    }
+
+    /// Generic attribute `k`'s array, mutable (the by-reference buffer itself).
+    pub fn vertex_attrs_mut(&mut self, k: usize) -> Option<&mut [f32]> {
+        match &mut self.layout {
+            Layout::Separate { vertex_attrs, .. } => vertex_attrs.get_mut(k).map(Vec::as_mut_slice),
+            Layout::Interleaved(_) => None,
+        }
     }
 
     /// Replaces vertex `i`'s coordinate (any layout).
@@ -237,6 +270,9 @@ impl VertexData {
                 normals: if format.normals { vec![0.0; 3 * n] } else { Vec::new() },
                 colors: vec![0.0; format.color.components() * n],
                 tex_coords: vec![vec![0.0; format.tex_coord_dim as usize * n]; format.tex_coord_sets as usize],
+                vertex_attrs: (0..format.vertex_attrs.count())
+                    .map(|k| vec![0.0; format.vertex_attrs.size(k) * n])
+                    .collect(),
             }
         };
         Self { format, vertex_count: n, layout }
@@ -271,8 +307,8 @@ impl VertexData {
     /// Gives the arrays back to the user (separate layout), as they were handed over.
     pub fn into_separate(self) -> Option<SeparateArrays> {
         match self.layout {
-            Layout::Separate { coordinates, normals, colors, tex_coords } => {
-                Some(SeparateArrays { coordinates, normals, colors, tex_coords })
+            Layout::Separate { coordinates, normals, colors, tex_coords, vertex_attrs } => {
+                Some(SeparateArrays { coordinates, normals, colors, tex_coords, vertex_attrs })
             }
             Layout::Interleaved(_) => None,
         }

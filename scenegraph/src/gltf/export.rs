@@ -733,6 +733,12 @@ impl<'a> Writer<'a> {
         if f.tex_coord_dim == 3 {
             self.report.approximations.push(format!("geometry {id:?}: 3D texture coordinates written as 2D (s, t)"));
         }
+        if f.vertex_attrs.count() > 0 {
+            self.report.approximations.push(format!(
+                "geometry {id:?}: {} generic vertex attribute(s) not written (glTF has no place for them)",
+                f.vertex_attrs.count()
+            ));
+        }
         for set in 0..f.tex_coord_sets as usize {
             // Java3D's t runs up the image, glTF's v down it.
             let uv: Vec<f32> = (0..n)

@@ -7,7 +7,7 @@ use crate::node::NodeKind;
 
 impl VirtualUniverse {
     /// The geometry a Morph draws now: its geometries' per-vertex weighted sum of coordinates, normals (then
-    /// normalised), colours and texture coordinates, with their kind and indices.
+    /// normalised), colours, texture coordinates and generic vertex attributes, with their kind and indices.
     pub fn blended_geometry(&self, id: NodeId) -> Result<GeometryArray> {
         let n = self.expect_kind(id, "Morph", |k| matches!(k, NodeKind::Morph(_)))?;
         let NodeKind::Morph(m) = &n.kind else { unreachable!() };
@@ -51,6 +51,17 @@ impl VirtualUniverse {
             } else {
                 b.tex_coords3(t.iter().flat_map(|v| [v.x, v.y, v.z]).collect())
             };
+        }
+        for k in 0..f.vertex_attrs.count() {
+            let size = f.vertex_attrs.size(k);
+            let a = blend(&|g, i| {
+                let mut v = [0.0; 4];
+                if let Some(x) = g.data().vertex_attr(k, i) {
+                    v[..x.len()].copy_from_slice(x);
+                }
+                glam::Vec4::from(v)
+            });
+            b = b.vertex_attr(size as u8, a.iter().flat_map(|v| v.to_array()[..size].to_vec()).collect());
         }
         if let Some(ix) = first.indices() {
             b = b.indices(ix.to_vec());

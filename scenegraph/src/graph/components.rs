@@ -275,7 +275,7 @@ mod tests {
         let mut u = VirtualUniverse::new();
         let g = u.add_geometry(GeometryBuilder::new(Primitive::Points).coordinates(vec![0.0; 3]).build().unwrap());
         let sprite = |size| PointAttributes {
-            sprite: Some(PointSprite { shape: SpriteShape::Billboard, size }),
+            sprite: Some(PointSprite::new(SpriteShape::Billboard, size)),
             ..Default::default()
         };
         for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
