@@ -175,7 +175,7 @@ pub fn depressions_in(map: &HeightMap, filled: &HeightMap) -> crate::Result<Vec<
 /// to itself; flow never enters a nodata cell; a data cell with a nodata neighbour and no lower data neighbour drains
 /// off the map, as a border cell does (the outlets [`fill_depressions`] fills towards).
 pub fn d8_directions(map: &HeightMap) -> Vec<usize> {
-    drainage_to(map, Drain::Steepest, true)
+    drainage_to(map, Drain::Steepest, true).into_iter().map(|j| j as usize).collect()
 }
 
 /// Flow accumulation over D8 directions: how many data cells (itself included) drain through each cell; 0 at nodata

@@ -160,18 +160,23 @@ pub enum Drain {
 /// order. Nodata cells are outside the map: no cell drains into one, and each points to itself (it has no
 /// direction; [`regional_minima`] gives it no label).
 pub fn drainage(map: &HeightMap, rule: Drain) -> Vec<usize> {
-    drainage_to(map, rule, false)
+    drainage_to(map, rule, false).into_iter().map(|j| j as usize).collect()
 }
 
 /// [`drainage`], optionally with the map's border as an outlet: border cells with no lower neighbour drain off the
 /// map (they point to themselves) and the flats around them drain towards them. Nodata cells are outside the map:
 /// they point to themselves, no cell drains into one, and with border outlets a data cell with a nodata neighbour
 /// (8-connected) is a border cell (as [`crate::depressions::fill_depressions`] treats it).
-pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) -> Vec<usize> {
+///
+/// Indices are u32 (a map has at most 2³⁰ cells), and only resolved cells beside a cell of their own height enter
+/// the flats' queue (the others have nothing to pass on; the queue's order, and so the result, is the same): on a
+/// 16385² map this is 4 bytes a cell where it was 17.
+pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) -> Vec<u32> {
     let (w, h, f) = (map.width(), map.height(), map.data());
     let nodata = map.nodata();
     let missing = |i: usize| nodata.is_some_and(|m| m[i]);
-    let mut to: Vec<usize> = (0..w * h).collect();
+    debug_assert!(w * h <= u32::MAX as usize, "HeightMap::MAX_CELLS keeps indices in u32");
+    let mut to: Vec<u32> = (0..(w * h) as u32).collect();
     // Nodata cells are resolved from the start (to themselves) and never enter the queue.
     let mut resolved = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
     let mut queue = VecDeque::new();
@@ -182,6 +187,7 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
         let (x, y) = ((i % w) as isize, (i / w) as isize);
         let mut best: Option<(f32, usize)> = None;
         let mut beside_nodata = false;
+        let mut beside_equal = false;
         for &(dx, dy) in &NEIGHBOURS {
             let (xx, yy) = (x + dx, y + dy);
             if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
@@ -193,6 +199,7 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
                 continue;
             }
             if f[j] >= f[i] {
+                beside_equal |= f[j] == f[i];
                 continue;
             }
             let score = match rule {
@@ -204,21 +211,26 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
             }
         }
         if let Some((_, j)) = best {
-            to[i] = j;
+            to[i] = j as u32;
             resolved[i] = true;
-            queue.push_back(i);
+            if beside_equal {
+                queue.push_back(i as u32);
+            }
         } else if border_outlets && (beside_nodata || x == 0 || y == 0 || x == w as isize - 1 || y == h as isize - 1) {
             resolved[i] = true;
-            queue.push_back(i);
+            if beside_equal {
+                queue.push_back(i as u32);
+            }
         }
     }
     // Flats: breadth first from resolved cells into equal-height unresolved neighbours.
     while let Some(i) = queue.pop_front() {
+        let i = i as usize;
         for j in neighbours(w, h, i, Connectivity::Eight) {
             if !resolved[j] && f[j] == f[i] {
                 resolved[j] = true;
-                to[j] = i;
-                queue.push_back(j);
+                to[j] = i as u32;
+                queue.push_back(j as u32);
             }
         }
     }
@@ -229,11 +241,10 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
 /// rain reaches by following [`drainage`]; nodata cells get 0 (every data cell reaches a minimum of data cells).
 /// Returns the labels and the minima.
 pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) {
-    let (minima, min_labels) = regional_minima(map, Connectivity::Eight);
-    let to = drainage(map, rule);
+    let (minima, mut label) = regional_minima(map, Connectivity::Eight);
+    let to = drainage_to(map, rule, false);
     let n = to.len();
     let nodata = map.nodata();
-    let mut label = min_labels.clone();
     let mut path = Vec::new();
     for start in 0..n {
         if nodata.is_some_and(|m| m[start]) {
@@ -242,7 +253,7 @@ pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) 
         let mut i = start;
         while label[i] == 0 {
             path.push(i);
-            i = to[i];
+            i = to[i] as usize;
             if path.len() > n {
                 break; // cannot happen: drainage strictly descends or crosses a flat towards its outlet
             }

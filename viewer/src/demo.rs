@@ -349,9 +349,10 @@ pub struct DemoScene {
     pub root: NodeId,
     /// The terrain's height map (after the morphology operation), shared with a level-of-detail terrain's chunks.
     pub map: std::sync::Arc<HeightMap>,
-    /// The rain-watershed basin of each vertex of the map (0: none), made with the terrain (off the frame loop
-    /// when a worker makes it) for what the hover reports.
-    pub basin_labels: Vec<u32>,
+    /// The rain-watershed basin of each vertex of the map (0: none) for what the hover reports: made with a new
+    /// terrain off the frame loop when a worker makes it, otherwise on the first hover (a headless run never makes
+    /// it: on a 16385² map it is a gigabyte). See [`DemoScene::basin_labels`].
+    pub(crate) basin_labels: std::cell::OnceCell<Vec<u32>>,
     /// The terrain's shape.
     pub terrain: NodeId,
     /// The TransformGroup above the view platform (the orbit behavior drives it).
@@ -467,7 +468,7 @@ impl DemoScene {
         Ok(DemoScene {
             universe: u,
             root,
-            basin_labels: hover_basins(&map),
+            basin_labels: std::cell::OnceCell::new(),
             map,
             terrain,
             eye,
@@ -483,6 +484,11 @@ impl DemoScene {
             lod,
             morph_animation,
         })
+    }
+
+    /// The rain-watershed basin of each vertex of the map (0: none), made when first asked for.
+    pub fn basin_labels(&self) -> &[u32] {
+        self.basin_labels.get_or_init(|| hover_basins(&self.map))
     }
 
     /// Changes the live scene to `params`: the terrain is rebuilt only when its own parameters changed (the old
@@ -543,7 +549,7 @@ impl DemoScene {
             u.add_child(self.place, branch)?;
             u.set_transform(self.place, placement(&map, params.terrain_file.is_some())?)?;
             self.map = map;
-            self.basin_labels = basins;
+            self.basin_labels = std::cell::OnceCell::from(basins);
             self.terrain_branch = branch;
             self.terrain = shape;
             self.lod = lod;
@@ -678,7 +684,7 @@ fn detach_water(u: &mut VirtualUniverse, w: &WaterScene) -> Result<(), Box<dyn s
     u.delete_subgraph(w.branch)?;
     u.remove_geometry(w.geometry)?;
     u.remove_appearance(w.appearance)?;
-    if let Some((_, g, a)) = w.lakes {
+    if let (Some((_, a)), Some(g)) = (w.lakes, w.lake_geometry()) {
         u.remove_geometry(g)?;
         u.remove_appearance(a)?;
     }

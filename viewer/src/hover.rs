@@ -103,7 +103,7 @@ impl Hover {
             ((pz / c).round().max(0.0) as usize).min(map.height() - 1),
         );
         let cell = vz * map.width() + vx;
-        let basin = scene.basin_labels.get(cell).copied().filter(|&l| l > 0);
+        let basin = scene.basin_labels().get(cell).copied().filter(|&l| l > 0);
         let water_depth = scene.water.as_ref().and_then(|w| {
             let run = w.run.borrow();
             let (_, level) = run.sim.lakes()?.at_cell(cell, map.at(vx, vz))?;

@@ -3,9 +3,12 @@
 //! the terrain's own triangles).
 //!
 //! The triangles go into one by-reference coordinate array. Each tree of the lake hierarchy (a root and its
-//! descendants) gets its own range the first time it holds water, sized for every triangle it could ever flood
-//! (4 per grid cell), so a change rewrites only the ranges of the trees whose lakes changed; unused slots are
-//! degenerate. The valid vertex count is the end of the last range handed out.
+//! descendants) gets its own range the first time it holds water, twice what it needs then, so a change rewrites
+//! only the ranges of the trees whose lakes changed; unused slots are degenerate. A tree that outgrows its range
+//! moves to a new one, twice its new need, at the end (the old range collapsed): the array holds at most about
+//! twice the triangles drawn, however large the map — sizing every tree for all it could ever flood took gigabytes
+//! on a 8193² map. When the array is too short, [`LakeMesh::write`] says how long it must be (the caller makes a
+//! longer one and writes again). The valid vertex count is the end of the last range handed out.
 
 use std::ops::Range;
 
@@ -15,8 +18,15 @@ use terrain::grid::cell_triangles;
 
 use crate::lakes::Lakes;
 
-/// Vertices one grid cell can need: two triangles, each clipped into at most two.
-const PER_CELL: usize = 12;
+/// The smallest range a tree is given, in vertices.
+const MIN_RANGE: usize = 96;
+
+/// The array is too short for a write: it must hold at least `needed` vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Grow {
+    /// The vertices the array must hold.
+    pub needed: usize,
+}
 
 /// The layout of the lakes' triangles in one coordinate array.
 #[derive(Clone, Debug)]
@@ -25,20 +35,18 @@ pub struct LakeMesh {
     height: usize,
     /// Per node: its tree's root.
     root: Vec<u32>,
-    /// Per root: the vertices its range may need, its range once handed out, and the vertices written in it.
-    need: Vec<usize>,
+    /// Per root: its range once handed out, and the vertices written in it.
     range: Vec<Option<Range<usize>>>,
     used: Vec<usize>,
     /// The end of the last range handed out.
     end: usize,
-    capacity: usize,
     /// Per cell, the pass that last visited it (deduplicates the cells around flooded vertices).
     stamp: Vec<u32>,
     pass: u32,
 }
 
 impl LakeMesh {
-    /// The layout for the lakes of `lakes` on `map`: every tree's worst case, so the array never grows.
+    /// The layout for the lakes of `lakes` on `map` (no range handed out yet).
     pub fn new(map: &HeightMap, lakes: &Lakes) -> LakeMesh {
         let t = lakes.tree();
         let n = t.len();
@@ -50,43 +58,16 @@ impl LakeMesh {
             };
         }
         let (w, h) = (map.width(), map.height());
-        let mut mesh = LakeMesh {
+        LakeMesh {
             width: w,
             height: h,
             root,
-            need: vec![0; n],
             range: vec![None; n],
             used: vec![0; n],
             end: 0,
-            capacity: 0,
             stamp: vec![0; (w - 1) * (h - 1)],
             pass: 0,
-        };
-        // Every cell around a vertex a tree can flood, once per tree.
-        let mut by_root: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for k in 0..n {
-            by_root[mesh.root[k] as usize].push(k as u32);
         }
-        for (r, members) in by_root.iter().enumerate() {
-            if members.is_empty() {
-                continue;
-            }
-            mesh.pass += 1;
-            let mut cells = 0;
-            for &k in members {
-                for &v in t.own_cells(k as usize) {
-                    mesh.around(v as usize, |_| cells += 1);
-                }
-            }
-            mesh.need[r] = cells * PER_CELL;
-            mesh.capacity += cells * PER_CELL;
-        }
-        mesh
-    }
-
-    /// The array's vertex count: room for every lake that can form.
-    pub fn capacity(&self) -> usize {
-        self.capacity
     }
 
     /// The vertices drawn: the end of the last range handed out.
@@ -109,43 +90,71 @@ impl LakeMesh {
         }
     }
 
-    /// Rewrites the trees of the lake nodes in `changed` into `coords` (3 floats a vertex, [`LakeMesh::capacity`]
-    /// vertices). Returns the vertex range written (empty if none).
-    pub fn write(&mut self, map: &HeightMap, lakes: &Lakes, changed: &[usize], coords: &mut [f32]) -> Range<usize> {
+    /// Rewrites the trees of the lake nodes in `changed` into `coords` (3 floats a vertex). Returns the vertex
+    /// range written (empty if none), or, changing nothing, [`Grow`] when `coords` is too short for the ranges
+    /// the write needs: write again into a longer array holding the same first [`LakeMesh::valid_count`] vertices.
+    pub fn write(
+        &mut self,
+        map: &HeightMap,
+        lakes: &Lakes,
+        changed: &[usize],
+        coords: &mut [f32],
+    ) -> Result<Range<usize>, Grow> {
         let mut roots: Vec<usize> = changed.iter().filter_map(|&n| self.root.get(n)).map(|&r| r as usize).collect();
         roots.sort_unstable();
         roots.dedup();
-        let mut span: Option<Range<usize>> = None;
-        let mut tris: Vec<[f32; 3]> = Vec::new();
+        // Plan: every tree's triangles and range (a tree that outgrew its range moves to the end).
+        let mut end = self.end;
+        let mut plans: Vec<(usize, Vec<[f32; 3]>, Range<usize>, Option<Range<usize>>)> = Vec::new();
         for r in roots {
-            tris.clear();
+            let mut tris = Vec::new();
             self.tree_triangles(map, lakes, r, &mut tris);
-            let range = match &self.range[r] {
-                Some(range) => range.clone(),
+            let old = self.range[r].clone();
+            let (range, moved) = match old {
+                Some(range) if tris.len() <= range.len() => (range, None),
                 None if tris.is_empty() => continue,
-                None => {
-                    let range = self.end..self.end + self.need[r];
-                    self.end = range.end;
-                    self.range[r] = Some(range.clone());
-                    range
+                old => {
+                    let range = end..end + (2 * tris.len()).max(MIN_RANGE);
+                    end = range.end;
+                    (range, old)
                 }
             };
-            let n = tris.len().min(range.len());
-            let out = &mut coords[3 * range.start..3 * range.end];
-            out[..3 * n].copy_from_slice(tris[..n].as_flattened());
-            // Collapse what the last write left beyond the new end.
-            let stale = self.used[r].max(n);
-            for k in n..stale {
-                out[3 * k..3 * k + 3].copy_from_slice(&tris.first().copied().unwrap_or([0.0; 3]));
-            }
-            self.used[r] = n;
-            let written = range.start..range.start + stale;
-            span = Some(match span {
+            plans.push((r, tris, range, moved));
+        }
+        if 3 * end > coords.len() {
+            return Err(Grow { needed: end });
+        }
+        self.end = end;
+        let mut span: Option<Range<usize>> = None;
+        let mut widen = |written: Range<usize>| {
+            span = Some(match span.clone() {
                 None => written,
                 Some(s) => s.start.min(written.start)..s.end.max(written.end),
             });
+        };
+        for (r, tris, range, moved) in plans {
+            let fill = tris.first().copied().unwrap_or([0.0; 3]);
+            let mut stale = self.used[r];
+            if let Some(old) = moved {
+                // The old range collapses onto a point of the new triangles.
+                let o = &mut coords[3 * old.start..3 * (old.start + self.used[r])];
+                o.chunks_exact_mut(3).for_each(|v| v.copy_from_slice(&fill));
+                widen(old.start..old.start + self.used[r]);
+                stale = 0;
+            }
+            self.range[r] = Some(range.clone());
+            let n = tris.len();
+            let out = &mut coords[3 * range.start..3 * range.end];
+            out[..3 * n].copy_from_slice(tris.as_flattened());
+            // Collapse what the last write left beyond the new end.
+            let stale = stale.max(n);
+            for k in n..stale {
+                out[3 * k..3 * k + 3].copy_from_slice(&fill);
+            }
+            self.used[r] = n;
+            widen(range.start..range.start + stale);
         }
-        span.unwrap_or(0..0)
+        Ok(span.unwrap_or(0..0))
     }
 
     /// Collapses every range (after a reset); returns the range written.
@@ -235,11 +244,16 @@ mod tests {
         lakes.pour(0, 22 * 64 + 32); // 22.5 m³: level 2.5
         let changed = lakes.refresh();
         let mut mesh = LakeMesh::new(&map, &lakes);
-        let mut coords = vec![f32::NAN; 3 * mesh.capacity()];
-        let written = mesh.write(&map, &lakes, &changed, &mut coords);
+        let mut coords = vec![f32::NAN; 3 * 4];
+        let Err(Grow { needed }) = mesh.write(&map, &lakes, &changed, &mut coords) else {
+            panic!("four vertices cannot hold a lake")
+        };
+        assert_eq!(mesh.valid_count(), 0, "a write that cannot fit changes nothing");
+        coords = vec![f32::NAN; 3 * needed];
+        let written = mesh.write(&map, &lakes, &changed, &mut coords).unwrap();
         assert_eq!(written.start, 0);
         let n = mesh.valid_count();
-        assert!(written.end <= n && n <= mesh.capacity());
+        assert!(written.end <= n && n <= needed);
         let tris: Vec<[f32; 3]> = coords[..3 * written.end].chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
         let mut area = 0.0;
         for t in tris.chunks(3) {
@@ -266,11 +280,29 @@ mod tests {
         }
         let sampled = inside as f64 * (step * step) as f64;
         assert!((area - sampled).abs() < 0.05, "area {area}, sampled {sampled}");
-        // Rising rewrites the same range; the stale tail collapses.
+        // Rising a little rewrites the same range; the stale tail collapses.
         lakes.pour(0, 64);
         let changed = lakes.refresh();
-        let again = mesh.write(&map, &lakes, &changed, &mut coords);
+        let again = mesh.write(&map, &lakes, &changed, &mut coords).unwrap();
         assert_eq!(again.start, 0);
         assert_eq!(mesh.valid_count(), n, "the tree keeps its range");
+        // Rising far moves the tree to a new, longer range at the end; the old one collapses to a point.
+        let before = written.end;
+        lakes.pour(0, 200 * 64);
+        let changed = lakes.refresh();
+        let needed = match mesh.write(&map, &lakes, &changed, &mut coords) {
+            Err(Grow { needed }) => needed,
+            Ok(_) => panic!("the risen lake needs more room"),
+        };
+        let mut longer = coords.clone();
+        longer.resize(3 * needed, 0.0);
+        let moved = mesh.write(&map, &lakes, &changed, &mut longer).unwrap();
+        assert_eq!(moved.start, 0, "the old range is rewritten (collapsed)");
+        let p = longer[..3].to_vec();
+        assert!(longer[..3 * before].chunks(3).all(|v| v == p), "collapsed onto one point");
+        // The new range starts where the old layout ended, flat at the new level.
+        let level = lakes.lake(0).level;
+        assert!(moved.end > n && longer[3 * n..3 * moved.end].chunks(3).all(|v| v[1] == level));
+        assert!(mesh.valid_count() <= n + 2 * (moved.end - n), "twice the need at most");
     }
 }

@@ -136,10 +136,14 @@ pub struct WaterRun {
     sized: bool,
 }
 
-/// The lakes' surfaces in the scene: the layout of their triangles and the geometry holding them.
+/// The vertices of the lakes' first array (it doubles, at least, when the lakes need more).
+const LAKE_START: usize = 3 * 1024;
+
+/// The lakes' surfaces in the scene: the layout of their triangles, their shape and the geometry holding them.
 #[derive(Debug)]
 struct LakeSurfaces {
     mesh: LakeMesh,
+    shape: NodeId,
     geometry: GeometryId,
     epoch: u64,
 }
@@ -159,9 +163,9 @@ pub struct WaterScene {
     pub appearance: AppearanceId,
     /// The stepping Behavior.
     pub behavior: NodeId,
-    /// The Shape3D drawing the lakes' surfaces (with lakes on and a map that can hold any), its by-reference
-    /// TriangleArray and its appearance.
-    pub lakes: Option<(NodeId, GeometryId, AppearanceId)>,
+    /// The Shape3D drawing the lakes' surfaces (with lakes on and a map that can hold any) and its appearance;
+    /// its by-reference TriangleArray is [`WaterScene::lake_geometry`] (replaced by a longer one as lakes grow).
+    pub lakes: Option<(NodeId, AppearanceId)>,
     /// The simulation and its controls.
     pub run: Rc<RefCell<WaterRun>>,
 }
@@ -205,27 +209,17 @@ impl WaterScene {
         u.set_pickable(shape, false)?;
         let mut surfaces = None;
         let mut lakes = None;
-        if let Some(l) = sim.lakes() {
+        if let Some(l) = sim.lakes().filter(|l| !l.tree().is_empty()) {
             let mesh = LakeMesh::new(sim.map(), l);
-            if mesh.capacity() > 0 {
-                let n = mesh.capacity();
-                let normals: Vec<f32> = (0..n).flat_map(|_| [0.0, 1.0, 0.0]).collect();
-                let mut g = GeometryBuilder::new(Primitive::Triangles)
-                    .coordinates(vec![0.0; 3 * n])
-                    .normals(normals)
-                    .by_reference()
-                    .build()?;
-                g.set_capability(Capability::AllowRefDataWrite)?;
-                g.set_capability(Capability::AllowCountWrite)?;
-                g.set_valid_count(0)?;
-                let geometry = u.add_geometry(g);
-                let appearance = u.add_appearance(lake_appearance());
-                u.set_appearance_capability(appearance, Capability::AllowRenderingAttributesWrite)?;
-                let shape = u.new_shape(&[geometry], Some(appearance))?;
-                u.set_pickable(shape, false)?;
-                surfaces = Some(LakeSurfaces { mesh, geometry, epoch: sim.epoch() });
-                lakes = Some((shape, geometry, appearance));
-            }
+            let geometry = u.add_geometry(lake_geometry(LAKE_START, &[])?);
+            let appearance = u.add_appearance(lake_appearance());
+            u.set_appearance_capability(appearance, Capability::AllowRenderingAttributesWrite)?;
+            let shape = u.new_shape(&[geometry], Some(appearance))?;
+            u.set_pickable(shape, false)?;
+            // The array grows with the lakes: a longer geometry replaces it.
+            u.set_capability(shape, Capability::AllowGeometryWrite)?;
+            surfaces = Some(LakeSurfaces { mesh, shape, geometry, epoch: sim.epoch() });
+            lakes = Some((shape, appearance));
         }
         let run = Rc::new(RefCell::new(WaterRun {
             sim,
@@ -257,9 +251,14 @@ impl WaterScene {
         Ok(scene)
     }
 
+    /// The lakes' by-reference TriangleArray now (each lake flat at its level; see [`crate::lake_mesh`]).
+    pub fn lake_geometry(&self) -> Option<GeometryId> {
+        self.run.borrow().lakes.as_ref().map(|s| s.geometry)
+    }
+
     /// Shows or hides the lakes' surfaces (the water stays in them).
     pub fn show_lakes(&self, u: &mut VirtualUniverse, visible: bool) -> Result<()> {
-        if let Some((_, _, appearance)) = self.lakes {
+        if let Some((_, appearance)) = self.lakes {
             u.update_appearance(appearance, |a| {
                 a.rendering.get_or_insert_with(RenderingAttributes::default).visible = visible;
             })?;
@@ -416,21 +415,54 @@ fn redraw_lakes(u: &mut VirtualUniverse, run: &mut WaterRun) -> Result<(), Scene
     }
     let Some(lakes) = run.sim.lakes() else { return Ok(()) };
     let before = s.mesh.valid_count();
-    let (mesh, map) = (&mut s.mesh, run.sim.map());
-    u.update_geometry(s.geometry, &mut |data: &mut VertexData| {
-        let Some(coords) = data.coordinates_mut() else { return 0..0 };
-        let cleared = if reset { mesh.clear(coords) } else { 0..0 };
-        let written = mesh.write(map, lakes, &changed, coords);
-        match (cleared.is_empty(), written.is_empty()) {
-            (true, _) => written,
-            (false, true) => cleared,
-            (false, false) => cleared.start.min(written.start)..cleared.end.max(written.end),
-        }
-    })?;
-    if s.mesh.valid_count() != before {
+    loop {
+        let (mesh, map) = (&mut s.mesh, run.sim.map());
+        let mut grow = None;
+        u.update_geometry(s.geometry, &mut |data: &mut VertexData| {
+            let Some(coords) = data.coordinates_mut() else { return 0..0 };
+            let cleared = if reset { mesh.clear(coords) } else { 0..0 };
+            let written = match mesh.write(map, lakes, &changed, coords) {
+                Ok(r) => r,
+                Err(g) => {
+                    grow = Some(g.needed);
+                    0..0
+                }
+            };
+            match (cleared.is_empty(), written.is_empty()) {
+                (true, _) => written,
+                (false, true) => cleared,
+                (false, false) => cleared.start.min(written.start)..cleared.end.max(written.end),
+            }
+        })?;
+        let Some(needed) = grow else { break };
+        // A longer array (at least twice as long) holding what the old one drew, in place of it.
+        let old = u.geometry(s.geometry)?;
+        let keep = s.mesh.valid_count();
+        let coords = old.data().coordinates().map(|c| c[..3 * keep].to_vec()).unwrap_or_default();
+        let length = needed.max(2 * old.vertex_count());
+        let geometry = u.add_geometry(lake_geometry(length, &coords)?);
+        u.set_geometries(s.shape, &[geometry])?;
+        u.remove_geometry(s.geometry)?;
+        s.geometry = geometry;
+        u.set_valid_count(geometry, keep)?;
+        // Written again in full below (the cleared part, if any, is cleared again).
+    }
+    if s.mesh.valid_count() != before || u.geometry(s.geometry)?.valid_count() != s.mesh.valid_count() {
         u.set_valid_count(s.geometry, s.mesh.valid_count())?;
     }
     Ok(())
+}
+
+/// A by-reference TriangleArray of `length` vertices for lake surfaces (normals up), starting with `coords`.
+fn lake_geometry(length: usize, coords: &[f32]) -> Result<GeometryArray, SceneGraphError> {
+    let mut c = coords.to_vec();
+    c.resize(3 * length, 0.0);
+    let normals: Vec<f32> = (0..length).flat_map(|_| [0.0, 1.0, 0.0]).collect();
+    let mut g = GeometryBuilder::new(Primitive::Triangles).coordinates(c).normals(normals).by_reference().build()?;
+    g.set_capability(Capability::AllowRefDataWrite)?;
+    g.set_capability(Capability::AllowCountWrite)?;
+    g.set_valid_count(0)?;
+    Ok(g)
 }
 
 /// The thesis's "single transparent rounded image": white, opaque in a disc, fading to transparent at its rim.
