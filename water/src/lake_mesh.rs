@@ -28,6 +28,14 @@ pub struct Grow {
     pub needed: usize,
 }
 
+/// One tree's part of a write: its triangles, its range, and the range it left (when it moved).
+struct Plan {
+    root: usize,
+    tris: Vec<[f32; 3]>,
+    range: Range<usize>,
+    moved: Option<Range<usize>>,
+}
+
 /// The layout of the lakes' triangles in one coordinate array.
 #[derive(Clone, Debug)]
 pub struct LakeMesh {
@@ -105,7 +113,7 @@ impl LakeMesh {
         roots.dedup();
         // Plan: every tree's triangles and range (a tree that outgrew its range moves to the end).
         let mut end = self.end;
-        let mut plans: Vec<(usize, Vec<[f32; 3]>, Range<usize>, Option<Range<usize>>)> = Vec::new();
+        let mut plans: Vec<Plan> = Vec::new();
         for r in roots {
             let mut tris = Vec::new();
             self.tree_triangles(map, lakes, r, &mut tris);
@@ -119,7 +127,7 @@ impl LakeMesh {
                     (range, old)
                 }
             };
-            plans.push((r, tris, range, moved));
+            plans.push(Plan { root: r, tris, range, moved });
         }
         if 3 * end > coords.len() {
             return Err(Grow { needed: end });
@@ -132,7 +140,7 @@ impl LakeMesh {
                 Some(s) => s.start.min(written.start)..s.end.max(written.end),
             });
         };
-        for (r, tris, range, moved) in plans {
+        for Plan { root: r, tris, range, moved } in plans {
             let fill = tris.first().copied().unwrap_or([0.0; 3]);
             let mut stale = self.used[r];
             if let Some(old) = moved {
