@@ -41,6 +41,11 @@ pub struct NeighbourGrid {
     cells: Vec<[i32; 3]>,
     item_positions: Vec<Vec3>,
     scratch: Vec<([i32; 3], bool)>,
+    /// The bounding box's cells (the selected drops' lowest and highest cell), and whether the table numbers its
+    /// cells without folding (then a bucket holds one cell, and the cell tests of a query inside the box can go).
+    lo: [i32; 3],
+    hi: [i32; 3],
+    exact: bool,
 }
 
 /// The integer cell of a coordinate (saturating far outside).
@@ -113,6 +118,9 @@ impl NeighbourGrid {
         let depth = (hi[2].wrapping_sub(lo[2]) as u32).wrapping_add(3);
         self.stride_z = width;
         self.stride_y = width.wrapping_mul(depth);
+        let layers = (hi[1] as i64 - lo[1] as i64 + 3) as u64;
+        (self.lo, self.hi) = (lo, hi);
+        self.exact = (width as u64) * (depth as u64) * layers <= table as u64;
         // Sort (bucket, drop) by bucket: least-significant-digit radix passes of 11 bits, each a counting sort
         // that writes 2048 sequential streams (a single counting sort over the table would write at random).
         self.keys.clear();
@@ -160,6 +168,22 @@ impl NeighbourGrid {
         let r2 = radius * radius;
         let x0 = cx.wrapping_sub(1);
         let table = self.mask as usize + 1;
+        // Inside the box of an unfolded table, a row's three buckets hold exactly its three cells.
+        let inside = (0..3).all(|k| [cx, cy, cz][k] >= self.lo[k] && [cx, cy, cz][k] <= self.hi[k]);
+        if self.exact && inside {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let b0 = self.bucket([x0, cy.wrapping_add(dy), cz.wrapping_add(dz)]) as usize;
+                    let range = self.starts[b0] as usize..self.starts[b0 + 3] as usize;
+                    for (&j, q) in self.items[range.clone()].iter().zip(&self.item_positions[range]) {
+                        if q.distance_squared(p) <= r2 {
+                            f(j as usize);
+                        }
+                    }
+                }
+            }
+            return;
+        }
         for dy in -1..=1 {
             for dz in -1..=1 {
                 let (y, z) = (cy.wrapping_add(dy), cz.wrapping_add(dz));
@@ -246,6 +270,20 @@ mod tests {
                 .filter(|&j| Vec3::new(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2]).distance_squared(p) <= 0.09)
                 .collect();
             assert_eq!(got, want, "around drop {i}");
+        }
+        // A dense block, where the table numbers every cell without folding (the fast path), and queries around it.
+        let dense: Vec<f32> = (0..3 * 1000).map(|k| (rng.next_u32() % 1000) as f32 * 0.001).collect();
+        let mut d = NeighbourGrid::default();
+        d.build(&dense, 1000, |_| true, 0.3);
+        assert!(d.exact);
+        for i in 0..1000 {
+            let p = Vec3::from_slice(&dense[3 * (i % 1000)..3 * (i % 1000) + 3]) + Vec3::splat((i / 500) as f32 * 0.2);
+            let mut got = Vec::new();
+            d.for_each_near(p, 0.3, |j| got.push(j));
+            got.sort();
+            let want: Vec<usize> =
+                (0..1000).filter(|&j| Vec3::from_slice(&dense[3 * j..3 * j + 3]).distance_squared(p) <= 0.09).collect();
+            assert_eq!(got, want, "dense, around {p}");
         }
         // Outside the drops' box (where buckets wrap) nothing is found; non-finite positions are never selected.
         let mut none = 0;
