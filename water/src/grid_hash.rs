@@ -272,7 +272,7 @@ mod tests {
             assert_eq!(got, want, "around drop {i}");
         }
         // A dense block, where the table numbers every cell without folding (the fast path), and queries around it.
-        let dense: Vec<f32> = (0..3 * 1000).map(|k| (rng.next_u32() % 1000) as f32 * 0.001).collect();
+        let dense: Vec<f32> = (0..3 * 1000).map(|_| (rng.next_u32() % 1000) as f32 * 0.001).collect();
         let mut d = NeighbourGrid::default();
         d.build(&dense, 1000, |_| true, 0.3);
         assert!(d.exact);
