@@ -424,6 +424,8 @@ fn generic_vertex_attributes_are_checked_blended_and_merged() {
     assert_eq!((f.count(), f.size(0), f.size(1)), (2, 1, 2));
     assert_eq!(g.data().vertex_attr(1, 2), Some(&[0.5, 0.5][..]));
     assert_eq!(g.data().vertex_attr(2, 0), None);
+    assert_eq!(g.data().vertex_attr(1, 3), None);
+    assert_eq!(g.data().vertex_attr(1, usize::MAX), None, "no overflow on a hostile index");
     for bad in
         [vec![(0, vec![])], vec![(5, vec![0.0; 15])], vec![(1, vec![0.0; 2])], vec![(1, vec![0.0, f32::NAN, 0.0])]]
     {

@@ -120,7 +120,10 @@ impl VertexData {
     pub fn vertex_attr(&self, k: usize, i: usize) -> Option<&[f32]> {
         let n = self.format.vertex_attrs.size(k);
         match &self.layout {
-            Layout::Separate { vertex_attrs, .. } if n > 0 => vertex_attrs.get(k)?.get(n * i..n * i + n),
+            Layout::Separate { vertex_attrs, .. } if n > 0 => {
+                let start = n.checked_mul(i)?;
+                vertex_attrs.get(k)?.get(start..start.checked_add(n)?)
+            }
             _ => None,
         }
     }
