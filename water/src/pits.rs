@@ -15,9 +15,9 @@ pub struct Pits {
     cell: f32,
     /// Per vertex: its basin (minimum index + 1; 0 where the watershed gives none).
     basin: Vec<u32>,
-    /// Per vertex: its minimum (index + 1) if the vertex belongs to a regional minimum away from the border and
-    /// from nodata, else 0.
-    minimum: Vec<u32>,
+    /// One bit a vertex: whether it belongs to a regional minimum away from the border and from nodata (its pit
+    /// is then its basin's). A bit, not a pit index, a vertex: on a 16385² map that is 34 MB, not a gigabyte.
+    minimum: Vec<u64>,
     /// The lowest vertex of each minimum (column, row).
     pub bottoms: Vec<(usize, usize)>,
     /// Quanta settled in each pit.
@@ -28,7 +28,7 @@ impl Pits {
     /// The pits of `map`.
     pub fn new(map: &HeightMap) -> Pits {
         let (labels, minima) = rain_watershed(map, Drain::Lowest);
-        let mut minimum = vec![0u32; labels.len()];
+        let mut minimum = vec![0u64; labels.len().div_ceil(64)];
         let (w, h) = (map.width(), map.height());
         let nodata = map.nodata();
         // Outside the map: beyond the border or a nodata cell (the terrain crate's rule for every algorithm).
@@ -44,7 +44,9 @@ impl Pits {
                 continue;
             }
             for &(x, y) in &m.cells {
-                minimum[y * w + x] = k as u32 + 1;
+                let v = y * w + x;
+                debug_assert_eq!(labels[v] as usize, k + 1, "a minimum's cells are its own basin");
+                minimum[v / 64] |= 1 << (v % 64);
             }
         }
         Pits {
@@ -108,8 +110,8 @@ impl Pits {
     /// [`Pits::minimum_near`] given the nearest vertex `v` and the squared distance `d2` to it, in cells.
     #[inline]
     pub fn minimum_within(&self, v: usize, d2: f32, radius: f32) -> Option<usize> {
-        let m = self.minimum[v];
-        (m != 0 && d2 <= radius * radius).then(|| m as usize - 1)
+        let at = self.minimum.get(v / 64).is_some_and(|b| b >> (v % 64) & 1 == 1);
+        if at && d2 <= radius * radius { self.basin_of(v) } else { None }
     }
 
     /// The pit whose basin holds (x, z) (by its nearest vertex).
