@@ -28,6 +28,12 @@ impl Pits {
     /// The pits of `map`.
     pub fn new(map: &HeightMap) -> Pits {
         let (labels, minima) = rain_watershed(map, Drain::Lowest);
+        Self::from_watershed(map, labels, &minima)
+    }
+
+    /// The pits of `map` from its rain watershed (lowest neighbour) made elsewhere — the lake tree's merge tree
+    /// holds it (`MergeTree::labels`, `minima`), so a simulation with lakes runs the watershed once.
+    pub fn from_watershed(map: &HeightMap, labels: Vec<u32>, minima: &[terrain::watershed::Minimum]) -> Pits {
         let mut minimum = vec![0u64; labels.len().div_ceil(64)];
         let (w, h) = (map.width(), map.height());
         let nodata = map.nodata();
@@ -145,5 +151,17 @@ mod tests {
         let pits = Pits::new(&map);
         assert!(pits.minimum_near(2.0, 2.0, 0.1).is_some(), "the interior pit holds water");
         assert!(pits.minimum_near(6.0, 2.0, 0.1).is_none(), "the pit beside nodata drains off the map");
+    }
+
+    #[test]
+    fn the_lake_trees_watershed_gives_the_same_pits() {
+        let map =
+            terrain::generate(&terrain::FractalParams { amplitude: 8.0, ..terrain::FractalParams::new(6, 9) }).unwrap();
+        let mask: Vec<bool> = (0..map.width() * map.height()).map(|k| k % 97 == 5).collect();
+        let map = map.with_nodata(mask).unwrap();
+        let (a, t) = (Pits::new(&map), terrain::lakes::LakeTree::new(&map));
+        let m = t.merge_tree();
+        let b = Pits::from_watershed(&map, m.labels.clone(), &m.minima);
+        assert_eq!((a.basin, a.minimum, a.bottoms), (b.basin, b.minimum, b.bottoms));
     }
 }

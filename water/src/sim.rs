@@ -206,6 +206,14 @@ impl Simulation {
         let extent = [c * (map.width() - 1) as f32, c * (map.height() - 1) as f32];
         let wind = WindField::new(params.wind, extent, &streams);
         let lakes = params.lakes.then(|| Lakes::new(Arc::new(LakeTree::new(map)), params.quantum));
+        // The pits from the lake tree's watershed when there is one (the same rain watershed).
+        let pits = match &lakes {
+            Some(l) => {
+                let m = l.tree().merge_tree();
+                Pits::from_watershed(map, m.labels.clone(), &m.minima)
+            }
+            None => Pits::new(map),
+        };
         Ok(Simulation {
             lakes,
             lake_changes: Vec::new(),
@@ -214,7 +222,7 @@ impl Simulation {
             grid: NeighbourGrid::default(),
             pbf: None,
             pool: None,
-            pits: Pits::new(map),
+            pits,
             map_top: map.min_max().1,
             map: map.clone(),
             drops: Drops::with_capacity(params.capacity),
