@@ -309,11 +309,18 @@ fn level_of_detail_looks_like_the_full_mesh_with_fewer_triangles() {
         assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
         let stdout = String::from_utf8_lossy(&r.stdout).to_string();
         let triangles: usize = stdout.split(", ").nth(1).and_then(|t| t.split(' ').next()?.parse().ok()).unwrap();
-        (triangles, image::open(&out).unwrap().to_rgba8())
+        let field = stdout.split(", ").find(|f| f.ends_with("MB of meshes on the GPU")).unwrap_or_default();
+        let megabytes: f64 = field.split(' ').next().and_then(|m| m.parse().ok()).unwrap();
+        (triangles, megabytes, image::open(&out).unwrap().to_rgba8())
     };
-    let (full_triangles, full) = run(false);
-    let (lod_triangles, lod) = run(true);
+    let (full_triangles, full_mb, full) = run(false);
+    let (lod_triangles, lod_mb, lod) = run(true);
     assert!(lod_triangles * 2 < full_triangles, "{lod_triangles} triangles drawn against {full_triangles}");
+    // GPU memory: the chunks drawn and cached, below twice the height map's own bytes (513² floats: 1.05 MB).
+    let map_mb = 513.0 * 513.0 * 4.0 / 1e6;
+    assert!(lod_mb < full_mb && lod_mb > 0.0, "{lod_mb} MB of meshes against {full_mb}");
+    assert!(lod_mb <= 2.0 * map_mb, "the issue's bound, visible chunks included: {lod_mb} MB");
+    eprintln!("GPU meshes: {lod_mb} MB by LOD, {full_mb} MB in full; the height map is {map_mb:.2} MB");
     let sky = *full.get_pixel(0, 0);
     let outline = full.pixels().zip(lod.pixels()).filter(|(a, b)| (**a == sky) != (**b == sky)).count();
     let pixels = 320.0 * 180.0;
