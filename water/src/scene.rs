@@ -211,7 +211,7 @@ impl WaterScene {
         let mut lakes = None;
         if let Some(l) = sim.lakes().filter(|l| !l.tree().is_empty()) {
             let mesh = LakeMesh::new(sim.map(), l);
-            let geometry = u.add_geometry(lake_geometry(LAKE_START, &[])?);
+            let geometry = u.add_geometry(lake_geometry(LAKE_START, Vec::new())?);
             let appearance = u.add_appearance(lake_appearance());
             u.set_appearance_capability(appearance, Capability::AllowRenderingAttributesWrite)?;
             let shape = u.new_shape(&[geometry], Some(appearance))?;
@@ -414,7 +414,6 @@ fn redraw_lakes(u: &mut VirtualUniverse, run: &mut WaterRun) -> Result<(), Scene
         changed = (0..run.sim.lakes().map_or(0, |l| l.tree().len())).collect();
     }
     let Some(lakes) = run.sim.lakes() else { return Ok(()) };
-    let before = s.mesh.valid_count();
     loop {
         let (mesh, map) = (&mut s.mesh, run.sim.map());
         let mut grow = None;
@@ -440,22 +439,21 @@ fn redraw_lakes(u: &mut VirtualUniverse, run: &mut WaterRun) -> Result<(), Scene
         let keep = s.mesh.valid_count();
         let coords = old.data().coordinates().map(|c| c[..3 * keep].to_vec()).unwrap_or_default();
         let length = needed.max(2 * old.vertex_count());
-        let geometry = u.add_geometry(lake_geometry(length, &coords)?);
+        let geometry = u.add_geometry(lake_geometry(length, coords)?);
         u.set_geometries(s.shape, &[geometry])?;
         u.remove_geometry(s.geometry)?;
         s.geometry = geometry;
         u.set_valid_count(geometry, keep)?;
         // Written again in full below (the cleared part, if any, is cleared again).
     }
-    if s.mesh.valid_count() != before || u.geometry(s.geometry)?.valid_count() != s.mesh.valid_count() {
+    if u.geometry(s.geometry)?.valid_count() != s.mesh.valid_count() {
         u.set_valid_count(s.geometry, s.mesh.valid_count())?;
     }
     Ok(())
 }
 
 /// A by-reference TriangleArray of `length` vertices for lake surfaces (normals up), starting with `coords`.
-fn lake_geometry(length: usize, coords: &[f32]) -> Result<GeometryArray, SceneGraphError> {
-    let mut c = coords.to_vec();
+fn lake_geometry(length: usize, mut c: Vec<f32>) -> Result<GeometryArray, SceneGraphError> {
     c.resize(3 * length, 0.0);
     let normals: Vec<f32> = (0..length).flat_map(|_| [0.0, 1.0, 0.0]).collect();
     let mut g = GeometryBuilder::new(Primitive::Triangles).coordinates(c).normals(normals).by_reference().build()?;
