@@ -23,5 +23,5 @@ if [ "${BASH_SOURCE[0]}" = "$0" ]; then
     cd "$(dirname "$0")/.."
     NODE_PATH="$(gltf_validator_path)" || { echo "node/npm or the registry is not reachable" >&2; exit 1; }
     export NODE_PATH
-    cargo test -p scenegraph --test gltf_roundtrip exports_pass_the_khronos_validator -- --nocapture
+    cargo test -p scenegraph --test integration gltf_roundtrip::exports_pass_the_khronos_validator -- --nocapture
 fi

@@ -5,7 +5,7 @@
 //! line's argument values are fuzzed the same way.
 //!
 //! The default run is a few thousand mutants; `TERRAIN_FUZZ_ITERS=1000000 cargo test -p terrain --test
-//! fuzz_readers` runs longer (and `TERRAIN_FUZZ_SEED` picks another stream).
+//! integration fuzz_readers` runs longer (and `TERRAIN_FUZZ_SEED` picks another stream).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! Golden images: whole frames of a few scenes compared with committed PNGs, within 1/255 per channel (a small
 //! share of pixels, at most 0.1%, may differ more: triangle-edge coverage is the one thing drivers round
-//! differently). `UPDATE_GOLDEN=1 cargo test -p viewer --test golden` rewrites them; a mismatch writes the frame
-//! to `target/golden-diff/`.
+//! differently). `UPDATE_GOLDEN=1 cargo test -p viewer --test integration golden::` rewrites them; a mismatch
+//! writes the frame to `target/golden-diff/`.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -12,7 +12,7 @@ use scenegraph::*;
 use viewer::Renderer;
 use viewer::demo::{DemoParams, DemoScene};
 
-mod common;
+use crate::common;
 
 use common::*;
 

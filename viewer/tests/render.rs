@@ -4,7 +4,7 @@ use glam::Vec3;
 use scenegraph::*;
 use viewer::Renderer;
 
-mod common;
+use crate::common;
 
 use common::*;
 

@@ -8,7 +8,7 @@ use scenegraph::appearance::Filter;
 use scenegraph::*;
 use viewer::{RenderStats, Renderer};
 
-mod common;
+use crate::common;
 
 use common::*;
 

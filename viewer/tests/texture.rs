@@ -7,7 +7,7 @@ use scenegraph::appearance::Filter;
 use scenegraph::*;
 use viewer::Renderer;
 
-mod common;
+use crate::common;
 
 use common::*;
 
