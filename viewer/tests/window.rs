@@ -1,6 +1,9 @@
 //! The window on a real X server (Xvfb, which `test.sh` installs with xdotool): it runs the demo, orbits on a
 //! mouse drag through the core's behavior, takes panel clicks, writes screenshots and recordings on S and R, quits
-//! on Escape; without a display the binary says so and renders headless.
+//! on Escape; without a display the binary says so and renders headless. A test binary of its own, with the
+//! demo's headless run (`demo.rs`).
+
+mod demo;
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -172,12 +175,11 @@ fn drags_clicks_and_keys_reach_the_window() {
     wait_for(|| shot(3).exists(), "the third screenshot");
     std::thread::sleep(Duration::from_millis(300));
     assert!(sky_pixels(&shot(3)) > sky_pixels(&shot(2)) + 800 * 500 / 20, "wireframe lets the sky through");
-    // R records until R again.
+    // R records until R again (frames come slowly on a loaded machine: wait for two).
+    let recorded = || std::fs::read_dir(dir.join("recording")).map_or(0, |d| d.count());
     xdotool(&x, &["key", "r"]);
-    std::thread::sleep(Duration::from_millis(1000));
+    wait_for(|| recorded() >= 2, "two recorded frames");
     xdotool(&x, &["key", "r"]);
-    let recorded = std::fs::read_dir(dir.join("recording")).map_or(0, |d| d.count());
-    assert!(recorded >= 2, "{recorded} frames recorded");
     xdotool(&x, &["key", "Escape"]);
     let status = child.wait().unwrap();
     let mut stdout = String::new();
