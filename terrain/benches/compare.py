@@ -11,15 +11,18 @@ import numpy as np
 
 def cases(big, small):
     out = {}
-    import scipy.ndimage as ndi
+    try:
+        import scipy.ndimage as ndi
 
-    fp3 = np.ones((3, 3), bool)
-    y, x = np.mgrid[-10:11, -10:11]
-    disc10 = (x * x + y * y) <= 100
-    out["erosion_3x3_4096"] = lambda: ndi.grey_erosion(big, footprint=fp3, mode="nearest")
-    out["white_tophat_3x3_4096"] = lambda: ndi.white_tophat(big, footprint=fp3, mode="nearest")
-    out["erosion_disc10_4096"] = lambda: ndi.grey_erosion(big, footprint=disc10, mode="nearest")
-    out["erosion_3x3_1024"] = lambda: ndi.grey_erosion(small, footprint=fp3, mode="nearest")
+        fp3 = np.ones((3, 3), bool)
+        y, x = np.mgrid[-10:11, -10:11]
+        disc10 = (x * x + y * y) <= 100
+        out["erosion_3x3_4096"] = lambda: ndi.grey_erosion(big, footprint=fp3, mode="nearest")
+        out["white_tophat_3x3_4096"] = lambda: ndi.white_tophat(big, footprint=fp3, mode="nearest")
+        out["erosion_disc10_4096"] = lambda: ndi.grey_erosion(big, footprint=disc10, mode="nearest")
+        out["erosion_3x3_1024"] = lambda: ndi.grey_erosion(small, footprint=fp3, mode="nearest")
+    except ImportError:
+        pass
     try:
         from skimage.segmentation import watershed
 
@@ -31,6 +34,22 @@ def cases(big, small):
 
         r = rd.rdarray(small.astype(np.float32), no_data=-9999.0)
         out["fill_1024"] = lambda: rd.FillDepressions(r, epsilon=False, in_place=False, topology="D8")
+    except ImportError:
+        pass
+    try:
+        import fastscapelib as fs
+
+        # Steepest-descent receivers (D8, by slope) and basins; the grid and graph are built once, outside the timing.
+        ny, nx = big.shape
+        grid = fs.RasterGrid([ny, nx], [1.0, 1.0], fs.NodeStatus.FIXED_VALUE)
+        graph = fs.FlowGraph(grid, [fs.SingleFlowRouter()])
+        elevation = big.astype(np.float64)
+
+        def basins(grid=grid):  # the graph does not keep its grid alive
+            graph.update_routes(elevation)
+            return graph.basins()
+
+        out["basins_4096"] = basins
     except ImportError:
         pass
     return out

@@ -1,6 +1,8 @@
 //! Side by side with the Python libraries terrain people use, in one run: grey erosion (3×3 square and radius-10
 //! disc on 4096×4096) and the 3×3 white top-hat against scipy.ndimage, the flooding watershed against scikit-image
-//! and depression filling against richdem (1024×1024), plus the 3×3 erosion against memory bandwidth (a plain copy of
+//! and depression filling against richdem (1024×1024), steepest-descent basins against fastscapelib 0.3 (4096×4096:
+//! its receivers and basins with the border as base level, ours by rain to the regional minima — the same work, a
+//! different outlet rule, so a timing only), plus the 3×3 erosion against memory bandwidth (a plain copy of
 //! the map) and on the same map with nodata (the masked path; no Python counterpart).
 //!
 //! Each case takes turns, round after round: ours on every rayon thread, ours on one thread (as
@@ -8,8 +10,8 @@
 //! between turns; the figures are medians over the rounds (`VS_PYTHON_ROUNDS`, default 3, at least 3).
 //!
 //! `cargo bench -p terrain --bench vs_python`; `PYTHON=/path/to/python` picks the interpreter (default `python3`;
-//! the Python side needs numpy, scipy, scikit-image and richdem; without one only its cases lack a Python figure,
-//! without numpy or scipy only our figures print).
+//! the Python side needs numpy, scipy, scikit-image, richdem and fastscapelib; without one only its cases lack a
+//! Python figure, without numpy only our figures print).
 
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -17,7 +19,7 @@ use std::time::Instant;
 
 use terrain::depressions::fill_depressions;
 use terrain::morphology::{MorphOp, StructuringElement, apply};
-use terrain::watershed::{Connectivity, flood_watershed};
+use terrain::watershed::{Connectivity, Drain, flood_watershed, rain_watershed};
 use terrain::{FractalParams, HeightMap, generate};
 
 fn time(f: &mut (dyn FnMut() + Send)) -> f64 {
@@ -121,6 +123,7 @@ fn main() {
         ("erosion_3x3_1024", Box::new(|| drop(apply(&small, MorphOp::Erosion, &square).unwrap()))),
         ("flood_watershed_1024", Box::new(|| drop(flood_watershed(&small, None, Connectivity::Eight).unwrap()))),
         ("fill_1024", Box::new(|| drop(fill_depressions(&small)))),
+        ("basins_4096", Box::new(|| drop(rain_watershed(&big, Drain::Steepest)))),
     ];
     // `VS_PYTHON_ONLY=name,name` runs those cases alone.
     if let Ok(only) = std::env::var("VS_PYTHON_ONLY") {
@@ -163,7 +166,7 @@ fn main() {
         }
     }
     if med.iter().all(|m| m.2.is_none()) {
-        println!("(no Python with numpy and scipy: set PYTHON to one that has them, with scikit-image and richdem)");
+        println!("(no Python with numpy and one of the libraries: set PYTHON to one that has them)");
     }
     if med.len() < 4 {
         let _ = std::fs::remove_dir_all(&dir);

@@ -16,6 +16,11 @@ fn key(v: f32) -> u32 {
     if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
 }
 
+/// The height of an order key.
+fn from_key(k: u32) -> f32 {
+    f32::from_bits(if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k })
+}
+
 /// Fills every depression to its spill level (priority flood from the border, 8-connected, no epsilon gradient):
 /// the lowest surface above the map that drains every cell to the border. Nodata cells are left as they are and
 /// count as border.
@@ -229,6 +234,67 @@ pub fn accumulate(to: &[usize], nodata: Option<&[bool]>) -> crate::Result<Vec<u3
 mod tests {
     use super::*;
 
+    /// The crossings as first written: every crossing as a tuple, all sorted at once by (pair, height, cells).
+    fn lowest_crossings_reference(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> {
+        let (w, h, f) = (map.width(), map.height(), map.data());
+        let missing = |i: usize| map.nodata().is_some_and(|m| m[i]);
+        let mut all: Vec<Edge> = Vec::new();
+        let mut note = |a: usize, b: usize, s: f32, ca: usize, cb: usize| {
+            all.push(if a < b { ((a, b), (s, ca, cb)) } else { ((b, a), (s, cb, ca)) });
+        };
+        for i in (0..w * h).filter(|&i| !missing(i)) {
+            let (x, y) = (i % w, i / w);
+            let a = labels[i] as usize - 1;
+            if x == 0 || y == 0 || x == w - 1 || y == h - 1 {
+                note(a, ocean, f[i], i, usize::MAX);
+            }
+            for j in neighbours(w, h, i, Connectivity::Eight) {
+                if missing(j) {
+                    note(a, ocean, f[i], i, usize::MAX);
+                } else if labels[j] as usize - 1 != a && j > i {
+                    note(a, labels[j] as usize - 1, f[i].max(f[j]), i, j);
+                }
+            }
+        }
+        all.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.0.total_cmp(&y.1.0)).then((x.1.1, x.1.2).cmp(&(y.1.1, y.1.2))));
+        all.dedup_by_key(|c| c.0);
+        all.sort_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));
+        all
+    }
+
+    #[test]
+    fn packed_crossings_are_the_plain_sorts_lowest() {
+        // Flats (3 levels), distinct heights and negative ones, with and without nodata, across several bands of
+        // rows (the bands keep their own lowest first).
+        let mut s = 7u64;
+        let mut rnd = move || {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            s >> 33
+        };
+        for &(w, h) in &[(1, 1), (1, 40), (3, 2), (37, 70), (80, 65)] {
+            for levels in [3u64, 1000] {
+                let data: Vec<f32> = (0..w * h).map(|_| (rnd() % levels) as f32 - 1.5).collect();
+                let nodata: Vec<bool> = (0..w * h).map(|_| rnd() % 9 == 0).collect();
+                let plain = HeightMap::new(w, h, data, 1.0).unwrap();
+                let holed = plain.clone().with_nodata(nodata).ok();
+                for map in std::iter::once(plain).chain(holed) {
+                    let (mut labels, minima) = crate::watershed::rain_watershed(&map, Drain::Lowest);
+                    for (l, m) in labels.iter_mut().zip(map.nodata().unwrap_or(&[])) {
+                        if *m {
+                            *l = 0;
+                        }
+                    }
+                    let want = lowest_crossings_reference(&map, &labels, minima.len());
+                    let got = lowest_crossings(&map, &labels, minima.len());
+                    assert_eq!(got.len(), want.len(), "{w}×{h}");
+                    for (g, e) in got.iter().zip(&want) {
+                        assert_eq!((g.0, g.1.0.to_bits(), g.1.1, g.1.2), (e.0, e.1.0.to_bits(), e.1.1, e.1.2));
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn depressions_of_a_given_fill_equal_a_fresh_one_and_sizes_must_match() {
         let m = crate::generate(&crate::FractalParams { amplitude: 20.0, ..crate::FractalParams::new(5, 9) }).unwrap();
@@ -351,17 +417,176 @@ impl MergeTree {
     }
 }
 
-/// A crossing between basins `(a, b)`, `a < b`: the pass height and the cells on `a`'s and `b`'s sides.
-type Crossing = ((u32, u32), (f32, usize, usize));
 /// The lowest crossing of a pair of basins.
 type Edge = ((usize, usize), (f32, usize, usize));
+
+/// A crossing between basins `a < b` packed into one integer whose order is (a, b, pass height, the cell on `a`'s
+/// side, the cell on `b`'s side): `a` and `b` in 31 bits each (the ocean, one past the last pit, included), the
+/// height's order key in 32, `a`'s cell in 30 (a map has at most 2³⁰ cells) and the direction to `b`'s cell in 4,
+/// ranked by that cell's raster index (the ocean's `usize::MAX` last).
+mod crossing {
+    /// (dx, dy) from the first cell to the second, in the order of the second cell's raster index.
+    const DIRS: [(isize, isize); 8] = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)];
+    /// The direction code of a crossing into the ocean.
+    const OCEAN: u128 = 8;
+
+    pub(super) fn pack(a: usize, b: usize, pass: u32, first: usize, dir: u128) -> u128 {
+        ((a as u128) << 97) | ((b as u128) << 66) | ((pass as u128) << 34) | ((first as u128) << 4) | dir
+    }
+
+    /// The code of the step `(dx, dy)` to an 8-neighbour (its rank in [`DIRS`]), or the ocean's for `None`.
+    pub(super) fn dir(step: Option<(isize, isize)>) -> u128 {
+        match step {
+            None => OCEAN,
+            Some((dx, dy)) => {
+                let t = ((dy + 1) * 3 + dx + 1) as u128;
+                t - (t > 4) as u128
+            }
+        }
+    }
+
+    /// The basin pair, for grouping.
+    pub(super) fn pair(k: u128) -> u64 {
+        (k >> 66) as u64
+    }
+
+    /// (a, b, pass key, a's cell, b's cell or `usize::MAX`).
+    pub(super) fn unpack(k: u128, w: usize) -> (usize, usize, u32, usize, usize) {
+        let mask = |bits: u32| (1u128 << bits) - 1;
+        let (a, b) = ((k >> 97) as usize, ((k >> 66) & mask(31)) as usize);
+        let pass = ((k >> 34) & mask(32)) as u32;
+        let first = ((k >> 4) & mask(30)) as usize;
+        let dir = (k & mask(4)) as usize;
+        let second = if dir as u128 == OCEAN {
+            usize::MAX
+        } else {
+            let (dx, dy) = DIRS[dir];
+            ((first / w) as isize + dy) as usize * w + ((first % w) as isize + dx) as usize
+        };
+        (a, b, pass, first, second)
+    }
+
+    /// The lowest crossing seen of each pair, through a direct-mapped table (a boundary between two basins gives
+    /// the same pair over and over): what a slot's new pair evicts goes to a list, which keeps the lowest of every
+    /// pair among its entries and the table's.
+    pub(super) struct Lowest {
+        slots: Vec<u128>,
+        spilled: Vec<u128>,
+    }
+
+    impl Lowest {
+        const EMPTY: u128 = u128::MAX;
+        const BITS: u32 = 12;
+
+        pub(super) fn new() -> Self {
+            Lowest { slots: vec![Self::EMPTY; 1 << Self::BITS], spilled: Vec::new() }
+        }
+
+        pub(super) fn note(&mut self, k: u128) {
+            let p = pair(k);
+            let slot = &mut self.slots[(p.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - Self::BITS)) as usize];
+            if *slot == Self::EMPTY || pair(*slot) == p {
+                *slot = (*slot).min(k);
+            } else {
+                self.spilled.push(std::mem::replace(slot, k));
+            }
+        }
+
+        /// Every crossing kept, unsorted.
+        pub(super) fn finish(mut self) -> Vec<u128> {
+            self.spilled.extend(self.slots.into_iter().filter(|k| *k != Self::EMPTY));
+            self.spilled
+        }
+    }
+
+    /// Keeps the first (lowest) crossing of each basin pair of a sorted run.
+    pub(super) fn lowest_per_pair(v: &mut Vec<u128>) {
+        v.dedup_by_key(|k| pair(*k));
+    }
+}
+
+/// The lowest crossing of every pair of neighbouring basins (`labels`: basin + 1 a data cell, 0 for nodata) and of
+/// every basin with the `ocean` (border cells, cells beside nodata), in the order Kruskal's pass takes them: by
+/// pass height, then basin pair.
+fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> {
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let nodata = map.nodata();
+    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
+    // Every crossing between two basins (or a basin and the ocean), in bands of rows in parallel; each band keeps
+    // the lowest crossing of each pair it saw (a sort of its packed keys), then the bands' survivors are sorted
+    // together and the lowest of each pair kept: the same crossings as sorting them all at once.
+    let band = 32usize;
+    let bands: Vec<Vec<u128>> = (0..h.div_ceil(band))
+        .into_par_iter()
+        .map(|band_index| {
+            let mut out = crossing::Lowest::new();
+            let mut note = |a: usize, b: usize, s: f32, ca: usize, step: Option<(isize, isize)>| {
+                out.note(if a < b {
+                    crossing::pack(a, b, key(s), ca, crossing::dir(step))
+                } else {
+                    // Seen from the other side: the neighbour's cell first, the step reversed.
+                    let (dx, dy) = step.expect("the ocean is the last basin");
+                    let cb = (ca as isize + dy * w as isize + dx) as usize;
+                    crossing::pack(b, a, key(s), cb, crossing::dir(Some((-dx, -dy))))
+                });
+            };
+            for y in band_index * band..((band_index + 1) * band).min(h) {
+                for x in 0..w {
+                    let i = y * w + x;
+                    if missing(i) {
+                        continue;
+                    }
+                    let a = labels[i] as usize - 1;
+                    let border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+                    // Off the map: over the border, or into a nodata neighbour (one crossing either way).
+                    if border
+                        || nodata.is_some()
+                            && neighbours(w, h, i, Connectivity::Eight).any(|j| nodata.is_some_and(|m| m[j]))
+                    {
+                        note(a, ocean, f[i], i, None);
+                    }
+                    // Each unordered pair of cells once, from its first cell in raster order.
+                    for (dx, dy) in [(1isize, 0isize), (-1, 1), (0, 1), (1, 1)] {
+                        let (xx, yy) = (x as isize + dx, y as isize + dy);
+                        if xx < 0 || xx >= w as isize || yy >= h as isize {
+                            continue;
+                        }
+                        let j = yy as usize * w + xx as usize;
+                        if missing(j) {
+                            continue;
+                        }
+                        let b = labels[j] as usize - 1;
+                        if a != b {
+                            note(a, b, f[i].max(f[j]), i, Some((dx, dy)));
+                        }
+                    }
+                }
+            }
+            let mut out = out.finish();
+            out.sort_unstable();
+            crossing::lowest_per_pair(&mut out);
+            out
+        })
+        .collect();
+    let mut crossings: Vec<u128> = bands.into_iter().flatten().collect();
+    crossings.par_sort_unstable();
+    crossing::lowest_per_pair(&mut crossings);
+    let mut edges: Vec<Edge> = crossings
+        .into_iter()
+        .map(|k| {
+            let (a, b, pass, ca, cb) = crossing::unpack(k, w);
+            ((a, b), (from_key(pass), ca, cb))
+        })
+        .collect();
+    edges.par_sort_unstable_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));
+    edges
+}
 
 /// Builds the merge tree: basins by rain (lowest neighbour), saddles between neighbouring basins (the lowest pass
 /// `max(a, b)` over adjacent cells of two basins) and off the map at border cells and cells next to nodata, then
 /// Kruskal's order of saddles (ties broken by basin and cell indices, so the tree is deterministic).
 pub fn merge_tree(map: &HeightMap) -> MergeTree {
     use crate::watershed::rain_watershed;
-    let (w, h, f) = (map.width(), map.height(), map.data());
     let nodata = map.nodata();
     let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     let (mut labels, minima) = rain_watershed(map, Drain::Lowest);
@@ -372,47 +597,7 @@ pub fn merge_tree(map: &HeightMap) -> MergeTree {
     }
     let pits = minima.len();
     let ocean = pits; // a virtual basin outside the map
-    // Every crossing between two basins (or a basin and the ocean) with its pass height and cells (the smaller
-    // basin's side first), gathered in parallel by rows; then the lowest per pair, by sorting.
-    let rows: Vec<Vec<Crossing>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let mut out = Vec::new();
-            let mut note = |a: usize, b: usize, s: f32, ca: usize, cb: usize| {
-                out.push(if a < b { ((a as u32, b as u32), (s, ca, cb)) } else { ((b as u32, a as u32), (s, cb, ca)) });
-            };
-            for x in 0..w {
-                let i = y * w + x;
-                if missing(i) {
-                    continue;
-                }
-                let a = labels[i] as usize - 1;
-                if x == 0 || y == 0 || x == w - 1 || y == h - 1 {
-                    note(a, ocean, f[i], i, usize::MAX);
-                }
-                for j in neighbours(w, h, i, Connectivity::Eight) {
-                    if missing(j) {
-                        note(a, ocean, f[i], i, usize::MAX);
-                        continue;
-                    }
-                    let b = labels[j] as usize - 1;
-                    // Each unordered pair of cells once, from its first cell.
-                    if a != b && j > i {
-                        note(a, b, f[i].max(f[j]), i, j);
-                    }
-                }
-            }
-            out
-        })
-        .collect();
-    let mut crossings: Vec<Crossing> = rows.into_iter().flatten().collect();
-    let order = |x: &Crossing, y: &Crossing| {
-        x.0.cmp(&y.0).then(x.1.0.total_cmp(&y.1.0)).then((x.1.1, x.1.2).cmp(&(y.1.1, y.1.2)))
-    };
-    crossings.par_sort_unstable_by(order);
-    crossings.dedup_by_key(|c| c.0);
-    let mut edges: Vec<Edge> = crossings.into_iter().map(|((a, b), v)| ((a as usize, b as usize), v)).collect();
-    edges.sort_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));
+    let edges = lowest_crossings(map, &labels, ocean);
     // Union-find over basins; each set remembers its tree node and whether it reaches the ocean.
     let mut uf: Vec<usize> = (0..=pits).collect();
     fn find(uf: &mut [usize], mut i: usize) -> usize {

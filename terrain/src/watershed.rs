@@ -112,9 +112,9 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
     (minima, labels)
 }
 
-/// [`neighbour_flags`]: a data neighbour is strictly lower.
+/// [`neighbour_flags`] and [`drain_pass`]: a data neighbour is strictly lower.
 const LOWER: u8 = 1;
-/// [`neighbour_flags`]: a data neighbour has the same height.
+/// [`neighbour_flags`] and [`drain_pass`]: a data neighbour has the same height.
 const EQUAL: u8 = 2;
 
 /// Per cell, whether a data neighbour under `c` is lower ([`LOWER`]) or as high ([`EQUAL`]); rows in parallel.
@@ -124,8 +124,19 @@ fn neighbour_flags(f: &[f32], w: usize, h: usize, nodata: Option<&[bool]>, c: Co
     let offsets = c.offsets();
     flags.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
         for (x, out) in row.iter_mut().enumerate() {
-            let v = f[y * w + x];
+            let i = y * w + x;
+            let v = f[i];
             let mut bits = 0u8;
+            if nodata.is_none() && x > 0 && y > 0 && x + 1 < w && y + 1 < h {
+                // Inside the map without nodata: fixed offsets, no bounds tests.
+                let all = [i - w, i - 1, i + 1, i + w, i - w - 1, i - w + 1, i + w - 1, i + w + 1];
+                for &j in &all[..offsets.len()] {
+                    let u = f[j];
+                    bits |= ((u < v) as u8 * LOWER) | ((u == v) as u8 * EQUAL);
+                }
+                *out = bits;
+                continue;
+            }
             for &(dx, dy) in offsets {
                 let (xx, yy) = (x as isize + dx, y as isize + dy);
                 if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
@@ -168,102 +179,290 @@ pub fn drainage(map: &HeightMap, rule: Drain) -> Vec<usize> {
 /// they point to themselves, no cell drains into one, and with border outlets a data cell with a nodata neighbour
 /// (8-connected) is a border cell (as [`crate::depressions::fill_depressions`] treats it).
 ///
-/// Indices are u32 (a map has at most 2³⁰ cells), and only resolved cells beside a cell of their own height enter
-/// the flats' queue (the others have nothing to pass on; the queue's order, and so the result, is the same): on a
-/// 16385² map this is 4 bytes a cell where it was 17.
+/// Indices are u32 (a map has at most 2³⁰ cells), with one byte of state a cell.
 pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) -> Vec<u32> {
+    let (mut to, mut state) = drain_pass(map, rule, border_outlets);
+    drain_flats(map, &mut to, &mut state);
+    to
+}
+
+/// [`drain_pass`]: a border outlet with no lower neighbour (with border outlets only).
+const OUTLET: u8 = 4;
+/// [`drain_pass`]: a nodata cell.
+const MISSING: u8 = 8;
+/// Set once a cell's direction is known (a lower neighbour, an outlet, nodata, or reached across its flat).
+const RESOLVED: u8 = 16;
+/// [`minima_of`]: the cell's flat region has been explored.
+const SEEN: u8 = 32;
+
+/// Every cell's first direction and state, rows in parallel (each cell's eight neighbours compared once): where it
+/// drains by `rule` when a data neighbour is lower (else itself), and its [`LOWER`], [`EQUAL`], [`OUTLET`],
+/// [`MISSING`] and [`RESOLVED`] bits. Cells of flats that are not minima are left for [`drain_flats`].
+fn drain_pass(map: &HeightMap, rule: Drain, border_outlets: bool) -> (Vec<u32>, Vec<u8>) {
+    use rayon::prelude::*;
     let (w, h, f) = (map.width(), map.height(), map.data());
     let nodata = map.nodata();
-    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     debug_assert!(w * h <= u32::MAX as usize, "HeightMap::MAX_CELLS keeps indices in u32");
-    let mut to: Vec<u32> = (0..(w * h) as u32).collect();
-    // Nodata cells are resolved from the start (to themselves) and never enter the queue.
-    let mut resolved = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
-    let mut queue = VecDeque::new();
-    for i in 0..w * h {
-        if missing(i) {
+    let mut to: Vec<u32> = vec![0; w * h];
+    let mut state = vec![0u8; w * h];
+    let row = w.max(1);
+    to.par_chunks_mut(row).zip(state.par_chunks_mut(row)).enumerate().for_each(|(y, (to, state))| {
+        // One loop per rule, so that the rule's test leaves the inner loop.
+        match rule {
+            Drain::Lowest => drain_row::<false>(f, nodata, w, h, y, border_outlets, to, state),
+            Drain::Steepest => drain_row::<true>(f, nodata, w, h, y, border_outlets, to, state),
+        }
+    });
+    (to, state)
+}
+
+/// [`drain_cell`] for every cell of row `y`.
+#[allow(clippy::too_many_arguments)]
+fn drain_row<const STEEPEST: bool>(
+    f: &[f32],
+    nodata: Option<&[bool]>,
+    w: usize,
+    h: usize,
+    y: usize,
+    border_outlets: bool,
+    to: &mut [u32],
+    state: &mut [u8],
+) {
+    for (x, (to, state)) in to.iter_mut().zip(state.iter_mut()).enumerate() {
+        (*to, *state) = drain_cell::<STEEPEST>(f, nodata, w, h, x, y, border_outlets);
+    }
+}
+
+/// Where cell `(x, y)` drains (itself when no data neighbour is lower) and its state bits, by
+/// [`Drain::Steepest`] when `STEEPEST`, else [`Drain::Lowest`]. Ties go to the first neighbour in [`NEIGHBOURS`]
+/// order.
+#[inline(always)]
+fn drain_cell<const STEEPEST: bool>(
+    f: &[f32],
+    nodata: Option<&[bool]>,
+    w: usize,
+    h: usize,
+    x: usize,
+    y: usize,
+    border_outlets: bool,
+) -> (u32, u8) {
+    let i = y * w + x;
+    // The score to beat: lower neighbours score below the cell's own height (lowest) or below 0 (steepest: the
+    // drop over the distance, negative; a smaller finite height difference never rounds to 0 here).
+    let score_of = |k: usize, u: f32, v: f32| {
+        if STEEPEST { (u - v) / if k < 4 { 1.0 } else { std::f32::consts::SQRT_2 } } else { u }
+    };
+    let border = x == 0 || y == 0 || x + 1 == w || y + 1 == h;
+    if !border && nodata.is_none() {
+        // Inside the map without nodata: the eight neighbours by fixed offsets.
+        let v = f[i];
+        let n = [i - w, i - 1, i + 1, i + w, i - w - 1, i - w + 1, i + w - 1, i + w + 1];
+        let (mut best, mut score, mut equal) = (i, if STEEPEST { 0.0 } else { v }, false);
+        for (k, j) in n.into_iter().enumerate() {
+            let u = f[j];
+            equal |= u == v;
+            let s = score_of(k, u, v);
+            if s < score {
+                (best, score) = (j, s);
+            }
+        }
+        let bits = if equal { EQUAL } else { 0 };
+        return if best != i { (best as u32, bits | LOWER | RESOLVED) } else { (i as u32, bits) };
+    }
+    if nodata.is_some_and(|m| m[i]) {
+        return (i as u32, MISSING | RESOLVED);
+    }
+    let v = f[i];
+    let (mut best, mut score) = (i, if STEEPEST { 0.0 } else { v });
+    let (mut beside_nodata, mut equal) = (false, false);
+    for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
+        let (xx, yy) = (x as isize + dx, y as isize + dy);
+        if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
             continue;
         }
-        let (x, y) = ((i % w) as isize, (i / w) as isize);
-        let mut best: Option<(f32, usize)> = None;
-        let mut beside_nodata = false;
-        let mut beside_equal = false;
-        for &(dx, dy) in &NEIGHBOURS {
-            let (xx, yy) = (x + dx, y + dy);
-            if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
-                continue;
-            }
-            let j = yy as usize * w + xx as usize;
-            if missing(j) {
-                beside_nodata = true;
-                continue;
-            }
-            if f[j] >= f[i] {
-                beside_equal |= f[j] == f[i];
-                continue;
-            }
-            let score = match rule {
-                Drain::Lowest => f[j],
-                Drain::Steepest => -(f[i] - f[j]) / if dx != 0 && dy != 0 { std::f32::consts::SQRT_2 } else { 1.0 },
-            };
-            if best.is_none_or(|b| score < b.0) {
-                best = Some((score, j));
-            }
+        let j = (yy as usize) * w + xx as usize;
+        if nodata.is_some_and(|m| m[j]) {
+            beside_nodata = true;
+            continue;
         }
-        if let Some((_, j)) = best {
-            to[i] = j as u32;
-            resolved[i] = true;
-            if beside_equal {
-                queue.push_back(i as u32);
-            }
-        } else if border_outlets && (beside_nodata || x == 0 || y == 0 || x == w as isize - 1 || y == h as isize - 1) {
-            resolved[i] = true;
-            if beside_equal {
-                queue.push_back(i as u32);
-            }
+        let u = f[j];
+        equal |= u == v;
+        let s = score_of(k, u, v);
+        if s < score {
+            (best, score) = (j, s);
         }
     }
-    // Flats: breadth first from resolved cells into equal-height unresolved neighbours.
+    let bits = if equal { EQUAL } else { 0 };
+    if best != i {
+        (best as u32, bits | LOWER | RESOLVED)
+    } else if border_outlets && (beside_nodata || border) {
+        (i as u32, bits | OUTLET | RESOLVED)
+    } else {
+        (i as u32, bits)
+    }
+}
+
+/// Drains the flats that are not minima: breadth first, in raster order of the seeds (resolved data cells beside a
+/// cell of their own height), into equal-height unresolved neighbours, each pointing to the cell it was reached
+/// from (so by distance to the flat's lower border, never by scan order).
+fn drain_flats(map: &HeightMap, to: &mut [u32], state: &mut [u8]) {
+    use rayon::prelude::*;
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let seed = |s: u8| s & (RESOLVED | EQUAL | MISSING) == RESOLVED | EQUAL;
+    let mut queue: VecDeque<u32> =
+        (0..w * h).into_par_iter().filter(|&i| seed(state[i])).map(|i| i as u32).collect::<Vec<_>>().into();
     while let Some(i) = queue.pop_front() {
         let i = i as usize;
         for j in neighbours(w, h, i, Connectivity::Eight) {
-            if !resolved[j] && f[j] == f[i] {
-                resolved[j] = true;
+            if state[j] & RESOLVED == 0 && f[j] == f[i] {
+                state[j] |= RESOLVED;
                 to[j] = i as u32;
                 queue.push_back(j as u32);
             }
         }
     }
-    to
+}
+
+/// The regional minima (8-connected) from [`drain_pass`]'s state, as [`regional_minima`] gives them (numbered in
+/// raster order of their first cell) with their label image: only the cells with no lower neighbour are visited,
+/// and a flat region is explored once (marked [`SEEN`]).
+fn minima_of(map: &HeightMap, state: &mut [u8]) -> (Vec<Minimum>, Vec<u32>) {
+    use rayon::prelude::*;
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let mut labels = vec![0u32; w * h];
+    let mut minima = Vec::new();
+    let candidates: Vec<u32> =
+        (0..w * h).into_par_iter().filter(|&i| state[i] & (LOWER | MISSING) == 0).map(|i| i as u32).collect();
+    let (mut region, mut queue) = (Vec::new(), VecDeque::new());
+    for start in candidates {
+        let start = start as usize;
+        if state[start] & SEEN != 0 {
+            continue;
+        }
+        state[start] |= SEEN;
+        let v = f[start];
+        if state[start] & EQUAL == 0 {
+            minima.push(Minimum { height: v, cells: vec![(start % w, start / w)] });
+            labels[start] = minima.len() as u32;
+            continue;
+        }
+        // Flood the flat region of `start`, noting whether any of its cells has a lower neighbour.
+        region.clear();
+        region.push(start);
+        queue.clear();
+        queue.push_back(start);
+        let mut minimum = true;
+        while let Some(i) = queue.pop_front() {
+            minimum &= state[i] & LOWER == 0;
+            if state[i] & EQUAL == 0 {
+                continue;
+            }
+            for j in neighbours(w, h, i, Connectivity::Eight) {
+                if state[j] & (MISSING | SEEN) == 0 && f[j] == v {
+                    state[j] |= SEEN;
+                    region.push(j);
+                    queue.push_back(j);
+                }
+            }
+        }
+        if minimum {
+            region.sort_unstable();
+            minima.push(Minimum { height: v, cells: region.iter().map(|i| (i % w, i / w)).collect() });
+            let k = minima.len() as u32;
+            for &i in &region {
+                labels[i] = k;
+            }
+        }
+    }
+    (minima, labels)
 }
 
 /// The watershed by rain simulation: every cell gets the label (1-based) of the regional minimum (8-connected) its
 /// rain reaches by following [`drainage`]; nodata cells get 0 (every data cell reaches a minimum of data cells).
 /// Returns the labels and the minima.
+///
+/// One parallel pass compares each cell with its neighbours for both the minima and the directions; the minima
+/// are found from the cells with no lower neighbour, and each cell's label by following its path down to a
+/// labelled cell, labelling the path on the way back.
 pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) {
-    let (minima, mut label) = regional_minima(map, Connectivity::Eight);
-    let to = drainage_to(map, rule, false);
+    let (mut to, mut state) = drain_pass(map, rule, false);
+    let (minima, mut label) = minima_of(map, &mut state);
+    drain_flats(map, &mut to, &mut state);
+    drop(state);
+    follow_labels(&to, &mut label, map.nodata(), map.width());
+    (label, minima)
+}
+
+/// Gives every unlabelled data cell the label at the end of its path along `to` (paths end at labelled cells):
+/// in bands of rows in parallel, each band following its paths while they stay inside it and labelling them on
+/// the way back, or, for a path that leaves the band, noting the cell it leaves to (always in the first or last row
+/// of the next band); then the noted cells of those rows are resolved band to band, and every noted cell takes its
+/// target's label.
+fn follow_labels(to: &[u32], label: &mut [u32], nodata: Option<&[bool]>, w: usize) {
+    use rayon::prelude::*;
+    /// A noted cell's mark: the cell its path leaves to (cells and labels are below 2³¹).
+    const NOTED: u32 = 1 << 31;
     let n = to.len();
-    let nodata = map.nodata();
-    let mut path = Vec::new();
-    for start in 0..n {
-        if nodata.is_some_and(|m| m[start]) {
-            continue;
-        }
-        let mut i = start;
-        while label[i] == 0 {
-            path.push(i);
-            i = to[i] as usize;
-            if path.len() > n {
-                break; // cannot happen: drainage strictly descends or crosses a flat towards its outlet
+    if n == 0 || w == 0 {
+        return;
+    }
+    let h = n / w;
+    let band = h.div_ceil(rayon::current_num_threads() * 8).clamp(2, 256);
+    label.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
+        let (start, end) = (b * band * w, b * band * w + chunk.len());
+        let mut path = Vec::new();
+        for first in start..end {
+            if chunk[first - start] != 0 || nodata.is_some_and(|m| m[first]) {
+                continue;
+            }
+            let mut i = first;
+            let value = loop {
+                let l = chunk[i - start];
+                if l != 0 {
+                    break l;
+                }
+                path.push(i);
+                let j = to[i] as usize;
+                if !(start..end).contains(&j) {
+                    break NOTED | j as u32;
+                }
+                i = j;
+                if path.len() > n {
+                    break 0; // cannot happen: drainage strictly descends or crosses a flat towards its outlet
+                }
+            };
+            for p in path.drain(..) {
+                chunk[p - start] = value;
             }
         }
-        let l = label[i];
-        for p in path.drain(..) {
-            label[p] = l;
+    });
+    if band >= h {
+        return;
+    }
+    // The rows that paths leave to: each band's first and last, two rows a band in `edges`.
+    let slot = |cell: usize| ((cell / w) / band * 2 + !(cell / w).is_multiple_of(band) as usize) * w + cell % w;
+    let mut edges = vec![0u32; h.div_ceil(band) * 2 * w];
+    for y in (0..h).filter(|y| y % band == 0 || y % band == band - 1) {
+        let (a, e) = (y * w, slot(y * w));
+        edges[e..e + w].copy_from_slice(&label[a..a + w]);
+    }
+    let mut chain = Vec::new();
+    for e in 0..edges.len() {
+        let mut k = e;
+        while edges[k] & NOTED != 0 {
+            chain.push(k);
+            k = slot((edges[k] & !NOTED) as usize);
+        }
+        let l = edges[k];
+        for c in chain.drain(..) {
+            edges[c] = l;
         }
     }
-    (label, minima)
+    label.par_iter_mut().for_each(|l| {
+        if *l & NOTED != 0 {
+            *l = edges[slot((*l & !NOTED) as usize)];
+        }
+    });
 }
 
 /// Watershed lines: cells with a 4-neighbour of a smaller label (one cell thick, on the higher-labelled side). Label
@@ -659,6 +858,109 @@ mod tests {
         let m = HeightMap::new(3, 1, vec![0.0, 1.0, 0.5], 1.0).unwrap();
         let got = flood_watershed(&m, Some(&[u32::MAX, 0, 0]), Connectivity::Four).unwrap();
         assert_eq!(got, vec![u32::MAX; 3]);
+    }
+
+    /// Drainage as the plain per-cell loop it replaced: every neighbour by bounds tests, flats breadth first.
+    fn drainage_reference(map: &HeightMap, rule: Drain, border_outlets: bool) -> Vec<u32> {
+        let (w, h, f) = (map.width(), map.height(), map.data());
+        let missing = |i: usize| map.nodata().is_some_and(|m| m[i]);
+        let mut to: Vec<u32> = (0..(w * h) as u32).collect();
+        let mut resolved: Vec<bool> = (0..w * h).map(missing).collect();
+        let mut queue = VecDeque::new();
+        for i in (0..w * h).filter(|&i| !missing(i)) {
+            let (x, y) = ((i % w) as isize, (i / w) as isize);
+            let (mut best, mut beside_nodata, mut beside_equal) = (None::<(f32, usize)>, false, false);
+            for &(dx, dy) in &NEIGHBOURS {
+                let (xx, yy) = (x + dx, y + dy);
+                if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                    continue;
+                }
+                let j = yy as usize * w + xx as usize;
+                if missing(j) {
+                    beside_nodata = true;
+                    continue;
+                }
+                if f[j] >= f[i] {
+                    beside_equal |= f[j] == f[i];
+                    continue;
+                }
+                let d = if dx != 0 && dy != 0 { std::f32::consts::SQRT_2 } else { 1.0 };
+                let score = if rule == Drain::Lowest { f[j] } else { -(f[i] - f[j]) / d };
+                if best.is_none_or(|b| score < b.0) {
+                    best = Some((score, j));
+                }
+            }
+            let border = x == 0 || y == 0 || x == w as isize - 1 || y == h as isize - 1;
+            if let Some((_, j)) = best {
+                to[i] = j as u32;
+            }
+            if best.is_some() || (border_outlets && (beside_nodata || border)) {
+                resolved[i] = true;
+                if beside_equal {
+                    queue.push_back(i);
+                }
+            }
+        }
+        while let Some(i) = queue.pop_front() {
+            for j in neighbours(w, h, i, Connectivity::Eight) {
+                if !resolved[j] && f[j] == f[i] {
+                    resolved[j] = true;
+                    to[j] = i as u32;
+                    queue.push_back(j);
+                }
+            }
+        }
+        to
+    }
+
+    #[test]
+    fn the_fused_pass_drains_and_finds_minima_as_the_plain_loops() {
+        // Quantised noise full of flats (3 or 20 levels), distinct heights and tiny differences near 0, with and
+        // without nodata, on odd sizes, 1×N and N×1; both rules, with and without border outlets.
+        let mut s = 99u64;
+        let mut rnd = move || {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            s >> 33
+        };
+        for &(w, h) in &[(1, 1), (1, 29), (31, 1), (2, 2), (23, 17), (64, 48)] {
+            for levels in [3u64, 20, 0, 1] {
+                let n = w * h;
+                let data: Vec<f32> = (0..n)
+                    .map(|i| match levels {
+                        0 => ((i * 7919) % n) as f32,
+                        1 => (rnd() % 5) as f32 * 1e-38,
+                        l => (rnd() % l) as f32 * 0.5,
+                    })
+                    .collect();
+                let nodata: Vec<bool> = (0..n).map(|_| rnd() % 7 == 0).collect();
+                let plain = HeightMap::new(w, h, data, 1.0).unwrap();
+                let holed = plain.clone().with_nodata(nodata).ok();
+                for map in std::iter::once(plain).chain(holed) {
+                    for rule in [Drain::Lowest, Drain::Steepest] {
+                        for outlets in [false, true] {
+                            let want = drainage_reference(&map, rule, outlets);
+                            assert_eq!(drainage_to(&map, rule, outlets), want, "{w}×{h}, {levels}, {rule:?}");
+                        }
+                        let (labels, minima) = rain_watershed(&map, rule);
+                        let (want_minima, want_labels) = regional_minima(&map, Connectivity::Eight);
+                        assert_eq!(minima, want_minima, "{w}×{h}, {levels} levels");
+                        // Every data cell carries its path's minimum.
+                        let to = drainage_reference(&map, rule, false);
+                        for (i, l) in labels.iter().enumerate() {
+                            if map.nodata().is_some_and(|m| m[i]) {
+                                assert_eq!(*l, 0);
+                                continue;
+                            }
+                            let mut j = i;
+                            while want_labels[j] == 0 {
+                                j = to[j] as usize;
+                            }
+                            assert_eq!(*l, want_labels[j], "cell {i} of {w}×{h}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
