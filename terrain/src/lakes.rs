@@ -366,7 +366,15 @@ fn sort_runs(v: &mut [u32], offsets: &[usize], f: &[f32]) {
         }
         rest = tail;
     }
-    runs.par_iter_mut().for_each(|r| r.sort_unstable_by_key(|&c| ((key(f[c as usize]) as u64) << 32) | c as u64));
+    // Each run's keys gathered once into a scratch buffer and sorted there (a comparison reads no height).
+    runs.par_iter_mut().for_each_init(Vec::new, |keys: &mut Vec<u64>, r| {
+        keys.clear();
+        keys.extend(r.iter().map(|&c| ((key(f[c as usize]) as u64) << 32) | c as u64));
+        keys.sort_unstable();
+        for (c, k) in r.iter_mut().zip(keys.iter()) {
+            *c = *k as u32;
+        }
+    });
 }
 
 #[cfg(test)]
