@@ -415,6 +415,12 @@ fn follow_labels(to: &[u32], label: &mut [u32], nodata: Option<&[bool]>, w: usiz
             if chunk[first - start] != 0 || nodata.is_some_and(|m| m[first]) {
                 continue;
             }
+            // Most cells drain to a neighbour already labelled.
+            let j = to[first] as usize;
+            if (start..end).contains(&j) && chunk[j - start] != 0 {
+                chunk[first - start] = chunk[j - start];
+                continue;
+            }
             let mut i = first;
             let value = loop {
                 let l = chunk[i - start];
