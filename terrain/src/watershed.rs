@@ -53,63 +53,10 @@ pub struct Minimum {
 /// neither lower nor higher than a data cell, so a flat of data cells whose data neighbours are all higher is a
 /// minimum even where it touches nodata (equal to `skimage.morphology.local_minima` with nodata cells at +∞).
 pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u32>) {
-    let (w, h, f) = (map.width(), map.height(), map.data());
-    let nodata = map.nodata();
-    let mut seen = nodata.map_or_else(|| vec![false; w * h], <[bool]>::to_vec);
-    let mut labels = vec![0u32; w * h];
-    let mut minima = Vec::new();
     // Each cell's neighbours compared once, rows in parallel: most cells have a lower neighbour and no equal one,
     // and are settled without a flood.
-    let flags = neighbour_flags(f, w, h, nodata, c);
-    // One region and one queue for all starts (most regions are one cell).
-    let (mut region, mut queue) = (Vec::new(), VecDeque::new());
-    for start in 0..w * h {
-        if seen[start] {
-            continue;
-        }
-        let v = f[start];
-        seen[start] = true;
-        if flags[start] & EQUAL == 0 {
-            // A region of one cell: a minimum when no neighbour is lower.
-            if flags[start] & LOWER == 0 {
-                let k = minima.len() as u32 + 1;
-                labels[start] = k;
-                minima.push(Minimum { height: v, cells: vec![(start % w, start / w)] });
-            }
-            continue;
-        }
-        // Flood the flat region of `start`, noting whether any of its cells has a lower neighbour.
-        region.clear();
-        region.push(start);
-        queue.clear();
-        queue.push_back(start);
-        let mut minimum = true;
-        while let Some(i) = queue.pop_front() {
-            minimum &= flags[i] & LOWER == 0;
-            if flags[i] & EQUAL == 0 {
-                continue;
-            }
-            for j in neighbours(w, h, i, c) {
-                if nodata.is_some_and(|m| m[j]) {
-                    continue;
-                }
-                if f[j] == v && !seen[j] {
-                    seen[j] = true;
-                    region.push(j);
-                    queue.push_back(j);
-                }
-            }
-        }
-        if minimum {
-            region.sort_unstable();
-            let k = minima.len() as u32 + 1;
-            for &i in &region {
-                labels[i] = k;
-            }
-            minima.push(Minimum { height: v, cells: region.iter().map(|i| (i % w, i / w)).collect() });
-        }
-    }
-    (minima, labels)
+    let mut state = neighbour_flags(map.data(), map.width(), map.height(), map.nodata(), c);
+    minima_of(map, &mut state, c)
 }
 
 /// [`neighbour_flags`] and [`drain_pass`]: a data neighbour is strictly lower.
@@ -117,7 +64,8 @@ const LOWER: u8 = 1;
 /// [`neighbour_flags`] and [`drain_pass`]: a data neighbour has the same height.
 const EQUAL: u8 = 2;
 
-/// Per cell, whether a data neighbour under `c` is lower ([`LOWER`]) or as high ([`EQUAL`]); rows in parallel.
+/// Per cell, whether a data neighbour under `c` is lower ([`LOWER`]) or as high ([`EQUAL`]), or [`MISSING`] for a
+/// nodata cell; rows in parallel.
 fn neighbour_flags(f: &[f32], w: usize, h: usize, nodata: Option<&[bool]>, c: Connectivity) -> Vec<u8> {
     use rayon::prelude::*;
     let mut flags = vec![0u8; w * h];
@@ -125,6 +73,10 @@ fn neighbour_flags(f: &[f32], w: usize, h: usize, nodata: Option<&[bool]>, c: Co
     flags.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
         for (x, out) in row.iter_mut().enumerate() {
             let i = y * w + x;
+            if nodata.is_some_and(|m| m[i]) {
+                *out = MISSING;
+                continue;
+            }
             let v = f[i];
             let mut bits = 0u8;
             if nodata.is_none() && x > 0 && y > 0 && x + 1 < w && y + 1 < h {
@@ -188,7 +140,7 @@ pub(crate) fn drainage_to(map: &HeightMap, rule: Drain, border_outlets: bool) ->
 
 /// [`drain_pass`]: a border outlet with no lower neighbour (with border outlets only).
 const OUTLET: u8 = 4;
-/// [`drain_pass`]: a nodata cell.
+/// [`neighbour_flags`] and [`drain_pass`]: a nodata cell.
 const MISSING: u8 = 8;
 /// Set once a cell's direction is known (a lower neighbour, an outlet, nodata, or reached across its flat).
 const RESOLVED: u8 = 16;
@@ -254,7 +206,8 @@ fn drain_cell<const STEEPEST: bool>(
     };
     let border = x == 0 || y == 0 || x + 1 == w || y + 1 == h;
     if !border && nodata.is_none() {
-        // Inside the map without nodata: the eight neighbours by fixed offsets.
+        // Inside the map without nodata: the eight neighbours by fixed offsets (the general loop below, unrolled
+        // without its bounds and nodata tests: the hot loop of every rain watershed).
         let v = f[i];
         let n = [i - w, i - 1, i + 1, i + w, i - w - 1, i - w + 1, i + w - 1, i + w + 1];
         let (mut best, mut score, mut equal) = (i, if STEEPEST { 0.0 } else { v }, false);
@@ -323,10 +276,10 @@ fn drain_flats(map: &HeightMap, to: &mut [u32], state: &mut [u8]) {
     }
 }
 
-/// The regional minima (8-connected) from [`drain_pass`]'s state, as [`regional_minima`] gives them (numbered in
-/// raster order of their first cell) with their label image: only the cells with no lower neighbour are visited,
-/// and a flat region is explored once (marked [`SEEN`]).
-fn minima_of(map: &HeightMap, state: &mut [u8]) -> (Vec<Minimum>, Vec<u32>) {
+/// The regional minima under `c` from each cell's [`LOWER`], [`EQUAL`] and [`MISSING`] bits under `c` (numbered in
+/// raster order of their first cell) with their label image: only the cells with no lower neighbour are visited
+/// (a minimum's first cell is one), and a flat region is explored once (marked [`SEEN`]).
+fn minima_of(map: &HeightMap, state: &mut [u8], c: Connectivity) -> (Vec<Minimum>, Vec<u32>) {
     use rayon::prelude::*;
     let (w, h, f) = (map.width(), map.height(), map.data());
     let mut labels = vec![0u32; w * h];
@@ -357,7 +310,7 @@ fn minima_of(map: &HeightMap, state: &mut [u8]) -> (Vec<Minimum>, Vec<u32>) {
             if state[i] & EQUAL == 0 {
                 continue;
             }
-            for j in neighbours(w, h, i, Connectivity::Eight) {
+            for j in neighbours(w, h, i, c) {
                 if state[j] & (MISSING | SEEN) == 0 && f[j] == v {
                     state[j] |= SEEN;
                     region.push(j);
@@ -386,7 +339,7 @@ fn minima_of(map: &HeightMap, state: &mut [u8]) -> (Vec<Minimum>, Vec<u32>) {
 /// labelled cell, labelling the path on the way back.
 pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) {
     let (mut to, mut state) = drain_pass(map, rule, false);
-    let (minima, mut label) = minima_of(map, &mut state);
+    let (minima, mut label) = minima_of(map, &mut state, Connectivity::Eight);
     drain_flats(map, &mut to, &mut state);
     drop(state);
     follow_labels(&to, &mut label, map.nodata(), map.width());
