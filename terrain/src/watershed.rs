@@ -56,7 +56,9 @@ pub fn regional_minima(map: &HeightMap, c: Connectivity) -> (Vec<Minimum>, Vec<u
     // Each cell's neighbours compared once, rows in parallel: most cells have a lower neighbour and no equal one,
     // and are settled without a flood.
     let mut state = neighbour_flags(map.data(), map.width(), map.height(), map.nodata(), c);
-    minima_of(map, &mut state, c)
+    let mut labels = vec![0u32; map.width() * map.height()];
+    let minima = minima_of(map, &mut state, c, &mut labels, 0);
+    (minima, labels)
 }
 
 /// [`neighbour_flags`] and [`drain_pass`]: a data neighbour is strictly lower.
@@ -277,12 +279,12 @@ fn drain_flats(map: &HeightMap, to: &mut [u32], state: &mut [u8]) {
 }
 
 /// The regional minima under `c` from each cell's [`LOWER`], [`EQUAL`] and [`MISSING`] bits under `c` (numbered in
-/// raster order of their first cell) with their label image: only the cells with no lower neighbour are visited
-/// (a minimum's first cell is one), and a flat region is explored once (marked [`SEEN`]).
-fn minima_of(map: &HeightMap, state: &mut [u8], c: Connectivity) -> (Vec<Minimum>, Vec<u32>) {
+/// raster order of their first cell), each minimum's cells labelled `tag | k` in `labels` (`k` its 1-based number):
+/// only the cells with no lower neighbour are visited (a minimum's first cell is one), and a flat region is explored
+/// once (marked [`SEEN`]).
+fn minima_of(map: &HeightMap, state: &mut [u8], c: Connectivity, labels: &mut [u32], tag: u32) -> Vec<Minimum> {
     use rayon::prelude::*;
     let (w, h, f) = (map.width(), map.height(), map.data());
-    let mut labels = vec![0u32; w * h];
     let mut minima = Vec::new();
     let candidates: Vec<u32> =
         (0..w * h).into_par_iter().filter(|&i| state[i] & (LOWER | MISSING) == 0).map(|i| i as u32).collect();
@@ -296,7 +298,7 @@ fn minima_of(map: &HeightMap, state: &mut [u8], c: Connectivity) -> (Vec<Minimum
         let v = f[start];
         if state[start] & EQUAL == 0 {
             minima.push(Minimum { height: v, cells: vec![(start % w, start / w)] });
-            labels[start] = minima.len() as u32;
+            labels[start] = tag | minima.len() as u32;
             continue;
         }
         // Flood the flat region of `start`, noting whether any of its cells has a lower neighbour.
@@ -321,13 +323,13 @@ fn minima_of(map: &HeightMap, state: &mut [u8], c: Connectivity) -> (Vec<Minimum
         if minimum {
             region.sort_unstable();
             minima.push(Minimum { height: v, cells: region.iter().map(|i| (i % w, i / w)).collect() });
-            let k = minima.len() as u32;
+            let k = tag | minima.len() as u32;
             for &i in &region {
                 labels[i] = k;
             }
         }
     }
-    (minima, labels)
+    minima
 }
 
 /// The watershed by rain simulation: every cell gets the label (1-based) of the regional minimum (8-connected) its
@@ -336,58 +338,69 @@ fn minima_of(map: &HeightMap, state: &mut [u8], c: Connectivity) -> (Vec<Minimum
 ///
 /// One parallel pass compares each cell with its neighbours for both the minima and the directions; the minima
 /// are found from the cells with no lower neighbour, and each cell's label by following its path down to a
-/// labelled cell, labelling the path on the way back.
+/// labelled cell, labelling the path on the way back, over the directions' own array (5 bytes a cell in all).
 pub fn rain_watershed(map: &HeightMap, rule: Drain) -> (Vec<u32>, Vec<Minimum>) {
+    use rayon::prelude::*;
     let (mut to, mut state) = drain_pass(map, rule, false);
-    let (minima, mut label) = minima_of(map, &mut state, Connectivity::Eight);
+    // The labels are written over the directions, tagged, as they become known: the minima's now, nodata's 0.
+    let minima = minima_of(map, &mut state, Connectivity::Eight, &mut to, LABEL);
     drain_flats(map, &mut to, &mut state);
+    if map.nodata().is_some() {
+        to.par_iter_mut().zip(&state).filter(|(_, s)| **s & MISSING != 0).for_each(|(t, _)| *t = LABEL);
+    }
     drop(state);
-    follow_labels(&to, &mut label, map.nodata(), map.width());
-    (label, minima)
+    follow_labels(&mut to, map.width());
+    (to, minima)
 }
 
-/// Gives every unlabelled data cell the label at the end of its path along `to` (paths end at labelled cells):
-/// in bands of rows in parallel, each band following its paths while they stay inside it and labelling them on
-/// the way back, or, for a path that leaves the band, noting the cell it leaves to (always in the first or last row
-/// of the next band); then the noted cells of those rows are resolved band to band, and every noted cell takes its
-/// target's label.
-fn follow_labels(to: &[u32], label: &mut [u32], nodata: Option<&[bool]>, w: usize) {
+/// [`follow_labels`]: the entry is a label (in the low bits), no longer a direction.
+const LABEL: u32 = 1 << 30;
+/// [`follow_labels`]: the entry is the cell (in the low bits) its path leaves its band to.
+const NOTED: u32 = 1 << 31;
+
+/// Turns every entry of `to` into a label: an entry is a [`LABEL`]-tagged label or the cell its rain runs to (paths
+/// end at labelled cells; cells and labels are below 2³⁰). In bands of rows in parallel, each band follows its paths
+/// while they stay inside it and labels them on the way back, or, for a path that leaves the band, notes the cell it
+/// leaves to ([`NOTED`]; always in the first or last row of the next band); then the noted cells of those rows are
+/// resolved band to band, and every noted cell takes its target's label. Labels the same as following each path to
+/// its end, whatever the bands.
+fn follow_labels(to: &mut [u32], w: usize) {
     use rayon::prelude::*;
-    /// A noted cell's mark: the cell its path leaves to (cells and labels are below 2³¹).
-    const NOTED: u32 = 1 << 31;
     let n = to.len();
     if n == 0 || w == 0 {
         return;
     }
     let h = n / w;
+    let done = |e: u32| e & (LABEL | NOTED) != 0;
     let band = h.div_ceil(rayon::current_num_threads() * 8).clamp(2, 256);
-    label.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
+    to.par_chunks_mut(band * w).enumerate().for_each(|(b, chunk)| {
         let (start, end) = (b * band * w, b * band * w + chunk.len());
         let mut path = Vec::new();
         for first in start..end {
-            if chunk[first - start] != 0 || nodata.is_some_and(|m| m[first]) {
+            let e = chunk[first - start];
+            if done(e) {
                 continue;
             }
             // Most cells drain to a neighbour already labelled.
-            let j = to[first] as usize;
-            if (start..end).contains(&j) && chunk[j - start] != 0 {
+            let j = e as usize;
+            if (start..end).contains(&j) && done(chunk[j - start]) {
                 chunk[first - start] = chunk[j - start];
                 continue;
             }
             let mut i = first;
             let value = loop {
-                let l = chunk[i - start];
-                if l != 0 {
-                    break l;
+                let e = chunk[i - start];
+                if done(e) {
+                    break e;
                 }
                 path.push(i);
-                let j = to[i] as usize;
+                let j = e as usize;
                 if !(start..end).contains(&j) {
                     break NOTED | j as u32;
                 }
                 i = j;
                 if path.len() > n {
-                    break 0; // cannot happen: drainage strictly descends or crosses a flat towards its outlet
+                    break LABEL; // cannot happen: drainage strictly descends or crosses a flat towards its outlet
                 }
             };
             for p in path.drain(..) {
@@ -395,32 +408,30 @@ fn follow_labels(to: &[u32], label: &mut [u32], nodata: Option<&[bool]>, w: usiz
             }
         }
     });
-    if band >= h {
-        return;
-    }
     // The rows that paths leave to: each band's first and last, two rows a band in `edges`.
     let slot = |cell: usize| ((cell / w) / band * 2 + !(cell / w).is_multiple_of(band) as usize) * w + cell % w;
-    let mut edges = vec![0u32; h.div_ceil(band) * 2 * w];
-    for y in (0..h).filter(|y| y % band == 0 || y % band == band - 1) {
-        let (a, e) = (y * w, slot(y * w));
-        edges[e..e + w].copy_from_slice(&label[a..a + w]);
+    let mut edges = vec![0u32; if band < h { h.div_ceil(band) * 2 * w } else { 0 }];
+    if band < h {
+        for y in (0..h).filter(|y| y % band == 0 || y % band == band - 1) {
+            let (a, e) = (y * w, slot(y * w));
+            edges[e..e + w].copy_from_slice(&to[a..a + w]);
+        }
+        let mut chain = Vec::new();
+        for e in 0..edges.len() {
+            let mut k = e;
+            while edges[k] & NOTED != 0 {
+                chain.push(k);
+                k = slot((edges[k] & !NOTED) as usize);
+            }
+            let l = edges[k];
+            for c in chain.drain(..) {
+                edges[c] = l;
+            }
+        }
     }
-    let mut chain = Vec::new();
-    for e in 0..edges.len() {
-        let mut k = e;
-        while edges[k] & NOTED != 0 {
-            chain.push(k);
-            k = slot((edges[k] & !NOTED) as usize);
-        }
-        let l = edges[k];
-        for c in chain.drain(..) {
-            edges[c] = l;
-        }
-    }
-    label.par_iter_mut().for_each(|l| {
-        if *l & NOTED != 0 {
-            *l = edges[slot((*l & !NOTED) as usize)];
-        }
+    to.par_iter_mut().for_each(|e| {
+        let l = if *e & NOTED != 0 { edges[slot((*e & !NOTED) as usize)] } else { *e };
+        *e = l & !LABEL;
     });
 }
 
