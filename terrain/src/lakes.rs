@@ -73,14 +73,38 @@ impl LakeTree {
         let n_nodes = tree.nodes.len();
         let pits = tree.minima.len();
         let labels = &tree.labels;
-        // Per pit, its lowest cell with data (the bottom).
-        let mut bottom = vec![f32::INFINITY; pits];
-        for (i, &l) in labels.iter().enumerate() {
-            if l != 0 {
-                let b = &mut bottom[l as usize - 1];
-                *b = b.min(f[i]);
-            }
-        }
+        // Per pit, its lowest cell with data (the bottom, by total order: the same bits whatever the split) and its
+        // number of cells, in a few parallel parts (each with its own per-pit arrays, so at most four).
+        let parts = rayon::current_num_threads().clamp(1, 4);
+        let part_len = labels.len().div_ceil(parts).max(1);
+        let (bottom, sizes) = labels
+            .par_chunks(part_len)
+            .enumerate()
+            .map(|(k, chunk)| {
+                let (mut bottom, mut sizes) = (vec![f32::INFINITY; pits], vec![0usize; pits]);
+                for (j, &l) in chunk.iter().enumerate() {
+                    if l != 0 {
+                        let (b, z) = (&mut bottom[l as usize - 1], f[k * part_len + j]);
+                        if z.total_cmp(b).is_lt() {
+                            *b = z;
+                        }
+                        sizes[l as usize - 1] += 1;
+                    }
+                }
+                (bottom, sizes)
+            })
+            .reduce_with(|(mut b0, mut s0), (b1, s1)| {
+                for (a, b) in b0.iter_mut().zip(b1) {
+                    if b.total_cmp(a).is_lt() {
+                        *a = b;
+                    }
+                }
+                for (a, b) in s0.iter_mut().zip(s1) {
+                    *a += b;
+                }
+                (b0, s0)
+            })
+            .unwrap_or_else(|| (vec![f32::INFINITY; pits], vec![0; pits]));
         let mut start = vec![0.0f32; n_nodes];
         let mut end = vec![0.0f32; n_nodes];
         for (s, node) in start.iter_mut().zip(&tree.nodes) {
@@ -100,25 +124,37 @@ impl LakeTree {
             }
             end[n] = end[n].max(start[n]);
         }
-        // The cells by basin, each basin's in rising height.
+        // The cells by basin (raster order within a basin), each basin's then sorted in rising height: the output
+        // split into parts by ranges of basins of about equal cells, each part scanning the labels for its own.
         let mut by_basin_offsets = vec![0usize; pits + 1];
-        for &l in labels {
-            if l != 0 {
-                by_basin_offsets[l as usize] += 1;
-            }
-        }
         for k in 0..pits {
-            by_basin_offsets[k + 1] += by_basin_offsets[k];
+            by_basin_offsets[k + 1] = by_basin_offsets[k] + sizes[k];
         }
-        let mut fill = by_basin_offsets.clone();
-        let mut by_basin = vec![0u32; by_basin_offsets[pits]];
-        for (i, &l) in labels.iter().enumerate() {
-            if l != 0 {
-                let s = &mut fill[l as usize - 1];
-                by_basin[*s] = i as u32;
-                *s += 1;
+        drop(sizes);
+        let total = by_basin_offsets[pits];
+        let mut by_basin = vec![0u32; total];
+        let cuts: Vec<usize> =
+            (0..=parts).map(|p| by_basin_offsets.partition_point(|&o| o < total * p / parts)).collect();
+        let mut outs: Vec<(usize, usize, &mut [u32])> = Vec::with_capacity(parts);
+        let mut rest = by_basin.as_mut_slice();
+        for p in 0..parts {
+            let (lo, hi) = (cuts[p].min(pits), if p + 1 == parts { pits } else { cuts[p + 1].min(pits) });
+            let (out, tail) = rest.split_at_mut(by_basin_offsets[hi] - by_basin_offsets[lo]);
+            outs.push((lo, hi, out));
+            rest = tail;
+        }
+        outs.into_par_iter().for_each(|(lo, hi, out)| {
+            let base = by_basin_offsets[lo];
+            let mut fill: Vec<usize> = by_basin_offsets[lo..hi].iter().map(|o| o - base).collect();
+            for (i, &l) in labels.iter().enumerate() {
+                let b = (l as usize).wrapping_sub(1);
+                if (lo..hi).contains(&b) {
+                    let s = &mut fill[b - lo];
+                    out[*s] = i as u32;
+                    *s += 1;
+                }
             }
-        }
+        });
         sort_runs(&mut by_basin, &by_basin_offsets, f);
         // Walk each basin's cells up its pit's path: a cell goes to the node whose range holds its height.
         const NONE: u32 = u32::MAX;
