@@ -1,25 +1,29 @@
 //! The window on a real X server (Xvfb, which `test.sh` installs with xdotool): it runs the demo, orbits on a
 //! mouse drag through the core's behavior, takes panel clicks, writes screenshots and recordings on S and R, quits
-//! on Escape; without a display the binary says so and renders headless. A test binary of its own, with the
-//! demo's headless run (`demo.rs`).
-
-mod demo;
+//! on Escape; without a display the binary says so and renders headless. A test binary of its own (the demo's
+//! headless runs are another, `demo.rs`), its tests one at a time.
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
-/// An Xvfb server on a display of its own, stopped on drop.
+/// An Xvfb server on a display of its own, stopped on drop. One at a time: each test's viewer renders with every
+/// core (llvmpipe), and two at once slowed each other's frames until timed clicks and frame counts failed.
 struct Xvfb {
     child: Child,
     display: String,
+    _one_at_a_time: MutexGuard<'static, ()>,
 }
+
+static WINDOWS: Mutex<()> = Mutex::new(());
 
 impl Xvfb {
     /// Starts Xvfb on a display no server holds: one derived from the process id and `salt`, skipping numbers
     /// whose lock or socket file exists (a server killed earlier may have left them).
     fn start(salt: u32) -> Xvfb {
+        let one_at_a_time = WINDOWS.lock().unwrap_or_else(PoisonError::into_inner);
         let base = 200 + (std::process::id() % 500) * 4 + salt;
         let n = (0..64)
             .map(|k| base + k * 997)
@@ -34,7 +38,7 @@ impl Xvfb {
             .expect("Xvfb is needed for the window tests (test.sh installs it: apt-get install xvfb xdotool)");
         let socket = Xvfb::socket(n);
         wait_for(|| socket.exists(), "the X server to start");
-        Xvfb { child, display }
+        Xvfb { child, display, _one_at_a_time: one_at_a_time }
     }
 
     fn socket(n: u32) -> PathBuf {
