@@ -16,11 +16,6 @@ fn key(v: f32) -> u32 {
     if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
 }
 
-/// The height of an order key.
-fn from_key(k: u32) -> f32 {
-    f32::from_bits(if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k })
-}
-
 /// Fills every depression to its spill level (priority flood from the border, 8-connected, no epsilon gradient):
 /// the lowest surface above the map that drains every cell to the border. Nodata cells are left as they are and
 /// count as border.
@@ -575,7 +570,7 @@ fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> 
         .into_iter()
         .map(|k| {
             let (a, b, pass, ca, cb) = crossing::unpack(k, w);
-            ((a, b), (from_key(pass), ca, cb))
+            ((a, b), (crate::watershed::from_order_key(pass), ca, cb))
         })
         .collect();
     edges.par_sort_unstable_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));

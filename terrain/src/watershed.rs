@@ -684,7 +684,7 @@ fn order_key(v: f32) -> u32 {
     if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
 }
 
-fn from_order_key(k: u32) -> f32 {
+pub(crate) fn from_order_key(k: u32) -> f32 {
     f32::from_bits(if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k })
 }
 
