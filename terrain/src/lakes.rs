@@ -26,6 +26,8 @@
 //! # Ok::<(), terrain::TerrainError>(())
 //! ```
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use rayon::prelude::*;
 
 use crate::depressions::{MergeNode, MergeTree, merge_tree};
@@ -44,8 +46,9 @@ pub struct LakeTree {
     offsets: Vec<usize>,
     cells: Vec<u32>,
     heights: Vec<f32>,
-    /// `prefix[k]`: the sum of `heights[..k]`.
+    /// `prefix[offsets[n] + k]`: the sum of node `n`'s first `k` own heights; `own_sum[n]` the sum of them all.
     prefix: Vec<f64>,
+    own_sum: Vec<f64>,
     /// Per node, the cells of its descendants and the sum of their heights (all below its start).
     below_count: Vec<u64>,
     below_sum: Vec<f64>,
@@ -71,45 +74,18 @@ impl LakeTree {
     pub fn from_merge_tree(map: &HeightMap, tree: MergeTree) -> LakeTree {
         let f = map.data();
         let n_nodes = tree.nodes.len();
-        let pits = tree.minima.len();
-        let labels = &tree.labels;
-        // Per pit, its lowest cell with data (the bottom, by total order: the same bits whatever the split) and its
-        // number of cells, in a few parallel parts (each with its own per-pit arrays, so at most four).
-        let parts = rayon::current_num_threads().clamp(1, 4);
-        let part_len = labels.len().div_ceil(parts).max(1);
-        let (bottom, sizes) = labels
-            .par_chunks(part_len)
-            .enumerate()
-            .map(|(k, chunk)| {
-                let (mut bottom, mut sizes) = (vec![f32::INFINITY; pits], vec![0usize; pits]);
-                for (j, &l) in chunk.iter().enumerate() {
-                    if l != 0 {
-                        let (b, z) = (&mut bottom[l as usize - 1], f[k * part_len + j]);
-                        if z.total_cmp(b).is_lt() {
-                            *b = z;
-                        }
-                        sizes[l as usize - 1] += 1;
-                    }
-                }
-                (bottom, sizes)
-            })
-            .reduce_with(|(mut b0, mut s0), (b1, s1)| {
-                for (a, b) in b0.iter_mut().zip(b1) {
-                    if b.total_cmp(a).is_lt() {
-                        *a = b;
-                    }
-                }
-                for (a, b) in s0.iter_mut().zip(s1) {
-                    *a += b;
-                }
-                (b0, s0)
-            })
-            .unwrap_or_else(|| (vec![f32::INFINITY; pits], vec![0; pits]));
+        // Each pit's bottom is its regional minimum (every cell of a basin drains to it through cells no lower), by
+        // total order over the minimum's cells so that the bits do not depend on which cell is read.
         let mut start = vec![0.0f32; n_nodes];
         let mut end = vec![0.0f32; n_nodes];
         for (s, node) in start.iter_mut().zip(&tree.nodes) {
             *s = match *node {
-                MergeNode::Pit { minimum } => bottom[minimum],
+                MergeNode::Pit { minimum } => tree.minima[minimum]
+                    .cells
+                    .iter()
+                    .map(|&(x, y)| f[y * map.width() + x])
+                    .min_by(f32::total_cmp)
+                    .unwrap_or(f32::INFINITY),
                 MergeNode::Merge { level, .. } => level,
             };
         }
@@ -124,82 +100,59 @@ impl LakeTree {
             }
             end[n] = end[n].max(start[n]);
         }
-        // The cells by basin (raster order within a basin), each basin's then sorted in rising height: the output
-        // split into parts by ranges of basins of about equal cells, each part scanning the labels for its own.
-        let mut by_basin_offsets = vec![0usize; pits + 1];
-        for k in 0..pits {
-            by_basin_offsets[k + 1] = by_basin_offsets[k] + sizes[k];
+        // Each cell's owner: the first node up from its pit whose range reaches above its height (the ends rise up
+        // the tree), found through skew-binary jump pointers in O(log depth); counted per node in each part.
+        let owners = Owners::new(&tree.parent, &end);
+        const NONE: u32 = u32::MAX;
+        let parts = rayon::current_num_threads().clamp(1, 8);
+        let part_len = f.len().div_ceil(parts).max(1);
+        let mut owner = vec![NONE; f.len()];
+        let counts: Vec<Vec<u32>> = owner
+            .par_chunks_mut(part_len)
+            .zip(tree.labels.par_chunks(part_len))
+            .zip(f.par_chunks(part_len))
+            .map(|((out, labels), heights)| {
+                let mut counts = vec![0u32; n_nodes];
+                for ((o, &l), &z) in out.iter_mut().zip(labels).zip(heights) {
+                    if l != 0
+                        && let Some(m) = owners.of(l as usize - 1, z)
+                    {
+                        *o = m as u32;
+                        counts[m] += 1;
+                    }
+                }
+                counts
+            })
+            .collect();
+        let mut offsets = vec![0usize; n_nodes + 1];
+        for n in 0..n_nodes {
+            offsets[n + 1] = offsets[n] + counts.iter().map(|c| c[n] as usize).sum::<usize>();
         }
-        drop(sizes);
-        let total = by_basin_offsets[pits];
-        let mut by_basin = vec![0u32; total];
-        let cuts: Vec<usize> =
-            (0..=parts).map(|p| by_basin_offsets.partition_point(|&o| o < total * p / parts)).collect();
-        let mut outs: Vec<(usize, usize, &mut [u32])> = Vec::with_capacity(parts);
-        let mut rest = by_basin.as_mut_slice();
-        for p in 0..parts {
-            let (lo, hi) = (cuts[p].min(pits), if p + 1 == parts { pits } else { cuts[p + 1].min(pits) });
-            let (out, tail) = rest.split_at_mut(by_basin_offsets[hi] - by_basin_offsets[lo]);
-            outs.push((lo, hi, out));
-            rest = tail;
-        }
-        outs.into_par_iter().for_each(|(lo, hi, out)| {
-            let base = by_basin_offsets[lo];
-            let mut fill: Vec<usize> = by_basin_offsets[lo..hi].iter().map(|o| o - base).collect();
-            for (i, &l) in labels.iter().enumerate() {
-                let b = (l as usize).wrapping_sub(1);
-                if (lo..hi).contains(&b) {
-                    let s = &mut fill[b - lo];
-                    out[*s] = i as u32;
+        // Cells by owner, in raster order within a node: each part writes its cells after the earlier parts'.
+        let cells: Vec<AtomicU32> = (0..offsets[n_nodes]).map(|_| AtomicU32::new(0)).collect();
+        let mut next: Vec<usize> = offsets[..n_nodes].to_vec();
+        let fills: Vec<Vec<usize>> = counts
+            .iter()
+            .map(|c| {
+                let fill = next.clone();
+                for (s, &k) in next.iter_mut().zip(c) {
+                    *s += k as usize;
+                }
+                fill
+            })
+            .collect();
+        drop(counts);
+        owner.par_chunks(part_len).zip(fills).enumerate().for_each(|(p, (chunk, mut fill))| {
+            for (j, &m) in chunk.iter().enumerate() {
+                if m != NONE {
+                    let s = &mut fill[m as usize];
+                    cells[*s].store((p * part_len + j) as u32, Ordering::Relaxed);
                     *s += 1;
                 }
             }
         });
-        sort_runs(&mut by_basin, &by_basin_offsets, f);
-        // Walk each basin's cells up its pit's path: a cell goes to the node whose range holds its height.
-        const NONE: u32 = u32::MAX;
-        let mut node_of = vec![NONE; by_basin.len()];
-        let mut counts = vec![0usize; n_nodes + 1];
-        for b in 0..pits {
-            let mut n = Some(b);
-            for k in by_basin_offsets[b]..by_basin_offsets[b + 1] {
-                let z = f[by_basin[k] as usize];
-                while let Some(m) = n {
-                    if z < end[m] {
-                        break;
-                    }
-                    n = tree.parent[m];
-                }
-                let Some(m) = n else { break };
-                node_of[k] = m as u32;
-                counts[m + 1] += 1;
-            }
-        }
-        for k in 0..n_nodes {
-            counts[k + 1] += counts[k];
-        }
-        let offsets = counts;
-        let mut fill = offsets.clone();
-        let mut cells = vec![0u32; offsets[n_nodes]];
-        let mut owner = vec![NONE; labels.len()];
-        for (k, &m) in node_of.iter().enumerate() {
-            if m != NONE {
-                let s = &mut fill[m as usize];
-                cells[*s] = by_basin[k];
-                owner[by_basin[k] as usize] = m;
-                *s += 1;
-            }
-        }
-        drop(by_basin);
-        sort_runs(&mut cells, &offsets, f);
-        let heights: Vec<f32> = cells.iter().map(|&c| f[c as usize]).collect();
-        let mut prefix = Vec::with_capacity(heights.len() + 1);
-        let mut sum = 0.0f64;
-        prefix.push(0.0);
-        for &z in &heights {
-            sum += z as f64;
-            prefix.push(sum);
-        }
+        let mut cells: Vec<u32> = cells.into_iter().map(AtomicU32::into_inner).collect();
+        let (heights, prefix, own_sum) = sort_runs(&mut cells, &offsets, f);
         // Descendants' cells, bottom up (children come before their parents).
         let mut below_count = vec![0u64; n_nodes];
         let mut below_sum = vec![0.0f64; n_nodes];
@@ -209,7 +162,7 @@ impl LakeTree {
                 let mut best: Option<usize> = None;
                 for c in children {
                     below_count[n] += below_count[c] + (offsets[c + 1] - offsets[c]) as u64;
-                    below_sum[n] += below_sum[c] + (prefix[offsets[c + 1]] - prefix[offsets[c]]);
+                    below_sum[n] += below_sum[c] + own_sum[c];
                     let p = lowest[c];
                     if best.is_none_or(|q| start[p].total_cmp(&start[q]).then(p.cmp(&q)).is_lt()) {
                         best = Some(p);
@@ -229,6 +182,7 @@ impl LakeTree {
             cells,
             heights,
             prefix,
+            own_sum,
             below_count,
             below_sum,
             lowest,
@@ -312,6 +266,12 @@ impl LakeTree {
         self.own_heights(n).partition_point(|&z| z < level)
     }
 
+    /// The sum of node `n`'s first `k` own heights (`k` up to their number).
+    #[inline]
+    fn own_sum_to(&self, n: usize, k: usize) -> f64 {
+        if self.offsets[n] + k == self.offsets[n + 1] { self.own_sum[n] } else { self.prefix[self.offsets[n] + k] }
+    }
+
     /// The cells a lake at node `n` covers when at `level` (its descendants' cells and its own below the level).
     pub fn cells_below(&self, n: usize, level: f32) -> u64 {
         self.below_count[n] + self.own_cells_below(n, level) as u64
@@ -322,7 +282,7 @@ impl LakeTree {
         let l = level.clamp(self.start[n], self.end[n]);
         let k = self.own_cells_below(n, l);
         let count = self.below_count[n] + k as u64;
-        let sum = self.below_sum[n] + (self.prefix[self.offsets[n] + k] - self.prefix[self.offsets[n]]);
+        let sum = self.below_sum[n] + self.own_sum_to(n, k);
         ((count as f64 * l as f64 - sum) * self.cell_area).max(0.0)
     }
 
@@ -344,7 +304,7 @@ impl LakeTree {
         let (bc, bs) = (self.below_count[n] as f64, self.below_sum[n]);
         // The own cells the level passes: those where the volume at their height is below the target (the volume
         // at the k-th cell's height is non-decreasing in k; tied cells add nothing).
-        let volume_at_cell = |k: usize| (bc + k as f64) * hs[k] as f64 - (bs + self.prefix[o + k] - self.prefix[o]);
+        let volume_at_cell = |k: usize| (bc + k as f64) * hs[k] as f64 - (bs + self.prefix[o + k]);
         let (mut lo, mut hi) = (0, hs.len());
         while lo < hi {
             let mid = (lo + hi) / 2;
@@ -359,7 +319,7 @@ impl LakeTree {
         if count == 0.0 {
             return s;
         }
-        let level = (t + bs + self.prefix[o + j] - self.prefix[o]) / count;
+        let level = (t + bs + self.own_sum_to(n, j)) / count;
         let mut l = level as f32;
         if j > 0 {
             l = l.max(hs[j - 1]);
@@ -391,26 +351,86 @@ impl LakeTree {
     }
 }
 
-/// Sorts each run `v[offsets[k]..offsets[k + 1]]` of cell indices by height (then index), in parallel.
-fn sort_runs(v: &mut [u32], offsets: &[usize], f: &[f32]) {
-    let mut runs: Vec<&mut [u32]> = Vec::with_capacity(offsets.len());
-    let mut rest = v;
-    for k in 0..offsets.len().saturating_sub(1) {
-        let (run, tail) = rest.split_at_mut(offsets[k + 1] - offsets[k]);
-        if run.len() > 1 {
-            runs.push(run);
+/// Sorts each run `v[offsets[k]..offsets[k + 1]]` of cell indices by height (then index), in parallel, and gives
+/// their heights, each run's prefix sums of them (from 0 at its start) and each run's sum.
+fn sort_runs(v: &mut [u32], offsets: &[usize], f: &[f32]) -> (Vec<f32>, Vec<f64>, Vec<f64>) {
+    let runs = offsets.len().saturating_sub(1);
+    let mut heights = vec![0.0f32; v.len()];
+    let mut prefix = vec![0.0f64; v.len()];
+    let mut sums = vec![0.0f64; runs];
+    let mut parts = Vec::with_capacity(runs);
+    let (mut rv, mut rh, mut rp) = (&mut *v, heights.as_mut_slice(), prefix.as_mut_slice());
+    for (k, sum) in sums.iter_mut().enumerate() {
+        let len = offsets[k + 1] - offsets[k];
+        let (a, ta) = rv.split_at_mut(len);
+        let (b, tb) = rh.split_at_mut(len);
+        let (c, tc) = rp.split_at_mut(len);
+        if len > 0 {
+            parts.push((a, b, c, sum));
         }
-        rest = tail;
+        (rv, rh, rp) = (ta, tb, tc);
     }
-    // Each run's keys gathered once into a scratch buffer and sorted there (a comparison reads no height).
-    runs.par_iter_mut().for_each_init(Vec::new, |keys: &mut Vec<u64>, r| {
+    // Each run's keys gathered once into a scratch buffer and sorted there (a comparison reads no height; the
+    // height is read back from the key).
+    parts.par_iter_mut().with_min_len(64).for_each_init(Vec::new, |keys: &mut Vec<u64>, (cells, hs, pre, sum)| {
         keys.clear();
-        keys.extend(r.iter().map(|&c| ((key(f[c as usize]) as u64) << 32) | c as u64));
+        keys.extend(cells.iter().map(|&c| ((key(f[c as usize]) as u64) << 32) | c as u64));
         keys.sort_unstable();
-        for (c, k) in r.iter_mut().zip(keys.iter()) {
-            *c = *k as u32;
+        let mut s = 0.0f64;
+        for (((c, h), p), &k) in cells.iter_mut().zip(hs.iter_mut()).zip(pre.iter_mut()).zip(keys.iter()) {
+            *c = k as u32;
+            *h = from_key((k >> 32) as u32);
+            *p = s;
+            s += *h as f64;
         }
+        **sum = s;
     });
+    (heights, prefix, sums)
+}
+
+/// The height of an order key.
+fn from_key(k: u32) -> f32 {
+    f32::from_bits(if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k })
+}
+
+/// Finds a cell's owner: the first node up from its pit whose end is above the cell's height. The ends never fall
+/// going up, so a skew-binary jump pointer (Myers 1983) skips every node it passes when its own end is low enough.
+struct Owners<'a> {
+    parent: &'a [Option<usize>],
+    end: &'a [f32],
+    jump: Vec<u32>,
+}
+
+impl<'a> Owners<'a> {
+    fn new(parent: &'a [Option<usize>], end: &'a [f32]) -> Owners<'a> {
+        let n = parent.len();
+        let (mut jump, mut depth) = ((0..n as u32).collect::<Vec<_>>(), vec![0u32; n]);
+        // Parents come after their children: top down is in falling index.
+        for k in (0..n).rev() {
+            if let Some(p) = parent[k] {
+                debug_assert!(p > k, "a merge comes after its children");
+                let (j, jj) = (jump[p] as usize, jump[jump[p] as usize] as usize);
+                depth[k] = depth[p] + 1;
+                jump[k] = if depth[p] - depth[j] == depth[j] - depth[jj] { jj as u32 } else { p as u32 };
+            }
+        }
+        Owners { parent, end, jump }
+    }
+
+    /// The owner of a cell of height `z` in pit `pit`'s basin, `None` above every end.
+    #[inline]
+    fn of(&self, pit: usize, z: f32) -> Option<usize> {
+        let mut n = pit;
+        while z >= self.end[n] {
+            let j = self.jump[n] as usize;
+            if j != n && z >= self.end[j] {
+                n = j;
+            } else {
+                n = self.parent[n]?;
+            }
+        }
+        Some(n)
+    }
 }
 
 #[cfg(test)]
@@ -478,6 +498,66 @@ mod tests {
                     let joined = t.capacity(a) + t.capacity(b);
                     assert!((t.volume_at(n, s) - joined).abs() < 1e-6 * (1.0 + joined), "a merge starts full");
                 }
+            }
+        }
+    }
+
+    /// The owners by jump pointers against the plain walk up the tree, on maps deep enough for long jumps (a
+    /// staircase of pits along a valley), with nodata holes; the own lists in rising height with their sums.
+    #[test]
+    fn owners_are_the_first_node_up_whose_range_holds_the_height() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for round in 0..8 {
+            let (w, h) = (40 + (rng.next_u32() % 30) as usize, 30 + (rng.next_u32() % 30) as usize);
+            let data = (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f32, (i / w) as f32);
+                    // A tilted valley with bumps: pits in a chain, each spilling into the next.
+                    let bump = (rng.next_u32() % 16) as f32 * if round % 2 == 0 { 0.25 } else { 0.37 };
+                    0.05 * x + (y - h as f32 / 2.0).abs() * 0.3 + bump
+                })
+                .collect();
+            let mut map = HeightMap::new(w, h, data, 1.5).unwrap();
+            if round >= 4 {
+                let mask = (0..w * h).map(|_| rng.next_u32() % 23 == 0).collect();
+                map = map.with_nodata(mask).unwrap();
+            }
+            let t = LakeTree::new(&map);
+            let f = map.data();
+            for i in 0..w * h {
+                let expected = t.basin(i).and_then(|pit| {
+                    let mut n = Some(pit);
+                    while let Some(m) = n {
+                        if f[i] < t.end_level(m) {
+                            break;
+                        }
+                        n = t.parent(m);
+                    }
+                    n
+                });
+                assert_eq!(t.owner(i), expected, "round {round}, cell {i}");
+            }
+            let mut owned = 0;
+            for n in 0..t.len() {
+                let (cells, hs) = (t.own_cells(n), t.own_heights(n));
+                owned += cells.len();
+                assert!(cells.iter().all(|&c| t.owner(c as usize) == Some(n)));
+                assert!(cells.windows(2).all(|p| (f[p[0] as usize], p[0]) < (f[p[1] as usize], p[1])));
+                assert!(cells.iter().zip(hs).all(|(&c, &z)| f[c as usize].to_bits() == z.to_bits()));
+                let sum: f64 = hs.iter().map(|&z| z as f64).sum();
+                assert_eq!(t.own_sum_to(n, hs.len()), sum);
+            }
+            assert_eq!(owned, (0..w * h).filter(|&i| t.owner(i).is_some()).count());
+            let depth = |mut n: usize| {
+                let mut d = 0;
+                while let Some(p) = t.parent(n) {
+                    (n, d) = (p, d + 1);
+                }
+                d
+            };
+            if round == 0 {
+                assert!((0..t.pits()).map(depth).max().unwrap() >= 8, "a deep enough tree");
             }
         }
     }
