@@ -525,11 +525,11 @@ mod tests {
             }
             let t = LakeTree::new(&map);
             let f = map.data();
-            for i in 0..w * h {
+            for (i, &z) in f.iter().enumerate() {
                 let expected = t.basin(i).and_then(|pit| {
                     let mut n = Some(pit);
                     while let Some(m) = n {
-                        if f[i] < t.end_level(m) {
+                        if z < t.end_level(m) {
                             break;
                         }
                         n = t.parent(m);
