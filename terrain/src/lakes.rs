@@ -39,23 +39,91 @@ pub struct LakeTree {
     tree: MergeTree,
     width: usize,
     cell_area: f64,
-    /// Per node, the lowest and highest level of its own lake.
-    start: Vec<f32>,
-    end: Vec<f32>,
-    /// Node `n`'s own cells are `cells[offsets[n]..offsets[n + 1]]`, in rising height (`heights` alike).
-    offsets: Vec<usize>,
+    /// Per node, its levels, its own cells' place and its descendants' sums: what a volume or level lookup reads,
+    /// in one cache line.
+    ranges: Vec<NodeRange>,
+    /// Node `n`'s own cells in rising height (`heights` alike), from `ranges[n].offset`.
     cells: Vec<u32>,
     heights: Vec<f32>,
-    /// `prefix[offsets[n] + k]`: the sum of node `n`'s first `k` own heights; `own_sum[n]` the sum of them all.
+    /// `prefix[offset + k]`: the sum of a node's first `k` own heights.
     prefix: Vec<f64>,
-    own_sum: Vec<f64>,
-    /// Per node, the cells of its descendants and the sum of their heights (all below its start).
-    below_count: Vec<u64>,
-    below_sum: Vec<f64>,
     /// Per node, the deepest pit of its subtree.
     lowest: Vec<usize>,
     /// Per cell, the node whose own list holds it (`u32::MAX` for none).
     owner: Vec<u32>,
+}
+
+/// One node's range of levels and sums.
+#[derive(Clone, Copy, Debug, Default)]
+struct NodeRange {
+    /// The lowest and highest level of its own lake.
+    start: f32,
+    end: f32,
+    /// Its own cells: `len` from `offset`, and the sum of their heights.
+    offset: usize,
+    len: u32,
+    own_sum: f64,
+    /// Its descendants' cells and the sum of their heights (all below its start).
+    below_count: u64,
+    below_sum: f64,
+}
+
+/// One linear piece of a node's volume–level function: the levels between two own cells' heights (found by
+/// [`LakeTree::level_piece`]), enough to give the level of any volume it holds without reading the tree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelPiece {
+    /// The volumes it holds, over the cell area: above `above`, up to `up_to`.
+    above: f64,
+    up_to: f64,
+    /// The flooded cells' height sums (below the node, and its own) and count.
+    below_sum: f64,
+    own_sum: f64,
+    count: f64,
+    cell_area: f64,
+    /// The heights it lies between, and the node's range.
+    low: f32,
+    high: f32,
+    start: f32,
+    end: f32,
+}
+
+impl LevelPiece {
+    /// A piece that holds no volume (every lookup misses it).
+    pub const EMPTY: LevelPiece = LevelPiece {
+        above: f64::INFINITY,
+        up_to: f64::NEG_INFINITY,
+        below_sum: 0.0,
+        own_sum: 0.0,
+        count: 0.0,
+        cell_area: 1.0,
+        low: 0.0,
+        high: 0.0,
+        start: 0.0,
+        end: 0.0,
+    };
+
+    /// The largest volume it holds.
+    #[inline]
+    pub fn max_volume(&self) -> f64 {
+        self.up_to * self.cell_area
+    }
+
+    /// The level of `volume`, the same as [`LakeTree::level_for`]'s; `None` when the volume is beyond this piece.
+    #[inline]
+    pub fn level(&self, volume: f64) -> Option<f32> {
+        if volume.is_nan() || volume <= 0.0 {
+            return (self.count.is_finite() && self.up_to >= self.above).then_some(self.start);
+        }
+        let t = volume / self.cell_area;
+        if !(t > self.above && t <= self.up_to) {
+            return None;
+        }
+        if self.count == 0.0 {
+            return Some(self.start);
+        }
+        let level = (t + self.below_sum + self.own_sum) / self.count;
+        Some((level as f32).max(self.low).min(self.high).clamp(self.start, self.end))
+    }
 }
 
 /// An order-preserving key for f32 heights.
@@ -171,23 +239,19 @@ impl LakeTree {
                 lowest[n] = best.expect("two children");
             }
         }
+        let ranges = (0..n_nodes)
+            .map(|n| NodeRange {
+                start: start[n],
+                end: end[n],
+                offset: offsets[n],
+                len: (offsets[n + 1] - offsets[n]) as u32,
+                own_sum: own_sum[n],
+                below_count: below_count[n],
+                below_sum: below_sum[n],
+            })
+            .collect();
         let c = map.cell_size() as f64;
-        LakeTree {
-            tree,
-            width: map.width(),
-            cell_area: c * c,
-            start,
-            end,
-            offsets,
-            cells,
-            heights,
-            prefix,
-            own_sum,
-            below_count,
-            below_sum,
-            lowest,
-            owner,
-        }
+        LakeTree { tree, width: map.width(), cell_area: c * c, ranges, cells, heights, prefix, lowest, owner }
     }
 
     /// The node whose own list holds `cell` (a raster index): the node a lake must reach to flood it. `None` for
@@ -205,12 +269,12 @@ impl LakeTree {
 
     /// The number of nodes (pits first, then merges in rising level).
     pub fn len(&self) -> usize {
-        self.start.len()
+        self.ranges.len()
     }
 
     /// Whether the tree has no node (a map without a pit).
     pub fn is_empty(&self) -> bool {
-        self.start.is_empty()
+        self.ranges.is_empty()
     }
 
     /// The number of pits (regional minima).
@@ -243,22 +307,24 @@ impl LakeTree {
 
     /// The level node `n`'s own lake starts at: a pit's bottom, a merge's saddle.
     pub fn start_level(&self, n: usize) -> f32 {
-        self.start[n]
+        self.ranges[n].start
     }
 
     /// The level at which node `n` is full: its parent's merge level, or a root's spill level.
     pub fn end_level(&self, n: usize) -> f32 {
-        self.end[n]
+        self.ranges[n].end
     }
 
     /// Node `n`'s own cells (raster indices), in rising height.
     pub fn own_cells(&self, n: usize) -> &[u32] {
-        &self.cells[self.offsets[n]..self.offsets[n + 1]]
+        let r = &self.ranges[n];
+        &self.cells[r.offset..r.offset + r.len as usize]
     }
 
     /// The heights of node `n`'s own cells, rising.
     pub fn own_heights(&self, n: usize) -> &[f32] {
-        &self.heights[self.offsets[n]..self.offsets[n + 1]]
+        let r = &self.ranges[n];
+        &self.heights[r.offset..r.offset + r.len as usize]
     }
 
     /// How many of node `n`'s own cells lie below `level` (are flooded by a lake at that level).
@@ -269,43 +335,83 @@ impl LakeTree {
     /// The sum of node `n`'s first `k` own heights (`k` up to their number).
     #[inline]
     fn own_sum_to(&self, n: usize, k: usize) -> f64 {
-        if self.offsets[n] + k == self.offsets[n + 1] { self.own_sum[n] } else { self.prefix[self.offsets[n] + k] }
+        let r = &self.ranges[n];
+        if k == r.len as usize { r.own_sum } else { self.prefix[r.offset + k] }
     }
 
     /// The cells a lake at node `n` covers when at `level` (its descendants' cells and its own below the level).
     pub fn cells_below(&self, n: usize, level: f32) -> u64 {
-        self.below_count[n] + self.own_cells_below(n, level) as u64
+        self.ranges[n].below_count + self.own_cells_below(n, level) as u64
     }
 
     /// The volume of node `n`'s lake at `level` (clamped to the node's range), cubic map units.
     pub fn volume_at(&self, n: usize, level: f32) -> f64 {
-        let l = level.clamp(self.start[n], self.end[n]);
+        let r = &self.ranges[n];
+        let l = level.clamp(r.start, r.end);
         let k = self.own_cells_below(n, l);
-        let count = self.below_count[n] + k as u64;
-        let sum = self.below_sum[n] + self.own_sum_to(n, k);
+        let count = r.below_count + k as u64;
+        let sum = r.below_sum + self.own_sum_to(n, k);
         ((count as f64 * l as f64 - sum) * self.cell_area).max(0.0)
     }
 
     /// Node `n`'s capacity: the volume at which it is full.
     pub fn capacity(&self, n: usize) -> f64 {
-        self.volume_at(n, self.end[n])
+        self.volume_at(n, self.ranges[n].end)
     }
 
     /// The level of node `n`'s lake holding `volume` (the inverse of [`LakeTree::volume_at`], within the node's
     /// range).
     pub fn level_for(&self, n: usize, volume: f64) -> f32 {
-        let (s, e) = (self.start[n], self.end[n]);
+        self.level_from(n, volume, &mut 0)
+    }
+
+    /// [`LakeTree::level_for`], its search started from `cursor`: the number of own cells flooded that an earlier
+    /// call for the same node left there (and this one updates). A lake whose water changed a little since finds
+    /// its level in a step or two; any cursor gives the same level.
+    pub fn level_from(&self, n: usize, volume: f64, cursor: &mut u32) -> f32 {
         if volume.is_nan() || volume <= 0.0 {
-            return s;
+            return self.ranges[n].start;
         }
+        self.level_piece(n, volume, cursor).level(volume).expect("a piece holds the volume it was found for")
+    }
+
+    /// The piece of node `n`'s volume–level function that holds `volume` (searched from `cursor`, as
+    /// [`LakeTree::level_from`] does): while a lake's water stays within it, [`LevelPiece::level`] gives the same
+    /// level as [`LakeTree::level_for`] without reading the tree.
+    pub fn level_piece(&self, n: usize, volume: f64, cursor: &mut u32) -> LevelPiece {
+        let r = &self.ranges[n];
         let t = volume / self.cell_area;
-        let hs = self.own_heights(n);
-        let o = self.offsets[n];
-        let (bc, bs) = (self.below_count[n] as f64, self.below_sum[n]);
+        let (o, len) = (r.offset, r.len as usize);
+        let (hs, pre) = (&self.heights[o..o + len], &self.prefix[o..o + len]);
+        let (bc, bs) = (r.below_count as f64, r.below_sum);
         // The own cells the level passes: those where the volume at their height is below the target (the volume
-        // at the k-th cell's height is non-decreasing in k; tied cells add nothing).
-        let volume_at_cell = |k: usize| (bc + k as f64) * hs[k] as f64 - (bs + self.prefix[o + k]);
-        let (mut lo, mut hi) = (0, hs.len());
+        // at the k-th cell's height is non-decreasing in k; tied cells add nothing). Every k below `lo` passes, none
+        // from `hi` on: galloping out from the cursor, then halving.
+        let volume_at_cell = |k: usize| (bc + k as f64) * hs[k] as f64 - (bs + pre[k]);
+        let c = (*cursor as usize).min(len);
+        let (mut lo, mut hi);
+        let mut step = 1;
+        if c < len && volume_at_cell(c) < t {
+            (lo, hi) = (c + 1, len);
+            while c + step < len {
+                if volume_at_cell(c + step) >= t {
+                    hi = c + step;
+                    break;
+                }
+                lo = c + step + 1;
+                step *= 2;
+            }
+        } else {
+            (lo, hi) = (0, c);
+            while step <= c {
+                if volume_at_cell(c - step) < t {
+                    lo = c - step + 1;
+                    break;
+                }
+                hi = c - step;
+                step *= 2;
+            }
+        }
         while lo < hi {
             let mid = (lo + hi) / 2;
             if volume_at_cell(mid) < t {
@@ -315,19 +421,32 @@ impl LakeTree {
             }
         }
         let j = lo;
-        let count = bc + j as f64;
-        if count == 0.0 {
-            return s;
+        *cursor = j as u32;
+        LevelPiece {
+            above: if j > 0 { volume_at_cell(j - 1) } else { f64::NEG_INFINITY },
+            up_to: if j < len { volume_at_cell(j) } else { f64::INFINITY },
+            below_sum: bs,
+            own_sum: if j == len { r.own_sum } else { pre[j] },
+            count: bc + j as f64,
+            cell_area: self.cell_area,
+            low: if j > 0 { hs[j - 1] } else { f32::NEG_INFINITY },
+            high: if j < len { hs[j] } else { f32::INFINITY },
+            start: r.start,
+            end: r.end,
         }
-        let level = (t + bs + self.own_sum_to(n, j)) / count;
-        let mut l = level as f32;
-        if j > 0 {
-            l = l.max(hs[j - 1]);
+    }
+
+    /// Reads what [`LakeTree::level_from`] starts with for node `n` at `cursor`. Called over a batch of nodes
+    /// before their lookups, it lets the batch's memory loads overlap: on a big map a lookup is mostly waiting for
+    /// them. The value returned means nothing; pass it to [`std::hint::black_box`] so the reads are kept.
+    #[inline]
+    pub fn touch_level(&self, n: usize, cursor: u32) -> f64 {
+        let r = &self.ranges[n];
+        if r.len == 0 {
+            return 0.0;
         }
-        if j < hs.len() {
-            l = l.min(hs[j]);
-        }
-        l.clamp(s, e)
+        let k = r.offset + (cursor as usize).min(r.len as usize - 1);
+        self.heights[k] as f64 + self.prefix[k]
     }
 
     /// The pit whose basin holds `cell` (a raster index), `None` for nodata.
@@ -493,6 +612,29 @@ mod tests {
                     assert!((v - b).abs() < 1e-6 * (1.0 + b), "node {n} at {l}: {v} vs {b}");
                     let back = t.level_for(n, v);
                     assert!((t.volume_at(n, back) - v).abs() < 1e-4 * (1.0 + v), "node {n}: level {back} for {v}");
+                    let len = t.own_cells(n).len() as u32;
+                    for mut cursor in [0, 1, len / 3, len / 2, len.saturating_sub(1), len, u32::MAX] {
+                        let from = t.level_from(n, v, &mut cursor);
+                        assert_eq!(from.to_bits(), back.to_bits(), "node {n}, volume {v}, cursor {cursor}");
+                        assert_eq!(t.level_from(n, v, &mut cursor).to_bits(), back.to_bits(), "from where it ended");
+                    }
+                    if v > 0.0 {
+                        let piece = t.level_piece(n, v, &mut 0);
+                        assert_eq!(
+                            piece.level(v).map(f32::to_bits),
+                            Some(back.to_bits()),
+                            "node {n}: the piece of {v}"
+                        );
+                        for w in [v * 0.999, v * 0.99, v * 1.001, v * 1.01, v + 1.0, piece.max_volume()] {
+                            if let Some(l) = piece.level(w) {
+                                assert_eq!(
+                                    l.to_bits(),
+                                    t.level_for(n, w).to_bits(),
+                                    "node {n}: {w} in the piece of {v}"
+                                );
+                            }
+                        }
+                    }
                 }
                 if let Some([a, b]) = t.children(n) {
                     let joined = t.capacity(a) + t.capacity(b);

@@ -60,12 +60,15 @@ fn main() {
     let mut lakes = Lakes::new(tree.clone(), 1e-3);
     let mut x = 12345u64;
     let mut steps = Vec::new();
+    let mut events = Vec::with_capacity(10_000);
     for _ in 0..200 {
         let t = Instant::now();
+        events.clear();
         for _ in 0..10_000 {
             x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            lakes.pour(((x >> 33) as usize) % tree.pits(), 1);
+            events.push((((x >> 33) as usize) % tree.pits(), 1));
         }
+        lakes.pour_many(&events);
         lakes.refresh();
         steps.push(t.elapsed().as_secs_f64());
     }

@@ -27,7 +27,7 @@
 
 use std::sync::Arc;
 
-use terrain::lakes::LakeTree;
+use terrain::lakes::{LakeTree, LevelPiece};
 
 use crate::error::{Result, WaterError};
 
@@ -35,38 +35,59 @@ use crate::error::{Result, WaterError};
 const NO_JUMP: u32 = u32::MAX;
 /// The overflow leaves the map.
 const OFF: u32 = u32::MAX - 1;
+/// Pours and level lookups done in groups of this many, each group's memory read ahead.
+const BATCH: usize = 32;
+/// No node (a root's parent, a pit's children).
+const NIL: u32 = u32::MAX;
+
+/// Node flags: full, its own layer holds water, listed for the next refresh, listed as a top in a refresh.
+const FULL: u8 = 1;
+const WET: u8 = 2;
+const TOUCHED: u8 = 4;
+const LISTED: u8 = 8;
+
+/// One node's water and links, in one cache line: a pour or a refresh reads a line a node it passes.
+#[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
+struct Node {
+    /// The water in its own layer, that layer's capacity and its children's together, in quanta.
+    own: u64,
+    own_cap: u64,
+    below_cap: u64,
+    /// For a full node, a node its overflow is known to pass through (or [`OFF`]): routes only ever extend
+    /// through nodes that are full, so a shortcut once found stays true.
+    jump: u32,
+    /// Derived by [`Lakes::refresh`]: a union–find link towards the lake holding it (a node's own cells are under
+    /// that lake's water where lower than its level), its level, and where the level's search ended.
+    up: u32,
+    level: f32,
+    cursor: u32,
+    /// The tree's links ([`NIL`] for none).
+    parent: u32,
+    children: [u32; 2],
+    /// Children not full (0 for a pit): its own layer holds water only at 0.
+    open: u8,
+    flags: u8,
+}
 
 /// The lakes of one map and the water in them.
 #[derive(Clone, Debug)]
 pub struct Lakes {
     tree: Arc<LakeTree>,
     quantum: f64,
-    /// Per node, its capacity and that of its own layer (beyond its children's), in quanta.
-    cap: Vec<u64>,
-    own_cap: Vec<u64>,
-    /// Per node, the water in its own layer.
-    own: Vec<u64>,
-    full: Vec<bool>,
-    /// For a full node, a node its overflow is known to pass through (or [`OFF`]): routes only ever extend
-    /// through nodes that are full, so a shortcut once found stays true.
-    jump: Vec<u32>,
+    nodes: Vec<Node>,
+    /// Per node, the piece of its volume–level function its level was last found in.
+    pieces: Vec<LevelPiece>,
     path: Vec<u32>,
     stored: u64,
     off_map: u64,
-    /// Derived by [`Lakes::refresh`]: each node's level, and a union–find link towards the lake holding it (a
-    /// node's own cells are under that lake's water where lower than its level).
-    level: Vec<f32>,
-    up: Vec<u32>,
     touched: Vec<u32>,
-    is_touched: Vec<bool>,
-    listed: Vec<bool>,
     /// Per node, the fraction of a quantum of evaporation owed (carried to the next step).
     evaporation_carry: Vec<f64>,
     evaporated: u64,
-    /// The nodes whose own layer holds water (with a flag each), so that evaporation visits the lakes and not
+    /// The nodes whose own layer holds water (flagged [`WET`]), so that evaporation visits the lakes and not
     /// every node of the tree.
     wet: Vec<u32>,
-    is_wet: Vec<bool>,
     /// At least every level a refresh gave a lake (levels only fall between refreshes): nothing at or above it is
     /// under water.
     level_bound: f32,
@@ -102,38 +123,38 @@ impl Lakes {
             if q >= u64::MAX as f64 { u64::MAX } else { q.max(0.0) as u64 }
         };
         let mut cap: Vec<u64> = (0..n).map(|k| to_quanta(tree.capacity(k))).collect();
-        let mut own_cap = vec![0u64; n];
+        let mut nodes = Vec::with_capacity(n);
         for k in 0..n {
-            if let Some([a, b]) = tree.children(k) {
-                // Rounding must never make a parent hold less than its children.
-                let below = cap[a].saturating_add(cap[b]);
-                cap[k] = cap[k].max(below);
-                own_cap[k] = cap[k] - below;
-            } else {
-                own_cap[k] = cap[k];
-            }
+            let children = tree.children(k);
+            let below = children.map_or(0, |[a, b]| cap[a].saturating_add(cap[b]));
+            // Rounding must never make a parent hold less than its children.
+            cap[k] = cap[k].max(below);
+            nodes.push(Node {
+                own: 0,
+                own_cap: cap[k] - below,
+                below_cap: below,
+                jump: NO_JUMP,
+                up: k as u32,
+                level: tree.start_level(k),
+                cursor: 0,
+                parent: tree.parent(k).map_or(NIL, |p| p as u32),
+                children: children.map_or([NIL; 2], |c| c.map(|c| c as u32)),
+                open: if children.is_some() { 2 } else { 0 },
+                flags: 0,
+            });
         }
-        let level = (0..n).map(|k| tree.start_level(k)).collect();
         Lakes {
             quantum,
-            cap,
-            own_cap,
-            own: vec![0; n],
-            full: vec![false; n],
-            jump: vec![NO_JUMP; n],
+            nodes,
+            pieces: vec![LevelPiece::EMPTY; n],
             path: Vec::new(),
             stored: 0,
             off_map: 0,
-            level,
-            up: (0..n as u32).collect(),
             touched: Vec::new(),
-            is_touched: vec![false; n],
-            listed: vec![false; n],
             evaporation_carry: vec![0.0; n],
             evaporated: 0,
             level_bound: f32::NEG_INFINITY,
             wet: Vec::new(),
-            is_wet: vec![false; n],
             tree,
         }
     }
@@ -160,22 +181,48 @@ impl Lakes {
 
     /// Node `n`'s capacity in quanta.
     pub fn capacity(&self, n: usize) -> u64 {
-        self.cap[n]
+        self.nodes[n].below_cap + self.nodes[n].own_cap
     }
 
     /// Whether node `n` is full.
     pub fn is_full(&self, n: usize) -> bool {
-        self.full[n]
+        self.full(n)
+    }
+
+    #[inline]
+    fn full(&self, n: usize) -> bool {
+        self.nodes[n].flags & FULL != 0
     }
 
     /// Whether node `n`'s own layer can hold water: a pit, or a merge whose children are both full.
+    #[inline]
     fn merged(&self, n: usize) -> bool {
-        self.tree.children(n).is_none_or(|[a, b]| self.full[a] && self.full[b])
+        self.nodes[n].open == 0
     }
 
+    /// Marks node `n` full (or not), keeping its parent's count of children not full.
+    fn set_full(&mut self, n: usize, full: bool) {
+        let node = &mut self.nodes[n];
+        if (node.flags & FULL != 0) == full {
+            return;
+        }
+        node.flags ^= FULL;
+        let p = node.parent;
+        if p != NIL {
+            let open = &mut self.nodes[p as usize].open;
+            if full {
+                *open -= 1;
+            } else {
+                *open += 1;
+            }
+        }
+    }
+
+    #[inline]
     fn touch(&mut self, n: usize) {
-        if !self.is_touched[n] {
-            self.is_touched[n] = true;
+        let f = &mut self.nodes[n].flags;
+        if *f & TOUCHED == 0 {
+            *f |= TOUCHED;
             self.touched.push(n as u32);
         }
     }
@@ -193,24 +240,27 @@ impl Lakes {
         self.path.clear();
         while q > 0 {
             // Water arrives at `n` from below (or at a pit): it stays in `n`'s own layer while there is room.
-            if !self.full[n] && self.merged(n) {
-                let t = q.min(self.own_cap[n] - self.own[n]);
-                self.own[n] += t;
-                if t > 0 && !std::mem::replace(&mut self.is_wet[n], true) {
+            if !self.full(n) && self.merged(n) {
+                let node = &mut self.nodes[n];
+                let t = q.min(node.own_cap - node.own);
+                node.own += t;
+                if t > 0 && node.flags & WET == 0 {
+                    node.flags |= WET;
                     self.wet.push(n as u32);
                 }
+                let now_full = node.own == node.own_cap;
                 self.stored += t;
                 q -= t;
                 self.touch(n);
-                if self.own[n] == self.own_cap[n] {
-                    self.full[n] = true;
+                if now_full {
+                    self.set_full(n, true);
                 }
                 dest = n as u32;
                 continue;
             }
             // `n` is full: over its saddle (by the shortcut if one is known).
             self.path.push(n as u32);
-            let next = match self.jump[n] {
+            let next = match self.nodes[n].jump {
                 NO_JUMP => self.next_hop(n),
                 j => j,
             };
@@ -226,7 +276,22 @@ impl Lakes {
         for k in 0..self.path.len() {
             let v = self.path[k] as usize;
             if v as u32 != dest {
-                self.jump[v] = dest;
+                self.nodes[v].jump = dest;
+            }
+        }
+        out
+    }
+
+    /// Pours each `(pit, quanta)` in turn, as [`Lakes::pour`] does one (the same result), with the pits' nodes
+    /// read ahead in groups so that their cache misses overlap: for a step's settle events. Returns the quanta that
+    /// left the map.
+    pub fn pour_many(&mut self, pours: &[(usize, u64)]) -> u64 {
+        let mut out = 0;
+        for group in pours.chunks(BATCH) {
+            let warm: u64 = group.iter().filter_map(|&(pit, _)| self.nodes.get(pit)).map(|n| n.own).sum();
+            std::hint::black_box(warm);
+            for &(pit, quanta) in group {
+                out += self.pour(pit, quanta);
             }
         }
         out
@@ -235,32 +300,30 @@ impl Lakes {
     /// Where the overflow of full node `n` goes next: its parent when the sibling is full too, else the pit
     /// across its saddle; for a root, the pit it spills into or [`OFF`].
     fn next_hop(&self, n: usize) -> u32 {
-        match self.tree.parent(n) {
-            None => self.tree.entry_pit(n).map_or(OFF, |p| p as u32),
-            Some(m) => {
-                let [a, b] = self.tree.children(m).expect("a parent is a merge");
-                let s = if a == n { b } else { a };
-                if self.full[s] {
-                    m as u32
-                } else {
-                    self.tree.entry_pit(n).unwrap_or_else(|| self.tree.lowest_pit(s)) as u32
-                }
+        match self.nodes[n].parent {
+            NIL => self.tree.entry_pit(n).map_or(OFF, |p| p as u32),
+            m => {
+                let [a, b] = self.nodes[m as usize].children;
+                let s = if a as usize == n { b } else { a } as usize;
+                if self.full(s) { m } else { self.tree.entry_pit(n).unwrap_or_else(|| self.tree.lowest_pit(s)) as u32 }
             }
         }
     }
 
     /// The water in node `n`'s lake when it is merged, quanta.
+    #[inline]
     fn water(&self, n: usize) -> u64 {
-        self.cap[n] - self.own_cap[n] + self.own[n]
+        self.nodes[n].below_cap + self.nodes[n].own
     }
 
     /// The lake node holding pit or node `n`'s water: up while the layer above is merged.
     pub fn top(&self, mut n: usize) -> usize {
-        while let Some(p) = self.tree.parent(n) {
-            if !(self.full[n] && self.merged(p)) {
+        while self.full(n) {
+            let p = self.nodes[n].parent;
+            if p == NIL || !self.merged(p as usize) {
                 break;
             }
-            n = p;
+            n = p as usize;
         }
         n
     }
@@ -271,41 +334,79 @@ impl Lakes {
         let mut tops: Vec<usize> = Vec::new();
         for i in 0..self.touched.len() {
             let k = self.touched[i] as usize;
-            self.is_touched[k] = false;
+            self.nodes[k].flags &= !TOUCHED;
             // From the lake it belonged to, up through layers merged since.
             let mut t = self.find(k);
-            while let Some(p) = self.tree.parent(t) {
-                if !(self.full[t] && self.merged(p)) {
+            while self.full(t) {
+                let p = self.nodes[t].parent;
+                if p == NIL || !self.merged(p as usize) {
                     break;
                 }
-                if let Some(c) = self.tree.children(p) {
-                    for c in c {
-                        self.up[c] = p as u32;
-                    }
+                for c in self.nodes[p as usize].children {
+                    self.nodes[c as usize].up = p;
                 }
-                t = p;
+                t = p as usize;
             }
-            self.up[k] = t as u32;
-            if !std::mem::replace(&mut self.listed[t], true) {
+            self.nodes[k].up = t as u32;
+            let f = &mut self.nodes[t].flags;
+            if *f & LISTED == 0 {
+                *f |= LISTED;
                 tops.push(t);
             }
         }
         self.touched.clear();
-        for &t in &tops {
-            self.listed[t] = false;
-            let l = self.tree.level_for(t, self.water(t) as f64 * self.quantum);
-            self.level[t] = if self.full[t] { self.tree.end_level(t) } else { l };
-            self.level_bound = self.level_bound.max(self.level[t]);
+        // In groups, each stage's reads done for the whole group first so that their cache misses overlap: the
+        // level from the piece of the volume–level function found last time when the water is still in it, else
+        // (the tree's data read ahead) searched from where the last search ended.
+        let mut missed = [0u32; BATCH];
+        for group in tops.chunks(BATCH) {
+            std::hint::black_box(group.iter().map(|&t| self.pieces[t].max_volume()).sum::<f64>());
+            let mut misses = 0;
+            for &t in group {
+                let volume = self.water(t) as f64 * self.quantum;
+                match self.pieces[t].level(volume) {
+                    Some(l) => self.set_level(t, l),
+                    None => {
+                        missed[misses] = t as u32;
+                        misses += 1;
+                    }
+                }
+            }
+            let missed = &missed[..misses];
+            let warm: f64 =
+                missed.iter().map(|&t| self.tree.touch_level(t as usize, self.nodes[t as usize].cursor)).sum();
+            std::hint::black_box(warm);
+            for &t in missed {
+                let t = t as usize;
+                let volume = self.water(t) as f64 * self.quantum;
+                let l = if volume.is_nan() || volume <= 0.0 {
+                    self.tree.start_level(t)
+                } else {
+                    let piece = self.tree.level_piece(t, volume, &mut self.nodes[t].cursor);
+                    self.pieces[t] = piece;
+                    piece.level(volume).expect("a piece holds the volume it was found for")
+                };
+                self.set_level(t, l);
+            }
         }
         tops.sort_unstable();
         tops
     }
 
+    /// Sets top node `n`'s level after a refresh: `l`, or its end when full.
+    #[inline]
+    fn set_level(&mut self, n: usize, l: f32) {
+        let node = &mut self.nodes[n];
+        node.flags &= !LISTED;
+        node.level = if node.flags & FULL != 0 { self.tree.end_level(n) } else { l };
+        self.level_bound = self.level_bound.max(node.level);
+    }
+
     /// The lake node holding node `n` as of the last refresh (following the links without shortening them).
     #[inline]
     fn find(&self, mut n: usize) -> usize {
-        while self.up[n] as usize != n {
-            n = self.up[n] as usize;
+        while self.nodes[n].up as usize != n {
+            n = self.nodes[n].up as usize;
         }
         n
     }
@@ -322,14 +423,14 @@ impl Lakes {
     #[inline]
     pub fn at_cell(&self, cell: usize, z: f32) -> Option<(usize, f32)> {
         let t = self.find(self.tree.owner(cell)?);
-        let l = self.level[t];
+        let l = self.nodes[t].level;
         (z < l && self.merged(t)).then_some((t, l))
     }
 
     /// Node `n`'s lake (whether or not it is the top one).
     pub fn lake(&self, n: usize) -> Lake {
         let quanta = if self.merged(n) { self.water(n) } else { 0 };
-        let level = if self.full[n] { self.tree.end_level(n) } else { self.level[n] };
+        let level = if self.full(n) { self.tree.end_level(n) } else { self.nodes[n].level };
         let cells = if quanta > 0 { self.tree.cells_below(n, level) } else { 0 };
         Lake {
             node: n,
@@ -339,7 +440,7 @@ impl Lakes {
             volume: quanta as f64 * self.quantum,
             cells,
             area: cells as f64 * self.tree.cell_area(),
-            full: self.full[n],
+            full: self.full(n),
         }
     }
 
@@ -356,7 +457,7 @@ impl Lakes {
     /// all of its descendants'.
     pub fn for_each_flooded(&self, n: usize, mut f: impl FnMut(u32)) {
         let t = &self.tree;
-        let k = t.own_cells_below(n, self.level[n]);
+        let k = t.own_cells_below(n, self.nodes[n].level);
         t.own_cells(n)[..k].iter().for_each(|&c| f(c));
         let mut stack: Vec<usize> = t.children(n).into_iter().flatten().collect();
         while let Some(d) = stack.pop() {
@@ -368,8 +469,8 @@ impl Lakes {
     }
 
     /// Every node's own water, in node order (what the state hash reads).
-    pub fn own_water(&self) -> &[u64] {
-        &self.own
+    pub fn own_water(&self) -> impl ExactSizeIterator<Item = u64> + '_ {
+        self.nodes.iter().map(|n| n.own)
     }
 
     /// Pours `volume` m³ at world (`x`, `z`) (into the basin of the nearest vertex with data); returns the quanta
@@ -393,26 +494,39 @@ impl Lakes {
     /// Pours a uniform `depth` (m) of water over every vertex with data, each column's share into its basin's pit
     /// (Fill–Spill–Merge's uniform-rain example); returns the quanta poured.
     pub fn pour_depth(&mut self, depth: f64) -> Result<u64> {
+        use rayon::prelude::*;
         let per_cell = self.quanta_of("depth", depth * self.tree.cell_area())?;
-        let mut per_pit = vec![0u64; self.tree.pits()];
+        let pits = self.tree.pits();
         let labels = &self.tree.merge_tree().labels;
-        for &l in labels {
-            if l != 0 {
-                per_pit[l as usize - 1] += 1;
-            }
-        }
+        // Cells per pit, counted in a few parallel parts.
+        let per_pit = labels
+            .par_chunks(labels.len().div_ceil(4).max(1))
+            .map(|chunk| {
+                let mut count = vec![0u64; pits];
+                for &l in chunk {
+                    if l != 0 {
+                        count[l as usize - 1] += 1;
+                    }
+                }
+                count
+            })
+            .reduce_with(|mut a, b| {
+                a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
+                a
+            })
+            .unwrap_or_default();
+        let too_many = || WaterError::InvalidParameter {
+            name: "depth",
+            reason: format!("{depth} m is too many quanta of {} m³", self.quantum),
+        };
         let mut total = 0u64;
+        let mut pours = Vec::with_capacity(pits);
         for (pit, cells) in per_pit.into_iter().enumerate() {
-            let q = cells.checked_mul(per_cell).ok_or_else(|| WaterError::InvalidParameter {
-                name: "depth",
-                reason: format!("{depth} m is too many quanta of {} m³", self.quantum),
-            })?;
-            total = total.checked_add(q).ok_or_else(|| WaterError::InvalidParameter {
-                name: "depth",
-                reason: format!("{depth} m is too many quanta of {} m³", self.quantum),
-            })?;
-            self.pour(pit, q);
+            let q = cells.checked_mul(per_cell).ok_or_else(too_many)?;
+            total = total.checked_add(q).ok_or_else(too_many)?;
+            pours.push((pit, q));
         }
+        self.pour_many(&pours);
         Ok(total)
     }
 
@@ -442,7 +556,7 @@ impl Lakes {
     /// Whether node `n` is a lake's top node (holding water, its layer not merged into its parent's), as of the last
     /// refresh.
     fn is_top_lake(&self, n: usize) -> bool {
-        self.merged(n) && self.water(n) > 0 && self.tree.parent(n).is_none_or(|p| !(self.full[n] && self.merged(p)))
+        self.merged(n) && self.water(n) > 0 && self.tree.parent(n).is_none_or(|p| !(self.full(n) && self.merged(p)))
     }
 
     /// Evaporates `rate` m/s over each lake's flooded area for `dt` s, in whole quanta with each lake's fraction of
@@ -458,7 +572,7 @@ impl Lakes {
         let mut removed = 0;
         let mut unfilled = false;
         for t in tops {
-            let level = if self.full[t] { self.tree.end_level(t) } else { self.level[t] };
+            let level = if self.full(t) { self.tree.end_level(t) } else { self.nodes[t].level };
             let area = self.tree.cells_below(t, level) as f64 * self.tree.cell_area();
             let owed = rate * area * dt / self.quantum + self.evaporation_carry[t];
             let k = owed.floor().min(self.water(t) as f64);
@@ -469,16 +583,18 @@ impl Lakes {
         }
         if unfilled {
             // Routes through nodes that are no longer full are no longer true.
-            self.jump.iter_mut().for_each(|j| *j = NO_JUMP);
+            self.nodes.iter_mut().for_each(|n| n.jump = NO_JUMP);
         }
         self.stored -= removed;
         self.evaporated += removed;
         // Forget the layers that dried up.
-        let (own, is_wet) = (&self.own, &mut self.is_wet);
+        let nodes = &mut self.nodes;
         self.wet.retain(|&w| {
-            let keep = own[w as usize] > 0;
-            is_wet[w as usize] = keep;
-            keep
+            let node = &mut nodes[w as usize];
+            if node.own == 0 {
+                node.flags &= !WET;
+            }
+            node.own > 0
         });
         removed
     }
@@ -499,16 +615,17 @@ impl Lakes {
         if k == 0 {
             return 0;
         }
-        if std::mem::replace(&mut self.full[n], false) {
+        if self.full(n) {
+            self.set_full(n, false);
             *unfilled = true;
         }
         self.touch(n);
-        let own = k.min(self.own[n]);
-        self.own[n] -= own;
+        let own = k.min(self.nodes[n].own);
+        self.nodes[n].own -= own;
         let rest = k - own;
         let mut taken = own;
         if rest > 0
-            && let Some([a, b]) = self.tree.children(n).filter(|&[a, b]| self.full[a] && self.full[b])
+            && let Some([a, b]) = self.tree.children(n).filter(|&[a, b]| self.full(a) && self.full(b))
         {
             self.unmerge(n);
             let [ca, cb] = [a, b].map(|c| self.tree.cells_below(c, self.tree.end_level(c)).max(1));
@@ -523,7 +640,7 @@ impl Lakes {
     fn unmerge(&mut self, n: usize) {
         let mut stack = vec![n];
         while let Some(d) = stack.pop() {
-            self.up[d] = d as u32;
+            self.nodes[d].up = d as u32;
             self.touch(d);
             if let Some(c) = self.tree.children(d) {
                 stack.extend(c);
@@ -684,7 +801,7 @@ mod tests {
                 }
             }
             drip.refresh();
-            assert_eq!(once.own_water(), drip.own_water());
+            assert!(once.own_water().eq(drip.own_water()));
             assert_eq!(once.off_map(), drip.off_map());
             assert_eq!(once.stored() + once.off_map(), amounts.iter().sum::<u64>());
             assert_eq!(once.lakes(), drip.lakes());

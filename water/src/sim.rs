@@ -909,7 +909,7 @@ impl Simulation {
         }
         self.pits.quanta.iter().for_each(|q| h.u64(*q));
         if let Some(l) = &self.lakes {
-            l.own_water().iter().for_each(|q| h.u64(*q));
+            l.own_water().for_each(|q| h.u64(q));
         }
         for c in self.balance.counters() {
             h.u64(c.drops);

@@ -49,7 +49,7 @@ fn pouring_at_once_or_in_many_small_steps_gives_the_same_lakes() {
         steps.pour_depth(0.01).unwrap();
         steps.refresh();
     }
-    assert_eq!(once.own_water(), steps.own_water());
+    assert!(once.own_water().eq(steps.own_water()));
     assert_eq!(once.lakes(), steps.lakes());
     assert_eq!(once.levels(map.data()).iter().map(|l| l.to_bits()).collect::<Vec<_>>(), {
         steps.levels(map.data()).iter().map(|l| l.to_bits()).collect::<Vec<_>>()
