@@ -49,7 +49,7 @@ pub struct LakeTree {
     prefix: Vec<f64>,
     /// Per node, the deepest pit of its subtree.
     lowest: Vec<usize>,
-    /// Per cell, the node whose own list holds it (`u32::MAX` for none).
+    /// Per cell, the node whose own list holds it, plus one (0 for none).
     owner: Vec<u32>,
 }
 
@@ -171,21 +171,33 @@ impl LakeTree {
         // Each cell's owner: the first node up from its pit whose range reaches above its height (the ends rise up
         // the tree), found through skew-binary jump pointers in O(log depth); counted per node in each part.
         let owners = Owners::new(&tree.parent, &end);
-        const NONE: u32 = u32::MAX;
         let parts = rayon::current_num_threads().clamp(1, 8);
         let part_len = f.len().div_ceil(parts).max(1);
-        let mut owner = vec![NONE; f.len()];
+        // Owners + 1 (0 for none): a zeroed allocation, its pages first touched by the parallel parts.
+        let mut owner = vec![0u32; f.len()];
         let counts: Vec<Vec<u32>> = owner
             .par_chunks_mut(part_len)
             .zip(tree.labels.par_chunks(part_len))
             .zip(f.par_chunks(part_len))
             .map(|((out, labels), heights)| {
                 let mut counts = vec![0u32; n_nodes];
+                // The last cell's answer holds for a cell of the same basin within the heights it held for
+                // (neighbours in raster order mostly share a basin and an owner).
+                let mut last = (0u32, f32::INFINITY, f32::NEG_INFINITY, None);
                 for ((o, &l), &z) in out.iter_mut().zip(labels).zip(heights) {
-                    if l != 0
-                        && let Some(m) = owners.of(l as usize - 1, z)
-                    {
-                        *o = m as u32;
+                    if l == 0 {
+                        continue;
+                    }
+                    let (basin, low, high, owner) = last;
+                    let m = if basin == l && low <= z && z < high {
+                        owner
+                    } else {
+                        let (m, low, high) = owners.of(l as usize - 1, z);
+                        last = (l, low, high, m);
+                        m
+                    };
+                    if let Some(m) = m {
+                        *o = m as u32 + 1;
                         counts[m] += 1;
                     }
                 }
@@ -212,8 +224,8 @@ impl LakeTree {
         drop(counts);
         owner.par_chunks(part_len).zip(fills).enumerate().for_each(|(p, (chunk, mut fill))| {
             for (j, &m) in chunk.iter().enumerate() {
-                if m != NONE {
-                    let s = &mut fill[m as usize];
+                if m != 0 {
+                    let s = &mut fill[m as usize - 1];
                     cells[*s].store((p * part_len + j) as u32, Ordering::Relaxed);
                     *s += 1;
                 }
@@ -259,7 +271,7 @@ impl LakeTree {
     #[inline]
     pub fn owner(&self, cell: usize) -> Option<usize> {
         let o = *self.owner.get(cell)?;
-        (o != u32::MAX).then_some(o as usize)
+        o.checked_sub(1).map(|o| o as usize)
     }
 
     /// The merge tree this lake tree is built on (its basins in `labels`).
@@ -514,41 +526,58 @@ fn from_key(k: u32) -> f32 {
 
 /// Finds a cell's owner: the first node up from its pit whose end is above the cell's height. The ends never fall
 /// going up, so a skew-binary jump pointer (Myers 1983) skips every node it passes when its own end is low enough.
-struct Owners<'a> {
-    parent: &'a [Option<usize>],
-    end: &'a [f32],
-    jump: Vec<u32>,
+struct Owners {
+    links: Vec<Link>,
 }
 
-impl<'a> Owners<'a> {
-    fn new(parent: &'a [Option<usize>], end: &'a [f32]) -> Owners<'a> {
+/// A node's end, jump pointer and parent ([`u32::MAX`] for a root), read together.
+#[derive(Clone, Copy)]
+struct Link {
+    end: f32,
+    jump: u32,
+    parent: u32,
+}
+
+impl Owners {
+    fn new(parent: &[Option<usize>], end: &[f32]) -> Owners {
         let n = parent.len();
-        let (mut jump, mut depth) = ((0..n as u32).collect::<Vec<_>>(), vec![0u32; n]);
+        let mut links: Vec<Link> = (0..n)
+            .map(|k| Link { end: end[k], jump: k as u32, parent: parent[k].map_or(u32::MAX, |p| p as u32) })
+            .collect();
+        let mut depth = vec![0u32; n];
         // Parents come after their children: top down is in falling index.
         for k in (0..n).rev() {
             if let Some(p) = parent[k] {
                 debug_assert!(p > k, "a merge comes after its children");
-                let (j, jj) = (jump[p] as usize, jump[jump[p] as usize] as usize);
+                let j = links[p].jump as usize;
+                let jj = links[j].jump as usize;
                 depth[k] = depth[p] + 1;
-                jump[k] = if depth[p] - depth[j] == depth[j] - depth[jj] { jj as u32 } else { p as u32 };
+                links[k].jump = if depth[p] - depth[j] == depth[j] - depth[jj] { jj as u32 } else { p as u32 };
             }
         }
-        Owners { parent, end, jump }
+        Owners { links }
     }
 
-    /// The owner of a cell of height `z` in pit `pit`'s basin, `None` above every end.
+    /// The owner of a cell of height `z` in pit `pit`'s basin (`None` above every end), and the heights from
+    /// `low` up to `high` for which that answer holds in this basin.
     #[inline]
-    fn of(&self, pit: usize, z: f32) -> Option<usize> {
-        let mut n = pit;
-        while z >= self.end[n] {
-            let j = self.jump[n] as usize;
-            if j != n && z >= self.end[j] {
+    fn of(&self, pit: usize, z: f32) -> (Option<usize>, f32, f32) {
+        let (mut n, mut low) = (pit, f32::NEG_INFINITY);
+        let mut link = self.links[n];
+        while z >= link.end {
+            let j = link.jump as usize;
+            if j != n && z >= self.links[j].end {
                 n = j;
             } else {
-                n = self.parent[n]?;
+                low = link.end;
+                if link.parent == u32::MAX {
+                    return (None, low, f32::INFINITY);
+                }
+                n = link.parent as usize;
             }
+            link = self.links[n];
         }
-        Some(n)
+        (Some(n), low, link.end)
     }
 }
 
