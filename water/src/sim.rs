@@ -88,6 +88,9 @@ pub struct Simulation {
     lakes: Option<Lakes>,
     /// Lake nodes whose level changed since [`Simulation::take_lake_changes`].
     lake_changes: Vec<usize>,
+    /// While the removals of a substep run: settled drops' (pit, quanta), poured together after them.
+    batch_pours: bool,
+    pending_pours: Vec<(usize, u64)>,
     /// Counts resets: a consumer drawing lakes starts again when it changes.
     epoch: u64,
     /// Substeps taken (keys the splashes' random numbers).
@@ -217,6 +220,8 @@ impl Simulation {
         Ok(Simulation {
             lakes,
             lake_changes: Vec::new(),
+            batch_pours: false,
+            pending_pours: Vec::new(),
             epoch: 0,
             substeps: 0,
             grid: NeighbourGrid::default(),
@@ -583,12 +588,24 @@ impl Simulation {
                 }
             }
         }
-        // Removals, highest index first, so that the drop moved into a freed slot is always one that stays.
+        // Removals, highest index first, so that the drop moved into a freed slot is always one that stays. Nothing
+        // reads the lakes meanwhile, so the settled drops' water is poured once they are all known, in their order
+        // (the same result, the tree's memory read ahead).
+        self.batch_pours = true;
         for out in outs.iter().rev() {
             for &(i, fate) in out.removed.iter().rev() {
                 self.retire(i, fate, positions);
             }
         }
+        self.batch_pours = false;
+        if !self.pending_pours.is_empty()
+            && let Some(lakes) = self.lakes.as_mut()
+        {
+            let out = lakes.pour_many(&self.pending_pours);
+            self.balance.in_lakes.quanta = lakes.stored();
+            self.balance.off_map.quanta += out;
+        }
+        self.pending_pours.clear();
         if let Some(m) = self.params.merge {
             self.merge_pass(positions, &m);
         }
@@ -735,6 +752,10 @@ impl Simulation {
         match fate {
             Fate::Left => self.balance.off_map.add(q),
             Fate::Infiltrated => self.balance.infiltrated.add(q),
+            Fate::Settled(pit) if self.batch_pours && self.params.lakes && self.lakes.is_some() => {
+                self.balance.in_lakes.add(0);
+                self.pending_pours.push((pit, q));
+            }
             Fate::Settled(pit) => match self.active_lakes_mut() {
                 Some(lakes) => {
                     let out = lakes.pour(pit, q);
