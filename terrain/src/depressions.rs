@@ -8,13 +8,7 @@ use std::collections::{BinaryHeap, VecDeque};
 use rayon::prelude::*;
 
 use crate::heightmap::HeightMap;
-use crate::watershed::{Connectivity, Drain, drainage_to, neighbours};
-
-/// An order-preserving key for f32 heights.
-fn key(v: f32) -> u32 {
-    let b = v.to_bits();
-    if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
-}
+use crate::watershed::{Connectivity, Drain, drainage_to, from_order_key, neighbours, order_key};
 
 /// Fills every depression to its spill level (priority flood from the border, 8-connected, no epsilon gradient):
 /// the lowest surface above the map that drains every cell to the border. Nodata cells are left as they are and
@@ -35,7 +29,7 @@ pub fn fill_depressions(map: &HeightMap) -> HeightMap {
     // Heap entries pack (height order key, index) into one u64.
     let mut open: BinaryHeap<Reverse<u64>> = BinaryHeap::new();
     let mut pit: VecDeque<usize> = VecDeque::new();
-    let entry = |v: f32, i: usize| ((key(v) as u64) << 32) | i as u64;
+    let entry = |v: f32, i: usize| ((order_key(v) as u64) << 32) | i as u64;
     for i in 0..w * h {
         let (x, y) = (i % w, i / w);
         let edge = x == 0
@@ -517,12 +511,12 @@ fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> 
             let mut out = crossing::Lowest::new();
             let mut note = |a: usize, b: usize, s: f32, ca: usize, step: Option<(isize, isize)>| {
                 out.note(if a < b {
-                    crossing::pack(a, b, key(s), ca, crossing::dir(step))
+                    crossing::pack(a, b, order_key(s), ca, crossing::dir(step))
                 } else {
                     // Seen from the other side: the neighbour's cell first, the step reversed.
                     let (dx, dy) = step.expect("the ocean is the last basin");
                     let cb = (ca as isize + dy * w as isize + dx) as usize;
-                    crossing::pack(b, a, key(s), cb, crossing::dir(Some((-dx, -dy))))
+                    crossing::pack(b, a, order_key(s), cb, crossing::dir(Some((-dx, -dy))))
                 });
             };
             for y in band_index * band..((band_index + 1) * band).min(h) {
@@ -570,7 +564,7 @@ fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> 
         .into_iter()
         .map(|k| {
             let (a, b, pass, ca, cb) = crossing::unpack(k, w);
-            ((a, b), (crate::watershed::from_order_key(pass), ca, cb))
+            ((a, b), (from_order_key(pass), ca, cb))
         })
         .collect();
     edges.par_sort_unstable_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));

@@ -32,6 +32,7 @@ use rayon::prelude::*;
 
 use crate::depressions::{MergeNode, MergeTree, merge_tree};
 use crate::heightmap::HeightMap;
+use crate::watershed::{from_order_key, order_key};
 
 /// The lake tree of a map.
 #[derive(Clone, Debug)]
@@ -112,7 +113,7 @@ impl LevelPiece {
     #[inline]
     pub fn level(&self, volume: f64) -> Option<f32> {
         if volume.is_nan() || volume <= 0.0 {
-            return (self.count.is_finite() && self.up_to >= self.above).then_some(self.start);
+            return (self.up_to >= self.above).then_some(self.start);
         }
         let t = volume / self.cell_area;
         if !(t > self.above && t <= self.up_to) {
@@ -124,12 +125,6 @@ impl LevelPiece {
         let level = (t + self.below_sum + self.own_sum) / self.count;
         Some((level as f32).max(self.low).min(self.high).clamp(self.start, self.end))
     }
-}
-
-/// An order-preserving key for f32 heights.
-fn key(v: f32) -> u32 {
-    let b = v.to_bits();
-    if b & 0x8000_0000 != 0 { !b } else { b | 0x8000_0000 }
 }
 
 impl LakeTree {
@@ -505,23 +500,18 @@ fn sort_runs(v: &mut [u32], offsets: &[usize], f: &[f32]) -> (Vec<f32>, Vec<f64>
     // height is read back from the key).
     parts.par_iter_mut().with_min_len(64).for_each_init(Vec::new, |keys: &mut Vec<u64>, (cells, hs, pre, sum)| {
         keys.clear();
-        keys.extend(cells.iter().map(|&c| ((key(f[c as usize]) as u64) << 32) | c as u64));
+        keys.extend(cells.iter().map(|&c| ((order_key(f[c as usize]) as u64) << 32) | c as u64));
         keys.sort_unstable();
         let mut s = 0.0f64;
         for (((c, h), p), &k) in cells.iter_mut().zip(hs.iter_mut()).zip(pre.iter_mut()).zip(keys.iter()) {
             *c = k as u32;
-            *h = from_key((k >> 32) as u32);
+            *h = from_order_key((k >> 32) as u32);
             *p = s;
             s += *h as f64;
         }
         **sum = s;
     });
     (heights, prefix, sums)
-}
-
-/// The height of an order key.
-fn from_key(k: u32) -> f32 {
-    f32::from_bits(if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k })
 }
 
 /// Finds a cell's owner: the first node up from its pit whose end is above the cell's height. The ends never fall
