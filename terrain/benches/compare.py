@@ -32,8 +32,14 @@ def cases(big, small):
     try:
         import richdem as rd
 
-        r = rd.rdarray(small.astype(np.float32), no_data=-9999.0)
+        def dem(a):
+            r = rd.rdarray(a.astype(np.float32), no_data=-9999.0)
+            r.geotransform = [0.0, 1.0, 0.0, 0.0, 0.0, -1.0]  # else richdem warns on standard output every call
+            return r
+
+        r, rb = dem(small), dem(big)
         out["fill_1024"] = lambda: rd.FillDepressions(r, epsilon=False, in_place=False, topology="D8")
+        out["fill_4096"] = lambda: rd.FillDepressions(rb, epsilon=False, in_place=False, topology="D8")
     except ImportError:
         pass
     try:

@@ -1,9 +1,9 @@
 //! Side by side with the Python libraries terrain people use, in one run: grey erosion (3×3 square and radius-10
 //! disc on 4096×4096) and the 3×3 white top-hat against scipy.ndimage, the flooding watershed against scikit-image
-//! and depression filling against richdem (1024×1024), steepest-descent basins against fastscapelib 0.3 (4096×4096:
-//! its receivers and basins with the border as base level, ours by rain to the regional minima — the same work, a
-//! different outlet rule, so a timing only), plus the 3×3 erosion against memory bandwidth (a plain copy of
-//! the map) and on the same map with nodata (the masked path; no Python counterpart).
+//! (1024×1024), depression filling against richdem (1024×1024 and 4096×4096), steepest-descent basins against
+//! fastscapelib 0.3 (4096×4096: its receivers and basins with the border as base level, ours by rain to the regional
+//! minima — the same work, a different outlet rule, so a timing only), plus the 3×3 erosion against memory
+//! bandwidth (a plain copy of the map) and on the same map with nodata (the masked path; no Python counterpart).
 //!
 //! Each case takes turns, round after round: ours on every rayon thread, ours on one thread (as
 //! `RAYON_NUM_THREADS=1`: a one-thread pool), then the Python library (single-threaded) in a process that stays up
@@ -11,7 +11,8 @@
 //!
 //! `cargo bench -p terrain --bench vs_python`; `PYTHON=/path/to/python` picks the interpreter (default `python3`;
 //! the Python side needs numpy, scipy, scikit-image, richdem and fastscapelib; without one only its cases lack a
-//! Python figure, without numpy only our figures print).
+//! Python figure, without numpy only our figures print). richdem 2.3 builds from source on Python ≤ 3.10 only (its
+//! bundled pybind11 predates 3.11), so a Python 3.10 holds all five.
 
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -76,10 +77,15 @@ impl Python {
         }
     }
 
+    /// The next JSON line; other lines (richdem prints warnings on standard output) are skipped.
     fn read_line(&mut self) -> Option<serde_json::Value> {
-        let mut line = String::new();
-        self.stdout.read_line(&mut line).ok().filter(|n| *n > 0)?;
-        serde_json::from_str(&line).ok()
+        loop {
+            let mut line = String::new();
+            self.stdout.read_line(&mut line).ok().filter(|n| *n > 0)?;
+            if let Ok(v) = serde_json::from_str(&line) {
+                return Some(v);
+            }
+        }
     }
 
     /// One timing of `name`, or `None` when Python lacks its library (or has gone).
@@ -123,6 +129,7 @@ fn main() {
         ("erosion_3x3_1024", Box::new(|| drop(apply(&small, MorphOp::Erosion, &square).unwrap()))),
         ("flood_watershed_1024", Box::new(|| drop(flood_watershed(&small, None, Connectivity::Eight).unwrap()))),
         ("fill_1024", Box::new(|| drop(fill_depressions(&small)))),
+        ("fill_4096", Box::new(|| drop(fill_depressions(&big)))),
         ("basins_4096", Box::new(|| drop(rain_watershed(&big, Drain::Steepest)))),
     ];
     // `VS_PYTHON_ONLY=name,name` runs those cases alone.

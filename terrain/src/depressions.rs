@@ -1,18 +1,21 @@
-//! Depressions, for the lakes the water module fills: priority-flood depression filling (Barnes, Lehman, Mulla
-//! 2014; equal to `richdem.FillDepressions`), every depression's level, spill point, area and volume, and D8 flow
-//! directions and accumulation.
+//! Depressions, for the lakes the water module fills: depression filling (equal to a priority flood, Barnes, Lehman,
+//! Mulla 2014, and to `richdem.FillDepressions`), every depression's level, spill point, area and volume, the merge
+//! tree of depressions, and D8 flow directions and accumulation.
 
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::VecDeque;
 
 use rayon::prelude::*;
 
 use crate::heightmap::HeightMap;
 use crate::watershed::{Connectivity, Drain, drainage_to, from_order_key, neighbours, order_key};
 
-/// Fills every depression to its spill level (priority flood from the border, 8-connected, no epsilon gradient):
-/// the lowest surface above the map that drains every cell to the border. Nodata cells are left as they are and
-/// count as border.
+/// Fills every depression to its spill level (8-connected, no epsilon gradient): the lowest surface above the map
+/// that drains every cell to the border, equal to a priority flood from the border (Barnes, Lehman, Mulla 2014;
+/// `richdem.FillDepressions(epsilon=False)`). Nodata cells are left as they are and count as border.
+///
+/// The filled surface is unique, so it is computed on the basins rather than cell by cell: a cell's filled height
+/// is the larger of its own and the level at which its basin's lake leaves the map, read off [`merge_tree`] (a cell
+/// reaches its pit downhill, so any way out from it costs at least its pit's).
 ///
 /// ```
 /// use terrain::{HeightMap, depressions::fill_depressions};
@@ -21,62 +24,17 @@ use crate::watershed::{Connectivity, Drain, drainage_to, from_order_key, neighbo
 /// assert_eq!(fill_depressions(&m).at(1, 1), 4.0, "the pit fills to its spill point");
 /// ```
 pub fn fill_depressions(map: &HeightMap) -> HeightMap {
-    let (w, h) = (map.width(), map.height());
-    let nodata = map.nodata();
-    let mut z = map.data().to_vec();
-    let mut done = vec![false; w * h];
-    // Barnes et al.'s improved priority flood: raised cells go through a plain queue, only the rest through the heap.
-    // Heap entries pack (height order key, index) into one u64.
-    let mut open: BinaryHeap<Reverse<u64>> = BinaryHeap::new();
-    let mut pit: VecDeque<usize> = VecDeque::new();
-    let entry = |v: f32, i: usize| ((order_key(v) as u64) << 32) | i as u64;
-    for i in 0..w * h {
-        let (x, y) = (i % w, i / w);
-        let edge = x == 0
-            || y == 0
-            || x == w - 1
-            || y == h - 1
-            || neighbours(w, h, i, Connectivity::Eight).any(|j| nodata.is_some_and(|m| m[j]));
-        if nodata.is_some_and(|m| m[i]) {
-            done[i] = true;
-        } else if edge {
-            done[i] = true;
-            open.push(Reverse(entry(z[i], i)));
-        }
-    }
-    let offsets: [isize; 8] = crate::watershed::NEIGHBOURS.map(|(dx, dy)| dy * w as isize + dx);
-    loop {
-        let i = match pit.pop_front() {
-            Some(i) => i,
-            None => match open.pop() {
-                Some(Reverse(e)) => (e & 0xffff_ffff) as usize,
-                None => break,
-            },
-        };
-        let zi = z[i];
-        let (x, y) = (i % w, i / w);
-        let mut visit = |j: usize| {
-            if done[j] {
-                return;
-            }
-            done[j] = true;
-            if z[j] <= zi {
-                z[j] = zi;
-                pit.push_back(j);
-            } else {
-                open.push(Reverse(entry(z[j], j)));
-            }
-        };
-        if x > 0 && y > 0 && x + 1 < w && y + 1 < h {
-            for o in offsets {
-                visit((i as isize + o) as usize);
-            }
-        } else {
-            for j in neighbours(w, h, i, Connectivity::Eight) {
-                visit(j);
-            }
-        }
-    }
+    let tree = merge_tree(map);
+    let levels = tree.drain_levels();
+    let z: Vec<f32> = map
+        .data()
+        .par_iter()
+        .zip(&tree.labels)
+        .map(|(z, l)| match l.checked_sub(1) {
+            Some(pit) => z.max(levels[pit as usize]),
+            None => *z,
+        })
+        .collect();
     // Filling only raises cells to heights the map already has: finite, the same size.
     map.with_finite_data(z)
 }
@@ -299,6 +257,75 @@ mod tests {
         assert!(depressions_in(&m, &other).is_err());
     }
 
+    /// The priority flood `fill_depressions` replaced (Barnes, Lehman, Mulla 2014), kept as its reference.
+    fn priority_flood(map: &HeightMap) -> Vec<f32> {
+        use std::cmp::Reverse;
+        use std::collections::{BinaryHeap, VecDeque};
+        let (w, h) = (map.width(), map.height());
+        let nodata = map.nodata();
+        let missing = |i: usize| nodata.is_some_and(|m| m[i]);
+        let mut z = map.data().to_vec();
+        let mut done = vec![false; w * h];
+        let mut open: BinaryHeap<Reverse<(u32, usize)>> = BinaryHeap::new();
+        let mut pit: VecDeque<usize> = VecDeque::new();
+        for i in 0..w * h {
+            let (x, y) = (i % w, i / w);
+            let edge = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            if missing(i) {
+                done[i] = true;
+            } else if edge || neighbours(w, h, i, Connectivity::Eight).any(missing) {
+                done[i] = true;
+                open.push(Reverse((order_key(z[i]), i)));
+            }
+        }
+        while let Some(i) = pit.pop_front().or_else(|| open.pop().map(|Reverse((_, i))| i)) {
+            let zi = z[i];
+            for j in neighbours(w, h, i, Connectivity::Eight) {
+                if !done[j] {
+                    done[j] = true;
+                    if z[j] <= zi {
+                        z[j] = zi;
+                        pit.push_back(j);
+                    } else {
+                        open.push(Reverse((order_key(z[j]), j)));
+                    }
+                }
+            }
+        }
+        z
+    }
+
+    #[test]
+    fn filling_by_basins_equals_the_priority_flood() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut compared = 0;
+        for (w, h) in [(1, 1), (1, 7), (7, 1), (2, 2), (5, 4), (17, 13), (40, 33), (64, 64)] {
+            for levels in [3u64, 20, 1 << 20] {
+                for holes in [false, true] {
+                    let data: Vec<f32> = (0..w * h).map(|_| (next() % levels) as f32 * 0.5 - 3.0).collect();
+                    let mut m = HeightMap::new(w, h, data, 1.0).unwrap();
+                    if holes {
+                        let mask: Vec<bool> = (0..w * h).map(|_| next() % 7 == 0).collect();
+                        if mask.iter().all(|m| *m) {
+                            continue;
+                        }
+                        m = m.with_nodata(mask).unwrap();
+                    }
+                    let got = fill_depressions(&m);
+                    assert_eq!(got.data(), &priority_flood(&m)[..], "{w}×{h}, {levels} levels, holes {holes}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 40, "{compared}");
+    }
+
     #[test]
     fn a_pit_and_its_lake() {
         #[rustfmt::skip]
@@ -388,6 +415,20 @@ impl MergeTree {
         self.spill_level[self.root(minimum)]
     }
 
+    /// Every pit's [`drain_level`](Self::drain_level) at once, by pit (minimum index): one pass down the trees
+    /// (a parent comes after its children). A pit with no cell of data gets −∞.
+    pub fn drain_levels(&self) -> Vec<f32> {
+        let mut level = vec![f32::NEG_INFINITY; self.nodes.len()];
+        for n in (0..self.nodes.len()).rev() {
+            level[n] = match self.parent[n] {
+                Some(p) => level[p],
+                None => self.spill_level[n].unwrap_or(f32::NEG_INFINITY),
+            };
+        }
+        level.truncate(self.minima.len());
+        level
+    }
+
     /// The root of node `n`'s tree.
     pub fn root(&self, mut n: usize) -> usize {
         while let Some(p) = self.parent.get(n).copied().flatten() {
@@ -434,6 +475,20 @@ mod crossing {
         }
     }
 
+    /// The key reordered to (pass height, a, b, cells): the pass's 32 bits moved above the pair's 62.
+    pub(super) fn pass_first(k: u128) -> u128 {
+        let low = k & ((1u128 << 34) - 1);
+        let pass = (k >> 34) & 0xffff_ffff;
+        (pass << 96) | ((k >> 66) << 34) | low
+    }
+
+    /// The inverse of [`pass_first`].
+    pub(super) fn pair_first(k: u128) -> u128 {
+        let low = k & ((1u128 << 34) - 1);
+        let pair = (k >> 34) & ((1u128 << 62) - 1);
+        (pair << 66) | ((k >> 96) << 34) | low
+    }
+
     /// The basin pair, for grouping.
     pub(super) fn pair(k: u128) -> u64 {
         (k >> 66) as u64
@@ -459,6 +514,8 @@ mod crossing {
     /// the same pair over and over): what a slot's new pair evicts goes to a list, which keeps the lowest of every
     /// pair among its entries and the table's.
     pub(super) struct Lowest {
+        /// The last pair noted, before the table (a cell's crossings and the next cell's often share a pair).
+        last: u128,
         slots: Vec<u128>,
         spilled: Vec<u128>,
     }
@@ -468,10 +525,22 @@ mod crossing {
         const BITS: u32 = 12;
 
         pub(super) fn new() -> Self {
-            Lowest { slots: vec![Self::EMPTY; 1 << Self::BITS], spilled: Vec::new() }
+            Lowest { last: Self::EMPTY, slots: vec![Self::EMPTY; 1 << Self::BITS], spilled: Vec::new() }
         }
 
+        #[inline]
         pub(super) fn note(&mut self, k: u128) {
+            if pair(k) == pair(self.last) {
+                self.last = self.last.min(k);
+            } else {
+                let last = std::mem::replace(&mut self.last, k);
+                if last != Self::EMPTY {
+                    self.keep(last);
+                }
+            }
+        }
+
+        fn keep(&mut self, k: u128) {
             let p = pair(k);
             let slot = &mut self.slots[(p.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - Self::BITS)) as usize];
             if *slot == Self::EMPTY || pair(*slot) == p {
@@ -483,6 +552,9 @@ mod crossing {
 
         /// Every crossing kept, unsorted.
         pub(super) fn finish(mut self) -> Vec<u128> {
+            if self.last != Self::EMPTY {
+                self.keep(self.last);
+            }
             self.spilled.extend(self.slots.into_iter().filter(|k| *k != Self::EMPTY));
             self.spilled
         }
@@ -498,9 +570,8 @@ mod crossing {
 /// every basin with the `ocean` (border cells, cells beside nodata), in the order Kruskal's pass takes them: by
 /// pass height, then basin pair.
 fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> {
-    let (w, h, f) = (map.width(), map.height(), map.data());
+    let (w, h) = (map.width(), map.height());
     let nodata = map.nodata();
-    let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     // Every crossing between two basins (or a basin and the ocean), in bands of rows in parallel; each band keeps
     // the lowest crossing of each pair it saw (a sort of its packed keys), then the bands' survivors are sorted
     // together and the lowest of each pair kept: the same crossings as sorting them all at once.
@@ -509,47 +580,10 @@ fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> 
         .into_par_iter()
         .map(|band_index| {
             let mut out = crossing::Lowest::new();
-            let mut note = |a: usize, b: usize, s: f32, ca: usize, step: Option<(isize, isize)>| {
-                out.note(if a < b {
-                    crossing::pack(a, b, order_key(s), ca, crossing::dir(step))
-                } else {
-                    // Seen from the other side: the neighbour's cell first, the step reversed.
-                    let (dx, dy) = step.expect("the ocean is the last basin");
-                    let cb = (ca as isize + dy * w as isize + dx) as usize;
-                    crossing::pack(b, a, order_key(s), cb, crossing::dir(Some((-dx, -dy))))
-                });
-            };
-            for y in band_index * band..((band_index + 1) * band).min(h) {
-                for x in 0..w {
-                    let i = y * w + x;
-                    if missing(i) {
-                        continue;
-                    }
-                    let a = labels[i] as usize - 1;
-                    let border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
-                    // Off the map: over the border, or into a nodata neighbour (one crossing either way).
-                    if border
-                        || nodata.is_some()
-                            && neighbours(w, h, i, Connectivity::Eight).any(|j| nodata.is_some_and(|m| m[j]))
-                    {
-                        note(a, ocean, f[i], i, None);
-                    }
-                    // Each unordered pair of cells once, from its first cell in raster order.
-                    for (dx, dy) in [(1isize, 0isize), (-1, 1), (0, 1), (1, 1)] {
-                        let (xx, yy) = (x as isize + dx, y as isize + dy);
-                        if xx < 0 || xx >= w as isize || yy >= h as isize {
-                            continue;
-                        }
-                        let j = yy as usize * w + xx as usize;
-                        if missing(j) {
-                            continue;
-                        }
-                        let b = labels[j] as usize - 1;
-                        if a != b {
-                            note(a, b, f[i].max(f[j]), i, Some((dx, dy)));
-                        }
-                    }
-                }
+            let rows = band_index * band..((band_index + 1) * band).min(h);
+            match nodata {
+                None => band_crossings::<false>(map, &[], labels, ocean, rows, &mut out),
+                Some(mask) => band_crossings::<true>(map, mask, labels, ocean, rows, &mut out),
             }
             let mut out = out.finish();
             out.sort_unstable();
@@ -560,15 +594,78 @@ fn lowest_crossings(map: &HeightMap, labels: &[u32], ocean: usize) -> Vec<Edge> 
     let mut crossings: Vec<u128> = bands.into_iter().flatten().collect();
     crossings.par_sort_unstable();
     crossing::lowest_per_pair(&mut crossings);
-    let mut edges: Vec<Edge> = crossings
-        .into_iter()
+    // Kruskal's order, (pass height, pair), is the same keys with the height moved first.
+    crossings.par_iter_mut().for_each(|k| *k = crossing::pass_first(*k));
+    crossings.par_sort_unstable();
+    crossings
+        .into_par_iter()
         .map(|k| {
-            let (a, b, pass, ca, cb) = crossing::unpack(k, w);
+            let (a, b, pass, ca, cb) = crossing::unpack(crossing::pair_first(k), w);
             ((a, b), (from_order_key(pass), ca, cb))
         })
-        .collect();
-    edges.par_sort_unstable_by(|x, y| x.1.0.total_cmp(&y.1.0).then(x.0.cmp(&y.0)));
-    edges
+        .collect()
+}
+
+/// Notes in `out` every crossing from the cells of `rows`: into the ocean at border cells and cells beside nodata
+/// (`mask`, read only when `HOLES`), and to each later 8-neighbour (right, and the row below) of another basin.
+/// Inner cells take fixed offsets, without bounds tests.
+fn band_crossings<const HOLES: bool>(
+    map: &HeightMap,
+    mask: &[bool],
+    labels: &[u32],
+    ocean: usize,
+    rows: std::ops::Range<usize>,
+    out: &mut crossing::Lowest,
+) {
+    let (w, h, f) = (map.width(), map.height(), map.data());
+    let missing = |i: usize| HOLES && mask[i];
+    let mut note = |a: usize, b: usize, s: f32, ca: usize, step: Option<(isize, isize)>| {
+        out.note(if a < b {
+            crossing::pack(a, b, order_key(s), ca, crossing::dir(step))
+        } else {
+            // Seen from the other side: the neighbour's cell first, the step reversed.
+            let (dx, dy) = step.expect("the ocean is the last basin");
+            let cb = (ca as isize + dy * w as isize + dx) as usize;
+            crossing::pack(b, a, order_key(s), cb, crossing::dir(Some((-dx, -dy))))
+        });
+    };
+    // Each unordered pair of cells once, from its first cell in raster order.
+    const LATER: [(isize, isize); 4] = [(1, 0), (-1, 1), (0, 1), (1, 1)];
+    for y in rows {
+        for x in 0..w {
+            let i = y * w + x;
+            if missing(i) {
+                continue;
+            }
+            let la = labels[i];
+            let border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            // Off the map: over the border, or into a nodata neighbour (one crossing either way).
+            if border || HOLES && neighbours(w, h, i, Connectivity::Eight).any(missing) {
+                note(la as usize - 1, ocean, f[i], i, None);
+            }
+            if x > 0 && x + 1 < w && y + 1 < h {
+                for (dx, dy) in LATER {
+                    let j = (i as isize + dy * w as isize + dx) as usize;
+                    let lb = labels[j];
+                    if lb != la && !missing(j) {
+                        note(la as usize - 1, lb as usize - 1, f[i].max(f[j]), i, Some((dx, dy)));
+                    }
+                }
+                continue;
+            }
+            for (dx, dy) in LATER {
+                let (xx, yy) = (x as isize + dx, y as isize + dy);
+                if xx < 0 || xx >= w as isize || yy >= h as isize {
+                    continue;
+                }
+                let j = yy as usize * w + xx as usize;
+                let lb = labels[j];
+                if lb != la && !missing(j) {
+                    note(la as usize - 1, lb as usize - 1, f[i].max(f[j]), i, Some((dx, dy)));
+                }
+            }
+        }
+    }
 }
 
 /// Builds the merge tree: basins by rain (lowest neighbour), saddles between neighbouring basins (the lowest pass
