@@ -48,7 +48,7 @@ fn main() {
     let threads = rayon::current_num_threads();
     println!("neighbour search: {n} positions, radius {h} m, {threads} threads");
 
-    let (mut grid, mut starts, mut near) = (NeighbourGrid::default(), Vec::new(), Vec::new());
+    let (mut grid, mut starts, mut near) = (NeighbourGrid::with_half_cells(), Vec::new(), Vec::new());
     let mut lists: Vec<Vec<usize>> = Vec::new();
     let mut flat_list = FlatNeighborhoodList::default();
     let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());

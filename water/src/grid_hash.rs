@@ -3,7 +3,7 @@
 //! (count, prefix sum, scatter in index order), so a build allocates nothing once warmed up and the order in which
 //! neighbours are visited is fixed (bucket, then drop index) — the same on every run and thread count.
 //!
-//! The linear numbering makes the three cells of a row three consecutive buckets (one range to read), and puts a
+//! The linear numbering makes the cells of a row consecutive buckets (one range to read), and puts a
 //! cell's neighbour rows at fixed bucket offsets: queries made in bucket order ([`NeighbourGrid::order`]) read nine
 //! sliding windows of the table rather than 27 random places.
 //!
@@ -26,9 +26,12 @@ use glam::Vec3;
 /// The grid: `items[starts[b]..starts[b + 1]]` are the drops in bucket `b`, rising index.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourGrid {
+    /// Cells along each axis per search radius, less one (0: cells of the radius, 27 around a point; 1: half the
+    /// radius, 125 around a point, fewer candidates in a dense body).
+    split: u8,
     inv_cell: f32,
     mask: u32,
-    /// The cell numbered 0 (one below the bounding box's corner), and the bucket strides of z and y.
+    /// The cell numbered 0 (`reach` below the bounding box's corner), and the bucket strides of z and y.
     origin: [i32; 3],
     stride_z: u32,
     stride_y: u32,
@@ -37,9 +40,12 @@ pub struct NeighbourGrid {
     /// (drop << 32 | bucket), sorted by bucket, and the radix sort's other buffer.
     keys: Vec<u64>,
     swap: Vec<u64>,
-    /// Each selected drop's cell and position, in bucket order with `items` (a bucket may hold several cells).
+    /// Each selected drop's cell and position (one array a coordinate, for the distance tests' vector lanes), in
+    /// bucket order with `items` (a bucket may hold several cells).
     cells: Vec<[i32; 3]>,
-    item_positions: Vec<Vec3>,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
     scratch: Vec<([i32; 3], bool)>,
     /// The bounding box's cells (the selected drops' lowest and highest cell), and whether the table numbers its
     /// cells without folding (then a bucket holds one cell, and the cell tests of a query inside the box can go).
@@ -80,6 +86,18 @@ fn radix_pass(from: &mut [u64], to: &mut Vec<u64>, shift: u32) {
 }
 
 impl NeighbourGrid {
+    /// A grid whose cells are half the search radius: a search reads 25 rows of five cells, about 0.58 of the
+    /// volume of 27 cells of the radius, and skips rows farther than the radius (for dense bodies such as PBF's).
+    pub fn with_half_cells() -> Self {
+        NeighbourGrid { split: 1, ..Default::default() }
+    }
+
+    /// How many cells a search reaches on each side of its own.
+    #[inline]
+    fn reach(&self) -> i32 {
+        self.split as i32 + 1
+    }
+
     /// The bucket of cell `c`: its linear number over the bounding box, masked (wrapping far outside it).
     #[inline]
     fn bucket(&self, c: [i32; 3]) -> u32 {
@@ -88,10 +106,11 @@ impl NeighbourGrid {
     }
 
     /// Rebuilds the grid over the first `n` positions (3 floats each) for which `select(i)` holds, with cells of
-    /// `cell_size` (at least the largest search radius, so a search visits the 27 cells around a point).
+    /// `cell_size` (at least the largest search radius, so a search visits the 27 cells around a point; with
+    /// [`NeighbourGrid::with_half_cells`], cells of half that, 125 around a point).
     pub fn build(&mut self, positions: &[f32], n: usize, select: impl Fn(usize) -> bool, cell_size: f32) {
         let cell_size = if cell_size.is_finite() && cell_size > 0.0 { cell_size } else { 1.0 };
-        let inv = 1.0 / cell_size;
+        let inv = self.reach() as f32 / cell_size;
         self.inv_cell = inv;
         let table = (2 * n).next_power_of_two().max(64);
         self.mask = table as u32 - 1;
@@ -113,12 +132,13 @@ impl NeighbourGrid {
         if lo[0] > hi[0] {
             (lo, hi) = ([0; 3], [0; 3]);
         }
-        self.origin = lo.map(|v| v.wrapping_sub(1));
-        let width = (hi[0].wrapping_sub(lo[0]) as u32).wrapping_add(3);
-        let depth = (hi[2].wrapping_sub(lo[2]) as u32).wrapping_add(3);
+        let reach = self.reach();
+        self.origin = lo.map(|v| v.wrapping_sub(reach));
+        let width = (hi[0].wrapping_sub(lo[0]) as u32).wrapping_add(2 * reach as u32 + 1);
+        let depth = (hi[2].wrapping_sub(lo[2]) as u32).wrapping_add(2 * reach as u32 + 1);
         self.stride_z = width;
         self.stride_y = width.wrapping_mul(depth);
-        let layers = (hi[1] as i64 - lo[1] as i64 + 3) as u64;
+        let layers = (hi[1] as i64 - lo[1] as i64 + 2 * reach as i64 + 1) as u64;
         (self.lo, self.hi) = (lo, hi);
         self.exact = (width as u64) * (depth as u64) * layers <= table as u64;
         // Sort (bucket, drop) by bucket: least-significant-digit radix passes of 11 bits, each a counting sort
@@ -143,13 +163,17 @@ impl NeighbourGrid {
         self.starts.resize(table + 1, 0);
         self.items.clear();
         self.cells.clear();
-        self.item_positions.clear();
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
         for &k in &self.keys {
             let (b, i) = (k as u32 as usize, (k >> 32) as usize);
             self.starts[b + 1] += 1;
             self.items.push(i as u32);
             self.cells.push(self.scratch[i].0);
-            self.item_positions.push(Vec3::from_slice(&positions[3 * i..3 * i + 3]));
+            self.xs.push(positions[3 * i]);
+            self.ys.push(positions[3 * i + 1]);
+            self.zs.push(positions[3 * i + 2]);
         }
         for b in 0..table {
             self.starts[b + 1] += self.starts[b];
@@ -166,49 +190,144 @@ impl NeighbourGrid {
         let inv = self.inv_cell;
         let (cx, cy, cz) = (cell(p.x, inv), cell(p.y, inv), cell(p.z, inv));
         let r2 = radius * radius;
-        let x0 = cx.wrapping_sub(1);
+        let reach = self.reach();
+        let x0 = cx.wrapping_sub(reach);
         let table = self.mask as usize + 1;
-        // Inside the box of an unfolded table, a row's three buckets hold exactly its three cells.
-        let inside = (0..3).all(|k| [cx, cy, cz][k] >= self.lo[k] && [cx, cy, cz][k] <= self.hi[k]);
-        if self.exact && inside {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let b0 = self.bucket([x0, cy.wrapping_add(dy), cz.wrapping_add(dz)]) as usize;
-                    let range = self.starts[b0] as usize..self.starts[b0 + 3] as usize;
-                    for (&j, q) in self.items[range.clone()].iter().zip(&self.item_positions[range]) {
-                        if q.distance_squared(p) <= r2 {
-                            f(j as usize);
-                        }
+        if let Some((rows, count)) = self.exact_rows([cx, cy, cz], p, r2) {
+            for range in rows.into_iter().take(count) {
+                for k in range {
+                    if self.distance_squared(k, p) <= r2 {
+                        f(self.items[k] as usize);
                     }
                 }
             }
             return;
         }
-        for dy in -1..=1 {
-            for dz in -1..=1 {
+        for dy in -reach..=reach {
+            for dz in -reach..=reach {
                 let (y, z) = (cy.wrapping_add(dy), cz.wrapping_add(dz));
                 let b0 = self.bucket([x0, y, z]) as usize;
-                // The row's three buckets, one range unless it wraps around the table's end.
-                let b1 = b0 + 3;
+                // The row's buckets, one range unless it wraps around the table's end.
+                let b1 = b0 + 2 * reach as usize + 1;
                 let ranges = if b1 <= table {
                     [self.starts[b0] as usize..self.starts[b1] as usize, 0..0]
                 } else {
                     [self.starts[b0] as usize..self.starts[table] as usize, 0..self.starts[b1 - table] as usize]
                 };
                 for range in ranges {
-                    let items = &self.items[range.clone()];
-                    let cells = &self.cells[range.clone()];
-                    let at = &self.item_positions[range];
                     // Buckets may hold other rows' cells too: only this row's, so each drop is visited once.
-                    for ((&j, c), q) in items.iter().zip(cells).zip(at) {
-                        if c[1] == y && c[2] == z && (c[0].wrapping_sub(x0) as u32) <= 2 && q.distance_squared(p) <= r2
+                    for k in range {
+                        let c = self.cells[k];
+                        if c[1] == y
+                            && c[2] == z
+                            && (c[0].wrapping_sub(x0) as u32) <= 2 * reach as u32
+                            && self.distance_squared(k, p) <= r2
                         {
-                            f(j as usize);
+                            f(self.items[k] as usize);
                         }
                     }
                 }
             }
         }
+    }
+
+    /// The squared distance from the `k`-th drop in bucket order to `p`, summed as `Vec3::distance_squared` does.
+    #[inline]
+    fn distance_squared(&self, k: usize, p: Vec3) -> f32 {
+        let (dx, dy, dz) = (self.xs[k] - p.x, self.ys[k] - p.y, self.zs[k] - p.z);
+        dx * dx + dy * dy + dz * dz
+    }
+
+    /// Inside the box of an unfolded table a row's buckets hold exactly its cells: the rows around cell `c` (of
+    /// point `p`) that may hold a point within `r2` (squared) of it, as ranges of bucket order, and how many; `None`
+    /// where the cells must be tested.
+    #[inline]
+    fn exact_rows(&self, c: [i32; 3], p: Vec3, r2: f32) -> Option<([std::ops::Range<usize>; 25], usize)> {
+        let inside = (0..3).all(|k| c[k] >= self.lo[k] && c[k] <= self.hi[k]);
+        if !(self.exact && inside) {
+            return None;
+        }
+        let reach = self.reach();
+        let x0 = c[0].wrapping_sub(reach);
+        let size = 1.0 / self.inv_cell;
+        // How far `p` is, along one axis, from the cells `d` away (0 for its own; a row farther than the radius,
+        // with a margin for rounding, holds no point within it).
+        let gap = |v: f32, cell: i32, d: i32| {
+            let slack = 8.0 * f32::EPSILON * (v.abs() + size * (cell.unsigned_abs() as f32 + 3.0));
+            let g = match d {
+                0 => 0.0,
+                d if d > 0 => (cell + d) as f32 * size - v,
+                d => v - (cell + d + 1) as f32 * size,
+            };
+            (g - slack).max(0.0)
+        };
+        let mut rows: [std::ops::Range<usize>; 25] = std::array::from_fn(|_| 0..0);
+        let mut count = 0;
+        let span = 2 * reach as usize + 1;
+        let gz: [f32; 5] = std::array::from_fn(|k| gap(p.z, c[2], k as i32 - reach));
+        // Unfolded, a row's first bucket is the corner row's plus whole strides.
+        let corner = self.bucket([x0, c[1].wrapping_sub(reach), c[2].wrapping_sub(reach)]) as usize;
+        for dy in 0..span {
+            let gy = gap(p.y, c[1], dy as i32 - reach);
+            for (dz, gz) in gz.iter().enumerate().take(span) {
+                if reach > 1 && gy * gy + gz * gz > r2 * 1.0001 {
+                    continue;
+                }
+                let b0 = corner + dz * self.stride_z as usize + dy * self.stride_y as usize;
+                rows[count] = self.starts[b0] as usize..self.starts[b0 + span] as usize;
+                count += 1;
+            }
+        }
+        Some((rows, count))
+    }
+
+    /// Appends to `out` the drops within `r2` (squared) of `p`, as [`NeighbourGrid::for_each_near`] would: inside
+    /// an unfolded table without a branch a candidate (each is written, and the length moves past it when near).
+    fn push_near(&self, p: Vec3, radius: f32, out: &mut Vec<u32>) {
+        if self.items.is_empty() || !p.is_finite() {
+            return;
+        }
+        let inv = self.inv_cell;
+        let r2 = radius * radius;
+        let Some((rows, count)) = self.exact_rows([cell(p.x, inv), cell(p.y, inv), cell(p.z, inv)], p, r2) else {
+            self.for_each_near(p, radius, |j| out.push(j as u32));
+            return;
+        };
+        // Room for every candidate at once (each is written; the length moves past it when near), cut back after.
+        let rows = &rows[..count];
+        let len = out.len();
+        out.resize(len + rows.iter().map(|r| r.len()).sum::<usize>(), 0);
+        let dst = &mut out[len..];
+        let near = |x: f32, y: f32, z: f32| {
+            let (dx, dy, dz) = (x - p.x, y - p.y, z - p.z);
+            dx * dx + dy * dy + dz * dz <= r2
+        };
+        // Eight candidates at a time, their tests in vector lanes: a row's last block reads past its end into
+        // the next drops (where the arrays go on) and keeps only its own lanes.
+        const LANES: usize = 8;
+        let total = self.items.len();
+        let mut m = 0;
+        for range in rows {
+            let mut k = range.start;
+            while k < range.end {
+                let own = (range.end - k).min(LANES);
+                if k + LANES <= total {
+                    let (x, y, z) = (&self.xs[k..k + LANES], &self.ys[k..k + LANES], &self.zs[k..k + LANES]);
+                    let hit: [bool; LANES] = std::array::from_fn(|l| near(x[l], y[l], z[l]));
+                    for (l, &h) in hit.iter().enumerate().take(own) {
+                        dst[m] = self.items[k + l];
+                        m += h as usize;
+                    }
+                } else {
+                    for l in k..k + own {
+                        dst[m] = self.items[l];
+                        m += near(self.xs[l], self.ys[l], self.zs[l]) as usize;
+                    }
+                }
+                k += own;
+            }
+        }
+        out.truncate(len + m);
     }
 
     /// Every query's neighbours within `radius` as one flat list in compressed rows (query `i`'s are
@@ -223,7 +342,7 @@ impl NeighbourGrid {
                 let (mut near, mut counts) = (Vec::new(), Vec::with_capacity(chunk.len()));
                 for q in chunk {
                     let before = near.len();
-                    self.for_each_near(*q, radius, |j| near.push(j as u32));
+                    self.push_near(*q, radius, &mut near);
                     counts.push((near.len() - before) as u32);
                 }
                 (near, counts)
@@ -284,6 +403,25 @@ mod tests {
             let want: Vec<usize> =
                 (0..1000).filter(|&j| Vec3::from_slice(&dense[3 * j..3 * j + 3]).distance_squared(p) <= 0.09).collect();
             assert_eq!(got, want, "dense, around {p}");
+        }
+        // Half cells: the same drops, in the wrapping table and the unfolded one.
+        for (positions, count) in [(&pos, n), (&dense, 1000)] {
+            let mut f = NeighbourGrid::with_half_cells();
+            f.build(positions, count, |i| i % 7 != 0, 0.3);
+            for i in (0..count).step_by(13) {
+                let p = Vec3::from_slice(&positions[3 * i..3 * i + 3]) + Vec3::splat(0.01 * (i % 5) as f32);
+                let mut got = Vec::new();
+                f.for_each_near(p, 0.3, |j| got.push(j));
+                let mut pushed = Vec::new();
+                f.push_near(p, 0.3, &mut pushed);
+                assert_eq!(pushed.iter().map(|j| *j as usize).collect::<Vec<_>>(), got, "the lists' path");
+                got.sort();
+                let want: Vec<usize> = (0..count)
+                    .filter(|&j| j % 7 != 0)
+                    .filter(|&j| Vec3::from_slice(&positions[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
+                    .collect();
+                assert_eq!(got, want, "half cells, around {p}");
+            }
         }
         // Outside the drops' box (where buckets wrap) nothing is found; non-finite positions are never selected.
         let mut none = 0;

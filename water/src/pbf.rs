@@ -228,7 +228,7 @@ impl Pbf {
             epsilon: params.relaxation * lattice,
             w_dq,
             lattice,
-            grid: NeighbourGrid::default(),
+            grid: NeighbourGrid::with_half_cells(),
             predicted: Vec::new(),
             flat: Vec::new(),
             starts: Vec::new(),
