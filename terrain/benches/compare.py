@@ -27,6 +27,7 @@ def cases(big, small):
         from skimage.segmentation import watershed
 
         out["flood_watershed_1024"] = lambda: watershed(small, connectivity=2)
+        out["flood_watershed_4096"] = lambda: watershed(big, connectivity=2)
     except ImportError:
         pass
     try:

@@ -1,6 +1,6 @@
 //! Side by side with the Python libraries terrain people use, in one run: grey erosion (3×3 square and radius-10
 //! disc on 4096×4096) and the 3×3 white top-hat against scipy.ndimage, the flooding watershed against scikit-image
-//! (1024×1024), depression filling against richdem (1024×1024 and 4096×4096), steepest-descent basins against
+//! and depression filling against richdem (both on 1024×1024 and 4096×4096), steepest-descent basins against
 //! fastscapelib 0.3 (4096×4096: its receivers and basins with the border as base level, ours by rain to the regional
 //! minima — the same work, a different outlet rule, so a timing only), plus the 3×3 erosion against memory
 //! bandwidth (a plain copy of the map) and on the same map with nodata (the masked path; no Python counterpart).
@@ -128,6 +128,7 @@ fn main() {
         ("erosion_disc10_4096", Box::new(|| drop(apply(&big, MorphOp::Erosion, &disc).unwrap()))),
         ("erosion_3x3_1024", Box::new(|| drop(apply(&small, MorphOp::Erosion, &square).unwrap()))),
         ("flood_watershed_1024", Box::new(|| drop(flood_watershed(&small, None, Connectivity::Eight).unwrap()))),
+        ("flood_watershed_4096", Box::new(|| drop(flood_watershed(&big, None, Connectivity::Eight).unwrap()))),
         ("fill_1024", Box::new(|| drop(fill_depressions(&small)))),
         ("fill_4096", Box::new(|| drop(fill_depressions(&big)))),
         ("basins_4096", Box::new(|| drop(rain_watershed(&big, Drain::Steepest)))),

@@ -6,6 +6,8 @@ use std::collections::VecDeque;
 use crate::error::{Result, TerrainError};
 use crate::heightmap::HeightMap;
 
+mod from_minima;
+
 /// Neighbourhoods.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Connectivity {
@@ -459,11 +461,23 @@ pub fn watershed_lines(labels: &[u32], width: usize) -> Vec<bool> {
 /// then goes on with a bucket queue over the heights' ranks (a radix sort once; first in, first out in a bucket is
 /// arrival order), which pops the remaining keys in the same order.
 ///
+/// Without markers no queue is needed as a rule: from every minimum, no cell is ever queued below the level being
+/// flooded, so each cell takes the label of its lowest neighbour, or among equally low ones of the one that
+/// arrived first, found for all cells at once in parallel (the `from_minima` module). Where that order comes down
+/// to markers of one height and different labels, the heap above runs.
+///
 /// Nodata cells are outside the map, as scikit-image's `mask=valid`: markers on them are dropped, the flood never
 /// enters them, and they keep label 0 (as do data cells that no marker reaches through data cells). Markers all on
 /// nodata are refused like no marker. Without markers, the minima are [`regional_minima`]'s, which ignore nodata
 /// heights (scikit-image's own default markers would compare data cells with the heights nodata cells hold).
 pub fn flood_watershed(map: &HeightMap, markers: Option<&[u32]>, c: Connectivity) -> Result<Vec<u32>> {
+    // From the minima no cell is queued below the flood's level: each cell's label is its first neighbour out of
+    // the queue, found without one unless markers of one height and different labels must be ordered.
+    if markers.is_none()
+        && let Some(labels) = from_minima::flood(map, c)
+    {
+        return Ok(labels);
+    }
     let (w, h, f) = (map.width(), map.height(), map.data());
     let mut out = match markers {
         Some(m) if m.len() == w * h => m.to_vec(),
@@ -783,7 +797,7 @@ mod tests {
             s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
             s >> 33
         };
-        let mut checked = 0;
+        let (mut checked, mut without_queue, mut gave_up) = (0, 0, 0);
         for &(w, h) in &[(1, 1), (1, 37), (41, 1), (23, 17), (64, 48)] {
             for levels in [3u64, 20, 1000, 0] {
                 let n = w * h;
@@ -801,6 +815,19 @@ mod tests {
                         let by_height: Vec<u32> = (0..n)
                             .map(|i| if rnd() % 6 == 0 { (map.data()[i] * 2.0) as u32 % 4 + 1 } else { 0 })
                             .collect();
+                        // The minima's own path (no queue) as the heap from the minima, where it does not give up.
+                        let minima = regional_minima(&map, c).1;
+                        if minima.iter().any(|l| *l != 0) {
+                            let want = heap_only(&map, &minima, c);
+                            match from_minima::flood(&map, c) {
+                                Some(fast) => {
+                                    assert_eq!(fast, want, "{w}×{h}, {levels} levels, {c:?}, from the minima");
+                                    without_queue += 1;
+                                }
+                                None => gave_up += 1,
+                            }
+                            assert_eq!(flood_watershed(&map, None, c).unwrap(), want);
+                        }
                         for markers in [regional_minima(&map, c).1, random, by_height] {
                             let Ok(fast) = flood_watershed(&map, Some(&markers), c) else { continue };
                             assert_eq!(fast, heap_only(&map, &markers, c), "{w}×{h}, {levels} levels, {c:?}");
@@ -811,6 +838,8 @@ mod tests {
             }
         }
         assert!(checked > 100, "{checked} floods compared");
+        assert!(without_queue > 20, "{without_queue} floods from the minima without a queue, {gave_up} gave up");
+        eprintln!("{without_queue} floods from the minima without a queue, {gave_up} gave up");
     }
 
     #[test]
