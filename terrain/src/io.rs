@@ -354,6 +354,25 @@ fn save_npy(map: &HeightMap, path: &Path) -> Result<()> {
     w.finish().map_err(io_err(path))
 }
 
+/// Writes `values`, one a cell of `map` (raster order), as a float64 `.npy` with NaN at `map`'s nodata cells: for
+/// values a float32 cannot hold exactly, such as flow accumulation counts above 2²⁴ (richdem's accumulation is
+/// float64 too). A `values` of another length than the map's cells is refused.
+pub fn save_npy_f64(map: &HeightMap, values: &[f64], path: impl AsRef<Path>) -> Result<()> {
+    use npyz::WriterBuilder;
+    let path = path.as_ref();
+    if values.len() != map.data().len() {
+        return Err(TerrainError::SizeMismatch { len: values.len(), width: map.width(), height: map.height() });
+    }
+    let file = BufWriter::new(File::create(path).map_err(io_err(path))?);
+    let shape = [map.height() as u64, map.width() as u64];
+    let mut w =
+        npyz::WriteOptions::new().default_dtype().shape(&shape).writer(file).begin_nd().map_err(io_err(path))?;
+    let mask = map.nodata();
+    w.extend(values.iter().enumerate().map(|(i, v)| if mask.is_some_and(|m| m[i]) { f64::NAN } else { *v }))
+        .map_err(io_err(path))?;
+    w.finish().map_err(io_err(path))
+}
+
 /// Reads generator parameters from JSON.
 pub fn load_params(path: impl AsRef<Path>) -> Result<FractalParams> {
     let path = path.as_ref();
@@ -377,6 +396,22 @@ mod tests {
         let d = std::env::temp_dir().join(format!("terrain-io-{}", std::process::id()));
         std::fs::create_dir_all(&d).unwrap();
         d.join(name)
+    }
+
+    #[test]
+    fn float64_npy_keeps_counts_above_two_to_the_24() {
+        let m = HeightMap::new(3, 1, vec![0.0; 3], 1.0).unwrap().with_nodata(vec![false, true, false]).unwrap();
+        let big = (1u64 << 24) as f64 + 1.0; // 16 777 217: an f32 holds 16 777 216
+        let p = tmp("counts.npy");
+        save_npy_f64(&m, &[big, 5.0, 3.0], &p).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let back: Vec<f64> = npyz::NpyFile::new(&bytes[..]).unwrap().into_vec().unwrap();
+        assert_eq!(back[0], big);
+        assert!(back[1].is_nan(), "nodata is NaN");
+        assert_eq!(back[2], 3.0);
+        assert!(save_npy_f64(&m, &[1.0], &p).is_err(), "one value a cell");
+        // Read back as a map: the nodata cell is nodata again.
+        assert_eq!(load(&p).unwrap().nodata(), Some(&[false, true, false][..]));
     }
 
     #[test]

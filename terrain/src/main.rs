@@ -100,12 +100,13 @@ enum Command {
         #[arg(long, default_value = "esri")]
         encoding: String,
     },
-    /// D8 flow accumulation: how many data cells drain through each cell, itself included (exact up to 2^24 in the
-    /// f32 output). Nodata stays nodata. Run it on a filled map (`terrain fill`).
+    /// D8 flow accumulation: how many data cells drain through each cell, itself included. Nodata stays nodata.
+    /// Run it on a filled map (`terrain fill`).
     Accumulation {
         /// The map.
         input: PathBuf,
-        /// Output accumulation (.npy keeps it exact).
+        /// Output accumulation (.npy as float64, exact for every count, as richdem's; other formats as float32,
+        /// exact up to 2^24).
         #[arg(long)]
         out: PathBuf,
     },
@@ -258,7 +259,11 @@ fn run(cli: Cli) -> Result<String, TerrainError> {
             let acc = terrain::depressions::flow_accumulation(&m);
             next(&pb, "writing");
             let most = acc.iter().copied().max().unwrap_or(0);
-            io::save(&m.with_data(acc.iter().map(|a| *a as f32).collect())?, &out)?;
+            if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy")) {
+                io::save_npy_f64(&m, &acc.iter().map(|a| *a as f64).collect::<Vec<_>>(), &out)?;
+            } else {
+                io::save(&m.with_data(acc.iter().map(|a| *a as f32).collect())?, &out)?;
+            }
             pb.finish_and_clear();
             Ok(format!("at most {most} cells through one cell; wrote {}", out.display()))
         }
