@@ -17,7 +17,7 @@ use std::cmp::Ordering;
 
 use rayon::prelude::*;
 
-use super::{Connectivity, LABEL, follow_labels, neighbours, regional_minima};
+use super::{Connectivity, EQUAL, LABEL, LOWER, MISSING, follow_labels, minima_of, neighbours};
 use crate::heightmap::HeightMap;
 
 /// A cell whose lowest data neighbours tie (its parent found after the parallel pass).
@@ -30,56 +30,68 @@ const WALK_LIMIT: usize = 1 << 12;
 const DEPTH_LIMIT: usize = 64;
 const STEPS_PER_CELL: usize = 16;
 
-/// The flooding watershed from the regional minima under `c` (their labels as [`regional_minima`] numbers them),
+/// The flooding watershed from the regional minima under `c` (their labels as [`super::regional_minima`] numbers them),
 /// equal to scikit-image's with its default markers; `None` when a tie between markers of different labels at one
 /// height decides a label (or a flat is too long to walk), or when the map has no minimum.
 pub(super) fn flood(map: &HeightMap, c: Connectivity) -> Option<Vec<u32>> {
     let (w, h, f) = (map.width(), map.height(), map.data());
-    let (minima, markers) = regional_minima(map, c);
-    if minima.is_empty() {
-        return None;
-    }
     let nodata = map.nodata();
     let missing = |i: usize| nodata.is_some_and(|m| m[i]);
     let offsets: Vec<isize> = c.offsets().iter().map(|&(dx, dy)| dy * w as isize + dx).collect();
-    // Each cell's parent (or its label, tagged, for markers and nodata), rows in parallel.
+    // One pass, rows in parallel, compares each cell with its neighbours once: its parent where it has a single
+    // lowest data neighbour (else `TIED`; nodata gets its label, 0, tagged), and the minima's bits.
     let mut to = vec![0u32; w * h];
-    to.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
-        for (x, t) in row.iter_mut().enumerate() {
+    let mut state = vec![0u8; w * h];
+    to.par_chunks_mut(w.max(1)).zip(state.par_chunks_mut(w.max(1))).enumerate().for_each(|(y, (row, bits))| {
+        for (x, (t, b)) in row.iter_mut().zip(bits.iter_mut()).enumerate() {
             let i = y * w + x;
-            *t = if missing(i) {
-                LABEL
-            } else if markers[i] != 0 {
-                LABEL | markers[i]
+            if missing(i) {
+                (*t, *b) = (LABEL, MISSING);
+                continue;
+            }
+            let z = f[i];
+            let (parent, count, low, equal) = if x > 0 && y > 0 && x + 1 < w && y + 1 < h && nodata.is_none() {
+                // Inner cells without branches on the heights: the lowest value, how many hold it, the last one.
+                let n: [usize; 8] = std::array::from_fn(|k| (i as isize + offsets[k % offsets.len()]) as usize);
+                let v: [f32; 8] = std::array::from_fn(|k| f[n[k]]);
+                let low = v.iter().copied().fold(f32::INFINITY, f32::min);
+                let (mut at, mut count, mut equal) = (0, 0u32, false);
+                for k in 0..offsets.len() {
+                    let hit = v[k] == low;
+                    count += hit as u32;
+                    at = if hit { n[k] } else { at };
+                    equal |= v[k] == z;
+                }
+                (at, count, low, equal)
             } else {
-                let (mut best, mut low, mut ties) = (i, f32::INFINITY, 0u32);
-                let mut consider = |j: usize| {
+                let (mut at, mut count, mut low, mut equal) = (i, 0u32, f32::INFINITY, false);
+                for j in neighbours(w, h, i, c).filter(|&j| !missing(j)) {
                     let v = f[j];
                     if v < low {
-                        (best, low, ties) = (j, v, 1);
+                        (at, count, low) = (j, 1, v);
                     } else if v == low {
-                        ties += 1;
+                        count += 1;
                     }
-                };
-                if x > 0 && y > 0 && x + 1 < w && y + 1 < h && nodata.is_none() {
-                    for &o in &offsets {
-                        consider((i as isize + o) as usize);
-                    }
-                } else {
-                    for j in neighbours(w, h, i, c).filter(|&j| !missing(j)) {
-                        consider(j);
-                    }
+                    equal |= v == z;
                 }
-                // A data cell that is no minimum has a data neighbour no higher than itself.
-                if ties == 1 { best as u32 } else { TIED }
+                (at, count, low, equal)
             };
+            *b = if low < z { LOWER } else { 0 } | if equal { EQUAL } else { 0 };
+            // Cells of minima are labelled below; any other data cell has a data neighbour no higher than itself.
+            *t = if count == 1 { parent as u32 } else { TIED };
         }
     });
+    // The minima's cells get their labels, tagged (the markers), over their parents.
+    let minima = minima_of(map, &mut state, c, &mut to, LABEL);
+    drop(state);
+    if minima.is_empty() {
+        return None;
+    }
     let mut tied: Vec<u32> = (0..w * h).into_par_iter().filter(|&i| to[i] == TIED).map(|i| i as u32).collect();
     // Lower cells first: their parents are then mostly resolved when a higher cell asks.
     tied.sort_unstable_by(|a, b| f[*a as usize].total_cmp(&f[*b as usize]).then(a.cmp(b)));
     let budget = STEPS_PER_CELL.saturating_mul(w * h).saturating_add(WALK_LIMIT);
-    let mut ties = Ties { map, c, markers: &markers, to: &mut to, budget };
+    let mut ties = Ties { map, c, to: &mut to, budget };
     for &i in &tied {
         ties.resolve(i as usize, 0)?;
     }
@@ -91,7 +103,7 @@ pub(super) fn flood(map: &HeightMap, c: Connectivity) -> Option<Vec<u32>> {
 struct Ties<'a> {
     map: &'a HeightMap,
     c: Connectivity,
-    markers: &'a [u32],
+    /// Parents, `TIED`, or labels tagged [`LABEL`] (markers; nodata's 0).
     to: &'a mut [u32],
     /// Comparison steps left.
     budget: usize,
@@ -107,6 +119,12 @@ enum Departure {
 }
 
 impl Ties<'_> {
+    /// The marker label of cell `i`, or 0 for a cell that is no marker.
+    fn marker(&self, i: usize) -> u32 {
+        let t = self.to[i];
+        if t != TIED && t & LABEL != 0 { t & !LABEL } else { 0 }
+    }
+
     /// The parent of data cell `i` (not a marker), resolving its tie first if it has one.
     fn parent(&mut self, i: usize, depth: usize) -> Option<usize> {
         if self.to[i] == TIED {
@@ -157,7 +175,7 @@ impl Ties<'_> {
                 Some(Ordering::Greater) => return Some(Departure::After),
                 _ => {}
             }
-            match (self.markers[a], self.markers[b]) {
+            match (self.marker(a), self.marker(b)) {
                 (0, 0) => {}
                 (la, lb) if la != 0 && lb != 0 => {
                     return (la == lb).then_some(Departure::EitherOfOneLabel);
