@@ -169,6 +169,54 @@ impl Skyline {
         }
         (az..=bz).all(|z| (ax..=bx).all(|x| low > self.max[z * self.columns + x]))
     }
+
+    /// [`Skyline::clears`] for eight segments at once, their ends given as coordinate lanes (`[x, y, z]`, lane `k`
+    /// segment `k`): the answers as bits (bit `k` set: segment `k` clears), the same as one at a time. Where a
+    /// segment's box lies in one tile (a falling drop's step, nearly always) it is answered in SIMD lanes, the
+    /// others by [`Skyline::clears`].
+    ///
+    /// ```
+    /// use terrain::{HeightMap, facet::Skyline};
+    /// let sky = Skyline::new(&HeightMap::flat(33, 33, 1.0).unwrap(), 8);
+    /// let x = [1.0, 20.0, 40.0, 5.0, 1.0, 1.0, 1.0, 1.0];
+    /// let p0 = [x, [5.0, 0.5, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0], [1.0, 3.0, 3.0, 9.0, 1.0, 1.0, 1.0, 1.0]];
+    /// let mut p1 = p0;
+    /// p1[1] = [4.0; 8];
+    /// p1[0][3] = 15.0;
+    /// p1[2][3] = 19.0;
+    /// assert_eq!(sky.clears_lanes(p0, p1), 0b1111_1001);
+    /// ```
+    #[inline]
+    pub fn clears_lanes(&self, p0: [[f32; 8]; 3], p1: [[f32; 8]; 3]) -> u32 {
+        use wide::f32x8;
+        let (x0, y0, z0) = (f32x8::from(p0[0]), f32x8::from(p0[1]), f32x8::from(p0[2]));
+        let (x1, y1, z1) = (f32x8::from(p1[0]), f32x8::from(p1[1]), f32x8::from(p1[2]));
+        let zero = f32x8::ZERO;
+        let (ex, ez) = (f32x8::splat(self.extent[0]), f32x8::splat(self.extent[1]));
+        let inside = |x: f32x8, z: f32x8| x.simd_ge(zero) & z.simd_ge(zero) & x.simd_le(ex) & z.simd_le(ez);
+        let inv = f32x8::splat(self.inv_tile);
+        // Inside the map the coordinates are finite and the products non-negative, so clamping to the last tile
+        // and truncating is the scalar cast and clamp; other lanes' tiles are not read.
+        let (last_x, last_z) = (f32x8::splat((self.columns - 1) as f32), f32x8::splat((self.rows - 1) as f32));
+        let tile = |v: f32x8, last: f32x8| (v * inv).fast_min(last).fast_trunc_int();
+        let (ax, bx) = (tile(x0.fast_min(x1), last_x), tile(x0.fast_max(x1), last_x));
+        let (az, bz) = (tile(z0.fast_min(z1), last_z), tile(z0.fast_max(z1), last_z));
+        let one_tile = (ax.simd_eq(bx) & az.simd_eq(bz)).to_bitmask();
+        let single = (inside(x0, z0) & inside(x1, z1)).to_bitmask() & one_tile;
+        let (ax, az) = (ax.to_array(), az.to_array());
+        let low = y0.min(y1).to_array();
+        let mut clear = 0;
+        for k in 0..8 {
+            let yes = if single >> k & 1 == 1 {
+                low[k] > self.max[az[k] as usize * self.columns + ax[k] as usize]
+            } else {
+                let end = |p: &[[f32; 8]; 3]| Vec3::new(p[0][k], p[1][k], p[2][k]);
+                self.clears(end(&p0), end(&p1))
+            };
+            clear |= (yes as u32) << k;
+        }
+        clear
+    }
 }
 
 /// What a segment meets first.
@@ -428,6 +476,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_skyline_in_lanes_answers_as_one_at_a_time() {
+        let m = bumpy(33);
+        let sky = Skyline::new(&m, 4);
+        let mut state = 7u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut cleared = 0;
+        for _ in 0..4000 {
+            let mut p0 = [[0.0f32; 8]; 3];
+            let mut p1 = [[0.0f32; 8]; 3];
+            for k in 0..8 {
+                // Mostly short steps inside the map, some long ones, some off it.
+                let reach = if rnd() < 0.2 { 12.0 } else { 0.5 };
+                for (c, span) in [(0, 40.0), (1, 14.0), (2, 40.0)] {
+                    p0[c][k] = rnd() * span - if c == 1 { 2.0 } else { 4.0 };
+                    p1[c][k] = p0[c][k] + (rnd() - 0.5) * reach;
+                }
+            }
+            let lanes = sky.clears_lanes(p0, p1);
+            for k in 0..8 {
+                let end = |p: &[[f32; 8]; 3]| Vec3::new(p[0][k], p[1][k], p[2][k]);
+                let one = lanes >> k & 1 == 1;
+                assert_eq!(one, sky.clears(end(&p0), end(&p1)));
+                cleared += one as u32;
+            }
+        }
+        assert!(cleared > 2000, "{cleared}");
     }
 
     #[test]

@@ -269,6 +269,11 @@ impl LakeTree {
         o.checked_sub(1).map(|o| o as usize)
     }
 
+    /// The vertices of its map (the raster's cells, nodata included).
+    pub fn vertices(&self) -> usize {
+        self.owner.len()
+    }
+
     /// The merge tree this lake tree is built on (its basins in `labels`).
     pub fn merge_tree(&self) -> &MergeTree {
         &self.tree

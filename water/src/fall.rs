@@ -172,11 +172,54 @@ pub fn fall_step(c: &FallConstants, v: [f32; 3], w: [f32; 2]) -> ([f32; 3], [f32
     (v1, d)
 }
 
+/// [`fall_step`] for eight drops at once, in coordinate lanes (`v[0][k]` is drop `k`'s x velocity), for the
+/// common case: falling (`v_y ≤ 0`), moving with the air across (no horizontal relative velocity), a step short
+/// enough for the series of `ln(1 + x)`. Each lane's result is bit for bit [`fall_step`]'s (the same operations
+/// in the same order, in SIMD lanes); the returned bits say which lanes are in that case (bit `k`: drop `k`), the
+/// others' results are to be ignored.
+#[inline]
+pub fn fall_step_lanes(
+    c: [&FallConstants; 8],
+    v: [[f32; 8]; 3],
+    w: [[f32; 8]; 2],
+) -> ([[f32; 8]; 3], [[f32; 8]; 3], u32) {
+    use wide::f32x8;
+    let lanes = |f: fn(&FallConstants) -> f32| {
+        if c.iter().all(|x| std::ptr::eq(*x, c[0])) { f32x8::splat(f(c[0])) } else { f32x8::from(c.map(f)) }
+    };
+    let (vt, inv_vt, tanh_b) = (lanes(|c| c.vt), lanes(|c| c.inv_vt), lanes(|c| c.tanh_b));
+    let (length, ln_cosh_b, dt) = (lanes(|c| c.length), lanes(|c| c.ln_cosh_b), lanes(|c| c.dt));
+    let (vx, vy, vz) = (f32x8::from(v[0]), f32x8::from(v[1]), f32x8::from(v[2]));
+    let (wx, wz) = (f32x8::from(w[0]), f32x8::from(w[1]));
+    let (zero, one) = (f32x8::ZERO, f32x8::ONE);
+    let (hx, hz) = (vx - wx, vz - wz);
+    let s0 = -vy;
+    let sigma = s0 * inv_vt;
+    let s1 = s0 + (vt - s0) * (one + sigma) * tanh_b / (one + sigma * tanh_b);
+    let x = sigma * tanh_b;
+    let series = x
+        * (one
+            - x * (f32x8::splat(0.5)
+                - x * (f32x8::splat(1.0 / 3.0) - x * (f32x8::splat(0.25) - x * f32x8::splat(0.2)))));
+    let dy_down = length * (ln_cosh_b + series);
+    let ok = s0.simd_ge(zero) & x.abs().simd_lt(f32x8::splat(0.05)) & hx.simd_eq(zero) & hz.simd_eq(zero);
+    // As `fall_step` with no relative motion across: decay 1, travel 0, the relative parts settled to 0.
+    let v1 = [(wx + zero).to_array(), (-s1).to_array(), (wz + zero).to_array()];
+    let d = [(wx * dt + hx * zero).to_array(), (-dy_down).to_array(), (wz * dt + hz * zero).to_array()];
+    (v1, d, ok.to_bitmask())
+}
+
+/// The five terms of `ln(1 + x)`'s series [`ln_1p`] uses for |x| < 0.05.
+#[inline]
+fn ln_1p_series(x: f32) -> f32 {
+    x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * 0.2))))
+}
+
 /// `ln(1 + x)`: five terms of its series where they are exact to f32 (|x| < 0.05, a step of 1/60 s gives
 /// x ≈ 0.025), the library function elsewhere.
 #[inline]
 fn ln_1p(x: f32) -> f32 {
-    if x.abs() < 0.05 { x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * 0.2)))) } else { x.ln_1p() }
+    if x.abs() < 0.05 { ln_1p_series(x) } else { x.ln_1p() }
 }
 
 /// A drop moving up against gravity and drag (`s < 0`): `s = v_t tan(θ)` rises to 0, then falls as `tanh`.
@@ -208,6 +251,45 @@ pub fn closed_form_fall(vt: f64, g: f64, t: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_lanes_fall_bit_for_bit_as_one_drop_at_a_time() {
+        // Two drop sizes, steps of 1/60 and 1/2 s; drops falling, rising, at rest, blown across or with the wind.
+        let hash = |i: u64| ((i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as f32) / (1u64 << 24) as f32;
+        let consts = [FallConstants::new(6.548, 9.81, 1.0 / 60.0), FallConstants::new(9.137, 9.81, 1.0 / 60.0)];
+        let long = FallConstants::new(6.548, 9.81, 0.5);
+        let (mut inside, mut outside) = (0, 0);
+        for g in 0..4000u64 {
+            let c: [&FallConstants; 8] = std::array::from_fn(|k| {
+                let i = 8 * g + k as u64;
+                if g % 5 == 0 { &long } else { &consts[(hash(3 * i) * 2.0) as usize % 2] }
+            });
+            let mut v = [[0.0f32; 8]; 3];
+            let mut w = [[0.0f32; 8]; 2];
+            for k in 0..8 {
+                let i = 8 * g + k as u64;
+                v[1][k] = 12.0 * hash(11 * i) - 10.0;
+                w[0][k] = if g % 3 == 0 { 4.0 * hash(13 * i) - 2.0 } else { 0.0 };
+                v[0][k] = if hash(17 * i) < 0.2 { 1.5 } else { w[0][k] };
+                v[2][k] = w[1][k];
+            }
+            let (v1, d, ok) = fall_step_lanes(c, v, w);
+            for k in 0..8 {
+                let (vo, dout) = fall_step(c[k], [v[0][k], v[1][k], v[2][k]], [w[0][k], w[1][k]]);
+                let case = v[1][k] <= 0.0 && v[0][k] == w[0][k] && v[2][k] == w[1][k];
+                let series = (-v[1][k] * c[k].inv_vt * c[k].tanh_b).abs() < 0.05;
+                assert_eq!(ok >> k & 1 == 1, case && series, "group {g} lane {k}");
+                if ok >> k & 1 == 1 {
+                    inside += 1;
+                    let lane = |a: &[[f32; 8]; 3]| [a[0][k], a[1][k], a[2][k]].map(f32::to_bits);
+                    assert_eq!((lane(&v1), lane(&d)), (vo.map(f32::to_bits), dout.map(f32::to_bits)), "{g} {k}");
+                } else {
+                    outside += 1;
+                }
+            }
+        }
+        assert!(inside > 10_000 && outside > 5_000, "{inside} in the lanes' case, {outside} not");
+    }
 
     #[test]
     fn the_short_logarithm_series_is_exact_to_f32() {

@@ -45,6 +45,8 @@ const FULL: u8 = 1;
 const WET: u8 = 2;
 const TOUCHED: u8 = 4;
 const LISTED: u8 = 8;
+/// All of the node's descendants' cells are marked as maybe wet.
+const BELOW_MARKED: u8 = 16;
 
 /// One node's water and links, in one cache line: a pour or a refresh reads a line a node it passes.
 #[derive(Clone, Copy, Debug)]
@@ -65,6 +67,8 @@ struct Node {
     /// The tree's links ([`NIL`] for none).
     parent: u32,
     children: [u32; 2],
+    /// How many of its own cells (rising) are marked as maybe wet.
+    marked: u32,
     /// Children not full (0 for a pit): its own layer holds water only at 0.
     open: u8,
     flags: u8,
@@ -91,6 +95,9 @@ pub struct Lakes {
     /// At least every level a refresh gave a lake (levels only fall between refreshes): nothing at or above it is
     /// under water.
     level_bound: f32,
+    /// A bit a vertex: set once a refresh floods it, cleared only by [`Lakes::clear`] — a superset of the flooded
+    /// vertices that answers "dry" for most of the map from a few kilobytes, before [`Lakes::at_cell`].
+    maybe_wet: Vec<u64>,
 }
 
 /// One lake: a node whose layers up from its pits are all merged.
@@ -139,6 +146,7 @@ impl Lakes {
                 cursor: 0,
                 parent: tree.parent(k).map_or(NIL, |p| p as u32),
                 children: children.map_or([NIL; 2], |c| c.map(|c| c as u32)),
+                marked: 0,
                 open: if children.is_some() { 2 } else { 0 },
                 flags: 0,
             });
@@ -155,6 +163,7 @@ impl Lakes {
             evaporated: 0,
             level_bound: f32::NEG_INFINITY,
             wet: Vec::new(),
+            maybe_wet: vec![0; tree.vertices().div_ceil(64)],
             tree,
         }
     }
@@ -400,6 +409,42 @@ impl Lakes {
         node.flags &= !LISTED;
         node.level = if node.flags & FULL != 0 { self.tree.end_level(n) } else { l };
         self.level_bound = self.level_bound.max(node.level);
+        self.mark(n);
+    }
+
+    /// Marks as maybe wet top node `n`'s own cells below its level and, the first time, every cell of its
+    /// descendants (under a lake, they are all flooded). Each cell is marked once, so the marking costs the cells
+    /// a lake ever floods, not a pass over the lake per refresh.
+    fn mark(&mut self, n: usize) {
+        let Lakes { tree, nodes, maybe_wet, .. } = self;
+        let mut set = |cells: &[u32]| cells.iter().for_each(|&c| maybe_wet[c as usize / 64] |= 1 << (c % 64));
+        let below = tree.own_cells_below(n, nodes[n].level);
+        let from = nodes[n].marked as usize;
+        if below > from {
+            set(&tree.own_cells(n)[from..below]);
+            nodes[n].marked = below as u32;
+        }
+        if nodes[n].flags & BELOW_MARKED != 0 {
+            return;
+        }
+        nodes[n].flags |= BELOW_MARKED;
+        let mut stack: Vec<usize> = tree.children(n).into_iter().flatten().collect();
+        while let Some(d) = stack.pop() {
+            let own = tree.own_cells(d);
+            set(&own[nodes[d].marked as usize..]);
+            nodes[d].marked = own.len() as u32;
+            if nodes[d].flags & BELOW_MARKED == 0 {
+                nodes[d].flags |= BELOW_MARKED;
+                stack.extend(tree.children(d).into_iter().flatten());
+            }
+        }
+    }
+
+    /// Whether vertex `cell` may be under water: `false` means [`Lakes::at_cell`] answers `None` for it (a quick
+    /// test from a bit a vertex; `true` may still be dry).
+    #[inline]
+    pub fn maybe_wet(&self, cell: usize) -> bool {
+        self.maybe_wet.get(cell / 64).is_some_and(|b| b >> (cell % 64) & 1 == 1)
     }
 
     /// The lake node holding node `n` as of the last refresh (following the links without shortening them).
@@ -768,6 +813,10 @@ mod tests {
                 lakes.refresh();
                 let all: Vec<usize> = (0..tree.len()).filter(|&n| lakes.is_top_lake(n)).collect();
                 assert_eq!(lakes.top_lakes(), all, "round {round}, after evaporation");
+                for cell in 0..w * h {
+                    let z = m.data()[cell];
+                    assert!(lakes.maybe_wet(cell) || lakes.at_cell(cell, z).is_none(), "a flooded vertex is marked");
+                }
             }
             assert!(lakes.evaporated() > 0);
         }
@@ -808,6 +857,9 @@ mod tests {
             for cell in 0..w * h {
                 let z = m.data()[cell];
                 assert_eq!(once.at_cell(cell, z), drip.at_cell(cell, z), "cell {cell}");
+                for l in [&once, &drip] {
+                    assert!(l.maybe_wet(cell) || l.at_cell(cell, z).is_none(), "a flooded vertex is marked");
+                }
                 if let Some((_, level)) = once.at_cell(cell, z) {
                     assert!(level <= once.level_bound(), "nothing is under water above the bound");
                 }

@@ -93,6 +93,25 @@ impl Pits {
         Some((iz * self.width + ix, dx * dx + dz * dz))
     }
 
+    /// [`Pits::nearest`] for eight points at once (`x[k]`, `z[k]`): the vertices, their squared distances in
+    /// cells, and which lanes are on the map (bit `k`), bit for bit the one-point answers.
+    #[inline]
+    pub fn nearest_lanes(&self, x: [f32; 8], z: [f32; 8]) -> ([usize; 8], [f32; 8], u32) {
+        use wide::f32x8;
+        let (half, zero) = (f32x8::splat(0.5), f32x8::ZERO);
+        let (gx, gz) = (f32x8::from(x) / self.cell + half, f32x8::from(z) / self.cell + half);
+        let on = gx.simd_ge(zero)
+            & gz.simd_ge(zero)
+            & gx.simd_lt(f32x8::splat(self.width as f32))
+            & gz.simd_lt(f32x8::splat(self.height as f32));
+        let (gx, gz) = (on.select(gx, zero), on.select(gz, zero));
+        let (ix, iz) = (gx.fast_trunc_int(), gz.fast_trunc_int());
+        let (dx, dz) = (gx - half - f32x8::from_i32x8(ix), gz - half - f32x8::from_i32x8(iz));
+        let d2 = (dx * dx + dz * dz).to_array();
+        let (ix, iz) = (ix.to_array(), iz.to_array());
+        (std::array::from_fn(|k| iz[k] as usize * self.width + ix[k] as usize), d2, on.to_bitmask())
+    }
+
     /// The vertex nearest to world (x, z) (a raster index), if over the grid.
     #[inline]
     pub fn vertex_near(&self, x: f32, z: f32) -> Option<usize> {
@@ -137,6 +156,22 @@ impl Pits {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_nearest_vertices_in_lanes_are_the_nearest_one_at_a_time() {
+        let map = HeightMap::new(13, 9, (0..13 * 9).map(|i| ((i * 7) % 11) as f32).collect(), 0.7).unwrap();
+        let pits = Pits::new(&map);
+        let hash = |i: u64| ((i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as f32) / (1u64 << 24) as f32;
+        for g in 0..2000u64 {
+            let x: [f32; 8] = std::array::from_fn(|k| 10.0 * hash(16 * g + k as u64) - 1.0);
+            let z: [f32; 8] = std::array::from_fn(|k| 7.0 * hash(16 * g + 8 + k as u64) - 1.0);
+            let (v, d2, on) = pits.nearest_lanes(x, z);
+            for k in 0..8 {
+                let lanes = (on >> k & 1 == 1).then(|| (v[k], d2[k].to_bits()));
+                assert_eq!(lanes, pits.nearest(x[k], z[k]).map(|(v, d)| (v, d.to_bits())), "{} {}", x[k], z[k]);
+            }
+        }
+    }
 
     #[test]
     fn a_minimum_beside_nodata_drains_off_the_map_like_one_on_the_border() {

@@ -215,6 +215,131 @@ fn plane_piece(ctx: &RunoffContext<'_>, pos: &mut [f32; 3], vel: &mut [f32; 3], 
     true
 }
 
+/// [`plane_piece`] for eight drops at once, in coordinate lanes (`pos[0][k]` is drop `k`'s x): the same operations
+/// in the same order, in SIMD lanes, so each lane's answer and writes are bit for bit the one-drop function's.
+/// Returns which lanes it advanced as bits (bit `k`: drop `k`); the others are left as they were, for the general
+/// step.
+#[inline]
+pub fn plane_piece_lanes(ctx: &RunoffContext<'_>, pos: &mut [[f32; 8]; 3], vel: &mut [[f32; 8]; 3], dt: f32) -> u32 {
+    use wide::f32x8;
+    let map = ctx.map;
+    let (w, h) = (map.width(), map.height());
+    let c = map.cell_size();
+    let ic = 1.0 / c;
+    let (g, mu) = (ctx.g as f32, ctx.mu as f32);
+    let d = map.data();
+    let splat = f32x8::splat;
+    let (px, pz) = (f32x8::from(pos[0]), f32x8::from(pos[2]));
+    let (gu, gs) = (px * ic, pz * ic);
+    let zero = f32x8::ZERO;
+    let on_grid =
+        gu.simd_ge(zero) & gs.simd_ge(zero) & gu.simd_lt(splat((w - 1) as f32)) & gs.simd_lt(splat((h - 1) as f32));
+    // Lanes off the grid read cell (0, 0); their results are not written.
+    let (gu0, gs0) = (on_grid.select(gu, zero), on_grid.select(gs, zero));
+    let (cx, cz) = (gu0.fast_trunc_int(), gs0.fast_trunc_int());
+    let (cxf, czf) = (f32x8::from_i32x8(cx), f32x8::from_i32x8(cz));
+    let (cx, cz) = (cx.to_array(), cz.to_array());
+    let cell: [usize; 8] = std::array::from_fn(|k| cz[k] as usize * w + cx[k] as usize);
+    let (u, s) = (gu - cxf, gs - czf);
+    let which0 = s.simd_ge(u);
+    // The four corners of each lane's cell, gathered one lane at a time.
+    let corner = |off: usize| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| d[cell[k] + off]));
+    let (h00, h10, h01, h11) = (corner(0), corner(1), corner(w), corner(w + 1));
+    let mut usable = on_grid.to_bitmask();
+    if let Some(mask) = map.nodata() {
+        let which0 = which0.to_bitmask();
+        for (k, &i) in cell.iter().enumerate() {
+            let third = if which0 >> k & 1 == 1 { i + w } else { i + 1 };
+            if mask[i] || mask[i + w + 1] || mask[third] {
+                usable &= !(1 << k);
+            }
+        }
+    }
+    let ax = which0.select(h11 - h01, h10 - h00);
+    let az = which0.select(h01 - h00, h11 - h10);
+    let (gx, gz) = (ax / c, az / c);
+    let (vx, vz) = (f32x8::from(vel[0]), f32x8::from(vel[2]));
+    let speed2 = vx * vx + vz * vz;
+    let n2 = 1.0 + gx * gx + gz * gz;
+    let along = gx * vx + gz * vz;
+    let fr = splat(mu * g) / (n2 * (speed2 + along * along)).sqrt();
+    let gn = splat(g) / n2;
+    let (ax, az) = (-gn * gx - fr * vx, -gn * gz - fr * vz);
+    let va = vx * ax + vz * az;
+    let turns = va.simd_lt(zero) & (-va).simd_lt(dt * (ax * ax + az * az));
+    let (x1, z1) = (px + vx * dt + 0.5 * ax * dt * dt, pz + vz * dt + 0.5 * az * dt * dt);
+    let (u1, s1) = (x1 * ic - cxf, z1 * ic - czf);
+    let bulge = 0.125 * (ax.abs() + az.abs()) * ic * dt * dt + 1e-5;
+    let inside = |e0: f32x8, e1: f32x8| (e0.max(e1) + bulge).simd_lt(zero);
+    let one = splat(1.0);
+    let stays0 = inside(-u, -u1) & inside(s - one, s1 - one) & inside(u - s, u1 - s1);
+    let stays1 = inside(-s, -s1) & inside(u - one, u1 - one) & inside(s - u, s1 - u1);
+    let stays = which0.select(stays0, stays1);
+    let done = usable & speed2.simd_ne(zero).to_bitmask() & !turns.to_bitmask() & stays.to_bitmask();
+    let (vx1, vz1) = (vx + ax * dt, vz + az * dt);
+    let y1 = h00 + gx * (x1 - cxf * c) + gz * (z1 - czf * c);
+    let vy1 = gx * vx1 + gz * vz1;
+    let new = [x1, y1, z1, vx1, vy1, vz1].map(|v| v.to_array());
+    for k in 0..8 {
+        if done >> k & 1 == 1 {
+            for a in 0..3 {
+                pos[a][k] = new[a][k];
+                vel[a][k] = new[3 + a][k];
+            }
+        }
+    }
+    done
+}
+
+/// The plane model's step for drops at rest that static friction holds (`|G| ≤ µ`, no wind shear), eight at a
+/// time: what [`ground_step`] does for them (the triangle located as [`locate`] does, the drop put back on its
+/// plane, its velocity zero), bit for bit. Returns which lanes it settled that way (bit `k`: drop `k`); the others
+/// are left as they were.
+#[inline]
+pub fn held_lanes(ctx: &RunoffContext<'_>, pos: &mut [[f32; 8]; 3], vel: &mut [[f32; 8]; 3]) -> u32 {
+    use wide::f32x8;
+    let map = ctx.map;
+    let (w, h) = (map.width(), map.height());
+    let c = map.cell_size();
+    let zero = f32x8::ZERO;
+    let (vx, vz) = (f32x8::from(vel[0]), f32x8::from(vel[2]));
+    let still = (vx.simd_eq(zero) & vz.simd_eq(zero)).to_bitmask();
+    if still == 0 || ctx.model != RunoffModel::Plane || ctx.shear != 0.0 {
+        return 0;
+    }
+    let (px, pz) = (f32x8::from(pos[0]), f32x8::from(pos[2]));
+    // As `locate`: by division, strictly inside (so that its clamp to the last cells changes nothing).
+    let (gu, gs) = (px / c, pz / c);
+    let inside = gu.simd_ge(zero)
+        & gs.simd_ge(zero)
+        & gu.simd_lt(f32x8::splat((w - 1) as f32))
+        & gs.simd_lt(f32x8::splat((h - 1) as f32));
+    let (gu, gs) = (inside.select(gu, zero), inside.select(gs, zero));
+    let (cx, cz) = (gu.fast_trunc_int(), gs.fast_trunc_int());
+    let (cxf, czf) = (f32x8::from_i32x8(cx), f32x8::from_i32x8(cz));
+    let which0 = (gs - czf).simd_ge(gu - cxf).to_bitmask();
+    let (cx, cz) = (cx.to_array(), cz.to_array());
+    let mut held = still & inside.to_bitmask();
+    for k in 0..8 {
+        if held >> k & 1 == 0 {
+            continue;
+        }
+        let which = if which0 >> k & 1 == 1 { 0 } else { 1 };
+        let f = cell_facet(map, cx[k] as usize, cz[k] as usize, which)
+            .filter(|f| (f.gx as f64 * f.gx as f64 + f.gz as f64 * f.gz as f64).sqrt() <= ctx.mu);
+        match f {
+            Some(f) => {
+                pos[1][k] = f.height(map, pos[0][k], pos[2][k]);
+                vel[0][k] = 0.0;
+                vel[1][k] = f.gx * 0.0 + f.gz * 0.0;
+                vel[2][k] = 0.0;
+            }
+            None => held &= !(1 << k),
+        }
+    }
+    held
+}
+
 /// When a piece starting at `p` first crosses the map's border (within `t_max`).
 fn border_time(p: [f64; 2], v: [f64; 2], a: [f64; 2], extent: [f64; 2], t_max: f64) -> Option<f64> {
     (0..2)
@@ -531,6 +656,65 @@ mod tests {
             assert_eq!(locate(&map, pa[0], pa[2]), tri, "{k}: it stayed on its triangle");
         }
         assert!(fast > 5_000 && general > 1_000, "both paths exercised: {fast} single-piece, {general} general");
+    }
+
+    #[test]
+    fn the_lanes_answer_bit_for_bit_as_one_drop_at_a_time() {
+        // Maps of hashed heights with and without nodata, cells of 0.5 and 1.3 m; drops moving, at rest on gentle and steep
+        // triangles, and off the grid, eight at a time against `plane_piece` and `ground_step` one by one.
+        let hash = |i: u64| ((i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as f32) / (1u64 << 24) as f32;
+        let (mut moved, mut held, mut declined) = (0, 0, 0);
+        for (cell, holes) in [(0.5f32, false), (1.3, true)] {
+            let (w, h) = (33, 29);
+            let data = (0..w * h).map(|i| 0.3 * hash(i as u64 + 99)).collect();
+            let mut map = HeightMap::new(w, h, data, cell).unwrap();
+            if holes {
+                let mask = (0..w * h).map(|i| hash(i as u64 + 7) < 0.05).collect();
+                map = map.with_nodata(mask).unwrap();
+            }
+            let c = ctx(&map, 0.3, RunoffModel::Plane);
+            let extent = [cell * (w - 1) as f32, cell * (h - 1) as f32];
+            for g in 0..3000u64 {
+                let mut pos = [[0.0f32; 8]; 3];
+                let mut vel = [[0.0f32; 8]; 3];
+                for k in 0..8 {
+                    let i = 8 * g + k as u64;
+                    pos[0][k] = (1.1 * hash(5 * i) - 0.05) * extent[0];
+                    pos[2][k] = (1.1 * hash(5 * i + 1) - 0.05) * extent[1];
+                    pos[1][k] = hash(5 * i + 2);
+                    if hash(5 * i + 3) < 0.7 {
+                        let (speed, dir) = (3.0 * hash(5 * i + 4), std::f32::consts::TAU * hash(7 * i));
+                        vel[0][k] = speed * dir.cos();
+                        vel[2][k] = speed * dir.sin();
+                    }
+                }
+                let (mut pl, mut vl) = (pos, vel);
+                let ran = plane_piece_lanes(&c, &mut pl, &mut vl, 1.0 / 60.0);
+                let (mut ph, mut vh) = (pos, vel);
+                let rest = held_lanes(&c, &mut ph, &mut vh);
+                assert_eq!(ran & rest, 0, "moving and held lanes are apart");
+                for k in 0..8 {
+                    let lane = |p: &[[f32; 8]; 3]| [p[0][k], p[1][k], p[2][k]];
+                    let (mut p1, mut v1) = (lane(&pos), lane(&vel));
+                    let one = plane_piece(&c, &mut p1, &mut v1, 1.0 / 60.0);
+                    assert_eq!(ran >> k & 1 == 1, one, "group {g} lane {k}");
+                    let bits = |a: [f32; 3]| a.map(f32::to_bits);
+                    assert_eq!((bits(lane(&pl)), bits(lane(&vl))), (bits(p1), bits(v1)), "group {g} lane {k}");
+                    if rest >> k & 1 == 1 {
+                        let (mut p2, mut v2) = (lane(&pos), lane(&vel));
+                        let s = ground_step(&c, &mut p2, &mut v2, [0.0, 0.0], 1.0 / 60.0, None);
+                        assert_eq!(s, GroundStep { left_after: None, capped: false });
+                        assert_eq!((bits(lane(&ph)), bits(lane(&vh))), (bits(p2), bits(v2)), "group {g} lane {k}");
+                        held += 1;
+                    } else {
+                        assert_eq!((lane(&ph), lane(&vh)), (lane(&pos), lane(&vel)), "untouched");
+                    }
+                    moved += one as u32;
+                    declined += (!one && rest >> k & 1 == 0) as u32;
+                }
+            }
+        }
+        assert!(moved > 10_000 && held > 1_000 && declined > 3_000, "{moved} moved, {held} held, {declined} declined");
     }
 
     #[test]

@@ -33,6 +33,7 @@ use crate::stats::{Balance, Event, EventKind, StepReport};
 use crate::wind::WindField;
 
 mod interaction;
+mod lanes;
 mod merging;
 mod pool;
 
@@ -143,7 +144,7 @@ impl Ctx<'_> {
     #[inline]
     fn lake_at(&self, v: usize, y: f32) -> Option<usize> {
         let lakes = self.lakes?;
-        if y >= lakes.level_bound() {
+        if y >= lakes.level_bound() || !lakes.maybe_wet(v) {
             return None;
         }
         let (_, level) = lakes.at_cell(v, self.map.data()[v])?;
@@ -242,7 +243,7 @@ impl Simulation {
             balance: Balance::default(),
             events: Vec::new(),
             events_dropped: 0,
-            skyline: Skyline::new(map, 8),
+            skyline: Skyline::new(map, 2),
         })
     }
 
@@ -527,28 +528,11 @@ impl Simulation {
                 .map(|(k, ((((pos, vel), phase), still), (quanta, soak)))| {
                     let base = k * CHUNK;
                     let mut out = ChunkOut::default();
-                    // Fast pass: drops falling far above the ground (the skyline clears their segment) move in a
-                    // tight loop; the rest — near the ground, on it — go through the full update after.
-                    let mut slow: Vec<usize> = Vec::new();
-                    for j in 0..phase.len() {
-                        match phase[j] {
-                            Phase::Air => {
-                                let c = &ctx.consts[class[base + j] as usize];
-                                let p0 = glam::Vec3::from_slice(&pos[3 * j..3 * j + 3]);
-                                let (v1, d) = fall_step(c, vel[j], ctx.wind.at(p0.x, p0.z));
-                                let p1 = p0 + glam::Vec3::from(d);
-                                if ctx.skyline.clears(p0, p1) {
-                                    pos[3 * j..3 * j + 3].copy_from_slice(&p1.to_array());
-                                    vel[j] = v1;
-                                } else {
-                                    slow.push(j);
-                                }
-                            }
-                            Phase::Ground => slow.push(j),
-                            Phase::Resting => {}
-                        }
-                    }
-                    for j in slow {
+                    // First pass: the common cases in lanes; the rest — near the ground, on it — go through the
+                    // full update after.
+                    let mut slow: Vec<(usize, lanes::Rest)> = Vec::new();
+                    lanes::first_pass(&ctx, h, pos, vel, phase, still, &class[base..base + phase.len()], &mut slow);
+                    for (j, rest) in slow {
                         let i = base + j;
                         let p: &mut [f32; 3] = (&mut pos[3 * j..3 * j + 3]).try_into().expect("three floats");
                         let mut r = DropRef {
@@ -561,7 +545,10 @@ impl Simulation {
                             quanta: &mut quanta[j],
                             soak: &mut soak[j],
                         };
-                        let fate = advance(&ctx, &mut r, h, None, &mut out);
+                        let fate = match rest {
+                            lanes::Rest::Advance => advance(&ctx, &mut r, h, None, &mut out),
+                            lanes::Rest::Settling => settling(&ctx, &mut r, h, &mut out),
+                        };
                         if fate != Fate::Stays {
                             out.removed.push((i, fate));
                         } else if let Some(v_n) = out.splash.take() {
@@ -1124,6 +1111,13 @@ fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize,
             return Fate::Infiltrated;
         }
     }
+    settling(ctx, d, h, out)
+}
+
+/// The settling rules for a drop on the ground after its runoff of `h` seconds: it runs into a lake, arrives at
+/// its pit's minimum, or has been still long enough.
+fn settling(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, out: &mut ChunkOut) -> Fate {
+    let p = ctx.params;
     let pos = glam::Vec3::from(*d.pos);
     let speed = glam::Vec3::from(*d.vel).length();
     let id = d.id;
