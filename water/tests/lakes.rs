@@ -115,6 +115,34 @@ fn rain_raises_a_lake_and_the_balance_holds_at_every_step() {
 }
 
 #[test]
+fn a_drop_falling_on_a_lake_joins_it_at_its_surface() {
+    // The bowl filled 3 m deep (575 m³: the cells within 11 of the centre, 3 − 0.25 k deep each), and a drop
+    // falling at terminal speed onto the lake's middle, far above the bowl's floor: it settles where it meets the
+    // water, within one step's fall of the level, not at the floor.
+    let map = bowl();
+    let params = WaterParams { capacity: 100, quantum: 1e-3, ..WaterParams::default() };
+    let mut sim = Simulation::new(&map, params).unwrap();
+    let mut pos = sim.new_positions();
+    sim.pour(0, 575_000).unwrap();
+    let level = sim.lakes().unwrap().lakes()[0].level;
+    assert!((level - 3.0).abs() < 1e-3, "{level}");
+    let id = sim.place_drop(&mut pos, [20.3, 9.0, 19.6], [0.0, -6.5, 0.0], false, 1).unwrap().unwrap();
+    let mut settled = None;
+    for _ in 0..120 {
+        sim.step(&mut pos, 1.0 / 60.0).unwrap();
+        settled = settled.or(sim.events().iter().find(|e| e.id == id && e.kind == EventKind::Settle).copied());
+    }
+    let e = settled.expect("it joined the lake");
+    let fall = 6.6 / 60.0;
+    assert!(
+        e.position[1] <= level && e.position[1] >= level - fall - 1e-3,
+        "settled at {:?}, level {level}",
+        e.position
+    );
+    assert!(sim.balance().is_balanced());
+}
+
+#[test]
 fn lakes_off_tallies_pits_as_the_thesis_did() {
     let map = bowl();
     let params = WaterParams { capacity: 5_000, lakes: false, ..WaterParams::default() };

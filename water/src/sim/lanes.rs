@@ -74,10 +74,24 @@ pub(super) fn first_pass(
             let (v1, d, falls) = fall_step_lanes(consts, v, w);
             let p1: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| p[c][k] + d[c][k]));
             let clear = ctx.skyline.clears_lanes(p, p1);
-            let moved = air & falls & clear;
+            let mut moved = air & falls & clear;
+            if let Some(lakes) = ctx.lakes {
+                // Ending under a lake's highest level over a vertex that may be flooded: the full update decides
+                // (a drop joins a lake where it meets the water).
+                let bound = lakes.level_bound();
+                let low = lanes(moved).fold(0u32, |b, k| b | ((p1[1][k] < bound) as u32) << k);
+                if low != 0 {
+                    let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0], p1[2]);
+                    for k in lanes(low) {
+                        if on >> k & 1 == 0 || lakes.maybe_wet(vertex[k]) {
+                            moved &= !(1 << k);
+                        }
+                    }
+                }
+            }
             select(moved, &mut p, &p1);
             select(moved, &mut v, &v1);
-            advance |= air & falls & !clear;
+            advance |= air & falls & !moved;
             alone = air & !falls;
         }
         if ground != 0 {
@@ -170,13 +184,20 @@ fn air_alone(ctx: &Ctx<'_>, pos: &mut [f32], vel: &mut [f32; 3], class: u8) -> b
     let p0 = glam::Vec3::from_slice(pos);
     let (v1, d) = fall_step(c, *vel, ctx.wind.at(p0.x, p0.z));
     let p1 = p0 + glam::Vec3::from(d);
-    if ctx.skyline.clears(p0, p1) {
+    if ctx.skyline.clears(p0, p1) && !may_enter_lake(ctx, p1) {
         pos.copy_from_slice(&p1.to_array());
         *vel = v1;
         true
     } else {
         false
     }
+}
+
+/// Whether a falling drop ending at `p` may be in a lake's water: under the highest level, over a vertex that may
+/// be flooded (the full update then decides).
+#[inline]
+fn may_enter_lake(ctx: &Ctx<'_>, p: glam::Vec3) -> bool {
+    ctx.lakes.is_some_and(|l| p.y < l.level_bound() && ctx.pits.vertex_near(p.x, p.z).is_none_or(|v| l.maybe_wet(v)))
 }
 
 /// Whether the settling rules leave a drop on the ground where it is (updating its still time), given its
