@@ -112,8 +112,6 @@ impl NeighbourGrid {
         let cell_size = if cell_size.is_finite() && cell_size > 0.0 { cell_size } else { 1.0 };
         let inv = self.reach() as f32 / cell_size;
         self.inv_cell = inv;
-        let table = (2 * n).next_power_of_two().max(64);
-        self.mask = table as u32 - 1;
         // Cells and the bounding box.
         self.scratch.clear();
         let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
@@ -140,7 +138,16 @@ impl NeighbourGrid {
         self.stride_y = width.wrapping_mul(depth);
         let layers = (hi[1] as i64 - lo[1] as i64 + 2 * reach as i64 + 1) as u64;
         (self.lo, self.hi) = (lo, hi);
-        self.exact = (width as u64) * (depth as u64) * layers <= table as u64;
+        // Two buckets a drop, or as many as the box has cells when that is at most sixteen a drop (so that a
+        // body spread over its box keeps the unfolded table, where a query reads whole rows without testing
+        // cells), at most 2²⁴.
+        let volume = (width as u64).saturating_mul(depth as u64).saturating_mul(layers);
+        let mut table = (2 * n).next_power_of_two().max(64);
+        if volume > table as u64 && volume <= 16 * n as u64 && volume <= 1 << 24 {
+            table = (volume as usize).next_power_of_two();
+        }
+        self.mask = table as u32 - 1;
+        self.exact = volume <= table as u64;
         // Sort (bucket, drop) by bucket: least-significant-digit radix passes of 11 bits, each a counting sort
         // that writes 2048 sequential streams (a single counting sort over the table would write at random).
         self.keys.clear();

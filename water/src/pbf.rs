@@ -161,12 +161,18 @@ impl Kernels {
     /// ∇W at `r` (spiky), pointing from the particle towards the neighbour's side negated: `∇ᵢ W(xᵢ − xⱼ)`.
     #[inline]
     fn grad(&self, r: Vec3) -> Vec3 {
+        r * self.grad_factor(r)
+    }
+
+    /// The factor `f` of [`Kernels::grad`] = `r · f` (0 beyond h and at the particle itself).
+    #[inline]
+    fn grad_factor(&self, r: Vec3) -> f32 {
         let len = r.length();
         if len >= self.h || len <= 1e-9 * self.h {
-            return Vec3::ZERO;
+            return 0.0;
         }
         let d = self.h - len;
-        r * (self.spiky * d * d / len)
+        self.spiky * d * d / len
     }
 }
 
@@ -191,6 +197,10 @@ pub struct Pbf {
     lambda: Vec<f32>,
     delta: Vec<Vec3>,
     density: Vec<f32>,
+    /// Per neighbour pair of an iteration (in the lists' order): the kernel W and the factor of the gradient,
+    /// `∇W(d) = d · factor`, found by the λ pass and read again by the displacement pass.
+    pair_w: Vec<f32>,
+    pair_grad: Vec<f32>,
 }
 
 impl Pbf {
@@ -236,6 +246,8 @@ impl Pbf {
             lambda: Vec::new(),
             delta: Vec::new(),
             density: Vec::new(),
+            pair_w: Vec::new(),
+            pair_grad: Vec::new(),
         })
     }
 
@@ -349,35 +361,62 @@ impl Pbf {
             // λ from the previous iterate.
             let q = &predicted;
             let walls: Vec<(f32, Vec3)> = q.par_iter().map(|qi| wall(*qi)).collect();
-            self.lambda = (0..n)
-                .into_par_iter()
-                .map(|i| {
+            // Chunks of particles with their pairs' slots, so that the λ pass writes each pair's W and gradient
+            // factor once for the displacement pass.
+            let pairs = nbrs.len();
+            self.pair_w.resize(pairs, 0.0);
+            self.pair_grad.resize(pairs, 0.0);
+            self.lambda.resize(n, 0.0);
+            let mut jobs = Vec::with_capacity(n.div_ceil(PAIR_CHUNK));
+            let (mut ws, mut gs, mut ls) = (&mut self.pair_w[..], &mut self.pair_grad[..], &mut self.lambda[..]);
+            for c0 in (0..n).step_by(PAIR_CHUNK) {
+                let c1 = (c0 + PAIR_CHUNK).min(n);
+                let len = (starts[c1] - starts[c0]) as usize;
+                let (w_here, w_rest) = std::mem::take(&mut ws).split_at_mut(len);
+                let (g_here, g_rest) = std::mem::take(&mut gs).split_at_mut(len);
+                let (l_here, l_rest) = std::mem::take(&mut ls).split_at_mut(c1 - c0);
+                (ws, gs, ls) = (w_rest, g_rest, l_rest);
+                jobs.push((c0, w_here, g_here, l_here));
+            }
+            jobs.into_par_iter().for_each(|(c0, w_out, g_out, l_out)| {
+                let base = starts[c0] as usize;
+                for (o, lambda) in l_out.iter_mut().enumerate() {
+                    let i = c0 + o;
                     let (mut rho, mut gi, mut sq) = (walls[i].0, walls[i].1 / rho0, 0.0f32);
-                    for &j in near(i) {
-                        let d = q[i] - q[j as usize];
-                        rho += k.w(d.length_squared());
-                        let g = k.grad(d) / rho0;
+                    let (from, qi) = (starts[i] as usize - base, q[i]);
+                    let slots = w_out[from..].iter_mut().zip(&mut g_out[from..]);
+                    for (&j, (w_slot, g_slot)) in near(i).iter().zip(slots) {
+                        let d = qi - q[j as usize];
+                        let w = k.w(d.length_squared());
+                        let f = k.grad_factor(d);
+                        *w_slot = w;
+                        *g_slot = f;
+                        rho += w;
+                        let g = d * f / rho0;
                         gi += g;
                         sq += g.length_squared();
                     }
                     let c = (rho / rho0 - 1.0).max(0.0);
-                    -c / (sq + gi.length_squared() + eps)
-                })
-                .collect();
+                    *lambda = -c / (sq + gi.length_squared() + eps);
+                }
+            });
             let lambda = &self.lambda;
+            let (pair_w, pair_grad) = (&self.pair_w, &self.pair_grad);
             self.delta = (0..n)
                 .into_par_iter()
                 .map(|i| {
                     // The ground moves nothing: its term carries this particle's multiplier only.
-                    let mut dx = walls[i].1 * lambda[i];
-                    for &j in near(i) {
+                    let (li, qi) = (lambda[i], q[i]);
+                    let mut dx = walls[i].1 * li;
+                    let from = starts[i] as usize;
+                    for ((&j, &w), &f) in near(i).iter().zip(&pair_w[from..]).zip(&pair_grad[from..]) {
                         let j = j as usize;
                         if j == i {
                             continue;
                         }
-                        let d = q[i] - q[j];
-                        let s = s_corr_scale * int_pow(k.w(d.length_squared()) * inv_w_dq, p.s_corr_n);
-                        dx += k.grad(d) * (lambda[i] + lambda[j] + s);
+                        let d = qi - q[j];
+                        let s = s_corr_scale * int_pow(w * inv_w_dq, p.s_corr_n);
+                        dx += d * f * (li + lambda[j] + s);
                     }
                     dx / rho0
                 })
@@ -391,14 +430,15 @@ impl Pbf {
         let (visc, density): (Vec<Vec3>, Vec<f32>) = (0..n)
             .into_par_iter()
             .map(|i| {
-                let (mut dv, mut rho) = (Vec3::ZERO, wall(q[i]).0);
+                let (qi, vi) = (q[i], raw[i]);
+                let (mut dv, mut rho) = (Vec3::ZERO, wall(qi).0);
                 for &j in near(i) {
                     let j = j as usize;
-                    let w = k.w((q[i] - q[j]).length_squared());
+                    let w = k.w((qi - q[j]).length_squared());
                     rho += w;
-                    dv += (raw[j] - raw[i]) * w;
+                    dv += (raw[j] - vi) * w;
                 }
-                (raw[i] + dv * (p.xsph / rho0), rho)
+                (vi + dv * (p.xsph / rho0), rho)
             })
             .unzip();
         self.density = density;
@@ -410,6 +450,9 @@ impl Pbf {
         Ok(())
     }
 }
+
+/// Particles a job of the λ pass (a fixed size: the split does not depend on the thread count).
+const PAIR_CHUNK: usize = 1024;
 
 /// `x` to the small positive power `n` by multiplications (`powi` with a runtime exponent is a library call).
 #[inline]
