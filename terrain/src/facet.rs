@@ -385,6 +385,15 @@ mod tests {
     use super::*;
     use crate::grid::{raycast, surface_at};
 
+    /// Uniform numbers in [0, 1) from a seeded linear congruential generator.
+    fn uniform(seed: u64) -> impl FnMut() -> f32 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
     fn bumpy(n: usize) -> HeightMap {
         let data = (0..n * n)
             .map(|i| {
@@ -431,11 +440,7 @@ mod tests {
     #[test]
     fn contact_equals_raycast_on_random_segments() {
         let m = bumpy(33);
-        let mut state = 12345u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rnd = uniform(12345);
         let mut hits = 0;
         let top = m.min_max().1;
         for _ in 0..3000 {
@@ -482,11 +487,7 @@ mod tests {
     fn the_skyline_in_lanes_answers_as_one_at_a_time() {
         let m = bumpy(33);
         let sky = Skyline::new(&m, 4);
-        let mut state = 7u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rnd = uniform(7);
         let mut cleared = 0;
         for _ in 0..4000 {
             let mut p0 = [[0.0f32; 8]; 3];
@@ -514,11 +515,7 @@ mod tests {
     fn the_skyline_never_clears_a_segment_that_meets_the_surface() {
         let m = bumpy(33);
         let sky = Skyline::new(&m, 4);
-        let mut state = 99u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rnd = uniform(99);
         let (mut cleared, mut hits) = (0, 0);
         for _ in 0..20_000 {
             let p0 = Vec3::new(rnd() * 48.0, rnd() * 12.0 - 2.0, rnd() * 48.0);
