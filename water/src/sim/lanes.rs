@@ -97,8 +97,10 @@ pub(super) fn first_pass(
         if ground != 0 {
             let (mut pg, mut vg) = (p, v);
             let ran = if lanes_run_off {
-                ground
-                    & (plane_piece_lanes(&ctx.runoff, &mut pg, &mut vg, h) | held_lanes(&ctx.runoff, &mut pg, &mut vg))
+                // Held lanes first, on the drops as they are: a lane the single piece moved must not be taken
+                // for one at rest (and the single piece declines the held ones, whose speed is zero).
+                let held = held_lanes(&ctx.runoff, &mut pg, &mut vg);
+                ground & (held | plane_piece_lanes(&ctx.runoff, &mut pg, &mut vg, h))
             } else {
                 0
             };
