@@ -36,6 +36,36 @@ pub(crate) struct PipelineKey {
     pub(crate) sprite_colors: bool,
     /// A point sprite with a scale per point (another instance stream, from a generic vertex attribute).
     pub(crate) sprite_scaled: bool,
+    /// The fragment work the pipeline's shader is specialised for.
+    pub(crate) fragment: FragmentWork,
+}
+
+/// What a draw's fragments do, fixed in its pipeline (the shader's override constants) rather than read from its
+/// uniforms, so that a rasteriser running shaders on the CPU (Mesa's llvmpipe) never pays for a branch the draw
+/// does not take: the flat model's derivatives, a texture fetch, a discard.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub(crate) struct FragmentWork {
+    /// 0 flat, 1 Gouraud, 2 Phong (the Object's `flags.x`).
+    pub(crate) shade: u8,
+    /// Lighting on (`flags.y`).
+    pub(crate) lit: bool,
+    /// A texture is applied (`extra.z` ≠ 0).
+    pub(crate) textured: bool,
+    /// Fragments may be discarded: an alpha test or screen-door transparency.
+    pub(crate) discards: bool,
+}
+
+impl FragmentWork {
+    /// The override constants of the shader for this work (`shadowed`: the frame has a shadow map).
+    pub(crate) fn constants(self, shadowed: bool) -> [(&'static str, f64); 5] {
+        [
+            ("SHADE_MODEL", self.shade as f64),
+            ("LIT", self.lit as u8 as f64),
+            ("TEXTURED", self.textured as u8 as f64),
+            ("DISCARDS", self.discards as u8 as f64),
+            ("SHADOWED", shadowed as u8 as f64),
+        ]
+    }
 }
 
 /// One draw call of a frame.
@@ -459,6 +489,12 @@ fn appearance_uniforms(
         sprite: false,
         sprite_colors: false,
         sprite_scaled: false,
+        fragment: FragmentWork {
+            shade: shade as u8,
+            lit: lit != 0,
+            textured: tex_mode != 0,
+            discards: screen_door || rendering.alpha_test_value > 0.0,
+        },
     };
     (object, key)
 }

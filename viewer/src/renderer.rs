@@ -400,6 +400,8 @@ impl Renderer {
         if on != self.shadows {
             self.shadows = on;
             self.shadow = ShadowMap::new(&self.device, if on { SHADOW_MAP_SIZE } else { 1 });
+            // Pipelines carry whether they sample the map.
+            self.pipelines.clear();
             self.globals_group = globals_group(&self.device, &self.globals_layout, &self.globals, &self.shadow);
         }
     }
@@ -472,6 +474,8 @@ impl Renderer {
             if key.sprite_scaled {
                 sprite_buffers.push(Some(scale_buffer));
             }
+            let constants = key.fragment.constants(self.shadows);
+            let compilation = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
                 layout: Some(&self.layout),
@@ -485,7 +489,7 @@ impl Renderer {
                         (false, true, false, false) => "vs_sprite",
                         (false, false, ..) => "vs_main",
                     }),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation.clone(),
                     buffers: match (key.background, key.sprite) {
                         (true, _) => &[],
                         (false, true) => &sprite_buffers,
@@ -521,7 +525,7 @@ impl Renderer {
                 fragment: Some(wgpu::FragmentState {
                     module: &self.shader,
                     entry_point: Some(if key.background { "fs_background" } else { "fs_main" }),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation,
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
                         blend: key.blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
@@ -958,6 +962,7 @@ impl Renderer {
             sprite: false,
             sprite_colors: false,
             sprite_scaled: false,
+            fragment: Default::default(),
         };
         if background_image.is_some() {
             self.pipeline(background_key)?;

@@ -63,6 +63,19 @@ struct Object {
     alpha_test: vec4<f32>,
 };
 
+// What a pipeline's fragments do, fixed when the renderer makes it (its `FragmentWork`), so that a rasteriser
+// running this shader on the CPU never pays for a branch the draw does not take. The uniforms' flags say the same.
+// The shade model: 0 flat, 1 Gouraud, 2 Phong (`object.flags.x`).
+override SHADE_MODEL: u32 = 2u;
+// Lighting on (`object.flags.y`).
+override LIT: bool = true;
+// A texture is applied (`object.extra.z` ≠ 0).
+override TEXTURED: bool = false;
+// Fragments may be discarded (an alpha test, screen-door transparency).
+override DISCARDS: bool = false;
+// The frame has a shadow map.
+override SHADOWED: bool = false;
+
 @group(0) @binding(0) var<uniform> globals: Globals;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
@@ -133,13 +146,16 @@ struct Lit {
 
 fn shade(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
     let l = lighting(world, n_in, base);
+    if (!SHADOWED || globals.counts.z == 0u) {
+        return l.color;
+    }
     return vec4<f32>(l.color.rgb + l.sun * sunlit(world), l.color.a);
 }
 
 fn lighting(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> Lit {
     var out: Lit;
     out.sun = vec3<f32>(0.0);
-    if (object.flags.y == 0u) {
+    if (!LIT) {
         out.color = base;
         return out;
     }
@@ -253,7 +269,7 @@ fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
     out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
     out.lit = vec4<f32>(0.0);
     out.sun = vec4<f32>(0.0);
-    if (object.flags.x == 1u) {
+    if (SHADE_MODEL == 1u) {
         let l = lighting(out.world, out.normal, out.base);
         out.lit = l.color;
         out.sun = vec4<f32>(l.sun, 0.0);
@@ -262,13 +278,13 @@ fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
 }
 
 fn surface(in: VertexOut) -> vec4<f32> {
-    if (object.flags.x == 1u) {
-        if (globals.counts.z == 0u) {
+    if (SHADE_MODEL == 1u) {
+        if (!SHADOWED || globals.counts.z == 0u) {
             return in.lit;
         }
         return vec4<f32>(in.lit.rgb + in.sun.rgb * sunlit(in.world), in.lit.a);
     }
-    if (object.flags.x == 0u) {
+    if (SHADE_MODEL == 0u) {
         // One normal per face, from the screen-space derivatives of the position, turned towards the normal given.
         var n = normalize(cross(dpdx(in.world), dpdy(in.world)));
         if (dot(n, in.normal) < 0.0) {
@@ -290,6 +306,9 @@ fn dither(p: vec2<f32>) -> f32 {
 // Java3D's texture modes on the lit colour `c` (OpenGL's fixed-function table). Texture coordinate t grows upwards
 // in the image, as in Java3D, while wgpu's v grows downwards.
 fn textured(c: vec4<f32>, uv: vec2<f32>) -> vec4<f32> {
+    if (!TEXTURED) {
+        return c;
+    }
     let t = textureSample(tex, tex_sampler, vec2<f32>(uv.x, 1.0 - uv.y));
     switch object.extra.z {
         case 1u: { return c * t; }
@@ -303,14 +322,16 @@ fn textured(c: vec4<f32>, uv: vec2<f32>) -> vec4<f32> {
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     var c = textured(surface(in), in.uv);
-    if (object.alpha_test.x > 0.0 && c.a <= object.alpha_test.x) {
-        discard;
-    }
-    if (object.extra.x == 1u) {
-        if (c.a <= dither(in.clip.xy)) {
+    if (DISCARDS) {
+        if (object.alpha_test.x > 0.0 && c.a <= object.alpha_test.x) {
             discard;
         }
-        c.a = 1.0;
+        if (object.extra.x == 1u) {
+            if (c.a <= dither(in.clip.xy)) {
+                discard;
+            }
+            c.a = 1.0;
+        }
     }
     if (globals.counts.y != 0u && object.extra.y != 0u) {
         let z = length(in.world - globals.eye.xyz);
