@@ -232,8 +232,9 @@ fn chunks_morph_from_their_parents_surface_to_their_own() {
             });
             top
         };
-        // Straight above the centre the root's box (heights 0..5) is `height − 5` away, so its error of 5 is seen
-        // as 5·ppr/(height − 5) pixels, its children's (2.5) as half that: past 1 pixel the root splits.
+        // Level with the top of the root's box (heights 0..5), `d` in front of it, the view is horizontal there:
+        // its error of 5 is seen as 5·ppr/d pixels, its children's (2.5) as half that: past 1 pixel the root
+        // splits.
         let steps: &[(f32, f32)] = if morph {
             &[(1.01, 0.0), (1.5, 2.5), (100.0, 5.0), (1.5, 2.5), (1.01, 0.0)]
         } else {
@@ -241,8 +242,8 @@ fn chunks_morph_from_their_parents_surface_to_their_own() {
         };
         let mut t = 0;
         for &(root_pixels, want) in steps {
-            let height = 5.0 + 5.0 * ppr / root_pixels;
-            u.set_transform(eye, Transform3D::from_translation(Vec3::new(4.0, height, 4.0)).unwrap()).unwrap();
+            let d = 5.0 * ppr / root_pixels;
+            u.set_transform(eye, Transform3D::from_translation(Vec3::new(4.0, 5.0, -d)).unwrap()).unwrap();
             for _ in 0..2 {
                 u.tick(t, &[]).unwrap();
                 t += 16;

@@ -164,7 +164,8 @@ impl ChunkTree {
 
     /// The nodes to draw for an eye at `eye` (the map's coordinates: x and z in map units, y height): the coarsest
     /// whose error, seen from the eye, stays within `max_pixels`, given `pixels_per_radian` (the viewport's width
-    /// over 2 tan(½ horizontal field of view)). Together they cover every cell once.
+    /// over 2 tan(½ horizontal field of view)). A node's vertical error is seen at its largest anywhere in its box
+    /// (`e sin θ / d` radians, `θ` the view ray's angle from the vertical). Together they cover every cell once.
     pub fn select(&self, eye: Vec3, pixels_per_radian: f32, max_pixels: f32, out: &mut Vec<u32>) {
         out.clear();
         if self.nodes.is_empty() {
@@ -173,10 +174,7 @@ impl ChunkTree {
         let mut stack = vec![0u32];
         while let Some(id) = stack.pop() {
             let n = &self.nodes[id as usize];
-            let enough = n.children.is_empty() || {
-                let d = self.distance(n, eye).max(1e-6);
-                n.error * pixels_per_radian / d <= max_pixels
-            };
+            let enough = n.children.is_empty() || n.error * pixels_per_radian * self.reach(n, eye) <= max_pixels;
             if enough {
                 out.push(id);
             } else {
@@ -200,18 +198,25 @@ impl ChunkTree {
         }
     }
 
-    /// Distance from `eye` to the node's box (0 inside it).
-    fn distance(&self, n: &ChunkNode, eye: Vec3) -> f32 {
+    /// The most a vertical height error of one unit anywhere in the node's box can span seen from `eye`, in
+    /// radians: a vertical segment of length `e` at distance `d`, seen along a ray at angle `θ` from the vertical,
+    /// spans `e sin θ / d` (a drop seen from straight above does not move on the screen). With `ρ` the horizontal
+    /// and `Δy` the vertical distance of a point of the box from the eye, `sin θ / d = ρ / (ρ² + Δy²)`, which is
+    /// largest at the box's smallest `Δy` and at `ρ = Δy` clamped to the box's range of `ρ` — an exact bound,
+    /// never above `1 / distance`.
+    fn reach(&self, n: &ChunkNode, eye: Vec3) -> f32 {
         let c = self.cell;
-        let lower = Vec3::new(n.x0 as f32 * c, n.min, n.y0 as f32 * c);
-        let upper = Vec3::new(
-            ((n.x0 + n.cells).min(self.width - 1)) as f32 * c,
-            n.max,
-            ((n.y0 + n.cells).min(self.height - 1)) as f32 * c,
-        );
-        let lower = if lower.y.is_finite() { lower } else { Vec3::new(lower.x, 0.0, lower.z) };
-        let upper = if upper.y.is_finite() { upper } else { Vec3::new(upper.x, 0.0, upper.z) };
-        (eye.clamp(lower, upper) - eye).length()
+        let (x0, z0) = (n.x0 as f32 * c, n.y0 as f32 * c);
+        let x1 = ((n.x0 + n.cells).min(self.width - 1)) as f32 * c;
+        let z1 = ((n.y0 + n.cells).min(self.height - 1)) as f32 * c;
+        let (lo, hi) = if n.min.is_finite() { (n.min, n.max) } else { (0.0, 0.0) };
+        let dy = (lo - eye.y).max(eye.y - hi).max(0.0);
+        let near = glam::Vec2::new((x0 - eye.x).max(eye.x - x1).max(0.0), (z0 - eye.z).max(eye.z - z1).max(0.0));
+        let far =
+            glam::Vec2::new((eye.x - x0).abs().max((x1 - eye.x).abs()), (eye.z - z0).abs().max((z1 - eye.z).abs()));
+        let rho = dy.clamp(near.length(), far.length());
+        let d2 = rho * rho + dy * dy;
+        if d2 < 1e-12 { 1e6 } else { rho / d2 }
     }
 
     /// The node's geometry: its samples as an indexed triangle array on the grid's split, with the full grid's
@@ -357,7 +362,7 @@ impl ChunkTree {
     pub fn parent_pixels(&self, id: u32, eye: Vec3, pixels_per_radian: f32) -> Option<f32> {
         let parent = &self.nodes[self.nodes.get(id as usize)?.parent? as usize];
         Some(if eye.is_finite() {
-            parent.error * pixels_per_radian / self.distance(parent, eye).max(1e-6)
+            parent.error * pixels_per_radian * self.reach(parent, eye)
         } else {
             parent.error * pixels_per_radian
         })
@@ -409,4 +414,51 @@ pub fn vertex_normal(map: &HeightMap, x: usize, y: usize) -> Vec3 {
         }
     }
     n.normalize_or(Vec3::Y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `reach` bounds `sin θ / d` over the node's box from above, and is attained: brute force over a dense
+    /// sampling of the box from eyes above, beside, below and inside it.
+    #[test]
+    fn reach_is_the_largest_angle_a_unit_of_height_spans_over_the_box() {
+        let map = crate::generate(&crate::FractalParams::new(5, 3)).unwrap();
+        let tree = ChunkTree::new(&map, 8).unwrap();
+        let mut seed = 7u64;
+        let mut uniform = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for n in tree.nodes().iter().step_by(5) {
+            let (lo, hi) = (n.min, n.max);
+            for _ in 0..8 {
+                let eye = Vec3::new(
+                    (uniform() * 60.0 - 14.0) * tree.cell,
+                    lo + (uniform() * 3.0 - 1.0) * (hi - lo + 4.0),
+                    (uniform() * 60.0 - 14.0) * tree.cell,
+                );
+                let bound = tree.reach(n, eye);
+                let mut best = 0.0f32;
+                let k = 24;
+                for (i, j, l) in (0..=k).flat_map(|i| (0..=k).flat_map(move |j| (0..=k).map(move |l| (i, j, l)))) {
+                    let t = |a: usize| a as f32 / k as f32;
+                    let c = tree.cell;
+                    let (x0, z0) = (n.x0 as f32 * c, n.y0 as f32 * c);
+                    let x1 = (n.x0 + n.cells).min(tree.width - 1) as f32 * c;
+                    let z1 = (n.y0 + n.cells).min(tree.height - 1) as f32 * c;
+                    let p = Vec3::new(x0 + t(i) * (x1 - x0), lo + t(j) * (hi - lo), z0 + t(l) * (z1 - z0));
+                    let v = p - eye;
+                    let d = v.length();
+                    if d > 1e-3 {
+                        best = best.max(glam::Vec2::new(v.x, v.z).length() / (d * d));
+                    }
+                }
+                assert!(best <= bound * 1.0001, "a point of the box sees {best}, above the bound {bound}");
+                // Inside the box (or its column at its height range) points beside the eye span any angle.
+                assert!(bound >= 1e6 || best >= bound * 0.9, "the bound {bound} is loose: the box's best is {best}");
+            }
+        }
+    }
 }
