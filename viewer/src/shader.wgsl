@@ -102,15 +102,16 @@ struct InstanceIn {
     @location(9) n2: vec4<f32>,
 };
 
+// Thirteen interpolated floats, packed by the shade model (a rasteriser on the CPU sets up every one of them for
+// every triangle, used or not).
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) base: vec4<f32>,
-    @location(3) lit: vec4<f32>,
-    @location(4) uv: vec2<f32>,
-    // GOURAUD: the shadowing light's term, shadowed per pixel.
-    @location(5) sun: vec4<f32>,
+    // Flat and Phong: the normal (xyz). Gouraud: the lit colour without the shadowing light's term.
+    @location(1) shading: vec4<f32>,
+    // Flat and Phong: the base colour. Gouraud: the shadowing light's term (rgb), shadowed per pixel.
+    @location(2) color: vec4<f32>,
+    @location(3) uv: vec2<f32>,
 };
 
 fn base_color(vertex_color: vec4<f32>) -> vec4<f32> {
@@ -264,15 +265,17 @@ fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
     var out: VertexOut;
     out.clip = globals.view_proj * vec4<f32>(world, 1.0);
     out.world = world;
-    out.normal = normal;
-    out.base = base_color(in.color);
-    out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
-    out.lit = vec4<f32>(0.0);
-    out.sun = vec4<f32>(0.0);
+    let base = base_color(in.color);
+    if (TEXTURED) {
+        out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
+    }
     if (SHADE_MODEL == 1u) {
-        let l = lighting(out.world, out.normal, out.base);
-        out.lit = l.color;
-        out.sun = vec4<f32>(l.sun, 0.0);
+        let l = lighting(world, normal, base);
+        out.shading = l.color;
+        out.color = vec4<f32>(l.sun, 0.0);
+    } else {
+        out.shading = vec4<f32>(normal, 0.0);
+        out.color = base;
     }
     return out;
 }
@@ -280,19 +283,19 @@ fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
 fn surface(in: VertexOut) -> vec4<f32> {
     if (SHADE_MODEL == 1u) {
         if (!SHADOWED || globals.counts.z == 0u) {
-            return in.lit;
+            return in.shading;
         }
-        return vec4<f32>(in.lit.rgb + in.sun.rgb * sunlit(in.world), in.lit.a);
+        return vec4<f32>(in.shading.rgb + in.color.rgb * sunlit(in.world), in.shading.a);
     }
     if (SHADE_MODEL == 0u) {
         // One normal per face, from the screen-space derivatives of the position, turned towards the normal given.
         var n = normalize(cross(dpdx(in.world), dpdy(in.world)));
-        if (dot(n, in.normal) < 0.0) {
+        if (dot(n, in.shading.xyz) < 0.0) {
             n = -n;
         }
-        return shade(in.world, n, in.base);
+        return shade(in.world, n, in.color);
     }
-    return shade(in.world, in.normal, in.base);
+    return shade(in.world, in.shading.xyz, in.color);
 }
 
 // A 4×4 ordered-dither threshold for screen-door transparency.
