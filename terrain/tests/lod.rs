@@ -257,3 +257,83 @@ fn chunks_morph_from_their_parents_surface_to_their_own() {
         assert_eq!(lod.borrow().stats().morphed > 0, morph);
     }
 }
+
+/// A chunk's normal map holds the full grid's vertex normals, and its texture coordinates put every vertex at the
+/// centre of the texel of its own grid vertex, skirts included; a leaf's map is its vertices' own.
+#[test]
+fn normal_maps_hold_the_full_grids_normals_where_the_texture_coordinates_point() {
+    let map = generate(&FractalParams::new(6, 9)).unwrap();
+    let tree = ChunkTree::new(&map, 8).unwrap();
+    let c = map.cell_size();
+    let white = |_: usize, _: usize, _: f32| Vec3::ONE;
+    for maps in [1usize, 4] {
+        for (id, n) in tree.nodes().iter().enumerate() {
+            let id = id as u32;
+            let img = tree.normal_map(&map, id, maps).unwrap();
+            let spacing = (n.step / maps).max(1);
+            assert_eq!(img.width() as usize, n.cells.min(map.width() - 1 - n.x0) / spacing + 1);
+            let g = tree.geometry_mapped(&map, id, &white, 0.0, tree.skirt(id), maps).unwrap();
+            for k in 0..g.vertex_count() {
+                let p = g.data().coordinate(k);
+                let uv = g.data().tex_coord(0, k).unwrap();
+                let (i, j) = (uv.x * img.width() as f32 - 0.5, (1.0 - uv.y) * img.height() as f32 - 0.5);
+                assert!((i - i.round()).abs() < 1e-3 && (j - j.round()).abs() < 1e-3, "vertex {k} between texels");
+                let (x, y) = ((p.x / c).round() as usize, (p.z / c).round() as usize);
+                assert_eq!(n.x0 + i.round() as usize * spacing, x);
+                assert_eq!(n.y0 + j.round() as usize * spacing, y);
+                let want = terrain::lod::vertex_normal(&map, x, y);
+                let got = img.get_pixel(i.round() as u32, j.round() as u32).0;
+                let got = Vec3::new(got[0] as f32, got[1] as f32, got[2] as f32) / 255.0 * 2.0 - Vec3::ONE;
+                assert!((got - want).abs().max_element() <= 1.0 / 255.0 + 1e-6, "{got} against {want}");
+            }
+        }
+    }
+    let g = tree.geometry_with(&map, 0, &white, 0.0, 0.0).unwrap();
+    assert_eq!(g.data().tex_coord(0, 0), None, "no maps, no texture coordinates");
+}
+
+/// The LOD scene gives coarse chunks their own appearance with a normal map (leaves keep the terrain's) and takes
+/// it away with the chunk.
+#[test]
+fn coarse_chunks_carry_normal_maps_and_leave_no_appearance_behind() {
+    let map = generate(&FractalParams::new(6, 2)).unwrap();
+    let tree = ChunkTree::new(&map, 8).unwrap();
+    let coarse = |id: u32| tree.nodes()[id as usize].step > 1;
+    let (mut u, eye, lod, _, _) = lod_scene(map.clone(), tree.clone(), LodParams::default(), 1e6);
+    // Beside the map, moving away until its far side coarsens while its near side does not.
+    let side = 64.0 * map.cell_size();
+    let mut selected = Vec::new();
+    for k in 0..16 {
+        let at = Vec3::new(0.5 * side, map.min_max().1, -side * 1.5f32.powi(k) / 8.0);
+        u.set_transform(eye, Transform3D::from_translation(at).unwrap()).unwrap();
+        u.tick(16 * k as i64, &[]).unwrap();
+        selected = lod.borrow().selected().to_vec();
+        if selected.iter().any(|&id| coarse(id)) && selected.iter().any(|&id| !coarse(id)) {
+            break;
+        }
+    }
+    assert!(selected.iter().any(|&id| coarse(id)) && selected.iter().any(|&id| !coarse(id)), "{selected:?}");
+    let mut mapped = Vec::new();
+    let mut plain = 0;
+    u.for_each_instance(|i| {
+        if let Ok(NodeKind::Shape3D(s)) = u.node_kind(i.node) {
+            let a = s.appearance.unwrap();
+            match u.appearance(a).unwrap().normal_map {
+                Some(_) => mapped.push(a),
+                None => plain += 1,
+            }
+        }
+    });
+    assert_eq!(mapped.len(), selected.iter().filter(|&&id| coarse(id)).count());
+    assert_eq!(plain, selected.len() - mapped.len());
+    lod.borrow_mut().remove(&mut u).unwrap();
+    assert!(mapped.iter().all(|&a| u.appearance(a).is_err()), "the chunks' appearances went with them");
+    let (mut u, _, lod, _, _) = lod_scene(map, tree, LodParams { normal_maps: 0, ..LodParams::default() }, 1e6);
+    u.tick(0, &[]).unwrap();
+    assert!(!lod.borrow().selected().is_empty());
+    u.for_each_instance(|i| {
+        if let Ok(NodeKind::Shape3D(s)) = u.node_kind(i.node) {
+            assert!(u.appearance(s.appearance.unwrap()).unwrap().normal_map.is_none(), "maps off");
+        }
+    });
+}

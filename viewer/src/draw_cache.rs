@@ -75,33 +75,35 @@ fn changed_runs(old: &[u8], new: &[u8]) -> Vec<std::ops::Range<usize>> {
     runs
 }
 
-/// A texture's bind group.
+/// A texture's bind group (with its normal map's).
 struct Entry {
     group: wgpu::BindGroup,
-    /// Held so that the texture's address (the key) cannot be reused while the entry lives.
-    _texture: Option<Arc<Texture2D>>,
+    /// Held so that the textures' addresses (the key) cannot be reused while the entry lives.
+    _textures: [Option<Arc<Texture2D>>; 2],
     last_frame: u64,
 }
 
 /// Texture bind groups kept while their draws keep coming (dropped two frames after their last use).
 #[derive(Default)]
 pub(crate) struct TextureGroups {
-    entries: HashMap<usize, Entry>,
+    entries: HashMap<(usize, usize), Entry>,
     frame: u64,
 }
 
 impl TextureGroups {
-    /// The group for `texture` (`None`: the white texel), made by `make` when there is none.
+    /// The group for `texture` and `normal_map` (`None`: the white texel), made by `make` when there is none.
     pub(crate) fn get(
         &mut self,
         texture: Option<&Arc<Texture2D>>,
+        normal_map: Option<&Arc<Texture2D>>,
         make: impl FnOnce() -> wgpu::BindGroup,
     ) -> wgpu::BindGroup {
-        let key = texture.map_or(0, |t| Arc::as_ptr(t) as usize);
+        let address = |t: Option<&Arc<Texture2D>>| t.map_or(0, |t| Arc::as_ptr(t) as usize);
+        let key = (address(texture), address(normal_map));
         let frame = self.frame;
         let e = self.entries.entry(key).or_insert_with(|| Entry {
             group: make(),
-            _texture: texture.cloned(),
+            _textures: [texture.cloned(), normal_map.cloned()],
             last_frame: frame,
         });
         e.last_frame = frame;

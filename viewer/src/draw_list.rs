@@ -53,12 +53,16 @@ pub(crate) struct FragmentWork {
     pub(crate) textured: bool,
     /// Fragments may be discarded: an alpha test or screen-door transparency.
     pub(crate) discards: bool,
+    /// Normals come from an object-space normal map (Phong and lit only), turned to the world by the normal
+    /// matrix in the draw's uniforms (such draws are never batched).
+    pub(crate) normal_mapped: bool,
 }
 
 impl FragmentWork {
     /// The override constants of the shader for this work (`shadowed`: the frame has a shadow map).
-    pub(crate) fn constants(self, shadowed: bool) -> [(&'static str, f64); 5] {
+    pub(crate) fn constants(self, shadowed: bool) -> [(&'static str, f64); 6] {
         [
+            ("NORMAL_MAPPED", self.normal_mapped as u8 as f64),
             ("SHADE_MODEL", self.shade as f64),
             ("LIT", self.lit as u8 as f64),
             ("TEXTURED", self.textured as u8 as f64),
@@ -74,6 +78,8 @@ pub(crate) struct Draw {
     pub(crate) object: Object,
     pub(crate) mesh: (MeshSource, Topology),
     pub(crate) texture: Option<Arc<Texture2D>>,
+    /// The appearance's object-space normal map, where the draw uses it (Phong, lit).
+    pub(crate) normal_map: Option<Arc<Texture2D>>,
     pub(crate) depth: f32,
     /// Indices a draw of its mesh takes (set when its mesh is prepared).
     pub(crate) count: u32,
@@ -292,7 +298,12 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
             {
                 let scaled = scale_attr(g, s).is_some();
                 let (key, object) = (
-                    PipelineKey { sprite_colors: use_colors, sprite_scaled: scaled, ..key },
+                    PipelineKey {
+                        sprite_colors: use_colors,
+                        sprite_scaled: scaled,
+                        fragment: FragmentWork { normal_mapped: false, ..key.fragment },
+                        ..key
+                    },
                     Object { flags: [shade, lit, use_colors as u32, light_mask], ..object },
                 );
                 let d = sprite_draw(id, g, s, key, object, &world, app.texture.clone(), depth);
@@ -306,25 +317,28 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
                 (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
                 _ => Topology::Points,
             };
+            let normal_mapped = key.fragment.normal_mapped && topology == Topology::Triangles;
+            let fragment = FragmentWork { normal_mapped, ..key.fragment };
             let mut d = Draw {
-                key: PipelineKey { topology, ..key },
+                key: PipelineKey { topology, fragment, ..key },
                 // The transform travels per instance: the uniforms of shapes with one appearance stay equal,
-                // so their draws share one material group.
+                // so their draws share one material group (a normal-mapped draw keeps its normal matrix).
                 object: Object {
                     flags: [shade, lit, use_colors as u32, light_mask],
                     model: Mat4::IDENTITY.to_cols_array_2d(),
-                    normal: [[0.0; 4]; 3],
+                    normal: if normal_mapped { instance.normal } else { [[0.0; 4]; 3] },
                     ..object
                 },
                 mesh: (source, topology),
                 texture: app.texture.clone(),
+                normal_map: if normal_mapped { app.normal_map.clone() } else { None },
                 depth,
                 count: 0,
                 instances: Vec::new(),
                 sprite: None,
                 scale_attr: None,
             };
-            if d.key.blend || !d.key.depth_test || !d.key.depth_write {
+            if d.key.blend || !d.key.depth_test || !d.key.depth_write || normal_mapped {
                 d.instances.push(instance);
                 draws.push(d);
                 continue;
@@ -494,6 +508,7 @@ fn appearance_uniforms(
             lit: lit != 0,
             textured: tex_mode != 0,
             discards: screen_door || rendering.alpha_test_value > 0.0,
+            normal_mapped: shade == 2 && lit != 0 && app.normal_map.is_some(),
         },
     };
     (object, key)
@@ -528,6 +543,7 @@ fn sprite_draw(
         object: Object { sprite: [sprite.size, shape, scale, 0.0], ..object },
         mesh: (MeshSource::Sprite(sprite.shape), Topology::Triangles),
         texture,
+        normal_map: None,
         depth,
         count: 0,
         instances: Vec::new(),

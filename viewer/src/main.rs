@@ -440,11 +440,13 @@ fn headless(
     let recorded =
         recorder.map_or(String::new(), |r| format!("; {} frames recorded to {}", r.frames(), r.target().display()));
     Ok(format!(
-        "wrote {} ({w}×{h}, {} triangles, {} draw calls, {:.1} MB of meshes on the GPU, {}, {}) on {}{recorded}",
+        "wrote {} ({w}×{h}, {} triangles, {} draw calls, {:.1} MB of meshes on the GPU, {:.1} MB of textures, {}, {}) \
+         on {}{recorded}",
         cli.out.display(),
         renderer.stats.triangles,
         renderer.stats.draw_calls,
         renderer.cached_mesh_bytes() as f64 / 1e6,
+        renderer.cached_texture_bytes() as f64 / 1e6,
         msaa_text(samples),
         if shadows { "shadows" } else { "no shadows" },
         renderer.adapter_info

@@ -253,7 +253,7 @@ impl Renderer {
                 count: None,
             }],
         });
-        // Group 2: a draw's texture and sampler.
+        // Group 2: a draw's texture, sampler and normal map.
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("texture"),
             entries: &[
@@ -271,6 +271,16 @@ impl Renderer {
                     binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
                     count: None,
                 },
             ],
@@ -555,6 +565,12 @@ impl Renderer {
         self.meshes.values().flat_map(|m| &m.parts).map(|p| p.vertices.size() + p.indices.size()).sum()
     }
 
+    /// The bytes of the textures the GPU cache holds (normal maps included).
+    #[doc(hidden)]
+    pub fn cached_texture_bytes(&self) -> u64 {
+        self.textures.bytes() as u64
+    }
+
     /// Lowers the largest buffer a mesh part may take (tests split small meshes as big ones are split).
     #[doc(hidden)]
     pub fn set_max_buffer_bytes(&mut self, bytes: usize) {
@@ -577,12 +593,16 @@ impl Renderer {
         buffer
     }
 
-    /// The bind group of a texture and its sampler (a white texel without one), kept from earlier frames while
-    /// draws keep using it; counts the texture's bytes when it is uploaded now.
-    fn texture_group(&mut self, texture: Option<&Arc<Texture2D>>) -> wgpu::BindGroup {
+    /// The bind group of a texture, its sampler and a normal map (a white texel for either missing), kept from
+    /// earlier frames while draws keep using them; counts the textures' bytes when they are uploaded now.
+    fn texture_group(
+        &mut self,
+        texture: Option<&Arc<Texture2D>>,
+        normal_map: Option<&Arc<Texture2D>>,
+    ) -> wgpu::BindGroup {
         let mut groups = std::mem::take(&mut self.groups);
-        let group = groups.get(texture, || {
-            let view = match texture {
+        let group = groups.get(texture, normal_map, || {
+            let mut view = |t: Option<&Arc<Texture2D>>| match t {
                 Some(t) => {
                     let (view, bytes) = self.textures.view(&self.device, &self.queue, t);
                     self.stats.bytes_uploaded += bytes;
@@ -590,13 +610,16 @@ impl Renderer {
                 }
                 None => self.textures.white.clone(),
             };
-            let sampler = self.textures.sampler(&self.device, texture.map(|t| &**t));
+            let (view, normals) = (view(texture), view(normal_map));
+            // The normal map shares the texture's sampler (its own settings without a texture).
+            let sampler = self.textures.sampler(&self.device, texture.or(normal_map).map(|t| &**t));
             self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("texture"),
                 layout: &self.texture_layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
                     wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&normals) },
                 ],
             })
         });
@@ -1013,13 +1036,13 @@ impl Renderer {
                 Some((points, colors, scales)) => (points, None, colors, scales),
                 None => (arena.clone(), Some(range), None, None),
             };
-            let texture = self.texture_group(d.texture.as_ref());
+            let texture = self.texture_group(d.texture.as_ref(), d.normal_map.as_ref());
             let offset = (k * stride) as u32;
             resources.push(DrawResources { instances, range, colors, scales, offset, texture });
         }
         let background_draw = background_image
             .as_ref()
-            .map(|image| (background_key, (draws.len() * stride) as u32, self.texture_group(Some(image))));
+            .map(|image| (background_key, (draws.len() * stride) as u32, self.texture_group(Some(image), None)));
         self.groups.end_frame();
         Ok(GpuFrame { draws, resources, background, background_draw, shadow })
     }

@@ -75,6 +75,8 @@ override TEXTURED: bool = false;
 override DISCARDS: bool = false;
 // The frame has a shadow map.
 override SHADOWED: bool = false;
+// Phong normals come from the object-space normal map (`normal_map`), turned by `object.normal0..2`.
+override NORMAL_MAPPED: bool = false;
 
 @group(0) @binding(0) var<uniform> globals: Globals;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
@@ -82,6 +84,7 @@ override SHADOWED: bool = false;
 @group(1) @binding(0) var<uniform> object: Object;
 @group(2) @binding(0) var tex: texture_2d<f32>;
 @group(2) @binding(1) var tex_sampler: sampler;
+@group(2) @binding(2) var normal_map: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -266,7 +269,7 @@ fn vertex_out(world: vec3<f32>, normal: vec3<f32>, in: VertexIn) -> VertexOut {
     out.clip = globals.view_proj * vec4<f32>(world, 1.0);
     out.world = world;
     let base = base_color(in.color);
-    if (TEXTURED) {
+    if (TEXTURED || NORMAL_MAPPED) {
         out.uv = (object.tex_transform * vec4<f32>(in.uv, 0.0, 1.0)).xy;
     }
     if (SHADE_MODEL == 1u) {
@@ -294,6 +297,11 @@ fn surface(in: VertexOut) -> vec4<f32> {
             n = -n;
         }
         return shade(in.world, n, in.color);
+    }
+    if (NORMAL_MAPPED) {
+        let t = textureSample(normal_map, tex_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y)).xyz * 2.0 - 1.0;
+        let normal_matrix = mat3x3<f32>(object.normal0.xyz, object.normal1.xyz, object.normal2.xyz);
+        return shade(in.world, normal_matrix * t, in.color);
     }
     return shade(in.world, in.shading.xyz, in.color);
 }

@@ -12,7 +12,7 @@ type SamplerKey = (BoundaryMode, BoundaryMode, Filter, Filter, bool);
 
 /// Uploaded textures (keyed by the `Arc`'s address, which the cache keeps alive) and samplers by their settings.
 pub(crate) struct TextureCache {
-    textures: HashMap<usize, (Arc<Texture2D>, wgpu::TextureView)>,
+    textures: HashMap<usize, (Arc<Texture2D>, wgpu::TextureView, usize)>,
     samplers: HashMap<SamplerKey, wgpu::Sampler>,
     /// A 1×1 white texture bound where a shape has none.
     pub white: wgpu::TextureView,
@@ -34,14 +34,19 @@ impl TextureCache {
         t: &Arc<Texture2D>,
     ) -> (wgpu::TextureView, usize) {
         let key = Arc::as_ptr(t) as usize;
-        if let Some((_, v)) = self.textures.get(&key) {
+        if let Some((_, v, _)) = self.textures.get(&key) {
             return (v.clone(), 0);
         }
         let levels = if t.mipmaps { mip_chain(t.image()) } else { vec![t.image().clone()] };
         let bytes = levels.iter().map(|l| l.as_raw().len()).sum();
         let view = upload(device, queue, &levels);
-        self.textures.insert(key, (t.clone(), view.clone()));
+        self.textures.insert(key, (t.clone(), view.clone(), bytes));
         (view, bytes)
+    }
+
+    /// The bytes of the textures held (mipmaps included).
+    pub fn bytes(&self) -> usize {
+        self.textures.values().map(|t| t.2).sum()
     }
 
     /// The sampler for a texture's boundary and filter settings (clamped linear for none).
@@ -75,7 +80,7 @@ impl TextureCache {
 
     /// Forgets textures no appearance holds any more.
     pub fn prune(&mut self) {
-        self.textures.retain(|_, (t, _)| Arc::strong_count(t) > 1);
+        self.textures.retain(|_, (t, _, _)| Arc::strong_count(t) > 1);
     }
 }
 

@@ -280,9 +280,10 @@ fn shadows_darken_the_lee_of_the_terrains_ridges() {
 
 /// Level of detail against the full mesh: at 320×180 a 513² terrain has two cells a pixel, so the chunks drawn are
 /// coarser and far fewer triangles, with the same outline (sky against terrain, within a pixel of error) and the
-/// same colours on average. Not met yet: the issue's bound of 0.5 % of the pixels differing by more than 8/255 —
-/// the full mesh's sub-pixel shading detail (its normals vary cell by cell) differs on about a sixth of them; it
-/// needs the full grid's normals per pixel (a normal map), which the chunks do not carry yet.
+/// same colours on average; the coarse chunks' normal maps give back the full grid's shading detail (without them
+/// 17 % of the pixels differed by more than 8/255, with them 8 %). Not met: the issue's bound of 0.5 % — at two
+/// cells a pixel the full mesh's shading is aliased (each pixel shows the normal of whichever cell its centre
+/// hits), and a surface within a pixel of it hits other cells.
 #[test]
 fn level_of_detail_looks_like_the_full_mesh_with_fewer_triangles() {
     let dir = std::env::temp_dir().join(format!("viewer-lod-{}", std::process::id()));
@@ -309,18 +310,27 @@ fn level_of_detail_looks_like_the_full_mesh_with_fewer_triangles() {
         assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
         let stdout = String::from_utf8_lossy(&r.stdout).to_string();
         let triangles: usize = stdout.split(", ").nth(1).and_then(|t| t.split(' ').next()?.parse().ok()).unwrap();
-        let field = stdout.split(", ").find(|f| f.ends_with("MB of meshes on the GPU")).unwrap_or_default();
-        let megabytes: f64 = field.split(' ').next().and_then(|m| m.parse().ok()).unwrap();
+        let megabytes = |what: &str| -> f64 {
+            let field = stdout.split(", ").find(|f| f.ends_with(what)).unwrap_or_default();
+            field.split(' ').next().and_then(|m| m.parse().ok()).unwrap()
+        };
+        // Meshes, and textures (the coarse chunks' normal maps), on the GPU.
+        let megabytes = (megabytes("MB of meshes on the GPU"), megabytes("MB of textures"));
         (triangles, megabytes, image::open(&out).unwrap().to_rgba8())
     };
-    let (full_triangles, full_mb, full) = run(false);
-    let (lod_triangles, lod_mb, lod) = run(true);
+    let (full_triangles, (full_mb, _), full) = run(false);
+    let (lod_triangles, (lod_mb, maps_mb), lod) = run(true);
     assert!(lod_triangles * 2 < full_triangles, "{lod_triangles} triangles drawn against {full_triangles}");
-    // GPU memory: the chunks drawn and cached, below twice the height map's own bytes (513² floats: 1.05 MB).
+    // GPU memory: the meshes of the chunks drawn and cached below twice the height map's own bytes (513² floats:
+    // 1.05 MB), and the normal maps (visible chunks' only) as much again at most.
     let map_mb = 513.0 * 513.0 * 4.0 / 1e6;
     assert!(lod_mb < full_mb && lod_mb > 0.0, "{lod_mb} MB of meshes against {full_mb}");
-    assert!(lod_mb <= 2.0 * map_mb, "the issue's bound, visible chunks included: {lod_mb} MB");
-    eprintln!("GPU meshes: {lod_mb} MB by LOD, {full_mb} MB in full; the height map is {map_mb:.2} MB");
+    assert!(lod_mb <= 2.0 * map_mb, "the issue's bound: {lod_mb} MB of meshes");
+    assert!(maps_mb > 0.0 && maps_mb <= 2.0 * map_mb, "{maps_mb} MB of normal maps");
+    eprintln!(
+        "GPU: {lod_mb} MB of meshes and {maps_mb} MB of normal maps by LOD, {full_mb} MB in full; the height map is \
+         {map_mb:.2} MB"
+    );
     let sky = *full.get_pixel(0, 0);
     let outline = full.pixels().zip(lod.pixels()).filter(|(a, b)| (**a == sky) != (**b == sky)).count();
     let pixels = 320.0 * 180.0;
@@ -342,6 +352,7 @@ fn level_of_detail_looks_like_the_full_mesh_with_fewer_triangles() {
          {mean:.2}/255, {:.1} % of the pixels more than 8/255 apart",
         differ as f64 / pixels * 100.0
     );
+    assert!(differ as f64 / pixels <= 0.10, "the normal maps keep the shading within 10 % of the pixels");
 }
 
 #[test]

@@ -715,3 +715,55 @@ fn an_unchanged_frame_replays_the_last_one_and_any_change_draws_anew() {
     r.resize(SIZE * 2, SIZE).unwrap();
     assert_eq!(r.render(&mut u, None).unwrap().width(), SIZE * 2);
 }
+
+/// A quad facing +z whose object-space normal map tilts its left half towards +x, lit from +x+z, under `model`'s
+/// shading and turned by `turn` about z: the left and right brightness at a quarter from each side.
+fn normal_mapped_quad(model: ShadeModel, turn: f32) -> (u8, u8) {
+    let (mut u, root) = world();
+    let g = u.add_geometry(
+        GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0])
+            .normals([0.0, 0.0, 1.0].repeat(4))
+            .tex_coords2(vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])
+            .build()
+            .unwrap(),
+    );
+    let encode = |n: Vec3| {
+        let v = n.normalize() * 0.5 + Vec3::splat(0.5);
+        image::Rgba([(v.x * 255.0).round() as u8, (v.y * 255.0).round() as u8, (v.z * 255.0).round() as u8, 255])
+    };
+    let mut img = image::RgbaImage::from_pixel(2, 1, encode(Vec3::Z));
+    img.put_pixel(0, 0, encode(Vec3::new(1.0, 0.0, 1.0)));
+    let mut map = Texture2D::from_image(img).unwrap();
+    (map.mag_filter, map.min_filter) = (appearance::Filter::Nearest, appearance::Filter::Nearest);
+    let app = u.add_appearance(
+        Appearance::new()
+            .with_material(Material { specular: Vec3::ZERO, ..Material::with_diffuse(Vec3::ONE) })
+            .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: model })
+            .with_normal_map(std::sync::Arc::new(map)),
+    );
+    let s = u.new_shape(&[g], Some(app)).unwrap();
+    let tg = u.new_transform_group(Transform3D::rot_z(turn));
+    u.add_child(tg, s).unwrap();
+    u.add_child(root, tg).unwrap();
+    let sun = Light::directional(Vec3::ONE, Vec3::new(-1.0, 0.0, -1.0))
+        .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 10.0).unwrap());
+    let sun = u.new_light(sun).unwrap();
+    u.add_child(root, sun).unwrap();
+    let img = render(&mut u, root);
+    (img.get_pixel(SIZE / 2 - SIZE / 8, SIZE / 2).0[0], img.get_pixel(SIZE / 2 + SIZE / 8, SIZE / 2).0[0])
+}
+
+#[test]
+fn a_normal_map_lights_phong_pixels_by_its_normals_turned_with_the_shape() {
+    // Facing the light (n = (1, 0, 1)/√2): fully lit; the plain +z half at cos 45°.
+    let (left, right) = normal_mapped_quad(ShadeModel::Phong, 0.0);
+    assert!(left > 245 && (170..=190).contains(&right), "{left} {right}");
+    // Turned half a turn about z, the tilted half is on the right and leans away from the light (n·l = 0): the
+    // map's normals are the shape's, turned by its transform.
+    let (left, right) = normal_mapped_quad(ShadeModel::Phong, std::f32::consts::PI);
+    assert!((170..=190).contains(&left) && right < 10, "{left} {right}");
+    // Gouraud lights per vertex: the map is not used, both halves at cos 45°.
+    let (left, right) = normal_mapped_quad(ShadeModel::Gouraud, 0.0);
+    assert!(left.abs_diff(right) <= 1 && (170..=190).contains(&left), "{left} {right}");
+}

@@ -34,6 +34,11 @@ pub struct Appearance {
     pub texture: Option<Arc<Texture2D>>,
     /// How the texture combines.
     pub texture_attributes: Option<TextureAttributes>,
+    /// Our extension (three.js's object-space normal map): per-pixel normals in the shape's local coordinates,
+    /// each texel's RGB holding `(n + 1) / 2`, sampled at the texture coordinates (after the texture transform)
+    /// in place of the interpolated vertex normal wherever lighting is per pixel (Phong shading); the other
+    /// shade models light per vertex or per face and ignore it. Written under `AllowTextureWrite`.
+    pub normal_map: Option<Arc<Texture2D>>,
     pub(crate) capabilities: Capabilities,
     pub(crate) live_users: u32,
     pub(crate) compiled: bool,
@@ -82,6 +87,12 @@ impl Appearance {
         self
     }
 
+    /// Sets the object-space normal map (builder style; see [`normal_map`](Self::normal_map)).
+    pub fn with_normal_map(mut self, t: Arc<Texture2D>) -> Self {
+        self.normal_map = Some(t);
+        self
+    }
+
     /// Sets a capability bit (builder style). Capabilities cannot change once the appearance is live.
     pub fn with_capability(mut self, c: Capability) -> Self {
         self.capabilities.insert(c);
@@ -101,11 +112,12 @@ impl Appearance {
     /// The capabilities needed to turn `self` into `new`: one per component that differs.
     pub(crate) fn capabilities_to_become(&self, new: &Appearance) -> Vec<Capability> {
         let mut need = Vec::new();
-        let tex_same = match (&self.texture, &new.texture) {
+        let same = |a: &Option<Arc<Texture2D>>, b: &Option<Arc<Texture2D>>| match (a, b) {
             (Some(a), Some(b)) => Arc::ptr_eq(a, b) || a == b,
             (None, None) => true,
             _ => false,
         };
+        let tex_same = same(&self.texture, &new.texture) && same(&self.normal_map, &new.normal_map);
         let pairs = [
             (self.material != new.material, Capability::AllowMaterialWrite),
             (self.coloring != new.coloring, Capability::AllowColoringAttributesWrite),

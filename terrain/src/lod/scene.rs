@@ -12,7 +12,7 @@ use glam::{DVec3, Vec3};
 use scenegraph::behavior::wakeup::{WakeupCondition, WakeupCriterion};
 use scenegraph::{
     AppearanceId, Behavior, BehaviorContext, Bounds, Capability, GeometryId, NodeId, ProjectionPolicy, SceneGraphError,
-    VirtualUniverse,
+    Texture2D, VirtualUniverse,
 };
 
 use super::tree::ChunkTree;
@@ -42,11 +42,19 @@ pub struct LodParams {
     /// parent's surface and takes on its own heights as the parent's error, seen from the eye, grows from one to
     /// two times `pixel_error`, in sixteenths, so that a change of level never pops.
     pub morph: bool,
+    /// Normal maps: each chunk carries an object-space normal map of the full grid's vertex normals,
+    /// `normal_maps` texels a sample spacing (a chunk sampling every `s` cells is mapped every
+    /// `max(1, s / normal_maps)` cells), so that with Phong shading a coarse chunk is lit per pixel as the full
+    /// mesh is; 0 for none (the vertex normals alone). 4 by default: 257 × 257 texels at most for 64-cell
+    /// chunks. Leaves, whose vertices are the full grid's, have none. (A colour map was tried and dropped: Java3D's
+    /// MODULATE tints the specular term, which the full mesh's vertex colours do not, and the detail it adds is
+    /// small.)
+    pub normal_maps: usize,
 }
 
 impl Default for LodParams {
     fn default() -> Self {
-        LodParams { chunk: 64, pixel_error: 1.0, cache: 256, morph: true }
+        LodParams { chunk: 64, pixel_error: 1.0, cache: 256, morph: true, normal_maps: 4 }
     }
 }
 
@@ -71,6 +79,8 @@ pub struct LodStats {
 struct Chunk {
     branch: NodeId,
     geometry: GeometryId,
+    /// Its own appearance, holding its normal map (`None`: the terrain's, without one).
+    appearance: Option<AppearanceId>,
     /// Its own coordinates (three floats a vertex) and its vertices' heights on its parent's surface (`None`: the
     /// root, or morphing off).
     own: Vec<f32>,
@@ -256,8 +266,7 @@ impl TerrainLod {
             old.sort_unstable();
             for (_, id) in old.into_iter().take(detached - self.params.cache) {
                 let c = self.chunks.remove(&id).expect("listed");
-                u.delete_subgraph(c.branch).map_err(scene)?;
-                u.remove_geometry(c.geometry).map_err(scene)?;
+                delete(u, c)?;
                 self.stats.evicted += 1;
             }
         }
@@ -270,13 +279,24 @@ impl TerrainLod {
     fn build(&mut self, u: &mut VirtualUniverse, id: u32, frame: u64) -> Result<Chunk> {
         let (lo, hi) = self.range;
         let skirt = self.tree.skirt(id);
-        let g = match &self.colors {
-            VertexColors::Ramp(ramp) => self.tree.geometry(&self.map, id, ramp, lo, hi, skirt)?,
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        let w = self.map.width();
+        let color: Box<dyn Fn(usize, usize, f32) -> Vec3> = match &self.colors {
+            VertexColors::Ramp(ramp) => Box::new(move |_, _, z| ramp.at((z - lo) / span)),
             VertexColors::PerVertex(c) => {
-                let w = self.map.width();
-                let at = |x: usize, y: usize, _| Vec3::from_slice(&c[3 * (y * w + x)..3 * (y * w + x) + 3]);
-                self.tree.geometry_with(&self.map, id, &at, lo, skirt)?
+                Box::new(move |x, y, _| Vec3::from_slice(&c[3 * (y * w + x)..3 * (y * w + x) + 3]))
             }
+        };
+        // A leaf's vertices are the full grid's already.
+        let maps = if self.tree.nodes()[id as usize].step > 1 { self.params.normal_maps } else { 0 };
+        let g = self.tree.geometry_mapped(&self.map, id, &*color, lo, skirt, maps)?;
+        let appearance = if maps > 0 {
+            let normals = self.tree.normal_map(&self.map, id, maps)?;
+            let mut a = u.appearance(self.appearance).map_err(scene)?.clone();
+            a.normal_map = Some(Arc::new(Texture2D::from_image(normals).map_err(scene)?));
+            Some(u.add_appearance(a))
+        } else {
+            None
         };
         let triangles = g.indices().map_or(0, |i| i.len() / 3);
         let parent = if self.params.morph { self.tree.parent_heights(&self.map, id, lo, &g) } else { None };
@@ -288,23 +308,32 @@ impl TerrainLod {
             g.set_capability(Capability::AllowCoordinateWrite).map_err(scene)?;
         }
         let geometry = u.add_geometry(g);
-        let shape = u.new_shape(&[geometry], Some(self.appearance)).map_err(scene)?;
+        let shape = u.new_shape(&[geometry], Some(appearance.unwrap_or(self.appearance))).map_err(scene)?;
         let branch = u.new_branch_group();
         u.set_capability(branch, Capability::AllowDetach).map_err(scene)?;
         u.add_child(branch, shape).map_err(scene)?;
         self.stats.built += 1;
-        Ok(Chunk { branch, geometry, own, parent, morph: 0, triangles, attached: false, used: frame })
+        Ok(Chunk { branch, geometry, appearance, own, parent, morph: 0, triangles, attached: false, used: frame })
     }
 
     /// Deletes every chunk and its geometry (before the terrain is replaced).
     pub fn remove(&mut self, u: &mut VirtualUniverse) -> Result<()> {
         for (_, c) in self.chunks.drain() {
-            u.delete_subgraph(c.branch).map_err(scene)?;
-            u.remove_geometry(c.geometry).map_err(scene)?;
+            delete(u, c)?;
         }
         self.selected.clear();
         Ok(())
     }
+}
+
+/// Deletes a chunk's nodes, geometry and own appearance.
+fn delete(u: &mut VirtualUniverse, c: Chunk) -> Result<()> {
+    u.delete_subgraph(c.branch).map_err(scene)?;
+    u.remove_geometry(c.geometry).map_err(scene)?;
+    if let Some(a) = c.appearance {
+        u.remove_appearance(a).map_err(scene)?;
+    }
+    Ok(())
 }
 
 fn scene(e: SceneGraphError) -> TerrainError {

@@ -245,10 +245,21 @@ impl ChunkTree {
         lo: f32,
         skirt: f32,
     ) -> Result<GeometryArray> {
-        let n = self
-            .nodes
-            .get(id as usize)
-            .ok_or(TerrainError::InvalidParameter { name: "chunk", reason: format!("no node {id}") })?;
+        self.geometry_mapped(map, id, color, lo, skirt, 0)
+    }
+
+    /// [`geometry_with`](Self::geometry_with) with texture coordinates onto the node's
+    /// [`normal_map`](Self::normal_map) of `maps` texels a sample spacing (none for 0).
+    pub fn geometry_mapped(
+        &self,
+        map: &HeightMap,
+        id: u32,
+        color: &dyn Fn(usize, usize, f32) -> Vec3,
+        lo: f32,
+        skirt: f32,
+        maps: usize,
+    ) -> Result<GeometryArray> {
+        let n = self.node(id)?;
         let (xs, ys) = self.sample_grid(n);
         let (cols, rows) = (xs.len(), ys.len());
         let nodata = map.nodata();
@@ -317,7 +328,59 @@ impl ChunkTree {
                 reason: "no triangle has data at all three corners".into(),
             });
         }
-        crate::mesh::indexed_triangles(coords, normals, colors, indices, "chunk")
+        if maps == 0 {
+            return crate::mesh::indexed_triangles(coords, normals, colors, indices, "chunk");
+        }
+        let t = self.texels(n, maps);
+        let uv = coords
+            .chunks_exact(3)
+            .flat_map(|p| {
+                let (x, y) = (p[0] / c - n.x0 as f32, p[2] / c - n.y0 as f32);
+                // Java3D's t grows upwards in the image: row 0 (the node's first row) is at the top.
+                [(x / t.spacing as f32 + 0.5) / t.columns as f32, 1.0 - (y / t.spacing as f32 + 0.5) / t.rows as f32]
+            })
+            .collect();
+        scenegraph::GeometryBuilder::new(scenegraph::Primitive::Triangles)
+            .coordinates(coords)
+            .normals(normals)
+            .colors3(colors)
+            .tex_coords2(uv)
+            .indices(indices)
+            .build()
+            .map_err(|e| TerrainError::InvalidParameter { name: "chunk", reason: e.to_string() })
+    }
+
+    fn node(&self, id: u32) -> Result<&ChunkNode> {
+        self.nodes
+            .get(id as usize)
+            .ok_or(TerrainError::InvalidParameter { name: "chunk", reason: format!("no node {id}") })
+    }
+
+    /// The texel grid of a node's normal map: every `max(1, step / maps)` cells from its first vertex, the last
+    /// texel clamped to the map's edge.
+    fn texels(&self, n: &ChunkNode, maps: usize) -> Texels {
+        let spacing = (n.step / maps.max(1)).max(1);
+        let span = |start: usize, limit: usize| (n.cells.min(limit - start)).div_ceil(spacing) + 1;
+        Texels { spacing, columns: span(n.x0, self.width - 1), rows: span(n.y0, self.height - 1) }
+    }
+
+    /// Node `id`'s normal map, `maps` texels a sample spacing (a node sampling every `s` cells is mapped every
+    /// `max(1, s / maps)` cells of the full grid): the full grid's vertex normals in the map's coordinates
+    /// (RGB = (n + 1) / 2), point-sampled at the texels' vertices, row 0 at the node's first row. With it a coarse
+    /// chunk is lit per pixel as the full mesh is.
+    pub fn normal_map(&self, map: &HeightMap, id: u32, maps: usize) -> Result<image::RgbaImage> {
+        let n = self.node(id)?;
+        let t = self.texels(n, maps);
+        let (w, h) = (t.columns as u32, t.rows as u32);
+        let at = |i: u32, j: u32| {
+            ((n.x0 + i as usize * t.spacing).min(self.width - 1), (n.y0 + j as usize * t.spacing).min(self.height - 1))
+        };
+        let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        Ok(image::RgbaImage::from_fn(w, h, |i, j| {
+            let (x, y) = at(i, j);
+            let v = vertex_normal(map, x, y) * 0.5 + Vec3::splat(0.5);
+            image::Rgba([byte(v.x), byte(v.y), byte(v.z), 255])
+        }))
     }
 
     /// The heights the vertices of `geometry` (node `id`'s, as [`geometry`](Self::geometry) made it) take on the
@@ -380,6 +443,13 @@ impl ChunkTree {
         }
         n.error.max(own).max(0.01 * self.cell)
     }
+}
+
+/// Where a node's surface maps sample the grid.
+struct Texels {
+    spacing: usize,
+    columns: usize,
+    rows: usize,
 }
 
 /// The height at vertex (`x`, `y`) of a sampled cell from (`ax`, `ay`) to (`bx`, `by`) with corner heights
