@@ -59,9 +59,11 @@ pub(crate) struct FragmentWork {
 }
 
 impl FragmentWork {
-    /// The override constants of the shader for this work (`shadowed`: the frame has a shadow map).
-    pub(crate) fn constants(self, shadowed: bool) -> [(&'static str, f64); 6] {
+    /// The override constants of the shader for this work (`shadowed`: the frame has a shadow map; `positional`:
+    /// its lights include a point or spot light).
+    pub(crate) fn constants(self, shadowed: bool, positional: bool) -> [(&'static str, f64); 7] {
         [
+            ("POSITIONAL_LIGHTS", positional as u8 as f64),
             ("NORMAL_MAPPED", self.normal_mapped as u8 as f64),
             ("SHADE_MODEL", self.shade as f64),
             ("LIT", self.lit as u8 as f64),

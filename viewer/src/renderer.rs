@@ -138,6 +138,8 @@ pub struct Renderer {
     /// The sun's shadow map (1 texel while shadows are off), its pass's layout and bind group (the uniforms only).
     shadow: ShadowMap,
     shadows: bool,
+    /// The last frame's lights held a point or spot light (the pipelines are made for it or not).
+    positional_lights: bool,
     shadow_layout: wgpu::PipelineLayout,
     shadow_group: wgpu::BindGroup,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
@@ -330,6 +332,7 @@ impl Renderer {
             texture_layout,
             shadow,
             shadows: false,
+            positional_lights: false,
             shadow_layout,
             shadow_group,
             pipelines: HashMap::new(),
@@ -484,7 +487,7 @@ impl Renderer {
             if key.sprite_scaled {
                 sprite_buffers.push(Some(scale_buffer));
             }
-            let constants = key.fragment.constants(self.shadows);
+            let constants = key.fragment.constants(self.shadows, self.positional_lights);
             let compilation = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
@@ -926,6 +929,13 @@ impl Renderer {
     /// instances in another (both written only in the blocks that changed), texture bind groups reused.
     fn prepare(&mut self, u: &VirtualUniverse, list: DrawList) -> Result<GpuFrame, ViewerError> {
         let DrawList { draws: listed, globals, background, background_image, shadow, .. } = list;
+        // Pipelines leave out the point and spot lights' work while the scene has none.
+        let lights = &globals.lights[..(globals.counts[0] as usize).min(globals.lights.len())];
+        let positional = lights.iter().any(|l| l.position[3] != 0.0);
+        if positional != self.positional_lights {
+            self.positional_lights = positional;
+            self.pipelines.clear();
+        }
         let mut draws = Vec::with_capacity(listed.len());
         for mut d in listed {
             let count = match (d.mesh.0, d.sprite) {

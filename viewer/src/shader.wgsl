@@ -75,6 +75,8 @@ override TEXTURED: bool = false;
 override DISCARDS: bool = false;
 // The frame has a shadow map.
 override SHADOWED: bool = false;
+// The frame's lights include a point or spot light (else every light is directional).
+override POSITIONAL_LIGHTS: bool = true;
 // Phong normals come from the object-space normal map (`normal_map`), turned by `object.normal0..2`.
 override NORMAL_MAPPED: bool = false;
 
@@ -173,7 +175,7 @@ fn lighting(world: vec3<f32>, n_in: vec3<f32>, base: vec4<f32>) -> Lit {
         let light = globals.lights[i];
         var l: vec3<f32>;
         var attenuation = 1.0;
-        if (light.position.w == 0.0) {
+        if (!POSITIONAL_LIGHTS || light.position.w == 0.0) {
             l = normalize(-light.position.xyz);
         } else {
             let d = light.position.xyz - world;
