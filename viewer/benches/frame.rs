@@ -187,14 +187,15 @@ fn main() {
     }
 }
 
-/// The demo terrain by level of detail against its full mesh, at 513², 2049² and 4097² (the full 4097² mesh only
-/// with `LOD_FULL_4097=1`: 800 MB of vertices), frames taking turns (full, LOD, full, …), each frame a tick (the
-/// LOD's choice of chunks) and a render; medians of 5 rounds.
+/// The demo terrain by level of detail against its full mesh, at 513², 2049², 4097² and 16385² (generated from its
+/// seed; the full 4097² mesh only with `LOD_FULL_4097=1`: 800 MB of vertices, none at 16385²), frames taking turns
+/// (full, LOD, full, …), each frame a tick (the LOD's choice of chunks) and a render; medians of 5 rounds; with the
+/// issue's targets (the 513² demo 3× faster than its full mesh, 4097² and 16385² at 5 fps or more).
 fn lod_vs_full(r: &mut Renderer, w: u32, h: u32) {
     println!("  level of detail against the full mesh (one pixel of error at {w}×{h}):");
-    for iterations in [9u32, 11, 12] {
+    for iterations in [9u32, 11, 12, 14] {
         let side = (1usize << iterations) + 1;
-        let full_too = iterations < 12 || std::env::var_os("LOD_FULL_4097").is_some();
+        let full_too = iterations < 12 || (iterations == 12 && std::env::var_os("LOD_FULL_4097").is_some());
         let build = |lod: bool| {
             let mut p = viewer::demo::DemoParams { iterations, lod, ..Default::default() };
             p.water.rain = false;
@@ -227,9 +228,11 @@ fn lod_vs_full(r: &mut Renderer, w: u32, h: u32) {
         match full {
             Some((_, built)) => {
                 let f = median(tf);
+                let target =
+                    if iterations == 9 { format!(" (target 3x: {})", verdict(f / l >= 3.0)) } else { String::new() };
                 println!(
                     "    {side}²: full {:.0} ms/frame ({tris_full} triangles, built in {built:.1} s), LOD {:.0} ms/frame \
-                     ({tris_lod} triangles, built in {:.1} s): {:.2}x faster",
+                     ({tris_lod} triangles, built in {:.1} s): {:.2}x faster{target}",
                     f * 1e3,
                     l * 1e3,
                     lod.1,
@@ -237,11 +240,17 @@ fn lod_vs_full(r: &mut Renderer, w: u32, h: u32) {
                 );
             }
             None => println!(
-                "    {side}²: LOD {:.0} ms/frame ({tris_lod} triangles, {:.1} fps, built in {:.1} s); full mesh not drawn",
+                "    {side}²: LOD {:.0} ms/frame ({tris_lod} triangles, {:.1} fps, target 5 fps: {}, built in {:.1} s); full \
+                 mesh not drawn",
                 l * 1e3,
                 1.0 / l,
+                verdict(l <= 0.2),
                 lod.1
             ),
         }
     }
+}
+
+fn verdict(met: bool) -> &'static str {
+    if met { "met" } else { "not met" }
 }
