@@ -36,6 +36,8 @@ pub(crate) struct PipelineKey {
     pub(crate) sprite_colors: bool,
     /// A point sprite with a scale per point (another instance stream, from a generic vertex attribute).
     pub(crate) sprite_scaled: bool,
+    /// A billboard sprite (spanning the eye's axes) rather than a box or sphere.
+    pub(crate) billboard: bool,
     /// The fragment work the pipeline's shader is specialised for.
     pub(crate) fragment: FragmentWork,
 }
@@ -60,9 +62,10 @@ pub(crate) struct FragmentWork {
 
 impl FragmentWork {
     /// The override constants of the shader for this work (`shadowed`: the frame has a shadow map; `positional`:
-    /// its lights include a point or spot light).
-    pub(crate) fn constants(self, shadowed: bool, positional: bool) -> [(&'static str, f64); 7] {
+    /// its lights include a point or spot light; `billboard`: the draw is a billboard sprite's).
+    pub(crate) fn constants(self, shadowed: bool, positional: bool, billboard: bool) -> [(&'static str, f64); 8] {
         [
+            ("BILLBOARD", billboard as u8 as f64),
             ("POSITIONAL_LIGHTS", positional as u8 as f64),
             ("NORMAL_MAPPED", self.normal_mapped as u8 as f64),
             ("SHADE_MODEL", self.shade as f64),
@@ -505,6 +508,7 @@ fn appearance_uniforms(
         sprite: false,
         sprite_colors: false,
         sprite_scaled: false,
+        billboard: false,
         fragment: FragmentWork {
             shade: shade as u8,
             lit: lit != 0,
@@ -541,7 +545,7 @@ fn sprite_draw(
     // A billboard keeps its side in local units: scaled by the transform's mean scale.
     let scale = glam::Mat3::from_mat4(*world).determinant().abs().cbrt();
     Some(Draw {
-        key: PipelineKey { sprite: true, ..key },
+        key: PipelineKey { sprite: true, billboard: sprite.shape == SpriteShape::Billboard, ..key },
         object: Object { sprite: [sprite.size, shape, scale, 0.0], ..object },
         mesh: (MeshSource::Sprite(sprite.shape), Topology::Triangles),
         texture,

@@ -487,7 +487,7 @@ impl Renderer {
             if key.sprite_scaled {
                 sprite_buffers.push(Some(scale_buffer));
             }
-            let constants = key.fragment.constants(self.shadows, self.positional_lights);
+            let constants = key.fragment.constants(self.shadows, self.positional_lights, key.billboard);
             let compilation = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),
@@ -995,6 +995,7 @@ impl Renderer {
             sprite: false,
             sprite_colors: false,
             sprite_scaled: false,
+            billboard: false,
             fragment: Default::default(),
         };
         if background_image.is_some() {

@@ -75,6 +75,8 @@ override TEXTURED: bool = false;
 override DISCARDS: bool = false;
 // The frame has a shadow map.
 override SHADOWED: bool = false;
+// A billboard sprite (its quad spans the eye's axes) rather than a box or a sphere (`object.sprite.y` = 2).
+override BILLBOARD: bool = false;
 // The frame's lights include a point or spot light (else every light is directional).
 override POSITIONAL_LIGHTS: bool = true;
 // Phong normals come from the object-space normal map (`normal_map`), turned by `object.normal0..2`.
@@ -253,7 +255,7 @@ fn vs_sprite_colored_scaled(
 
 fn sprite_out(in: VertexIn, point: vec3<f32>, scale: f32) -> VertexOut {
     let size = object.sprite.x * scale;
-    if (object.sprite.y > 1.5) {
+    if (BILLBOARD) {
         let centre = (object.model * vec4<f32>(point, 1.0)).xyz;
         let side = size * object.sprite.z;
         let world = centre + side * (in.position.x * globals.cam_right.xyz + in.position.y * globals.cam_up.xyz);
