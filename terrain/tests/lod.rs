@@ -143,6 +143,7 @@ fn lod_scene(
     let ppr = 1280.0 / (2.0 * (view.field_of_view * 0.5).tan());
     u.add_view(view).unwrap();
     let app = u.add_appearance(Appearance::new());
+    u.set_appearance_capability(app, Capability::AllowPolygonAttributesWrite).unwrap();
     let everywhere: Bounds = BoundingSphere::new(Vec3::ZERO, reach).unwrap().into();
     let colors = VertexColors::Ramp(ColorRamp::default());
     let (lod, group, _) = TerrainLod::attach(&mut u, map, tree, colors, app, params, everywhere).unwrap();
@@ -326,6 +327,22 @@ fn coarse_chunks_carry_normal_maps_and_leave_no_appearance_behind() {
     });
     assert_eq!(mapped.len(), selected.iter().filter(|&&id| coarse(id)).count());
     assert_eq!(plain, selected.len() - mapped.len());
+    // The terrain's appearance changes (a panel switching to wireframe): the chunks' own follow, maps kept.
+    let mut base = None;
+    u.for_each_instance(|i| {
+        if let Ok(NodeKind::Shape3D(s)) = u.node_kind(i.node)
+            && u.appearance(s.appearance.unwrap()).unwrap().normal_map.is_none()
+        {
+            base = s.appearance;
+        }
+    });
+    let line = PolygonAttributes { mode: PolygonMode::Line, ..Default::default() };
+    u.update_appearance(base.unwrap(), |a| a.polygon = Some(line)).unwrap();
+    u.tick(1000, &[]).unwrap();
+    for &a in &mapped {
+        let a = u.appearance(a).unwrap();
+        assert!(a.polygon == Some(line) && a.normal_map.is_some(), "{:?}", a.polygon);
+    }
     lod.borrow_mut().remove(&mut u).unwrap();
     assert!(mapped.iter().all(|&a| u.appearance(a).is_err()), "the chunks' appearances went with them");
     let (mut u, _, lod, _, _) = lod_scene(map, tree, LodParams { normal_maps: 0, ..LodParams::default() }, 1e6);

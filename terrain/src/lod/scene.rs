@@ -11,8 +11,8 @@ use std::sync::Arc;
 use glam::{DVec3, Vec3};
 use scenegraph::behavior::wakeup::{WakeupCondition, WakeupCriterion};
 use scenegraph::{
-    AppearanceId, Behavior, BehaviorContext, Bounds, Capability, GeometryId, NodeId, ProjectionPolicy, SceneGraphError,
-    Texture2D, VirtualUniverse,
+    Appearance, AppearanceId, Behavior, BehaviorContext, Bounds, Capability, GeometryId, NodeId, ProjectionPolicy,
+    SceneGraphError, Texture2D, VirtualUniverse,
 };
 
 use super::tree::ChunkTree;
@@ -107,6 +107,8 @@ pub struct TerrainLod {
     viewport: (u32, u32),
     selected: Vec<u32>,
     stats: LodStats,
+    /// The terrain's appearance as the chunks' own appearances last copied it.
+    look: Option<Appearance>,
 }
 
 impl TerrainLod {
@@ -156,6 +158,7 @@ impl TerrainLod {
             viewport: (1280, 720),
             selected: Vec::new(),
             stats: LodStats::default(),
+            look: None,
         }));
         let behavior = u.new_behavior(Box::new(LodBehavior { lod: lod.clone() }), Some(scheduling)).map_err(scene)?;
         // The last scheduling interval: in each frame it runs after the behaviors that move the view.
@@ -192,6 +195,7 @@ impl TerrainLod {
     /// Chooses the chunks for the universe's first view and attaches them (making the missing ones), detaching
     /// the rest; deletes the least recently used detached chunks past the cache budget.
     pub fn update(&mut self, u: &mut VirtualUniverse, frame: u64) -> Result<()> {
+        self.follow_appearance(u)?;
         let Some((_, view)) = u.views().next() else { return Ok(()) };
         let view = view.clone();
         let eye_world = match view.view_platform {
@@ -316,6 +320,26 @@ impl TerrainLod {
         Ok(Chunk { branch, geometry, appearance, own, parent, morph: 0, triangles, attached: false, used: frame })
     }
 
+    /// Copies a change of the terrain's appearance (a panel switching the shade model, the polygon mode, the
+    /// transparency) to the chunks' own appearances, which keep their normal maps.
+    fn follow_appearance(&mut self, u: &mut VirtualUniverse) -> Result<()> {
+        let base = u.appearance(self.appearance).map_err(scene)?;
+        if self.look.as_ref().is_some_and(|l| same_look(l, base)) {
+            return Ok(());
+        }
+        let base = base.clone();
+        for a in self.chunks.values().filter_map(|c| c.appearance) {
+            u.update_appearance(a, |own| {
+                let normal_map = own.normal_map.take();
+                *own = base.clone();
+                own.normal_map = normal_map;
+            })
+            .map_err(scene)?;
+        }
+        self.look = Some(base);
+        Ok(())
+    }
+
     /// Deletes every chunk and its geometry (before the terrain is replaced).
     pub fn remove(&mut self, u: &mut VirtualUniverse) -> Result<()> {
         for (_, c) in self.chunks.drain() {
@@ -324,6 +348,19 @@ impl TerrainLod {
         self.selected.clear();
         Ok(())
     }
+}
+
+/// Whether two appearances draw alike: every component equal, textures the same ones.
+fn same_look(a: &Appearance, b: &Appearance) -> bool {
+    let same = |x: &Option<Arc<Texture2D>>, y: &Option<Arc<Texture2D>>| match (x, y) {
+        (Some(x), Some(y)) => Arc::ptr_eq(x, y),
+        (None, None) => true,
+        _ => false,
+    };
+    (a.material, a.coloring, a.transparency, a.polygon, a.point, a.line, a.rendering, a.texture_attributes)
+        == (b.material, b.coloring, b.transparency, b.polygon, b.point, b.line, b.rendering, b.texture_attributes)
+        && same(&a.texture, &b.texture)
+        && same(&a.normal_map, &b.normal_map)
 }
 
 /// Deletes a chunk's nodes, geometry and own appearance.
