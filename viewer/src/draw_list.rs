@@ -322,7 +322,9 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
                 (PrimitiveClass::Triangles, PolygonMode::Line) | (PrimitiveClass::Lines, _) => Topology::Lines,
                 _ => Topology::Points,
             };
-            let normal_mapped = key.fragment.normal_mapped && topology == Topology::Triangles;
+            // A normal map needs the geometry's texture coordinates to be read at.
+            let normal_mapped =
+                key.fragment.normal_mapped && topology == Topology::Triangles && g.format().tex_coord_sets > 0;
             let fragment = FragmentWork { normal_mapped, ..key.fragment };
             let mut d = Draw {
                 key: PipelineKey { topology, fragment, ..key },

@@ -305,7 +305,9 @@ fn surface(in: VertexOut) -> vec4<f32> {
     if (NORMAL_MAPPED) {
         let t = textureSample(normal_map, tex_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y)).xyz * 2.0 - 1.0;
         let normal_matrix = mat3x3<f32>(object.normal0.xyz, object.normal1.xyz, object.normal2.xyz);
-        return shade(in.world, normal_matrix * t, in.color);
+        // A texel of no direction (grey 128, 128, 128) keeps the interpolated normal.
+        let n = select(in.shading.xyz, normal_matrix * t, dot(t, t) > 1e-4);
+        return shade(in.world, n, in.color);
     }
     return shade(in.world, in.shading.xyz, in.color);
 }

@@ -767,3 +767,34 @@ fn a_normal_map_lights_phong_pixels_by_its_normals_turned_with_the_shape() {
     let (left, right) = normal_mapped_quad(ShadeModel::Gouraud, 0.0);
     assert!(left.abs_diff(right) <= 1 && (170..=190).contains(&left), "{left} {right}");
 }
+
+/// A normal map is read at texture coordinates: a geometry without them keeps its vertex normals, and so does a
+/// texel of no direction (mid-grey).
+#[test]
+fn a_normal_map_needs_texture_coordinates_and_a_direction() {
+    for (coords, texel) in [(false, [218u8, 128, 218, 255]), (true, [128, 128, 128, 255])] {
+        let (mut u, root) = world();
+        let mut b = GeometryBuilder::new(Primitive::Quads)
+            .coordinates(vec![-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0])
+            .normals([0.0, 0.0, 1.0].repeat(4));
+        if coords {
+            b = b.tex_coords2(vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0]);
+        }
+        let g = u.add_geometry(b.build().unwrap());
+        let map = Texture2D::from_image(image::RgbaImage::from_pixel(2, 2, image::Rgba(texel))).unwrap();
+        let app = u.add_appearance(
+            Appearance::new()
+                .with_material(Material { specular: Vec3::ZERO, ..Material::with_diffuse(Vec3::ONE) })
+                .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: ShadeModel::Phong })
+                .with_normal_map(std::sync::Arc::new(map)),
+        );
+        let s = u.new_shape(&[g], Some(app)).unwrap();
+        u.add_child(root, s).unwrap();
+        let sun = Light::directional(Vec3::ONE, Vec3::new(-1.0, 0.0, -1.0))
+            .with_influencing_bounds(BoundingSphere::new(Vec3::ZERO, 10.0).unwrap());
+        let sun = u.new_light(sun).unwrap();
+        u.add_child(root, sun).unwrap();
+        let c = centre(&render(&mut u, root));
+        assert!((170..=190).contains(&c[0]), "texture coordinates {coords}: {c:?}, the vertex normal's cos 45°");
+    }
+}

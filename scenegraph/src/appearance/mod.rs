@@ -37,7 +37,8 @@ pub struct Appearance {
     /// Our extension (three.js's object-space normal map): per-pixel normals in the shape's local coordinates,
     /// each texel's RGB holding `(n + 1) / 2`, sampled at the texture coordinates (after the texture transform)
     /// in place of the interpolated vertex normal wherever lighting is per pixel (Phong shading); the other
-    /// shade models light per vertex or per face and ignore it. Written under `AllowTextureWrite`.
+    /// shade models light per vertex or per face and ignore it, as do geometries without texture coordinates.
+    /// Written under `AllowTextureWrite`.
     pub normal_map: Option<Arc<Texture2D>>,
     pub(crate) capabilities: Capabilities,
     pub(crate) live_users: u32,
