@@ -67,7 +67,7 @@ pub fn terrain_geometry(map: &HeightMap, ramp: &ColorRamp) -> Result<GeometryArr
     let normals: Vec<f32> = normals.iter().flat_map(|n| n.normalize_or(Vec3::Y).to_array()).collect();
     let span = if hi > lo { hi - lo } else { 1.0 };
     let colors: Vec<f32> = map.data().iter().flat_map(|v| ramp.at((v - lo) / span).to_array()).collect();
-    indexed_triangles(coords, normals, colors, indices, "map")
+    indexed_triangles(coords, normals, colors, indices, None, "map")
 }
 
 /// An indexed triangle array of positions, normals and RGB colours (3 floats a vertex each), the builder's refusal
@@ -77,15 +77,15 @@ pub(crate) fn indexed_triangles(
     normals: Vec<f32>,
     colors: Vec<f32>,
     indices: Vec<u32>,
+    tex_coords: Option<Vec<f32>>,
     name: &'static str,
 ) -> Result<GeometryArray> {
-    GeometryBuilder::new(Primitive::Triangles)
-        .coordinates(coords)
-        .normals(normals)
-        .colors3(colors)
-        .indices(indices)
-        .build()
-        .map_err(|e| TerrainError::InvalidParameter { name, reason: e.to_string() })
+    let b = GeometryBuilder::new(Primitive::Triangles).coordinates(coords).normals(normals).colors3(colors);
+    let b = match tex_coords {
+        Some(uv) => b.tex_coords2(uv),
+        None => b,
+    };
+    b.indices(indices).build().map_err(|e| TerrainError::InvalidParameter { name, reason: e.to_string() })
 }
 
 /// Adds the terrain's geometry to the universe and a Shape3D drawing it.

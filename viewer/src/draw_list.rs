@@ -60,18 +60,19 @@ pub(crate) struct FragmentWork {
     pub(crate) normal_mapped: bool,
 }
 
-impl FragmentWork {
-    /// The override constants of the shader for this work (`shadowed`: the frame has a shadow map; `positional`:
-    /// its lights include a point or spot light; `billboard`: the draw is a billboard sprite's).
-    pub(crate) fn constants(self, shadowed: bool, positional: bool, billboard: bool) -> [(&'static str, f64); 8] {
+impl PipelineKey {
+    /// The shader's override constants for a pipeline of this key (`shadowed`: the frame has a shadow map;
+    /// `positional`: its lights include a point or spot light).
+    pub(crate) fn constants(self, shadowed: bool, positional: bool) -> [(&'static str, f64); 8] {
+        let f = self.fragment;
         [
-            ("BILLBOARD", billboard as u8 as f64),
+            ("BILLBOARD", self.billboard as u8 as f64),
             ("POSITIONAL_LIGHTS", positional as u8 as f64),
-            ("NORMAL_MAPPED", self.normal_mapped as u8 as f64),
-            ("SHADE_MODEL", self.shade as f64),
-            ("LIT", self.lit as u8 as f64),
-            ("TEXTURED", self.textured as u8 as f64),
-            ("DISCARDS", self.discards as u8 as f64),
+            ("NORMAL_MAPPED", f.normal_mapped as u8 as f64),
+            ("SHADE_MODEL", f.shade as f64),
+            ("LIT", f.lit as u8 as f64),
+            ("TEXTURED", f.textured as u8 as f64),
+            ("DISCARDS", f.discards as u8 as f64),
             ("SHADOWED", shadowed as u8 as f64),
         ]
     }

@@ -469,7 +469,7 @@ impl Renderer {
             if key.sprite_scaled {
                 sprite_buffers.push(Some(scale_buffer));
             }
-            let constants = key.fragment.constants(self.shadows, self.positional_lights, key.billboard);
+            let constants = key.constants(self.shadows, self.positional_lights);
             let compilation = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             let p = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("shape"),

@@ -63,7 +63,7 @@ struct Object {
     alpha_test: vec4<f32>,
 };
 
-// What a pipeline's fragments do, fixed when the renderer makes it (its `FragmentWork`), so that a rasteriser
+// What a pipeline's shaders do, fixed when the renderer makes it (`PipelineKey::constants`), so that a rasteriser
 // running this shader on the CPU never pays for a branch the draw does not take. The uniforms' flags say the same.
 // The shade model: 0 flat, 1 Gouraud, 2 Phong (`object.flags.x`).
 override SHADE_MODEL: u32 = 2u;

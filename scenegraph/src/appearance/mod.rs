@@ -110,6 +110,12 @@ impl Appearance {
         self.live_users > 0
     }
 
+    /// Whether `other` draws as `self` does: every component equal (textures the same ones), whatever the
+    /// capabilities and users.
+    pub fn draws_like(&self, other: &Appearance) -> bool {
+        self.capabilities_to_become(other).is_empty()
+    }
+
     /// The capabilities needed to turn `self` into `new`: one per component that differs.
     pub(crate) fn capabilities_to_become(&self, new: &Appearance) -> Vec<Capability> {
         let mut need = Vec::new();

@@ -324,7 +324,7 @@ impl TerrainLod {
     /// transparency) to the chunks' own appearances, which keep their normal maps.
     fn follow_appearance(&mut self, u: &mut VirtualUniverse) -> Result<()> {
         let base = u.appearance(self.appearance).map_err(scene)?;
-        if self.look.as_ref().is_some_and(|l| same_look(l, base)) {
+        if self.look.as_ref().is_some_and(|l| l.draws_like(base)) {
             return Ok(());
         }
         let base = base.clone();
@@ -348,19 +348,6 @@ impl TerrainLod {
         self.selected.clear();
         Ok(())
     }
-}
-
-/// Whether two appearances draw alike: every component equal, textures the same ones.
-fn same_look(a: &Appearance, b: &Appearance) -> bool {
-    let same = |x: &Option<Arc<Texture2D>>, y: &Option<Arc<Texture2D>>| match (x, y) {
-        (Some(x), Some(y)) => Arc::ptr_eq(x, y),
-        (None, None) => true,
-        _ => false,
-    };
-    (a.material, a.coloring, a.transparency, a.polygon, a.point, a.line, a.rendering, a.texture_attributes)
-        == (b.material, b.coloring, b.transparency, b.polygon, b.point, b.line, b.rendering, b.texture_attributes)
-        && same(&a.texture, &b.texture)
-        && same(&a.normal_map, &b.normal_map)
 }
 
 /// Deletes a chunk's nodes, geometry and own appearance.

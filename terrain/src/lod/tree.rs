@@ -328,26 +328,19 @@ impl ChunkTree {
                 reason: "no triangle has data at all three corners".into(),
             });
         }
-        if maps == 0 {
-            return crate::mesh::indexed_triangles(coords, normals, colors, indices, "chunk");
-        }
-        let t = self.texels(n, maps);
-        let uv = coords
-            .chunks_exact(3)
-            .flat_map(|p| {
-                let (x, y) = (p[0] / c - n.x0 as f32, p[2] / c - n.y0 as f32);
-                // Java3D's t grows upwards in the image: row 0 (the node's first row) is at the top.
-                [(x / t.spacing as f32 + 0.5) / t.columns as f32, 1.0 - (y / t.spacing as f32 + 0.5) / t.rows as f32]
-            })
-            .collect();
-        scenegraph::GeometryBuilder::new(scenegraph::Primitive::Triangles)
-            .coordinates(coords)
-            .normals(normals)
-            .colors3(colors)
-            .tex_coords2(uv)
-            .indices(indices)
-            .build()
-            .map_err(|e| TerrainError::InvalidParameter { name: "chunk", reason: e.to_string() })
+        let uv = (maps > 0).then(|| {
+            let t = self.texels(n, maps);
+            coords
+                .chunks_exact(3)
+                .flat_map(|p| {
+                    let (x, y) = (p[0] / c - n.x0 as f32, p[2] / c - n.y0 as f32);
+                    // Java3D's t grows upwards in the image: row 0 (the node's first row) is at the top.
+                    let s = (x / t.spacing as f32 + 0.5) / t.columns as f32;
+                    [s, 1.0 - (y / t.spacing as f32 + 0.5) / t.rows as f32]
+                })
+                .collect()
+        });
+        crate::mesh::indexed_triangles(coords, normals, colors, indices, uv, "chunk")
     }
 
     fn node(&self, id: u32) -> Result<&ChunkNode> {
@@ -445,7 +438,7 @@ impl ChunkTree {
     }
 }
 
-/// Where a node's surface maps sample the grid.
+/// Where a node's normal map samples the grid.
 struct Texels {
     spacing: usize,
     columns: usize,
