@@ -354,3 +354,23 @@ fn coarse_chunks_carry_normal_maps_and_leave_no_appearance_behind() {
         }
     });
 }
+
+/// Normal maps past 4096 texels a side (chunk × texels a sample), or of an overflowing size, are refused with a
+/// typed error before anything is allocated.
+#[test]
+fn oversized_normal_maps_are_refused() {
+    let map = generate(&FractalParams::new(5, 1)).unwrap();
+    let tree = ChunkTree::new(&map, 8).unwrap();
+    let white = |_: usize, _: usize, _: f32| Vec3::ONE;
+    for maps in [513, usize::MAX / 4, usize::MAX] {
+        assert!(tree.normal_map(&map, 0, maps).is_err(), "{maps}");
+        assert!(tree.geometry_mapped(&map, 0, &white, 0.0, 0.0, maps).is_err(), "{maps}");
+        let mut u = VirtualUniverse::new();
+        let app = u.add_appearance(Appearance::new());
+        let b: Bounds = BoundingSphere::new(Vec3::ZERO, 1e4).unwrap().into();
+        let p = LodParams { normal_maps: maps, ..LodParams::default() };
+        let colors = VertexColors::Ramp(ColorRamp::default());
+        assert!(TerrainLod::attach(&mut u, map.clone(), tree.clone(), colors, app, p, b).is_err(), "{maps}");
+    }
+    assert!(tree.normal_map(&map, 0, 512).is_ok(), "8 × 512 = 4096 texels a side is the limit");
+}

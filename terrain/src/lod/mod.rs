@@ -24,4 +24,4 @@ mod scene;
 mod tree;
 
 pub use scene::{LodParams, LodStats, TerrainLod, VertexColors};
-pub use tree::{ChunkNode, ChunkTree, vertex_normal};
+pub use tree::{ChunkNode, ChunkTree, MAX_MAP_SIDE, vertex_normal};

@@ -133,6 +133,17 @@ impl TerrainLod {
                 reason: format!("{} colour values for a {}×{} map (3 a vertex)", c.len(), map.width(), map.height()),
             });
         }
+        if tree.chunk().checked_mul(params.normal_maps).is_none_or(|side| side > super::tree::MAX_MAP_SIDE) {
+            return Err(TerrainError::InvalidParameter {
+                name: "normal_maps",
+                reason: format!(
+                    "{} texels a sample of {}-cell chunks is over {} a side",
+                    params.normal_maps,
+                    tree.chunk(),
+                    super::tree::MAX_MAP_SIDE
+                ),
+            });
+        }
         if !(params.pixel_error.is_finite() && params.pixel_error > 0.0) {
             return Err(TerrainError::InvalidParameter {
                 name: "pixel_error",

@@ -328,8 +328,8 @@ impl ChunkTree {
                 reason: "no triangle has data at all three corners".into(),
             });
         }
-        let uv = (maps > 0).then(|| {
-            let t = self.texels(n, maps);
+        let texels = if maps > 0 { Some(self.texels(n, maps)?) } else { None };
+        let uv = texels.map(|t| {
             coords
                 .chunks_exact(3)
                 .flat_map(|p| {
@@ -350,11 +350,17 @@ impl ChunkTree {
     }
 
     /// The texel grid of a node's normal map: every `max(1, step / maps)` cells from its first vertex, the last
-    /// texel clamped to the map's edge.
-    fn texels(&self, n: &ChunkNode, maps: usize) -> Texels {
+    /// texel clamped to the map's edge. Refused past [`MAX_MAP_SIDE`] texels a side (`chunk × maps`).
+    fn texels(&self, n: &ChunkNode, maps: usize) -> Result<Texels> {
+        if self.chunk.checked_mul(maps).is_none_or(|side| side > MAX_MAP_SIDE) {
+            return Err(TerrainError::InvalidParameter {
+                name: "normal_maps",
+                reason: format!("{maps} texels a sample of {}-cell chunks is over {MAX_MAP_SIDE} a side", self.chunk),
+            });
+        }
         let spacing = (n.step / maps.max(1)).max(1);
         let span = |start: usize, limit: usize| (n.cells.min(limit - start)).div_ceil(spacing) + 1;
-        Texels { spacing, columns: span(n.x0, self.width - 1), rows: span(n.y0, self.height - 1) }
+        Ok(Texels { spacing, columns: span(n.x0, self.width - 1), rows: span(n.y0, self.height - 1) })
     }
 
     /// Node `id`'s normal map, `maps` texels a sample spacing (a node sampling every `s` cells is mapped every
@@ -363,7 +369,7 @@ impl ChunkTree {
     /// chunk is lit per pixel as the full mesh is.
     pub fn normal_map(&self, map: &HeightMap, id: u32, maps: usize) -> Result<image::RgbaImage> {
         let n = self.node(id)?;
-        let t = self.texels(n, maps);
+        let t = self.texels(n, maps)?;
         let (w, h) = (t.columns as u32, t.rows as u32);
         let at = |i: u32, j: u32| {
             ((n.x0 + i as usize * t.spacing).min(self.width - 1), (n.y0 + j as usize * t.spacing).min(self.height - 1))
@@ -437,6 +443,10 @@ impl ChunkTree {
         n.error.max(own).max(0.01 * self.cell)
     }
 }
+
+/// The most cells × texels a sample a chunk's normal map may span a side (its texture then has at most 4097 texels
+/// a side, below every adapter's 8192 limit).
+pub const MAX_MAP_SIDE: usize = 4096;
 
 /// Where a node's normal map samples the grid.
 struct Texels {
