@@ -30,7 +30,11 @@ pub struct NeighbourGrid {
     /// radius, 125 around a point, fewer candidates in a dense body).
     split: u8,
     inv_cell: f32,
-    mask: u32,
+    /// How many buckets; with `layers > 0` the buckets number the box's cells, x fastest, then z, then y modulo
+    /// `layers` (the box's own layers when they fit: then one cell a bucket); with `layers == 0` (a box too
+    /// large) the linear number wraps, masked to a power of two.
+    table: u32,
+    layers: u32,
     /// The cell numbered 0 (`reach` below the bounding box's corner), and the bucket strides of z and y.
     origin: [i32; 3],
     stride_z: u32,
@@ -48,17 +52,28 @@ pub struct NeighbourGrid {
     zs: Vec<f32>,
     scratch: Vec<([i32; 3], bool)>,
     /// The bounding box's cells (the selected drops' lowest and highest cell), and whether the table numbers its
-    /// cells without folding (then a bucket holds one cell, and the cell tests of a query inside the box can go).
+    /// cells without folding x and z and folds y by at least a search's layers (then a query inside the box reads
+    /// each row's buckets once, whole, and only cells of its own layers or `layers` apart share them: the distance
+    /// test alone sorts them).
     lo: [i32; 3],
     hi: [i32; 3],
     exact: bool,
 }
 
-/// The integer cell of a coordinate (saturating far outside).
+/// The integer cell of a coordinate (saturating far outside; NaN gives 0). Truncation then a step down for
+/// negative fractions: the same integer as `floor`, without the library call `floor` is on x86-64's baseline.
 #[inline]
 fn cell(v: f32, inv: f32) -> i32 {
-    (v * inv).floor() as i32
+    let t = v * inv;
+    let i = t as i32;
+    i.saturating_sub((t < i as f32) as i32)
 }
+
+/// Sentinel coordinates past the last drop: farther than any search radius from any finite point.
+const FAR: f32 = 1e30;
+
+/// How many sentinels: a read of eight lanes from the last drop's slot stays inside the arrays.
+pub(crate) const PAD: usize = 8;
 
 /// Bits of bucket per radix pass.
 const RADIX_BITS: u32 = 11;
@@ -98,11 +113,21 @@ impl NeighbourGrid {
         self.split as i32 + 1
     }
 
-    /// The bucket of cell `c`: its linear number over the bounding box, masked (wrapping far outside it).
+    /// The bucket of cell `c`: its number over the bounding box (y modulo the table's layers), wrapping far
+    /// outside it; consecutive cells along x have consecutive buckets, modulo the table.
     #[inline]
     fn bucket(&self, c: [i32; 3]) -> u32 {
-        let [x, y, z] = [0, 1, 2].map(|k| c[k].wrapping_sub(self.origin[k]) as u32);
-        x.wrapping_add(z.wrapping_mul(self.stride_z)).wrapping_add(y.wrapping_mul(self.stride_y)) & self.mask
+        let [x, y, z] = [0, 1, 2].map(|k| c[k] as i64 - self.origin[k] as i64);
+        if self.layers == 0 {
+            let [x, y, z] = [x as u32, y as u32, z as u32];
+            return x.wrapping_add(z.wrapping_mul(self.stride_z)).wrapping_add(y.wrapping_mul(self.stride_y))
+                & (self.table - 1);
+        }
+        let layers = self.layers as i64;
+        let y = if (0..layers).contains(&y) { y } else { y.rem_euclid(layers) };
+        let linear = x + z * self.stride_z as i64 + y * self.stride_y as i64;
+        let table = self.table as i64;
+        (if (0..table).contains(&linear) { linear } else { linear.rem_euclid(table) }) as u32
     }
 
     /// Rebuilds the grid over the first `n` positions (3 floats each) for which `select(i)` holds, with cells of
@@ -132,22 +157,32 @@ impl NeighbourGrid {
         }
         let reach = self.reach();
         self.origin = lo.map(|v| v.wrapping_sub(reach));
-        let width = (hi[0].wrapping_sub(lo[0]) as u32).wrapping_add(2 * reach as u32 + 1);
-        let depth = (hi[2].wrapping_sub(lo[2]) as u32).wrapping_add(2 * reach as u32 + 1);
-        self.stride_z = width;
-        self.stride_y = width.wrapping_mul(depth);
-        let layers = (hi[1] as i64 - lo[1] as i64 + 2 * reach as i64 + 1) as u64;
         (self.lo, self.hi) = (lo, hi);
-        // Two buckets a drop, or as many as the box has cells when that is at most sixteen a drop (so that a
-        // body spread over its box keeps the unfolded table, where a query reads whole rows without testing
-        // cells), at most 2²⁴.
-        let volume = (width as u64).saturating_mul(depth as u64).saturating_mul(layers);
-        let mut table = (2 * n).next_power_of_two().max(64);
-        if volume > table as u64 && volume <= 16 * n as u64 && volume <= 1 << 24 {
-            table = (volume as usize).next_power_of_two();
-        }
-        self.mask = table as u32 - 1;
-        self.exact = volume <= table as u64;
+        // The box's extent in cells, with a search's reach on each side.
+        let extent = |k: usize| hi[k] as i64 - lo[k] as i64 + 2 * reach as i64 + 1;
+        let (width, depth, height) = (extent(0), extent(2), extent(1));
+        // As many buckets as the box has cells when that is at most sixteen a drop (so that a body spread over
+        // its box keeps one cell a bucket), else the box's columns with its layers folded to what fits (at least
+        // a search's); a box too wide for that wraps into two buckets a drop.
+        let cap = (16 * n as i64).clamp(64, 1 << 24);
+        let span = 2 * reach as i64 + 1;
+        let columns = width.saturating_mul(depth);
+        let hashed = (2 * n).next_power_of_two().max(64);
+        let (table, layers) = if columns.saturating_mul(height) <= cap {
+            (columns * height, height)
+        } else if columns.saturating_mul(span) <= cap {
+            let layers = cap / columns;
+            (columns * layers, layers)
+        } else {
+            (hashed as i64, 0)
+        };
+        let table = table.max(1) as usize;
+        self.table = table as u32;
+        self.layers = layers as u32;
+        self.exact = layers > 0;
+        // Strides of the folded numbering (only their low bits matter once wrapped).
+        self.stride_z = width as u32;
+        self.stride_y = (width as u32).wrapping_mul(depth as u32);
         // Sort (bucket, drop) by bucket: least-significant-digit radix passes of 11 bits, each a counting sort
         // that writes 2048 sequential streams (a single counting sort over the table would write at random).
         self.keys.clear();
@@ -158,7 +193,7 @@ impl NeighbourGrid {
                 self.keys[last] |= (i as u64) << 32;
             }
         }
-        let bits = table.trailing_zeros();
+        let bits = table.next_power_of_two().trailing_zeros();
         let mut shift = 0;
         while shift < bits {
             radix_pass(&mut self.keys, &mut self.swap, shift);
@@ -182,6 +217,10 @@ impl NeighbourGrid {
             self.ys.push(positions[3 * i + 1]);
             self.zs.push(positions[3 * i + 2]);
         }
+        // Far sentinels past the end, so that eight lanes can be read from any drop's slot.
+        for a in [&mut self.xs, &mut self.ys, &mut self.zs] {
+            a.extend([FAR; PAD]);
+        }
         for b in 0..table {
             self.starts[b + 1] += self.starts[b];
         }
@@ -191,6 +230,12 @@ impl NeighbourGrid {
     /// Calls `f` with every selected drop within `radius` of `p` (`radius` at most the cell size), in a fixed
     /// order; a drop at `p` itself is included.
     pub fn for_each_near(&self, p: Vec3, radius: f32, mut f: impl FnMut(usize)) {
+        self.for_each_near_slot(p, radius, |k| f(self.items[k] as usize));
+    }
+
+    /// As [`NeighbourGrid::for_each_near`], with each drop's slot in bucket order (its index in
+    /// [`NeighbourGrid::slots`]) rather than the drop.
+    pub(crate) fn for_each_near_slot(&self, p: Vec3, radius: f32, mut f: impl FnMut(usize)) {
         if self.items.is_empty() || !p.is_finite() {
             return;
         }
@@ -199,12 +244,12 @@ impl NeighbourGrid {
         let r2 = radius * radius;
         let reach = self.reach();
         let x0 = cx.wrapping_sub(reach);
-        let table = self.mask as usize + 1;
+        let table = self.table as usize;
         if let Some((rows, count)) = self.exact_rows([cx, cy, cz], p, r2) {
             for range in rows.into_iter().take(count) {
                 for k in range {
                     if self.distance_squared(k, p) <= r2 {
-                        f(self.items[k] as usize);
+                        f(k);
                     }
                 }
             }
@@ -230,7 +275,7 @@ impl NeighbourGrid {
                             && (c[0].wrapping_sub(x0) as u32) <= 2 * reach as u32
                             && self.distance_squared(k, p) <= r2
                         {
-                            f(self.items[k] as usize);
+                            f(k);
                         }
                     }
                 }
@@ -250,9 +295,22 @@ impl NeighbourGrid {
     /// where the cells must be tested.
     #[inline]
     fn exact_rows(&self, c: [i32; 3], p: Vec3, r2: f32) -> Option<([std::ops::Range<usize>; 25], usize)> {
+        let mut rows: [std::ops::Range<usize>; 25] = std::array::from_fn(|_| 0..0);
+        let mut count = 0;
+        self.rows(c, p, r2, |a, b| {
+            rows[count] = a..b;
+            count += 1;
+        })
+        .then_some((rows, count))
+    }
+
+    /// Calls `f(start, end)` for each of [`NeighbourGrid::exact_rows`]'s ranges, in the same order; `false`
+    /// (and no call) where the cells must be tested.
+    #[inline]
+    fn rows(&self, c: [i32; 3], p: Vec3, r2: f32, mut f: impl FnMut(usize, usize)) -> bool {
         let inside = (0..3).all(|k| c[k] >= self.lo[k] && c[k] <= self.hi[k]);
         if !(self.exact && inside) {
-            return None;
+            return false;
         }
         let reach = self.reach();
         let x0 = c[0].wrapping_sub(reach);
@@ -268,24 +326,43 @@ impl NeighbourGrid {
             };
             (g - slack).max(0.0)
         };
-        let mut rows: [std::ops::Range<usize>; 25] = std::array::from_fn(|_| 0..0);
-        let mut count = 0;
         let span = 2 * reach as usize + 1;
         let gz: [f32; 5] = std::array::from_fn(|k| gap(p.z, c[2], k as i32 - reach));
-        // Unfolded, a row's first bucket is the corner row's plus whole strides.
-        let corner = self.bucket([x0, c[1].wrapping_sub(reach), c[2].wrapping_sub(reach)]) as usize;
+        // Inside the box a row's first bucket is the corner column's plus whole z strides, plus its layer
+        // (modulo the table's layers) in y strides.
+        let corner = (x0 - self.origin[0]) as usize + (c[2] - reach - self.origin[2]) as usize * self.stride_z as usize;
+        let mut layer = (c[1] - reach - self.origin[1]) as u32 % self.layers;
         for dy in 0..span {
             let gy = gap(p.y, c[1], dy as i32 - reach);
+            let row = corner + layer as usize * self.stride_y as usize;
             for (dz, gz) in gz.iter().enumerate().take(span) {
                 if reach > 1 && gy * gy + gz * gz > r2 * 1.0001 {
                     continue;
                 }
-                let b0 = corner + dz * self.stride_z as usize + dy * self.stride_y as usize;
-                rows[count] = self.starts[b0] as usize..self.starts[b0 + span] as usize;
-                count += 1;
+                let b0 = row + dz * self.stride_z as usize;
+                f(self.starts[b0] as usize, self.starts[b0 + span] as usize);
+            }
+            layer += 1;
+            if layer == self.layers {
+                layer = 0;
             }
         }
-        Some((rows, count))
+        true
+    }
+
+    /// Calls `f(start, end)` for runs of consecutive slots (indices into [`NeighbourGrid::slots`]) that together
+    /// hold every drop within `radius` of `p`, and others; where the table folds or `p` lies outside the drops'
+    /// box, a run of one slot for each drop within `radius` (as [`NeighbourGrid::for_each_near`] finds them).
+    #[inline]
+    pub(crate) fn for_each_run(&self, p: Vec3, radius: f32, mut f: impl FnMut(usize, usize)) {
+        if self.items.is_empty() || !p.is_finite() {
+            return;
+        }
+        let inv = self.inv_cell;
+        let c = [cell(p.x, inv), cell(p.y, inv), cell(p.z, inv)];
+        if !self.rows(c, p, radius * radius, &mut f) {
+            self.for_each_near_slot(p, radius, |k| f(k, k + 1));
+        }
     }
 
     /// Appends to `out` the drops within `r2` (squared) of `p`, as [`NeighbourGrid::for_each_near`] would: inside
@@ -367,6 +444,12 @@ impl NeighbourGrid {
         }
     }
 
+    /// The drops in bucket order and their coordinates, one array a coordinate (each [`PAD`] sentinels longer
+    /// than the drops, far from everything): slot `k` holds drop `items[k]` at `(xs[k], ys[k], zs[k])`.
+    pub(crate) fn slots(&self) -> (&[u32], &[f32], &[f32], &[f32]) {
+        (&self.items, &self.xs, &self.ys, &self.zs)
+    }
+
     /// The selected drops in bucket order: visiting them in this order, neighbouring queries read neighbouring
     /// memory.
     pub fn order(&self) -> &[u32] {
@@ -377,6 +460,17 @@ impl NeighbourGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_are_the_floor() {
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999_999, -2.999_999, 1e9, -1e9, 3e9, -3e9];
+        values.extend([f32::MAX, f32::MIN, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 2147483520.0, -2147483648.0]);
+        values.extend((0..2000).map(|k| (k as f32 - 1000.0) * 0.37));
+        for v in values {
+            assert_eq!(cell(v, 1.0), v.floor() as i32, "{v}");
+            assert_eq!(cell(v, 7.5), (v * 7.5).floor() as i32, "{v} × 7.5");
+        }
+    }
 
     #[test]
     fn finds_exactly_the_drops_within_the_radius() {
@@ -410,6 +504,26 @@ mod tests {
             let want: Vec<usize> =
                 (0..1000).filter(|&j| Vec3::from_slice(&dense[3 * j..3 * j + 3]).distance_squared(p) <= 0.09).collect();
             assert_eq!(got, want, "dense, around {p}");
+        }
+        // A tall column (more layers than fit): x and z numbered exactly, y folded, the same drops.
+        let tall: Vec<f32> =
+            (0..3 * 1000).map(|k| (rng.next_u32() % 1000) as f32 * if k % 3 == 1 { 0.5 } else { 0.001 }).collect();
+        for mut t in [NeighbourGrid::default(), NeighbourGrid::with_half_cells()] {
+            t.build(&tall, 1000, |_| true, 0.3);
+            assert!(t.exact && (t.layers as usize) < 1000, "{} layers", t.layers);
+            for i in 0..1000 {
+                let p = Vec3::from_slice(&tall[3 * i..3 * i + 3]) + Vec3::new(0.0, 0.1 * (i % 4) as f32, 0.0);
+                let mut got = Vec::new();
+                t.for_each_near(p, 0.3, |j| got.push(j));
+                let mut pushed = Vec::new();
+                t.push_near(p, 0.3, &mut pushed);
+                assert_eq!(pushed.iter().map(|j| *j as usize).collect::<Vec<_>>(), got, "the lists' path");
+                got.sort();
+                let want: Vec<usize> = (0..1000)
+                    .filter(|&j| Vec3::from_slice(&tall[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
+                    .collect();
+                assert_eq!(got, want, "tall, around {p}");
+            }
         }
         // Half cells: the same drops, in the wrapping table and the unfolded one.
         for (positions, count) in [(&pos, n), (&dense, 1000)] {

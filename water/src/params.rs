@@ -163,6 +163,9 @@ impl Interaction {
             radius: (quantum.cbrt() / 2.0) as f32,
             iterations: self.iterations,
             gravity: glam::Vec3::ZERO,
+            // Not over-relaxed: this relaxation of positions alone runs every substep, and an over-relaxed
+            // correction overshoots, so the drops it moves never come to rest.
+            over_relaxation: 1.0,
             ..Default::default()
         }
     }
@@ -171,7 +174,12 @@ impl Interaction {
     /// friction on the ground (2 % of the tangential displacement a projection makes: enough to stop a lone
     /// particle rocking in a bowl for ever, too little to jam a body's top: a liquid at rest holds no shear).
     pub fn pool(&self, quantum: f64, g: f32) -> crate::pbf::PbfParams {
-        crate::pbf::PbfParams { gravity: glam::Vec3::new(0.0, -g, 0.0), friction: 0.02, ..self.pbf(quantum) }
+        crate::pbf::PbfParams {
+            gravity: glam::Vec3::new(0.0, -g, 0.0),
+            friction: 0.02,
+            over_relaxation: crate::pbf::PbfParams::default().over_relaxation,
+            ..self.pbf(quantum)
+        }
     }
 }
 

@@ -2,12 +2,19 @@
 //! 2013) on the crate's neighbour grid, with a height field as the boundary. Drops occupy space: they pile up and
 //! settle into a body with a flat top in a pit, the thesis's §2.3 picture it could not draw.
 //!
-//! One step: predict `x* = x + Δt (v + Δt g)`; find each particle's neighbours within the kernel radius h once (the
-//! grid, in a fixed order); then `iterations` Jacobi passes of the density constraint `Cᵢ = ρᵢ/ρ₀ − 1` (poly6
-//! density, spiky gradients, the multiplier `λᵢ = −Cᵢ / (Σₖ|∇ₖCᵢ|² + ε)`, the correction
-//! `Δxᵢ = (1/ρ₀) Σⱼ (λᵢ + λⱼ + s_corr) ∇W`, with the artificial pressure `s_corr = −k (W/W(Δq))ⁿ`), each followed by the
-//! boundary projection; then `v = (x* − x)/Δt` and XSPH viscosity. Passes read the previous iterate only, so results
-//! are bit-identical for any thread count.
+//! One step: predict `x* = x + Δt (v + Δt g)`; then `iterations` Jacobi passes of the density constraint
+//! `Cᵢ = ρᵢ/ρ₀ − 1` (poly6 density, spiky gradients, the multiplier `λᵢ = −Cᵢ / (Σₖ|∇ₖCᵢ|² + ε)`, the correction
+//! `Δxᵢ = (ω/ρ₀) Σⱼ (λᵢ + λⱼ + s_corr) ∇W`, with the artificial pressure `s_corr = −k (W/W(Δq))ⁿ`), each followed by
+//! the boundary projection; then `v = (x* − x)/Δt` and XSPH viscosity. Passes read the previous iterate only, so
+//! results are bit-identical for any thread count.
+//!
+//! Neighbours are found again for every iteration, on the positions it reads (the grid rebuilt, the pairs found
+//! by the `sweep` module); XSPH reads the last iteration's pairs. In a dam break the constraint moves particles by
+//! up to a kernel radius within one step, and lists found once on the predicted positions (as Macklin & Müller do)
+//! miss the pairs it brings them into: the 97 336-particle dam break then ended a second 6.5 % denser than the
+//! rest lattice, where the solver counted 2.8 %. `ω` over-relaxes the Jacobi correction (Macklin et al., *Unified
+//! Particle Physics for Real-Time Applications*, 2014, §4.2): with neighbours found each iteration, three passes
+//! leave that block 3.2 % dense with ω = 1 and 1.4 % with the default 1.4.
 //!
 //! The constraint is unilateral (`Cᵢ = max(ρᵢ/ρ₀ − 1, 0)`): particles resist compression but a free surface does not
 //! pull them together into clumps; `ρ₀` is the poly6 density of a particle inside a cubic lattice of the rest
@@ -39,6 +46,12 @@ use rayon::prelude::*;
 use crate::error::{Result, WaterError, check_positive, check_range};
 use crate::grid_hash::NeighbourGrid;
 
+mod kernels;
+mod sweep;
+
+use kernels::Kernels;
+use sweep::{CHUNK, Pairs};
+
 /// The parameters of the interaction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PbfParams {
@@ -56,6 +69,8 @@ pub struct PbfParams {
     pub s_corr_n: i32,
     /// See `s_corr_k`.
     pub s_corr_dq: f32,
+    /// Over-relaxation ω of the Jacobi correction (1 is Macklin & Müller's PBF; 1 to 1.9, default 1.4).
+    pub over_relaxation: f32,
     /// XSPH viscosity c (0.01).
     pub xsph: f32,
     /// Friction on the ground: the fraction of a projected particle's tangential displacement removed (0 to 1).
@@ -74,6 +89,7 @@ impl Default for PbfParams {
             s_corr_k: 0.1,
             s_corr_n: 4,
             s_corr_dq: 0.2,
+            over_relaxation: 1.4,
             xsph: 0.01,
             friction: 0.1,
             gravity: Vec3::new(0.0, -9.81, 0.0),
@@ -101,6 +117,7 @@ impl PbfParams {
             });
         }
         check_range("pbf s_corr dq", self.s_corr_dq, 0.1, 0.3)?;
+        check_range("pbf over-relaxation", self.over_relaxation, 1.0, 1.9)?;
         check_range("pbf xsph", self.xsph, 0.0, 1.0)?;
         check_range("pbf friction", self.friction, 0.0, 1.0)?;
         if !self.gravity.is_finite() || self.gravity.length() > 1e3 {
@@ -112,67 +129,6 @@ impl PbfParams {
     /// The kernel radius h (m).
     pub fn h(&self) -> f32 {
         self.radius * self.kernel_scale
-    }
-}
-
-/// The poly6 and spiky kernels of radius h.
-#[derive(Clone, Copy, Debug)]
-struct Kernels {
-    h: f32,
-    h2: f32,
-    poly6: f32,
-    spiky: f32,
-}
-
-impl Kernels {
-    fn new(h: f32) -> Self {
-        let pi = std::f32::consts::PI;
-        Self { h, h2: h * h, poly6: 315.0 / (64.0 * pi * h.powi(9)), spiky: -45.0 / (pi * h.powi(6)) }
-    }
-
-    #[inline]
-    fn w(&self, r2: f32) -> f32 {
-        if r2 >= self.h2 {
-            return 0.0;
-        }
-        let d = self.h2 - r2;
-        self.poly6 * d * d * d
-    }
-
-    /// The density a solid half-space adds at height `d` above its surface, and its derivative in `d`: the
-    /// ground counted as the rest lattice continued below it (layers at −r, −3r, …, each of 1/s² particles per
-    /// area, the poly6 kernel integrated over each layer's plane: `(π/4)·poly6·(h² − z²)⁴`).
-    #[inline]
-    fn wall(&self, d: f32, r: f32) -> (f32, f32) {
-        let s = 2.0 * r;
-        let per_area = std::f32::consts::FRAC_PI_4 * self.poly6 / (s * s);
-        let (mut rho, mut slope) = (0.0f32, 0.0f32);
-        let mut y = -r;
-        while d - y < self.h {
-            let z = d - y;
-            let a = self.h2 - z * z;
-            rho += per_area * a * a * a * a;
-            slope += per_area * 4.0 * a * a * a * (-2.0 * z);
-            y -= s;
-        }
-        (rho, slope)
-    }
-
-    /// ∇W at `r` (spiky), pointing from the particle towards the neighbour's side negated: `∇ᵢ W(xᵢ − xⱼ)`.
-    #[inline]
-    fn grad(&self, r: Vec3) -> Vec3 {
-        r * self.grad_factor(r)
-    }
-
-    /// The factor `f` of [`Kernels::grad`] = `r · f` (0 beyond h and at the particle itself).
-    #[inline]
-    fn grad_factor(&self, r: Vec3) -> f32 {
-        let len = r.length();
-        if len >= self.h || len <= 1e-9 * self.h {
-            return 0.0;
-        }
-        let d = self.h - len;
-        self.spiky * d * d / len
     }
 }
 
@@ -192,15 +148,15 @@ pub struct Pbf {
     grid: NeighbourGrid,
     predicted: Vec<Vec3>,
     flat: Vec<f32>,
-    starts: Vec<u32>,
-    neighbours: Vec<u32>,
+    /// Per chunk of the grid's slots, their neighbour pairs; per slot (the grid's order): the multipliers, the
+    /// ground's share of each density and gradient, the positions after a pass, the velocities before XSPH.
+    pairs: Vec<Pairs>,
     lambda: Vec<f32>,
-    delta: Vec<Vec3>,
-    density: Vec<f32>,
-    /// Per neighbour pair of an iteration (in the lists' order): the kernel W and the factor of the gradient,
-    /// `∇W(d) = d · factor`, found by the λ pass and read again by the displacement pass.
-    pair_w: Vec<f32>,
-    pair_grad: Vec<f32>,
+    walls: Vec<(f32, Vec3)>,
+    moved: Vec<Vec3>,
+    velocity: Vec<Vec3>,
+    /// The ground's share of each particle's density at the last step's end.
+    ground_density: Vec<f32>,
 }
 
 impl Pbf {
@@ -241,13 +197,12 @@ impl Pbf {
             grid: NeighbourGrid::with_half_cells(),
             predicted: Vec::new(),
             flat: Vec::new(),
-            starts: Vec::new(),
-            neighbours: Vec::new(),
+            pairs: Vec::new(),
             lambda: Vec::new(),
-            delta: Vec::new(),
-            density: Vec::new(),
-            pair_w: Vec::new(),
-            pair_grad: Vec::new(),
+            walls: Vec::new(),
+            moved: Vec::new(),
+            velocity: Vec::new(),
+            ground_density: Vec::new(),
         })
     }
 
@@ -271,9 +226,22 @@ impl Pbf {
         self.rest_density
     }
 
-    /// The densities of the last step's final positions, relative to ρ₀ (1 at rest inside a body).
+    /// The densities of the last step's final positions, relative to ρ₀ (1 at rest inside a body): each
+    /// particle's neighbours within h found afresh on those positions, the ground's share included.
     pub fn relative_densities(&self) -> Vec<f32> {
-        self.density.iter().map(|d| d / self.rest_density).collect()
+        let q = &self.predicted;
+        let flat: Vec<f32> = q.iter().flat_map(|q| q.to_array()).collect();
+        let mut grid = NeighbourGrid::with_half_cells();
+        grid.build(&flat, q.len(), |_| true, self.kernels.h);
+        let k = self.kernels;
+        (0..q.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut rho = self.ground_density.get(i).copied().unwrap_or(0.0);
+                grid.for_each_near(q[i], k.h, |j| rho += k.w(q[i].distance_squared(q[j])));
+                rho / self.rest_density
+            })
+            .collect()
     }
 
     /// Advances particles `x` with velocities `v` by `dt` seconds. `ground(p)` gives the height of the boundary
@@ -331,18 +299,10 @@ impl Pbf {
             let vi = *vi + p.gravity * dt;
             *xi + vi * dt
         }));
-        let predicted = std::mem::take(&mut self.predicted);
-        let mut predicted: Vec<Vec3> = predicted.par_iter().zip(x.par_iter()).map(|(q, xi)| project(*q, *xi)).collect();
-        // Neighbours within h (themselves included), in the grid's fixed order.
-        let h = self.kernels.h;
-        self.flat.clear();
-        self.flat.extend(predicted.iter().flat_map(|q| q.to_array()));
-        self.grid.build(&self.flat, n, |_| true, h);
-        self.grid.neighbour_lists(&predicted, h, &mut self.starts, &mut self.neighbours);
-        let (starts, nbrs) = (&self.starts, &self.neighbours);
+        let mut predicted = std::mem::take(&mut self.predicted);
+        predicted.par_iter_mut().zip(x.par_iter()).for_each(|(q, xi)| *q = project(*q, *xi));
         let k = self.kernels;
         let (rho0, eps, w_dq, lattice) = (self.rest_density, self.epsilon, self.w_dq, self.lattice);
-        let near = |i: usize| &nbrs[starts[i] as usize..starts[i + 1] as usize];
         // The ground's share of a particle's density and its gradient (the ground as fluid at rest below it), so
         // particles on the ground are not packed tighter than inside the body.
         let wall = |q: Vec3| -> (f32, Vec3) {
@@ -356,129 +316,97 @@ impl Pbf {
             }
         };
         // Macklin's s_corr is a constraint value: as a multiplier it is divided by Σ|∇C|².
-        let (s_corr_scale, inv_w_dq) = (-p.s_corr_k / lattice, 1.0 / w_dq);
+        let s_corr = (-p.s_corr_k / lattice, 1.0 / w_dq, p.s_corr_n);
+        let relax = p.over_relaxation / rho0;
         for _ in 0..p.iterations {
-            // λ from the previous iterate.
-            let q = &predicted;
-            let walls: Vec<(f32, Vec3)> = q.par_iter().map(|qi| wall(*qi)).collect();
-            // Chunks of particles with their pairs' slots, so that the λ pass writes each pair's W and gradient
-            // factor once for the displacement pass.
-            let pairs = nbrs.len();
-            self.pair_w.resize(pairs, 0.0);
-            self.pair_grad.resize(pairs, 0.0);
-            self.lambda.resize(n, 0.0);
-            let mut jobs = Vec::with_capacity(n.div_ceil(PAIR_CHUNK));
-            let (mut ws, mut gs, mut ls) = (&mut self.pair_w[..], &mut self.pair_grad[..], &mut self.lambda[..]);
-            for c0 in (0..n).step_by(PAIR_CHUNK) {
-                let c1 = (c0 + PAIR_CHUNK).min(n);
-                let len = (starts[c1] - starts[c0]) as usize;
-                let (w_here, w_rest) = std::mem::take(&mut ws).split_at_mut(len);
-                let (g_here, g_rest) = std::mem::take(&mut gs).split_at_mut(len);
-                let (l_here, l_rest) = std::mem::take(&mut ls).split_at_mut(c1 - c0);
-                (ws, gs, ls) = (w_rest, g_rest, l_rest);
-                jobs.push((c0, w_here, g_here, l_here));
+            // The grid on this iterate; every sum below reads the particles in its slots.
+            self.rebuild(&predicted);
+            let Self { grid, pairs, lambda, walls, moved, .. } = self;
+            let (items, xs, ys, zs) = grid.slots();
+            let at = |s: usize| Vec3::new(xs[s], ys[s], zs[s]);
+            let m = items.len();
+            let chunks = m.div_ceil(CHUNK);
+            if pairs.len() < chunks {
+                pairs.resize_with(chunks, Pairs::default);
             }
-            jobs.into_par_iter().for_each(|(c0, w_out, g_out, l_out)| {
-                let base = starts[c0] as usize;
-                for (o, lambda) in l_out.iter_mut().enumerate() {
-                    let i = c0 + o;
-                    let (mut rho, mut gi, mut sq) = (walls[i].0, walls[i].1 / rho0, 0.0f32);
-                    let (from, qi) = (starts[i] as usize - base, q[i]);
-                    let slots = w_out[from..].iter_mut().zip(&mut g_out[from..]);
-                    for (&j, (w_slot, g_slot)) in near(i).iter().zip(slots) {
-                        let d = qi - q[j as usize];
-                        let w = k.w(d.length_squared());
-                        let f = k.grad_factor(d);
-                        *w_slot = w;
-                        *g_slot = f;
-                        rho += w;
-                        let g = d * f / rho0;
-                        gi += g;
-                        sq += g.length_squared();
-                    }
+            let pairs = &mut pairs[..chunks];
+            (0..m).into_par_iter().map(|s| wall(at(s))).collect_into_vec(walls);
+            let walls = &*walls;
+            // λ from this iterate, each chunk finding and keeping its pairs.
+            lambda.resize(m, 0.0);
+            pairs.par_iter_mut().zip(lambda.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (pairs, out))| {
+                pairs.c0 = c * CHUNK;
+                sweep::density(grid, &k, pairs, |o, rho, grad, sq| {
+                    let s = c * CHUNK + o;
+                    let (rho, gi) = (rho + walls[s].0, (walls[s].1 + grad) / rho0);
                     let c = (rho / rho0 - 1.0).max(0.0);
-                    *lambda = -c / (sq + gi.length_squared() + eps);
+                    out[o] = -c / (sq / (rho0 * rho0) + gi.length_squared() + eps);
+                });
+            });
+            // The correction (the ground moves nothing: its term carries this particle's multiplier only), then
+            // the boundary.
+            let lambda = &*lambda;
+            moved.resize(m, Vec3::ZERO);
+            pairs.par_iter().zip(moved.par_chunks_mut(CHUNK)).for_each(|(pairs, out)| {
+                for (o, out) in out.iter_mut().enumerate() {
+                    let s = pairs.c0 + o;
+                    let (q, li) = (at(s), lambda[s]);
+                    let dx = walls[s].1 * li + sweep::displacement(grid, pairs.of(o), q, li, lambda, s_corr);
+                    *out = project(q + dx * relax, x[items[s] as usize]);
                 }
             });
-            let lambda = &self.lambda;
-            let (pair_w, pair_grad) = (&self.pair_w, &self.pair_grad);
-            self.delta = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    // The ground moves nothing: its term carries this particle's multiplier only.
-                    let (li, qi) = (lambda[i], q[i]);
-                    let mut dx = walls[i].1 * li;
-                    let from = starts[i] as usize;
-                    for ((&j, &w), &f) in near(i).iter().zip(&pair_w[from..]).zip(&pair_grad[from..]) {
-                        let j = j as usize;
-                        if j == i {
-                            continue;
-                        }
-                        let d = qi - q[j];
-                        let s = s_corr_scale * int_pow(w * inv_w_dq, p.s_corr_n);
-                        dx += d * f * (li + lambda[j] + s);
-                    }
-                    dx / rho0
-                })
-                .collect();
-            let delta = &self.delta;
-            predicted = (0..n).into_par_iter().map(|i| project(q[i] + delta[i], x[i])).collect();
+            for (s, &i) in items.iter().enumerate() {
+                predicted[i as usize] = moved[s];
+            }
         }
-        // Velocities, XSPH viscosity (from the new velocities of the neighbours), positions; final densities.
-        let q = &predicted;
-        let raw: Vec<Vec3> = (0..n).into_par_iter().map(|i| (q[i] - x[i]) / dt).collect();
-        let (visc, density): (Vec<Vec3>, Vec<f32>) = (0..n)
+        // Velocities, then XSPH viscosity from the new velocities of the neighbours, over the last pass's pairs
+        // (in its slots) at the final positions.
+        let Self { grid, pairs, velocity, moved, ground_density, .. } = self;
+        let items = grid.slots().0;
+        let m = items.len();
+        let q = &*moved;
+        (0..m).into_par_iter().map(|s| (q[s] - x[items[s] as usize]) / dt).collect_into_vec(velocity);
+        let velocity = &*velocity;
+        let visc: Vec<(Vec3, f32)> = (0..m)
             .into_par_iter()
-            .map(|i| {
-                let (qi, vi) = (q[i], raw[i]);
-                let (mut dv, mut rho) = (Vec3::ZERO, wall(qi).0);
-                for &j in near(i) {
+            .map(|s| {
+                let (qi, vi) = (q[s], velocity[s]);
+                let (slots, ..) = pairs[s / CHUNK].of(s % CHUNK);
+                let mut dv = Vec3::ZERO;
+                for &j in slots {
                     let j = j as usize;
-                    let w = k.w((qi - q[j]).length_squared());
-                    rho += w;
-                    dv += (raw[j] - vi) * w;
+                    dv += (velocity[j] - vi) * k.w((qi - q[j]).length_squared());
                 }
-                (vi + dv * (p.xsph / rho0), rho)
+                (vi + dv * (p.xsph / rho0), wall(qi).0)
             })
-            .unzip();
-        self.density = density;
+            .collect();
+        // Particles outside the grid (not finite) keep their predicted positions, at rest.
+        ground_density.clear();
+        ground_density.resize(n, 0.0);
         for i in 0..n {
-            x[i] = q[i];
-            v[i] = if visc[i].is_finite() { visc[i] } else { Vec3::ZERO };
+            x[i] = predicted[i];
+            v[i] = Vec3::ZERO;
+        }
+        for (s, &i) in items.iter().enumerate() {
+            let (vel, rho) = visc[s];
+            v[i as usize] = if vel.is_finite() { vel } else { Vec3::ZERO };
+            ground_density[i as usize] = rho;
         }
         self.predicted = predicted;
         Ok(())
     }
-}
 
-/// Particles a job of the λ pass (a fixed size: the split does not depend on the thread count).
-const PAIR_CHUNK: usize = 1024;
-
-/// `x` to the small positive power `n` by multiplications (`powi` with a runtime exponent is a library call).
-#[inline]
-fn int_pow(x: f32, n: i32) -> f32 {
-    match n {
-        4 => {
-            let x2 = x * x;
-            x2 * x2
-        }
-        _ => (1..n).fold(x, |acc, _| acc * x),
+    /// The neighbour grid on positions `q`, cells of half the kernel radius.
+    fn rebuild(&mut self, q: &[Vec3]) {
+        self.flat.clear();
+        self.flat.extend(q.iter().flat_map(|q| q.to_array()));
+        self.grid.build(&self.flat, q.len(), |_| true, self.kernels.h);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn small_powers_by_multiplication_equal_powi() {
-        for n in 1..=8 {
-            for x in [0.0f32, 0.3, 1.0, 1.7] {
-                let (a, b) = (int_pow(x, n), x.powi(n));
-                assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0), "{x}^{n}: {a} against {b}");
-            }
-        }
-    }
 
     #[test]
     fn the_rest_lattice_has_the_rest_density_and_the_kernels_their_shape() {
@@ -496,6 +424,9 @@ mod tests {
             PbfParams { kernel_scale: 1.0, ..Default::default() },
             PbfParams { s_corr_dq: 0.5, ..Default::default() },
             PbfParams { relaxation: -1.0, ..Default::default() },
+            PbfParams { over_relaxation: 0.5, ..Default::default() },
+            PbfParams { over_relaxation: 2.0, ..Default::default() },
+            PbfParams { over_relaxation: f32::NAN, ..Default::default() },
         ] {
             assert!(Pbf::new(bad).is_err(), "{bad:?}");
         }
