@@ -67,12 +67,17 @@ struct Node {
     /// The tree's links ([`NIL`] for none).
     parent: u32,
     children: [u32; 2],
-    /// How many of its own cells (rising) are marked as maybe wet.
+    /// How many of its own cells (rising) are marked as maybe wet, and the height of the next one (−∞ before the
+    /// first marking, +∞ once all are): a level at or below it floods no cell not yet marked.
     marked: u32,
+    next_flood: f32,
     /// Children not full (0 for a pit): its own layer holds water only at 0.
     open: u8,
     flags: u8,
 }
+
+// A node is one cache line.
+const _: () = assert!(std::mem::size_of::<Node>() == 64);
 
 /// The lakes of one map and the water in them.
 #[derive(Clone, Debug)]
@@ -147,6 +152,7 @@ impl Lakes {
                 parent: tree.parent(k).map_or(NIL, |p| p as u32),
                 children: children.map_or([NIL; 2], |c| c.map(|c| c as u32)),
                 marked: 0,
+                next_flood: f32::NEG_INFINITY,
                 open: if children.is_some() { 2 } else { 0 },
                 flags: 0,
             });
@@ -417,6 +423,11 @@ impl Lakes {
     /// a lake ever floods, not a pass over the lake per refresh.
     fn mark(&mut self, n: usize) {
         let Lakes { tree, nodes, maybe_wet, .. } = self;
+        // Most refreshes raise a level by a little: no new own cell below it, the descendants marked already —
+        // answered from the node's own line, without reading the tree.
+        if nodes[n].level <= nodes[n].next_flood && nodes[n].flags & BELOW_MARKED != 0 {
+            return;
+        }
         let mut set = |cells: &[u32]| cells.iter().for_each(|&c| maybe_wet[c as usize / 64] |= 1 << (c % 64));
         let below = tree.own_cells_below(n, nodes[n].level);
         let from = nodes[n].marked as usize;
@@ -424,6 +435,8 @@ impl Lakes {
             set(&tree.own_cells(n)[from..below]);
             nodes[n].marked = below as u32;
         }
+        let marked = nodes[n].marked as usize;
+        nodes[n].next_flood = tree.own_heights(n).get(marked).copied().unwrap_or(f32::INFINITY);
         if nodes[n].flags & BELOW_MARKED != 0 {
             return;
         }
@@ -433,6 +446,7 @@ impl Lakes {
             let own = tree.own_cells(d);
             set(&own[nodes[d].marked as usize..]);
             nodes[d].marked = own.len() as u32;
+            nodes[d].next_flood = f32::INFINITY;
             if nodes[d].flags & BELOW_MARKED == 0 {
                 nodes[d].flags |= BELOW_MARKED;
                 stack.extend(tree.children(d).into_iter().flatten());
