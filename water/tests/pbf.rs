@@ -102,3 +102,36 @@ fn the_same_state_for_one_and_two_threads() {
     let (b, _, _) = settle(2);
     assert!(a.iter().zip(&b).all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)));
 }
+
+/// Hostile positions among ordinary ones — far out, at the float limits, not finite, stacked on one point — give no
+/// panic and no NaN: the ordinary particles still settle, the others keep their place or leave at rest.
+#[test]
+fn hostile_positions_give_no_panic_no_nan_and_no_blast() {
+    let params = PbfParams { radius: 0.02, ..PbfParams::default() };
+    let mut x = block(6, 3, 6, 0.04, 0.05);
+    let ordinary = x.len();
+    x.extend([
+        Vec3::splat(1e30),
+        Vec3::splat(1e30),
+        Vec3::new(f32::MAX, 0.0, f32::MIN),
+        Vec3::new(-3e38, 1e20, 3e38),
+        Vec3::NAN,
+        Vec3::new(0.0, f32::INFINITY, 0.0),
+    ]);
+    x.extend(std::iter::repeat_n(Vec3::new(0.0, 0.3, 0.0), 50));
+    let mut v = vec![Vec3::ZERO; x.len()];
+    let mut pbf = Pbf::new(params).unwrap();
+    for _ in 0..30 {
+        pbf.step(&mut x, &mut v, 1.0 / 60.0, &basin).unwrap();
+    }
+    let finite = |i: usize| x[i].is_finite();
+    assert!((0..ordinary).chain(ordinary + 6..x.len()).all(finite), "the ordinary ones and the stack stay finite");
+    assert!(v.iter().all(|v| v.is_finite()), "no velocity is NaN");
+    // Fifty particles on one point are fifty times the rest density: their neighbours are pushed away, not
+    // thrown (the corrections are bounded), and stay in the basin.
+    let fast = v[..ordinary].iter().map(|v| v.length()).fold(0.0, f32::max);
+    assert!(fast < 5.0, "the fastest ordinary particle moves at {fast} m/s");
+    assert!(x[..ordinary].iter().all(|p| p.y > 0.0 && p.y < 0.5 && p.x.abs().max(p.z.abs()) < HALF + 0.05));
+    let rho = pbf.relative_densities();
+    assert_eq!(rho.len(), x.len());
+}

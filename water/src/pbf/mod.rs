@@ -318,6 +318,11 @@ impl Pbf {
         // Macklin's s_corr is a constraint value: as a multiplier it is divided by Σ|∇C|².
         let s_corr = (-p.s_corr_k / lattice, 1.0 / w_dq, p.s_corr_n);
         let relax = p.over_relaxation / rho0;
+        // No correction moves a particle more than a kernel radius a pass: particles stacked on one point, whose
+        // multipliers are huge, push their neighbours apart rather than throwing them hundreds of metres a second
+        // (a test). The dam break's largest corrections pass half a radius (bounding them there left it 2.1 %
+        // dense instead of 1.4 %), not a whole one.
+        let max_move = k.h;
         for _ in 0..p.iterations {
             // The grid on this iterate; every sum below reads the particles in its slots.
             self.rebuild(&predicted);
@@ -352,7 +357,7 @@ impl Pbf {
                     let s = pairs.c0 + o;
                     let (q, li) = (at(s), lambda[s]);
                     let dx = walls[s].1 * li + sweep::displacement(grid, pairs.of(o), q, li, lambda, s_corr);
-                    *out = project(q + dx * relax, x[items[s] as usize]);
+                    *out = project(q + (dx * relax).clamp_length_max(max_move), x[items[s] as usize]);
                 }
             });
             for (s, &i) in items.iter().enumerate() {
