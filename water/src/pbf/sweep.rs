@@ -1,8 +1,9 @@
 //! PBF's neighbours and pair sums, found on the positions each iteration reads. For a particle, the runs of
-//! consecutive grid slots that hold its neighbours are tested eight at a time (the grid keeps coordinates one array
+//! consecutive grid slots that hold its neighbours are tested four at a time (the grid keeps coordinates one array
 //! an axis, in slot order, padded with far sentinels), and the slots within h are written, in the runs' order, to
-//! its chunk's list; the kernels are then computed on full blocks of eight listed pairs and kept for the
-//! displacement pass, which reads the same pairs.
+//! its chunk's list; the kernels are then computed on full blocks of eight listed pairs (their square roots and
+//! divisions in lanes) and kept for the displacement pass, which reads the same pairs one by one (gathering eight
+//! neighbours into lanes cost more than it saved there).
 //!
 //! Every sum adds in a fixed order (the list's, in fixed lanes, then a fixed reduction), so a result depends only
 //! on the positions, never on the thread count or the chunking.
