@@ -1,4 +1,4 @@
-//! Every parameter of a simulation, validated once into [`WaterError`](crate::WaterError).
+//! Every parameter of a simulation, validated once into [`WaterError`].
 
 use serde::{Deserialize, Serialize};
 

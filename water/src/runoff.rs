@@ -215,7 +215,7 @@ fn plane_piece(ctx: &RunoffContext<'_>, pos: &mut [f32; 3], vel: &mut [f32; 3], 
     true
 }
 
-/// [`plane_piece`] for eight drops at once, in coordinate lanes (`pos[0][k]` is drop `k`'s x): the same operations
+/// `plane_piece` for eight drops at once, in coordinate lanes (`pos[0][k]` is drop `k`'s x): the same operations
 /// in the same order, in SIMD lanes, so each lane's answer and writes are bit for bit the one-drop function's.
 /// Returns which lanes it advanced as bits (bit `k`: drop `k`); the others are left as they were, for the general
 /// step.
