@@ -304,6 +304,30 @@ impl NeighbourGrid {
         .then_some((rows, count))
     }
 
+    /// How far `p` (in cell `c`) is from the rows of cells around it, along y and along z: entry `d` for the cells
+    /// `d − reach` away (0 for its own; with a margin for rounding). A row farther than the radius holds no point
+    /// within it.
+    #[inline]
+    fn row_gaps(&self, c: [i32; 3], p: Vec3) -> ([f32; 5], [f32; 5]) {
+        let reach = self.reach();
+        let size = 1.0 / self.inv_cell;
+        let gap = |v: f32, cell: i32, d: i32| {
+            let slack = 8.0 * f32::EPSILON * (v.abs() + size * (cell.unsigned_abs() as f32 + 3.0));
+            // In i64: a saturated cell (a coordinate far outside i32's cells) must not overflow.
+            let (cell, d) = (cell as i64, d as i64);
+            let g = match d {
+                0 => 0.0,
+                d if d > 0 => (cell + d) as f32 * size - v,
+                d => v - (cell + d + 1) as f32 * size,
+            };
+            (g - slack).max(0.0)
+        };
+        (
+            std::array::from_fn(|k| gap(p.y, c[1], k as i32 - reach)),
+            std::array::from_fn(|k| gap(p.z, c[2], k as i32 - reach)),
+        )
+    }
+
     /// Calls `f(start, end)` for each of [`NeighbourGrid::exact_rows`]'s ranges, in the same order; `false`
     /// (and no call) where the cells must be tested.
     #[inline]
@@ -314,26 +338,13 @@ impl NeighbourGrid {
         }
         let reach = self.reach();
         let x0 = c[0].wrapping_sub(reach);
-        let size = 1.0 / self.inv_cell;
-        // How far `p` is, along one axis, from the cells `d` away (0 for its own; a row farther than the radius,
-        // with a margin for rounding, holds no point within it).
-        let gap = |v: f32, cell: i32, d: i32| {
-            let slack = 8.0 * f32::EPSILON * (v.abs() + size * (cell.unsigned_abs() as f32 + 3.0));
-            let g = match d {
-                0 => 0.0,
-                d if d > 0 => (cell + d) as f32 * size - v,
-                d => v - (cell + d + 1) as f32 * size,
-            };
-            (g - slack).max(0.0)
-        };
         let span = 2 * reach as usize + 1;
-        let gz: [f32; 5] = std::array::from_fn(|k| gap(p.z, c[2], k as i32 - reach));
+        let (gy, gz) = self.row_gaps(c, p);
         // Inside the box a row's first bucket is the corner column's plus whole z strides, plus its layer
         // (modulo the table's layers) in y strides.
         let corner = (x0 - self.origin[0]) as usize + (c[2] - reach - self.origin[2]) as usize * self.stride_z as usize;
         let mut layer = (c[1] - reach - self.origin[1]) as u32 % self.layers;
-        for dy in 0..span {
-            let gy = gap(p.y, c[1], dy as i32 - reach);
+        for gy in gy.iter().take(span) {
             let row = corner + layer as usize * self.stride_y as usize;
             for (dz, gz) in gz.iter().enumerate().take(span) {
                 if reach > 1 && gy * gy + gz * gz > r2 * 1.0001 {
@@ -350,6 +361,55 @@ impl NeighbourGrid {
         true
     }
 
+    /// Where the table wraps (a box too large, `layers == 0`): the rows around cell `c` as runs of their buckets,
+    /// when no two rows share a bucket — then each drop is read once, and those of other cells that share the
+    /// rows' buckets lie farther than the radius (the distance test sorts them out). `false` (and no call) when two
+    /// rows' buckets meet: then the cells must be tested.
+    fn hashed_rows(&self, c: [i32; 3], p: Vec3, r2: f32, mut f: impl FnMut(usize, usize)) -> bool {
+        if self.layers != 0 {
+            return false;
+        }
+        let reach = self.reach();
+        let span = 2 * reach as usize + 1;
+        let table = self.table as usize;
+        let (gy, gz) = self.row_gaps(c, p);
+        let mut first = [0usize; 25];
+        let mut count = 0;
+        for (dy, gy) in gy.iter().enumerate().take(span) {
+            for (dz, gz) in gz.iter().enumerate().take(span) {
+                if reach > 1 && gy * gy + gz * gz > r2 * 1.0001 {
+                    continue;
+                }
+                let row = [
+                    c[0].wrapping_sub(reach),
+                    c[1].wrapping_add(dy as i32 - reach),
+                    c[2].wrapping_add(dz as i32 - reach),
+                ];
+                first[count] = self.bucket(row) as usize;
+                count += 1;
+            }
+        }
+        // The rows' bucket ranges, in rising order, must not meet (nor across the table's end).
+        let mut sorted = first;
+        let sorted = &mut sorted[..count];
+        sorted.sort_unstable();
+        let apart = sorted.windows(2).all(|w| w[1] - w[0] >= span)
+            && sorted.first().zip(sorted.last()).is_none_or(|(a, b)| count < 2 || a + table - b >= span);
+        if !apart || span > table {
+            return false;
+        }
+        for &b0 in &first[..count] {
+            let b1 = b0 + span;
+            if b1 <= table {
+                f(self.starts[b0] as usize, self.starts[b1] as usize);
+            } else {
+                f(self.starts[b0] as usize, self.starts[table] as usize);
+                f(0, self.starts[b1 - table] as usize);
+            }
+        }
+        true
+    }
+
     /// Calls `f(start, end)` for runs of consecutive slots (indices into [`NeighbourGrid::slots`]) that together
     /// hold every drop within `radius` of `p`, and others; where the table folds or `p` lies outside the drops'
     /// box, a run of one slot for each drop within `radius` (as [`NeighbourGrid::for_each_near`] finds them).
@@ -360,7 +420,8 @@ impl NeighbourGrid {
         }
         let inv = self.inv_cell;
         let c = [cell(p.x, inv), cell(p.y, inv), cell(p.z, inv)];
-        if !self.rows(c, p, radius * radius, &mut f) {
+        let r2 = radius * radius;
+        if !self.rows(c, p, r2, &mut f) && !self.hashed_rows(c, p, r2, &mut f) {
             self.for_each_near_slot(p, radius, |k| f(k, k + 1));
         }
     }
@@ -525,6 +586,37 @@ mod tests {
                 assert_eq!(got, want, "tall, around {p}");
             }
         }
+        // Runs (what PBF reads) hold every drop within the radius once, in every kind of table: unfolded, y
+        // folded, and wrapped (drops spread far wider than the cells, where rows' buckets are read whole when
+        // they do not meet).
+        let wide: Vec<f32> =
+            (0..3 * 3000).map(|k| (rng.next_u32() % 100_000) as f32 * if k % 3 == 1 { 0.001 } else { 0.01 }).collect();
+        for (positions, count) in [(&pos, n), (&dense, 1000), (&tall, 1000), (&wide, 3000)] {
+            for mut g in [NeighbourGrid::default(), NeighbourGrid::with_half_cells()] {
+                g.build(positions, count, |i| i % 7 != 0, 0.3);
+                if std::ptr::eq(positions, &wide) {
+                    assert_eq!(g.layers, 0, "a wrapped table");
+                }
+                let (items, xs, ys, zs) = g.slots();
+                for i in (0..count).step_by(3) {
+                    let p = Vec3::from_slice(&positions[3 * i..3 * i + 3]) + Vec3::splat(0.05 * (i % 3) as f32);
+                    let mut got = Vec::new();
+                    g.for_each_run(p, 0.3, |a, b| {
+                        for k in a..b {
+                            if Vec3::new(xs[k], ys[k], zs[k]).distance_squared(p) <= 0.09 {
+                                got.push(items[k] as usize);
+                            }
+                        }
+                    });
+                    got.sort();
+                    let want: Vec<usize> = (0..count)
+                        .filter(|&j| j % 7 != 0)
+                        .filter(|&j| Vec3::from_slice(&positions[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
+                        .collect();
+                    assert_eq!(got, want, "runs around {p}");
+                }
+            }
+        }
         // Half cells: the same drops, in the wrapping table and the unfolded one.
         for (positions, count) in [(&pos, n), (&dense, 1000)] {
             let mut f = NeighbourGrid::with_half_cells();
@@ -548,6 +640,17 @@ mod tests {
         let mut none = 0;
         g.for_each_near(Vec3::new(-1e6, 3.0, 7e5), 0.3, |_| none += 1);
         g.for_each_near(Vec3::NAN, 0.3, |_| none += 1);
+        // Far outside i32's cells (saturated cells): no overflow, in any kind of table.
+        for far in [Vec3::splat(1e30), Vec3::new(f32::MAX, -f32::MAX, 3e38), Vec3::new(-1e30, 0.0, 1e30)] {
+            let mut w = NeighbourGrid::with_half_cells();
+            w.build(&wide, 3000, |_| true, 0.3);
+            for grid in [&g, &w] {
+                grid.for_each_near(far, 0.3, |_| none += 1);
+                let (_, xs, ys, zs) = grid.slots();
+                let near = |k: usize| Vec3::new(xs[k], ys[k], zs[k]).distance_squared(far) <= 0.09;
+                grid.for_each_run(far, 0.3, |a, b| none += (a..b).filter(|&k| near(k)).count());
+            }
+        }
         assert_eq!(none, 0);
         let mut bad = pos.clone();
         bad[0] = f32::NAN;

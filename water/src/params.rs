@@ -164,8 +164,11 @@ impl Interaction {
             iterations: self.iterations,
             gravity: glam::Vec3::ZERO,
             // Not over-relaxed: this relaxation of positions alone runs every substep, and an over-relaxed
-            // correction overshoots, so the drops it moves never come to rest.
+            // correction overshoots, so the drops it moves never come to rest. Neighbours found once a relaxation:
+            // sparse drops a step apart rarely meet new ones within it, and three searches made the rain with
+            // the interaction 1.5× slower.
             over_relaxation: 1.0,
+            search: crate::pbf::NeighbourSearch::OncePerStep,
             ..Default::default()
         }
     }
@@ -178,6 +181,7 @@ impl Interaction {
             gravity: glam::Vec3::new(0.0, -g, 0.0),
             friction: 0.02,
             over_relaxation: crate::pbf::PbfParams::default().over_relaxation,
+            search: crate::pbf::NeighbourSearch::EveryPass,
             ..self.pbf(quantum)
         }
     }

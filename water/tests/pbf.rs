@@ -135,3 +135,28 @@ fn hostile_positions_give_no_panic_no_nan_and_no_blast() {
     let rho = pbf.relative_densities();
     assert_eq!(rho.len(), x.len());
 }
+
+/// Neighbours found before every pass see the pairs the corrections bring together: a block falling onto the
+/// basin ends less compressed than with them found once a step on the predicted positions (Macklin & Müller's
+/// way), by the densities of its final positions.
+#[test]
+fn neighbours_found_every_pass_leave_a_falling_block_less_compressed() {
+    use water::pbf::NeighbourSearch;
+    let run = |search: NeighbourSearch| {
+        let params = PbfParams { radius: 0.02, search, ..PbfParams::default() };
+        let mut x = block(10, 14, 10, 0.04, 0.3);
+        let mut v = vec![Vec3::ZERO; x.len()];
+        let mut pbf = Pbf::new(params).unwrap();
+        let mut worst = 0.0f32;
+        for _ in 0..40 {
+            pbf.step(&mut x, &mut v, 1.0 / 60.0, &basin).unwrap();
+            let rho = pbf.relative_densities();
+            worst = worst.max(rho.iter().map(|r| (r - 1.0).max(0.0)).sum::<f32>() / rho.len() as f32);
+        }
+        assert!(x.iter().all(|p| p.is_finite()));
+        worst
+    };
+    let (every, once) = (run(NeighbourSearch::EveryPass), run(NeighbourSearch::OncePerStep));
+    eprintln!("the worst mean compression over the fall: every pass {every:.4}, once a step {once:.4}");
+    assert!(every < once, "every pass {every}, once a step {once}");
+}

@@ -52,6 +52,18 @@ mod sweep;
 use kernels::Kernels;
 use sweep::{CHUNK, Pairs};
 
+/// When the solver finds each particle's neighbours.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NeighbourSearch {
+    /// Before every constraint pass, on the positions it reads: the pairs a correction brings together count at
+    /// the next pass.
+    #[default]
+    EveryPass,
+    /// Once a step, on the predicted positions, as Macklin & Müller do: a third of the searches, for particles that
+    /// move little within a step (sparse drops on the ground).
+    OncePerStep,
+}
+
 /// The parameters of the interaction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PbfParams {
@@ -71,6 +83,8 @@ pub struct PbfParams {
     pub s_corr_dq: f32,
     /// Over-relaxation ω of the Jacobi correction (1 is Macklin & Müller's PBF; 1 to 1.9, default 1.4).
     pub over_relaxation: f32,
+    /// When each particle's neighbours are found (default: before every pass).
+    pub search: NeighbourSearch,
     /// XSPH viscosity c (0.01).
     pub xsph: f32,
     /// Friction on the ground: the fraction of a projected particle's tangential displacement removed (0 to 1).
@@ -90,6 +104,7 @@ impl Default for PbfParams {
             s_corr_n: 4,
             s_corr_dq: 0.2,
             over_relaxation: 1.4,
+            search: NeighbourSearch::EveryPass,
             xsph: 0.01,
             friction: 0.1,
             gravity: Vec3::new(0.0, -9.81, 0.0),
@@ -154,6 +169,8 @@ pub struct Pbf {
     lambda: Vec<f32>,
     walls: Vec<(f32, Vec3)>,
     moved: Vec<Vec3>,
+    /// With [`NeighbourSearch::OncePerStep`], the positions of a pass after the first in the slots' order.
+    at: [Vec<f32>; 3],
     velocity: Vec<Vec3>,
     /// The ground's share of each particle's density at the last step's end.
     ground_density: Vec<f32>,
@@ -201,6 +218,7 @@ impl Pbf {
             lambda: Vec::new(),
             walls: Vec::new(),
             moved: Vec::new(),
+            at: Default::default(),
             velocity: Vec::new(),
             ground_density: Vec::new(),
         })
@@ -323,11 +341,21 @@ impl Pbf {
         // (a test). The dam break's largest corrections pass half a radius (bounding them there left it 2.1 %
         // dense instead of 1.4 %), not a whole one.
         let max_move = k.h;
-        for _ in 0..p.iterations {
-            // The grid on this iterate; every sum below reads the particles in its slots.
-            self.rebuild(&predicted);
-            let Self { grid, pairs, lambda, walls, moved, .. } = self;
-            let (items, xs, ys, zs) = grid.slots();
+        for pass in 0..p.iterations {
+            // The grid on this iterate, its pairs found afresh; or, once a step, the first pass's pairs and slots
+            // with this iterate's positions.
+            let fresh = pass == 0 || p.search == NeighbourSearch::EveryPass;
+            if fresh {
+                self.rebuild(&predicted);
+            } else {
+                for (a, axis) in self.at.iter_mut().enumerate() {
+                    axis.clear();
+                    axis.extend(self.moved.iter().map(|q| q[a]));
+                }
+            }
+            let Self { grid, pairs, lambda, walls, moved, at: positions, .. } = self;
+            let (items, gx, gy, gz) = grid.slots();
+            let [xs, ys, zs] = if fresh { [gx, gy, gz] } else { positions.each_ref().map(|a| a.as_slice()) };
             let at = |s: usize| Vec3::new(xs[s], ys[s], zs[s]);
             let m = items.len();
             let chunks = m.div_ceil(CHUNK);
@@ -341,7 +369,7 @@ impl Pbf {
             lambda.resize(m, 0.0);
             pairs.par_iter_mut().zip(lambda.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (pairs, out))| {
                 pairs.c0 = c * CHUNK;
-                sweep::density(grid, &k, pairs, |o, rho, grad, sq| {
+                sweep::density(grid, &k, pairs, (fresh, [xs, ys, zs]), |o, rho, grad, sq| {
                     let s = c * CHUNK + o;
                     let (rho, gi) = (rho + walls[s].0, (walls[s].1 + grad) / rho0);
                     let c = (rho / rho0 - 1.0).max(0.0);
@@ -356,7 +384,7 @@ impl Pbf {
                 for (o, out) in out.iter_mut().enumerate() {
                     let s = pairs.c0 + o;
                     let (q, li) = (at(s), lambda[s]);
-                    let dx = walls[s].1 * li + sweep::displacement(grid, pairs.of(o), q, li, lambda, s_corr);
+                    let dx = walls[s].1 * li + sweep::displacement([xs, ys, zs], pairs.of(o), q, li, lambda, s_corr);
                     *out = project(q + (dx * relax).clamp_length_max(max_move), x[items[s] as usize]);
                 }
             });

@@ -111,21 +111,38 @@ fn find(grid: &NeighbourGrid, h: f32, p: Vec3, out: &mut Vec<u32>, mut len: usiz
     len
 }
 
-/// For each slot of chunk `pairs.c0 ..`: finds its neighbours within h, computes and keeps each pair's kernel and
-/// gradient factor, and calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)` (itself included, with no gradient).
-pub(super) fn density(grid: &NeighbourGrid, k: &Kernels, pairs: &mut Pairs, mut f: impl FnMut(usize, f32, Vec3, f32)) {
+/// The particles' positions one array an axis, in the grid's slot order.
+pub(super) type Positions<'a> = [&'a [f32]; 3];
+
+/// For each slot of chunk `pairs.c0 ..`: finds its neighbours within h on the grid's positions (or, with `find`
+/// false, keeps the pairs found last), computes and keeps each pair's kernel and gradient factor at `at`, and
+/// calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)` (itself included, with no gradient).
+pub(super) fn density(
+    grid: &NeighbourGrid,
+    k: &Kernels,
+    pairs: &mut Pairs,
+    (fresh, at): (bool, Positions),
+    mut f: impl FnMut(usize, f32, Vec3, f32),
+) {
     let (items, xs, ys, zs) = grid.slots();
     let c0 = pairs.c0;
     let c1 = (c0 + CHUNK).min(items.len());
-    pairs.starts.clear();
-    pairs.starts.push(0);
+    if fresh {
+        pairs.starts.clear();
+        pairs.starts.push(0);
+    }
     let mut len = 0;
     for s in c0..c1 {
-        let end = find(grid, k.h, Vec3::new(xs[s], ys[s], zs[s]), &mut pairs.slots, len);
-        pairs.room();
-        let (rho, grad, sq) = kernel_sums(grid, k, pairs, s, len..end);
+        let end = if fresh {
+            let end = find(grid, k.h, Vec3::new(xs[s], ys[s], zs[s]), &mut pairs.slots, len);
+            pairs.starts.push(end as u32);
+            pairs.room();
+            end
+        } else {
+            pairs.starts[s - c0 + 1] as usize
+        };
+        let (rho, grad, sq) = kernel_sums(at, k, pairs, s, len..end);
         len = end;
-        pairs.starts.push(len as u32);
         f(s - c0, rho, grad, sq);
     }
 }
@@ -133,13 +150,12 @@ pub(super) fn density(grid: &NeighbourGrid, k: &Kernels, pairs: &mut Pairs, mut 
 /// Slot `s`'s sums over its pairs `range`: `Σ W`, `Σ ∇W`, `Σ |∇W|²`, keeping each pair's `W` and gradient factor.
 #[inline]
 fn kernel_sums(
-    grid: &NeighbourGrid,
+    [xs, ys, zs]: Positions,
     k: &Kernels,
     pairs: &mut Pairs,
     s: usize,
     range: std::ops::Range<usize>,
 ) -> (f32, Vec3, f32) {
-    let (_, xs, ys, zs) = grid.slots();
     let zero = f32x8::ZERO;
     let (h, h2, poly6, spiky) = (f32x8::splat(k.h), f32x8::splat(k.h2), f32x8::splat(k.poly6), f32x8::splat(k.spiky));
     let (iota, tiny) = (f32x8::from(IOTA), f32x8::splat(1e-9 * k.h));
@@ -179,14 +195,13 @@ fn kernel_sums(
 /// multipliers `lambda` in slot order and the artificial pressure `s_corr = scale · (W / W(Δq))ⁿ`.
 #[inline]
 pub(super) fn displacement(
-    grid: &NeighbourGrid,
+    [xs, ys, zs]: Positions,
     pairs: (&[u32], &[f32], &[f32]),
     p: Vec3,
     li: f32,
     lambda: &[f32],
     s_corr: (f32, f32, i32),
 ) -> Vec3 {
-    let (_, xs, ys, zs) = grid.slots();
     let (scale, inv_w_dq, n) = s_corr;
     let mut sum = Vec3::ZERO;
     for ((&j, &w), &f) in pairs.0.iter().zip(pairs.1).zip(pairs.2) {
@@ -231,11 +246,12 @@ mod tests {
             for c0 in (0..m).step_by(CHUNK) {
                 let mut pairs = Pairs { c0, ..Default::default() };
                 let mut sums = Vec::new();
-                density(&grid, &k, &mut pairs, |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
+                let (_, xs, ys, zs) = grid.slots();
+                density(&grid, &k, &mut pairs, (true, [xs, ys, zs]), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
                 for (o, rho, grad, sq) in sums.into_iter().step_by(5) {
                     let s = c0 + o;
                     let p = pts[items[s] as usize];
-                    let dx = displacement(&grid, pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
+                    let dx = displacement([xs, ys, zs], pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
                     let (mut want_rho, mut want_grad, mut want_sq, mut want_dx) =
                         (0.0f64, Vec3::ZERO, 0.0f64, Vec3::ZERO);
                     let mut near = 0;
