@@ -51,13 +51,9 @@ pub struct NeighbourGrid {
     ys: Vec<f32>,
     zs: Vec<f32>,
     scratch: Vec<([i32; 3], bool)>,
-    /// The bounding box's cells (the selected drops' lowest and highest cell), and whether the table numbers its
-    /// cells without folding x and z and folds y by at least a search's layers (then a query inside the box reads
-    /// each row's buckets once, whole, and only cells of its own layers or `layers` apart share them: the distance
-    /// test alone sorts them).
+    /// The bounding box's cells (the selected drops' lowest and highest cell).
     lo: [i32; 3],
     hi: [i32; 3],
-    exact: bool,
 }
 
 /// The integer cell of a coordinate (saturating far outside; NaN gives 0). Truncation then a step down for
@@ -105,6 +101,14 @@ impl NeighbourGrid {
     /// volume of 27 cells of the radius, and skips rows farther than the radius (for dense bodies such as PBF's).
     pub fn with_half_cells() -> Self {
         NeighbourGrid { split: 1, ..Default::default() }
+    }
+
+    /// Whether the table numbers the box's cells without folding x and z, and folds y by at least a search's
+    /// layers: then a query inside the box reads each row's buckets once, whole, and only cells `layers` apart
+    /// share them (the distance test alone sorts those out).
+    #[inline]
+    fn exact(&self) -> bool {
+        self.layers > 0
     }
 
     /// How many cells a search reaches on each side of its own.
@@ -167,19 +171,17 @@ impl NeighbourGrid {
         let cap = (16 * n as i64).clamp(64, 1 << 24);
         let span = 2 * reach as i64 + 1;
         let columns = width.saturating_mul(depth);
-        let hashed = (2 * n).next_power_of_two().max(64);
         let (table, layers) = if columns.saturating_mul(height) <= cap {
             (columns * height, height)
         } else if columns.saturating_mul(span) <= cap {
             let layers = cap / columns;
             (columns * layers, layers)
         } else {
-            (hashed as i64, 0)
+            ((2 * n).next_power_of_two().max(64) as i64, 0)
         };
         let table = table.max(1) as usize;
         self.table = table as u32;
         self.layers = layers as u32;
-        self.exact = layers > 0;
         // Strides of the folded numbering (only their low bits matter once wrapped).
         self.stride_z = width as u32;
         self.stride_y = (width as u32).wrapping_mul(depth as u32);
@@ -333,7 +335,7 @@ impl NeighbourGrid {
     #[inline]
     fn rows(&self, c: [i32; 3], p: Vec3, r2: f32, mut f: impl FnMut(usize, usize)) -> bool {
         let inside = (0..3).all(|k| c[k] >= self.lo[k] && c[k] <= self.hi[k]);
-        if !(self.exact && inside) {
+        if !(self.exact() && inside) {
             return false;
         }
         let reach = self.reach();
@@ -556,7 +558,7 @@ mod tests {
         let dense: Vec<f32> = (0..3 * 1000).map(|_| (rng.next_u32() % 1000) as f32 * 0.001).collect();
         let mut d = NeighbourGrid::default();
         d.build(&dense, 1000, |_| true, 0.3);
-        assert!(d.exact);
+        assert!(d.exact());
         for i in 0..1000 {
             let p = Vec3::from_slice(&dense[3 * (i % 1000)..3 * (i % 1000) + 3]) + Vec3::splat((i / 500) as f32 * 0.2);
             let mut got = Vec::new();
@@ -571,7 +573,7 @@ mod tests {
             (0..3 * 1000).map(|k| (rng.next_u32() % 1000) as f32 * if k % 3 == 1 { 0.5 } else { 0.001 }).collect();
         for mut t in [NeighbourGrid::default(), NeighbourGrid::with_half_cells()] {
             t.build(&tall, 1000, |_| true, 0.3);
-            assert!(t.exact && (t.layers as usize) < 1000, "{} layers", t.layers);
+            assert!(t.exact() && (t.layers as usize) < 1000, "{} layers", t.layers);
             for i in 0..1000 {
                 let p = Vec3::from_slice(&tall[3 * i..3 * i + 3]) + Vec3::new(0.0, 0.1 * (i % 4) as f32, 0.0);
                 let mut got = Vec::new();
