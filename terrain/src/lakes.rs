@@ -344,6 +344,40 @@ impl LakeTree {
         self.own_heights(n).partition_point(|&z| z < level)
     }
 
+    /// [`LakeTree::own_cells_below`] searched out from `from` (galloping, then halving): the same count, in steps
+    /// of the distance to it rather than of the node's size — for a level that moved a little since the count
+    /// `from` was found.
+    pub fn own_cells_below_from(&self, n: usize, level: f32, from: usize) -> usize {
+        let hs = self.own_heights(n);
+        let from = from.min(hs.len());
+        if from == hs.len() || hs[from] >= level {
+            // At or below `from`: out from it downwards.
+            let mut step = 1;
+            let mut lo = 0;
+            let mut hi = from;
+            while step <= from {
+                if hs[from - step] < level {
+                    lo = from - step + 1;
+                    break;
+                }
+                hi = from - step;
+                step *= 2;
+            }
+            return lo + hs[lo..hi].partition_point(|&z| z < level);
+        }
+        let mut step = 1;
+        let (mut lo, mut hi) = (from + 1, hs.len());
+        while from + step < hs.len() {
+            if hs[from + step] >= level {
+                hi = from + step;
+                break;
+            }
+            lo = from + step + 1;
+            step *= 2;
+        }
+        lo + hs[lo..hi].partition_point(|&z| z < level)
+    }
+
     /// The sum of node `n`'s first `k` own heights (`k` up to their number).
     #[inline]
     fn own_sum_to(&self, n: usize, k: usize) -> f64 {
@@ -615,6 +649,23 @@ mod tests {
             .map(|i| (l - map.data()[i]) as f64)
             .sum::<f64>()
             * t.cell_area()
+    }
+
+    #[test]
+    fn counting_out_from_a_start_gives_the_full_search_count() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        // Ties (heights in quarter metres) and nodes of many sizes.
+        let data = (0..40 * 40).map(|_| (rng.next_u32() % 24) as f32 * 0.25).collect();
+        let t = LakeTree::new(&HeightMap::new(40, 40, data, 1.0).unwrap());
+        for n in 0..t.len() {
+            let len = t.own_heights(n).len();
+            for _ in 0..8 {
+                let level = (rng.next_u32() % 30) as f32 * 0.25 - 0.5 + (rng.next_u32() % 2) as f32 * 0.1;
+                let from = rng.next_u32() as usize % (len + 2);
+                assert_eq!(t.own_cells_below_from(n, level, from), t.own_cells_below(n, level), "node {n}");
+            }
+        }
     }
 
     #[test]

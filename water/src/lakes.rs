@@ -30,6 +30,7 @@ use std::sync::Arc;
 use terrain::lakes::{LakeTree, LevelPiece};
 
 use crate::error::{Result, WaterError};
+use crate::prefetch::prefetch;
 
 /// No shortcut yet.
 const NO_JUMP: u32 = u32::MAX;
@@ -40,13 +41,12 @@ const BATCH: usize = 32;
 /// No node (a root's parent, a pit's children).
 const NIL: u32 = u32::MAX;
 
-/// Node flags: full, its own layer holds water, listed for the next refresh, listed as a top in a refresh.
+/// Node flags: full, its own layer holds water, listed for the next refresh.
 const FULL: u8 = 1;
 const WET: u8 = 2;
 const TOUCHED: u8 = 4;
-const LISTED: u8 = 8;
 /// All of the node's descendants' cells are marked as maybe wet.
-const BELOW_MARKED: u8 = 16;
+const BELOW_MARKED: u8 = 8;
 
 /// One node's water and links, in one cache line: a pour or a refresh reads a line a node it passes.
 #[derive(Clone, Copy, Debug)]
@@ -79,14 +79,25 @@ struct Node {
 // A node is one cache line.
 const _: () = assert!(std::mem::size_of::<Node>() == 64);
 
+/// A level piece aligned to a cache line, so that reading one ahead fetches all of it (unaligned, most pieces
+/// straddled two lines and the second was missed after the read-ahead).
+#[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
+struct Piece(LevelPiece);
+
+const _: () = assert!(std::mem::size_of::<Piece>() == 64);
+
 /// The lakes of one map and the water in them.
 #[derive(Clone, Debug)]
 pub struct Lakes {
     tree: Arc<LakeTree>,
     quantum: f64,
     nodes: Vec<Node>,
-    /// Per node, the piece of its volume–level function its level was last found in.
-    pieces: Vec<LevelPiece>,
+    /// Per node, the piece of its volume–level function its level was last found in, one cache line each.
+    pieces: Vec<Piece>,
+    /// A bit a node: listed as a top in the refresh under way (each top is levelled once), and the list comes out
+    /// in node order by a scan of these words rather than a sort when it is long.
+    listed: Vec<u64>,
     path: Vec<u32>,
     stored: u64,
     off_map: u64,
@@ -160,7 +171,8 @@ impl Lakes {
         Lakes {
             quantum,
             nodes,
-            pieces: vec![LevelPiece::EMPTY; n],
+            pieces: vec![Piece(LevelPiece::EMPTY); n],
+            listed: vec![0; n.div_ceil(64)],
             path: Vec::new(),
             stored: 0,
             off_map: 0,
@@ -302,12 +314,11 @@ impl Lakes {
     /// left the map.
     pub fn pour_many(&mut self, pours: &[(usize, u64)]) -> u64 {
         let mut out = 0;
-        for group in pours.chunks(BATCH) {
-            let warm: u64 = group.iter().filter_map(|&(pit, _)| self.nodes.get(pit)).map(|n| n.own).sum();
-            std::hint::black_box(warm);
-            for &(pit, quanta) in group {
-                out += self.pour(pit, quanta);
+        for (i, &(pit, quanta)) in pours.iter().enumerate() {
+            if let Some(node) = pours.get(i + BATCH).and_then(|&(ahead, _)| self.nodes.get(ahead)) {
+                prefetch(node);
             }
+            out += self.pour(pit, quanta);
         }
         out
     }
@@ -344,42 +355,57 @@ impl Lakes {
     }
 
     /// Brings levels and the flooded cells up to date with the water poured since the last call; returns the lake
-    /// nodes whose level changed.
+    /// nodes whose level changed, in node order.
     pub fn refresh(&mut self) -> Vec<usize> {
         let mut tops: Vec<usize> = Vec::new();
-        for i in 0..self.touched.len() {
-            let k = self.touched[i] as usize;
-            self.nodes[k].flags &= !TOUCHED;
-            // From the lake it belonged to, up through layers merged since.
-            let mut t = self.find(k);
-            while self.full(t) {
-                let p = self.nodes[t].parent;
-                if p == NIL || !self.merged(p as usize) {
-                    break;
-                }
-                for c in self.nodes[p as usize].children {
-                    self.nodes[c as usize].up = p;
-                }
-                t = p as usize;
-            }
-            self.nodes[k].up = t as u32;
-            let f = &mut self.nodes[t].flags;
-            if *f & LISTED == 0 {
-                *f |= LISTED;
-                tops.push(t);
-            }
-        }
-        self.touched.clear();
-        // In groups, each stage's reads done for the whole group first so that their cache misses overlap: the
-        // level from the piece of the volume–level function found last time when the water is still in it, else
-        // (the tree's data read ahead) searched from where the last search ended.
+        let touched = std::mem::take(&mut self.touched);
+        let mut group_tops = [0u32; BATCH];
         let mut missed = [0u32; BATCH];
-        for group in tops.chunks(BATCH) {
-            std::hint::black_box(group.iter().map(|&t| self.pieces[t].max_volume()).sum::<f64>());
+        // In groups, each stage's reads done for the whole group first so that their cache misses overlap, and a
+        // group's lakes levelled while their lines are still in cache.
+        // Most touched nodes are their own lake: their line and their last piece are what a group reads, asked
+        // for a group ahead.
+        let ask = |lakes: &Lakes, group: &[u32]| {
+            for &k in group {
+                prefetch(&lakes.nodes[k as usize]);
+                prefetch(&lakes.pieces[k as usize]);
+            }
+        };
+        ask(self, &touched[..touched.len().min(BATCH)]);
+        for (g, group) in touched.chunks(BATCH).enumerate() {
+            ask(self, touched.get((g + 1) * BATCH..).map_or(&[], |next| &next[..next.len().min(BATCH)]));
+            let mut new_tops = 0;
+            for &k in group {
+                let k = k as usize;
+                self.nodes[k].flags &= !TOUCHED;
+                // From the lake it belonged to, up through layers merged since.
+                let mut t = self.find(k);
+                while self.full(t) {
+                    let p = self.nodes[t].parent;
+                    if p == NIL || !self.merged(p as usize) {
+                        break;
+                    }
+                    for c in self.nodes[p as usize].children {
+                        self.nodes[c as usize].up = p;
+                    }
+                    t = p as usize;
+                }
+                self.nodes[k].up = t as u32;
+                let bit = &mut self.listed[t / 64];
+                if *bit >> (t % 64) & 1 == 0 {
+                    *bit |= 1 << (t % 64);
+                    tops.push(t);
+                    group_tops[new_tops] = t as u32;
+                    new_tops += 1;
+                }
+            }
+            // The level from the piece of the volume–level function found last time when the water is still in
+            // it, else (the tree's data read ahead) searched from where the last search ended.
             let mut misses = 0;
-            for &t in group {
+            for &t in &group_tops[..new_tops] {
+                let t = t as usize;
                 let volume = self.water(t) as f64 * self.quantum;
-                match self.pieces[t].level(volume) {
+                match self.pieces[t].0.level(volume) {
                     Some(l) => self.set_level(t, l),
                     None => {
                         missed[misses] = t as u32;
@@ -398,13 +424,29 @@ impl Lakes {
                     self.tree.start_level(t)
                 } else {
                     let piece = self.tree.level_piece(t, volume, &mut self.nodes[t].cursor);
-                    self.pieces[t] = piece;
+                    self.pieces[t] = Piece(piece);
                     piece.level(volume).expect("a piece holds the volume it was found for")
                 };
                 self.set_level(t, l);
             }
         }
-        tops.sort_unstable();
+        self.touched = touched;
+        self.touched.clear();
+        // In node order: a scan of the listed bits where that is cheaper than a sort (a word a 64 nodes against
+        // about a dozen steps a top).
+        if tops.len() * 16 >= self.listed.len() {
+            tops.clear();
+            for (w, word) in self.listed.iter_mut().enumerate() {
+                let mut b = std::mem::take(word);
+                while b != 0 {
+                    tops.push(w * 64 + b.trailing_zeros() as usize);
+                    b &= b - 1;
+                }
+            }
+        } else {
+            tops.iter().for_each(|&t| self.listed[t / 64] = 0);
+            tops.sort_unstable();
+        }
         tops
     }
 
@@ -412,7 +454,6 @@ impl Lakes {
     #[inline]
     fn set_level(&mut self, n: usize, l: f32) {
         let node = &mut self.nodes[n];
-        node.flags &= !LISTED;
         node.level = if node.flags & FULL != 0 { self.tree.end_level(n) } else { l };
         self.level_bound = self.level_bound.max(node.level);
         self.mark(n);
@@ -429,7 +470,7 @@ impl Lakes {
             return;
         }
         let mut set = |cells: &[u32]| cells.iter().for_each(|&c| maybe_wet[c as usize / 64] |= 1 << (c % 64));
-        let below = tree.own_cells_below(n, nodes[n].level);
+        let below = tree.own_cells_below_from(n, nodes[n].level, nodes[n].marked as usize);
         let from = nodes[n].marked as usize;
         if below > from {
             set(&tree.own_cells(n)[from..below]);

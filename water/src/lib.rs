@@ -42,6 +42,7 @@ pub mod merge;
 pub mod params;
 pub mod pbf;
 pub mod pits;
+pub(crate) mod prefetch;
 pub mod runoff;
 pub mod scenario;
 pub mod scene;
