@@ -322,7 +322,7 @@ fn run(cli: Cli) -> Result<String> {
                 }
                 None => None,
             };
-            let steps = (seconds / dt).round().max(1.0) as u64;
+            let steps = water::scenario::steps_for(seconds as f64, dt)?;
             let mut step_seconds = 0.0;
             // Real progress: simulated time against the run's, with the live drops (drawn a few times a second;
             // indicatif hides it when standard error is not a terminal, so scripts see only the last line).
@@ -535,7 +535,7 @@ fn run(cli: Cli) -> Result<String> {
             Wind { velocity: w, ..Wind::default() }.validate()?;
             let c = water::fall::FallConstants::new(vt, g, dt);
             let (mut v, mut y) = ([0.0f32; 3], 0.0f64);
-            let steps = (seconds / dt).round().max(1.0) as usize;
+            let steps = water::scenario::steps_for(seconds as f64, dt)?;
             let mut out = String::from("t_s v_down_m_s closed_v fallen_m closed_fallen vx vz\n");
             let every = (steps / 10).max(1);
             for k in 1..=steps {

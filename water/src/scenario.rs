@@ -3,7 +3,7 @@
 
 use terrain::HeightMap;
 
-use crate::error::Result;
+use crate::error::{Result, WaterError};
 use crate::params::{RunoffModel, WaterParams};
 use crate::sim::Simulation;
 use crate::stats::EventKind;
@@ -56,6 +56,30 @@ pub fn closed_form_exit(
     }
 }
 
+/// The most steps one run may take: 10⁸ (a million simulated seconds at 60 steps a second is 6 × 10⁷).
+pub const MAX_STEPS: u64 = 100_000_000;
+
+/// The number of steps of `dt` nearest to `seconds` (at least one), or a typed error when `dt` is not a positive
+/// time or the count passes [`MAX_STEPS`] (a run that would not end).
+///
+/// ```
+/// assert_eq!(water::scenario::steps_for(1.0, 0.25).unwrap(), 4);
+/// assert!(water::scenario::steps_for(1.0, 1e-12).is_err());
+/// ```
+pub fn steps_for(seconds: f64, dt: f32) -> Result<u64> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(WaterError::InvalidParameter { name: "dt", reason: format!("{dt} is not a positive time") });
+    }
+    let steps = (seconds / dt as f64).round().max(1.0);
+    if !(steps <= MAX_STEPS as f64) {
+        return Err(WaterError::InvalidParameter {
+            name: "dt",
+            reason: format!("{seconds} s in steps of {dt} s is more than {MAX_STEPS} steps"),
+        });
+    }
+    Ok(steps as u64)
+}
+
 /// Simulates one drop released at (x0, z0) — at rest on the plane, or `drop_height` above it — and returns the
 /// simulated time at which it leaves the map (`None` if it is still there after `max_seconds`), and its exit speed.
 pub fn simulate_exit(
@@ -77,8 +101,7 @@ pub fn simulate_exit(
             sim.place_drop(&mut pos, [x0, y, z0], [0.0; 3], false, 1)?
         }
     };
-    let steps = (max_seconds / dt).ceil() as usize;
-    for _ in 0..steps {
+    for _ in 0..steps_for(max_seconds as f64, dt)? {
         sim.step(&mut pos, dt)?;
         if let Some(e) = sim.events().iter().find(|e| e.kind == EventKind::Leave) {
             return Ok(Some((e.time, e.speed)));

@@ -96,6 +96,11 @@ fn the_cli_exits_2_with_one_line_on_bad_input() {
         &["plane", "--alpha-x", "30", "--mu", "-1"],
         &["fall", "--diameter", "9"],
         &["fall", "--dt", "0"],
+        // Steps so small the run would not end: more than 10⁸ of them.
+        &["fall", "--seconds", "1e4", "--dt", "1e-9"],
+        &["plane", "--alpha-x", "30", "--mu", "0.1", "--dt", "1e-12"],
+        &["table42", "--dt", "1e-9"],
+        &["rain", DEM, "--dt", "1e-12"],
         &["rain", "/nonexistent/map.png"],
         &["rain", "x.png", "--lakes"],
         &["rain"],
