@@ -495,6 +495,22 @@ impl LakeTree {
         self.heights[k] as f64 + self.prefix[k]
     }
 
+    /// Node `n`'s entry in the tree's table of nodes: what a level search or a count of its cells reads first.
+    /// For reading ahead (a prefetch hint) only: the value is opaque.
+    #[inline]
+    pub fn level_entry(&self, n: usize) -> &impl Sized {
+        &self.ranges[n]
+    }
+
+    /// Node `n`'s own cell `k` (rising): its height, the prefix sum of the heights below it and its raster index, as
+    /// references to read ahead what a level search from `k` reads; `None` past its cells.
+    #[inline]
+    pub fn level_cell(&self, n: usize, k: usize) -> Option<(&f32, &f64, &u32)> {
+        let r = &self.ranges[n];
+        (k < r.len as usize)
+            .then(|| (&self.heights[r.offset + k], &self.prefix[r.offset + k], &self.cells[r.offset + k]))
+    }
+
     /// The pit whose basin holds `cell` (a raster index), `None` for nodata.
     pub fn basin(&self, cell: usize) -> Option<usize> {
         let l = *self.tree.labels.get(cell)?;

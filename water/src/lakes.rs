@@ -95,9 +95,12 @@ pub struct Lakes {
     nodes: Vec<Node>,
     /// Per node, the piece of its volume–level function its level was last found in, one cache line each.
     pieces: Vec<Piece>,
-    /// A bit a node: listed as a top in the refresh under way (each top is levelled once), and the list comes out
-    /// in node order by a scan of these words rather than a sort when it is long.
+    /// A bit a node: its level changed since the last refresh (the nodes are in `changed` too); the refresh's list
+    /// comes out in node order by a scan of these words rather than a sort when it is long.
     listed: Vec<u64>,
+    changed: Vec<u32>,
+    /// A bit a node: levelled by the refresh under way (each top once).
+    levelled: Vec<u64>,
     path: Vec<u32>,
     stored: u64,
     off_map: u64,
@@ -173,6 +176,8 @@ impl Lakes {
             nodes,
             pieces: vec![Piece(LevelPiece::EMPTY); n],
             listed: vec![0; n.div_ceil(64)],
+            changed: Vec::new(),
+            levelled: vec![0; n.div_ceil(64)],
             path: Vec::new(),
             stored: 0,
             off_map: 0,
@@ -254,7 +259,18 @@ impl Lakes {
         }
     }
 
+    /// Lists node `n` among those whose level changed since the last refresh.
+    #[inline]
+    fn list(&mut self, n: usize) {
+        let bit = &mut self.listed[n / 64];
+        if *bit >> (n % 64) & 1 == 0 {
+            *bit |= 1 << (n % 64);
+            self.changed.push(n as u32);
+        }
+    }
+
     /// Pours `quanta` into pit `pit` (its lake, or on over its saddles). Returns the quanta that left the map.
+    /// The lake it raises may be levelled at once; [`Lakes::refresh`] brings every level up to date.
     pub fn pour(&mut self, pit: usize, quanta: u64) -> u64 {
         let mut q = quanta;
         let mut n = pit;
@@ -276,13 +292,26 @@ impl Lakes {
                     self.wet.push(n as u32);
                 }
                 let now_full = node.own == node.own_cap;
+                let own_lake = node.up as usize == n;
                 self.stored += t;
                 q -= t;
-                self.touch(n);
-                if now_full {
-                    self.set_full(n, true);
-                }
                 dest = n as u32;
+                if now_full {
+                    self.touch(n);
+                    self.set_full(n, true);
+                    continue;
+                }
+                // Most pours raise a lake that is its own node within the piece of its volume–level function found
+                // last: levelled at once, while the node's line and its piece's are in cache. The rest wait for
+                // the refresh.
+                let volume = self.water(n) as f64 * self.quantum;
+                match self.pieces[n].0.level(volume) {
+                    Some(l) if own_lake && t > 0 => {
+                        self.set_level(n, l);
+                        self.list(n);
+                    }
+                    _ => self.touch(n),
+                }
                 continue;
             }
             // `n` is full: over its saddle (by the shortcut if one is known).
@@ -315,8 +344,11 @@ impl Lakes {
     pub fn pour_many(&mut self, pours: &[(usize, u64)]) -> u64 {
         let mut out = 0;
         for (i, &(pit, quanta)) in pours.iter().enumerate() {
-            if let Some(node) = pours.get(i + BATCH).and_then(|&(ahead, _)| self.nodes.get(ahead)) {
+            if let Some(&(ahead, _)) = pours.get(i + BATCH)
+                && let (Some(node), Some(piece)) = (self.nodes.get(ahead), self.pieces.get(ahead))
+            {
                 prefetch(node);
+                prefetch(piece);
             }
             out += self.pour(pit, quanta);
         }
@@ -357,85 +389,49 @@ impl Lakes {
     /// Brings levels and the flooded cells up to date with the water poured since the last call; returns the lake
     /// nodes whose level changed, in node order.
     pub fn refresh(&mut self) -> Vec<usize> {
-        let mut tops: Vec<usize> = Vec::new();
+        let mut levelled: Vec<u32> = Vec::new();
         let touched = std::mem::take(&mut self.touched);
-        let mut group_tops = [0u32; BATCH];
-        let mut missed = [0u32; BATCH];
-        // In groups, each stage's reads done for the whole group first so that their cache misses overlap, and a
-        // group's lakes levelled while their lines are still in cache.
-        // Most touched nodes are their own lake: their line and their last piece are what a group reads, asked
-        // for a group ahead.
-        let ask = |lakes: &Lakes, group: &[u32]| {
-            for &k in group {
-                prefetch(&lakes.nodes[k as usize]);
-                prefetch(&lakes.pieces[k as usize]);
+        // Each touched node's lines asked for ahead of its turn, in two stages: two groups ahead its node, its last
+        // piece and its entry in the tree; a group ahead (those in cache by then) the tree's cells where a level
+        // search and a marking of flooded cells would start.
+        touched.iter().take(2 * BATCH).for_each(|&k| self.ask_node(k as usize));
+        for i in 0..touched.len() {
+            if let Some(&k) = touched.get(i + 2 * BATCH) {
+                self.ask_node(k as usize);
             }
-        };
-        ask(self, &touched[..touched.len().min(BATCH)]);
-        for (g, group) in touched.chunks(BATCH).enumerate() {
-            ask(self, touched.get((g + 1) * BATCH..).map_or(&[], |next| &next[..next.len().min(BATCH)]));
-            let mut new_tops = 0;
-            for &k in group {
-                let k = k as usize;
-                self.nodes[k].flags &= !TOUCHED;
-                // From the lake it belonged to, up through layers merged since.
-                let mut t = self.find(k);
-                while self.full(t) {
-                    let p = self.nodes[t].parent;
-                    if p == NIL || !self.merged(p as usize) {
-                        break;
-                    }
-                    for c in self.nodes[p as usize].children {
-                        self.nodes[c as usize].up = p;
-                    }
-                    t = p as usize;
-                }
-                self.nodes[k].up = t as u32;
-                let bit = &mut self.listed[t / 64];
-                if *bit >> (t % 64) & 1 == 0 {
-                    *bit |= 1 << (t % 64);
-                    tops.push(t);
-                    group_tops[new_tops] = t as u32;
-                    new_tops += 1;
-                }
+            if let Some(&k) = touched.get(i + BATCH) {
+                self.ask_cells(k as usize);
             }
-            // The level from the piece of the volume–level function found last time when the water is still in
-            // it, else (the tree's data read ahead) searched from where the last search ended.
-            let mut misses = 0;
-            for &t in &group_tops[..new_tops] {
-                let t = t as usize;
-                let volume = self.water(t) as f64 * self.quantum;
-                match self.pieces[t].0.level(volume) {
-                    Some(l) => self.set_level(t, l),
-                    None => {
-                        missed[misses] = t as u32;
-                        misses += 1;
-                    }
+            let k = touched[i] as usize;
+            self.nodes[k].flags &= !TOUCHED;
+            // From the lake it belonged to, up through layers merged since.
+            let mut t = self.find(k);
+            while self.full(t) {
+                let p = self.nodes[t].parent;
+                if p == NIL || !self.merged(p as usize) {
+                    break;
                 }
+                for c in self.nodes[p as usize].children {
+                    self.nodes[c as usize].up = p;
+                }
+                t = p as usize;
             }
-            let missed = &missed[..misses];
-            let warm: f64 =
-                missed.iter().map(|&t| self.tree.touch_level(t as usize, self.nodes[t as usize].cursor)).sum();
-            std::hint::black_box(warm);
-            for &t in missed {
-                let t = t as usize;
-                let volume = self.water(t) as f64 * self.quantum;
-                let l = if volume.is_nan() || volume <= 0.0 {
-                    self.tree.start_level(t)
-                } else {
-                    let piece = self.tree.level_piece(t, volume, &mut self.nodes[t].cursor);
-                    self.pieces[t] = Piece(piece);
-                    piece.level(volume).expect("a piece holds the volume it was found for")
-                };
-                self.set_level(t, l);
+            self.nodes[k].up = t as u32;
+            let bit = &mut self.levelled[t / 64];
+            if *bit >> (t % 64) & 1 == 0 {
+                *bit |= 1 << (t % 64);
+                levelled.push(t as u32);
+                self.list(t);
+                self.level(t);
             }
         }
         self.touched = touched;
         self.touched.clear();
+        levelled.iter().for_each(|&t| self.levelled[t as usize / 64] = 0);
         // In node order: a scan of the listed bits where that is cheaper than a sort (a word a 64 nodes against
         // about a dozen steps a top).
-        if tops.len() * 16 >= self.listed.len() {
-            tops.clear();
+        let mut tops: Vec<usize> = Vec::with_capacity(self.changed.len());
+        if self.changed.len() * 16 >= self.listed.len() {
             for (w, word) in self.listed.iter_mut().enumerate() {
                 let mut b = std::mem::take(word);
                 while b != 0 {
@@ -444,13 +440,53 @@ impl Lakes {
                 }
             }
         } else {
+            tops.extend(self.changed.iter().map(|&t| t as usize));
             tops.iter().for_each(|&t| self.listed[t / 64] = 0);
             tops.sort_unstable();
         }
+        self.changed.clear();
         tops
     }
 
-    /// Sets top node `n`'s level after a refresh: `l`, or its end when full.
+    /// Levels top node `n` for its water: from the piece of its volume–level function found last time when the
+    /// water is still in it, else searched from where the last search ended.
+    fn level(&mut self, n: usize) {
+        let volume = self.water(n) as f64 * self.quantum;
+        let l = match self.pieces[n].0.level(volume) {
+            Some(l) => l,
+            None if volume.is_nan() || volume <= 0.0 => self.tree.start_level(n),
+            None => {
+                let piece = self.tree.level_piece(n, volume, &mut self.nodes[n].cursor);
+                self.pieces[n] = Piece(piece);
+                piece.level(volume).expect("a piece holds the volume it was found for")
+            }
+        };
+        self.set_level(n, l);
+    }
+
+    /// Asks for node `n`'s line, its last piece and its entry in the tree (a prefetch hint).
+    #[inline]
+    fn ask_node(&self, n: usize) {
+        prefetch(&self.nodes[n]);
+        prefetch(&self.pieces[n]);
+        prefetch(self.tree.level_entry(n));
+    }
+
+    /// Asks for the tree's cells of node `n` where its next level search and marking start (its line and entry in
+    /// the tree should be in cache).
+    #[inline]
+    fn ask_cells(&self, n: usize) {
+        let node = &self.nodes[n];
+        if let Some((h, p, _)) = self.tree.level_cell(n, node.cursor as usize) {
+            prefetch(h);
+            prefetch(p);
+        }
+        if let Some((_, _, c)) = self.tree.level_cell(n, node.marked as usize) {
+            prefetch(c);
+        }
+    }
+
+    /// Sets top node `n`'s level: `l`, or its end when full.
     #[inline]
     fn set_level(&mut self, n: usize, l: f32) {
         let node = &mut self.nodes[n];
@@ -874,6 +910,34 @@ mod tests {
                 }
             }
             assert!(lakes.evaporated() > 0);
+        }
+    }
+
+    #[test]
+    fn a_refresh_lists_every_lake_whose_level_changed_once_in_order() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (w, h) = (16, 14);
+        let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
+        let tree = Arc::new(LakeTree::new(&HeightMap::new(w, h, data, 1.0).unwrap()));
+        let mut lakes = Lakes::new(tree.clone(), 0.001);
+        let levels = |l: &Lakes| l.lakes().into_iter().map(|k| (k.node, k.level)).collect::<Vec<_>>();
+        let mut before = levels(&lakes);
+        for _ in 0..300 {
+            // Pours that mostly stay within a level piece (levelled as they are poured) and some that fill pits.
+            for _ in 0..1 + rng.next_u32() % 6 {
+                let q = if rng.next_u32() % 5 == 0 { 500 } else { 1 + (rng.next_u32() % 20) as u64 };
+                lakes.pour(rng.next_u32() as usize % tree.pits(), q);
+            }
+            let listed = lakes.refresh();
+            assert!(listed.windows(2).all(|p| p[0] < p[1]), "in node order, once each: {listed:?}");
+            let after = levels(&lakes);
+            for &(node, level) in &after {
+                if !before.contains(&(node, level)) {
+                    assert!(listed.contains(&node), "lake {node} changed to {level} unlisted: {listed:?}");
+                }
+            }
+            before = after;
         }
     }
 

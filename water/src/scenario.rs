@@ -60,7 +60,7 @@ pub fn closed_form_exit(
 pub const MAX_STEPS: u64 = 100_000_000;
 
 /// The number of steps of `dt` nearest to `seconds` (at least one), or a typed error when `dt` is not a positive
-/// time or the count passes [`MAX_STEPS`] (a run that would not end).
+/// time, `seconds` not a finite duration, or the count passes [`MAX_STEPS`] (a run that would not end).
 ///
 /// ```
 /// assert_eq!(water::scenario::steps_for(1.0, 0.25).unwrap(), 4);
@@ -70,8 +70,11 @@ pub fn steps_for(seconds: f64, dt: f32) -> Result<u64> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(WaterError::InvalidParameter { name: "dt", reason: format!("{dt} is not a positive time") });
     }
+    if !(seconds.is_finite() && seconds >= 0.0) {
+        return Err(WaterError::InvalidParameter { name: "seconds", reason: format!("{seconds} is not a duration") });
+    }
     let steps = (seconds / dt as f64).round().max(1.0);
-    if !(steps <= MAX_STEPS as f64) {
+    if steps > MAX_STEPS as f64 {
         return Err(WaterError::InvalidParameter {
             name: "dt",
             reason: format!("{seconds} s in steps of {dt} s is more than {MAX_STEPS} steps"),
