@@ -27,6 +27,8 @@
 
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
 use terrain::lakes::{LakeTree, LevelPiece};
 
 use crate::error::{Result, WaterError};
@@ -168,13 +170,29 @@ impl Lakes {
                 marked: 0,
                 next_flood: f32::NEG_INFINITY,
                 open: if children.is_some() { 2 } else { 0 },
-                flags: 0,
+                // A pit has no descendants to mark.
+                flags: if children.is_some() { 0 } else { BELOW_MARKED },
             });
+        }
+        // Each pit's first piece of its volume–level function, the one its first quantum lies in, found here in
+        // one pass along the tree's cells (in node order) rather than by a scattered search at its first pour.
+        let mut pieces = vec![Piece(LevelPiece::EMPTY); n];
+        let pits = tree.pits().min(n);
+        let first: Vec<(Piece, u32)> = (0..pits)
+            .into_par_iter()
+            .map(|k| {
+                let mut cursor = 0;
+                (Piece(tree.level_piece(k, quantum, &mut cursor)), cursor)
+            })
+            .collect();
+        for (k, (piece, cursor)) in first.into_iter().enumerate() {
+            pieces[k] = piece;
+            nodes[k].cursor = cursor;
         }
         Lakes {
             quantum,
             nodes,
-            pieces: vec![Piece(LevelPiece::EMPTY); n],
+            pieces,
             listed: vec![0; n.div_ceil(64)],
             changed: Vec::new(),
             levelled: vec![0; n.div_ceil(64)],
@@ -304,9 +322,10 @@ impl Lakes {
                 // Most pours raise a lake that is its own node within the piece of its volume–level function found
                 // last: levelled at once, while the node's line and its piece's are in cache. The rest wait for
                 // the refresh.
+                // A level that floods a cell not yet marked waits too: the refresh reads those cells ahead.
                 let volume = self.water(n) as f64 * self.quantum;
                 match self.pieces[n].0.level(volume) {
-                    Some(l) if own_lake && t > 0 => {
+                    Some(l) if own_lake && t > 0 && l <= self.nodes[n].next_flood => {
                         self.set_level(n, l);
                         self.list(n);
                     }
