@@ -280,6 +280,7 @@ impl LakeTree {
     }
 
     /// The number of nodes (pits first, then merges in rising level).
+    #[inline]
     pub fn len(&self) -> usize {
         self.ranges.len()
     }
@@ -290,6 +291,7 @@ impl LakeTree {
     }
 
     /// The number of pits (regional minima).
+    #[inline]
     pub fn pits(&self) -> usize {
         self.tree.minima.len()
     }
@@ -305,11 +307,13 @@ impl LakeTree {
     }
 
     /// Node `n`'s parent.
+    #[inline]
     pub fn parent(&self, n: usize) -> Option<usize> {
         self.tree.parent[n]
     }
 
     /// Node `n`'s children (`None` for a pit).
+    #[inline]
     pub fn children(&self, n: usize) -> Option<[usize; 2]> {
         match self.tree.nodes[n] {
             MergeNode::Merge { children, .. } => Some(children),
@@ -318,28 +322,33 @@ impl LakeTree {
     }
 
     /// The level node `n`'s own lake starts at: a pit's bottom, a merge's saddle.
+    #[inline]
     pub fn start_level(&self, n: usize) -> f32 {
         self.ranges[n].start
     }
 
     /// The level at which node `n` is full: its parent's merge level, or a root's spill level.
+    #[inline]
     pub fn end_level(&self, n: usize) -> f32 {
         self.ranges[n].end
     }
 
     /// Node `n`'s own cells (raster indices), in rising height.
+    #[inline]
     pub fn own_cells(&self, n: usize) -> &[u32] {
         let r = &self.ranges[n];
         &self.cells[r.offset..r.offset + r.len as usize]
     }
 
     /// The heights of node `n`'s own cells, rising.
+    #[inline]
     pub fn own_heights(&self, n: usize) -> &[f32] {
         let r = &self.ranges[n];
         &self.heights[r.offset..r.offset + r.len as usize]
     }
 
     /// How many of node `n`'s own cells lie below `level` (are flooded by a lake at that level).
+    #[inline]
     pub fn own_cells_below(&self, n: usize, level: f32) -> usize {
         self.own_heights(n).partition_point(|&z| z < level)
     }
@@ -347,6 +356,7 @@ impl LakeTree {
     /// [`LakeTree::own_cells_below`] searched out from `from` (galloping, then halving): the same count, in steps
     /// of the distance to it rather than of the node's size — for a level that moved a little since the count
     /// `from` was found.
+    #[inline]
     pub fn own_cells_below_from(&self, n: usize, level: f32, from: usize) -> usize {
         let hs = self.own_heights(n);
         let from = from.min(hs.len());
@@ -512,6 +522,7 @@ impl LakeTree {
     }
 
     /// The pit whose basin holds `cell` (a raster index), `None` for nodata.
+    #[inline]
     pub fn basin(&self, cell: usize) -> Option<usize> {
         let l = *self.tree.labels.get(cell)?;
         (l != 0).then(|| l as usize - 1)
@@ -519,6 +530,7 @@ impl LakeTree {
 
     /// The pit where node `n`'s overflow enters: across its saddle into its sibling's basins, or for a root the
     /// pit it spills into; `None` where the overflow leaves the map.
+    #[inline]
     pub fn entry_pit(&self, n: usize) -> Option<usize> {
         match self.tree.parent[n] {
             Some(_) => self.tree.outlets[n].and_then(|o| o.outside).and_then(|c| self.basin(c)),
@@ -527,6 +539,7 @@ impl LakeTree {
     }
 
     /// The deepest pit of node `n`'s subtree.
+    #[inline]
     pub fn lowest_pit(&self, n: usize) -> usize {
         self.lowest[n]
     }

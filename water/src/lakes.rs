@@ -369,9 +369,47 @@ impl Lakes {
                 prefetch(node);
                 prefetch(piece);
             }
-            out += self.pour(pit, quanta);
+            if !self.pour_within_piece(pit, quanta) {
+                out += self.pour(pit, quanta);
+            }
         }
         out
+    }
+
+    /// [`Lakes::pour`]'s commonest case, alone: `quanta` into a pit that is its own lake, leaving it not full,
+    /// its level within the piece found last and flooding no cell not yet marked. Then the pit is levelled at
+    /// once and `true` returned; otherwise nothing changes and `false` is returned.
+    #[inline(always)]
+    fn pour_within_piece(&mut self, pit: usize, quanta: u64) -> bool {
+        if pit >= self.tree.pits() || quanta == 0 {
+            return false;
+        }
+        let node = &self.nodes[pit];
+        if node.flags & (FULL | BELOW_MARKED) != BELOW_MARKED || node.open != 0 || node.up as usize != pit {
+            return false;
+        }
+        let own = node.own.saturating_add(quanta);
+        if own >= node.own_cap {
+            return false;
+        }
+        let volume = (node.below_cap + own) as f64 * self.quantum;
+        let Some(level) = self.pieces[pit].0.level(volume) else {
+            return false;
+        };
+        if level.is_nan() || level > node.next_flood {
+            return false;
+        }
+        let node = &mut self.nodes[pit];
+        node.own = own;
+        node.level = level;
+        if node.flags & WET == 0 {
+            node.flags |= WET;
+            self.wet.push(pit as u32);
+        }
+        self.stored += quanta;
+        self.level_bound = self.level_bound.max(level);
+        self.list(pit);
+        true
     }
 
     /// Where the overflow of full node `n` goes next: its parent when the sibling is full too, else the pit
@@ -410,9 +448,10 @@ impl Lakes {
     pub fn refresh(&mut self) -> Vec<usize> {
         let mut levelled: Vec<u32> = Vec::new();
         let touched = std::mem::take(&mut self.touched);
-        // Each touched node's lines asked for ahead of its turn, in two stages: two groups ahead its node, its last
-        // piece and its entry in the tree; a group ahead (those in cache by then) the tree's cells where a level
-        // search and a marking of flooded cells would start.
+        // Each touched node's lines asked for ahead of its turn, in three stages: two groups ahead its node, its
+        // last piece and its entry in the tree; a group ahead (those in cache by then) the tree's cells where a
+        // level search and a marking of flooded cells would start; half a group ahead the maybe-wet bits the first
+        // marking writes.
         touched.iter().take(2 * BATCH).for_each(|&k| self.ask_node(k as usize));
         for i in 0..touched.len() {
             if let Some(&k) = touched.get(i + 2 * BATCH) {
@@ -420,6 +459,9 @@ impl Lakes {
             }
             if let Some(&k) = touched.get(i + BATCH) {
                 self.ask_cells(k as usize);
+            }
+            if let Some(&k) = touched.get(i + BATCH / 2) {
+                self.ask_marks(k as usize);
             }
             let k = touched[i] as usize;
             self.nodes[k].flags &= !TOUCHED;
@@ -502,6 +544,17 @@ impl Lakes {
         }
         if let Some((_, _, c)) = self.tree.level_cell(n, node.marked as usize) {
             prefetch(c);
+        }
+    }
+
+    /// Asks for the word of the maybe-wet bits that marking node `n`'s next own cell writes (its cells should be
+    /// in cache).
+    #[inline]
+    fn ask_marks(&self, n: usize) {
+        if let Some((_, _, &c)) = self.tree.level_cell(n, self.nodes[n].marked as usize)
+            && let Some(word) = self.maybe_wet.get(c as usize / 64)
+        {
+            prefetch(word);
         }
     }
 
