@@ -1,7 +1,8 @@
 //! `cargo bench -p water --bench lakes`: the lake tree and Fill–Spill–Merge on a 4097 × 4097 fractal (1 m cells).
 //!
 //! - building the lake tree against `terrain::depressions::merge_tree` alone (which it includes), taking turns;
-//! - 10⁴ settle events (one quantum each, into random pits) poured and refreshed per step;
+//! - 10⁴ settle events (one quantum each, into random pits) poured and refreshed per step, after `Lakes::new`
+//!   (which finds each pit's first level piece: timed with the fill below);
 //! - a uniform 0.01 m of water over the map poured, spilled and merged to equilibrium (what `water lakes --depth`
 //!   does after loading).
 //!
@@ -74,18 +75,22 @@ fn main() {
     }
     println!("10⁴ settle events poured and refreshed: {:.3} ms a step (target ≤ 0.5 ms)", median(steps) * 1e3);
     let mut fills = Vec::new();
+    let mut news = Vec::new();
     let mut last = None;
     for _ in 0..rounds {
-        let mut lakes = Lakes::new(tree.clone(), 1e-6);
+        // The lakes' own set-up (each pit's first level piece) counts as part of the fill.
         let t = Instant::now();
+        let mut lakes = Lakes::new(tree.clone(), 1e-6);
+        news.push(t.elapsed().as_secs_f64());
         let poured = lakes.pour_depth(0.01).expect("a valid depth");
         lakes.refresh();
         fills.push(t.elapsed().as_secs_f64());
         last = Some((poured, lakes.stored(), lakes.off_map(), lakes.lakes().len()));
     }
     let (poured, stored, off, count) = last.expect("ran");
+    println!("Lakes::new (each pit's first level piece): {:.3} s", median(news));
     println!(
-        "0.01 m over the map: {:.3} s to equilibrium after the tree; tree + fill {:.3} s (target ≤ 2 s); \
+        "0.01 m over the map: {:.3} s to equilibrium after the tree (Lakes::new included); tree + fill {:.3} s (target ≤ 2 s); \
          {count} lakes, {:.1} m³ held, {:.1} m³ off the map, balanced={}",
         median(fills.clone()),
         median(fills) + l,

@@ -116,8 +116,9 @@ pub struct Lakes {
     /// At least every level a refresh gave a lake (levels only fall between refreshes): nothing at or above it is
     /// under water.
     level_bound: f32,
-    /// A bit a vertex: set once a refresh floods it, cleared only by [`Lakes::clear`] — a superset of the flooded
-    /// vertices that answers "dry" for most of the map from a few kilobytes, before [`Lakes::at_cell`].
+    /// A bit a vertex: set for every pit's lowest vertex from the start and for every other once a level floods
+    /// it, cleared only by [`Lakes::clear`] — a superset of the flooded vertices that answers "dry" for most of the
+    /// map from a few kilobytes, before [`Lakes::at_cell`].
     maybe_wet: Vec<u64>,
 }
 
@@ -176,18 +177,29 @@ impl Lakes {
         }
         // Each pit's first piece of its volume–level function, the one its first quantum lies in, found here in
         // one pass along the tree's cells (in node order) rather than by a scattered search at its first pour.
+        // Its lowest vertex is marked as maybe wet from the start (any water floods it), so that a first pour
+        // that floods nothing else is levelled at once too.
         let mut pieces = vec![Piece(LevelPiece::EMPTY); n];
+        let mut maybe_wet = vec![0u64; tree.vertices().div_ceil(64)];
         let pits = tree.pits().min(n);
-        let first: Vec<(Piece, u32)> = (0..pits)
+        let first: Vec<(Piece, u32, Option<u32>, f32)> = (0..pits)
             .into_par_iter()
             .map(|k| {
                 let mut cursor = 0;
-                (Piece(tree.level_piece(k, quantum, &mut cursor)), cursor)
+                let piece = Piece(tree.level_piece(k, quantum, &mut cursor));
+                let heights = tree.own_heights(k);
+                (piece, cursor, tree.own_cells(k).first().copied(), heights.get(1).copied().unwrap_or(f32::INFINITY))
             })
             .collect();
-        for (k, (piece, cursor)) in first.into_iter().enumerate() {
+        for (k, (piece, cursor, lowest, next_flood)) in first.into_iter().enumerate() {
             pieces[k] = piece;
-            nodes[k].cursor = cursor;
+            let node = &mut nodes[k];
+            node.cursor = cursor;
+            if let Some(c) = lowest.filter(|&c| (c as usize) < maybe_wet.len() * 64) {
+                maybe_wet[c as usize / 64] |= 1 << (c % 64);
+                node.marked = 1;
+                node.next_flood = next_flood;
+            }
         }
         Lakes {
             quantum,
@@ -204,7 +216,7 @@ impl Lakes {
             evaporated: 0,
             level_bound: f32::NEG_INFINITY,
             wet: Vec::new(),
-            maybe_wet: vec![0; tree.vertices().div_ceil(64)],
+            maybe_wet,
             tree,
         }
     }
@@ -292,9 +304,9 @@ impl Lakes {
     pub fn pour(&mut self, pit: usize, quanta: u64) -> u64 {
         let mut q = quanta;
         let mut n = pit;
-        let mut out = 0;
+        let mut out: u64 = 0;
         if pit >= self.tree.pits() {
-            self.off_map += q;
+            self.off_map = self.off_map.saturating_add(q);
             return q;
         }
         let mut dest = n as u32;
@@ -311,7 +323,7 @@ impl Lakes {
                 }
                 let now_full = node.own == node.own_cap;
                 let own_lake = node.up as usize == n;
-                self.stored += t;
+                self.stored = self.stored.saturating_add(t);
                 q -= t;
                 dest = n as u32;
                 if now_full {
@@ -340,8 +352,8 @@ impl Lakes {
                 j => j,
             };
             if next == OFF {
-                self.off_map += q;
-                out += q;
+                self.off_map = self.off_map.saturating_add(q);
+                out = out.saturating_add(q);
                 q = 0;
                 dest = OFF;
             } else {
@@ -370,7 +382,7 @@ impl Lakes {
                 prefetch(piece);
             }
             if !self.pour_within_piece(pit, quanta) {
-                out += self.pour(pit, quanta);
+                out = self.pour(pit, quanta).saturating_add(out);
             }
         }
         out
@@ -406,7 +418,7 @@ impl Lakes {
             node.flags |= WET;
             self.wet.push(pit as u32);
         }
-        self.stored += quanta;
+        self.stored = self.stored.saturating_add(quanta);
         self.level_bound = self.level_bound.max(level);
         self.list(pit);
         true
@@ -1010,6 +1022,21 @@ mod tests {
                 }
             }
             before = after;
+        }
+    }
+
+    #[test]
+    fn hostile_quanta_give_no_panic() {
+        let tree = Arc::new(LakeTree::new(&three()));
+        for q in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::MIN_POSITIVE, 1e-300, 1e300] {
+            let mut lakes = Lakes::new(tree.clone(), q);
+            for pit in 0..tree.pits() + 2 {
+                lakes.pour(pit, 7);
+                // Past u64::MAX in all, the off-map count saturates rather than overflows.
+                lakes.pour_many(&[(pit, 1), (pit, u64::MAX / 4)]);
+            }
+            lakes.refresh();
+            lakes.lakes();
         }
     }
 
