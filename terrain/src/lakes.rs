@@ -492,19 +492,6 @@ impl LakeTree {
         }
     }
 
-    /// Reads what [`LakeTree::level_from`] starts with for node `n` at `cursor`. Called over a batch of nodes
-    /// before their lookups, it lets the batch's memory loads overlap: on a big map a lookup is mostly waiting for
-    /// them. The value returned means nothing; pass it to [`std::hint::black_box`] so the reads are kept.
-    #[inline]
-    pub fn touch_level(&self, n: usize, cursor: u32) -> f64 {
-        let r = &self.ranges[n];
-        if r.len == 0 {
-            return 0.0;
-        }
-        let k = r.offset + (cursor as usize).min(r.len as usize - 1);
-        self.heights[k] as f64 + self.prefix[k]
-    }
-
     /// Node `n`'s entry in the tree's table of nodes: what a level search or a count of its cells reads first.
     /// For reading ahead (a prefetch hint) only: the value is opaque.
     #[inline]

@@ -38,7 +38,7 @@ use crate::prefetch::prefetch;
 const NO_JUMP: u32 = u32::MAX;
 /// The overflow leaves the map.
 const OFF: u32 = u32::MAX - 1;
-/// Pours and level lookups done in groups of this many, each group's memory read ahead.
+/// How far ahead (in pours, or in nodes of a refresh) memory is asked for.
 const BATCH: usize = 32;
 /// No node (a root's parent, a pit's children).
 const NIL: u32 = u32::MAX;
@@ -113,8 +113,8 @@ pub struct Lakes {
     /// The nodes whose own layer holds water (flagged [`WET`]), so that evaporation visits the lakes and not
     /// every node of the tree.
     wet: Vec<u32>,
-    /// At least every level a refresh gave a lake (levels only fall between refreshes): nothing at or above it is
-    /// under water.
+    /// At least every level a pour or a refresh gave a lake (levels only fall between refreshes): nothing at or
+    /// above it is under water.
     level_bound: f32,
     /// A bit a vertex: set for every pit's lowest vertex from the start and for every other once a level floods
     /// it, cleared only by [`Lakes::clear`] — a superset of the flooded vertices that answers "dry" for most of the
@@ -369,9 +369,9 @@ impl Lakes {
         out
     }
 
-    /// Pours each `(pit, quanta)` in turn, as [`Lakes::pour`] does one (the same result), with the pits' nodes
-    /// read ahead in groups so that their cache misses overlap: for a step's settle events. Returns the quanta that
-    /// left the map.
+    /// Pours each `(pit, quanta)` in turn, as [`Lakes::pour`] does one (the same result), each pit's node and
+    /// level piece asked for 32 pours ahead so that their cache misses overlap: for a step's settle events.
+    /// Returns the quanta that left the map.
     pub fn pour_many(&mut self, pours: &[(usize, u64)]) -> u64 {
         let mut out = 0;
         for (i, &(pit, quanta)) in pours.iter().enumerate() {
