@@ -1041,6 +1041,39 @@ mod tests {
     }
 
     #[test]
+    fn pouring_in_batches_is_pouring_one_by_one() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..6 {
+            let (w, h) = (12 + (rng.next_u32() % 8) as usize, 11 + (rng.next_u32() % 8) as usize);
+            let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
+            let m = HeightMap::new(w, h, data, 1.0).unwrap();
+            let tree = Arc::new(LakeTree::new(&m));
+            let (mut one, mut many) = (Lakes::new(tree.clone(), 0.001), Lakes::new(tree.clone(), 0.001));
+            for _ in 0..60 {
+                // Mostly small pours (the batch's common case), some large ones, some off the pits' range.
+                let pours: Vec<(usize, u64)> = (0..1 + rng.next_u32() % 80)
+                    .map(|_| {
+                        let q = if rng.next_u32() % 9 == 0 { 400 } else { (rng.next_u32() % 5) as u64 };
+                        ((rng.next_u32() as usize) % (tree.pits() + 1), q)
+                    })
+                    .collect();
+                let out: u64 = pours.iter().map(|&(p, q)| one.pour(p, q)).sum();
+                assert_eq!(many.pour_many(&pours), out);
+                assert_eq!(one.refresh(), many.refresh());
+                assert!(one.own_water().eq(many.own_water()));
+                assert_eq!((one.stored(), one.off_map()), (many.stored(), many.off_map()));
+                assert_eq!(one.lakes(), many.lakes());
+                assert_eq!(one.level_bound(), many.level_bound());
+                for cell in 0..w * h {
+                    assert_eq!(one.maybe_wet(cell), many.maybe_wet(cell), "cell {cell}");
+                    assert_eq!(one.at_cell(cell, m.data()[cell]), many.at_cell(cell, m.data()[cell]));
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_order_of_pouring_does_not_matter() {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
