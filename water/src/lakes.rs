@@ -1074,6 +1074,25 @@ mod tests {
     }
 
     #[test]
+    fn nodata_cells_hold_no_lake_and_the_balance_holds() {
+        // A map of nodata alone is refused before any lake is made; half a map of it is outside the map.
+        assert!(HeightMap::new(4, 3, vec![1.0; 12], 1.0).unwrap().with_nodata(vec![true; 12]).is_err());
+        let mut half = vec![false; 12];
+        half[..6].fill(true);
+        let data = (0..12).map(|i| (i % 5) as f32).collect();
+        let m = HeightMap::new(4, 3, data, 1.0).unwrap().with_nodata(half).unwrap();
+        let tree = Arc::new(LakeTree::new(&m));
+        let mut lakes = Lakes::new(tree.clone(), 0.01);
+        let pours: Vec<(usize, u64)> = (0..tree.pits() + 1).map(|p| (p, 30)).collect();
+        let out = lakes.pour_many(&pours);
+        lakes.refresh();
+        assert_eq!(lakes.stored() + out, 30 * pours.len() as u64, "the balance holds");
+        for cell in 0..6 {
+            assert!(lakes.at_cell(cell, 0.0).is_none() && !lakes.maybe_wet(cell), "nodata cell {cell} is outside");
+        }
+    }
+
+    #[test]
     fn the_order_of_pouring_does_not_matter() {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
