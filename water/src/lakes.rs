@@ -879,6 +879,20 @@ mod tests {
     use super::*;
     use terrain::HeightMap;
 
+    /// A `w × h` map of 1 m cells, heights drawn from `rng` in steps of 0.2 m up to 5.8 m (ties and many pits).
+    fn random_map(rng: &mut rand_chacha::ChaCha8Rng, w: usize, h: usize) -> HeightMap {
+        use rand_core::Rng;
+        let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
+        HeightMap::new(w, h, data, 1.0).unwrap()
+    }
+
+    /// A [`random_map`] of `w0` to `w0 + 7` by `h0` to `h0 + 7` cells, and its size.
+    fn random_sized_map(rng: &mut rand_chacha::ChaCha8Rng, w0: usize, h0: usize) -> (HeightMap, usize, usize) {
+        use rand_core::Rng;
+        let (w, h) = (w0 + (rng.next_u32() % 8) as usize, h0 + (rng.next_u32() % 8) as usize);
+        (random_map(rng, w, h), w, h)
+    }
+
     /// Three pits in a row (bottoms 1, 2, 0.5) with saddles 3 and 4, a 9 m rim with an outlet at 6 m on the right.
     fn three() -> HeightMap {
         let row = [9.0, 1.0, 3.0, 2.0, 4.0, 0.5, 9.0];
@@ -971,9 +985,7 @@ mod tests {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         for _ in 0..6 {
-            let (w, h) = (12 + (rng.next_u32() % 8) as usize, 11 + (rng.next_u32() % 8) as usize);
-            let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
-            let m = HeightMap::new(w, h, data, 1.0).unwrap();
+            let (m, w, h) = random_sized_map(&mut rng, 12, 11);
             let tree = Arc::new(LakeTree::new(&m));
             let mut lakes = Lakes::new(tree.clone(), 0.001);
             for round in 0..60 {
@@ -1002,8 +1014,7 @@ mod tests {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let (w, h) = (16, 14);
-        let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
-        let tree = Arc::new(LakeTree::new(&HeightMap::new(w, h, data, 1.0).unwrap()));
+        let tree = Arc::new(LakeTree::new(&random_map(&mut rng, w, h)));
         let mut lakes = Lakes::new(tree.clone(), 0.001);
         let levels = |l: &Lakes| l.lakes().into_iter().map(|k| (k.node, k.level)).collect::<Vec<_>>();
         let mut before = levels(&lakes);
@@ -1045,9 +1056,7 @@ mod tests {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         for _ in 0..6 {
-            let (w, h) = (12 + (rng.next_u32() % 8) as usize, 11 + (rng.next_u32() % 8) as usize);
-            let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
-            let m = HeightMap::new(w, h, data, 1.0).unwrap();
+            let (m, w, h) = random_sized_map(&mut rng, 12, 11);
             let tree = Arc::new(LakeTree::new(&m));
             let (mut one, mut many) = (Lakes::new(tree.clone(), 0.001), Lakes::new(tree.clone(), 0.001));
             for _ in 0..60 {
@@ -1097,9 +1106,7 @@ mod tests {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for _ in 0..8 {
-            let (w, h) = (10 + (rng.next_u32() % 8) as usize, 9 + (rng.next_u32() % 8) as usize);
-            let data = (0..w * h).map(|_| (rng.next_u32() % 30) as f32 * 0.2).collect();
-            let m = HeightMap::new(w, h, data, 1.0).unwrap();
+            let (m, w, h) = random_sized_map(&mut rng, 10, 9);
             let tree = Arc::new(LakeTree::new(&m));
             let pits = tree.pits();
             let amounts: Vec<u64> = (0..pits).map(|_| (rng.next_u32() % 3000) as u64).collect();
