@@ -55,6 +55,15 @@ pub(crate) fn check_range(name: &'static str, v: f32, lo: f32, hi: f32) -> Resul
     }
 }
 
+/// Refuses a count outside `lo..=hi`.
+pub(crate) fn check_count<T: PartialOrd + std::fmt::Display>(name: &'static str, v: T, lo: T, hi: T) -> Result<()> {
+    if v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(WaterError::InvalidParameter { name, reason: format!("{v} is not in {lo}..={hi}") })
+    }
+}
+
 /// Refuses a value that is not finite and strictly positive (at most `hi`).
 pub(crate) fn check_positive(name: &'static str, v: f32, hi: f32) -> Result<()> {
     if v.is_finite() && v > 0.0 && v <= hi {

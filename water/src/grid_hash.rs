@@ -535,6 +535,25 @@ mod tests {
         }
     }
 
+    /// By brute force: the drops `keep` admits among the first `count` of `positions` within 0.3 of `p`, rising.
+    fn within(positions: &[f32], count: usize, p: Vec3, keep: impl Fn(usize) -> bool) -> Vec<usize> {
+        (0..count)
+            .filter(|&j| keep(j) && Vec3::from_slice(&positions[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
+            .collect()
+    }
+
+    /// The drops within 0.3 of `p` found by `for_each_near`, rising, checked to be those `push_near` lists (in the
+    /// same order).
+    fn near_both_ways(g: &NeighbourGrid, p: Vec3) -> Vec<usize> {
+        let mut got = Vec::new();
+        g.for_each_near(p, 0.3, |j| got.push(j));
+        let mut pushed = Vec::new();
+        g.push_near(p, 0.3, &mut pushed);
+        assert_eq!(pushed.iter().map(|j| *j as usize).collect::<Vec<_>>(), got, "the lists' path");
+        got.sort();
+        got
+    }
+
     #[test]
     fn finds_exactly_the_drops_within_the_radius() {
         use rand_core::{Rng, SeedableRng};
@@ -548,10 +567,7 @@ mod tests {
             let mut got = Vec::new();
             g.for_each_near(p, 0.3, |j| got.push(j));
             got.sort();
-            let want: Vec<usize> = (0..n)
-                .filter(|&j| j % 7 != 0)
-                .filter(|&j| Vec3::new(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2]).distance_squared(p) <= 0.09)
-                .collect();
+            let want = within(&pos, n, p, |j| j % 7 != 0);
             assert_eq!(got, want, "around drop {i}");
         }
         // A dense block, where the table numbers every cell without folding (the fast path), and queries around it.
@@ -564,8 +580,7 @@ mod tests {
             let mut got = Vec::new();
             d.for_each_near(p, 0.3, |j| got.push(j));
             got.sort();
-            let want: Vec<usize> =
-                (0..1000).filter(|&j| Vec3::from_slice(&dense[3 * j..3 * j + 3]).distance_squared(p) <= 0.09).collect();
+            let want = within(&dense, 1000, p, |_| true);
             assert_eq!(got, want, "dense, around {p}");
         }
         // A tall column (more layers than fit): x and z numbered exactly, y folded, the same drops.
@@ -576,15 +591,8 @@ mod tests {
             assert!(t.exact() && (t.layers as usize) < 1000, "{} layers", t.layers);
             for i in 0..1000 {
                 let p = Vec3::from_slice(&tall[3 * i..3 * i + 3]) + Vec3::new(0.0, 0.1 * (i % 4) as f32, 0.0);
-                let mut got = Vec::new();
-                t.for_each_near(p, 0.3, |j| got.push(j));
-                let mut pushed = Vec::new();
-                t.push_near(p, 0.3, &mut pushed);
-                assert_eq!(pushed.iter().map(|j| *j as usize).collect::<Vec<_>>(), got, "the lists' path");
-                got.sort();
-                let want: Vec<usize> = (0..1000)
-                    .filter(|&j| Vec3::from_slice(&tall[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
-                    .collect();
+                let got = near_both_ways(&t, p);
+                let want = within(&tall, 1000, p, |_| true);
                 assert_eq!(got, want, "tall, around {p}");
             }
         }
@@ -611,10 +619,7 @@ mod tests {
                         }
                     });
                     got.sort();
-                    let want: Vec<usize> = (0..count)
-                        .filter(|&j| j % 7 != 0)
-                        .filter(|&j| Vec3::from_slice(&positions[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
-                        .collect();
+                    let want = within(positions, count, p, |j| j % 7 != 0);
                     assert_eq!(got, want, "runs around {p}");
                 }
             }
@@ -625,16 +630,8 @@ mod tests {
             f.build(positions, count, |i| i % 7 != 0, 0.3);
             for i in (0..count).step_by(13) {
                 let p = Vec3::from_slice(&positions[3 * i..3 * i + 3]) + Vec3::splat(0.01 * (i % 5) as f32);
-                let mut got = Vec::new();
-                f.for_each_near(p, 0.3, |j| got.push(j));
-                let mut pushed = Vec::new();
-                f.push_near(p, 0.3, &mut pushed);
-                assert_eq!(pushed.iter().map(|j| *j as usize).collect::<Vec<_>>(), got, "the lists' path");
-                got.sort();
-                let want: Vec<usize> = (0..count)
-                    .filter(|&j| j % 7 != 0)
-                    .filter(|&j| Vec3::from_slice(&positions[3 * j..3 * j + 3]).distance_squared(p) <= 0.09)
-                    .collect();
+                let got = near_both_ways(&f, p);
+                let want = within(positions, count, p, |j| j % 7 != 0);
                 assert_eq!(got, want, "half cells, around {p}");
             }
         }

@@ -43,7 +43,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::error::{Result, WaterError, check_positive, check_range};
+use crate::error::{Result, WaterError, check_count, check_positive, check_range};
 use crate::grid_hash::NeighbourGrid;
 
 mod kernels;
@@ -117,20 +117,10 @@ impl PbfParams {
     pub fn validate(&self) -> Result<()> {
         check_positive("pbf radius", self.radius, 1e3)?;
         check_range("pbf kernel scale", self.kernel_scale, 2.0, 8.0)?;
-        if !(1..=100).contains(&self.iterations) {
-            return Err(WaterError::InvalidParameter {
-                name: "pbf iterations",
-                reason: format!("{} is not in 1..=100", self.iterations),
-            });
-        }
+        check_count("pbf iterations", self.iterations, 1, 100)?;
         check_positive("pbf relaxation", self.relaxation, 1e6)?;
         check_range("pbf s_corr k", self.s_corr_k, 0.0, 1.0)?;
-        if !(1..=8).contains(&self.s_corr_n) {
-            return Err(WaterError::InvalidParameter {
-                name: "pbf s_corr n",
-                reason: format!("{} is not in 1..=8", self.s_corr_n),
-            });
-        }
+        check_count("pbf s_corr n", self.s_corr_n, 1, 8)?;
         check_range("pbf s_corr dq", self.s_corr_dq, 0.1, 0.3)?;
         check_range("pbf over-relaxation", self.over_relaxation, 1.0, 1.9)?;
         check_range("pbf xsph", self.xsph, 0.0, 1.0)?;
