@@ -204,7 +204,15 @@ impl Skyline {
         let one_tile = (ax.simd_eq(bx) & az.simd_eq(bz)).to_bitmask();
         let single = (inside(x0, z0) & inside(x1, z1)).to_bitmask() & one_tile;
         let (ax, az) = (ax.to_array(), az.to_array());
-        let low = y0.min(y1).to_array();
+        let low = y0.min(y1);
+        if single == 0xff {
+            // Every lane in one tile inside the map (a falling drop's step, nearly always): one compare.
+            let max = f32x8::from(std::array::from_fn::<f32, 8, _>(|k| {
+                self.max[az[k] as usize * self.columns + ax[k] as usize]
+            }));
+            return low.simd_gt(max).to_bitmask();
+        }
+        let low = low.to_array();
         let mut clear = 0;
         for k in 0..8 {
             let yes = if single >> k & 1 == 1 {

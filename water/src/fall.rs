@@ -184,9 +184,8 @@ pub fn fall_step_lanes(
     w: [[f32; 8]; 2],
 ) -> ([[f32; 8]; 3], [[f32; 8]; 3], u32) {
     use wide::f32x8;
-    let lanes = |f: fn(&FallConstants) -> f32| {
-        if c.iter().all(|x| std::ptr::eq(*x, c[0])) { f32x8::splat(f(c[0])) } else { f32x8::from(c.map(f)) }
-    };
+    let same = c.iter().all(|x| std::ptr::eq(*x, c[0]));
+    let lanes = |f: fn(&FallConstants) -> f32| if same { f32x8::splat(f(c[0])) } else { f32x8::from(c.map(f)) };
     let (vt, inv_vt, tanh_b) = (lanes(|c| c.vt), lanes(|c| c.inv_vt), lanes(|c| c.tanh_b));
     let (length, ln_cosh_b, dt) = (lanes(|c| c.length), lanes(|c| c.ln_cosh_b), lanes(|c| c.dt));
     let (vx, vy, vz) = (f32x8::from(v[0]), f32x8::from(v[1]), f32x8::from(v[2]));

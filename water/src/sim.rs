@@ -39,6 +39,8 @@ mod pool;
 
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).
 const CHUNK: usize = 4096;
+// A chunk's quanta sum fits in u32 (`count_phases`).
+const _: () = assert!(CHUNK as u64 * u16::MAX as u64 <= u32::MAX as u64);
 
 /// The random stream of splashes and breaks (emitters use streams 0 to 254).
 const SPLASH_STREAM: u64 = 1 << 32;
@@ -884,13 +886,21 @@ impl Simulation {
             .par_chunks(CHUNK)
             .zip(d.quanta.par_chunks(CHUNK))
             .map(|(ph, q)| {
-                let mut s = [[0u64; 2]; 3];
-                for (p, q) in ph.iter().zip(q) {
-                    let e = &mut s[*p as usize];
-                    e[0] += 1;
-                    e[1] += *q as u64;
+                // Counts per phase without indexing by it (a chain through memory), so that the loop vectorises:
+                // a chunk's sums fit in u32 (4096 drops of at most 65535 quanta).
+                let (mut ground, mut resting, mut q_ground, mut q_resting, mut q_all) = (0u32, 0u32, 0u32, 0u32, 0u32);
+                for (&p, &q) in ph.iter().zip(q) {
+                    let (g, r, q) = ((p == Phase::Ground) as u32, (p == Phase::Resting) as u32, q as u32);
+                    ground += g;
+                    resting += r;
+                    q_ground += g * q;
+                    q_resting += r * q;
+                    q_all += q;
                 }
-                s
+                let (ground, resting) = (ground as u64, resting as u64);
+                let air = ph.len() as u64 - ground - resting;
+                let q_air = q_all as u64 - q_ground as u64 - q_resting as u64;
+                [[air, q_air], [ground, q_ground as u64], [resting, q_resting as u64]]
             })
             .reduce(|| [[0u64; 2]; 3], |a, b| std::array::from_fn(|k| [a[k][0] + b[k][0], a[k][1] + b[k][1]]));
         self.balance.in_air.set(sums[0][0], sums[0][1]);

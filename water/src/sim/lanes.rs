@@ -8,7 +8,7 @@
 //! alone: which path a drop takes never changes what happens to it. The rest — near the ground, contact, edges,
 //! settling, the lanes' other cases — are listed, in index order, for the full update.
 
-use super::{Ctx, Phase};
+use super::{CHUNK, Ctx, Phase};
 use crate::fall::{fall_step, fall_step_lanes};
 use crate::params::RunoffModel;
 use crate::runoff::{held_lanes, plane_piece_lanes};
@@ -25,8 +25,12 @@ pub(super) enum Rest {
     Settling,
 }
 
-/// The first pass over one chunk's drops (`pos` three floats a drop): moves what it can and lists the rest in
-/// `slow`, as chunk indices in rising order.
+/// The first pass over one chunk's drops (`pos` three floats a drop, at most [`CHUNK`] drops): moves what it can
+/// and lists the rest in `slow`, as chunk indices in rising order.
+///
+/// The drops are grouped by phase first (eight falling drops, then eight on the ground, each group in index order),
+/// so that a group runs one case's lanes only: in a store reordered by place the phases are interleaved, and groups
+/// of neighbours in the store would run both.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn first_pass(
     ctx: &Ctx<'_>,
@@ -39,113 +43,172 @@ pub(super) fn first_pass(
     slow: &mut Vec<(usize, Rest)>,
 ) {
     let n = phase.len();
+    assert!(n <= CHUNK, "a chunk holds at most {CHUNK} drops");
+    // The chunk indices of each phase, in rising order (written without branches: the phases are mixed).
+    let (mut air, mut ground) = ([0u16; CHUNK], [0u16; CHUNK]);
+    let (mut na, mut ng) = (0, 0);
+    for (j, &p) in phase.iter().enumerate() {
+        air[na] = j as u16;
+        na += (p == Phase::Air) as usize;
+        ground[ng] = j as u16;
+        ng += (p == Phase::Ground) as usize;
+    }
     // Runoff in lanes is the plane model's single piece, with nothing else acting on the drop.
     let lanes_run_off =
         ctx.runoff.model == RunoffModel::Plane && ctx.runoff.shear == 0.0 && ctx.params.infiltration == 0.0 && h > 0.0;
-    let gusty = ctx.wind.gusty();
-    let w0 = ctx.wind.at(0.0, 0.0);
-    let mut j = 0;
-    while j + N <= n {
-        let group: &[Phase; N] = phase[j..j + N].try_into().expect("a group");
-        let bits_of = |f: fn(Phase) -> bool| group.iter().enumerate().fold(0u32, |b, (k, &p)| b | (f(p) as u32) << k);
-        let air = bits_of(|p| p == Phase::Air);
-        let ground = bits_of(|p| p == Phase::Ground);
-        let cell: &mut [f32; 3 * N] = (&mut pos[3 * j..3 * (j + N)]).try_into().expect("a group");
-        let speed: &mut [[f32; 3]; N] = (&mut vel[j..j + N]).try_into().expect("a group");
-        let mut p: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| cell[3 * k + c]));
-        let mut v: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| speed[k][c]));
-        // Lanes for the full update, and those whose runoff is done but whose settling rules must run.
-        let (mut advance, mut settling) = (0u32, 0u32);
-        // Falling lanes in another case than the lanes' one: moved one at a time, below.
-        let mut alone = 0u32;
-        if air != 0 {
-            let classes: [u8; N] = class[j..j + N].try_into().expect("a group");
-            let consts = if u64::from_ne_bytes(classes) == classes[0] as u64 * 0x0101_0101_0101_0101 {
-                [&ctx.consts[classes[0] as usize]; N]
-            } else {
-                classes.map(|c| &ctx.consts[c as usize])
-            };
-            let w: [[f32; N]; 2] = if gusty {
-                let at: [[f32; 2]; N] = std::array::from_fn(|k| ctx.wind.at(p[0][k], p[2][k]));
-                std::array::from_fn(|c| std::array::from_fn(|k| at[k][c]))
-            } else {
-                [[w0[0]; N], [w0[1]; N]]
-            };
-            let (v1, d, falls) = fall_step_lanes(consts, v, w);
-            let p1: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| p[c][k] + d[c][k]));
-            let clear = ctx.skyline.clears_lanes(p, p1);
-            let mut moved = air & falls & clear;
-            if let Some(lakes) = ctx.lakes {
-                // Ending under a lake's highest level over a vertex that may be flooded: the full update decides
-                // (a drop joins a lake where it meets the water).
-                let bound = lakes.level_bound();
-                let low = lanes(moved).fold(0u32, |b, k| b | ((p1[1][k] < bound) as u32) << k);
-                if low != 0 {
-                    let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0], p1[2]);
-                    for k in lanes(low) {
-                        if on >> k & 1 == 0 || lakes.maybe_wet(vertex[k]) {
-                            moved &= !(1 << k);
-                        }
-                    }
-                }
-            }
-            select(moved, &mut p, &p1);
-            select(moved, &mut v, &v1);
-            advance |= air & falls & !moved;
-            alone = air & !falls;
-        }
-        if ground != 0 {
-            let (mut pg, mut vg) = (p, v);
-            let ran = if lanes_run_off {
-                // Held lanes first, on the drops as they are: a lane the single piece moved must not be taken
-                // for one at rest (and the single piece declines the held ones, whose speed is zero).
-                let held = held_lanes(&ctx.runoff, &mut pg, &mut vg);
-                ground & (held | plane_piece_lanes(&ctx.runoff, &mut pg, &mut vg, h))
-            } else {
-                0
-            };
-            select(ran, &mut p, &pg);
-            select(ran, &mut v, &vg);
-            advance |= ground & !ran;
-            if ran != 0 {
-                let (vertex, d2, on) = ctx.pits.nearest_lanes(p[0], p[2]);
-                let speed = lengths(&v);
-                for k in lanes(ran) {
-                    let near = (on >> k & 1 == 1).then_some((vertex[k], d2[k]));
-                    if !stays(ctx, near, p[1][k], speed[k], h, &mut still[j + k]) {
-                        settling |= 1 << k;
-                    }
-                }
-            }
-        }
-        for k in 0..N {
-            for c in 0..3 {
-                cell[3 * k + c] = p[c][k];
-                speed[k][c] = v[c][k];
-            }
-        }
-        for k in lanes(alone) {
-            let i = j + k;
-            if !air_alone(ctx, &mut pos[3 * i..3 * i + 3], &mut vel[i], class[i]) {
-                advance |= 1 << k;
-            }
-        }
-        for k in lanes(advance | settling) {
-            slow.push((j + k, if settling >> k & 1 == 1 { Rest::Settling } else { Rest::Advance }));
-        }
-        j += N;
+    let mut air_slow = Vec::new();
+    for group in air[..na].chunks(N) {
+        air_group(ctx, pos, vel, class, group, &mut air_slow);
     }
-    for i in j..n {
-        match phase[i] {
-            Phase::Air => {
-                if !air_alone(ctx, &mut pos[3 * i..3 * i + 3], &mut vel[i], class[i]) {
-                    slow.push((i, Rest::Advance));
-                }
+    let mut ground_slow = Vec::new();
+    for group in ground[..ng].chunks(N) {
+        ground_group(ctx, h, lanes_run_off, pos, vel, still, group, &mut ground_slow);
+    }
+    // Both lists rise: merged, the slow drops in index order.
+    slow.reserve(air_slow.len() + ground_slow.len());
+    let (mut a, mut g) = (air_slow.into_iter().peekable(), ground_slow.into_iter().peekable());
+    while let Some(next) = match (a.peek(), g.peek()) {
+        (Some(x), Some(y)) => {
+            if x.0 < y.0 {
+                a.next()
+            } else {
+                g.next()
             }
-            Phase::Ground => slow.push((i, Rest::Advance)),
-            Phase::Resting => {}
+        }
+        (Some(_), None) => a.next(),
+        (None, _) => g.next(),
+    } {
+        slow.push(next);
+    }
+}
+
+/// A group of up to eight drops, by chunk index (rising): the lane `k` of a short group's missing lanes repeat
+/// its last drop and are masked out (`valid`).
+#[inline]
+fn group_of(idx: &[u16]) -> ([usize; N], u32) {
+    let len = idx.len();
+    debug_assert!((1..=N).contains(&len));
+    (std::array::from_fn(|k| idx[k.min(len - 1)] as usize), (1u32 << len) - 1)
+}
+
+/// Gathers the group's positions and velocities into coordinate lanes.
+#[inline]
+fn gather(pos: &[f32], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3], [[f32; N]; 3]) {
+    let p = std::array::from_fn(|c| std::array::from_fn(|k| pos[3 * ix[k] + c]));
+    let v = std::array::from_fn(|c| std::array::from_fn(|k| vel[ix[k]][c]));
+    (p, v)
+}
+
+/// Writes the group's first `len` lanes back.
+#[inline]
+fn scatter(pos: &mut [f32], vel: &mut [[f32; 3]], ix: &[usize; N], len: usize, p: &[[f32; N]; 3], v: &[[f32; N]; 3]) {
+    for k in 0..len {
+        for c in 0..3 {
+            pos[3 * ix[k] + c] = p[c][k];
+            vel[ix[k]][c] = v[c][k];
         }
     }
+}
+
+/// Falling drops (`idx`: chunk indices, rising): those far above the ground moved in lanes, the others listed.
+fn air_group(
+    ctx: &Ctx<'_>,
+    pos: &mut [f32],
+    vel: &mut [[f32; 3]],
+    class: &[u8],
+    idx: &[u16],
+    slow: &mut Vec<(usize, Rest)>,
+) {
+    let (ix, valid) = group_of(idx);
+    let (mut p, mut v) = gather(pos, vel, &ix);
+    let classes: [u8; N] = std::array::from_fn(|k| class[ix[k]]);
+    let consts = if u64::from_ne_bytes(classes) == classes[0] as u64 * 0x0101_0101_0101_0101 {
+        [&ctx.consts[classes[0] as usize]; N]
+    } else {
+        classes.map(|c| &ctx.consts[c as usize])
+    };
+    let w: [[f32; N]; 2] = if ctx.wind.gusty() {
+        let at: [[f32; 2]; N] = std::array::from_fn(|k| ctx.wind.at(p[0][k], p[2][k]));
+        std::array::from_fn(|c| std::array::from_fn(|k| at[k][c]))
+    } else {
+        let w0 = ctx.wind.at(0.0, 0.0);
+        [[w0[0]; N], [w0[1]; N]]
+    };
+    let (v1, d, falls) = fall_step_lanes(consts, v, w);
+    let p1: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| p[c][k] + d[c][k]));
+    let clear = ctx.skyline.clears_lanes(p, p1);
+    let mut moved = valid & falls & clear;
+    if let Some(lakes) = ctx.lakes {
+        // Ending under a lake's highest level over a vertex that may be flooded: the full update decides (a drop
+        // joins a lake where it meets the water).
+        let bound = lakes.level_bound();
+        let low = lanes(moved).fold(0u32, |b, k| b | ((p1[1][k] < bound) as u32) << k);
+        if low != 0 {
+            let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0], p1[2]);
+            for k in lanes(low) {
+                if on >> k & 1 == 0 || lakes.maybe_wet(vertex[k]) {
+                    moved &= !(1 << k);
+                }
+            }
+        }
+    }
+    select(moved, &mut p, &p1);
+    select(moved, &mut v, &v1);
+    scatter(pos, vel, &ix, idx.len(), &p, &v);
+    // Lanes for the full update; falling lanes in another case than the lanes' one are moved one at a time.
+    let mut advance = valid & falls & !moved;
+    for k in lanes(valid & !falls) {
+        let i = ix[k];
+        if !air_alone(ctx, &mut pos[3 * i..3 * i + 3], &mut vel[i], class[i]) {
+            advance |= 1 << k;
+        }
+    }
+    slow.extend(lanes(advance).map(|k| (ix[k], Rest::Advance)));
+}
+
+/// Drops on the ground (`idx`: chunk indices, rising): those whose step is one plane piece, or held by static
+/// friction, moved in lanes and their settling rules checked; the others listed.
+#[allow(clippy::too_many_arguments)]
+fn ground_group(
+    ctx: &Ctx<'_>,
+    h: f32,
+    lanes_run_off: bool,
+    pos: &mut [f32],
+    vel: &mut [[f32; 3]],
+    still: &mut [u16],
+    idx: &[u16],
+    slow: &mut Vec<(usize, Rest)>,
+) {
+    let (ix, valid) = group_of(idx);
+    let (mut p, mut v) = gather(pos, vel, &ix);
+    let (mut pg, mut vg) = (p, v);
+    let ran = if lanes_run_off {
+        // Held lanes first, on the drops as they are: a lane the single piece moved must not be taken for one at
+        // rest (and the single piece declines the held ones, whose speed is zero).
+        let held = held_lanes(&ctx.runoff, &mut pg, &mut vg);
+        valid & (held | plane_piece_lanes(&ctx.runoff, &mut pg, &mut vg, h))
+    } else {
+        0
+    };
+    // Lanes for the full update, and those whose runoff is done but whose settling rules must run.
+    let advance = valid & !ran;
+    let mut settling = 0u32;
+    if ran != 0 {
+        select(ran, &mut p, &pg);
+        select(ran, &mut v, &vg);
+        scatter(pos, vel, &ix, idx.len(), &p, &v);
+        let (vertex, d2, on) = ctx.pits.nearest_lanes(p[0], p[2]);
+        let speed = lengths(&v);
+        for k in lanes(ran) {
+            let near = (on >> k & 1 == 1).then_some((vertex[k], d2[k]));
+            if !stays(ctx, near, p[1][k], speed[k], h, &mut still[ix[k]]) {
+                settling |= 1 << k;
+            }
+        }
+    }
+    slow.extend(
+        lanes(advance | settling).map(|k| (ix[k], if settling >> k & 1 == 1 { Rest::Settling } else { Rest::Advance })),
+    );
 }
 
 /// The set bits of `bits`, lowest first.
