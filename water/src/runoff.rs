@@ -68,6 +68,19 @@ pub fn ground_step(
     {
         return GroundStep { left_after: None, capped: false };
     }
+    general_step(ctx, pos, vel, wind, dt, start)
+}
+
+/// [`ground_step`] without its first try, the single piece in f32: for a drop that
+/// [`plane_piece_lanes`] declined already.
+pub(crate) fn general_step(
+    ctx: &RunoffContext<'_>,
+    pos: &mut [f32; 3],
+    vel: &mut [f32; 3],
+    wind: [f32; 2],
+    dt: f32,
+    start: Option<Tri>,
+) -> GroundStep {
     let map = ctx.map;
     let Some(mut tri) = start.or_else(|| locate(map, pos[0], pos[2])) else {
         return GroundStep { left_after: Some(0.0), capped: false };

@@ -28,7 +28,7 @@ use crate::merge::{
 };
 use crate::params::{LakeMode, Merge, WaterParams};
 use crate::pits::Pits;
-use crate::runoff::{RunoffContext, ground_step};
+use crate::runoff::{RunoffContext, general_step, ground_step};
 use crate::stats::{Balance, Event, EventKind, StepReport};
 use crate::wind::WindField;
 
@@ -550,6 +550,7 @@ impl Simulation {
                         let fate = match rest {
                             lanes::Rest::Advance => advance(&ctx, &mut r, h, None, &mut out),
                             lanes::Rest::Settling => settling(&ctx, &mut r, h, &mut out),
+                            lanes::Rest::Runoff => ground_from(&ctx, &mut r, h, None, true, &mut out),
                         };
                         if fate != Fate::Stays {
                             out.removed.push((i, fate));
@@ -1097,10 +1098,27 @@ fn advance(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, own: Option<&FallConstant
 
 /// The ground part of a step, with the settling rules.
 fn ground(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, tri: Option<(usize, usize, u8)>, out: &mut ChunkOut) -> Fate {
+    ground_from(ctx, d, h, tri, false, out)
+}
+
+/// [`ground`]; `declined`: the first pass's lanes tried the single piece already (and it did not apply), so the
+/// general step runs at once.
+fn ground_from(
+    ctx: &Ctx<'_>,
+    d: &mut DropRef<'_>,
+    h: f32,
+    tri: Option<(usize, usize, u8)>,
+    declined: bool,
+    out: &mut ChunkOut,
+) -> Fate {
     let p = ctx.params;
     let w = if ctx.runoff.shear > 0.0 { ctx.wind.at(d.pos[0], d.pos[2]) } else { [0.0, 0.0] };
     if h > 0.0 {
-        let s = ground_step(&ctx.runoff, d.pos, d.vel, w, h, tri);
+        let s = if declined {
+            general_step(&ctx.runoff, d.pos, d.vel, w, h, tri)
+        } else {
+            ground_step(&ctx.runoff, d.pos, d.vel, w, h, tri)
+        };
         out.capped += s.capped as u64;
         if let Some(after) = s.left_after {
             let v = glam::Vec3::from(*d.vel).length();

@@ -23,6 +23,9 @@ pub(super) enum Rest {
     Advance,
     /// Only the settling rules: the runoff of the step is done.
     Settling,
+    /// A drop on the ground whose step is not the single piece the lanes tried: the general runoff step, then the
+    /// settling rules.
+    Runoff,
 }
 
 /// The first pass over one chunk's drops (`pos` three floats a drop, at most [`CHUNK`] drops): moves what it can
@@ -44,6 +47,7 @@ pub(super) fn first_pass(
 ) {
     let n = phase.len();
     assert!(n <= CHUNK, "a chunk holds at most {CHUNK} drops");
+    let (pos, _) = pos.as_chunks_mut::<3>();
     // The chunk indices of each phase, in rising order (written without branches: the phases are mixed).
     let (mut air, mut ground) = ([0u16; CHUNK], [0u16; CHUNK]);
     let (mut na, mut ng) = (0, 0);
@@ -84,7 +88,7 @@ pub(super) fn first_pass(
 
 /// A group of up to eight drops, by chunk index (rising): the lane `k` of a short group's missing lanes repeat
 /// its last drop and are masked out (`valid`).
-#[inline]
+#[inline(always)]
 fn group_of(idx: &[u16]) -> ([usize; N], u32) {
     let len = idx.len();
     debug_assert!((1..=N).contains(&len));
@@ -92,20 +96,28 @@ fn group_of(idx: &[u16]) -> ([usize; N], u32) {
 }
 
 /// Gathers the group's positions and velocities into coordinate lanes.
-#[inline]
-fn gather(pos: &[f32], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3], [[f32; N]; 3]) {
-    let p = std::array::from_fn(|c| std::array::from_fn(|k| pos[3 * ix[k] + c]));
+#[inline(always)]
+fn gather(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3], [[f32; N]; 3]) {
+    let p = std::array::from_fn(|c| std::array::from_fn(|k| pos[ix[k]][c]));
     let v = std::array::from_fn(|c| std::array::from_fn(|k| vel[ix[k]][c]));
     (p, v)
 }
 
 /// Writes the group's first `len` lanes back.
-#[inline]
-fn scatter(pos: &mut [f32], vel: &mut [[f32; 3]], ix: &[usize; N], len: usize, p: &[[f32; N]; 3], v: &[[f32; N]; 3]) {
+#[inline(always)]
+fn scatter(
+    pos: &mut [[f32; 3]],
+    vel: &mut [[f32; 3]],
+    ix: &[usize; N],
+    len: usize,
+    p: &[[f32; N]; 3],
+    v: &[[f32; N]; 3],
+) {
     for k in 0..len {
+        let (pos, vel) = (&mut pos[ix[k]], &mut vel[ix[k]]);
         for c in 0..3 {
-            pos[3 * ix[k] + c] = p[c][k];
-            vel[ix[k]][c] = v[c][k];
+            pos[c] = p[c][k];
+            vel[c] = v[c][k];
         }
     }
 }
@@ -113,7 +125,7 @@ fn scatter(pos: &mut [f32], vel: &mut [[f32; 3]], ix: &[usize; N], len: usize, p
 /// Falling drops (`idx`: chunk indices, rising): those far above the ground moved in lanes, the others listed.
 fn air_group(
     ctx: &Ctx<'_>,
-    pos: &mut [f32],
+    pos: &mut [[f32; 3]],
     vel: &mut [[f32; 3]],
     class: &[u8],
     idx: &[u16],
@@ -159,7 +171,7 @@ fn air_group(
     let mut advance = valid & falls & !moved;
     for k in lanes(valid & !falls) {
         let i = ix[k];
-        if !air_alone(ctx, &mut pos[3 * i..3 * i + 3], &mut vel[i], class[i]) {
+        if !air_alone(ctx, &mut pos[i], &mut vel[i], class[i]) {
             advance |= 1 << k;
         }
     }
@@ -173,7 +185,7 @@ fn ground_group(
     ctx: &Ctx<'_>,
     h: f32,
     lanes_run_off: bool,
-    pos: &mut [f32],
+    pos: &mut [[f32; 3]],
     vel: &mut [[f32; 3]],
     still: &mut [u16],
     idx: &[u16],
@@ -206,8 +218,10 @@ fn ground_group(
             }
         }
     }
+    // Where the lanes tried the single piece, the full update need not try it again.
+    let declined = if lanes_run_off { Rest::Runoff } else { Rest::Advance };
     slow.extend(
-        lanes(advance | settling).map(|k| (ix[k], if settling >> k & 1 == 1 { Rest::Settling } else { Rest::Advance })),
+        lanes(advance | settling).map(|k| (ix[k], if settling >> k & 1 == 1 { Rest::Settling } else { declined })),
     );
 }
 
@@ -244,13 +258,13 @@ fn lengths(v: &[[f32; N]; 3]) -> [f32; N] {
 
 /// A falling drop far above the ground, alone: moved and `true` when the skyline clears its segment.
 #[inline]
-fn air_alone(ctx: &Ctx<'_>, pos: &mut [f32], vel: &mut [f32; 3], class: u8) -> bool {
+fn air_alone(ctx: &Ctx<'_>, pos: &mut [f32; 3], vel: &mut [f32; 3], class: u8) -> bool {
     let c = &ctx.consts[class as usize];
-    let p0 = glam::Vec3::from_slice(pos);
+    let p0 = glam::Vec3::from_array(*pos);
     let (v1, d) = fall_step(c, *vel, ctx.wind.at(p0.x, p0.z));
     let p1 = p0 + glam::Vec3::from(d);
     if ctx.skyline.clears(p0, p1) && !may_enter_lake(ctx, p1) {
-        pos.copy_from_slice(&p1.to_array());
+        *pos = p1.to_array();
         *vel = v1;
         true
     } else {
