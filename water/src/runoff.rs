@@ -106,7 +106,7 @@ pub(crate) fn general_step(
         };
         let splitting = splits < ctx.max_splits;
         let (t_edge, edge) = if splitting { exit_time(tri, p, v, a, c, left) } else { (f64::INFINITY, 0) };
-        let (t_stop, stops) = if splitting { stop_time(ctx.model, v, a) } else { (f64::INFINITY, false) };
+        let t_stop = if splitting { stop_time(ctx.model, v, a) } else { f64::INFINITY };
         let tau = left.min(t_edge).min(t_stop);
         let (p0, v0) = (p, v);
         last_piece = Some((p0, v0, a, dt as f64 - left));
@@ -117,15 +117,17 @@ pub(crate) fn general_step(
         left -= tau;
         if tau == t_stop && t_stop < t_edge {
             splits += 1;
-            if stops {
-                match ctx.model {
-                    RunoffModel::Plane => v = [0.0, 0.0],
-                    RunoffModel::ThesisPerAxis => {
-                        // The axes whose motion friction would reverse at this time stop exactly.
-                        for k in 0..2 {
-                            if v0[k] * a[k] < 0.0 && -v0[k] / a[k] <= tau * (1.0 + 1e-12) {
-                                v[k] = 0.0;
-                            }
+            match ctx.model {
+                RunoffModel::Plane => {
+                    if comes_to_rest(v0, a, t_stop) {
+                        v = [0.0, 0.0];
+                    }
+                }
+                RunoffModel::ThesisPerAxis => {
+                    // The axes whose motion friction would reverse at this time stop exactly.
+                    for k in 0..2 {
+                        if v0[k] * a[k] < 0.0 && -v0[k] / a[k] <= tau * (1.0 + 1e-12) {
+                            v[k] = 0.0;
                         }
                     }
                 }
@@ -432,20 +434,18 @@ pub fn acceleration(ctx: &RunoffContext<'_>, gr: [f64; 2], v: [f64; 2], w: [f64;
     }
 }
 
-/// When friction would turn the motion round within the piece: the time and whether the drop stops there
-/// (rather than only changing direction, after which the acceleration must be evaluated again).
-fn stop_time(model: RunoffModel, v: [f64; 2], a: [f64; 2]) -> (f64, bool) {
+/// When friction would turn the motion round within the piece (infinity: never). The thesis model's axes stop
+/// there; the plane model's drop stops there when [`comes_to_rest`], or else only changes direction, after which
+/// the acceleration must be evaluated again.
+fn stop_time(model: RunoffModel, v: [f64; 2], a: [f64; 2]) -> f64 {
     match model {
         RunoffModel::Plane => {
             let va = v[0] * a[0] + v[1] * a[1];
             let aa = a[0] * a[0] + a[1] * a[1];
             if va >= 0.0 || aa == 0.0 {
-                return (f64::INFINITY, false);
+                return f64::INFINITY;
             }
-            let t = -va / aa;
-            let r = [v[0] + a[0] * t, v[1] + a[1] * t];
-            let rest = (r[0] * r[0] + r[1] * r[1]).sqrt() <= 1e-9 + 1e-6 * (v[0] * v[0] + v[1] * v[1]).sqrt();
-            (t, rest)
+            -va / aa
         }
         RunoffModel::ThesisPerAxis => {
             let mut best = f64::INFINITY;
@@ -454,9 +454,16 @@ fn stop_time(model: RunoffModel, v: [f64; 2], a: [f64; 2]) -> (f64, bool) {
                     best = best.min(-v[k] / a[k]);
                 }
             }
-            (best, best.is_finite())
+            best
         }
     }
+}
+
+/// Whether a plane-model drop starting with `v` under `a` is at rest at its [`stop_time`] `t` (its speed there
+/// nil up to rounding).
+fn comes_to_rest(v: [f64; 2], a: [f64; 2], t: f64) -> bool {
+    let r = [v[0] + a[0] * t, v[1] + a[1] * t];
+    (r[0] * r[0] + r[1] * r[1]).sqrt() <= 1e-9 + 1e-6 * (v[0] * v[0] + v[1] * v[1]).sqrt()
 }
 
 /// The first time the drop leaves triangle `tri` within `t_max`, and through which edge (0, 1 or 2; see
