@@ -55,6 +55,27 @@ impl Georeference {
     }
 }
 
+impl Georeference {
+    /// The georeference of a window of the raster whose first pixel is this raster's pixel (`dx`, `dy`): every
+    /// raster point keeps its model point (the tiepoints' raster coordinates move back by the offset; the
+    /// transformation takes the offset into its translation).
+    pub fn shifted(&self, dx: f64, dy: f64) -> Georeference {
+        let mut g = self.clone();
+        if let Some(t) = g.tiepoints.as_mut() {
+            for tie in t.chunks_exact_mut(6) {
+                tie[0] -= dx;
+                tie[1] -= dy;
+            }
+        }
+        if let Some(m) = g.transformation.as_mut().filter(|m| m.len() == 16) {
+            for row in m.chunks_exact_mut(4) {
+                row[3] += row[0] * dx + row[1] * dy;
+            }
+        }
+        g
+    }
+}
+
 /// The length in metres of a degree of longitude and of latitude at latitude `lat` (degrees), on the WGS 84
 /// ellipsoid.
 pub fn metres_per_degree(lat: f64) -> (f64, f64) {
@@ -70,6 +91,57 @@ pub fn metres_per_degree(lat: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_shifted_georeference_keeps_every_raster_point_in_place() {
+        let g = Georeference {
+            pixel_scale: Some(vec![30.0, 30.0, 0.0]),
+            tiepoints: Some(vec![
+                0.0,
+                0.0,
+                0.0,
+                500_000.0,
+                4_000_000.0,
+                0.0,
+                10.0,
+                5.0,
+                0.0,
+                500_300.0,
+                3_999_850.0,
+                0.0,
+            ]),
+            transformation: Some(vec![
+                30.0,
+                2.0,
+                0.0,
+                500_000.0,
+                1.0,
+                -30.0,
+                0.0,
+                4_000_000.0,
+                0.0,
+                0.0,
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+            ]),
+            ..Georeference::default()
+        };
+        let s = g.shifted(7.0, 3.0);
+        let t = s.tiepoints.as_deref().unwrap();
+        assert_eq!(&t[..2], &[-7.0, -3.0]);
+        assert_eq!(&t[6..8], &[3.0, 2.0]);
+        assert_eq!(&t[3..6], &[500_000.0, 4_000_000.0, 0.0], "model points unchanged");
+        let model = |m: &[f64], i: f64, j: f64| [m[0] * i + m[1] * j + m[3], m[4] * i + m[5] * j + m[7]];
+        let (a, b) = (g.transformation.as_deref().unwrap(), s.transformation.as_deref().unwrap());
+        for (i, j) in [(0.0, 0.0), (4.5, 9.0), (-2.0, 1.0)] {
+            assert_eq!(model(b, i, j), model(a, i + 7.0, j + 3.0));
+        }
+        assert_eq!(s.pixel_scale, g.pixel_scale);
+    }
 
     #[test]
     fn degrees_in_metres() {

@@ -180,11 +180,69 @@ impl HeightMap {
         m.georeference = self.georeference.clone();
         Ok(m)
     }
+
+    /// The `width × height` part of the map whose first vertex is column `x0`, row `y0`: the same cell size, the
+    /// nodata mask cut likewise, the georeference moved to the window's first vertex. A window outside the map,
+    /// empty, or of nodata only is refused.
+    ///
+    /// ```
+    /// use terrain::HeightMap;
+    /// let m = HeightMap::new(4, 3, (0..12).map(|i| i as f32).collect(), 2.0)?;
+    /// let w = m.window(1, 1, 2, 2)?;
+    /// assert_eq!((w.width(), w.height(), w.cell_size()), (2, 2, 2.0));
+    /// assert_eq!(w.data(), &[5.0, 6.0, 9.0, 10.0]);
+    /// assert!(m.window(3, 0, 2, 1).is_err(), "past the last column");
+    /// # Ok::<(), terrain::TerrainError>(())
+    /// ```
+    pub fn window(&self, x0: usize, y0: usize, width: usize, height: usize) -> Result<HeightMap> {
+        let fits = |start: usize, len: usize, size: usize| start.checked_add(len).is_some_and(|end| end <= size);
+        if !(fits(x0, width, self.width) && fits(y0, height, self.height)) {
+            return Err(TerrainError::InvalidParameter {
+                name: "window",
+                reason: format!(
+                    "{width}×{height} from ({x0}, {y0}) is not inside the {}×{} map",
+                    self.width, self.height
+                ),
+            });
+        }
+        let cut = |v: &[f32]| -> Vec<f32> {
+            (y0..y0 + height)
+                .flat_map(|y| v[y * self.width + x0..y * self.width + x0 + width].iter().copied())
+                .collect()
+        };
+        let mut m = HeightMap::new(width, height, cut(&self.data), self.cell_size)?;
+        if let Some(mask) = &self.nodata {
+            let mask: Vec<bool> = (y0..y0 + height)
+                .flat_map(|y| mask[y * self.width + x0..y * self.width + x0 + width].iter().copied())
+                .collect();
+            m = m.with_nodata(mask)?;
+        }
+        m.georeference = self.georeference.as_deref().map(|g| Box::new(g.shifted(x0 as f64, y0 as f64)));
+        Ok(m)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_window_cuts_heights_and_mask_and_refuses_what_is_not_inside() {
+        let m = HeightMap::new(5, 4, (0..20).map(|i| i as f32).collect(), 0.5).unwrap();
+        let mask: Vec<bool> = (0..20).map(|i| i == 7 || i == 13).collect();
+        let m = m.with_nodata(mask).unwrap();
+        let w = m.window(1, 1, 3, 2).unwrap();
+        assert_eq!(w.data(), &[6.0, 7.0, 8.0, 11.0, 12.0, 13.0]);
+        assert_eq!(w.nodata().unwrap(), &[false, true, false, false, false, true]);
+        assert_eq!(w.cell_size(), 0.5);
+        assert_eq!(m.window(0, 0, 5, 4).unwrap(), m, "the whole map");
+        assert!(m.window(0, 0, 0, 2).is_err(), "empty");
+        assert!(m.window(4, 0, 2, 1).is_err() && m.window(0, 3, 1, 2).is_err(), "past the border");
+        assert!(m.window(usize::MAX, 0, 2, 1).is_err(), "an offset that overflows");
+        assert!(matches!(m.window(2, 1, 1, 1), Err(TerrainError::AllNodata { .. })), "nodata only");
+        let unmasked = m.window(0, 0, 2, 2).unwrap();
+        assert!(unmasked.nodata().is_none(), "a window with no nodata cell has no mask");
+    }
 
     #[test]
     fn construction_checks() {

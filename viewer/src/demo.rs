@@ -265,8 +265,16 @@ impl WaterDemo {
         }
     }
 
-    /// The simulation of this rain on `map`.
+    /// The simulation of this rain on `map` (on its [`water_window`] when the map is bigger than that).
     pub fn simulation(&self, map: &HeightMap) -> Result<Simulation, water::WaterError> {
+        let (x0, z0, w, h) = water_window(map);
+        let window;
+        let map = if (w, h) == (map.width(), map.height()) {
+            map
+        } else {
+            window = map.window(x0, z0, w, h)?;
+            &window
+        };
         let mut sim = Simulation::new(map, self.physics())?;
         if self.rain {
             let schedule = if self.thesis_mode {
@@ -288,6 +296,26 @@ impl WaterDemo {
         }
         Ok(sim)
     }
+}
+
+/// The most vertices a side the rain and lakes simulate. On a bigger map they run on its central window of this
+/// size, the window's border acting as the map's (water that reaches it leaves): the water keeps about 32 bytes a
+/// vertex (pits, lake tree, lakes), so a 4097² window holds about 0.5 GB where a whole 16385² map would need 8 GB.
+pub const WATER_SIDE_MAX: usize = 4097;
+
+/// The part of `map` the water simulates, as (first column, first row, columns, rows): the whole map up to
+/// [`WATER_SIDE_MAX`] vertices a side, else its central window of that size.
+pub fn water_window(map: &HeightMap) -> (usize, usize, usize, usize) {
+    let (w, h) = (map.width().min(WATER_SIDE_MAX), map.height().min(WATER_SIDE_MAX));
+    ((map.width() - w) / 2, (map.height() - h) / 2, w, h)
+}
+
+/// The index in the water's own map (its [`water_window`] of `map`) of `map`'s vertex (`x`, `z`), if the window
+/// holds it.
+pub fn water_cell(map: &HeightMap, x: usize, z: usize) -> Option<usize> {
+    let (x0, z0, w, h) = water_window(map);
+    let (wx, wz) = (x.checked_sub(x0).filter(|&x| x < w)?, z.checked_sub(z0).filter(|&z| z < h)?);
+    Some(wz * w + wx)
 }
 
 impl Default for DemoParams {
@@ -359,8 +387,8 @@ pub struct DemoScene {
     pub eye: NodeId,
     /// The orbit behavior (`universe.behavior_mut::<OrbitBehavior>(orbit)` reaches its methods).
     pub orbit: NodeId,
-    /// An empty, extendable group where the water module's rain and lakes will attach (in the terrain's grid
-    /// coordinates: x and z in cells, y in height units).
+    /// An extendable transform group where the water module's rain and lakes attach, in the terrain's grid
+    /// coordinates (x and z in cells, y in height units) moved to the first vertex of the [`water_window`].
     pub water_root: NodeId,
     /// The parameters the scene shows.
     pub params: DemoParams,
@@ -408,8 +436,9 @@ impl DemoScene {
         u.add_child(place, terrain_branch)?;
         u.add_child(turntable, place)?;
         u.add_child(root, turntable)?;
-        let water_root = u.new_group();
-        for c in [Capability::AllowChildrenExtend, Capability::AllowChildrenWrite] {
+        // A transform: the water's coordinates are its window's (see `water_window`).
+        let water_root = u.new_transform_group(Transform3D::IDENTITY);
+        for c in [Capability::AllowChildrenExtend, Capability::AllowChildrenWrite, Capability::AllowTransformWrite] {
             u.set_capability(water_root, c)?;
         }
         u.add_child(place, water_root)?;
@@ -464,7 +493,7 @@ impl DemoScene {
         })?;
         u.add_branch_graph(u.default_locale(), root)?;
         let sim = if params.water.rain { Some(params.water.simulation(&map)?) } else { None };
-        let water = attach_water(&mut u, water_root, sim, &params.water)?;
+        let water = attach_water(&mut u, water_root, sim, &params.water, &map)?;
         Ok(DemoScene {
             universe: u,
             root,
@@ -561,7 +590,7 @@ impl DemoScene {
             if let Some(old) = self.water.take() {
                 detach_water(u, &old)?;
             }
-            self.water = attach_water(u, self.water_root, sim, &params.water)?;
+            self.water = attach_water(u, self.water_root, sim, &params.water, &self.map)?;
         }
         self.apply_in_place(&params, rebuilt)
     }
@@ -649,6 +678,10 @@ impl DemoScene {
             }),
             dropped_steps: run.dropped_steps,
             error: run.last_error.clone(),
+            window: {
+                let (_, _, w, h) = water_window(&self.map);
+                ((w, h) != (self.map.width(), self.map.height())).then_some((w, h))
+            },
         })
     }
 }
@@ -658,14 +691,19 @@ fn unsend(e: JobError) -> Box<dyn std::error::Error> {
     e
 }
 
-/// Puts the rain of `sim` under `root`, warmed up; `None` when there is no rain.
+/// Puts the rain of `sim` under `root` (a transform group, set to place the water's window on `map`), warmed up;
+/// `None` when there is no rain.
 fn attach_water(
     u: &mut VirtualUniverse,
     root: NodeId,
     sim: Option<Simulation>,
     w: &WaterDemo,
+    map: &HeightMap,
 ) -> Result<Option<WaterScene>, Box<dyn std::error::Error>> {
     let Some(sim) = sim else { return Ok(None) };
+    let (x0, z0, ..) = water_window(map);
+    let c = map.cell_size();
+    u.set_transform(root, Transform3D::from_translation(Vec3::new(x0 as f32 * c, 0.0, z0 as f32 * c))?)?;
     // With the colour array, so that the panel switches colouring by phase live.
     let water = WaterScene::build_with_phase_colors(u, sim, &w.look())?;
     {
@@ -955,6 +993,34 @@ mod tests {
         assert_eq!(terrain_geometry(&s).vertex_count(), 403 * 344);
         let missing = DemoParams { terrain_file: Some(dem.with_file_name("missing.npy")), ..small() };
         assert!(DemoScene::build(&missing).is_err(), "a missing file is an error, not a panic");
+    }
+
+    #[test]
+    fn on_a_map_wider_than_the_water_holds_it_rains_on_the_central_window() {
+        // 4105 × 9 vertices: a valley along z, so that drops run into lakes on the window's middle row.
+        let (w, h) = (WATER_SIDE_MAX + 8, 9);
+        let heights = (0..w * h).map(|i| ((i / w) as f32 - 4.0).abs() + 0.001 * (i % w) as f32).collect();
+        let map = HeightMap::new(w, h, heights, 1.0).unwrap();
+        assert_eq!(water_window(&map), (4, 0, WATER_SIDE_MAX, 9));
+        assert_eq!(water_cell(&map, 4, 0), Some(0));
+        assert_eq!(water_cell(&map, 5, 2), Some(2 * WATER_SIDE_MAX + 1));
+        assert_eq!(water_cell(&map, 3, 0), None, "left of the window");
+        assert_eq!(water_cell(&map, 4 + WATER_SIDE_MAX, 0), None, "right of it");
+        let small_map = HeightMap::flat(65, 33, 0.0).unwrap();
+        assert_eq!(water_window(&small_map), (0, 0, 65, 33), "a map the water holds is simulated whole");
+        let path = std::env::temp_dir().join(format!("viewer-wide-{}.npy", std::process::id()));
+        terrain::io::save(&map, &path).unwrap();
+        let water = WaterDemo { warmup_s: 1.0, capacity: 2000, ..WaterDemo::default() };
+        let s = DemoScene::build(&DemoParams { terrain_file: Some(path.clone()), water, ..small() }).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let run = s.water.as_ref().unwrap().run.borrow();
+        assert_eq!((run.sim.map().width(), run.sim.map().height()), (WATER_SIDE_MAX, 9));
+        assert_eq!(run.sim.map().data()[0], map.at(4, 0), "the window's first vertex");
+        let NodeKind::TransformGroup(t) = s.universe.node_kind(s.water_root).unwrap() else { panic!("a transform") };
+        assert_eq!(t.translation(), Vec3::new(4.0, 0.0, 0.0), "the water placed on its window");
+        assert!(run.sim.balance().emitted.drops > 0 && run.sim.balance().is_balanced());
+        drop(run);
+        assert_eq!(s.water_status().unwrap().window, Some((WATER_SIDE_MAX, 9)));
     }
 
     #[test]

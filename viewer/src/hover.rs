@@ -106,7 +106,8 @@ impl Hover {
         let basin = scene.basin_labels().get(cell).copied().filter(|&l| l > 0);
         let water_depth = scene.water.as_ref().and_then(|w| {
             let run = w.run.borrow();
-            let (_, level) = run.sim.lakes()?.at_cell(cell, map.at(vx, vz))?;
+            // The water's own map is the window of the scene's it simulates.
+            let (_, level) = run.sim.lakes()?.at_cell(crate::demo::water_cell(map, vx, vz)?, map.at(vx, vz))?;
             let depth = level - surface.height;
             (depth > 0.0).then_some(depth)
         });

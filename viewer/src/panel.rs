@@ -32,6 +32,8 @@ pub struct WaterStatus {
     pub dropped_steps: u64,
     /// The last error of a step.
     pub error: Option<String>,
+    /// On a map bigger than the water simulates: the vertices a side of the central window it runs on.
+    pub window: Option<(usize, usize)>,
 }
 
 /// What the panel reports besides the parameters.
@@ -402,6 +404,9 @@ fn water_section(ui: &mut egui::Ui, w: &mut WaterDemo, status: Option<&WaterStat
         let m3 = |c: water::Counter| c.quanta as f64 * s.quantum;
         ui.separator();
         ui.label(format!("t {:.1} s · {} drops drawn · {:.1} ms", s.time, s.live, s.step_ms));
+        if let Some((w, h)) = s.window {
+            ui.label(format!("water on the central {w} × {h} vertices"));
+        }
         ui.label(format!("emitted {} · refused {}", b.emitted.drops, b.refused.drops));
         ui.label(format!("in air {} · on ground {} · pooled {}", b.in_air.drops, b.on_ground.drops, b.resting.drops));
         match s.lakes {
