@@ -153,15 +153,13 @@ fn air_group(
     if let Some(lakes) = ctx.lakes {
         // Ending under a lake's highest level over a vertex that may be flooded: the full update decides (a drop
         // joins a lake where it meets the water).
-        let bound = lakes.level_bound();
-        let low = lanes(moved).fold(0u32, |b, k| b | ((p1[1][k] < bound) as u32) << k);
+        use wide::f32x8;
+        let low = moved & f32x8::from(p1[1]).simd_lt(f32x8::splat(lakes.level_bound())).to_bitmask();
         if low != 0 {
+            // Without branches: the lanes' vertices are random, so a test a lane would be mispredicted often.
             let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0], p1[2]);
-            for k in lanes(low) {
-                if on >> k & 1 == 0 || lakes.maybe_wet(vertex[k]) {
-                    moved &= !(1 << k);
-                }
-            }
+            let wet = (0..N).fold(0u32, |b, k| b | (lakes.maybe_wet(vertex[k]) as u32) << k);
+            moved &= !(low & (wet | !on));
         }
     }
     select(moved, &mut p, &p1);
