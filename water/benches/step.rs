@@ -8,7 +8,8 @@
 //! - the baseline, in the same run, taking turns: an array-of-structs loop calling `terrain::grid::surface_at` per
 //!   drop, explicit Euler with drag in the air and the thesis's per-axis runoff on the ground.
 //!
-//! Medians over rounds; with `RAYON_NUM_THREADS=1` it measures one thread (the baseline is single-threaded);
+//! Medians over rounds; for 1M drops ours also runs on one thread, in the same turns (the baseline is
+//! single-threaded), and the line prints both ratios;
 //! `WATER_BENCH=rain|fall|runoff` runs one case.
 
 use std::time::Instant;
@@ -133,6 +134,8 @@ fn main() {
     let threads = rayon::current_num_threads();
     println!("water step bench: 513×513 demo terrain, dt = 1/60 s, {threads} threads");
     let per_drop = 50.0;
+    // The baseline is single-threaded: ours on one thread too, in the same turns (when there are more).
+    let one = (threads > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap());
     for &n in &[1_000_000usize, 100_000] {
         let bw = bandwidth((n as f64 * per_drop) as usize);
         let floor_ms = n as f64 * per_drop / bw * 1e3;
@@ -157,14 +160,21 @@ fn main() {
                     ground: sim.drops().phase[i] != Phase::Air,
                 })
                 .collect();
-            let (mut ours, mut theirs) = (Vec::new(), Vec::new());
-            for _ in 0..5 {
+            let (mut ours, mut ours_one, mut theirs) = (Vec::new(), Vec::new(), Vec::new());
+            let timed = |sim: &mut Simulation, pos: &mut Vec<f32>| {
                 let t = Instant::now();
                 for _ in 0..4 {
-                    sim.step(&mut pos, 1.0 / 60.0).unwrap();
+                    sim.step(pos, 1.0 / 60.0).unwrap();
                 }
-                ours.push(t.elapsed().as_secs_f64() / 4.0);
+                t.elapsed().as_secs_f64() / 4.0
+            };
+            for _ in 0..5 {
+                // Taking turns: all threads, one thread (the baseline's), the baseline.
+                ours.push(timed(&mut sim, &mut pos));
                 if n == 1_000_000 {
+                    if let Some(one) = &one {
+                        ours_one.push(one.install(|| timed(&mut sim, &mut pos)));
+                    }
                     let t = Instant::now();
                     naive_step(&map, &mut naive, 1.0 / 60.0);
                     theirs.push(t.elapsed().as_secs_f64());
@@ -180,6 +190,10 @@ fn main() {
             if !theirs.is_empty() {
                 let t = median(theirs) * 1e3;
                 print!("; baseline {t:.2} ms, ours {:.2}× faster", t / o);
+                if !ours_one.is_empty() {
+                    let o1 = median(ours_one) * 1e3;
+                    print!("; one thread {o1:.2} ms, {:.2}× faster", t / o1);
+                }
             }
             println!();
         }
