@@ -257,9 +257,14 @@ pub fn plane_piece_lanes(ctx: &RunoffContext<'_>, pos: &mut [[f32; 8]; 3], vel: 
     let cell: [usize; 8] = std::array::from_fn(|k| cz[k] as usize * w + cx[k] as usize);
     let (u, s) = (gu - cxf, gs - czf);
     let which0 = s.simd_ge(u);
-    // The four corners of each lane's cell, gathered one lane at a time.
-    let corner = |off: usize| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| d[cell[k] + off]));
-    let (h00, h10, h01, h11) = (corner(0), corner(1), corner(w), corner(w + 1));
+    // The four corners of each lane's cell, gathered one lane at a time (from a slice of the cell's two rows, so
+    // that one bounds check a lane covers its four reads).
+    let corners: [[f32; 4]; 8] = std::array::from_fn(|k| {
+        let rows = &d[cell[k]..cell[k] + w + 2];
+        [rows[0], rows[1], rows[w], rows[w + 1]]
+    });
+    let corner = |c: usize| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| corners[k][c]));
+    let (h00, h10, h01, h11) = (corner(0), corner(1), corner(2), corner(3));
     let mut usable = on_grid.to_bitmask();
     if let Some(mask) = map.nodata() {
         let which0 = which0.to_bitmask();
