@@ -104,6 +104,9 @@ pub struct Simulation {
     pbf: Option<crate::pbf::Pbf>,
     /// The solver of the pooled particles ([`LakeMode::Particles`]), likewise.
     pool: Option<crate::pbf::Pbf>,
+    /// Tests: every drop through the full update, none through the first pass's lanes.
+    #[cfg(test)]
+    lanes_off: bool,
 }
 
 /// What happens to a drop in a step.
@@ -230,6 +233,8 @@ impl Simulation {
             grid: NeighbourGrid::default(),
             pbf: None,
             pool: None,
+            #[cfg(test)]
+            lanes_off: false,
             pits,
             map_top: map.min_max().1,
             map: map.clone(),
@@ -518,6 +523,8 @@ impl Simulation {
                 classes: &self.classes,
                 pool_radius: self.pool_radius(),
             };
+            #[cfg(test)]
+            let lanes_off = self.lanes_off;
             let Drops { velocity, phase, class, id, still_ms, quanta, soak, .. } = &mut self.drops;
             let (class, id) = (&class[..], &id[..]);
             positions[..3 * n]
@@ -533,7 +540,17 @@ impl Simulation {
                     // First pass: the common cases in lanes; the rest — near the ground, on it — go through the
                     // full update after.
                     let mut slow: Vec<(usize, lanes::Rest)> = Vec::new();
-                    lanes::first_pass(&ctx, h, pos, vel, phase, still, &class[base..base + phase.len()], &mut slow);
+                    #[cfg(test)]
+                    let lanes_on = !lanes_off;
+                    #[cfg(not(test))]
+                    let lanes_on = true;
+                    if lanes_on {
+                        lanes::first_pass(&ctx, h, pos, vel, phase, still, &class[base..base + phase.len()], &mut slow);
+                    } else {
+                        slow.extend(
+                            (0..phase.len()).filter(|&j| phase[j] != Phase::Resting).map(|j| (j, lanes::Rest::Advance)),
+                        );
+                    }
                     for (j, rest) in slow {
                         let i = base + j;
                         let p: &mut [f32; 3] = (&mut pos[3 * j..3 * j + 3]).try_into().expect("three floats");
@@ -1188,4 +1205,65 @@ fn settling(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, out: &mut ChunkOut) -> F
 
 fn event(out: &mut ChunkOut, kind: EventKind, id: u32, position: glam::Vec3, speed: f32, time: f64) {
     out.events.push(Event { kind, id, position: position.to_array(), speed, time });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{RunoffModel, Wind};
+    use terrain::{FractalParams, generate};
+
+    /// The state hash after a storm on a fractal map, with the first pass's lanes or with every drop through the
+    /// full update.
+    fn storm(map: &HeightMap, params: &WaterParams, lanes_off: bool) -> (u64, Balance) {
+        let mut sim = Simulation::new(map, params.clone()).unwrap();
+        sim.lanes_off = lanes_off;
+        sim.add_emitter(Emitter::Rain(RainEmitter {
+            schedule: Schedule::Rate(Intensity::DropsPerSecond(15_000.0)),
+            diameter: Diameter::MarshallPalmer { rate_mm_h: 10.0 },
+            start: StartHeight::AboveTerrain(3.0),
+            ..RainEmitter::default()
+        }))
+        .unwrap();
+        let mut pos = sim.new_positions();
+        for k in 0..150 {
+            sim.step(&mut pos, if k % 9 == 0 { 0.05 } else { 1.0 / 60.0 }).unwrap();
+        }
+        assert!(sim.live() > 3 * CHUNK, "several chunks: {}", sim.live());
+        assert!(sim.balance().on_ground.drops > 1000 && sim.balance().in_air.drops > 1000, "both phases");
+        (sim.state_hash(&pos), *sim.balance())
+    }
+
+    /// Which path a drop takes never changes what happens to it: the lanes (grouped by phase, eight at a time)
+    /// give the state the full update gives drop by drop, bit for bit — calm or gusty, with lakes or pits only,
+    /// the plane model (runoff in lanes) or the thesis's (falling only in lanes).
+    #[test]
+    fn the_lanes_leave_the_state_the_full_update_leaves() {
+        let fractal = generate(&FractalParams { amplitude: 25.0, ..FractalParams::new(6, 11) }).unwrap();
+        // A bowl whose lake grows fast under the rain: drops fall onto its water.
+        let bowl = HeightMap::new(
+            65,
+            65,
+            (0..65 * 65i32).map(|i| 0.01 * ((i % 65 - 32).pow(2) + (i / 65 - 32).pow(2)) as f32).collect(),
+            1.0,
+        )
+        .unwrap();
+        let base = WaterParams { capacity: 40_000, seed: 7, ..WaterParams::default() };
+        let cases = [
+            (&bowl, WaterParams { quantum: 0.01, ..base.clone() }),
+            (&fractal, base.clone()),
+            (
+                &fractal,
+                WaterParams { wind: Wind { velocity: [2.0, -1.0], gustiness: 1.5, ..Wind::default() }, ..base.clone() },
+            ),
+            (&fractal, WaterParams { lakes: false, ..base.clone() }),
+            (&fractal, WaterParams { runoff: RunoffModel::ThesisPerAxis, ..base }),
+        ];
+        for (k, (map, params)) in cases.into_iter().enumerate() {
+            let (lanes, b) = storm(map, &params, false);
+            let (full, b_full) = storm(map, &params, true);
+            assert_eq!(lanes, full, "case {k}: {b:?} against {b_full:?}");
+            assert!(b.is_balanced());
+        }
+    }
 }
