@@ -22,6 +22,9 @@ use terrain::facet::{Facet, cell_facet, locate};
 
 use crate::params::RunoffModel;
 
+mod two_pieces;
+pub use two_pieces::{plane_two_pieces, plane_two_pieces_lanes};
+
 /// What runoff needs besides the drop.
 #[derive(Clone, Copy, Debug)]
 pub struct RunoffContext<'a> {
@@ -64,15 +67,15 @@ pub fn ground_step(
     if start.is_none()
         && ctx.model == RunoffModel::Plane
         && (ctx.shear == 0.0 || wind == [0.0, 0.0])
-        && plane_piece(ctx, pos, vel, dt)
+        && (plane_piece(ctx, pos, vel, dt) || plane_two_pieces(ctx, pos, vel, dt))
     {
         return GroundStep { left_after: None, capped: false };
     }
     general_step(ctx, pos, vel, wind, dt, start)
 }
 
-/// [`ground_step`] without its first try, the single piece in f32: for a drop that
-/// [`plane_piece_lanes`] declined already.
+/// [`ground_step`] without its first tries, the single piece and the two pieces in f32: for a drop that
+/// [`plane_piece_lanes`] and [`plane_two_pieces_lanes`] declined already.
 pub(crate) fn general_step(
     ctx: &RunoffContext<'_>,
     pos: &mut [f32; 3],

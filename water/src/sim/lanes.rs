@@ -11,7 +11,7 @@
 use super::{CHUNK, Ctx, Phase};
 use crate::fall::{fall_step, fall_step_lanes};
 use crate::params::RunoffModel;
-use crate::runoff::{held_lanes, plane_piece_lanes};
+use crate::runoff::{held_lanes, plane_piece_lanes, plane_two_pieces_lanes};
 
 /// Drops a group.
 const N: usize = 8;
@@ -64,10 +64,15 @@ pub(super) fn first_pass(
     for group in air[..na].chunks(N) {
         air_group(ctx, pos, vel, class, group, &mut air_slow);
     }
-    let mut ground_slow = Vec::new();
+    let (mut ground_slow, mut pending) = (Vec::new(), Vec::new());
     for group in ground[..ng].chunks(N) {
-        ground_group(ctx, h, lanes_run_off, pos, vel, still, group, &mut ground_slow);
+        ground_group(ctx, h, lanes_run_off, pos, vel, still, group, &mut ground_slow, &mut pending);
     }
+    for group in pending.chunks(N) {
+        two_pieces_group(ctx, h, pos, vel, still, group, &mut ground_slow);
+    }
+    // The grounded drops' list, from both passes, in index order (each drop once).
+    ground_slow.sort_unstable_by_key(|&(i, _)| i);
     // Both lists rise: merged, the slow drops in index order.
     slow.reserve(air_slow.len() + ground_slow.len());
     let (mut a, mut g) = (air_slow.into_iter().peekable(), ground_slow.into_iter().peekable());
@@ -177,7 +182,8 @@ fn air_group(
 }
 
 /// Drops on the ground (`idx`: chunk indices, rising): those whose step is one plane piece, or held by static
-/// friction, moved in lanes and their settling rules checked; the others listed.
+/// friction, moved in lanes and their settling rules checked; with the lanes' runoff on, those the single piece
+/// declined are added to `pending` (for [`two_pieces_group`]), the others listed.
 #[allow(clippy::too_many_arguments)]
 fn ground_group(
     ctx: &Ctx<'_>,
@@ -188,9 +194,10 @@ fn ground_group(
     still: &mut [u16],
     idx: &[u16],
     slow: &mut Vec<(usize, Rest)>,
+    pending: &mut Vec<u16>,
 ) {
     let (ix, valid) = group_of(idx);
-    let (mut p, mut v) = gather(pos, vel, &ix);
+    let (p, v) = gather(pos, vel, &ix);
     let (mut pg, mut vg) = (p, v);
     let ran = if lanes_run_off {
         // Held lanes first, on the drops as they are: a lane the single piece moved must not be taken for one at
@@ -200,27 +207,66 @@ fn ground_group(
     } else {
         0
     };
-    // Lanes for the full update, and those whose runoff is done but whose settling rules must run.
-    let advance = valid & !ran;
-    let mut settling = 0u32;
-    if ran != 0 {
-        select(ran, &mut p, &pg);
-        select(ran, &mut v, &vg);
-        scatter(pos, vel, &ix, idx.len(), &p, &v);
-        let (vertex, d2, on) = ctx.pits.nearest_lanes(p[0], p[2]);
-        let speed = lengths(&v);
-        for k in lanes(ran) {
-            let near = (on >> k & 1 == 1).then_some((vertex[k], d2[k]));
-            if !stays(ctx, near, p[1][k], speed[k], h, &mut still[ix[k]]) {
-                settling |= 1 << k;
-            }
+    if lanes_run_off {
+        pending.extend(lanes(valid & !ran).map(|k| ix[k] as u16));
+    } else {
+        slow.extend(lanes(valid).map(|k| (ix[k], Rest::Advance)));
+    }
+    finish_ran(ctx, h, pos, vel, still, (&ix, idx.len()), (p, v), (pg, vg), ran, slow);
+}
+
+/// Grounded drops the single piece declined (`idx`: chunk indices, rising): those that cross one edge cleanly
+/// moved in lanes ([`plane_two_pieces_lanes`]) and their settling rules checked, the others listed for the general
+/// runoff step (eight such drops from across the chunk share one call).
+#[allow(clippy::too_many_arguments)]
+fn two_pieces_group(
+    ctx: &Ctx<'_>,
+    h: f32,
+    pos: &mut [[f32; 3]],
+    vel: &mut [[f32; 3]],
+    still: &mut [u16],
+    idx: &[u16],
+    slow: &mut Vec<(usize, Rest)>,
+) {
+    let (ix, valid) = group_of(idx);
+    let (p, v) = gather(pos, vel, &ix);
+    let (mut pg, mut vg) = (p, v);
+    let ran = plane_two_pieces_lanes(&ctx.runoff, &mut pg, &mut vg, h, valid);
+    // The lanes tried both f32 paths: the full update need not try them again.
+    slow.extend(lanes(valid & !ran).map(|k| (ix[k], Rest::Runoff)));
+    finish_ran(ctx, h, pos, vel, still, (&ix, idx.len()), (p, v), (pg, vg), ran, slow);
+}
+
+/// Takes the lanes of `ran` from the moved drops `(pg, vg)` into the group's `(p, v)`, writes the group back and
+/// checks the moved drops' settling rules, listing those whose rules must run in full.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn finish_ran(
+    ctx: &Ctx<'_>,
+    h: f32,
+    pos: &mut [[f32; 3]],
+    vel: &mut [[f32; 3]],
+    still: &mut [u16],
+    (ix, len): (&[usize; N], usize),
+    (mut p, mut v): ([[f32; N]; 3], [[f32; N]; 3]),
+    (pg, vg): ([[f32; N]; 3], [[f32; N]; 3]),
+    ran: u32,
+    slow: &mut Vec<(usize, Rest)>,
+) {
+    if ran == 0 {
+        return;
+    }
+    select(ran, &mut p, &pg);
+    select(ran, &mut v, &vg);
+    scatter(pos, vel, ix, len, &p, &v);
+    let (vertex, d2, on) = ctx.pits.nearest_lanes(p[0], p[2]);
+    let speed = lengths(&v);
+    for k in lanes(ran) {
+        let near = (on >> k & 1 == 1).then_some((vertex[k], d2[k]));
+        if !stays(ctx, near, p[1][k], speed[k], h, &mut still[ix[k]]) {
+            slow.push((ix[k], Rest::Settling));
         }
     }
-    // Where the lanes tried the single piece, the full update need not try it again.
-    let declined = if lanes_run_off { Rest::Runoff } else { Rest::Advance };
-    slow.extend(
-        lanes(advance | settling).map(|k| (ix[k], if settling >> k & 1 == 1 { Rest::Settling } else { declined })),
-    );
 }
 
 /// The set bits of `bits`, lowest first.
