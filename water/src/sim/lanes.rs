@@ -1,12 +1,13 @@
 //! The step's first pass over a chunk: the common cases, eight drops at a time.
 //!
-//! Most drops in a step are in one of two cases: falling far above the ground (the skyline clears their segment),
-//! or running off inside one triangle without settling. Both are done here in coordinate lanes, the same
-//! operations as the one-drop functions in the same order and without branches
+//! Most drops in a step are in one of three cases: falling far above the ground (the skyline clears their segment),
+//! running off inside one triangle, or across one edge, without settling. They are done here in coordinate lanes,
+//! the same operations as the one-drop functions in the same order and without branches
 //! ([`fall_step_lanes`](crate::fall::fall_step_lanes), [`Skyline::clears_lanes`](terrain::facet::Skyline),
-//! [`plane_piece_lanes`](crate::runoff::plane_piece_lanes)), so every result is bit for bit the one a drop would get
-//! alone: which path a drop takes never changes what happens to it. The rest — near the ground, contact, edges,
-//! settling, the lanes' other cases — are listed, in index order, for the full update.
+//! [`plane_piece_lanes`](crate::runoff::plane_piece_lanes),
+//! [`plane_two_pieces_lanes`](crate::runoff::plane_two_pieces_lanes)), so every result is bit for bit the one a drop
+//! would get alone: which path a drop takes never changes what happens to it. The rest — near the ground, contact,
+//! corners, stops, settling, the lanes' other cases — are listed, in index order, for the full update.
 
 use super::{CHUNK, Ctx, Phase};
 use crate::fall::{fall_step, fall_step_lanes};
@@ -23,8 +24,8 @@ pub(super) enum Rest {
     Advance,
     /// Only the settling rules: the runoff of the step is done.
     Settling,
-    /// A drop on the ground whose step is not the single piece the lanes tried: the general runoff step, then the
-    /// settling rules.
+    /// A drop on the ground whose step is neither of the f32 paths the lanes tried (one plane piece, two): the
+    /// general runoff step, then the settling rules.
     Runoff,
 }
 
