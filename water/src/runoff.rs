@@ -22,6 +22,7 @@ use terrain::facet::{Facet, cell_facet, locate};
 
 use crate::params::RunoffModel;
 
+mod lanes;
 mod two_pieces;
 pub use two_pieces::{plane_two_pieces, plane_two_pieces_lanes};
 
@@ -241,60 +242,25 @@ fn plane_piece(ctx: &RunoffContext<'_>, pos: &mut [f32; 3], vel: &mut [f32; 3], 
 pub fn plane_piece_lanes(ctx: &RunoffContext<'_>, pos: &mut [[f32; 8]; 3], vel: &mut [[f32; 8]; 3], dt: f32) -> u32 {
     use wide::f32x8;
     let map = ctx.map;
-    let (w, h) = (map.width(), map.height());
     let c = map.cell_size();
     let ic = 1.0 / c;
     let (g, mu) = (ctx.g as f32, ctx.mu as f32);
-    let d = map.data();
-    let splat = f32x8::splat;
-    let (px, pz) = (f32x8::from(pos[0]), f32x8::from(pos[2]));
-    let (gu, gs) = (px * ic, pz * ic);
     let zero = f32x8::ZERO;
-    let on_grid =
-        gu.simd_ge(zero) & gs.simd_ge(zero) & gu.simd_lt(splat((w - 1) as f32)) & gs.simd_lt(splat((h - 1) as f32));
-    // Lanes off the grid read cell (0, 0); their results are not written.
-    let (gu0, gs0) = (on_grid.select(gu, zero), on_grid.select(gs, zero));
-    let (cx, cz) = (gu0.fast_trunc_int(), gs0.fast_trunc_int());
-    let (cxf, czf) = (f32x8::from_i32x8(cx), f32x8::from_i32x8(cz));
-    let (cx, cz) = (cx.to_array(), cz.to_array());
-    let cell: [usize; 8] = std::array::from_fn(|k| cz[k] as usize * w + cx[k] as usize);
-    let (u, s) = (gu - cxf, gs - czf);
-    let which0 = s.simd_ge(u);
-    // The four corners of each lane's cell, gathered one lane at a time (from a slice of the cell's two rows, so
-    // that one bounds check a lane covers its four reads).
-    let corners: [[f32; 4]; 8] = std::array::from_fn(|k| {
-        let rows = &d[cell[k]..cell[k] + w + 2];
-        [rows[0], rows[1], rows[w], rows[w + 1]]
-    });
-    let corner = |c: usize| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| corners[k][c]));
-    let (h00, h10, h01, h11) = (corner(0), corner(1), corner(2), corner(3));
-    let mut usable = on_grid.to_bitmask();
-    if let Some(mask) = map.nodata() {
-        let which0 = which0.to_bitmask();
-        for (k, &i) in cell.iter().enumerate() {
-            let third = if which0 >> k & 1 == 1 { i + w } else { i + 1 };
-            if mask[i] || mask[i + w + 1] || mask[third] {
-                usable &= !(1 << k);
-            }
-        }
-    }
-    let ax = which0.select(h11 - h01, h10 - h00);
-    let az = which0.select(h01 - h00, h11 - h10);
-    let (gx, gz) = (ax / c, az / c);
+    let (px, pz) = (f32x8::from(pos[0]), f32x8::from(pos[2]));
+    let at = lanes::locate_lanes(map, px, pz);
+    let (u, s, which0) = (at.u, at.s, at.which0);
+    let (cxf, czf) = (f32x8::from_i32x8(at.tri.cx), f32x8::from_i32x8(at.tri.cz));
+    let (gx, gz, h00) = (at.tri.gx, at.tri.gz, at.tri.h00);
+    let usable = at.on_grid & at.data;
     let (vx, vz) = (f32x8::from(vel[0]), f32x8::from(vel[2]));
     let speed2 = vx * vx + vz * vz;
-    let n2 = 1.0 + gx * gx + gz * gz;
-    let along = gx * vx + gz * vz;
-    let fr = splat(mu * g) / (n2 * (speed2 + along * along)).sqrt();
-    let gn = splat(g) / n2;
-    let (ax, az) = (-gn * gx - fr * vx, -gn * gz - fr * vz);
-    let va = vx * ax + vz * az;
-    let turns = va.simd_lt(zero) & (-va).simd_lt(dt * (ax * ax + az * az));
+    let (ax, az) = lanes::accel(g, mu, gx, gz, vx, vz);
+    let turns = lanes::turns(vx, vz, ax, az, f32x8::splat(dt));
     let (x1, z1) = (px + vx * dt + 0.5 * ax * dt * dt, pz + vz * dt + 0.5 * az * dt * dt);
     let (u1, s1) = (x1 * ic - cxf, z1 * ic - czf);
     let bulge = 0.125 * (ax.abs() + az.abs()) * ic * dt * dt + 1e-5;
     let inside = |e0: f32x8, e1: f32x8| (e0.max(e1) + bulge).simd_lt(zero);
-    let one = splat(1.0);
+    let one = f32x8::splat(1.0);
     let stays0 = inside(-u, -u1) & inside(s - one, s1 - one) & inside(u - s, u1 - s1);
     let stays1 = inside(-s, -s1) & inside(u - one, u1 - one) & inside(s - u, s1 - u1);
     let stays = which0.select(stays0, stays1);

@@ -6,10 +6,10 @@
 //! general step. The one-drop form runs the same lanes with the drop in every lane, so both answer bit for bit the
 //! same.
 
-use terrain::HeightMap;
-use wide::{f32x8, i32x8};
+use wide::f32x8;
 
 use super::RunoffContext;
+use super::lanes::{accel, lane_mask, locate_lanes, triangles, turns};
 
 /// Start and end of a piece clearly inside an edge, in cells.
 const MARGIN: f32 = 1e-4;
@@ -21,66 +21,6 @@ const EDGES: [[(f32, f32, f32); 3]; 2] =
 
 /// The edge of the next triangle a drop enters by, for each edge it leaves by (the same for both halves).
 const ENTRY: [usize; 3] = [1, 0, 2];
-
-/// One lane's triangle: its cell's corner index and half, gradient and corner height.
-struct Tri8 {
-    cx: i32x8,
-    cz: i32x8,
-    /// Lanes in the half 0 (fraction along z ≥ fraction along x).
-    which0: u32,
-    gx: f32x8,
-    gz: f32x8,
-    h00: f32x8,
-}
-
-/// The triangles of the lanes' cells (`cx`, `cz` inside the grid) and halves, and which have no nodata vertex.
-fn triangles(map: &HeightMap, cx: [i32; 8], cz: [i32; 8], which0: u32) -> (Tri8, u32) {
-    let (w, d, c) = (map.width(), map.data(), map.cell_size());
-    let cell: [usize; 8] = std::array::from_fn(|k| cz[k] as usize * w + cx[k] as usize);
-    let corners: [[f32; 4]; 8] = std::array::from_fn(|k| {
-        let rows = &d[cell[k]..cell[k] + w + 2];
-        [rows[0], rows[1], rows[w], rows[w + 1]]
-    });
-    let corner = |i: usize| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| corners[k][i]));
-    let (h00, h10, h01, h11) = (corner(0), corner(1), corner(2), corner(3));
-    let mut data = 0xff;
-    if let Some(mask) = map.nodata() {
-        for (k, &i) in cell.iter().enumerate() {
-            let third = if which0 >> k & 1 == 1 { i + w } else { i + 1 };
-            if mask[i] || mask[i + w + 1] || mask[third] {
-                data &= !(1 << k);
-            }
-        }
-    }
-    let m0 = lane_mask(which0);
-    let gx = m0.select(h11 - h01, h10 - h00) / c;
-    let gz = m0.select(h01 - h00, h11 - h10) / c;
-    (Tri8 { cx: i32x8::from(cx), cz: i32x8::from(cz), which0, gx, gz, h00 }, data)
-}
-
-/// Lanes as a float mask from bits.
-#[inline]
-fn lane_mask(bits: u32) -> f32x8 {
-    let lane = i32x8::from([1, 2, 4, 8, 16, 32, 64, 128]);
-    wide::bytemuck::cast((i32x8::splat(bits as i32) & lane).simd_eq(lane))
-}
-
-/// The plane model's acceleration of a moving drop on gradient (`gx`, `gz`), as `plane_piece` computes it.
-#[inline]
-fn accel(g: f32, mu: f32, gx: f32x8, gz: f32x8, vx: f32x8, vz: f32x8) -> (f32x8, f32x8) {
-    let n2 = 1.0 + gx * gx + gz * gz;
-    let along = gx * vx + gz * vz;
-    let fr = f32x8::splat(mu * g) / (n2 * (vx * vx + vz * vz + along * along)).sqrt();
-    let gn = f32x8::splat(g) / n2;
-    (-gn * gx - fr * vx, -gn * gz - fr * vz)
-}
-
-/// Lanes where friction would turn the motion round within `t`.
-#[inline]
-fn turns(vx: f32x8, vz: f32x8, ax: f32x8, az: f32x8, t: f32x8) -> f32x8 {
-    let va = vx * ax + vz * az;
-    va.simd_lt(f32x8::ZERO) & (-va).simd_lt(t * (ax * ax + az * az))
-}
 
 /// An edge's function of time over a piece, in cells: `e(t) = e0 + l t + q t²`.
 #[derive(Clone, Copy)]
@@ -146,23 +86,16 @@ pub fn plane_two_pieces_lanes(
     let zero = f32x8::ZERO;
     let dt8 = f32x8::splat(dt);
     let (px, pz) = (f32x8::from(pos[0]), f32x8::from(pos[2]));
-    let (gu, gs) = (px * ic, pz * ic);
-    let on_grid = gu.simd_ge(zero)
-        & gs.simd_ge(zero)
-        & gu.simd_lt(f32x8::splat((w - 1) as f32))
-        & gs.simd_lt(f32x8::splat((h - 1) as f32));
-    let mut ok = mask & on_grid.to_bitmask();
+    if mask == 0 {
+        return 0;
+    }
+    // The first triangle, as `plane_piece_lanes` finds it.
+    let at = locate_lanes(map, px, pz);
+    let (u, s, which0, t1) = (at.u, at.s, at.which0, at.tri);
+    let mut ok = mask & at.on_grid & at.data;
     if ok == 0 {
         return 0;
     }
-    // The first triangle, as `plane_piece_lanes` finds it (other lanes read cell (0, 0); they are not written).
-    let (gu0, gs0) = (on_grid.select(gu, zero), on_grid.select(gs, zero));
-    let (cx, cz) = (gu0.fast_trunc_int(), gs0.fast_trunc_int());
-    let (cxf, czf) = (f32x8::from_i32x8(cx), f32x8::from_i32x8(cz));
-    let (u, s) = (gu - cxf, gs - czf);
-    let which0 = s.simd_ge(u);
-    let (t1, data) = triangles(map, cx.to_array(), cz.to_array(), which0.to_bitmask());
-    ok &= data;
     let (vx, vz) = (f32x8::from(vel[0]), f32x8::from(vel[2]));
     ok &= (vx * vx + vz * vz).simd_ne(zero).to_bitmask();
     let (ax, az) = accel(g, mu, t1.gx, t1.gz, vx, vz);
@@ -283,6 +216,7 @@ mod tests {
     use super::*;
     use crate::params::RunoffModel;
     use crate::runoff::{GroundStep, general_step};
+    use terrain::HeightMap;
     use terrain::facet::{facet_at, locate};
 
     fn hash(i: u64) -> f32 {
