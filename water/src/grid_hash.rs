@@ -71,6 +71,9 @@ const FAR: f32 = 1e30;
 /// How many sentinels: a read of eight lanes from the last drop's slot stays inside the arrays.
 pub(crate) const PAD: usize = 8;
 
+/// Drops a parallel task takes at least (fewer run on the calling thread).
+const PAR_MIN: usize = 8192;
+
 /// Bits of bucket per radix pass.
 const RADIX_BITS: u32 = 11;
 
@@ -137,25 +140,42 @@ impl NeighbourGrid {
     /// Rebuilds the grid over the first `n` positions (3 floats each) for which `select(i)` holds, with cells of
     /// `cell_size` (at least the largest search radius, so a search visits the 27 cells around a point; with
     /// [`NeighbourGrid::with_half_cells`], cells of half that, 125 around a point).
-    pub fn build(&mut self, positions: &[f32], n: usize, select: impl Fn(usize) -> bool, cell_size: f32) {
+    pub fn build(&mut self, positions: &[f32], n: usize, select: impl Fn(usize) -> bool + Sync, cell_size: f32) {
+        use rayon::prelude::*;
         let cell_size = if cell_size.is_finite() && cell_size > 0.0 { cell_size } else { 1.0 };
         let inv = self.reach() as f32 / cell_size;
         self.inv_cell = inv;
-        // Cells and the bounding box.
-        self.scratch.clear();
-        let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
-        for i in 0..n {
-            let p = Vec3::from_slice(&positions[3 * i..3 * i + 3]);
-            let c = [cell(p.x, inv), cell(p.y, inv), cell(p.z, inv)];
-            let keep = select(i) && p.is_finite();
-            if keep {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(c[k]);
-                    hi[k] = hi[k].max(c[k]);
-                }
+        // Cells and the bounding box (in parallel: each drop's cell is its own, and min and max are exact in any
+        // order).
+        let positions = &positions[..3 * n];
+        self.scratch.resize(n, ([0; 3], false));
+        let none = ([i32::MAX; 3], [i32::MIN; 3]);
+        let join = |(mut lo, mut hi): ([i32; 3], [i32; 3]), (l, h): ([i32; 3], [i32; 3])| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(l[k]);
+                hi[k] = hi[k].max(h[k]);
             }
-            self.scratch.push((c, keep));
-        }
+            (lo, hi)
+        };
+        let (mut lo, mut hi) = self
+            .scratch
+            .par_chunks_mut(PAR_MIN)
+            .zip(positions.par_chunks(3 * PAR_MIN))
+            .enumerate()
+            .map(|(chunk, (out, at))| {
+                let mut bounds = none;
+                for (k, (out, p)) in out.iter_mut().zip(at.chunks_exact(3)).enumerate() {
+                    let p = Vec3::from_slice(p);
+                    let c = [cell(p.x, inv), cell(p.y, inv), cell(p.z, inv)];
+                    let keep = select(chunk * PAR_MIN + k) && p.is_finite();
+                    if keep {
+                        bounds = join(bounds, (c, c));
+                    }
+                    *out = (c, keep);
+                }
+                bounds
+            })
+            .reduce(|| none, join);
         if lo[0] > hi[0] {
             (lo, hi) = ([0; 3], [0; 3]);
         }
@@ -187,38 +207,54 @@ impl NeighbourGrid {
         self.stride_y = (width as u32).wrapping_mul(depth as u32);
         // Sort (bucket, drop) by bucket: least-significant-digit radix passes of 11 bits, each a counting sort
         // that writes 2048 sequential streams (a single counting sort over the table would write at random).
-        self.keys.clear();
-        for (i, &(c, keep)) in self.scratch.iter().enumerate() {
-            if keep {
-                self.keys.push(self.bucket(c) as u64);
-                let last = self.keys.len() - 1;
-                self.keys[last] |= (i as u64) << 32;
-            }
-        }
-        let bits = table.next_power_of_two().trailing_zeros();
+        // Drops left out get the bucket past the last, so the sort puts them at the end, where they are cut off.
+        let mut keys = std::mem::take(&mut self.keys);
+        let grid = &*self;
+        grid.scratch
+            .par_iter()
+            .with_min_len(PAR_MIN)
+            .enumerate()
+            .map(|(i, &(c, keep))| (i as u64) << 32 | if keep { grid.bucket(c) } else { table as u32 } as u64)
+            .collect_into_vec(&mut keys);
+        let m = self.scratch.iter().filter(|(_, keep)| *keep).count();
+        let bits = if m < n { table + 1 } else { table }.next_power_of_two().trailing_zeros();
         let mut shift = 0;
         while shift < bits {
-            radix_pass(&mut self.keys, &mut self.swap, shift);
-            std::mem::swap(&mut self.keys, &mut self.swap);
+            radix_pass(&mut keys, &mut self.swap, shift);
+            std::mem::swap(&mut keys, &mut self.swap);
             shift += RADIX_BITS;
         }
-        let m = self.keys.len();
+        keys.truncate(m);
+        self.keys = keys;
         self.starts.clear();
         self.starts.resize(table + 1, 0);
-        self.items.clear();
-        self.cells.clear();
-        self.xs.clear();
-        self.ys.clear();
-        self.zs.clear();
         for &k in &self.keys {
-            let (b, i) = (k as u32 as usize, (k >> 32) as usize);
-            self.starts[b + 1] += 1;
-            self.items.push(i as u32);
-            self.cells.push(self.scratch[i].0);
-            self.xs.push(positions[3 * i]);
-            self.ys.push(positions[3 * i + 1]);
-            self.zs.push(positions[3 * i + 2]);
+            self.starts[k as u32 as usize + 1] += 1;
         }
+        // The slots' drops, cells and coordinates, gathered in parallel.
+        let (keys, scratch) = (&self.keys, &self.scratch);
+        self.items.resize(m, 0);
+        self.cells.resize(m, [0; 3]);
+        for axis in [&mut self.xs, &mut self.ys, &mut self.zs] {
+            axis.resize(m, 0.0);
+        }
+        keys.par_chunks(PAR_MIN)
+            .zip(self.items.par_chunks_mut(PAR_MIN))
+            .zip(self.cells.par_chunks_mut(PAR_MIN))
+            .zip(
+                self.xs
+                    .par_chunks_mut(PAR_MIN)
+                    .zip(self.ys.par_chunks_mut(PAR_MIN))
+                    .zip(self.zs.par_chunks_mut(PAR_MIN)),
+            )
+            .for_each(|(((keys, items), cells), ((xs, ys), zs))| {
+                for (k, &key) in keys.iter().enumerate() {
+                    let i = (key >> 32) as usize;
+                    items[k] = i as u32;
+                    cells[k] = scratch[i].0;
+                    (xs[k], ys[k], zs[k]) = (positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]);
+                }
+            });
         // Far sentinels past the end, so that eight lanes can be read from any drop's slot.
         for a in [&mut self.xs, &mut self.ys, &mut self.zs] {
             a.extend([FAR; PAD]);
@@ -361,6 +397,42 @@ impl NeighbourGrid {
             }
         }
         true
+    }
+
+    /// With cells of the search radius ([`NeighbourGrid::default`]) inside an unfolded table: the nine rows of
+    /// three cells along x around slot `k`'s cell, as runs of slots, which together hold every drop within the
+    /// radius of any point in that cell (and, where y folds, drops of cells `layers` apart, farther than it). The
+    /// same for every drop of the cell, so a caller finds them once for the cell's run of slots. `None` where the
+    /// cells must be tested.
+    #[inline]
+    pub(crate) fn cell_runs(&self, k: usize) -> Option<[(u32, u32); 9]> {
+        let c = *self.cells.get(k)?;
+        let inside = (0..3).all(|a| c[a] >= self.lo[a] && c[a] <= self.hi[a]);
+        if self.split != 0 || !self.exact() || !inside {
+            return None;
+        }
+        let corner =
+            (c[0] - 1 - self.origin[0]) as usize + (c[2] - 1 - self.origin[2]) as usize * self.stride_z as usize;
+        let mut layer = (c[1] - 1 - self.origin[1]) as u32 % self.layers;
+        let mut runs = [(0, 0); 9];
+        for dy in 0..3 {
+            let row = corner + layer as usize * self.stride_y as usize;
+            for dz in 0..3 {
+                let b0 = row + dz * self.stride_z as usize;
+                runs[3 * dy + dz] = (self.starts[b0], self.starts[b0 + 3]);
+            }
+            layer += 1;
+            if layer == self.layers {
+                layer = 0;
+            }
+        }
+        Some(runs)
+    }
+
+    /// The cell of the drop in slot `k` (`None` past the last slot).
+    #[inline]
+    pub(crate) fn slot_cell(&self, k: usize) -> Option<[i32; 3]> {
+        self.cells.get(k).copied()
     }
 
     /// Where the table wraps (a box too large, `layers == 0`): the rows around cell `c` as runs of their buckets,

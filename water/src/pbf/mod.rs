@@ -158,7 +158,14 @@ pub struct Pbf {
     pairs: Vec<Pairs>,
     lambda: Vec<f32>,
     walls: Vec<(f32, Vec3)>,
+    /// The ground's shares at the positions the last projection made (in the particles' order after the
+    /// prediction, then in the last pass's slots).
+    shares: Vec<(f32, Vec3)>,
     moved: Vec<Vec3>,
+    /// Each slot's particle (after the first pass, the grid is built on the last pass's slots), and the last
+    /// pass's.
+    ids: Vec<u32>,
+    last_ids: Vec<u32>,
     /// With [`NeighbourSearch::OncePerStep`], the positions of a pass after the first in the slots' order.
     at: [Vec<f32>; 3],
     velocity: Vec<Vec3>,
@@ -201,13 +208,16 @@ impl Pbf {
             epsilon: params.relaxation * lattice,
             w_dq,
             lattice,
-            grid: NeighbourGrid::with_half_cells(),
+            grid: NeighbourGrid::default(),
             predicted: Vec::new(),
             flat: Vec::new(),
             pairs: Vec::new(),
             lambda: Vec::new(),
             walls: Vec::new(),
+            shares: Vec::new(),
             moved: Vec::new(),
+            ids: Vec::new(),
+            last_ids: Vec::new(),
             at: Default::default(),
             velocity: Vec::new(),
             ground_density: Vec::new(),
@@ -275,15 +285,34 @@ impl Pbf {
         }
         let p = self.params;
         let r = p.radius;
+        let k = self.kernels;
+        // The ground's share of a particle's density and its gradient (the ground as fluid at rest below it), so
+        // particles on the ground are not packed tighter than inside the body; from the ground's sample under q.
+        let wall = |q: Vec3, sample: Option<(f32, Vec3)>| -> (f32, Vec3) {
+            match sample {
+                Some((g, normal)) if normal.y > 0.0 && g.is_finite() => {
+                    let d = (q - Vec3::new(q.x, g, q.z)).dot(normal).max(0.0);
+                    let (rho, slope) = k.wall(d, r);
+                    (rho, normal * slope)
+                }
+                _ => (0.0, Vec3::ZERO),
+            }
+        };
         // Out of the ground: at least r from the tangent planes of the height field under the particle and a
         // radius away on each side (so a steep wall pushes before the particle's centre is over it), pushed along
-        // their normals; then friction on the tangential displacement made meanwhile.
-        let project = |q: Vec3, from: Vec3| -> Vec3 {
+        // their normals; then friction on the tangential displacement made meanwhile. With the ground's share of
+        // the density at the result, for the next pass: from the sample under the particle where nothing moved it.
+        let project = |q: Vec3, from: Vec3| -> (Vec3, (f32, Vec3)) {
             let mut out = q;
             let mut floor = None;
+            let mut under = None;
             for (k, (ox, oz)) in [(0.0, 0.0), (r, 0.0), (-r, 0.0), (0.0, r), (0.0, -r)].into_iter().enumerate() {
                 let at = Vec3::new(out.x + ox, out.y, out.z + oz);
-                let Some((g, normal)) = ground(at) else { continue };
+                let sample = ground(at);
+                if k == 0 {
+                    under = sample;
+                }
+                let Some((g, normal)) = sample else { continue };
                 if !(normal.y > 0.0 && g.is_finite()) {
                     continue;
                 }
@@ -299,7 +328,10 @@ impl Pbf {
                 let moved = out - from;
                 out -= (moved - normal * moved.dot(normal)) * p.friction;
             }
-            out
+            if out != q {
+                under = ground(out);
+            }
+            (out, wall(out, under))
         };
         // Predict.
         self.predicted.clear();
@@ -308,21 +340,17 @@ impl Pbf {
             *xi + vi * dt
         }));
         let mut predicted = std::mem::take(&mut self.predicted);
-        predicted.par_iter_mut().zip(x.par_iter()).for_each(|(q, xi)| *q = project(*q, *xi));
-        let k = self.kernels;
+        let mut shares = std::mem::take(&mut self.shares);
+        predicted
+            .par_iter_mut()
+            .zip(x.par_iter())
+            .map(|(q, xi)| {
+                let (out, share) = project(*q, *xi);
+                *q = out;
+                share
+            })
+            .collect_into_vec(&mut shares);
         let (rho0, eps, w_dq, lattice) = (self.rest_density, self.epsilon, self.w_dq, self.lattice);
-        // The ground's share of a particle's density and its gradient (the ground as fluid at rest below it), so
-        // particles on the ground are not packed tighter than inside the body.
-        let wall = |q: Vec3| -> (f32, Vec3) {
-            match ground(q) {
-                Some((g, normal)) if normal.y > 0.0 && g.is_finite() => {
-                    let d = (q - Vec3::new(q.x, g, q.z)).dot(normal).max(0.0);
-                    let (rho, slope) = k.wall(d, r);
-                    (rho, normal * slope)
-                }
-                _ => (0.0, Vec3::ZERO),
-            }
-        };
         // Macklin's s_corr is a constraint value: as a multiplier it is divided by Σ|∇C|².
         let s_corr = (-p.s_corr_k / lattice, 1.0 / w_dq, p.s_corr_n);
         let relax = p.over_relaxation / rho0;
@@ -335,16 +363,39 @@ impl Pbf {
             // The grid on this iterate, its pairs found afresh; or, once a step, the first pass's pairs and slots
             // with this iterate's positions.
             let fresh = pass == 0 || p.search == NeighbourSearch::EveryPass;
-            if fresh {
+            if pass == 0 {
                 self.rebuild(&predicted);
+                self.ids.clear();
+                self.ids.extend_from_slice(self.grid.slots().0);
+            } else if fresh {
+                // On the last pass's positions, in its slots' order: nearly the new order already, so the sort
+                // reads and writes in sequence; the new slots' particles through the last pass's.
+                let moved = std::mem::take(&mut self.moved);
+                self.rebuild(&moved);
+                self.moved = moved;
+                let Self { grid, ids, last_ids, .. } = self;
+                std::mem::swap(ids, last_ids);
+                ids.clear();
+                ids.extend(grid.slots().0.iter().map(|&k| last_ids[k as usize]));
             } else {
                 for (a, axis) in self.at.iter_mut().enumerate() {
                     axis.clear();
                     axis.extend(self.moved.iter().map(|q| q[a]));
                 }
             }
-            let Self { grid, pairs, lambda, walls, moved, at: positions, .. } = self;
-            let (items, gx, gy, gz) = grid.slots();
+            let Self { grid, pairs, lambda, walls, moved, at: positions, ids, .. } = self;
+            // The ground's shares at this iterate, from the projection that made it (in the particles' order
+            // before the first pass, then in the last pass's slots).
+            let from = &shares;
+            if pass == 0 {
+                ids.par_iter().map(|&i| from[i as usize]).collect_into_vec(walls);
+            } else if fresh {
+                grid.slots().0.par_iter().map(|&k| from[k as usize]).collect_into_vec(walls);
+            } else {
+                walls.clone_from(from);
+            }
+            let (_, gx, gy, gz) = grid.slots();
+            let items = &ids[..];
             let [xs, ys, zs] = if fresh { [gx, gy, gz] } else { positions.each_ref().map(|a| a.as_slice()) };
             let at = |s: usize| Vec3::new(xs[s], ys[s], zs[s]);
             let m = items.len();
@@ -353,7 +404,6 @@ impl Pbf {
                 pairs.resize_with(chunks, Pairs::default);
             }
             let pairs = &mut pairs[..chunks];
-            (0..m).into_par_iter().map(|s| wall(at(s))).collect_into_vec(walls);
             let walls = &*walls;
             // λ from this iterate, each chunk finding and keeping its pairs.
             lambda.resize(m, 0.0);
@@ -370,22 +420,27 @@ impl Pbf {
             // the boundary.
             let lambda = &*lambda;
             moved.resize(m, Vec3::ZERO);
-            pairs.par_iter().zip(moved.par_chunks_mut(CHUNK)).for_each(|(pairs, out)| {
-                for (o, out) in out.iter_mut().enumerate() {
-                    let s = pairs.c0 + o;
-                    let (q, li) = (at(s), lambda[s]);
-                    let dx = walls[s].1 * li + sweep::displacement([xs, ys, zs], pairs.of(o), q, li, lambda, s_corr);
-                    *out = project(q + (dx * relax).clamp_length_max(max_move), x[items[s] as usize]);
-                }
-            });
-            for (s, &i) in items.iter().enumerate() {
-                predicted[i as usize] = moved[s];
-            }
+            shares.resize(m, (0.0, Vec3::ZERO));
+            pairs.par_iter().zip(moved.par_chunks_mut(CHUNK).zip(shares.par_chunks_mut(CHUNK))).for_each(
+                |(pairs, (out, share))| {
+                    for (o, (out, share)) in out.iter_mut().zip(share).enumerate() {
+                        let s = pairs.c0 + o;
+                        let (q, li) = (at(s), lambda[s]);
+                        let dx =
+                            walls[s].1 * li + sweep::displacement([xs, ys, zs], &k, pairs.of(o), q, li, lambda, s_corr);
+                        (*out, *share) = project(q + (dx * relax).clamp_length_max(max_move), x[items[s] as usize]);
+                    }
+                },
+            );
+        }
+        // The last pass's positions, in the particles' order.
+        for (s, &i) in self.ids.iter().enumerate() {
+            predicted[i as usize] = self.moved[s];
         }
         // Velocities, then XSPH viscosity from the new velocities of the neighbours, over the last pass's pairs
         // (in its slots) at the final positions.
-        let Self { grid, pairs, velocity, moved, ground_density, .. } = self;
-        let items = grid.slots().0;
+        let Self { pairs, velocity, moved, ground_density, ids, .. } = self;
+        let items = &ids[..];
         let m = items.len();
         let q = &*moved;
         (0..m).into_par_iter().map(|s| (q[s] - x[items[s] as usize]) / dt).collect_into_vec(velocity);
@@ -393,14 +448,8 @@ impl Pbf {
         let visc: Vec<(Vec3, f32)> = (0..m)
             .into_par_iter()
             .map(|s| {
-                let (qi, vi) = (q[s], velocity[s]);
-                let (slots, ..) = pairs[s / CHUNK].of(s % CHUNK);
-                let mut dv = Vec3::ZERO;
-                for &j in slots {
-                    let j = j as usize;
-                    dv += (velocity[j] - vi) * k.w((qi - q[j]).length_squared());
-                }
-                (vi + dv * (p.xsph / rho0), wall(qi).0)
+                let dv = sweep::xsph(q, velocity, &k, pairs[s / CHUNK].of(s % CHUNK), s);
+                (velocity[s] + dv * (p.xsph / rho0), shares[s].0)
             })
             .collect();
         // Particles outside the grid (not finite) keep their predicted positions, at rest.
@@ -416,6 +465,7 @@ impl Pbf {
             ground_density[i as usize] = rho;
         }
         self.predicted = predicted;
+        self.shares = shares;
         Ok(())
     }
 

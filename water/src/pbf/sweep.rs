@@ -1,15 +1,17 @@
-//! PBF's neighbours and pair sums, found on the positions each iteration reads. For a particle, the runs of
-//! consecutive grid slots that hold its neighbours are tested four at a time (the grid keeps coordinates one array
-//! an axis, in slot order, padded with far sentinels), and the slots within h are written, in the runs' order, to
-//! its chunk's list; the kernels are then computed on full blocks of eight listed pairs (their square roots and
-//! divisions in lanes) and kept for the displacement pass, which reads the same pairs one by one (gathering eight
-//! neighbours into lanes cost more than it saved there).
+//! PBF's neighbours and pair sums, found on the positions each iteration reads. The grid's cells are of the
+//! kernel radius h, so a particle's neighbours lie in nine runs of consecutive slots (rows of three cells along x),
+//! the same for every particle of its cell. Those runs are tested eight candidates at a time (the grid keeps
+//! coordinates one array an axis, in slot order, padded with far sentinels), two particles of a cell against each
+//! block, and the slots within h are written in rising order to the chunk's list. The kernel sums then gather
+//! eight listed neighbours into lanes at a time (square roots and divisions in lanes); the displacement pass
+//! computes the same kernels again from its own gathers rather than storing them (half the pass's memory
+//! traffic in a dam break, whose lists outgrow the caches).
 //!
 //! Every sum adds in a fixed order (the list's, in fixed lanes, then a fixed reduction), so a result depends only
 //! on the positions, never on the thread count or the chunking.
 
 use glam::Vec3;
-use wide::{f32x4, f32x8, u32x4};
+use wide::{f32x4, f32x8, u32x4, u32x8};
 
 use super::kernels::Kernels;
 use crate::grid_hash::NeighbourGrid;
@@ -46,36 +48,25 @@ fn load4(a: &[f32], k: usize) -> f32x4 {
 }
 
 /// The pairs of a chunk of consecutive slots: slot `c0 + o`'s neighbours are `slots[starts[o]..starts[o + 1]]`
-/// (itself included), with each pair's kernel `w` and gradient factor `f` (`∇W(d) = d · f`). The vectors only grow:
-/// their lengths are capacity, `starts` says what is in use.
+/// (itself included), in rising slot order. `slots` only grows: its length is capacity, `starts` says what is in
+/// use. The pairs' kernels are not kept: the displacement pass computes them again from the positions it gathers
+/// anyway, which costs less than writing and reading two more floats a pair (a dam break's pairs outgrow the
+/// caches).
 #[derive(Clone, Debug, Default)]
 pub(super) struct Pairs {
     pub(super) c0: usize,
     starts: Vec<u32>,
     slots: Vec<u32>,
-    w: Vec<f32>,
-    f: Vec<f32>,
 }
 
 /// Slots a chunk (a fixed size: the chunks, and so the results, do not depend on the thread count).
 pub(super) const CHUNK: usize = 512;
 
 impl Pairs {
-    /// The pairs of slot `c0 + o`: its neighbours' slots, kernels and gradient factors.
+    /// The neighbours' slots of slot `c0 + o`.
     #[inline]
-    pub(super) fn of(&self, o: usize) -> (&[u32], &[f32], &[f32]) {
-        let r = self.starts[o] as usize..self.starts[o + 1] as usize;
-        (&self.slots[r.clone()], &self.w[r.clone()], &self.f[r])
-    }
-
-    /// Room for the kernels of every listed pair (and a block of eight).
-    #[inline(always)]
-    fn room(&mut self) {
-        let need = self.slots.len() + LANES;
-        if need > self.w.len() {
-            self.w.resize(need, 0.0);
-            self.f.resize(need, 0.0);
-        }
+    pub(super) fn of(&self, o: usize) -> &[u32] {
+        &self.slots[self.starts[o] as usize..self.starts[o + 1] as usize]
     }
 }
 
@@ -88,7 +79,7 @@ fn push_near(out: &mut Vec<u32>, len: usize, s: usize, near: u32) -> usize {
     }
     let slots = u32x4::from(COMPACT[near as usize]) + u32x4::splat(s as u32);
     out[len..len + 4].copy_from_slice(&slots.to_array());
-    len + near.count_ones() as usize
+    len + COUNT8[near as usize] as usize
 }
 
 /// Writes to `out` from `len` the slots within h of `p` (in the runs' order); returns the new length.
@@ -111,12 +102,117 @@ fn find(grid: &NeighbourGrid, h: f32, p: Vec3, out: &mut Vec<u32>, mut len: usiz
     len
 }
 
+/// Eight values from slot `k` on (the grid pads its arrays by eight, so `k` may be any slot).
+#[inline(always)]
+fn load8(a: &[f32], k: usize) -> f32x8 {
+    let lanes: [f32; LANES] = a[k..k + LANES].try_into().expect("the grid pads its arrays by eight");
+    f32x8::from(lanes)
+}
+
+/// For each mask of eight lanes, the indices of its set lanes in rising order (then zeros).
+const COMPACT8: [[u32; LANES]; 256] = {
+    let mut table = [[0u32; LANES]; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut lane, mut m) = (0, 0);
+        while lane < LANES {
+            if mask >> lane & 1 == 1 {
+                table[mask][m] = lane as u32;
+                m += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+/// The number of set bits of each mask of eight lanes (x86-64's baseline has no popcount instruction: a table
+/// is one load, where `count_ones` is a dozen instructions).
+const COUNT8: [u8; 256] = {
+    let mut table = [0u8; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        table[mask] = (mask as u32).count_ones() as u8;
+        mask += 1;
+    }
+    table
+};
+
+/// Writes to `out` from `len` the slots within h of `p` among `runs` (in their order: rising slots), eight
+/// candidates a block; returns the new length. `out` has room for every candidate and a block more. The runs are
+/// a cell's ([`NeighbourGrid::cell_runs`]), the same for every particle in it, so the blocks' branches repeat
+/// from one particle to the next. (Skipping the runs' cells farther than h, about a quarter, cost more in
+/// mispredicted branches than it saved.)
+fn find_in_runs(grid: &NeighbourGrid, h: f32, p: Vec3, runs: &[(u32, u32); 9], out: &mut [u32], len: usize) -> usize {
+    let (_, xs, ys, zs) = grid.slots();
+    let (px, py, pz) = (f32x8::splat(p.x), f32x8::splat(p.y), f32x8::splat(p.z));
+    let h2 = f32x8::splat(h * h);
+    let mut len = len;
+    for &(start, end) in runs {
+        let (mut s, end) = (start as usize, end as usize);
+        while s < end {
+            let (dx, dy, dz) = (px - load8(xs, s), py - load8(ys, s), pz - load8(zs, s));
+            let r2 = dx * dx + dy * dy + dz * dz;
+            // The block's lanes inside the run.
+            let own = 255usize >> (LANES - (end - s).min(LANES));
+            let near = r2.simd_lt(h2).to_bitmask() as usize & own;
+            let slots = u32x8::from(COMPACT8[near]) + u32x8::splat(s as u32);
+            out[len..len + LANES].copy_from_slice(&slots.to_array());
+            len += COUNT8[near] as usize;
+            s += LANES;
+        }
+    }
+    len
+}
+
+/// As [`find_in_runs`] for two particles of one cell, their lists written from `len[0]` and `len[1]`; returns
+/// their ends.
+fn find2_in_runs(
+    grid: &NeighbourGrid,
+    h: f32,
+    [p, q]: [Vec3; 2],
+    runs: &[(u32, u32); 9],
+    out: &mut [u32],
+    [mut la, mut lb]: [usize; 2],
+) -> (usize, usize) {
+    let (_, xs, ys, zs) = grid.slots();
+    let (px, py, pz) = (f32x8::splat(p.x), f32x8::splat(p.y), f32x8::splat(p.z));
+    let (qx, qy, qz) = (f32x8::splat(q.x), f32x8::splat(q.y), f32x8::splat(q.z));
+    let h2 = f32x8::splat(h * h);
+    for &(start, end) in runs {
+        let (mut s, end) = (start as usize, end as usize);
+        while s < end {
+            let (x, y, z) = (load8(xs, s), load8(ys, s), load8(zs, s));
+            let (dx, dy, dz) = (px - x, py - y, pz - z);
+            let (ex, ey, ez) = (qx - x, qy - y, qz - z);
+            let near_p = (dx * dx + dy * dy + dz * dz).simd_lt(h2).to_bitmask() as usize;
+            let near_q = (ex * ex + ey * ey + ez * ez).simd_lt(h2).to_bitmask() as usize;
+            let own = 255usize >> (LANES - (end - s).min(LANES));
+            let base = u32x8::splat(s as u32);
+            let (np, nq) = (near_p & own, near_q & own);
+            out[la..la + LANES].copy_from_slice(&(u32x8::from(COMPACT8[np]) + base).to_array());
+            out[lb..lb + LANES].copy_from_slice(&(u32x8::from(COMPACT8[nq]) + base).to_array());
+            la += COUNT8[np] as usize;
+            lb += COUNT8[nq] as usize;
+            s += LANES;
+        }
+    }
+    (la, lb)
+}
+
+/// The values at eight slots, built in registers (`array::map` here became a call through memory).
+#[inline(always)]
+fn gather8(a: &[f32], j: &[usize; LANES]) -> f32x8 {
+    f32x8::from([a[j[0]], a[j[1]], a[j[2]], a[j[3]], a[j[4]], a[j[5]], a[j[6]], a[j[7]]])
+}
+
 /// The particles' positions one array an axis, in the grid's slot order.
 pub(super) type Positions<'a> = [&'a [f32]; 3];
 
 /// For each slot of chunk `pairs.c0 ..`: finds its neighbours within h on the grid's positions (or, with `find`
-/// false, keeps the pairs found last), computes and keeps each pair's kernel and gradient factor at `at`, and
-/// calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)` (itself included, with no gradient).
+/// false, keeps the pairs found last), computes the pairs' kernels at `at`, and calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)`
+/// (itself included, with no gradient).
 pub(super) fn density(
     grid: &NeighbourGrid,
     k: &Kernels,
@@ -127,86 +223,129 @@ pub(super) fn density(
     let (items, xs, ys, zs) = grid.slots();
     let c0 = pairs.c0;
     let c1 = (c0 + CHUNK).min(items.len());
-    if fresh {
-        pairs.starts.clear();
-        pairs.starts.push(0);
+    if !fresh {
+        for s in c0..c1 {
+            let (a, b) = (pairs.starts[s - c0] as usize, pairs.starts[s - c0 + 1] as usize);
+            let (rho, grad, sq) = kernel_sums(at, k, &pairs.slots[a..b], s);
+            f(s - c0, rho, grad, sq);
+        }
+        return;
     }
+    pairs.starts.clear();
+    pairs.starts.push(0);
     let mut len = 0;
-    for s in c0..c1 {
-        let end = if fresh {
-            let end = find(grid, k.h, Vec3::new(xs[s], ys[s], zs[s]), &mut pairs.slots, len);
+    // The runs of the last slot's cell: consecutive slots mostly share a cell.
+    let mut cell = None;
+    let mut runs = None;
+    let mut s = c0;
+    while s < c1 {
+        let here = grid.slot_cell(s);
+        if here != cell {
+            (cell, runs) = (here, grid.cell_runs(s));
+        }
+        let p = Vec3::new(xs[s], ys[s], zs[s]);
+        let Some(runs) = &runs else {
+            let end = find(grid, k.h, p, &mut pairs.slots, len);
             pairs.starts.push(end as u32);
-            pairs.room();
-            end
-        } else {
-            pairs.starts[s - c0 + 1] as usize
+            let (rho, grad, sq) = kernel_sums(at, k, &pairs.slots[len..end], s);
+            f(s - c0, rho, grad, sq);
+            (len, s) = (end, s + 1);
+            continue;
         };
-        let (rho, grad, sq) = kernel_sums(at, k, pairs, s, len..end);
-        len = end;
-        f(s - c0, rho, grad, sq);
+        let most = runs.iter().map(|&(a, b)| (b - a) as usize).sum::<usize>() + LANES;
+        if pairs.slots.len() < len + 2 * most {
+            pairs.slots.resize((2 * pairs.slots.len()).max(len + 2 * most), 0);
+        }
+        // Two particles of one cell at a time: one read of the candidates serves both. The second's list is
+        // written a full list further on, then moved down behind the first's.
+        let (ends, done) = if s + 1 < c1 && grid.slot_cell(s + 1) == here {
+            let q = Vec3::new(xs[s + 1], ys[s + 1], zs[s + 1]);
+            let (a, b) = find2_in_runs(grid, k.h, [p, q], runs, &mut pairs.slots, [len, len + most]);
+            pairs.slots.copy_within(len + most..b, a);
+            ([a, a + (b - len - most)], 2)
+        } else {
+            ([find_in_runs(grid, k.h, p, runs, &mut pairs.slots, len), 0], 1)
+        };
+        for (o, &end) in ends.iter().enumerate().take(done) {
+            pairs.starts.push(end as u32);
+            let (rho, grad, sq) = kernel_sums(at, k, &pairs.slots[len..end], s + o);
+            f(s + o - c0, rho, grad, sq);
+            len = end;
+        }
+        s += done;
     }
 }
 
-/// Slot `s`'s sums over its pairs `range`: `Σ W`, `Σ ∇W`, `Σ |∇W|²`, keeping each pair's `W` and gradient factor.
-#[inline]
-fn kernel_sums(
-    [xs, ys, zs]: Positions,
-    k: &Kernels,
-    pairs: &mut Pairs,
-    s: usize,
-    range: std::ops::Range<usize>,
-) -> (f32, Vec3, f32) {
-    let zero = f32x8::ZERO;
-    let (h, h2, poly6, spiky) = (f32x8::splat(k.h), f32x8::splat(k.h2), f32x8::splat(k.poly6), f32x8::splat(k.spiky));
-    let (iota, tiny) = (f32x8::from(IOTA), f32x8::splat(1e-9 * k.h));
-    let (px, py, pz) = (f32x8::splat(xs[s]), f32x8::splat(ys[s]), f32x8::splat(zs[s]));
-    let (mut rho, mut gx, mut gy, mut gz, mut sq) = (zero, zero, zero, zero, zero);
-    let mut b = range.start;
-    while b < range.end {
-        let count = (range.end - b).min(LANES);
-        // The block's neighbours (past the list's end, this slot again, masked off).
-        let j: [usize; LANES] = std::array::from_fn(|l| if l < count { pairs.slots[b + l] as usize } else { s });
-        let (dx, dy, dz) = (
-            px - f32x8::from(j.map(|j| xs[j])),
-            py - f32x8::from(j.map(|j| ys[j])),
-            pz - f32x8::from(j.map(|j| zs[j])),
-        );
-        let r2 = dx * dx + dy * dy + dz * dz;
-        let live = iota.simd_lt(f32x8::splat(count as f32)) & r2.simd_lt(h2);
-        let d = h2 - r2;
-        let w = live.select(poly6 * d * d * d, zero);
+/// A block of up to eight pairs of the particle at `p`: the neighbours' slots (past the list's end, the first
+/// again), the offsets `p − xⱼ`, each pair's kernel `W` and gradient factor `f` (`∇W = (p − xⱼ) f`), zero in the
+/// lanes past the end.
+struct Block {
+    j: [usize; LANES],
+    d: [f32x8; 3],
+    w: f32x8,
+    f: f32x8,
+}
+
+impl Block {
+    #[inline(always)]
+    fn new([xs, ys, zs]: Positions, k: &Kernels, p: [f32x8; 3], slots: &[u32]) -> Self {
+        let count = slots.len().min(LANES);
+        let j: [usize; LANES] = std::array::from_fn(|l| slots[if l < count { l } else { 0 }] as usize);
+        let zero = f32x8::ZERO;
+        let (h, h2) = (f32x8::splat(k.h), f32x8::splat(k.h2));
+        let d = [p[0] - gather8(xs, &j), p[1] - gather8(ys, &j), p[2] - gather8(zs, &j)];
+        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let live = f32x8::from(IOTA).simd_lt(f32x8::splat(count as f32)) & r2.simd_lt(h2);
+        let a = h2 - r2;
+        let w = live.select(f32x8::splat(k.poly6) * a * a * a, zero);
         let len = r2.sqrt();
         let e = h - len;
-        let g = (live & len.simd_gt(tiny)).select(spiky * e * e / len, zero);
-        pairs.w[b..b + LANES].copy_from_slice(&w.to_array());
-        pairs.f[b..b + LANES].copy_from_slice(&g.to_array());
+        let f = (live & len.simd_gt(f32x8::splat(1e-9 * k.h))).select(f32x8::splat(k.spiky) * e * e / len, zero);
+        Block { j, d, w, f }
+    }
+}
+
+/// Slot `s`'s sums over its neighbours `slots`: `Σ W`, `Σ ∇W`, `Σ |∇W|²`.
+#[inline]
+fn kernel_sums(at: Positions, k: &Kernels, slots: &[u32], s: usize) -> (f32, Vec3, f32) {
+    let zero = f32x8::ZERO;
+    let p = [at[0][s], at[1][s], at[2][s]].map(f32x8::splat);
+    let (mut rho, mut gx, mut gy, mut gz, mut sq) = (zero, zero, zero, zero, zero);
+    let mut b = 0;
+    while b < slots.len() {
+        let Block { d: [dx, dy, dz], w, f: g, .. } = Block::new(at, k, p, &slots[b..]);
         rho += w;
         let (x, y, z) = (dx * g, dy * g, dz * g);
         gx += x;
         gy += y;
         gz += z;
         sq += x * x + y * y + z * z;
-        b += count;
+        b += LANES;
     }
     (rho.reduce_add(), Vec3::new(gx.reduce_add(), gy.reduce_add(), gz.reduce_add()), sq.reduce_add())
 }
 
-/// The displacement sum of slot `s` (at `p`, multiplier `li`) over its pairs: `Σ (λᵢ + λⱼ + s_corr(W)) ∇W`, the
-/// multipliers `lambda` in slot order and the artificial pressure `s_corr = scale · (W / W(Δq))ⁿ`.
+/// The displacement sum of slot `s` (at `p`, multiplier `li`) over its neighbours `slots`:
+/// `Σ (λᵢ + λⱼ + s_corr(W)) ∇W`, the multipliers `lambda` in slot order and the artificial pressure
+/// `s_corr = scale · (W / W(Δq))ⁿ`; eight pairs a block, as [`kernel_sums`] computes them.
 #[inline]
 pub(super) fn displacement(
-    [xs, ys, zs]: Positions,
-    pairs: (&[u32], &[f32], &[f32]),
+    at: Positions,
+    k: &Kernels,
+    slots: &[u32],
     p: Vec3,
     li: f32,
     lambda: &[f32],
     s_corr: (f32, f32, i32),
 ) -> Vec3 {
     let (scale, inv_w_dq, n) = s_corr;
-    let mut sum = Vec3::ZERO;
-    for ((&j, &w), &f) in pairs.0.iter().zip(pairs.1).zip(pairs.2) {
-        let j = j as usize;
-        let d = p - Vec3::new(xs[j], ys[j], zs[j]);
+    let zero = f32x8::ZERO;
+    let p = p.to_array().map(f32x8::splat);
+    let (li, scale, inv_w_dq) = (f32x8::splat(li), f32x8::splat(scale), f32x8::splat(inv_w_dq));
+    let (mut sx, mut sy, mut sz) = (zero, zero, zero);
+    let mut b = 0;
+    while b < slots.len() {
+        let Block { j, d: [dx, dy, dz], w, f } = Block::new(at, k, p, &slots[b..]);
         let r = w * inv_w_dq;
         let pow = match n {
             4 => {
@@ -215,9 +354,42 @@ pub(super) fn displacement(
             }
             _ => (1..n).fold(r, |acc, _| acc * r),
         };
-        sum += d * (f * (li + lambda[j] + scale * pow));
+        // f is zero past the end: those lanes add nothing.
+        let c = f * (li + gather8(lambda, &j) + scale * pow);
+        sx += dx * c;
+        sy += dy * c;
+        sz += dz * c;
+        b += LANES;
     }
-    sum
+    Vec3::new(sx.reduce_add(), sy.reduce_add(), sz.reduce_add())
+}
+
+/// XSPH's velocity sum of slot `s` over its neighbours `slots`: `Σ (vⱼ − vᵢ) W(qᵢ − qⱼ)`, positions `q` and
+/// velocities `v` in slot order; eight pairs a block.
+#[inline]
+pub(super) fn xsph(q: &[Vec3], v: &[Vec3], k: &Kernels, slots: &[u32], s: usize) -> Vec3 {
+    let zero = f32x8::ZERO;
+    let (p, vi) = (q[s], v[s]);
+    let (h2, poly6, iota) = (f32x8::splat(k.h2), f32x8::splat(k.poly6), f32x8::from(IOTA));
+    let (mut sx, mut sy, mut sz) = (zero, zero, zero);
+    let mut b = 0;
+    while b < slots.len() {
+        let count = (slots.len() - b).min(LANES);
+        let j: [usize; LANES] = std::array::from_fn(|l| slots[b + if l < count { l } else { 0 }] as usize);
+        let axis = |a: &[Vec3], c: usize, at: f32| {
+            let g = |l: usize| a[j[l]][c];
+            f32x8::from([g(0), g(1), g(2), g(3), g(4), g(5), g(6), g(7)]) - f32x8::splat(at)
+        };
+        let (dx, dy, dz) = (axis(q, 0, p.x), axis(q, 1, p.y), axis(q, 2, p.z));
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let a = h2 - r2;
+        let w = (iota.simd_lt(f32x8::splat(count as f32)) & r2.simd_lt(h2)).select(poly6 * a * a * a, zero);
+        sx += axis(v, 0, vi.x) * w;
+        sy += axis(v, 1, vi.y) * w;
+        sz += axis(v, 2, vi.z) * w;
+        b += LANES;
+    }
+    Vec3::new(sx.reduce_add(), sy.reduce_add(), sz.reduce_add())
 }
 
 #[cfg(test)]
@@ -242,37 +414,47 @@ mod tests {
             let (items, ..) = grid.slots();
             let m = items.len();
             let lambda: Vec<f32> = (0..m).map(|s| -(s as f32 % 13.0) * 1e-3).collect();
+            // Positions and velocities in slot order, for XSPH.
+            let q: Vec<Vec3> = items.iter().map(|&i| pts[i as usize]).collect();
+            let v: Vec<Vec3> =
+                (0..m).map(|s| Vec3::new((s % 7) as f32, (s % 5) as f32 - 2.0, (s % 3) as f32)).collect();
             let mut checked = 0;
             for c0 in (0..m).step_by(CHUNK) {
                 let mut pairs = Pairs { c0, ..Default::default() };
                 let mut sums = Vec::new();
                 let (_, xs, ys, zs) = grid.slots();
                 density(&grid, &k, &mut pairs, (true, [xs, ys, zs]), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
-                for (o, rho, grad, sq) in sums.into_iter().step_by(5) {
+                for (o, rho, grad, sq) in sums.into_iter().step_by(3) {
                     let s = c0 + o;
                     let p = pts[items[s] as usize];
-                    let dx = displacement([xs, ys, zs], pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
-                    let (mut want_rho, mut want_grad, mut want_sq, mut want_dx) =
-                        (0.0f64, Vec3::ZERO, 0.0f64, Vec3::ZERO);
-                    let mut near = 0;
+                    let dx = displacement([xs, ys, zs], &k, pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
+                    let visc = xsph(&q, &v, &k, pairs.of(o), s);
+                    let (mut want_rho, mut want_grad, mut want_sq, mut want_dx, mut want_visc) =
+                        (0.0f64, Vec3::ZERO, 0.0f64, Vec3::ZERO, Vec3::ZERO);
+                    let mut near = Vec::new();
                     for (t, &j) in items.iter().enumerate() {
                         let d = p - pts[j as usize];
                         let w = k.w(d.length_squared());
                         let g = k.grad(d);
-                        near += (d.length_squared() < k.h2) as usize;
+                        if d.length_squared() < k.h2 {
+                            near.push(t as u32);
+                        }
                         want_rho += w as f64;
                         want_grad += g;
                         want_sq += g.length_squared() as f64;
                         want_dx += g * (lambda[s] + lambda[t] - 0.01 * (w * 3.0).powi(4));
+                        want_visc += (v[t] - v[s]) * w;
                     }
-                    assert_eq!(pairs.of(o).0.len(), near, "the pairs of slot {s}");
+                    assert_eq!(pairs.of(o), &near[..], "the pairs of slot {s}, in rising order");
                     let close = |a: f32, b: f32, scale: f32| (a - b).abs() <= 1e-4 * scale.max(1.0);
                     let (gs, ds) = (want_grad.length().max(1e3), want_dx.length().max(1e3));
                     assert!(close(rho, want_rho as f32, rho), "ρ {rho} {want_rho}");
                     assert!(close(sq, want_sq as f32, sq), "Σ|∇W|² {sq} {want_sq}");
+                    let vs = want_visc.length().max(1e3);
                     for a in 0..3 {
                         assert!(close(grad[a], want_grad[a], gs), "∇ {grad} {want_grad}");
                         assert!(close(dx[a], want_dx[a], ds), "Δx {dx} {want_dx}");
+                        assert!(close(visc[a], want_visc[a], vs), "XSPH {visc} {want_visc}");
                     }
                     checked += 1;
                 }
