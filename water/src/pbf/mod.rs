@@ -166,8 +166,8 @@ pub struct Pbf {
     /// pass's.
     ids: Vec<u32>,
     last_ids: Vec<u32>,
-    /// With [`NeighbourSearch::OncePerStep`], the positions of a pass after the first in the slots' order.
-    at: [Vec<f32>; 3],
+    /// The positions a pass reads, in its slots' order, a 16-byte point each.
+    points: Vec<[f32; 4]>,
     velocity: Vec<Vec3>,
     /// The ground's share of each particle's density at the last step's end.
     ground_density: Vec<f32>,
@@ -218,7 +218,7 @@ impl Pbf {
             moved: Vec::new(),
             ids: Vec::new(),
             last_ids: Vec::new(),
-            at: Default::default(),
+            points: Vec::new(),
             velocity: Vec::new(),
             ground_density: Vec::new(),
         })
@@ -377,13 +377,18 @@ impl Pbf {
                 std::mem::swap(ids, last_ids);
                 ids.clear();
                 ids.extend(grid.slots().0.iter().map(|&k| last_ids[k as usize]));
-            } else {
-                for (a, axis) in self.at.iter_mut().enumerate() {
-                    axis.clear();
-                    axis.extend(self.moved.iter().map(|q| q[a]));
-                }
             }
-            let Self { grid, pairs, lambda, walls, moved, at: positions, ids, .. } = self;
+            // This iterate's positions in slot order, a 16-byte point each (for the pairs' gathers): the grid's,
+            // or once a step the last pass's in the first pass's slots.
+            if fresh {
+                let (_, xs, ys, zs) = self.grid.slots();
+                let m = self.ids.len();
+                (0..m).into_par_iter().map(|s| [xs[s], ys[s], zs[s], 0.0]).collect_into_vec(&mut self.points);
+            } else {
+                self.moved.par_iter().map(|q| [q.x, q.y, q.z, 0.0]).collect_into_vec(&mut self.points);
+            }
+            let Self { grid, pairs, lambda, walls, moved, points, ids, .. } = self;
+            let points = &points[..];
             // The ground's shares at this iterate, from the projection that made it (in the particles' order
             // before the first pass, then in the last pass's slots).
             let from = &shares;
@@ -394,10 +399,8 @@ impl Pbf {
             } else {
                 walls.clone_from(from);
             }
-            let (_, gx, gy, gz) = grid.slots();
             let items = &ids[..];
-            let [xs, ys, zs] = if fresh { [gx, gy, gz] } else { positions.each_ref().map(|a| a.as_slice()) };
-            let at = |s: usize| Vec3::new(xs[s], ys[s], zs[s]);
+            let at = |s: usize| Vec3::from_slice(&points[s][..3]);
             let m = items.len();
             let chunks = m.div_ceil(CHUNK);
             if pairs.len() < chunks {
@@ -409,7 +412,7 @@ impl Pbf {
             lambda.resize(m, 0.0);
             pairs.par_iter_mut().zip(lambda.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (pairs, out))| {
                 pairs.c0 = c * CHUNK;
-                sweep::density(grid, &k, pairs, (fresh, [xs, ys, zs]), |o, rho, grad, sq| {
+                sweep::density(grid, &k, pairs, (fresh, points), |o, rho, grad, sq| {
                     let s = c * CHUNK + o;
                     let (rho, gi) = (rho + walls[s].0, (walls[s].1 + grad) / rho0);
                     let c = (rho / rho0 - 1.0).max(0.0);
@@ -426,8 +429,7 @@ impl Pbf {
                     for (o, (out, share)) in out.iter_mut().zip(share).enumerate() {
                         let s = pairs.c0 + o;
                         let (q, li) = (at(s), lambda[s]);
-                        let dx =
-                            walls[s].1 * li + sweep::displacement([xs, ys, zs], &k, pairs.of(o), q, li, lambda, s_corr);
+                        let dx = walls[s].1 * li + sweep::displacement(points, &k, pairs.of(o), q, li, lambda, s_corr);
                         (*out, *share) = project(q + (dx * relax).clamp_length_max(max_move), x[items[s] as usize]);
                     }
                 },

@@ -3,7 +3,8 @@
 //! the same for every particle of its cell. Those runs are tested eight candidates at a time (the grid keeps
 //! coordinates one array an axis, in slot order, padded with far sentinels), two particles of a cell against each
 //! block, and the slots within h are written in rising order to the chunk's list. The kernel sums then gather
-//! eight listed neighbours into lanes at a time (square roots and divisions in lanes); the displacement pass
+//! eight listed neighbours into lanes at a time (a 16-byte point each, transposed four at a time; square roots and
+//! divisions in lanes); the displacement pass
 //! computes the same kernels again from its own gathers rather than storing them (half the pass's memory
 //! traffic in a dam break, whose lists outgrow the caches).
 //!
@@ -207,8 +208,28 @@ fn gather8(a: &[f32], j: &[usize; LANES]) -> f32x8 {
     f32x8::from([a[j[0]], a[j[1]], a[j[2]], a[j[3]], a[j[4]], a[j[5]], a[j[6]], a[j[7]]])
 }
 
-/// The particles' positions one array an axis, in the grid's slot order.
-pub(super) type Positions<'a> = [&'a [f32]; 3];
+/// The particles' positions in the grid's slot order, a 16-byte point each (x, y, z, 0): a neighbour's
+/// coordinates are one load, transposed into lanes four neighbours at a time.
+pub(super) type Positions<'a> = &'a [[f32; 4]];
+
+/// The coordinates of eight points, one vector an axis.
+#[inline(always)]
+fn gather_points(at: Positions, j: &[usize; LANES]) -> [f32x8; 3] {
+    let four = |o: usize| {
+        f32x4::transpose([
+            f32x4::from(at[j[o]]),
+            f32x4::from(at[j[o + 1]]),
+            f32x4::from(at[j[o + 2]]),
+            f32x4::from(at[j[o + 3]]),
+        ])
+    };
+    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four(0), four(4));
+    [
+        bytemuck::cast::<[f32x4; 2], f32x8>([x0, x1]),
+        bytemuck::cast::<[f32x4; 2], f32x8>([y0, y1]),
+        bytemuck::cast::<[f32x4; 2], f32x8>([z0, z1]),
+    ]
+}
 
 /// For each slot of chunk `pairs.c0 ..`: finds its neighbours within h on the grid's positions (or, with `find`
 /// false, keeps the pairs found last), computes the pairs' kernels at `at`, and calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)`
@@ -288,12 +309,13 @@ struct Block {
 
 impl Block {
     #[inline(always)]
-    fn new([xs, ys, zs]: Positions, k: &Kernels, p: [f32x8; 3], slots: &[u32]) -> Self {
+    fn new(at: Positions, k: &Kernels, p: [f32x8; 3], slots: &[u32]) -> Self {
         let count = slots.len().min(LANES);
         let j: [usize; LANES] = std::array::from_fn(|l| slots[if l < count { l } else { 0 }] as usize);
         let zero = f32x8::ZERO;
         let (h, h2) = (f32x8::splat(k.h), f32x8::splat(k.h2));
-        let d = [p[0] - gather8(xs, &j), p[1] - gather8(ys, &j), p[2] - gather8(zs, &j)];
+        let [x, y, z] = gather_points(at, &j);
+        let d = [p[0] - x, p[1] - y, p[2] - z];
         let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         let live = f32x8::from(IOTA).simd_lt(f32x8::splat(count as f32)) & r2.simd_lt(h2);
         let a = h2 - r2;
@@ -309,7 +331,7 @@ impl Block {
 #[inline]
 fn kernel_sums(at: Positions, k: &Kernels, slots: &[u32], s: usize) -> (f32, Vec3, f32) {
     let zero = f32x8::ZERO;
-    let p = [at[0][s], at[1][s], at[2][s]].map(f32x8::splat);
+    let p = [f32x8::splat(at[s][0]), f32x8::splat(at[s][1]), f32x8::splat(at[s][2])];
     let (mut rho, mut gx, mut gy, mut gz, mut sq) = (zero, zero, zero, zero, zero);
     let mut b = 0;
     while b < slots.len() {
@@ -423,11 +445,12 @@ mod tests {
                 let mut pairs = Pairs { c0, ..Default::default() };
                 let mut sums = Vec::new();
                 let (_, xs, ys, zs) = grid.slots();
-                density(&grid, &k, &mut pairs, (true, [xs, ys, zs]), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
+                let at: Vec<[f32; 4]> = (0..m).map(|s| [xs[s], ys[s], zs[s], 0.0]).collect();
+                density(&grid, &k, &mut pairs, (true, &at), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
                 for (o, rho, grad, sq) in sums.into_iter().step_by(3) {
                     let s = c0 + o;
                     let p = pts[items[s] as usize];
-                    let dx = displacement([xs, ys, zs], &k, pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
+                    let dx = displacement(&at, &k, pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
                     let visc = xsph(&q, &v, &k, pairs.of(o), s);
                     let (mut want_rho, mut want_grad, mut want_sq, mut want_dx, mut want_visc) =
                         (0.0f64, Vec3::ZERO, 0.0f64, Vec3::ZERO, Vec3::ZERO);
