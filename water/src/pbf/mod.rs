@@ -388,7 +388,6 @@ impl Pbf {
                 self.moved.par_iter().map(|q| [q.x, q.y, q.z, 0.0]).collect_into_vec(&mut self.points);
             }
             let Self { grid, pairs, lambda, walls, moved, points, ids, .. } = self;
-            let points = &points[..];
             // The ground's shares at this iterate, from the projection that made it (in the particles' order
             // before the first pass, then in the last pass's slots).
             let from = &shares;
@@ -400,7 +399,6 @@ impl Pbf {
                 walls.clone_from(from);
             }
             let items = &ids[..];
-            let at = |s: usize| Vec3::from_slice(&points[s][..3]);
             let m = items.len();
             let chunks = m.div_ceil(CHUNK);
             if pairs.len() < chunks {
@@ -412,7 +410,7 @@ impl Pbf {
             lambda.resize(m, 0.0);
             pairs.par_iter_mut().zip(lambda.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (pairs, out))| {
                 pairs.c0 = c * CHUNK;
-                sweep::density(grid, &k, pairs, (fresh, points), |o, rho, grad, sq| {
+                sweep::density(grid, &k, pairs, (fresh, &points[..]), |o, rho, grad, sq| {
                     let s = c * CHUNK + o;
                     let (rho, gi) = (rho + walls[s].0, (walls[s].1 + grad) / rho0);
                     let c = (rho / rho0 - 1.0).max(0.0);
@@ -421,7 +419,10 @@ impl Pbf {
             });
             // The correction (the ground moves nothing: its term carries this particle's multiplier only), then
             // the boundary.
-            let lambda = &*lambda;
+            // Each point carries its multiplier for its neighbours' displacements.
+            points.par_iter_mut().zip(lambda.par_iter()).for_each(|(p, &l)| p[3] = l);
+            let (lambda, points) = (&*lambda, &points[..]);
+            let at = |s: usize| Vec3::from_slice(&points[s][..3]);
             moved.resize(m, Vec3::ZERO);
             shares.resize(m, (0.0, Vec3::ZERO));
             pairs.par_iter().zip(moved.par_chunks_mut(CHUNK).zip(shares.par_chunks_mut(CHUNK))).for_each(
@@ -429,7 +430,7 @@ impl Pbf {
                     for (o, (out, share)) in out.iter_mut().zip(share).enumerate() {
                         let s = pairs.c0 + o;
                         let (q, li) = (at(s), lambda[s]);
-                        let dx = walls[s].1 * li + sweep::displacement(points, &k, pairs.of(o), q, li, lambda, s_corr);
+                        let dx = walls[s].1 * li + sweep::displacement(points, &k, pairs.of(o), q, li, s_corr);
                         (*out, *share) = project(q + (dx * relax).clamp_length_max(max_move), x[items[s] as usize]);
                     }
                 },

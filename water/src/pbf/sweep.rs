@@ -202,19 +202,14 @@ fn find2_in_runs(
     (la, lb)
 }
 
-/// The values at eight slots, built in registers (`array::map` here became a call through memory).
-#[inline(always)]
-fn gather8(a: &[f32], j: &[usize; LANES]) -> f32x8 {
-    f32x8::from([a[j[0]], a[j[1]], a[j[2]], a[j[3]], a[j[4]], a[j[5]], a[j[6]], a[j[7]]])
-}
-
-/// The particles' positions in the grid's slot order, a 16-byte point each (x, y, z, 0): a neighbour's
-/// coordinates are one load, transposed into lanes four neighbours at a time.
+/// The particles' positions in the grid's slot order, a 16-byte point each (x, y, z, and for the displacement
+/// pass the particle's multiplier λ): a neighbour's coordinates are one load, transposed into lanes four
+/// neighbours at a time.
 pub(super) type Positions<'a> = &'a [[f32; 4]];
 
-/// The coordinates of eight points, one vector an axis.
+/// The four coordinates of eight points, one vector each.
 #[inline(always)]
-fn gather_points(at: Positions, j: &[usize; LANES]) -> [f32x8; 3] {
+fn gather_points(at: Positions, j: &[usize; LANES]) -> [f32x8; 4] {
     let four = |o: usize| {
         f32x4::transpose([
             f32x4::from(at[j[o]]),
@@ -223,12 +218,8 @@ fn gather_points(at: Positions, j: &[usize; LANES]) -> [f32x8; 3] {
             f32x4::from(at[j[o + 3]]),
         ])
     };
-    let ([x0, y0, z0, _], [x1, y1, z1, _]) = (four(0), four(4));
-    [
-        bytemuck::cast::<[f32x4; 2], f32x8>([x0, x1]),
-        bytemuck::cast::<[f32x4; 2], f32x8>([y0, y1]),
-        bytemuck::cast::<[f32x4; 2], f32x8>([z0, z1]),
-    ]
+    let ([x0, y0, z0, w0], [x1, y1, z1, w1]) = (four(0), four(4));
+    [[x0, x1], [y0, y1], [z0, z1], [w0, w1]].map(bytemuck::cast::<[f32x4; 2], f32x8>)
 }
 
 /// For each slot of chunk `pairs.c0 ..`: finds its neighbours within h on the grid's positions (or, with `find`
@@ -297,12 +288,12 @@ pub(super) fn density(
     }
 }
 
-/// A block of up to eight pairs of the particle at `p`: the neighbours' slots (past the list's end, the first
-/// again), the offsets `p − xⱼ`, each pair's kernel `W` and gradient factor `f` (`∇W = (p − xⱼ) f`), zero in the
-/// lanes past the end.
+/// A block of up to eight pairs of the particle at `p`: the offsets `p − xⱼ`, the neighbours' fourth
+/// coordinates, each pair's kernel `W` and gradient factor `f` (`∇W = (p − xⱼ) f`), zero in the lanes past the
+/// list's end.
 struct Block {
-    j: [usize; LANES],
     d: [f32x8; 3],
+    fourth: f32x8,
     w: f32x8,
     f: f32x8,
 }
@@ -314,7 +305,7 @@ impl Block {
         let j: [usize; LANES] = std::array::from_fn(|l| slots[if l < count { l } else { 0 }] as usize);
         let zero = f32x8::ZERO;
         let (h, h2) = (f32x8::splat(k.h), f32x8::splat(k.h2));
-        let [x, y, z] = gather_points(at, &j);
+        let [x, y, z, fourth] = gather_points(at, &j);
         let d = [p[0] - x, p[1] - y, p[2] - z];
         let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         let live = f32x8::from(IOTA).simd_lt(f32x8::splat(count as f32)) & r2.simd_lt(h2);
@@ -323,7 +314,7 @@ impl Block {
         let len = r2.sqrt();
         let e = h - len;
         let f = (live & len.simd_gt(f32x8::splat(1e-9 * k.h))).select(f32x8::splat(k.spiky) * e * e / len, zero);
-        Block { j, d, w, f }
+        Block { d, fourth, w, f }
     }
 }
 
@@ -348,7 +339,7 @@ fn kernel_sums(at: Positions, k: &Kernels, slots: &[u32], s: usize) -> (f32, Vec
 }
 
 /// The displacement sum of slot `s` (at `p`, multiplier `li`) over its neighbours `slots`:
-/// `Σ (λᵢ + λⱼ + s_corr(W)) ∇W`, the multipliers `lambda` in slot order and the artificial pressure
+/// `Σ (λᵢ + λⱼ + s_corr(W)) ∇W`, the multipliers λⱼ the points' fourth coordinates and the artificial pressure
 /// `s_corr = scale · (W / W(Δq))ⁿ`; eight pairs a block, as [`kernel_sums`] computes them.
 #[inline]
 pub(super) fn displacement(
@@ -357,7 +348,6 @@ pub(super) fn displacement(
     slots: &[u32],
     p: Vec3,
     li: f32,
-    lambda: &[f32],
     s_corr: (f32, f32, i32),
 ) -> Vec3 {
     let (scale, inv_w_dq, n) = s_corr;
@@ -367,7 +357,7 @@ pub(super) fn displacement(
     let (mut sx, mut sy, mut sz) = (zero, zero, zero);
     let mut b = 0;
     while b < slots.len() {
-        let Block { j, d: [dx, dy, dz], w, f } = Block::new(at, k, p, &slots[b..]);
+        let Block { d: [dx, dy, dz], fourth: lambda, w, f } = Block::new(at, k, p, &slots[b..]);
         let r = w * inv_w_dq;
         let pow = match n {
             4 => {
@@ -377,7 +367,7 @@ pub(super) fn displacement(
             _ => (1..n).fold(r, |acc, _| acc * r),
         };
         // f is zero past the end: those lanes add nothing.
-        let c = f * (li + gather8(lambda, &j) + scale * pow);
+        let c = f * (li + lambda + scale * pow);
         sx += dx * c;
         sy += dy * c;
         sz += dz * c;
@@ -445,12 +435,12 @@ mod tests {
                 let mut pairs = Pairs { c0, ..Default::default() };
                 let mut sums = Vec::new();
                 let (_, xs, ys, zs) = grid.slots();
-                let at: Vec<[f32; 4]> = (0..m).map(|s| [xs[s], ys[s], zs[s], 0.0]).collect();
+                let at: Vec<[f32; 4]> = (0..m).map(|s| [xs[s], ys[s], zs[s], lambda[s]]).collect();
                 density(&grid, &k, &mut pairs, (true, &at), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
                 for (o, rho, grad, sq) in sums.into_iter().step_by(3) {
                     let s = c0 + o;
                     let p = pts[items[s] as usize];
-                    let dx = displacement(&at, &k, pairs.of(o), p, lambda[s], &lambda, (-0.01, 3.0, 4));
+                    let dx = displacement(&at, &k, pairs.of(o), p, lambda[s], (-0.01, 3.0, 4));
                     let visc = xsph(&q, &v, &k, pairs.of(o), s);
                     let (mut want_rho, mut want_grad, mut want_sq, mut want_dx, mut want_visc) =
                         (0.0f64, Vec3::ZERO, 0.0f64, Vec3::ZERO, Vec3::ZERO);
