@@ -137,9 +137,9 @@ impl NeighbourGrid {
         (if (0..table).contains(&linear) { linear } else { linear.rem_euclid(table) }) as u32
     }
 
-    /// Rebuilds the grid over the first `n` positions (3 floats each) for which `select(i)` holds, with cells of
-    /// `cell_size` (at least the largest search radius, so a search visits the 27 cells around a point; with
-    /// [`NeighbourGrid::with_half_cells`], cells of half that, 125 around a point).
+    /// Rebuilds the grid over the first `n` positions (3 floats each; at most those `positions` holds) for which
+    /// `select(i)` holds, with cells of `cell_size` (at least the largest search radius, so a search visits the 27
+    /// cells around a point; with [`NeighbourGrid::with_half_cells`], cells of half that, 125 around a point).
     pub fn build(&mut self, positions: &[f32], n: usize, select: impl Fn(usize) -> bool + Sync, cell_size: f32) {
         use rayon::prelude::*;
         let cell_size = if cell_size.is_finite() && cell_size > 0.0 { cell_size } else { 1.0 };
@@ -147,6 +147,8 @@ impl NeighbourGrid {
         self.inv_cell = inv;
         // Cells and the bounding box (in parallel: each drop's cell is its own, and min and max are exact in any
         // order).
+        // At most the drops the slice holds.
+        let n = n.min(positions.len() / 3);
         let positions = &positions[..3 * n];
         self.scratch.resize(n, ([0; 3], false));
         let none = ([i32::MAX; 3], [i32::MIN; 3]);
@@ -727,5 +729,8 @@ mod tests {
         bad[0] = f32::NAN;
         g.build(&bad, n, |_| true, 0.3);
         assert!(!g.order().contains(&0));
+        // A count past the slice's end: the drops it holds, no panic.
+        g.build(&pos[..30], n, |_| true, 0.3);
+        assert_eq!(g.order().len(), 10);
     }
 }
