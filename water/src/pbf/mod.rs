@@ -334,18 +334,14 @@ impl Pbf {
             (out, wall(out, under))
         };
         // Predict.
-        self.predicted.clear();
-        self.predicted.extend(x.iter().zip(v.iter()).map(|(xi, vi)| {
-            let vi = *vi + p.gravity * dt;
-            *xi + vi * dt
-        }));
         let mut predicted = std::mem::take(&mut self.predicted);
         let mut shares = std::mem::take(&mut self.shares);
+        predicted.resize(n, Vec3::ZERO);
         predicted
             .par_iter_mut()
-            .zip(x.par_iter())
-            .map(|(q, xi)| {
-                let (out, share) = project(*q, *xi);
+            .zip(x.par_iter().zip(v.par_iter()))
+            .map(|(q, (xi, vi))| {
+                let (out, share) = project(*xi + (*vi + p.gravity * dt) * dt, *xi);
                 *q = out;
                 share
             })
@@ -375,8 +371,7 @@ impl Pbf {
                 self.moved = moved;
                 let Self { grid, ids, last_ids, .. } = self;
                 std::mem::swap(ids, last_ids);
-                ids.clear();
-                ids.extend(grid.slots().0.iter().map(|&k| last_ids[k as usize]));
+                grid.slots().0.par_iter().map(|&k| last_ids[k as usize]).collect_into_vec(ids);
             }
             // This iterate's positions in slot order, a 16-byte point each (for the pairs' gathers): the grid's,
             // or once a step the last pass's in the first pass's slots.
@@ -458,10 +453,8 @@ impl Pbf {
         // Particles outside the grid (not finite) keep their predicted positions, at rest.
         ground_density.clear();
         ground_density.resize(n, 0.0);
-        for i in 0..n {
-            x[i] = predicted[i];
-            v[i] = Vec3::ZERO;
-        }
+        x.par_iter_mut().zip(predicted.par_iter()).for_each(|(x, q)| *x = *q);
+        v.par_iter_mut().for_each(|v| *v = Vec3::ZERO);
         for (s, &i) in items.iter().enumerate() {
             let (vel, rho) = visc[s];
             v[i as usize] = if vel.is_finite() { vel } else { Vec3::ZERO };
@@ -474,8 +467,8 @@ impl Pbf {
 
     /// The neighbour grid on positions `q`, cells of half the kernel radius.
     fn rebuild(&mut self, q: &[Vec3]) {
-        self.flat.clear();
-        self.flat.extend(q.iter().flat_map(|q| q.to_array()));
+        self.flat.resize(3 * q.len(), 0.0);
+        self.flat.par_chunks_exact_mut(3).zip(q).for_each(|(f, q)| f.copy_from_slice(&q.to_array()));
         self.grid.build(&self.flat, q.len(), |_| true, self.kernels.h);
     }
 }
