@@ -46,6 +46,7 @@ use rayon::prelude::*;
 use crate::error::{Result, WaterError, check_count, check_positive, check_range};
 use crate::grid_hash::NeighbourGrid;
 
+mod find;
 mod kernels;
 mod sweep;
 

@@ -4,49 +4,22 @@
 //! coordinates one array an axis, in slot order, padded with far sentinels), two particles of a cell against each
 //! block, and the slots within h are written in rising order to the chunk's list. The kernel sums then gather
 //! eight listed neighbours into lanes at a time (a 16-byte point each, transposed four at a time; square roots and
-//! divisions in lanes); the displacement pass
-//! computes the same kernels again from its own gathers rather than storing them (half the pass's memory
-//! traffic in a dam break, whose lists outgrow the caches).
+//! divisions in lanes); the displacement pass computes the same kernels again from its own gathers rather than
+//! storing them (half the pass's memory traffic in a dam break, whose lists outgrow the caches). The finding
+//! itself is the `find` module's.
 //!
 //! Every sum adds in a fixed order (the list's, in fixed lanes, then a fixed reduction), so a result depends only
 //! on the positions, never on the thread count or the chunking.
 
 use glam::Vec3;
-use wide::{f32x4, f32x8, u32x4, u32x8};
+use wide::{f32x4, f32x8};
 
+use super::find::{LANES, find, find_in_runs, find2_in_runs};
 use super::kernels::Kernels;
 use crate::grid_hash::NeighbourGrid;
 
-const LANES: usize = 8;
-
 /// The lanes' indices, to mask off those past a run's end.
 const IOTA: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
-
-/// For each mask of four lanes, the indices of its set lanes in rising order (then zeros): a block's near lanes are
-/// written to a list in one vector store, its length moved by the mask's count.
-const COMPACT: [[u32; 4]; 16] = {
-    let mut table = [[0u32; 4]; 16];
-    let mut mask = 0;
-    while mask < 16 {
-        let (mut lane, mut m) = (0, 0);
-        while lane < 4 {
-            if mask >> lane & 1 == 1 {
-                table[mask][m] = lane as u32;
-                m += 1;
-            }
-            lane += 1;
-        }
-        mask += 1;
-    }
-    table
-};
-
-/// Four values from slot `k` on (the grid pads its arrays, so `k` may be any slot).
-#[inline(always)]
-fn load4(a: &[f32], k: usize) -> f32x4 {
-    let lanes: [f32; 4] = a[k..k + 4].try_into().expect("the grid pads its arrays by eight");
-    f32x4::from(lanes)
-}
 
 /// The pairs of a chunk of consecutive slots: slot `c0 + o`'s neighbours are `slots[starts[o]..starts[o + 1]]`
 /// (itself included), in rising slot order. `slots` only grows: its length is capacity, `starts` says what is in
@@ -69,137 +42,6 @@ impl Pairs {
     pub(super) fn of(&self, o: usize) -> &[u32] {
         &self.slots[self.starts[o] as usize..self.starts[o + 1] as usize]
     }
-}
-
-/// Writes the slots of a block's near lanes (bits of `near`, the block of four from slot `s`) to `out` from `len`,
-/// in order, in one store (the lanes past them are overwritten next); returns the new length.
-#[inline(always)]
-fn push_near(out: &mut Vec<u32>, len: usize, s: usize, near: u32) -> usize {
-    if len + 4 > out.len() {
-        out.resize((2 * out.len()).max(len + 64).max(256), 0);
-    }
-    let slots = u32x4::from(COMPACT[near as usize]) + u32x4::splat(s as u32);
-    out[len..len + 4].copy_from_slice(&slots.to_array());
-    len + COUNT8[near as usize] as usize
-}
-
-/// Writes to `out` from `len` the slots within h of `p` (in the runs' order); returns the new length.
-fn find(grid: &NeighbourGrid, h: f32, p: Vec3, out: &mut Vec<u32>, mut len: usize) -> usize {
-    let (_, xs, ys, zs) = grid.slots();
-    // Blocks of four: a run holds four candidates on average, so wider blocks would mostly test lanes past it.
-    let (px, py, pz) = (f32x4::splat(p.x), f32x4::splat(p.y), f32x4::splat(p.z));
-    let h2 = f32x4::splat(h * h);
-    grid.for_each_run(p, h, |start, end| {
-        let mut s = start;
-        while s < end {
-            let count = (end - s).min(4);
-            let (dx, dy, dz) = (px - load4(xs, s), py - load4(ys, s), pz - load4(zs, s));
-            let r2 = dx * dx + dy * dy + dz * dz;
-            let near = r2.simd_lt(h2).to_bitmask() & ((1 << count) - 1);
-            len = push_near(out, len, s, near);
-            s += count;
-        }
-    });
-    len
-}
-
-/// Eight values from slot `k` on (the grid pads its arrays by eight, so `k` may be any slot).
-#[inline(always)]
-fn load8(a: &[f32], k: usize) -> f32x8 {
-    let lanes: [f32; LANES] = a[k..k + LANES].try_into().expect("the grid pads its arrays by eight");
-    f32x8::from(lanes)
-}
-
-/// For each mask of eight lanes, the indices of its set lanes in rising order (then zeros).
-const COMPACT8: [[u32; LANES]; 256] = {
-    let mut table = [[0u32; LANES]; 256];
-    let mut mask = 0;
-    while mask < 256 {
-        let (mut lane, mut m) = (0, 0);
-        while lane < LANES {
-            if mask >> lane & 1 == 1 {
-                table[mask][m] = lane as u32;
-                m += 1;
-            }
-            lane += 1;
-        }
-        mask += 1;
-    }
-    table
-};
-
-/// The number of set bits of each mask of eight lanes (x86-64's baseline has no popcount instruction: a table
-/// is one load, where `count_ones` is a dozen instructions).
-const COUNT8: [u8; 256] = {
-    let mut table = [0u8; 256];
-    let mut mask = 0;
-    while mask < 256 {
-        table[mask] = (mask as u32).count_ones() as u8;
-        mask += 1;
-    }
-    table
-};
-
-/// Writes to `out` from `len` the slots within h of `p` among `runs` (in their order: rising slots), eight
-/// candidates a block; returns the new length. `out` has room for every candidate and a block more. The runs are
-/// a cell's ([`NeighbourGrid::cell_runs`]), the same for every particle in it, so the blocks' branches repeat
-/// from one particle to the next. (Skipping the runs' cells farther than h, about a quarter, cost more in
-/// mispredicted branches than it saved.)
-fn find_in_runs(grid: &NeighbourGrid, h: f32, p: Vec3, runs: &[(u32, u32); 9], out: &mut [u32], len: usize) -> usize {
-    let (_, xs, ys, zs) = grid.slots();
-    let (px, py, pz) = (f32x8::splat(p.x), f32x8::splat(p.y), f32x8::splat(p.z));
-    let h2 = f32x8::splat(h * h);
-    let mut len = len;
-    for &(start, end) in runs {
-        let (mut s, end) = (start as usize, end as usize);
-        while s < end {
-            let (dx, dy, dz) = (px - load8(xs, s), py - load8(ys, s), pz - load8(zs, s));
-            let r2 = dx * dx + dy * dy + dz * dz;
-            // The block's lanes inside the run.
-            let own = 255usize >> (LANES - (end - s).min(LANES));
-            let near = r2.simd_lt(h2).to_bitmask() as usize & own;
-            let slots = u32x8::from(COMPACT8[near]) + u32x8::splat(s as u32);
-            out[len..len + LANES].copy_from_slice(&slots.to_array());
-            len += COUNT8[near] as usize;
-            s += LANES;
-        }
-    }
-    len
-}
-
-/// As [`find_in_runs`] for two particles of one cell, their lists written from `len[0]` and `len[1]`; returns
-/// their ends.
-fn find2_in_runs(
-    grid: &NeighbourGrid,
-    h: f32,
-    [p, q]: [Vec3; 2],
-    runs: &[(u32, u32); 9],
-    out: &mut [u32],
-    [mut la, mut lb]: [usize; 2],
-) -> (usize, usize) {
-    let (_, xs, ys, zs) = grid.slots();
-    let (px, py, pz) = (f32x8::splat(p.x), f32x8::splat(p.y), f32x8::splat(p.z));
-    let (qx, qy, qz) = (f32x8::splat(q.x), f32x8::splat(q.y), f32x8::splat(q.z));
-    let h2 = f32x8::splat(h * h);
-    for &(start, end) in runs {
-        let (mut s, end) = (start as usize, end as usize);
-        while s < end {
-            let (x, y, z) = (load8(xs, s), load8(ys, s), load8(zs, s));
-            let (dx, dy, dz) = (px - x, py - y, pz - z);
-            let (ex, ey, ez) = (qx - x, qy - y, qz - z);
-            let near_p = (dx * dx + dy * dy + dz * dz).simd_lt(h2).to_bitmask() as usize;
-            let near_q = (ex * ex + ey * ey + ez * ez).simd_lt(h2).to_bitmask() as usize;
-            let own = 255usize >> (LANES - (end - s).min(LANES));
-            let base = u32x8::splat(s as u32);
-            let (np, nq) = (near_p & own, near_q & own);
-            out[la..la + LANES].copy_from_slice(&(u32x8::from(COMPACT8[np]) + base).to_array());
-            out[lb..lb + LANES].copy_from_slice(&(u32x8::from(COMPACT8[nq]) + base).to_array());
-            la += COUNT8[np] as usize;
-            lb += COUNT8[nq] as usize;
-            s += LANES;
-        }
-    }
-    (la, lb)
 }
 
 /// The particles' positions in the grid's slot order, a 16-byte point each (x, y, z, and for the displacement
