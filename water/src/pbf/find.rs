@@ -12,25 +12,6 @@ use crate::grid_hash::NeighbourGrid;
 /// Candidates a block.
 pub(super) const LANES: usize = 8;
 
-/// For each mask of four lanes, the indices of its set lanes in rising order (then zeros): a block's near lanes are
-/// written to a list in one vector store, its length moved by the mask's count.
-const COMPACT: [[u32; 4]; 16] = {
-    let mut table = [[0u32; 4]; 16];
-    let mut mask = 0;
-    while mask < 16 {
-        let (mut lane, mut m) = (0, 0);
-        while lane < 4 {
-            if mask >> lane & 1 == 1 {
-                table[mask][m] = lane as u32;
-                m += 1;
-            }
-            lane += 1;
-        }
-        mask += 1;
-    }
-    table
-};
-
 /// Four values from slot `k` on (the grid pads its arrays, so `k` may be any slot).
 #[inline(always)]
 fn load4(a: &[f32], k: usize) -> f32x4 {
@@ -45,7 +26,10 @@ fn push_near(out: &mut Vec<u32>, len: usize, s: usize, near: u32) -> usize {
     if len + 4 > out.len() {
         out.resize((2 * out.len()).max(len + 64).max(256), 0);
     }
-    let slots = u32x4::from(COMPACT[near as usize]) + u32x4::splat(s as u32);
+    // A mask of four lanes indexes the eight-lane table's first sixteen rows, whose set lanes are among the first
+    // four.
+    let row = &COMPACT8[near as usize];
+    let slots = u32x4::from([row[0], row[1], row[2], row[3]]) + u32x4::splat(s as u32);
     out[len..len + 4].copy_from_slice(&slots.to_array());
     len + COUNT8[near as usize] as usize
 }
@@ -78,7 +62,8 @@ fn load8(a: &[f32], k: usize) -> f32x8 {
     f32x8::from(lanes)
 }
 
-/// For each mask of eight lanes, the indices of its set lanes in rising order (then zeros).
+/// For each mask of eight lanes, the indices of its set lanes in rising order (then zeros): a block's near lanes
+/// are written to a list in one vector store, its length moved by the mask's count.
 const COMPACT8: [[u32; LANES]; 256] = {
     let mut table = [[0u32; LANES]; 256];
     let mut mask = 0;
