@@ -1,5 +1,6 @@
 //! `cargo bench -p water --features anchors --bench neighbours`: the neighbour search PBF runs every step — the
-//! crate's grid built and queried into flat lists — against splashsurf_lib 0.14's spatial hashing, in its parallel
+//! crate's grid with cells of the radius (a query reads its cell's nine runs of slots, as PBF's passes do) built and
+//! queried into flat lists — against splashsurf_lib 0.14's spatial hashing, in its parallel
 //! mode (`neighborhood_search_spatial_hashing_parallel`, lists per particle) and its sequential flat mode, on the
 //! dam break's 97 336 positions (a 46³ block, spacing 0.1 m, slightly jittered), radius h = 0.2 m.
 //!
@@ -48,7 +49,7 @@ fn main() {
     let threads = rayon::current_num_threads();
     println!("neighbour search: {n} positions, radius {h} m, {threads} threads");
 
-    let (mut grid, mut starts, mut near) = (NeighbourGrid::with_half_cells(), Vec::new(), Vec::new());
+    let (mut grid, mut starts, mut near) = (NeighbourGrid::default(), Vec::new(), Vec::new());
     let mut lists: Vec<Vec<usize>> = Vec::new();
     let mut flat_list = FlatNeighborhoodList::default();
     let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());

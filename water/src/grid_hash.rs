@@ -23,6 +23,8 @@
 
 use glam::Vec3;
 
+pub(crate) mod runs;
+
 /// The grid: `items[starts[b]..starts[b + 1]]` are the drops in bucket `b`, rising index.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourGrid {
@@ -408,7 +410,12 @@ impl NeighbourGrid {
     /// cells must be tested.
     #[inline]
     pub(crate) fn cell_runs(&self, k: usize) -> Option<[(u32, u32); 9]> {
-        let c = *self.cells.get(k)?;
+        self.runs_of_cell(*self.cells.get(k)?)
+    }
+
+    /// [`NeighbourGrid::cell_runs`] of cell `c`.
+    #[inline]
+    fn runs_of_cell(&self, c: [i32; 3]) -> Option<[(u32, u32); 9]> {
         let inside = (0..3).all(|a| c[a] >= self.lo[a] && c[a] <= self.hi[a]);
         if self.split != 0 || !self.exact() || !inside {
             return None;
@@ -563,7 +570,22 @@ impl NeighbourGrid {
                 let (mut near, mut counts) = (Vec::new(), Vec::with_capacity(chunk.len()));
                 for q in chunk {
                     let before = near.len();
-                    self.push_near(*q, radius, &mut near);
+                    // With cells of the radius inside the box: the cell's nine runs, eight candidates at a time.
+                    let inv = self.inv_cell;
+                    let runs = (radius <= 1.0 / inv && q.is_finite())
+                        .then(|| self.runs_of_cell([cell(q.x, inv), cell(q.y, inv), cell(q.z, inv)]))
+                        .flatten();
+                    if let Some(runs) = runs {
+                        let most = runs.iter().map(|&(a, b)| (b - a) as usize).sum::<usize>() + runs::LANES;
+                        near.resize(before + most, 0);
+                        let end = runs::find_in_runs::<true>(self, radius, *q, &runs, &mut near, before);
+                        near.truncate(end);
+                        for k in &mut near[before..] {
+                            *k = self.items[*k as usize];
+                        }
+                    } else {
+                        self.push_near(*q, radius, &mut near);
+                    }
                     counts.push((near.len() - before) as u32);
                 }
                 (near, counts)
@@ -626,6 +648,44 @@ mod tests {
         assert_eq!(pushed.iter().map(|j| *j as usize).collect::<Vec<_>>(), got, "the lists' path");
         got.sort();
         got
+    }
+
+    /// The flat lists hold for each query the drops `for_each_near` visits, in its order: in a dense block (whose
+    /// cells of the radius take the nine-run path), a tall column (y folded), a wide spread (the table wrapped),
+    /// with queries on drops, around them, outside the box and not finite, at the cell size and below it.
+    #[test]
+    fn the_flat_lists_are_the_searches_lists() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let dense: Vec<f32> = (0..3 * 2000).map(|_| (rng.next_u32() % 1000) as f32 * 0.001).collect();
+        let tall: Vec<f32> =
+            (0..3 * 2000).map(|k| (rng.next_u32() % 1000) as f32 * if k % 3 == 1 { 0.5 } else { 0.001 }).collect();
+        let wide: Vec<f32> =
+            (0..3 * 2000).map(|k| (rng.next_u32() % 100_000) as f32 * if k % 3 == 1 { 0.001 } else { 0.01 }).collect();
+        let mut checked = 0;
+        for positions in [&dense, &tall, &wide] {
+            let mut queries: Vec<Vec3> = positions.chunks(3).map(Vec3::from_slice).collect();
+            let jittered: Vec<Vec3> = queries.iter().step_by(3).map(|q| *q + Vec3::new(0.07, -0.11, 0.05)).collect();
+            queries.extend(jittered);
+            queries.extend([Vec3::splat(-5.0), Vec3::splat(1e6), Vec3::NAN, Vec3::new(0.5, f32::INFINITY, 0.5)]);
+            for (mut g, radius) in [
+                (NeighbourGrid::default(), 0.3),
+                (NeighbourGrid::default(), 0.17),
+                (NeighbourGrid::with_half_cells(), 0.3),
+            ] {
+                g.build(positions, 2000, |i| i % 5 != 0, 0.3);
+                let (mut starts, mut near) = (Vec::new(), Vec::new());
+                g.neighbour_lists(&queries, radius, &mut starts, &mut near);
+                assert_eq!(starts.len(), queries.len() + 1);
+                for (k, q) in queries.iter().enumerate() {
+                    let mut want = Vec::new();
+                    g.for_each_near(*q, radius, |j| want.push(j as u32));
+                    assert_eq!(&near[starts[k] as usize..starts[k + 1] as usize], &want[..], "query {q}");
+                    checked += want.len();
+                }
+            }
+        }
+        assert!(checked > 10_000, "{checked} pairs");
     }
 
     #[test]

@@ -46,7 +46,6 @@ use rayon::prelude::*;
 use crate::error::{Result, WaterError, check_count, check_positive, check_range};
 use crate::grid_hash::NeighbourGrid;
 
-mod find;
 mod kernels;
 mod sweep;
 

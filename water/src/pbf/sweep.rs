@@ -6,7 +6,7 @@
 //! eight listed neighbours into lanes at a time (a 16-byte point each, transposed four at a time; square roots and
 //! divisions in lanes); the displacement pass computes the same kernels again from its own gathers rather than
 //! storing them (half the pass's memory traffic in a dam break, whose lists outgrow the caches). The finding
-//! itself is the `find` module's.
+//! itself is the grid's (`grid_hash::runs`).
 //!
 //! Every sum adds in a fixed order (the list's, in fixed lanes, then a fixed reduction), so a result depends only
 //! on the positions, never on the thread count or the chunking.
@@ -14,9 +14,9 @@
 use glam::Vec3;
 use wide::{f32x4, f32x8};
 
-use super::find::{LANES, find, find_in_runs, find2_in_runs};
 use super::kernels::Kernels;
 use crate::grid_hash::NeighbourGrid;
+use crate::grid_hash::runs::{LANES, find, find_in_runs, find2_in_runs};
 
 /// The lanes' indices, to mask off those past a run's end.
 const IOTA: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
@@ -118,7 +118,7 @@ pub(super) fn density(
             pairs.slots.copy_within(len + most..b, a);
             ([a, a + (b - len - most)], 2)
         } else {
-            ([find_in_runs(grid, k.h, p, runs, &mut pairs.slots, len), 0], 1)
+            ([find_in_runs::<false>(grid, k.h, p, runs, &mut pairs.slots, len), 0], 1)
         };
         for (o, &end) in ends.iter().enumerate().take(done) {
             pairs.starts.push(end as u32);

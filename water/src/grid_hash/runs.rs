@@ -7,10 +7,10 @@
 use glam::Vec3;
 use wide::{f32x4, f32x8, u32x4, u32x8};
 
-use crate::grid_hash::NeighbourGrid;
+use super::NeighbourGrid;
 
 /// Candidates a block.
-pub(super) const LANES: usize = 8;
+pub(crate) const LANES: usize = 8;
 
 /// Four values from slot `k` on (the grid pads its arrays, so `k` may be any slot).
 #[inline(always)]
@@ -35,7 +35,7 @@ fn push_near(out: &mut Vec<u32>, len: usize, s: usize, near: u32) -> usize {
 }
 
 /// Writes to `out` from `len` the slots within h of `p` (in the runs' order); returns the new length.
-pub(super) fn find(grid: &NeighbourGrid, h: f32, p: Vec3, out: &mut Vec<u32>, mut len: usize) -> usize {
+pub(crate) fn find(grid: &NeighbourGrid, h: f32, p: Vec3, out: &mut Vec<u32>, mut len: usize) -> usize {
     let (_, xs, ys, zs) = grid.slots();
     // Blocks of four: these runs are short (single slots where the grid tests its cells), so wider blocks would
     // mostly test lanes past them.
@@ -93,12 +93,12 @@ const COUNT8: [u8; 256] = {
     table
 };
 
-/// Writes to `out` from `len` the slots within h of `p` among `runs` (in their order: rising slots), eight
-/// candidates a block; returns the new length. `out` has room for every candidate and a block more. The runs are
+/// Writes to `out` from `len` the slots closer than h to `p` (with `AT_H`, those at h too) among `runs` (in their
+/// order: rising slots), eight candidates a block; returns the new length. `out` has room for every candidate and a block more. The runs are
 /// a cell's ([`NeighbourGrid::cell_runs`]), the same for every particle in it, so the blocks' branches repeat
 /// from one particle to the next. (Skipping the runs' cells farther than h, about a quarter, cost more in
 /// mispredicted branches than it saved.)
-pub(super) fn find_in_runs(
+pub(crate) fn find_in_runs<const AT_H: bool>(
     grid: &NeighbourGrid,
     h: f32,
     p: Vec3,
@@ -117,7 +117,7 @@ pub(super) fn find_in_runs(
             let r2 = dx * dx + dy * dy + dz * dz;
             // The block's lanes inside the run.
             let own = 255usize >> (LANES - (end - s).min(LANES));
-            let near = r2.simd_lt(h2).to_bitmask() as usize & own;
+            let near = if AT_H { r2.simd_le(h2) } else { r2.simd_lt(h2) }.to_bitmask() as usize & own;
             let slots = u32x8::from(COMPACT8[near]) + u32x8::splat(s as u32);
             out[len..len + LANES].copy_from_slice(&slots.to_array());
             len += COUNT8[near] as usize;
@@ -129,7 +129,7 @@ pub(super) fn find_in_runs(
 
 /// As [`find_in_runs`] for two particles of one cell, their lists written from `len[0]` and `len[1]`; returns
 /// their ends.
-pub(super) fn find2_in_runs(
+pub(crate) fn find2_in_runs(
     grid: &NeighbourGrid,
     h: f32,
     [p, q]: [Vec3; 2],
