@@ -147,11 +147,11 @@ impl NeighbourGrid {
         let cell_size = if cell_size.is_finite() && cell_size > 0.0 { cell_size } else { 1.0 };
         let inv = self.reach() as f32 / cell_size;
         self.inv_cell = inv;
-        // Cells and the bounding box (in parallel: each drop's cell is its own, and min and max are exact in any
-        // order).
         // At most the drops the slice holds.
         let n = n.min(positions.len() / 3);
         let positions = &positions[..3 * n];
+        // Cells and the bounding box (in parallel: each drop's cell is its own, and min and max are exact in any
+        // order).
         self.scratch.resize(n, ([0; 3], false));
         let none = ([i32::MAX; 3], [i32::MIN; 3]);
         let join = |(mut lo, mut hi): ([i32; 3], [i32; 3]), (l, h): ([i32; 3], [i32; 3])| {
@@ -378,29 +378,38 @@ impl NeighbourGrid {
         if !(self.exact() && inside) {
             return false;
         }
-        let reach = self.reach();
-        let x0 = c[0].wrapping_sub(reach);
-        let span = 2 * reach as usize + 1;
+        let span = 2 * self.reach() as usize + 1;
         let (gy, gz) = self.row_gaps(c, p);
-        // Inside the box a row's first bucket is the corner column's plus whole z strides, plus its layer
-        // (modulo the table's layers) in y strides.
-        let corner = (x0 - self.origin[0]) as usize + (c[2] - reach - self.origin[2]) as usize * self.stride_z as usize;
-        let mut layer = (c[1] - reach - self.origin[1]) as u32 % self.layers;
-        for gy in gy.iter().take(span) {
-            let row = corner + layer as usize * self.stride_y as usize;
-            for (dz, gz) in gz.iter().enumerate().take(span) {
-                if reach > 1 && gy * gy + gz * gz > r2 * 1.0001 {
-                    continue;
-                }
-                let b0 = row + dz * self.stride_z as usize;
+        self.each_row(c, |dy, dz, b0| {
+            if !(span > 3 && gy[dy] * gy[dy] + gz[dz] * gz[dz] > r2 * 1.0001) {
                 f(self.starts[b0] as usize, self.starts[b0 + span] as usize);
+            }
+        });
+        true
+    }
+
+    /// Inside the box of an unfolded table: calls `f(dy, dz, b0)` for the rows of cells around cell `c` (`dy`, `dz`
+    /// from 0, a search's reach below `c`, to twice the reach), with each row's first bucket `b0`: the corner
+    /// column's plus whole z strides, plus its layer (modulo the table's layers) in y strides.
+    #[inline(always)]
+    fn each_row(&self, c: [i32; 3], mut f: impl FnMut(usize, usize, usize)) {
+        let reach = self.reach();
+        let span = 2 * reach as usize + 1;
+        // The cells from the row's first on, counted from the origin (`reach` below the box: no overflow even for
+        // a saturated cell).
+        let from = |a: usize| c[a].wrapping_sub(reach).wrapping_sub(self.origin[a]) as u32;
+        let corner = from(0) as usize + from(2) as usize * self.stride_z as usize;
+        let mut layer = from(1) % self.layers;
+        for dy in 0..span {
+            let row = corner + layer as usize * self.stride_y as usize;
+            for dz in 0..span {
+                f(dy, dz, row + dz * self.stride_z as usize);
             }
             layer += 1;
             if layer == self.layers {
                 layer = 0;
             }
         }
-        true
     }
 
     /// With cells of the search radius ([`NeighbourGrid::default`]) inside an unfolded table: the nine rows of
@@ -420,21 +429,8 @@ impl NeighbourGrid {
         if self.split != 0 || !self.exact() || !inside {
             return None;
         }
-        let corner =
-            (c[0] - 1 - self.origin[0]) as usize + (c[2] - 1 - self.origin[2]) as usize * self.stride_z as usize;
-        let mut layer = (c[1] - 1 - self.origin[1]) as u32 % self.layers;
         let mut runs = [(0, 0); 9];
-        for dy in 0..3 {
-            let row = corner + layer as usize * self.stride_y as usize;
-            for dz in 0..3 {
-                let b0 = row + dz * self.stride_z as usize;
-                runs[3 * dy + dz] = (self.starts[b0], self.starts[b0 + 3]);
-            }
-            layer += 1;
-            if layer == self.layers {
-                layer = 0;
-            }
-        }
+        self.each_row(c, |dy, dz, b0| runs[3 * dy + dz] = (self.starts[b0], self.starts[b0 + 3]));
         Some(runs)
     }
 

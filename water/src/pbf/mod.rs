@@ -391,7 +391,8 @@ impl Pbf {
             } else if fresh {
                 grid.slots().0.par_iter().map(|&k| from[k as usize]).collect_into_vec(walls);
             } else {
-                walls.clone_from(from);
+                // The same slots: the shares are this pass's walls as they are (the pass writes new shares).
+                std::mem::swap(walls, &mut shares);
             }
             let items = &ids[..];
             let m = items.len();
