@@ -169,6 +169,8 @@ impl Interaction {
             // the interaction 1.5× slower.
             over_relaxation: 1.0,
             search: crate::pbf::NeighbourSearch::OncePerStep,
+            // Lists of h, no skin: for the same reason.
+            search_skin: 0.0,
             ..Default::default()
         }
     }

@@ -137,13 +137,14 @@ fn hostile_positions_give_no_panic_no_nan_and_no_blast() {
 }
 
 /// Neighbours found before every pass see the pairs the corrections bring together: a block falling onto the
-/// basin ends less compressed than with them found once a step on the predicted positions (Macklin & Müller's
-/// way), by the densities of its final positions.
+/// basin ends less compressed than with them found once a step on the predicted positions within h (Macklin &
+/// Müller's way), by the densities of its final positions; lists found once a step reaching a skin past h see
+/// some of those pairs, and end between the two.
 #[test]
 fn neighbours_found_every_pass_leave_a_falling_block_less_compressed() {
     use water::pbf::NeighbourSearch;
-    let run = |search: NeighbourSearch| {
-        let params = PbfParams { radius: 0.02, search, ..PbfParams::default() };
+    let run = |search: NeighbourSearch, search_skin: f32| {
+        let params = PbfParams { radius: 0.02, search, search_skin, ..PbfParams::default() };
         let mut x = block(10, 14, 10, 0.04, 0.3);
         let mut v = vec![Vec3::ZERO; x.len()];
         let mut pbf = Pbf::new(params).unwrap();
@@ -156,7 +157,11 @@ fn neighbours_found_every_pass_leave_a_falling_block_less_compressed() {
         assert!(x.iter().all(|p| p.is_finite()));
         worst
     };
-    let (every, once) = (run(NeighbourSearch::EveryPass), run(NeighbourSearch::OncePerStep));
-    eprintln!("the worst mean compression over the fall: every pass {every:.4}, once a step {once:.4}");
-    assert!(every < once, "every pass {every}, once a step {once}");
+    let every = run(NeighbourSearch::EveryPass, 0.0);
+    let (once, skin) = (run(NeighbourSearch::OncePerStep, 0.0), run(NeighbourSearch::OncePerStep, 0.1));
+    eprintln!(
+        "the worst mean compression over the fall: every pass {every:.4}, once a step {once:.4}, with a skin of \
+         0.1 h {skin:.4}"
+    );
+    assert!(every < skin && skin < once, "every pass {every}, once a step {once}, with a skin {skin}");
 }

@@ -16,6 +16,12 @@
 //! Particle Physics for Real-Time Applications*, 2014, §4.2): with neighbours found each iteration, three passes
 //! leave that block 3.2 % dense with ω = 1 and 1.4 % with the default 1.4.
 //!
+//! Found once a step (`NeighbourSearch::OncePerStep`), the pairs are those within `h (1 + search_skin)` of the
+//! predicted positions, Verlet lists: a pair the passes bring within h still counts, as long as it came from no
+//! farther than the skin (kernels are zero past h, so the wider lists change no sum otherwise). On the dam-break
+//! bench (two threads) a step took 68.6 ms with a skin of 0.1 h against 78.6 ms found every pass, step by step in
+//! turns; the block ended 0.91 % dense against 0.43 % (with no skin: 55 ms and 1.57 %, a separate run).
+//!
 //! The constraint is unilateral (`Cᵢ = max(ρᵢ/ρ₀ − 1, 0)`): particles resist compression but a free surface does not
 //! pull them together into clumps; `ρ₀` is the poly6 density of a particle inside a cubic lattice of the rest
 //! spacing `2r`, so a body at rest has one particle per `(2r)³`.
@@ -59,8 +65,8 @@ pub enum NeighbourSearch {
     /// the next pass.
     #[default]
     EveryPass,
-    /// Once a step, on the predicted positions, as Macklin & Müller do: a third of the searches, for particles that
-    /// move little within a step (sparse drops on the ground).
+    /// Once a step, on the predicted positions, as Macklin & Müller do (with no skin): a third of the searches,
+    /// the lists reaching `PbfParams::search_skin` past h.
     OncePerStep,
 }
 
@@ -85,6 +91,9 @@ pub struct PbfParams {
     pub over_relaxation: f32,
     /// When each particle's neighbours are found (default: before every pass).
     pub search: NeighbourSearch,
+    /// With `NeighbourSearch::OncePerStep`, how far past h the step's lists reach, as a fraction of h (0 to 1;
+    /// default 0.1): pairs the passes bring within h from that far still count. Unused when found every pass.
+    pub search_skin: f32,
     /// XSPH viscosity c (0.01).
     pub xsph: f32,
     /// Friction on the ground: the fraction of a projected particle's tangential displacement removed (0 to 1).
@@ -105,6 +114,7 @@ impl Default for PbfParams {
             s_corr_dq: 0.2,
             over_relaxation: 1.4,
             search: NeighbourSearch::EveryPass,
+            search_skin: 0.1,
             xsph: 0.01,
             friction: 0.1,
             gravity: Vec3::new(0.0, -9.81, 0.0),
@@ -123,6 +133,7 @@ impl PbfParams {
         check_count("pbf s_corr n", self.s_corr_n, 1, 8)?;
         check_range("pbf s_corr dq", self.s_corr_dq, 0.1, 0.3)?;
         check_range("pbf over-relaxation", self.over_relaxation, 1.0, 1.9)?;
+        check_range("pbf search skin", self.search_skin, 0.0, 1.0)?;
         check_range("pbf xsph", self.xsph, 0.0, 1.0)?;
         check_range("pbf friction", self.friction, 0.0, 1.0)?;
         if !self.gravity.is_finite() || self.gravity.length() > 1e3 {
@@ -151,6 +162,8 @@ pub struct Pbf {
     /// A lattice particle's Σ|∇C|²: the artificial pressure, a constraint value, is divided by it to be a λ.
     lattice: f32,
     grid: NeighbourGrid,
+    /// The radius the grid's cells have and its pairs are found within: h, or h (1 + skin) found once a step.
+    reach: f32,
     predicted: Vec<Vec3>,
     flat: Vec<f32>,
     /// Per chunk of the grid's slots, their neighbour pairs; per slot (the grid's order): the multipliers, the
@@ -209,6 +222,10 @@ impl Pbf {
             w_dq,
             lattice,
             grid: NeighbourGrid::default(),
+            reach: match params.search {
+                NeighbourSearch::EveryPass => h,
+                NeighbourSearch::OncePerStep => h * (1.0 + params.search_skin),
+            },
             predicted: Vec::new(),
             flat: Vec::new(),
             pairs: Vec::new(),
@@ -382,7 +399,8 @@ impl Pbf {
             } else {
                 self.moved.par_iter().map(|q| [q.x, q.y, q.z, 0.0]).collect_into_vec(&mut self.points);
             }
-            let Self { grid, pairs, lambda, walls, moved, points, ids, .. } = self;
+            let Self { grid, pairs, lambda, walls, moved, points, ids, reach, .. } = self;
+            let reach = *reach;
             // The ground's shares at this iterate, from the projection that made it (in the particles' order
             // before the first pass, then in the last pass's slots).
             let from = &shares;
@@ -406,7 +424,7 @@ impl Pbf {
             lambda.resize(m, 0.0);
             pairs.par_iter_mut().zip(lambda.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (pairs, out))| {
                 pairs.c0 = c * CHUNK;
-                sweep::density(grid, &k, pairs, (fresh, &points[..]), |o, rho, grad, sq| {
+                sweep::density(grid, &k, pairs, (fresh, &points[..], reach), |o, rho, grad, sq| {
                     let s = c * CHUNK + o;
                     let (rho, gi) = (rho + walls[s].0, (walls[s].1 + grad) / rho0);
                     let c = (rho / rho0 - 1.0).max(0.0);
@@ -466,11 +484,11 @@ impl Pbf {
         Ok(())
     }
 
-    /// The neighbour grid on positions `q`, cells of half the kernel radius.
+    /// The neighbour grid on positions `q`, cells of the search's reach.
     fn rebuild(&mut self, q: &[Vec3]) {
         self.flat.resize(3 * q.len(), 0.0);
         self.flat.par_chunks_exact_mut(3).zip(q).for_each(|(f, q)| f.copy_from_slice(&q.to_array()));
-        self.grid.build(&self.flat, q.len(), |_| true, self.kernels.h);
+        self.grid.build(&self.flat, q.len(), |_| true, self.reach);
     }
 }
 
@@ -497,6 +515,9 @@ mod tests {
             PbfParams { over_relaxation: 0.5, ..Default::default() },
             PbfParams { over_relaxation: 2.0, ..Default::default() },
             PbfParams { over_relaxation: f32::NAN, ..Default::default() },
+            PbfParams { search_skin: -0.1, ..Default::default() },
+            PbfParams { search_skin: 1.5, ..Default::default() },
+            PbfParams { search_skin: f32::NAN, ..Default::default() },
         ] {
             assert!(Pbf::new(bad).is_err(), "{bad:?}");
         }

@@ -64,14 +64,14 @@ fn gather_points(at: Positions, j: &[usize; LANES]) -> [f32x8; 4] {
     [[x0, x1], [y0, y1], [z0, z1], [w0, w1]].map(bytemuck::cast::<[f32x4; 2], f32x8>)
 }
 
-/// For each slot of chunk `pairs.c0 ..`: finds its neighbours within h on the grid's positions (or, with `find`
-/// false, keeps the pairs found last), computes the pairs' kernels at `at`, and calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)`
-/// (itself included, with no gradient).
+/// For each slot of chunk `pairs.c0 ..`: finds its neighbours within `reach` (h or more: the grid's cells) on the
+/// grid's positions (or, with `fresh` false, keeps the pairs found last), computes the pairs' kernels at `at`
+/// (zero past h), and calls `f(o, Σ W, Σ ∇W, Σ |∇W|²)` (itself included, with no gradient).
 pub(super) fn density(
     grid: &NeighbourGrid,
     k: &Kernels,
     pairs: &mut Pairs,
-    (fresh, at): (bool, Positions),
+    (fresh, at, reach): (bool, Positions, f32),
     mut f: impl FnMut(usize, f32, Vec3, f32),
 ) {
     let (items, xs, ys, zs) = grid.slots();
@@ -99,7 +99,7 @@ pub(super) fn density(
         }
         let p = Vec3::new(xs[s], ys[s], zs[s]);
         let Some(runs) = &runs else {
-            let end = find(grid, k.h, p, &mut pairs.slots, len);
+            let end = find(grid, reach, p, &mut pairs.slots, len);
             pairs.starts.push(end as u32);
             let (rho, grad, sq) = kernel_sums(at, k, &pairs.slots[len..end], s);
             f(s - c0, rho, grad, sq);
@@ -114,11 +114,11 @@ pub(super) fn density(
         // written a full list further on, then moved down behind the first's.
         let (ends, done) = if s + 1 < c1 && grid.slot_cell(s + 1) == here {
             let q = Vec3::new(xs[s + 1], ys[s + 1], zs[s + 1]);
-            let (a, b) = find2_in_runs(grid, k.h, [p, q], runs, &mut pairs.slots, [len, len + most]);
+            let (a, b) = find2_in_runs(grid, reach, [p, q], runs, &mut pairs.slots, [len, len + most]);
             pairs.slots.copy_within(len + most..b, a);
             ([a, a + (b - len - most)], 2)
         } else {
-            ([find_in_runs::<false>(grid, k.h, p, runs, &mut pairs.slots, len), 0], 1)
+            ([find_in_runs::<false>(grid, reach, p, runs, &mut pairs.slots, len), 0], 1)
         };
         for (o, &end) in ends.iter().enumerate().take(done) {
             pairs.starts.push(end as u32);
@@ -251,7 +251,7 @@ mod tests {
     use super::*;
 
     /// The pairs and their sums against the same sums over every pair, on a jittered block with two particles at
-    /// the same point, in half cells and in cells of h.
+    /// the same point, in half cells, in cells of h, and in lists reaching past h (the sums unchanged).
     #[test]
     fn the_lanes_sum_what_every_pair_sums() {
         let k = Kernels::new(0.2);
@@ -263,8 +263,13 @@ mod tests {
         }
         pts.push(pts[5]);
         let flat: Vec<f32> = pts.iter().flat_map(|p| p.to_array()).collect();
-        for mut grid in [NeighbourGrid::with_half_cells(), NeighbourGrid::default()] {
-            grid.build(&flat, pts.len(), |_| true, k.h);
+        // Half cells, cells of h, and cells of 1.1 h with lists reaching as far (a skin past h).
+        for (mut grid, reach) in [
+            (NeighbourGrid::with_half_cells(), k.h),
+            (NeighbourGrid::default(), k.h),
+            (NeighbourGrid::default(), 1.1 * k.h),
+        ] {
+            grid.build(&flat, pts.len(), |_| true, reach);
             let (items, ..) = grid.slots();
             let m = items.len();
             let lambda: Vec<f32> = (0..m).map(|s| -(s as f32 % 13.0) * 1e-3).collect();
@@ -278,7 +283,7 @@ mod tests {
                 let mut sums = Vec::new();
                 let (_, xs, ys, zs) = grid.slots();
                 let at: Vec<[f32; 4]> = (0..m).map(|s| [xs[s], ys[s], zs[s], lambda[s]]).collect();
-                density(&grid, &k, &mut pairs, (true, &at), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
+                density(&grid, &k, &mut pairs, (true, &at, reach), |o, rho, grad, sq| sums.push((o, rho, grad, sq)));
                 for (o, rho, grad, sq) in sums.into_iter().step_by(3) {
                     let s = c0 + o;
                     let p = pts[items[s] as usize];
@@ -291,7 +296,7 @@ mod tests {
                         let d = p - pts[j as usize];
                         let w = k.w(d.length_squared());
                         let g = k.grad(d);
-                        if d.length_squared() < k.h2 {
+                        if d.length_squared() < reach * reach {
                             near.push(t as u32);
                         }
                         want_rho += w as f64;
