@@ -79,8 +79,10 @@ fn a_body_at_rest_in_a_pit_is_incompressible_flat_and_at_the_lake_level() {
     top.sort_by(f32::total_cmp);
     let spread = top[top.len() - 1] - top[0];
     let surface = top.iter().sum::<f32>() / top.len() as f32 + p.radius;
-    // The lake model's level for the same volume (a particle per spacing³) over the floor.
-    let level = x.len() as f32 * s * s * s / (2.0 * HALF).powi(2);
+    // The lake model's level for the same volume (a particle per spacing³) in the basin, whose square widens by
+    // a tenth of the height (walls of slope 20): V = ∫₀ᴸ (a + y/10)² dy = 10/3 ((a + L/10)³ − a³), a = 2 HALF.
+    let a = 2.0 * HALF;
+    let level = 10.0 * ((a.powi(3) + 0.3 * x.len() as f32 * s * s * s).cbrt() - a);
     eprintln!(
         "compression {compression:.4}, closest pair {closest:.4} (spacing {s}), top spread {spread:.4}, surface {surface:.4} vs level {level:.4}"
     );
