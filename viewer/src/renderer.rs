@@ -40,6 +40,8 @@ pub struct RenderStats {
     pub bytes_uploaded: usize,
     /// Shape instances left out because their bounds are outside the view frustum.
     pub culled: usize,
+    /// Shadow passes drawn (0 where the shadow map still held what the frame casts into it).
+    pub shadow_passes: usize,
 }
 
 /// What a frame is drawn for besides the scene: a frame of the same key over an unchanged scene is the last one.
@@ -153,6 +155,9 @@ pub struct Renderer {
     cursor: Option<scenegraph::graph::ChangeCursor>,
     /// The global uniforms' bytes last written.
     last_globals: Option<Vec<u8>>,
+    /// What the shadow map holds: the signature of the last shadow pass's casters and light (see
+    /// `shadow_signature`); None when it must be drawn.
+    last_shadow: Option<u64>,
     /// Statistics of the last frame.
     pub stats: RenderStats,
     /// The last prepared frame (replayed over an unchanged scene, and by the benchmark's bare frame).
@@ -324,6 +329,7 @@ impl Renderer {
             universe: 0,
             cursor: None,
             last_globals: None,
+            last_shadow: None,
             max_buffer_bytes,
             arena: DiffBuffer::new("instances", wgpu::BufferUsages::VERTEX),
             objects: DiffBuffer::new("objects", wgpu::BufferUsages::UNIFORM),
@@ -395,6 +401,7 @@ impl Renderer {
         if on != self.shadows {
             self.shadows = on;
             self.shadow = ShadowMap::new(&self.device, if on { SHADOW_MAP_SIZE } else { 1 });
+            self.last_shadow = None;
             // Pipelines carry whether they sample the map.
             self.pipelines.clear();
             self.globals_group = globals_group(&self.device, &self.globals_layout, &self.globals, &self.shadow);
@@ -877,8 +884,9 @@ impl Renderer {
         if self.last_key == Some(key)
             && let Some(frame) = self.last_frame.take()
         {
-            self.stats = RenderStats { draw_calls: 0, bytes_uploaded: 0, ..self.last_stats };
-            self.submit(&frame);
+            self.stats = RenderStats { draw_calls: 0, bytes_uploaded: 0, shadow_passes: 0, ..self.last_stats };
+            // The shadow map still holds this frame's: only this frame's submits wrote it since.
+            self.submit(&frame, false);
             self.last_frame = Some(frame);
             return Ok(());
         }
@@ -898,7 +906,7 @@ impl Renderer {
         // 2. Its GPU resources, synced where they changed.
         let frame = self.prepare(u, list)?;
         // 3. Recorded and submitted.
-        self.submit(&frame);
+        self.submit(&frame, frame.shadow);
         self.last_frame = Some(frame);
         self.last_key = Some(key);
         self.last_stats = self.stats;
@@ -961,6 +969,13 @@ impl Renderer {
         }
         // Written only when it changed (a still camera over a still scene uploads nothing).
         let globals_bytes = bytemuck::bytes_of(&globals);
+        // The shadow pass only when what it draws changed: the map keeps the last pass's depths.
+        let shadow = shadow && {
+            let signature = self.shadow_signature(&draws, globals_bytes);
+            let stale = signature.is_none() || signature != self.last_shadow;
+            self.last_shadow = signature;
+            stale
+        };
         if self.last_globals.as_deref() != Some(globals_bytes) {
             self.queue.write_buffer(&self.globals, 0, globals_bytes);
             self.stats.bytes_uploaded += globals_bytes.len();
@@ -1040,13 +1055,14 @@ impl Renderer {
         Ok(GpuFrame { draws, resources, background, background_draw, shadow })
     }
 
-    /// The submit stage: records a prepared frame — the shadow pass when it has one, the background, the draws —
-    /// and submits it.
-    fn submit(&mut self, frame: &GpuFrame) {
+    /// The submit stage: records a prepared frame — the shadow pass when asked (a frame submitted again finds the
+    /// map it drew), the background, the draws — and submits it.
+    fn submit(&mut self, frame: &GpuFrame, shadow_pass: bool) {
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut calls = 0;
-        if frame.shadow {
+        if shadow_pass {
             calls += self.record_shadow_pass(&mut encoder, &frame.draws, &frame.resources);
+            self.stats.shadow_passes += 1;
         }
         let objects = self.objects_group.as_ref().expect("made by prepare");
         self.record_pass(&mut encoder, frame.background, |pass| {
@@ -1088,8 +1104,7 @@ impl Renderer {
         pass.set_bind_group(0, &self.shadow_group, &[]);
         let mut calls = 0;
         for (d, r) in draws.iter().zip(resources) {
-            let casts = d.key.topology == Topology::Triangles && !d.key.blend && !d.key.sprite && !d.key.background;
-            if !casts || d.instances.is_empty() {
+            if !casts_shadow(d) {
                 continue;
             }
             let mesh = &self.meshes[&d.mesh];
@@ -1103,6 +1118,26 @@ impl Renderer {
             calls += 1;
         }
         calls
+    }
+
+    /// What a shadow pass over `draws` would draw, hashed: the universe, the global uniforms (the light's matrix
+    /// among them) and every casting draw's mesh, versions, index count and instances. None past
+    /// `SHADOW_CACHE_INSTANCES` casting instances, where hashing them would cost about what it saves.
+    fn shadow_signature(&self, draws: &[Draw], globals: &[u8]) -> Option<u64> {
+        use std::hash::{Hash, Hasher};
+        let mut hasher = std::hash::DefaultHasher::new();
+        (self.universe, globals).hash(&mut hasher);
+        let mut instances = 0usize;
+        for d in draws.iter().filter(|d| casts_shadow(d)) {
+            instances += d.instances.len();
+            if instances > SHADOW_CACHE_INSTANCES {
+                return None;
+            }
+            let mesh = self.meshes.get(&d.mesh)?;
+            (d.mesh, mesh.version, mesh.topology_version, d.count).hash(&mut hasher);
+            bytemuck::cast_slice::<InstanceData, u8>(&d.instances).hash(&mut hasher);
+        }
+        Some(hasher.finish())
     }
 
     /// Records a draw list into a pass; returns the number of draw calls.
@@ -1144,7 +1179,7 @@ impl Renderer {
     pub fn bare_frame(&mut self) -> Result<image::RgbaImage, ViewerError> {
         if let Some(frame) = self.last_frame.take() {
             let stats = self.stats;
-            self.submit(&frame);
+            self.submit(&frame, false);
             self.stats = stats;
             self.last_frame = Some(frame);
         }
@@ -1227,6 +1262,18 @@ fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
         count: None,
     }
 }
+
+/// Whether a draw casts a shadow: opaque triangles drawn in the scene (not sprites, not the background).
+fn casts_shadow(d: &Draw) -> bool {
+    d.key.topology == Topology::Triangles
+        && !d.key.blend
+        && !d.key.sprite
+        && !d.key.background
+        && !d.instances.is_empty()
+}
+
+/// The most casting instances whose shadow pass is skipped when they did not change (hashing 112 bytes each).
+const SHADOW_CACHE_INSTANCES: usize = 1 << 16;
 
 /// Texels a side of the shadow map.
 const SHADOW_MAP_SIZE: u32 = 2048;

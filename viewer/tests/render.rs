@@ -536,42 +536,49 @@ fn msaa_smooths_the_stair_steps_of_a_silhouette() {
     assert_eq!(r.render(&mut u, None).unwrap(), hard);
 }
 
+/// A ground square (half-size 2 at z = −1) and a floating one (half-size 0.3 at z = −0.5, under a TransformGroup
+/// that may move), lit white by a sun travelling to +x and −z (its shadow falls 0.5 to the square's +x side) and
+/// a dimmer light; the sun's light first or second. Returns the square's group and its appearance.
+fn shadow_scene(sun_first: bool) -> (VirtualUniverse, NodeId, AppearanceId) {
+    let (mut u, root) = world();
+    let quad = |u: &mut VirtualUniverse, h: f32, z: f32| {
+        u.add_geometry(
+            GeometryBuilder::new(Primitive::Triangles)
+                .coordinates(vec![-h, -h, z, h, -h, z, h, h, z, -h, -h, z, h, h, z, -h, h, z])
+                .normals([0.0, 0.0, 1.0].repeat(6))
+                .build()
+                .unwrap(),
+        )
+    };
+    let white = Material { diffuse: Vec3::ONE, specular: Vec3::ZERO, ..Material::default() };
+    let ground = u.add_appearance(Appearance::new().with_material(white));
+    let lit = u.add_appearance(Appearance::new().with_material(white));
+    u.set_appearance_capability(lit, Capability::AllowMaterialWrite).unwrap();
+    let g = quad(&mut u, 2.0, -1.0);
+    let s = u.new_shape(&[g], Some(ground)).unwrap();
+    u.add_child(root, s).unwrap();
+    let square = u.new_transform_group(Transform3D::IDENTITY);
+    u.set_capability(square, Capability::AllowTransformWrite).unwrap();
+    let g = quad(&mut u, 0.3, -0.5);
+    let s = u.new_shape(&[g], Some(lit)).unwrap();
+    u.add_child(square, s).unwrap();
+    u.add_child(root, square).unwrap();
+    let everywhere = BoundingSphere::new(Vec3::ZERO, 100.0).unwrap();
+    let sun = Light::directional(Vec3::ONE, Vec3::new(1.0, 0.0, -1.0)).with_influencing_bounds(everywhere);
+    let dim = Light::directional(Vec3::splat(0.2), Vec3::new(-1.0, 0.0, -1.0)).with_influencing_bounds(everywhere);
+    for l in if sun_first { [sun, dim] } else { [dim, sun] } {
+        let l = u.new_light(l).unwrap();
+        u.add_child(root, l).unwrap();
+    }
+    u.add_branch_graph(u.default_locale(), root).unwrap();
+    (u, square, lit)
+}
+
 /// The sun's shadow: a floating square lit from the side darkens the ground on its lee side only (and nothing with
 /// shadows off, or for a light that is not the brightest directional one).
 #[test]
 fn the_brightest_directional_light_casts_shadows_on_the_lee_side() {
-    let build = |sun_first: bool| {
-        let (mut u, root) = world();
-        let quad = |u: &mut VirtualUniverse, h: f32, z: f32| {
-            u.add_geometry(
-                GeometryBuilder::new(Primitive::Triangles)
-                    .coordinates(vec![-h, -h, z, h, -h, z, h, h, z, -h, -h, z, h, h, z, -h, h, z])
-                    .normals([0.0, 0.0, 1.0].repeat(6))
-                    .build()
-                    .unwrap(),
-            )
-        };
-        let lit = u.add_appearance(Appearance::new().with_material(Material {
-            diffuse: Vec3::ONE,
-            specular: Vec3::ZERO,
-            ..Material::default()
-        }));
-        for (h, z) in [(2.0, -1.0), (0.3, -0.5)] {
-            let g = quad(&mut u, h, z);
-            let s = u.new_shape(&[g], Some(lit)).unwrap();
-            u.add_child(root, s).unwrap();
-        }
-        let everywhere = BoundingSphere::new(Vec3::ZERO, 100.0).unwrap();
-        // Travelling to +x and −z: the square's shadow falls 0.5 to its +x side on the ground.
-        let sun = Light::directional(Vec3::ONE, Vec3::new(1.0, 0.0, -1.0)).with_influencing_bounds(everywhere);
-        let dim = Light::directional(Vec3::splat(0.2), Vec3::new(-1.0, 0.0, -1.0)).with_influencing_bounds(everywhere);
-        for l in if sun_first { [sun, dim] } else { [dim, sun] } {
-            let l = u.new_light(l).unwrap();
-            u.add_child(root, l).unwrap();
-        }
-        u.add_branch_graph(u.default_locale(), root).unwrap();
-        u
-    };
+    let build = |sun_first: bool| shadow_scene(sun_first).0;
     let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
     assert!(!r.shadows(), "off by default in the library");
     let mut u = build(true);
@@ -597,6 +604,41 @@ fn the_brightest_directional_light_casts_shadows_on_the_lee_side() {
     assert_eq!(r.render(&mut u, None).unwrap(), shadowed);
     r.set_shadows(false);
     assert_eq!(r.render(&mut u, None).unwrap(), plain);
+}
+
+/// The shadow map is drawn again only when what casts into it changes: a material change draws the frame anew
+/// and reuses the map, a moved caster draws it again, and every frame is the one a fresh renderer draws.
+#[test]
+fn the_shadow_map_is_drawn_again_only_when_its_casters_change() {
+    let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
+    r.set_shadows(true);
+    let (mut u, square, lit) = shadow_scene(true);
+    let fresh = |u: &mut VirtualUniverse| {
+        let mut f = Renderer::new_headless(SIZE, SIZE).unwrap();
+        f.set_shadows(true);
+        f.render(u, None).unwrap()
+    };
+    let first = r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.shadow_passes, 1);
+    assert_eq!(r.render(&mut u, None).unwrap(), first);
+    assert_eq!(r.stats.shadow_passes, 0, "an unchanged frame");
+    let red = Material { diffuse: Vec3::X, specular: Vec3::ZERO, ..Material::default() };
+    u.update_appearance(lit, |a| a.material = Some(red)).unwrap();
+    let recoloured = r.render(&mut u, None).unwrap();
+    assert_ne!(recoloured, first);
+    assert_eq!(r.stats.shadow_passes, 0, "the casters and the light did not change");
+    assert_eq!(recoloured, fresh(&mut u));
+    u.set_transform(square, Transform3D::from_translation(Vec3::new(-0.4, 0.2, 0.0)).unwrap()).unwrap();
+    let moved = r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.shadow_passes, 1, "a caster moved");
+    assert_eq!(moved, fresh(&mut u));
+    // Shadows off and on again: a new map, drawn.
+    r.set_shadows(false);
+    r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.shadow_passes, 0);
+    r.set_shadows(true);
+    assert_eq!(r.render(&mut u, None).unwrap(), moved);
+    assert_eq!(r.stats.shadow_passes, 1);
 }
 
 /// Draws keep their GPU resources between frames: forty shapes sharing one appearance bind one material group,
