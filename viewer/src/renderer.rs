@@ -78,7 +78,9 @@ struct GpuFrame {
     background: Vec3,
     /// The background image's draw: its pipeline, uniforms' offset and texture group.
     background_draw: Option<(PipelineKey, u32, wgpu::BindGroup)>,
+    /// Whether its shadow pass must be drawn, and the signature of what it draws (see `shadow_signature`).
     shadow: bool,
+    shadow_signature: Option<u64>,
 }
 
 /// When to use a feature that costs a software rasteriser dearly (MSAA, shadows): see [`Renderer::use_msaa`] and
@@ -156,7 +158,7 @@ pub struct Renderer {
     /// The global uniforms' bytes last written.
     last_globals: Option<Vec<u8>>,
     /// What the shadow map holds: the signature of the last shadow pass's casters and light (see
-    /// `shadow_signature`); None when it must be drawn.
+    /// `shadow_signature`); None when it must be drawn. Only shadow passes write the map.
     last_shadow: Option<u64>,
     /// Statistics of the last frame.
     pub stats: RenderStats,
@@ -970,11 +972,12 @@ impl Renderer {
         // Written only when it changed (a still camera over a still scene uploads nothing).
         let globals_bytes = bytemuck::bytes_of(&globals);
         // The shadow pass only when what it draws changed: the map keeps the last pass's depths.
-        let shadow = shadow && {
-            let signature = self.shadow_signature(&draws, globals_bytes);
-            let stale = signature.is_none() || signature != self.last_shadow;
-            self.last_shadow = signature;
-            stale
+        let (shadow, shadow_signature) = match shadow {
+            true => {
+                let signature = self.shadow_signature(&draws, globals_bytes);
+                (signature.is_none() || signature != self.last_shadow, signature)
+            }
+            false => (false, None),
         };
         if self.last_globals.as_deref() != Some(globals_bytes) {
             self.queue.write_buffer(&self.globals, 0, globals_bytes);
@@ -1052,7 +1055,7 @@ impl Renderer {
             .as_ref()
             .map(|image| (background_key, (draws.len() * stride) as u32, self.texture_group(Some(image), None)));
         self.groups.end_frame();
-        Ok(GpuFrame { draws, resources, background, background_draw, shadow })
+        Ok(GpuFrame { draws, resources, background, background_draw, shadow, shadow_signature })
     }
 
     /// The submit stage: records a prepared frame — the shadow pass when asked (a frame submitted again finds the
@@ -1063,6 +1066,8 @@ impl Renderer {
         if shadow_pass {
             calls += self.record_shadow_pass(&mut encoder, &frame.draws, &frame.resources);
             self.stats.shadow_passes += 1;
+            // Set where the pass is recorded: a frame whose preparation failed drew nothing into the map.
+            self.last_shadow = frame.shadow_signature;
         }
         let objects = self.objects_group.as_ref().expect("made by prepare");
         self.record_pass(&mut encoder, frame.background, |pass| {
