@@ -4,7 +4,8 @@
 //! the renderer's own overhead; and 100k box drops (a by-reference PointArray drawn as Box sprites, every point
 //! moved each frame) against the 100k cube instances, frames alternating in the same run.
 //!
-//! `cargo bench -p viewer --bench frame [-- NAME]` (NAME: terrain, 100k, 1m, drops or lod; all when left out)
+//! `cargo bench -p viewer --bench frame [-- NAME]` (NAME: terrain, 100k, 1m, drops, shadows or lod; all when left
+//! out)
 
 use std::time::Instant;
 
@@ -182,9 +183,54 @@ fn main() {
     if run("drops") {
         drops_vs_cubes(w, h, 7);
     }
+    if run("shadows") {
+        shadows(w, h);
+    }
     if run("lod") {
         lod_vs_full(&mut r, w, h);
     }
+}
+
+/// The 513² demo terrain (no rain) with the sun's shadows, frames taking turns: a still view, the eye orbiting
+/// the terrain (the casters and the light stay: the shadow map can be kept) and the terrain turning under a still
+/// eye (the casters move: the map is drawn every frame); medians of 7 rounds.
+fn shadows(w: u32, h: u32) {
+    let mut p = viewer::demo::DemoParams::default();
+    p.water.rain = false;
+    let mut demo = viewer::demo::DemoScene::build(&p).unwrap();
+    demo.set_viewport(w, h);
+    demo.universe.tick(0, &[]).unwrap();
+    let u = &mut demo.universe;
+    let mut r = Renderer::new_headless(w, h).expect("an adapter");
+    r.set_shadows(true);
+    let (eye, turntable) = (demo.eye, demo.turntable);
+    let eye0 = u.transform(eye).unwrap();
+    let table0 = u.transform(turntable).unwrap();
+    r.render(u, None).unwrap();
+    let (mut still, mut orbit, mut turn) = (Vec::new(), Vec::new(), Vec::new());
+    let frame = |r: &mut Renderer, u: &mut VirtualUniverse, times: &mut Vec<f64>| {
+        let t = Instant::now();
+        r.render(u, None).unwrap();
+        times.push(t.elapsed().as_secs_f64());
+    };
+    for k in 1..=7 {
+        let angle = 0.01 * k as f32;
+        frame(&mut r, u, &mut still);
+        u.set_transform(eye, Transform3D::rot_y(angle) * eye0).unwrap();
+        frame(&mut r, u, &mut orbit);
+        u.set_transform(eye, eye0).unwrap();
+        u.set_transform(turntable, Transform3D::rot_y(angle) * table0).unwrap();
+        frame(&mut r, u, &mut turn);
+        u.set_transform(turntable, table0).unwrap();
+        // Back to the still view's scene, drawn once untimed.
+        r.render(u, None).unwrap();
+    }
+    println!(
+        "  513² demo with shadows: still view {:.0} ms/frame, eye orbiting {:.0} ms, terrain turning {:.0} ms",
+        median(still) * 1e3,
+        median(orbit) * 1e3,
+        median(turn) * 1e3
+    );
 }
 
 /// The demo terrain by level of detail against its full mesh, at 513², 2049², 4097² and 16385² (generated from its

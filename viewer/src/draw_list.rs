@@ -94,6 +94,9 @@ pub(crate) struct Draw {
     pub(crate) sprite: Option<(GeometryId, u32)>,
     /// A scaled sprite's vertex attribute holding the scales.
     pub(crate) scale_attr: Option<usize>,
+    /// With shadows on, a hash of its instances' world transforms (f64, not camera-relative): what the shadow map
+    /// depends on of the instances, the same for any eye.
+    pub(crate) world_key: u64,
 }
 
 /// What a frame's list is built for besides the scene.
@@ -120,6 +123,9 @@ pub(crate) struct DrawList {
     pub(crate) background_image: Option<Arc<Texture2D>>,
     /// Whether the sun's shadow map is drawn (the globals hold its matrix then).
     pub(crate) shadow: bool,
+    /// What the map depends on besides its casters: the light's box in world coordinates, its direction and the
+    /// map's parameters, hashed (the same for any eye).
+    pub(crate) shadow_key: u64,
     /// Shape instances culled by the view frustum.
     pub(crate) culled: usize,
     /// Shape instances the walk found.
@@ -166,7 +172,10 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
                 fog = Some((f.clone(), f.influencing_bounds.as_ref().map(|b| b.transformed(&m))));
             }
         }
-        LeafKind::Shape | LeafKind::Morph => shapes.push((i.node, i.links.to_vec(), relative(&i.local_to_vworld_f64))),
+        LeafKind::Shape | LeafKind::Morph => {
+            let key = if frame.shadows { world_key(&i.local_to_vworld_f64) } else { 0 };
+            shapes.push((i.node, i.links.to_vec(), relative(&i.local_to_vworld_f64), key))
+        }
         _ => {}
     });
     // Java3D: the background whose application bounds hold the viewer, the one centred nearest when several do.
@@ -226,7 +235,7 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
     type BatchKey = (PipelineKey, (MeshSource, Topology), Option<scenegraph::AppearanceId>, u32, [u32; 3], bool);
     let mut slot: rustc_hash::FxHashMap<BatchKey, usize> = Default::default();
     let no_appearance = scenegraph::Appearance::default();
-    for (node, links, world) in shapes {
+    for (node, links, world, world_key) in shapes {
         // A Shape3D draws its geometries; a Morph its blend (described by its first geometry here).
         let (appearance, parts): (_, Vec<(MeshSource, &GeometryArray)>) = match u.node_kind(node)? {
             NodeKind::Shape3D(s) => (
@@ -345,18 +354,19 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
                 instances: Vec::new(),
                 sprite: None,
                 scale_attr: None,
+                world_key: 0,
             };
             if d.key.blend || !d.key.depth_test || !d.key.depth_write || normal_mapped {
-                d.instances.push(instance);
+                d.push(instance, world_key);
                 draws.push(d);
                 continue;
             }
             let lighting = (light_mask, ambient_light.to_array().map(f32::to_bits), fogged);
             match slot.entry((d.key, d.mesh, appearance, lighting.0, lighting.1, lighting.2)) {
-                std::collections::hash_map::Entry::Occupied(e) => draws[*e.get()].instances.push(instance),
+                std::collections::hash_map::Entry::Occupied(e) => draws[*e.get()].push(instance, world_key),
                 std::collections::hash_map::Entry::Vacant(e) => {
                     e.insert(draws.len());
-                    d.instances.push(instance);
+                    d.push(instance, world_key);
                     draws.push(d);
                 }
             }
@@ -370,12 +380,28 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
             std::cmp::Ordering::Equal
         })
     });
-    // The sun's view of the scene, when something is in view to shadow.
+    // The sun's view of the scene, when something is in view to shadow: around the box of the shapes in view, in
+    // world coordinates rounded outward to a grid of 1/1024 of its size, so that an eye that moves over the same
+    // shapes keeps the same map (the renderer then reuses it). The grid's lines, and the sizes where its step
+    // doubles, are offset by an odd fraction: bounds at round numbers, computed camera-relative in f32, would
+    // fall either side of them.
     let shadow_matrix = sun.filter(|_| !shadowed.is_empty()).and_then(|slot| {
         let d = Vec3::from_slice(&globals.lights[slot].position[..3]);
-        light_matrix(d, shadowed.lower, shadowed.upper).map(|m| (slot, m))
+        let (lower, upper) = (shadowed.lower.as_dvec3() + origin, shadowed.upper.as_dvec3() + origin);
+        const OFFSET: f64 = 0.381_966;
+        let grid = 2f64.powi(((upper - lower).max_element().max(1e-6).log2() + OFFSET).ceil() as i32 - 10);
+        let (lower, upper) =
+            (((lower / grid - OFFSET).floor() + OFFSET) * grid, ((upper / grid - OFFSET).ceil() + OFFSET) * grid);
+        let anchor = (lower + upper) * 0.5;
+        let m = light_matrix(d, (lower - anchor).as_vec3(), (upper - anchor).as_vec3())?;
+        // Camera-relative positions are the anchor's plus (origin − anchor).
+        let m = m * Mat4::from_translation((origin - anchor).as_vec3());
+        let mut key = rustc_hash::FxHasher::default();
+        std::hash::Hash::hash(&(lower.to_array().map(f64::to_bits), upper.to_array().map(f64::to_bits)), &mut key);
+        std::hash::Hash::hash(&(d.to_array().map(f32::to_bits), frame.shadow_params.map(f32::to_bits)), &mut key);
+        m.is_finite().then(|| (slot, m, std::hash::Hasher::finish(&key)))
     });
-    if let Some((slot, m)) = shadow_matrix {
+    if let Some((slot, m, _)) = shadow_matrix {
         globals.shadow_matrix = m.to_cols_array_2d();
         globals.counts[2] = slot as u32 + 1;
     }
@@ -385,6 +411,7 @@ pub(crate) fn build(u: &VirtualUniverse, frame: &FrameInput) -> Result<DrawList,
         background,
         background_image,
         shadow: shadow_matrix.is_some(),
+        shadow_key: shadow_matrix.map_or(0, |(_, _, key)| key),
         culled,
         shapes: shape_count,
     })
@@ -438,6 +465,21 @@ fn scene_light(l: &scenegraph::Light, m: &Mat4) -> SceneLight {
 }
 
 /// A shape instance's data: its (camera-relative) world matrix and the core's guarded normal matrix.
+/// A hash of a world transform's f64 bits.
+fn world_key(world: &glam::DMat4) -> u64 {
+    let mut key = rustc_hash::FxHasher::default();
+    std::hash::Hash::hash(&world.to_cols_array().map(f64::to_bits), &mut key);
+    std::hash::Hasher::finish(&key)
+}
+
+impl Draw {
+    /// Adds an instance, and its world transform's key to the draw's.
+    fn push(&mut self, instance: InstanceData, world_key: u64) {
+        self.instances.push(instance);
+        self.world_key = (self.world_key.rotate_left(5) ^ world_key).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
 fn instance_data(world: &Mat4) -> InstanceData {
     // The core's guarded inverse transpose; a singular (flattened) transform keeps the cofactor matrix,
     // which has the same directions wherever the inverse exists and stays finite where it does not.
@@ -558,6 +600,7 @@ fn sprite_draw(
         instances: Vec::new(),
         sprite: Some((id, points)),
         scale_attr: scale_attr(g, sprite),
+        world_key: 0,
     })
 }
 

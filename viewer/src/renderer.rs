@@ -920,7 +920,7 @@ impl Renderer {
     /// globals written when they changed, every draw's uniforms in one buffer at dynamic offsets and every draw's
     /// instances in another (both written only in the blocks that changed), texture bind groups reused.
     fn prepare(&mut self, u: &VirtualUniverse, list: DrawList) -> Result<GpuFrame, ViewerError> {
-        let DrawList { draws: listed, globals, background, background_image, shadow, .. } = list;
+        let DrawList { draws: listed, globals, background, background_image, shadow, shadow_key, .. } = list;
         // Pipelines leave out the point and spot lights' work while the scene has none.
         let lights = &globals.lights[..(globals.counts[0] as usize).min(globals.lights.len())];
         let positional = lights.iter().any(|l| l.position[3] != 0.0);
@@ -974,7 +974,7 @@ impl Renderer {
         // The shadow pass only when what it draws changed: the map keeps the last pass's depths.
         let (shadow, shadow_signature) = match shadow {
             true => {
-                let signature = self.shadow_signature(&draws, globals_bytes);
+                let signature = self.shadow_signature(&draws, shadow_key);
                 (signature.is_none() || signature != self.last_shadow, signature)
             }
             false => (false, None),
@@ -1125,22 +1125,16 @@ impl Renderer {
         calls
     }
 
-    /// What a shadow pass over `draws` would draw, hashed: the universe, the global uniforms (the light's matrix
-    /// among them) and every casting draw's mesh, versions, index count and instances. None past
-    /// `SHADOW_CACHE_INSTANCES` casting instances, where hashing them would cost about what it saves.
-    fn shadow_signature(&self, draws: &[Draw], globals: &[u8]) -> Option<u64> {
+    /// What a shadow pass over `draws` would draw, hashed, the same for any eye: the universe, the light's box and
+    /// direction (`shadow_key`, from the draw list) and every casting draw's mesh, versions, index count and its
+    /// instances' world transforms.
+    fn shadow_signature(&self, draws: &[Draw], shadow_key: u64) -> Option<u64> {
         use std::hash::{Hash, Hasher};
         let mut hasher = std::hash::DefaultHasher::new();
-        (self.universe, globals).hash(&mut hasher);
-        let mut instances = 0usize;
+        (self.universe, shadow_key).hash(&mut hasher);
         for d in draws.iter().filter(|d| casts_shadow(d)) {
-            instances += d.instances.len();
-            if instances > SHADOW_CACHE_INSTANCES {
-                return None;
-            }
             let mesh = self.meshes.get(&d.mesh)?;
-            (d.mesh, mesh.version, mesh.topology_version, d.count).hash(&mut hasher);
-            bytemuck::cast_slice::<InstanceData, u8>(&d.instances).hash(&mut hasher);
+            (d.mesh, mesh.version, mesh.topology_version, d.count, d.instances.len(), d.world_key).hash(&mut hasher);
         }
         Some(hasher.finish())
     }
@@ -1276,9 +1270,6 @@ fn casts_shadow(d: &Draw) -> bool {
         && !d.key.background
         && !d.instances.is_empty()
 }
-
-/// The most casting instances whose shadow pass is skipped when they did not change (hashing 112 bytes each).
-const SHADOW_CACHE_INSTANCES: usize = 1 << 16;
 
 /// Texels a side of the shadow map.
 const SHADOW_MAP_SIZE: u32 = 2048;

@@ -538,9 +538,9 @@ fn msaa_smooths_the_stair_steps_of_a_silhouette() {
 
 /// A ground square (half-size 2 at z = −1) and a floating one (half-size 0.3 at z = −0.5, under a TransformGroup
 /// that may move), lit white by a sun travelling to +x and −z (its shadow falls 0.5 to the square's +x side) and
-/// a dimmer light; the sun's light first or second. Returns the square's group and its appearance.
-fn shadow_scene(sun_first: bool) -> (VirtualUniverse, NodeId, AppearanceId) {
-    let (mut u, root) = world();
+/// a dimmer light; the sun's light first or second. Returns the square's group, its appearance and the eye's group.
+fn shadow_scene(sun_first: bool) -> (VirtualUniverse, NodeId, AppearanceId, NodeId) {
+    let (mut u, root, eye) = world_with_eye();
     let quad = |u: &mut VirtualUniverse, h: f32, z: f32| {
         u.add_geometry(
             GeometryBuilder::new(Primitive::Triangles)
@@ -571,7 +571,7 @@ fn shadow_scene(sun_first: bool) -> (VirtualUniverse, NodeId, AppearanceId) {
         u.add_child(root, l).unwrap();
     }
     u.add_branch_graph(u.default_locale(), root).unwrap();
-    (u, square, lit)
+    (u, square, lit, eye)
 }
 
 /// The sun's shadow: a floating square lit from the side darkens the ground on its lee side only (and nothing with
@@ -606,13 +606,14 @@ fn the_brightest_directional_light_casts_shadows_on_the_lee_side() {
     assert_eq!(r.render(&mut u, None).unwrap(), plain);
 }
 
-/// The shadow map is drawn again only when what casts into it changes: a material change draws the frame anew
-/// and reuses the map, a moved caster draws it again, and every frame is the one a fresh renderer draws.
+/// The shadow map is drawn again only when what casts into it changes: a material change and a moving eye draw
+/// the frame anew and reuse the map, a moved caster draws it again, and every frame is the one a fresh renderer
+/// draws (within a rounding step where the map was drawn from another eye).
 #[test]
 fn the_shadow_map_is_drawn_again_only_when_its_casters_change() {
     let mut r = Renderer::new_headless(SIZE, SIZE).unwrap();
     r.set_shadows(true);
-    let (mut u, square, lit) = shadow_scene(true);
+    let (mut u, square, lit, eye) = shadow_scene(true);
     let fresh = |u: &mut VirtualUniverse| {
         let mut f = Renderer::new_headless(SIZE, SIZE).unwrap();
         f.set_shadows(true);
@@ -628,6 +629,15 @@ fn the_shadow_map_is_drawn_again_only_when_its_casters_change() {
     assert_ne!(recoloured, first);
     assert_eq!(r.stats.shadow_passes, 0, "the casters and the light did not change");
     assert_eq!(recoloured, fresh(&mut u));
+    // The eye moves over the same shapes: the map is the same in the world.
+    u.set_transform(eye, Transform3D::from_translation(Vec3::new(0.15, -0.1, 3.2)).unwrap()).unwrap();
+    let moved_eye = r.render(&mut u, None).unwrap();
+    assert_eq!(r.stats.shadow_passes, 0, "only the eye moved");
+    let want = fresh(&mut u);
+    assert_ne!(moved_eye, recoloured);
+    let off =
+        moved_eye.pixels().zip(want.pixels()).filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 1));
+    assert_eq!(off.count(), 0, "the reused map shades as a fresh one");
     u.set_transform(square, Transform3D::from_translation(Vec3::new(-0.4, 0.2, 0.0)).unwrap()).unwrap();
     let moved = r.render(&mut u, None).unwrap();
     assert_eq!(r.stats.shadow_passes, 1, "a caster moved");

@@ -10,14 +10,21 @@ pub const SIZE: u32 = 64;
 
 /// A universe with a camera 3 units back on +z looking at the origin, and a black background.
 pub fn world() -> (VirtualUniverse, NodeId) {
+    let (u, root, _) = world_with_eye();
+    (u, root)
+}
+
+/// [`world`], and the camera's TransformGroup (which may be moved).
+pub fn world_with_eye() -> (VirtualUniverse, NodeId, NodeId) {
     let mut u = VirtualUniverse::new();
     let root = u.new_branch_group();
     let eye = u.new_transform_group(Transform3D::from_translation(Vec3::new(0.0, 0.0, 3.0)).unwrap());
+    u.set_capability(eye, Capability::AllowTransformWrite).unwrap();
     let vp = u.new_view_platform(ViewPlatform::default()).unwrap();
     u.add_child(eye, vp).unwrap();
     u.add_child(root, eye).unwrap();
     u.add_view(View { view_platform: Some(vp), ..View::default() }).unwrap();
-    (u, root)
+    (u, root, eye)
 }
 
 pub fn unlit(u: &mut VirtualUniverse, color: Vec3) -> AppearanceId {
