@@ -128,7 +128,11 @@ fn base_color(vertex_color: vec4<f32>) -> vec4<f32> {
     return object.diffuse;
 }
 
-// How much of the sun reaches `world`: 3 × 3 percentage-closer filtering of the shadow map (1 outside it).
+// How much of the sun reaches `world`: 3 × 3 percentage-closer filtering of the shadow map (1 outside it) — the
+// mean of nine bilinear comparisons a texel apart, which weighs the 4 × 4 texels around the point by
+// (1 − f, 1, 1, f) / 3 along each axis (f: the point's fraction between texel centres). Taken as four bilinear
+// comparisons placed and weighted to give those weights: per axis one between the first two texels, weighing
+// them 1 − f and 1, and one between the last two, weighing them 1 and f.
 fn sunlit(world: vec3<f32>) -> f32 {
     let p = globals.shadow_matrix * vec4<f32>(world, 1.0);
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
@@ -136,14 +140,19 @@ fn sunlit(world: vec3<f32>) -> f32 {
         return 1.0;
     }
     let texel = globals.shadow_params.y;
-    var sum = 0.0;
-    for (var dy = -1; dy <= 1; dy = dy + 1) {
-        for (var dx = -1; dx <= 1; dx = dx + 1) {
-            let at = uv + vec2<f32>(f32(dx), f32(dy)) * texel;
-            sum = sum + textureSampleCompareLevel(shadow_map, shadow_sampler, at, p.z - globals.shadow_params.x);
-        }
-    }
-    return sum / 9.0;
+    let depth = p.z - globals.shadow_params.x;
+    // In texels, integers at texel centres.
+    let st = uv / texel - 0.5;
+    let i = floor(st);
+    let f = st - i;
+    let first = (i - 1.0 + 1.0 / (2.0 - f) + 0.5) * texel;
+    let last = (i + 1.0 + f / (1.0 + f) + 0.5) * texel;
+    let w_first = (2.0 - f) / 3.0;
+    let w_last = (1.0 + f) / 3.0;
+    return w_first.x * w_first.y * textureSampleCompareLevel(shadow_map, shadow_sampler, first, depth)
+        + w_last.x * w_first.y * textureSampleCompareLevel(shadow_map, shadow_sampler, vec2<f32>(last.x, first.y), depth)
+        + w_first.x * w_last.y * textureSampleCompareLevel(shadow_map, shadow_sampler, vec2<f32>(first.x, last.y), depth)
+        + w_last.x * w_last.y * textureSampleCompareLevel(shadow_map, shadow_sampler, last, depth);
 }
 
 // The lit colour without the shadowing light's term, and that term unshadowed (GOURAUD adds it per pixel).
