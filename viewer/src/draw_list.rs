@@ -464,7 +464,6 @@ fn scene_light(l: &scenegraph::Light, m: &Mat4) -> SceneLight {
     SceneLight { gpu: g, ambient, bounds, scope: l.scope.clone() }
 }
 
-/// A shape instance's data: its (camera-relative) world matrix and the core's guarded normal matrix.
 /// A hash of a world transform's f64 bits.
 fn world_key(world: &glam::DMat4) -> u64 {
     let mut key = rustc_hash::FxHasher::default();
@@ -480,6 +479,7 @@ impl Draw {
     }
 }
 
+/// A shape instance's data: its (camera-relative) world matrix and the core's guarded normal matrix.
 fn instance_data(world: &Mat4) -> InstanceData {
     // The core's guarded inverse transpose; a singular (flattened) transform keeps the cofactor matrix,
     // which has the same directions wherever the inverse exists and stays finite where it does not.

@@ -24,7 +24,9 @@
 //!
 //! The constraint is unilateral (`Cᵢ = max(ρᵢ/ρ₀ − 1, 0)`): particles resist compression but a free surface does not
 //! pull them together into clumps; `ρ₀` is the poly6 density of a particle inside a cubic lattice of the rest
-//! spacing `2r`, so a body at rest has one particle per `(2r)³`.
+//! spacing `2r`. A settled body does not keep that lattice: at ρ₀ it holds 7–21 % more particles per `(2r)³`
+//! (measured in a pit 3 to 12 layers deep; its packing's kernel sums are lower than a lattice's), so its surface
+//! lies below the level its volume would fill.
 //!
 //! ```
 //! use glam::Vec3;
@@ -146,6 +148,14 @@ impl PbfParams {
     pub fn h(&self) -> f32 {
         self.radius * self.kernel_scale
     }
+
+    /// The radius pairs are found within, and the neighbour grid's cells: h, or h (1 + skin) found once a step.
+    fn reach(&self) -> f32 {
+        match self.search {
+            NeighbourSearch::EveryPass => self.h(),
+            NeighbourSearch::OncePerStep => self.h() * (1.0 + self.search_skin),
+        }
+    }
 }
 
 /// The solver: parameters, the rest density of its lattice, and the buffers it reuses step after step.
@@ -162,8 +172,6 @@ pub struct Pbf {
     /// A lattice particle's Σ|∇C|²: the artificial pressure, a constraint value, is divided by it to be a λ.
     lattice: f32,
     grid: NeighbourGrid,
-    /// The radius the grid's cells have and its pairs are found within: h, or h (1 + skin) found once a step.
-    reach: f32,
     predicted: Vec<Vec3>,
     flat: Vec<f32>,
     /// Per chunk of the grid's slots, their neighbour pairs; per slot (the grid's order): the multipliers, the
@@ -222,10 +230,6 @@ impl Pbf {
             w_dq,
             lattice,
             grid: NeighbourGrid::default(),
-            reach: match params.search {
-                NeighbourSearch::EveryPass => h,
-                NeighbourSearch::OncePerStep => h * (1.0 + params.search_skin),
-            },
             predicted: Vec::new(),
             flat: Vec::new(),
             pairs: Vec::new(),
@@ -399,8 +403,8 @@ impl Pbf {
             } else {
                 self.moved.par_iter().map(|q| [q.x, q.y, q.z, 0.0]).collect_into_vec(&mut self.points);
             }
-            let Self { grid, pairs, lambda, walls, moved, points, ids, reach, .. } = self;
-            let reach = *reach;
+            let reach = self.params.reach();
+            let Self { grid, pairs, lambda, walls, moved, points, ids, .. } = self;
             // The ground's shares at this iterate, from the projection that made it (in the particles' order
             // before the first pass, then in the last pass's slots).
             let from = &shares;
@@ -488,7 +492,7 @@ impl Pbf {
     fn rebuild(&mut self, q: &[Vec3]) {
         self.flat.resize(3 * q.len(), 0.0);
         self.flat.par_chunks_exact_mut(3).zip(q).for_each(|(f, q)| f.copy_from_slice(&q.to_array()));
-        self.grid.build(&self.flat, q.len(), |_| true, self.reach);
+        self.grid.build(&self.flat, q.len(), |_| true, self.params.reach());
     }
 }
 
