@@ -236,8 +236,9 @@ fn chunks_morph_from_their_parents_surface_to_their_own() {
         // Level with the top of the root's box (heights 0..5), `d` in front of it, the view is horizontal there:
         // its error of 5 is seen as 5·ppr/d pixels, its children's (2.5) as half that: past 1 pixel the root
         // splits.
+        // The morph region ends where the parent's error is 1.5 pixels.
         let steps: &[(f32, f32)] = if morph {
-            &[(1.01, 0.0), (1.5, 2.5), (100.0, 5.0), (1.5, 2.5), (1.01, 0.0)]
+            &[(1.01, 0.0), (1.25, 2.5), (100.0, 5.0), (1.25, 2.5), (1.01, 0.0)]
         } else {
             &[(1.01, 5.0), (1.5, 5.0)]
         };

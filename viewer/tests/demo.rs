@@ -281,7 +281,7 @@ fn shadows_darken_the_lee_of_the_terrains_ridges() {
 /// Level of detail against the full mesh: at 320×180 a 513² terrain has two cells a pixel, so the chunks drawn are
 /// coarser and far fewer triangles, with the same outline (sky against terrain, within a pixel of error) and the
 /// same colours on average; the coarse chunks' normal maps give back the full grid's shading detail (without them
-/// 17 % of the pixels differed by more than 8/255, with them 8 %). Not met: the bound of 0.5 % — at two
+/// 17 % of the pixels differed by more than 8/255, with them 6.4 %). Not met: the bound of 0.5 % — at two
 /// cells a pixel the full mesh's shading is aliased (each pixel shows the normal of whichever cell its centre
 /// hits), and a surface within a pixel of it hits other cells.
 #[test]
@@ -353,6 +353,41 @@ fn level_of_detail_looks_like_the_full_mesh_with_fewer_triangles() {
         differ as f64 / pixels * 100.0
     );
     assert!(differ as f64 / pixels <= 0.10, "the normal maps keep the shading within 10 % of the pixels");
+}
+
+/// The bound where the full mesh is not aliased: a 129² terrain at 320×180 (the 513² demo's pixels a cell
+/// at 1280×720) by level of detail, shadows on, differs from the full mesh in at most 0.5 % of the pixels by more
+/// than 8/255 (0.22 % here). The chunks, their skirts and the chunks still morphing in the still view are what
+/// could differ: with the morph region reaching twice the pixel error, 0.70 % did.
+#[test]
+fn where_cells_are_pixels_the_level_of_detail_is_the_full_mesh_within_the_bound() {
+    let dir = std::env::temp_dir().join(format!("viewer-lod-bound-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |lod: bool| {
+        let out = dir.join(format!("lod-{lod}.png"));
+        let mut c = Command::new(env!("CARGO_BIN_EXE_viewer"));
+        c.args(["--headless", "--iterations", "7", "--size", "320x180", "--no-rain", "--msaa", "off"]);
+        if lod {
+            c.arg("--lod");
+        }
+        let r = c.arg("--out").arg(&out).output().unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        // "… (W×H, N triangles, K draw calls, …"
+        let stdout = String::from_utf8_lossy(&r.stdout).to_string();
+        let draws: usize = stdout.split(", ").nth(2).and_then(|t| t.split(' ').next()?.parse().ok()).unwrap();
+        (draws, image::open(&out).unwrap().to_rgba8())
+    };
+    let ((full_draws, full), (lod_draws, lod)) = (run(false), run(true));
+    // The LOD drew its chunks (4 × 4 of 32 cells), the full mesh one shape.
+    assert!(lod_draws > full_draws, "{lod_draws} draws by LOD against {full_draws}");
+    let differ = full
+        .pixels()
+        .zip(lod.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0.iter()).any(|(x, y)| x.abs_diff(*y) > 8))
+        .count();
+    let share = differ as f64 / (320.0 * 180.0);
+    eprintln!("LOD against the full mesh at a cell a pixel or more: {:.2} % of the pixels apart", share * 100.0);
+    assert!(share <= 0.005, "{:.2} % of the pixels differ by more than 8/255", share * 100.0);
 }
 
 #[test]

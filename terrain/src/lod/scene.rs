@@ -40,7 +40,8 @@ pub struct LodParams {
     pub cache: usize,
     /// Chunks morph between levels (CDLOD's geomorphing): a chunk just chosen in place of its parent shows the
     /// parent's surface and takes on its own heights as the parent's error, seen from the eye, grows from one to
-    /// two times `pixel_error`, in sixteenths, so that a change of level never pops.
+    /// one and a half times `pixel_error` (CDLOD's morph region, the last third of a level's distance range), in
+    /// sixteenths, so that a change of level never pops.
     pub morph: bool,
     /// Normal maps: each chunk carries an object-space normal map of the full grid's vertex normals,
     /// `normal_maps` texels a sample spacing (a chunk sampling every `s` cells is mapped every
@@ -60,6 +61,12 @@ impl Default for LodParams {
 
 /// Morph steps between a chunk's own heights (0) and its parent's surface (`MORPH_STEPS`).
 const MORPH_STEPS: u8 = 16;
+
+/// The parent's error seen from the eye, in multiples of the pixel error, past which a chunk shows its own heights.
+/// A still view holds the chunks in their morph region part-way between two surfaces, a pixel or so from the full
+/// grid's: a narrow region keeps those few (the 513² demo at 1280 × 720: 0.11 % of the pixels more than 8/255 from
+/// the full mesh's, against 0.70 % with the region reaching twice the pixel error).
+const MORPH_END: f32 = 1.5;
 
 /// What the last update drew and did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -244,7 +251,7 @@ impl TerrainLod {
             // Geomorphing: towards the parent's surface while the parent's own error would still nearly do.
             let step = match (&chunk.parent, self.tree.parent_pixels(id, eye, pixels_per_radian)) {
                 (Some(_), Some(e)) => {
-                    let k = (2.0 - e / self.params.pixel_error).clamp(0.0, 1.0);
+                    let k = ((MORPH_END - e / self.params.pixel_error) / (MORPH_END - 1.0)).clamp(0.0, 1.0);
                     (k * MORPH_STEPS as f32).round() as u8
                 }
                 _ => 0,
