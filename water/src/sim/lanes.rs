@@ -109,7 +109,8 @@ fn gather(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3]
     (p, v)
 }
 
-/// Writes the group's first `len` lanes back.
+/// Writes the group's first `len` lanes back (without branches: the lanes a path did not move hold the drops as
+/// gathered).
 #[inline(always)]
 fn scatter(
     pos: &mut [[f32; 3]],
@@ -198,13 +199,13 @@ fn ground_group(
     pending: &mut Vec<u16>,
 ) {
     let (ix, valid) = group_of(idx);
-    let (p, v) = gather(pos, vel, &ix);
-    let (mut pg, mut vg) = (p, v);
+    let (mut p, mut v) = gather(pos, vel, &ix);
+    // Each lane path writes only the lanes it moves.
     let ran = if lanes_run_off {
         // Held lanes first, on the drops as they are: a lane the single piece moved must not be taken for one at
         // rest (and the single piece declines the held ones, whose speed is zero).
-        let held = held_lanes(&ctx.runoff, &mut pg, &mut vg);
-        valid & (held | plane_piece_lanes(&ctx.runoff, &mut pg, &mut vg, h))
+        let held = held_lanes(&ctx.runoff, &mut p, &mut v);
+        valid & (held | plane_piece_lanes(&ctx.runoff, &mut p, &mut v, h))
     } else {
         0
     };
@@ -213,7 +214,7 @@ fn ground_group(
     } else {
         slow.extend(lanes(valid).map(|k| (ix[k], Rest::Advance)));
     }
-    finish_ran(ctx, h, pos, vel, still, (&ix, idx.len()), (p, v), (pg, vg), ran, slow);
+    finish_ran(ctx, h, pos, vel, still, (&ix, idx.len()), (&p, &v), ran, slow);
 }
 
 /// Grounded drops the single piece declined (`idx`: chunk indices, rising): those that cross one edge cleanly
@@ -230,18 +231,17 @@ fn two_pieces_group(
     slow: &mut Vec<(usize, Rest)>,
 ) {
     let (ix, valid) = group_of(idx);
-    let (p, v) = gather(pos, vel, &ix);
-    let (mut pg, mut vg) = (p, v);
-    let ran = plane_two_pieces_lanes(&ctx.runoff, &mut pg, &mut vg, h, valid);
+    let (mut p, mut v) = gather(pos, vel, &ix);
+    let ran = plane_two_pieces_lanes(&ctx.runoff, &mut p, &mut v, h, valid);
     // The lanes tried both f32 paths: the full update need not try them again.
     slow.extend(lanes(valid & !ran).map(|k| (ix[k], Rest::Runoff)));
-    finish_ran(ctx, h, pos, vel, still, (&ix, idx.len()), (p, v), (pg, vg), ran, slow);
+    finish_ran(ctx, h, pos, vel, still, (&ix, idx.len()), (&p, &v), ran, slow);
 }
 
-/// Takes the lanes of `ran` from the moved drops `(pg, vg)` into the group's `(p, v)`, writes the group back and
-/// checks the moved drops' settling rules, listing those whose rules must run in full.
+/// Writes the lanes of `ran` (moved in `p`, `v`) back to the store and checks their settling rules, listing those
+/// whose rules must run in full.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn finish_ran(
     ctx: &Ctx<'_>,
     h: f32,
@@ -249,19 +249,16 @@ fn finish_ran(
     vel: &mut [[f32; 3]],
     still: &mut [u16],
     (ix, len): (&[usize; N], usize),
-    (mut p, mut v): ([[f32; N]; 3], [[f32; N]; 3]),
-    (pg, vg): ([[f32; N]; 3], [[f32; N]; 3]),
+    (p, v): (&[[f32; N]; 3], &[[f32; N]; 3]),
     ran: u32,
     slow: &mut Vec<(usize, Rest)>,
 ) {
     if ran == 0 {
         return;
     }
-    select(ran, &mut p, &pg);
-    select(ran, &mut v, &vg);
-    scatter(pos, vel, ix, len, &p, &v);
+    scatter(pos, vel, ix, len, p, v);
     let (vertex, d2, on) = ctx.pits.nearest_lanes(p[0], p[2]);
-    let speed = lengths(&v);
+    let speed = lengths(v);
     for k in lanes(ran) {
         let near = (on >> k & 1 == 1).then_some((vertex[k], d2[k]));
         if !stays(ctx, near, p[1][k], speed[k], h, &mut still[ix[k]]) {
