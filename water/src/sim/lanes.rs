@@ -1,13 +1,13 @@
 //! The step's first pass over a chunk: the common cases, eight drops at a time.
 //!
-//! Most drops in a step are in one of three cases: falling far above the ground (the skyline clears their segment),
-//! running off inside one triangle, or across one edge, without settling. They are done here in coordinate lanes,
-//! the same operations as the one-drop functions in the same order and without branches
-//! ([`fall_step_lanes`](crate::fall::fall_step_lanes), [`Skyline::clears_lanes`](terrain::facet::Skyline),
-//! [`plane_piece_lanes`](crate::runoff::plane_piece_lanes),
+//! Most drops in a step are in one of three cases: falling without landing (far above the ground the skyline
+//! clears their segment; nearer, the exact contact test finds nothing), running off inside one triangle, or across
+//! one edge, without settling. They are done here in coordinate lanes, the same operations as the one-drop
+//! functions in the same order and without branches ([`fall_step_lanes`](crate::fall::fall_step_lanes),
+//! [`Skyline::clears_lanes`](terrain::facet::Skyline), [`plane_piece_lanes`](crate::runoff::plane_piece_lanes),
 //! [`plane_two_pieces_lanes`](crate::runoff::plane_two_pieces_lanes)), so every result is bit for bit the one a drop
-//! would get alone: which path a drop takes never changes what happens to it. The rest — near the ground, contact,
-//! corners, stops, settling, the lanes' other cases — are listed, in index order, for the full update.
+//! would get alone: which path a drop takes never changes what happens to it. The rest — landing, contact, corners,
+//! stops, settling, the lanes' other cases — are listed, in index order, for the full update.
 
 use super::{CHUNK, Ctx, Phase};
 use crate::fall::{fall_step, fall_step_lanes};
@@ -155,7 +155,15 @@ fn air_group(
     };
     let (v1, d, falls) = fall_step_lanes(consts, v, w);
     let p1: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| p[c][k] + d[c][k]));
-    let clear = ctx.skyline.clears_lanes(p, p1);
+    let mut clear = ctx.skyline.clears_lanes(p, p1);
+    // Near the ground (below the skyline): the exact contact test the full update would make, one lane at a time;
+    // a segment that meets nothing is moved here, one that lands goes through the full update.
+    for k in lanes(valid & falls & !clear) {
+        let end = |p: &[[f32; N]; 3]| glam::Vec3::new(p[0][k], p[1][k], p[2][k]);
+        if terrain::facet::segment_contact(ctx.map, end(&p), end(&p1)) == terrain::facet::SegmentContact::Clear {
+            clear |= 1 << k;
+        }
+    }
     let mut moved = valid & falls & clear;
     if let Some(lakes) = ctx.lakes {
         // Ending under a lake's highest level over a vertex that may be flooded: the full update decides (a drop
