@@ -49,24 +49,46 @@ pub(super) fn first_pass(
     let n = phase.len();
     assert!(n <= CHUNK, "a chunk holds at most {CHUNK} drops");
     let (pos, _) = pos.as_chunks_mut::<3>();
-    // The chunk indices of each phase, in rising order (written without branches: the phases are mixed).
-    let (mut air, mut ground) = ([0u16; CHUNK], [0u16; CHUNK]);
-    let (mut na, mut ng) = (0, 0);
-    for (j, &p) in phase.iter().enumerate() {
-        air[na] = j as u16;
-        na += (p == Phase::Air) as usize;
-        ground[ng] = j as u16;
-        ng += (p == Phase::Ground) as usize;
-    }
+    INDICES.with_borrow_mut(|(air, ground)| {
+        // The chunk indices of each phase, in rising order (written without branches: the phases are mixed).
+        let (mut na, mut ng) = (0, 0);
+        for (j, &p) in phase.iter().enumerate() {
+            air[na] = j as u16;
+            na += (p == Phase::Air) as usize;
+            ground[ng] = j as u16;
+            ng += (p == Phase::Ground) as usize;
+        }
+        by_phase(ctx, h, pos, vel, still, class, (&air[..na], &ground[..ng]), slow);
+    });
+}
+
+thread_local! {
+    /// Each thread's lists of a chunk's drops by phase (kept between chunks: zeroing them cost as much as filling).
+    static INDICES: std::cell::RefCell<(Box<[u16; CHUNK]>, Box<[u16; CHUNK]>)> =
+        std::cell::RefCell::new((Box::new([0; CHUNK]), Box::new([0; CHUNK])));
+}
+
+/// [`first_pass`] on the chunk's falling drops `air` and grounded drops `ground` (chunk indices, rising).
+#[allow(clippy::too_many_arguments)]
+fn by_phase(
+    ctx: &Ctx<'_>,
+    h: f32,
+    pos: &mut [[f32; 3]],
+    vel: &mut [[f32; 3]],
+    still: &mut [u16],
+    class: &[u8],
+    (air, ground): (&[u16], &[u16]),
+    slow: &mut Vec<(usize, Rest)>,
+) {
     // Runoff in lanes is the plane model's single piece, with nothing else acting on the drop.
     let lanes_run_off =
         ctx.runoff.model == RunoffModel::Plane && ctx.runoff.shear == 0.0 && ctx.params.infiltration == 0.0 && h > 0.0;
     let mut air_slow = Vec::new();
-    for group in air[..na].chunks(N) {
+    for group in air.chunks(N) {
         air_group(ctx, pos, vel, class, group, &mut air_slow);
     }
     let (mut ground_slow, mut pending) = (Vec::new(), Vec::new());
-    for group in ground[..ng].chunks(N) {
+    for group in ground.chunks(N) {
         ground_group(ctx, h, lanes_run_off, pos, vel, still, group, &mut ground_slow, &mut pending);
     }
     for group in pending.chunks(N) {
