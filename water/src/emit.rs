@@ -163,6 +163,37 @@ impl Streams {
         }
         Draws(w)
     }
+
+    /// A reader of stream `stream` for emissions in rising order (what emitters ask for): [`Cursor::draws`] gives
+    /// the same words as [`Streams::draws`].
+    pub(crate) fn cursor(&self, stream: u64) -> Cursor {
+        let mut rng = self.base.clone();
+        rng.set_stream(stream);
+        Cursor { rng, next: None }
+    }
+}
+
+/// A stream read emission by emission: the next emission's words follow the last one's, so a run of consecutive
+/// emissions costs one positioning of the generator (each costs a fresh block of four otherwise).
+pub(crate) struct Cursor {
+    rng: ChaCha8Rng,
+    /// The emission the generator stands at.
+    next: Option<u64>,
+}
+
+impl Cursor {
+    /// The 16 words of emission `index` (as [`Streams::draws`]).
+    pub(crate) fn draws(&mut self, index: u64) -> Draws {
+        if self.next != Some(index) {
+            self.rng.set_word_pos(index as u128 * 16);
+        }
+        let mut w = [0u32; 16];
+        for x in &mut w {
+            *x = self.rng.next_u32();
+        }
+        self.next = index.checked_add(1);
+        Draws(w)
+    }
 }
 
 /// Marshall–Palmer diameter classes: 0.5 to 6 mm in 0.025 mm steps.
@@ -235,6 +266,11 @@ mod tests {
     #[test]
     fn keyed_streams_do_not_depend_on_order() {
         let s = Streams::new(7);
+        // A cursor reads the same words, in runs and across jumps.
+        let mut c = s.cursor(1);
+        for k in [0u64, 1, 2, 3, 4, 9, 10, 11, 5, 6, 100_000, 100_001] {
+            assert_eq!(c.draws(k).0, s.draws(1, k).0, "emission {k}");
+        }
         let a = s.draws(0, 1000).0;
         let _ = s.draws(1, 3);
         assert_eq!(s.draws(0, 1000).0, a);

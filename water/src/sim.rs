@@ -16,7 +16,7 @@ use terrain::lakes::LakeTree;
 
 use crate::drops::{Drops, Phase};
 use crate::emit::{
-    Diameter, Emitter, Intensity, MP_CLASSES, PointSource, RainEmitter, Region, Schedule, StartHeight, Streams,
+    Diameter, Draws, Emitter, Intensity, MP_CLASSES, PointSource, RainEmitter, Region, Schedule, StartHeight, Streams,
     mp_class, mp_class_diameter,
 };
 use crate::error::{Result, WaterError};
@@ -310,8 +310,8 @@ impl Simulation {
                         reason: format!("{drops} is above 2²⁴ for one finite system"),
                     });
                 }
-                let mut t: Vec<(f32, u32)> =
-                    (0..*drops).map(|k| (self.streams.draws(index, k).uniform(0) * seconds, k as u32)).collect();
+                let mut c = self.streams.cursor(index);
+                let mut t: Vec<(f32, u32)> = (0..*drops).map(|k| (c.draws(k).uniform(0) * seconds, k as u32)).collect();
                 t.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 t
             }
@@ -665,17 +665,20 @@ impl Simulation {
                     src.pending = 0;
                 }
             }
+            // Emissions in rising order mostly (re-creations are consecutive): one stream read along them.
+            let mut stream = self.streams.cursor(s as u64);
             for (k, birth) in births {
-                self.emit_one(positions, s, k, birth, t1, consts);
+                let d = stream.draws(k);
+                self.emit_one(positions, s, d, birth, t1, consts);
             }
         }
     }
 
-    fn emit_one(&mut self, positions: &mut [f32], s: usize, k: u64, birth: f64, t1: f64, consts: &[FallConstants]) {
+    /// Emits emission `k` of source `s`, whose random words are `d`.
+    fn emit_one(&mut self, positions: &mut [f32], s: usize, d: Draws, birth: f64, t1: f64, consts: &[FallConstants]) {
         let src = &self.sources[s];
         let (quanta, class, pos, vel) = match &src.emitter {
             Emitter::Rain(r) => {
-                let d = self.streams.draws(s as u64, k);
                 let reg = src.region;
                 let x = reg.x0 + (reg.x1 - reg.x0) * d.uniform(1);
                 let z = reg.z0 + (reg.z1 - reg.z0) * d.uniform(2);
@@ -691,10 +694,7 @@ impl Simulation {
                 };
                 (r.quanta, class, [x, y, z], [0.0; 3])
             }
-            Emitter::Point(p) => {
-                let d = self.streams.draws(s as u64, k);
-                (p.quanta, src.class0, p.position, spread(p, d.uniform(4), d.uniform(5)))
-            }
+            Emitter::Point(p) => (p.quanta, src.class0, p.position, spread(p, d.uniform(4), d.uniform(5))),
         };
         self.sources[s].emitted += 1;
         if self.drops.len() >= self.drops.capacity() {
