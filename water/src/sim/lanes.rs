@@ -62,9 +62,12 @@ pub(super) fn first_pass(
     });
 }
 
+/// A chunk's falling and grounded drops, as chunk indices.
+type PhaseLists = (Box<[u16; CHUNK]>, Box<[u16; CHUNK]>);
+
 thread_local! {
     /// Each thread's lists of a chunk's drops by phase (kept between chunks: zeroing them cost as much as filling).
-    static INDICES: std::cell::RefCell<(Box<[u16; CHUNK]>, Box<[u16; CHUNK]>)> =
+    static INDICES: std::cell::RefCell<PhaseLists> =
         std::cell::RefCell::new((Box::new([0; CHUNK]), Box::new([0; CHUNK])));
 }
 
