@@ -84,7 +84,8 @@ pub struct WaterParams {
     /// A drop within this distance (in cells) of a vertex of a regional minimum settles there.
     pub settle_radius: f32,
     /// The most triangle-edge crossings (and friction stops) one drop resolves in one step; past it the step ends
-    /// on the last triangle and the drop is counted in `capped`.
+    /// on the last triangle and the drop is counted in `capped`. Crossings at no time into a piece (a drop at a
+    /// vertex taking its triangles in turn) count apart, at most six a step.
     pub max_splits: u32,
     /// The volume of one quantum of water, m³ (each drop carries a whole number of quanta).
     pub quantum: f64,

@@ -15,6 +15,8 @@
 //! drop stops exactly there); the kinematics of each piece are exact for its constant acceleration
 //! (`p ← p + v t + ½ a t²`, `v ← v + a t`, not the thesis's double-counting scheme). At an edge the velocity is
 //! projected onto the next triangle's plane. A drop stays on the surface (a film: no take-off over convex edges).
+//! On an edge both of whose triangles slope into it (a crease: a valley line of the mesh) the drop runs along the
+//! edge as on an inclined line ([`crease`]) rather than crossing it back and forth in pieces of no length.
 //! Leaving through the map's border, or onto a triangle touching nodata, ends the drop's run at the crossing time.
 
 use terrain::HeightMap;
@@ -22,6 +24,7 @@ use terrain::facet::{Facet, cell_facet, locate};
 
 use crate::params::RunoffModel;
 
+mod crease;
 mod lanes;
 mod two_pieces;
 pub use two_pieces::{plane_two_pieces, plane_two_pieces_lanes};
@@ -37,7 +40,7 @@ pub struct RunoffContext<'a> {
     pub mu: f64,
     /// The model.
     pub model: RunoffModel,
-    /// Most pieces split off per step.
+    /// Most pieces split off per step (crossings at no time count apart: at most six).
     pub max_splits: u32,
     /// Wind drag on the ground, 1/s.
     pub shear: f64,
@@ -54,6 +57,9 @@ pub struct GroundStep {
 
 /// A triangle's place: cell and half.
 type Tri = (usize, usize, u8);
+
+/// Most crossings at no time a step ([`general_step`]): once round the six triangles of a vertex.
+const MAX_STALLS: u32 = 6;
 
 /// Advances a drop on the ground by `dt`: horizontal position `p` (x, z), horizontal velocity `v`, the triangle it is
 /// on (`None`: located from the position); writes the height and the vertical velocity that keep it on the surface.
@@ -98,6 +104,9 @@ pub(crate) fn general_step(
     let w = [wind[0] as f64, wind[1] as f64];
     let mut left = dt as f64;
     let mut splits = 0u32;
+    // Crossings at no time into the step (a drop at a vertex or on an edge, taking the triangles round it in turn):
+    // not pieces, but bounded.
+    let mut stalls = 0u32;
     let mut capped = false;
     // The last piece (start, velocity, acceleration, start time in the step), to time a border crossing past the
     // split budget.
@@ -108,7 +117,7 @@ pub(crate) fn general_step(
             v = [0.0, 0.0];
             break;
         };
-        let splitting = splits < ctx.max_splits;
+        let splitting = splits < ctx.max_splits && stalls < MAX_STALLS;
         let (t_edge, edge) = if splitting { exit_time(tri, p, v, a, c, left) } else { (f64::INFINITY, 0) };
         let t_stop = if splitting { stop_time(ctx.model, v, a) } else { f64::INFINITY };
         let tau = left.min(t_edge).min(t_stop);
@@ -139,12 +148,46 @@ pub(crate) fn general_step(
             continue;
         }
         if tau == t_edge {
-            splits += 1;
+            if tau > 0.0 {
+                splits += 1;
+            } else {
+                stalls += 1;
+            }
             let Some((next, nf)) = neighbour(map, tri, edge).and_then(|n| Some((n, cell_facet(map, n.0, n.1, n.2)?)))
             else {
                 return finish_left(&f, pos, vel, p, v, dt as f64 - left);
             };
             v = project(gr, [nf.gx as f64, nf.gz as f64], v);
+            if splits < ctx.max_splits
+                && stalls < MAX_STALLS
+                && let Some(line) = crease::crease(ctx, (tri, &f), (next, &nf), edge, p, v, left)
+            {
+                // Both planes push it back across: it runs along the edge.
+                let from = [nf.gx as f64, nf.gz as f64];
+                match crease::slide(ctx, &line, from, &mut p, &mut v, &mut left, &mut splits) {
+                    crease::SlideEnd::Rest => {
+                        v = [0.0, 0.0];
+                        break;
+                    }
+                    crease::SlideEnd::Time => break,
+                    crease::SlideEnd::Capped => {
+                        capped = true;
+                        break;
+                    }
+                    crease::SlideEnd::Vertex { heading } => {
+                        let Some((t, tf)) =
+                            crease::entered(map, p, heading).and_then(|t| Some((t, cell_facet(map, t.0, t.1, t.2)?)))
+                        else {
+                            return finish_left(&f, pos, vel, p, v, dt as f64 - left);
+                        };
+                        v = project(from, [tf.gx as f64, tf.gz as f64], v);
+                        tri = t;
+                        f = tf;
+                        last_piece = None;
+                        continue;
+                    }
+                }
+            }
             tri = next;
             f = nf;
             continue;
@@ -448,12 +491,7 @@ fn exit_time(tri: Tri, p: [f64; 2], v: [f64; 2], a: [f64; 2], c: f64, t_max: f64
     let ic = 1.0 / c;
     let (u, s) = (p[0] * ic - cx as f64, p[1] * ic - cz as f64);
     let (vu, vs, au, as_) = (v[0] * ic, v[1] * ic, a[0] * ic, a[1] * ic);
-    // Each edge as e = nu·u + ns·s + d ≤ 0 inside.
-    let edges: [(f64, f64, f64); 3] = if which == 0 {
-        [(-1.0, 0.0, 0.0), (0.0, 1.0, -1.0), (1.0, -1.0, 0.0)]
-    } else {
-        [(0.0, -1.0, 0.0), (1.0, 0.0, -1.0), (-1.0, 1.0, 0.0)]
-    };
+    let edges = edge_functions(which);
     // How far (L1, in cells) the drop can move within t_max: edges farther than that cannot be crossed, and their
     // quadratic is not solved (most drops move a fraction of a cell a step).
     let reach = (vu.abs() + vs.abs()) * t_max + 0.5 * (au.abs() + as_.abs()) * t_max * t_max;
@@ -472,6 +510,16 @@ fn exit_time(tri: Tri, p: [f64; 2], v: [f64; 2], a: [f64; 2], c: f64, t_max: f64
         }
     }
     best
+}
+
+/// Each edge of a triangle of half `which` as `e = nu·u + ns·s + d`, at most 0 inside (u, s cell-local, in cells),
+/// numbered as [`neighbour`] numbers them.
+fn edge_functions(which: u8) -> [(f64, f64, f64); 3] {
+    if which == 0 {
+        [(-1.0, 0.0, 0.0), (0.0, 1.0, -1.0), (1.0, -1.0, 0.0)]
+    } else {
+        [(0.0, -1.0, 0.0), (1.0, 0.0, -1.0), (-1.0, 1.0, 0.0)]
+    }
 }
 
 /// The smallest t in [0, t_max] where `q t² + l t + e0` reaches 0 going outwards, for a point inside
@@ -568,6 +616,84 @@ mod tests {
                 assert!((got - expect).abs() < 1e-3, "{deg}° µ {mu} dt {dt}: {got} vs {expect}");
             }
         }
+    }
+
+    /// A valley of two planes meeting along the grid line x = 8, which descends along −z with slope b.
+    fn valley(k: f32, b: f32) -> HeightMap {
+        let (w, h) = (17, 41);
+        let data = (0..w * h).map(|i| k * ((i % w) as f32 - 8.0).abs() + b * (i / w) as f32).collect();
+        HeightMap::new(w, h, data, 1.0).unwrap()
+    }
+
+    #[test]
+    fn a_drop_in_a_crease_slides_along_it_as_on_an_inclined_line() {
+        // Both faces slope into the crease (across it at 0.5), which falls at b along −z: a drop on it runs down the
+        // line with the inclined plane's law along the line's own slope, a = g (b − µ) / (1 + b²) horizontally,
+        // staying on the crease, whatever the step.
+        let (b, mu) = (0.3f64, 0.1f64);
+        let map = valley(0.5, b as f32);
+        let c = ctx(&map, mu, RunoffModel::Plane);
+        for dt in [1.0f32 / 60.0, 0.05] {
+            let mut pos = [8.0, 0.0, 30.0];
+            let mut vel = [0.0f32; 3];
+            let steps = (1.0 / dt).round() as usize;
+            for _ in 0..steps {
+                let s = ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], dt, None);
+                assert_eq!(s.left_after, None);
+                assert!((pos[0] - 8.0).abs() < 1e-4, "dt {dt}: off the crease at x = {}", pos[0]);
+            }
+            let t = steps as f64 * dt as f64;
+            let a = 9.81 * (b - mu) / (1.0 + b * b);
+            let travelled = 30.0 - pos[2] as f64;
+            assert!((travelled - 0.5 * a * t * t).abs() < 1e-3, "dt {dt}: {travelled} m, not {}", 0.5 * a * t * t);
+            assert!((pos[1] as f64 - b * pos[2] as f64).abs() < 1e-4, "on the surface");
+            assert!((vel[2] as f64 + a * t).abs() < 1e-3 && vel[0].abs() < 1e-4, "{vel:?}");
+        }
+        // Less steep than µ, the crease holds a drop at rest.
+        let flat = valley(0.5, 0.05);
+        let c = ctx(&flat, mu, RunoffModel::Plane);
+        let mut pos = [8.0, 0.0, 30.0];
+        let mut vel = [0.0f32; 3];
+        ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 0.1, None);
+        assert_eq!((pos[0], pos[2], vel), (8.0, 30.0, [0.0; 3]));
+    }
+
+    #[test]
+    fn creases_hold_drops_along_diagonals_and_catch_those_running_down_a_face() {
+        let mu = 0.1f64;
+        // A valley along the cells' diagonals x = z, falling towards the origin: h = k |x − z| + b (x + z) / 2, the
+        // line's slope b / √2 a horizontal metre.
+        let (w, b) = (33usize, 0.4f32);
+        let data = (0..w * w)
+            .map(|i| {
+                let (x, z) = ((i % w) as f32, (i / w) as f32);
+                0.5 * (x - z).abs() + b * (x + z) / 2.0
+            })
+            .collect();
+        let map = HeightMap::new(w, w, data, 1.0).unwrap();
+        let c = ctx(&map, mu, RunoffModel::Plane);
+        let (mut pos, mut vel) = ([20.0f32, 0.0, 20.0], [0.0f32; 3]);
+        for _ in 0..60 {
+            ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 1.0 / 60.0, None);
+            assert!((pos[0] - pos[2]).abs() < 1e-4, "off the diagonal: {pos:?}");
+        }
+        let m = b as f64 / 2f64.sqrt();
+        let a = 9.81 * (m - mu) / (1.0 + m * m);
+        let travelled = (20.0 - pos[0] as f64) * 2f64.sqrt();
+        assert!((travelled - 0.5 * a).abs() < 1e-3, "{travelled} m along the diagonal, not {}", 0.5 * a);
+        // Let go on a face, a drop runs into the valley and down it, swinging across the crease less each time
+        // (each crossing keeps only the motion along the next plane) without climbing back out.
+        let map = valley(0.5, 0.3);
+        let c = ctx(&map, mu, RunoffModel::Plane);
+        let (mut pos, mut vel) = ([10.5f32, 0.0, 36.0], [0.0f32; 3]);
+        let mut swing = [0.0f32; 4];
+        for k in 0..240 {
+            ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 1.0 / 60.0, None);
+            assert!(pos[0] > 6.0 && pos[0] <= 10.5, "it stays in the valley: {pos:?}");
+            swing[k / 60] = swing[k / 60].max((pos[0] - 8.0).abs());
+        }
+        assert!(swing[1] > swing[2] && swing[2] > swing[3] && swing[3] < 0.3, "the swings across: {swing:?}");
+        assert!(vel[2] < -5.0, "running down the valley: {vel:?}");
     }
 
     #[test]
