@@ -35,6 +35,7 @@ use crate::wind::WindField;
 mod interaction;
 mod lanes;
 mod merging;
+mod phase_lists;
 mod pool;
 
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).

@@ -51,24 +51,18 @@ pub(super) fn first_pass(
     let (pos, _) = pos.as_chunks_mut::<3>();
     INDICES.with_borrow_mut(|(air, ground)| {
         // The chunk indices of each phase, in rising order (written without branches: the phases are mixed).
-        let (mut na, mut ng) = (0, 0);
-        for (j, &p) in phase.iter().enumerate() {
-            air[na] = j as u16;
-            na += (p == Phase::Air) as usize;
-            ground[ng] = j as u16;
-            ng += (p == Phase::Ground) as usize;
-        }
+        let (na, ng) = super::phase_lists::split(phase, &mut air[..], &mut ground[..]);
         by_phase(ctx, h, pos, vel, still, class, (&air[..na], &ground[..ng]), slow);
     });
 }
 
-/// A chunk's falling and grounded drops, as chunk indices.
-type PhaseLists = (Box<[u16; CHUNK]>, Box<[u16; CHUNK]>);
+/// A chunk's falling and grounded drops, as chunk indices (with room for a block of eight past the chunk).
+type PhaseLists = (Box<[u16; CHUNK + 8]>, Box<[u16; CHUNK + 8]>);
 
 thread_local! {
     /// Each thread's lists of a chunk's drops by phase (kept between chunks: zeroing them cost as much as filling).
     static INDICES: std::cell::RefCell<PhaseLists> =
-        std::cell::RefCell::new((Box::new([0; CHUNK]), Box::new([0; CHUNK])));
+        std::cell::RefCell::new((Box::new([0; CHUNK + 8]), Box::new([0; CHUNK + 8])));
 }
 
 /// [`first_pass`] on the chunk's falling drops `air` and grounded drops `ground` (chunk indices, rising).
