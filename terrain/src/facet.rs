@@ -122,6 +122,8 @@ pub struct Skyline {
     extent: [f32; 2],
     columns: usize,
     rows: usize,
+    /// The last tile's column and row, as floats (what the lanes clamp to).
+    last: [f32; 2],
     max: Vec<f32>,
 }
 
@@ -148,7 +150,8 @@ impl Skyline {
         }
         let c = map.cell_size();
         let extent = [c * w.saturating_sub(1) as f32, c * h.saturating_sub(1) as f32];
-        Skyline { inv_tile: 1.0 / (cells as f32 * c), extent, columns, rows, max }
+        let last = [(columns - 1) as f32, (rows - 1) as f32];
+        Skyline { inv_tile: 1.0 / (cells as f32 * c), extent, columns, rows, last, max }
     }
 
     /// Whether the segment `p0 → p1` stays above every tile its horizontal bounding box touches (and so cannot
@@ -197,7 +200,7 @@ impl Skyline {
         let inv = f32x8::splat(self.inv_tile);
         // Inside the map the coordinates are finite and the products non-negative, so clamping to the last tile
         // and truncating is the scalar cast and clamp; other lanes' tiles are not read.
-        let (last_x, last_z) = (f32x8::splat((self.columns - 1) as f32), f32x8::splat((self.rows - 1) as f32));
+        let (last_x, last_z) = (f32x8::splat(self.last[0]), f32x8::splat(self.last[1]));
         let tile = |v: f32x8, last: f32x8| (v * inv).fast_min(last).fast_trunc_int();
         let (ax, bx) = (tile(x0.fast_min(x1), last_x), tile(x0.fast_max(x1), last_x));
         let (az, bz) = (tile(z0.fast_min(z1), last_z), tile(z0.fast_max(z1), last_z));

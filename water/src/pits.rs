@@ -100,10 +100,11 @@ impl Pits {
         use wide::f32x8;
         let (half, zero) = (f32x8::splat(0.5), f32x8::ZERO);
         let (gx, gz) = (f32x8::from(x) / self.cell + half, f32x8::from(z) / self.cell + half);
+        // Sides are below 2³⁰ vertices (`terrain::heightmap::MAX_CELLS`): through u32 the conversion is one instruction.
         let on = gx.simd_ge(zero)
             & gz.simd_ge(zero)
-            & gx.simd_lt(f32x8::splat(self.width as f32))
-            & gz.simd_lt(f32x8::splat(self.height as f32));
+            & gx.simd_lt(f32x8::splat(self.width as u32 as f32))
+            & gz.simd_lt(f32x8::splat(self.height as u32 as f32));
         let (gx, gz) = (on.select(gx, zero), on.select(gz, zero));
         let (ix, iz) = (gx.fast_trunc_int(), gz.fast_trunc_int());
         let (dx, dz) = (gx - half - f32x8::from_i32x8(ix), gz - half - f32x8::from_i32x8(iz));

@@ -342,10 +342,11 @@ pub fn held_lanes(ctx: &RunoffContext<'_>, pos: &mut [[f32; 8]; 3], vel: &mut [[
     let (px, pz) = (f32x8::from(pos[0]), f32x8::from(pos[2]));
     // As `locate`: by division, strictly inside (so that its clamp to the last cells changes nothing).
     let (gu, gs) = (px / c, pz / c);
+    // Sides are below 2³⁰ vertices (`terrain::heightmap::MAX_CELLS`): through u32 the conversion is one instruction.
     let inside = gu.simd_ge(zero)
         & gs.simd_ge(zero)
-        & gu.simd_lt(f32x8::splat((w - 1) as f32))
-        & gs.simd_lt(f32x8::splat((h - 1) as f32));
+        & gu.simd_lt(f32x8::splat((w - 1) as u32 as f32))
+        & gs.simd_lt(f32x8::splat((h - 1) as u32 as f32));
     let (gu, gs) = (inside.select(gu, zero), inside.select(gs, zero));
     let (cx, cz) = (gu.fast_trunc_int(), gs.fast_trunc_int());
     let (cxf, czf) = (f32x8::from_i32x8(cx), f32x8::from_i32x8(cz));

@@ -36,10 +36,11 @@ pub(super) fn locate_lanes(map: &HeightMap, px: f32x8, pz: f32x8) -> Located {
     let ic = 1.0 / map.cell_size();
     let zero = f32x8::ZERO;
     let (gu, gs) = (px * ic, pz * ic);
+    // Sides are below 2³⁰ vertices (`terrain::heightmap::MAX_CELLS`): through u32 the conversion is one instruction.
     let on_grid = gu.simd_ge(zero)
         & gs.simd_ge(zero)
-        & gu.simd_lt(f32x8::splat((w - 1) as f32))
-        & gs.simd_lt(f32x8::splat((h - 1) as f32));
+        & gu.simd_lt(f32x8::splat((w - 1) as u32 as f32))
+        & gs.simd_lt(f32x8::splat((h - 1) as u32 as f32));
     let (gu0, gs0) = (on_grid.select(gu, zero), on_grid.select(gs, zero));
     let (cx, cz) = (gu0.fast_trunc_int(), gs0.fast_trunc_int());
     let (u, s) = (gu - f32x8::from_i32x8(cx), gs - f32x8::from_i32x8(cz));

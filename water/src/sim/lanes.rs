@@ -139,12 +139,12 @@ fn scatter(
     p: &[[f32; N]; 3],
     v: &[[f32; N]; 3],
 ) {
-    for k in 0..len {
-        let (pos, vel) = (&mut pos[ix[k]], &mut vel[ix[k]]);
-        for c in 0..3 {
-            pos[c] = p[c][k];
-            vel[c] = v[c][k];
-        }
+    debug_assert!((1..=N).contains(&len) && ix[len..].iter().all(|&i| i == ix[len - 1]));
+    // All eight lanes, last first: a short group's missing lanes repeat its last drop (as gathered, or moved alike
+    // when valid), so that drop's own lane, written after them, has the last word (a fixed count unrolls).
+    for k in (0..N).rev() {
+        pos[ix[k]] = [p[0][k], p[1][k], p[2][k]];
+        vel[ix[k]] = [v[0][k], v[1][k], v[2][k]];
     }
 }
 
