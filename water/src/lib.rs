@@ -38,6 +38,7 @@ pub mod fall;
 pub mod grid_hash;
 pub mod lake_mesh;
 pub mod lakes;
+mod lane_masks;
 pub mod merge;
 pub mod params;
 pub mod pbf;

@@ -8,6 +8,7 @@ use glam::Vec3;
 use wide::{f32x4, f32x8, u32x4, u32x8};
 
 use super::NeighbourGrid;
+use crate::lane_masks::COUNT8;
 
 /// Candidates a block.
 pub(crate) const LANES: usize = 8;
@@ -64,34 +65,7 @@ fn load8(a: &[f32], k: usize) -> f32x8 {
 
 /// For each mask of eight lanes, the indices of its set lanes in rising order (then zeros): a block's near lanes
 /// are written to a list in one vector store, its length moved by the mask's count.
-const COMPACT8: [[u32; LANES]; 256] = {
-    let mut table = [[0u32; LANES]; 256];
-    let mut mask = 0;
-    while mask < 256 {
-        let (mut lane, mut m) = (0, 0);
-        while lane < LANES {
-            if mask >> lane & 1 == 1 {
-                table[mask][m] = lane as u32;
-                m += 1;
-            }
-            lane += 1;
-        }
-        mask += 1;
-    }
-    table
-};
-
-/// The number of set bits of each mask of eight lanes (x86-64's baseline has no popcount instruction: a table
-/// is one load, where `count_ones` is a dozen instructions).
-const COUNT8: [u8; 256] = {
-    let mut table = [0u8; 256];
-    let mut mask = 0;
-    while mask < 256 {
-        table[mask] = (mask as u32).count_ones() as u8;
-        mask += 1;
-    }
-    table
-};
+const COMPACT8: [[u32; LANES]; 256] = crate::lane_masks::compact_table!(u32);
 
 /// Writes to `out` from `len` the slots closer than h to `p` (with `AT_H`, those at h too) among `runs` (in their
 /// order: rising slots), eight candidates a block; returns the new length. `out` has room for every candidate and a block more. The runs are

@@ -6,35 +6,10 @@
 //! count). About four instructions a drop, where a loop over the drops took fourteen.
 
 use super::Phase;
+use crate::lane_masks::COUNT8;
 
 /// For each mask of eight lanes, its set lanes in rising order (then zeros).
-const COMPACT: [[u16; 8]; 256] = {
-    let mut table = [[0u16; 8]; 256];
-    let mut mask = 0;
-    while mask < 256 {
-        let (mut lane, mut m) = (0, 0);
-        while lane < 8 {
-            if mask >> lane & 1 == 1 {
-                table[mask][m] = lane as u16;
-                m += 1;
-            }
-            lane += 1;
-        }
-        mask += 1;
-    }
-    table
-};
-
-/// The number of set bits of each mask of eight lanes (x86-64's baseline has no popcount instruction).
-const COUNT: [u8; 256] = {
-    let mut table = [0u8; 256];
-    let mut mask = 0;
-    while mask < 256 {
-        table[mask] = (mask as u32).count_ones() as u8;
-        mask += 1;
-    }
-    table
-};
+const COMPACT: [[u16; 8]; 256] = crate::lane_masks::compact_table!(u16);
 
 /// The bytes of `x` equal to `byte`, as a mask of eight bits (bit `k`: byte `k`, little-endian).
 #[inline(always)]
@@ -54,7 +29,7 @@ fn equal_bytes(x: u64, byte: u8) -> usize {
 fn append(list: &mut [u16], len: usize, base: u16, mask: usize) -> usize {
     let lanes = wide::u16x8::from(COMPACT[mask]) + wide::u16x8::splat(base);
     list[len..len + 8].copy_from_slice(&lanes.to_array());
-    len + COUNT[mask] as usize
+    len + COUNT8[mask] as usize
 }
 
 /// Lists the chunk indices of the falling drops in `air` and of the grounded ones in `ground`, each in rising order;
