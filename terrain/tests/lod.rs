@@ -96,6 +96,34 @@ fn chunk_meshes_carry_the_full_grids_positions_and_normals() {
     assert!(skirted.bounds().lower.y < plain.bounds().lower.y);
 }
 
+/// Every triangle of a chunk faces out of the terrain: its surface up, its skirts out of the chunk (with back faces
+/// culled, the skirt that shows through a crack is the far chunk's, which faces the eye).
+#[test]
+fn chunk_surfaces_face_up_and_skirts_face_out_of_their_chunk() {
+    let map = generate(&FractalParams::new(6, 9)).unwrap();
+    let (lo, hi) = map.min_max();
+    let tree = ChunkTree::new(&map, 8).unwrap();
+    let (mut skirts, mut tops) = (0, 0);
+    for (id, n) in tree.nodes().iter().enumerate() {
+        let g = tree.geometry(&map, id as u32, &ColorRamp::default(), lo, hi, tree.skirt(id as u32)).unwrap();
+        let d = g.data();
+        let centre = Vec3::new(n.x0 as f32 + 0.5 * n.cells as f32, 0.0, n.y0 as f32 + 0.5 * n.cells as f32);
+        for t in g.triangles() {
+            let [a, b, c] = t.map(|k| d.coordinate(k as usize));
+            let normal = (b - a).cross(c - a);
+            if normal.y.abs() > 1e-6 * normal.length() {
+                assert!(normal.y > 0.0, "node {id}: a surface triangle faces down");
+                tops += 1;
+            } else {
+                let out = (a + b + c) / 3.0 - centre;
+                assert!(normal.x * out.x + normal.z * out.z > 0.0, "node {id}: a skirt faces into its chunk");
+                skirts += 1;
+            }
+        }
+    }
+    assert!(skirts > 0 && tops > 0);
+}
+
 #[test]
 fn nodata_cells_stay_outside_every_chunk() {
     let map = generate(&FractalParams::new(5, 2)).unwrap();

@@ -729,12 +729,16 @@ fn detach_water(u: &mut VirtualUniverse, w: &WaterScene) -> Result<(), Box<dyn s
     Ok(())
 }
 
-/// The terrain appearance of some parameters.
+/// The terrain appearance of some parameters: filled and opaque, its back faces culled (Java3D's default
+/// `CULL_BACK`: the slopes turned away from the eye, hidden behind the ones facing it, cost a software rasteriser
+/// their set-up for nothing); drawn as lines or points, or see-through, both sides.
 fn appearance_for(p: &DemoParams) -> Appearance {
+    let opaque_fill = p.polygon_mode == PolygonMode::Fill && p.transparency <= 0.0;
+    let cull_face = if opaque_fill { CullFace::Back } else { CullFace::None };
     let mut a = Appearance::new()
         .with_material(Material { specular: Vec3::splat(0.15), shininess: 24.0, ..Material::default() })
         .with_coloring(ColoringAttributes { color: Vec3::ONE, shade_model: p.shading })
-        .with_polygon(PolygonAttributes { mode: p.polygon_mode, cull_face: CullFace::None, ..Default::default() });
+        .with_polygon(PolygonAttributes { mode: p.polygon_mode, cull_face, ..Default::default() });
     a.transparency = Some(TransparencyAttributes {
         mode: if p.transparency > 0.0 { TransparencyMode::Blended } else { TransparencyMode::None },
         transparency: p.transparency.clamp(0.0, 1.0),
@@ -977,6 +981,14 @@ mod tests {
         let g = terrain_geometry(&s);
         assert!((0..g.vertex_count()).all(|i| g.data().color(i).unwrap().truncate() == Vec3::X));
         assert_ne!(before.truncate(), Vec3::X);
+    }
+
+    #[test]
+    fn an_opaque_filled_terrain_culls_its_back_faces_and_others_show_both_sides() {
+        let cull = |p: &DemoParams| appearance_for(p).polygon.map(|a| a.cull_face);
+        assert_eq!(cull(&small()), Some(CullFace::Back));
+        assert_eq!(cull(&DemoParams { transparency: 0.5, ..small() }), Some(CullFace::None));
+        assert_eq!(cull(&DemoParams { polygon_mode: PolygonMode::Line, ..small() }), Some(CullFace::None));
     }
 
     fn terrain_geometry(s: &DemoScene) -> &GeometryArray {

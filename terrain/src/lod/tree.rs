@@ -294,12 +294,14 @@ impl ChunkTree {
                 }
             }
         }
-        // Skirts on the edges that meet another chunk (not the map's own border).
+        // Skirts on the edges that meet another chunk (not the map's own border), each walked so that its
+        // triangles face out of the chunk (counter-clockwise seen from beside it): with back faces culled the skirt
+        // that shows through a crack is the far chunk's, the one facing the eye.
         if skirt > 0.0 {
             let edges: [(bool, Vec<usize>); 4] = [
                 (n.y0 > 0, (0..cols).collect()),
-                (ys[rows - 1] < self.height - 1, (0..cols).map(|i| (rows - 1) * cols + i).collect()),
-                (n.x0 > 0, (0..rows).map(|j| j * cols).collect()),
+                (ys[rows - 1] < self.height - 1, (0..cols).rev().map(|i| (rows - 1) * cols + i).collect()),
+                (n.x0 > 0, (0..rows).rev().map(|j| j * cols).collect()),
                 (xs[cols - 1] < self.width - 1, (0..rows).map(|j| j * cols + cols - 1).collect()),
             ];
             for (inner, edge) in edges {
