@@ -1,8 +1,9 @@
 //! The pits drops settle in: the terrain's regional minima (8-connected, plateaus included) and the basin of every
 //! vertex (the thesis's rain watershed, lowest neighbour), with the water each pit has received. A drop settles on
-//! coming near a vertex of an interior minimum; minima touching the border or nodata drain off the map, so drops run out
-//! through them instead (they still settle there if they stop). A later stage turns
-//! these accounts into lakes.
+//! coming near a vertex of an interior minimum, or of a sink of the mesh (a vertex below the six it shares triangles
+//! with, which no drop can leave), into its basin's pit; minima touching the border or nodata drain off the map, so
+//! drops run out through them instead (they still settle there if they stop). A later stage turns these accounts
+//! into lakes.
 
 use terrain::HeightMap;
 use terrain::watershed::{Drain, rain_watershed};
@@ -15,8 +16,9 @@ pub struct Pits {
     cell: f32,
     /// Per vertex: its basin (minimum index + 1; 0 where the watershed gives none).
     basin: Vec<u32>,
-    /// One bit a vertex: whether it belongs to a regional minimum away from the border and from nodata (its pit
-    /// is then its basin's). A bit, not a pit index, a vertex: on a 16385² map that is 34 MB, not a gigabyte.
+    /// One bit a vertex: whether it belongs to a regional minimum away from the border and from nodata, or is a
+    /// sink of the mesh there (its pit is then its basin's). A bit, not a pit index, a vertex: on a 16385² map that
+    /// is 34 MB, not a gigabyte.
     minimum: Vec<u64>,
     /// The lowest vertex of each minimum (column, row).
     pub bottoms: Vec<(usize, usize)>,
@@ -53,6 +55,24 @@ impl Pits {
                 let v = y * w + x;
                 debug_assert_eq!(labels[v] as usize, k + 1, "a minimum's cells are its own basin");
                 minimum[v / 64] |= 1 << (v % 64);
+            }
+        }
+        // Sinks of the mesh that are no regional minimum: a vertex below its six neighbours on the grid's split
+        // (the cell diagonals run from (x, y) to (x + 1, y + 1)) but not below its other two diagonal ones. The
+        // triangles round it all slope into it, so a drop there cannot leave (it went round and round its vertex,
+        // a few pieces a step, for ever); it settles there into its basin's pit, where the lake model's steepest
+        // descent takes the water of that vertex.
+        let z = map.data();
+        for y in 1..h.saturating_sub(1) {
+            for x in 1..w.saturating_sub(1) {
+                let v = y * w + x;
+                if outside(x, y) || minimum[v / 64] >> (v % 64) & 1 == 1 {
+                    continue;
+                }
+                let around = [v - 1, v + 1, v - w, v + w, v + w + 1, v - w - 1];
+                if around.iter().all(|&n| z[n] > z[v]) {
+                    minimum[v / 64] |= 1 << (v % 64);
+                }
             }
         }
         Pits {

@@ -698,6 +698,27 @@ mod tests {
     }
 
     #[test]
+    fn a_drop_crossing_a_crease_slowly_is_held_by_it_not_bounced_until_its_splits_run_out() {
+        // Just off the crease at x = 8 on its +x face, running down the valley with a little speed across the crease:
+        // the far face sends it back within a thousandth of a second, the near one again, each bounce shorter (left
+        // to the pieces, all the step's splits went into that series). The crease takes it: it slides down the line.
+        let (b, mu) = (0.3f64, 0.1f64);
+        let map = valley(0.5, b as f32);
+        let c = ctx(&map, mu, RunoffModel::Plane);
+        let mut pos = [8.0001f32, 0.0, 30.0];
+        pos[1] = map.at(8, 30) + 0.00005;
+        let mut vel = [0.0f32, 0.0, -2.0];
+        for k in 0..30 {
+            let s = ground_step(&c, &mut pos, &mut vel, [0.0, 0.0], 1.0 / 60.0, None);
+            assert!(!s.capped && s.left_after.is_none(), "step {k}: {s:?}");
+            if k > 1 {
+                assert!((pos[0] - 8.0).abs() < 1e-5 && vel[0].abs() < 1e-5, "step {k}: off the crease {pos:?} {vel:?}");
+            }
+        }
+        assert!(vel[2] < -2.0, "down the valley, faster: {vel:?}");
+    }
+
+    #[test]
     fn static_friction_holds_and_nothing_runs_uphill() {
         let t = 20f32.to_radians().tan();
         let map = plane(9, 9, t, 0.0);

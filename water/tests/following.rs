@@ -142,3 +142,43 @@ fn a_flat_map_settles_everything_in_its_one_plateau_pit() {
         }
     }
 }
+
+/// A sink of the mesh that is no regional minimum — a vertex below the six it shares triangles with, above a
+/// diagonal neighbour across a cell's other diagonal — holds every drop that reaches it: they settle there into
+/// its basin's pit (the lower neighbour's), where before they went round and round the vertex for ever.
+#[test]
+fn a_sink_of_the_mesh_settles_the_drops_it_holds_into_its_basins_pit() {
+    let w = 9;
+    let mut data: Vec<f32> = (0..w * w)
+        .map(|i| {
+            let (x, y) = ((i % w) as f32 - 4.0, (i / w) as f32 - 4.0);
+            x * x + y * y
+        })
+        .collect();
+    // (5, 3) is a diagonal neighbour of (4, 4) on no shared triangle (the cells' diagonals run from (x, y) to
+    // (x + 1, y + 1)): lower than (4, 4), it is the basin's minimum; (4, 4) stays below its six mesh neighbours.
+    data[3 * w + 5] = -1.0;
+    let map = HeightMap::new(w, w, data, 1.0).unwrap();
+    for lakes in [false, true] {
+        let params = WaterParams { capacity: 8, lakes, ..WaterParams::default() };
+        let mut sim = Simulation::new(&map, params).unwrap();
+        let pit = sim.pits().basin_at(4.0, 4.0).unwrap();
+        assert_eq!(sim.pits().basin_at(5.0, 3.0), Some(pit), "(4, 4) drains to (5, 3)");
+        let mut pos = sim.new_positions();
+        for (x, z, vx, vz) in [(4.3, 4.6, 0.0, 0.0), (3.6, 4.2, 0.3, 0.0), (4.5, 4.1, 0.0, -0.2), (4.05, 3.5, 0.0, 0.0)]
+        {
+            sim.place_drop(&mut pos, [x, 0.0, z], [vx, 0.0, vz], true, 1).unwrap();
+        }
+        for _ in 0..180 {
+            sim.step(&mut pos, 1.0 / 60.0).unwrap();
+        }
+        let b = sim.balance();
+        assert!(b.is_balanced());
+        assert_eq!(b.on_ground.drops, 0, "lakes {lakes}: every drop settled, none left circling the sink");
+        if lakes {
+            assert_eq!(b.in_lakes.quanta + b.off_map.quanta, 4);
+        } else {
+            assert_eq!((b.settled.drops, sim.pits().quanta[pit]), (4, 4));
+        }
+    }
+}

@@ -17,7 +17,7 @@
 use terrain::HeightMap;
 use terrain::facet::{Facet, locate};
 
-use super::{RunoffContext, Tri, acceleration, edge_functions, first_exit, project};
+use super::{RunoffContext, Tri, acceleration, edge_functions, exit_time, first_exit, project};
 use crate::params::RunoffModel;
 
 /// A grid edge seen as a line: its first vertex (world x, z), unit horizontal direction, horizontal length and slope.
@@ -48,9 +48,19 @@ fn edge_line(map: &HeightMap, (cx, cz, which): Tri, edge: usize) -> Line {
     Line { origin: p, dir: [d[0] / len, d[1] / len], len, slope: (height(b) - height(a)) / len }
 }
 
+/// How soon a drop that crossed into a crease's far side must come back across for the crossing to count as the
+/// crease holding it, seconds. Its speed across the edge carries it into the far triangle and the far plane brings
+/// it back, slower, and the near plane again, each bounce shorter (a tenth as long, typically) until it slides
+/// along the edge: left to the pieces, that series used up a drop's splits within a thousandth of a second (4,400
+/// drops of the 513² demo's 100,000 a step). A bounce this short goes at most `a t²/8` deep, well under a
+/// millimetre for any slope, and its speed across the edge (`a t / 2`, a few centimetres a second) is what the
+/// series loses anyway.
+const CAPTURE_TIME: f64 = 0.01;
+
 /// Whether the drop at `p` that has just crossed edge `edge` of triangle `a` into triangle `b` (velocity `v` on
-/// `b`'s plane, `left` seconds of the step to go) is in a crease: `b` would send it straight back across that edge,
-/// and `a` straight back again. The plane model without wind shear only.
+/// `b`'s plane, `left` seconds of the step to go) is in a crease: `b` sends it back across that edge, at once or
+/// within [`CAPTURE_TIME`] (and within the step), and, its speed across the edge spent, both planes push it onto the
+/// edge. The plane model without wind shear only.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn crease(
     ctx: &RunoffContext<'_>,
@@ -66,13 +76,22 @@ pub(super) fn crease(
     }
     let (map, c) = (ctx.map, ctx.map.cell_size() as f64);
     let (ga, gb) = ([fa.gx as f64, fa.gz as f64], [fb.gx as f64, fb.gz as f64]);
+    let back = shared(a, edge);
     let ab = acceleration(ctx, gb, v, [0.0; 2])?;
-    if !leaves_at_once(b, shared(a, edge), p, v, ab, c, left) {
+    let soon = left.min(CAPTURE_TIME);
+    let (t_back, through) = exit_time(b, p, v, ab, c, soon);
+    if !(t_back <= soon && through == back) {
         return None;
     }
-    let va = project(gb, ga, v);
-    let aa = acceleration(ctx, ga, va, [0.0; 2])?;
-    leaves_at_once(a, edge, p, va, aa, c, left).then(|| edge_line(map, a, edge))
+    // Its speed along the edge only (the same on both planes, which share the edge): held if both planes then
+    // push it across the edge, out of each into the other.
+    let line = edge_line(map, a, edge);
+    let e = line.dir;
+    let along = v[0] * e[0] + v[1] * e[1];
+    let v = [along * e[0], along * e[1]];
+    let ab = acceleration(ctx, gb, v, [0.0; 2])?;
+    let aa = acceleration(ctx, ga, project(gb, ga, v), [0.0; 2])?;
+    (pushes_across(b, back, ab) && pushes_across(a, edge, aa)).then_some(line)
 }
 
 /// The number, in the triangle across it, of edge `edge` of triangle `tri` (the diagonal is 2 in both halves; the
@@ -87,17 +106,10 @@ fn shared((_, _, which): Tri, edge: usize) -> usize {
     }
 }
 
-/// Whether a drop at `p` in triangle `tri` with velocity `v` and acceleration `a` crosses its edge `edge` at once
-/// (at no time, within `t_max`), whatever its other edges do.
-#[allow(clippy::too_many_arguments)]
-fn leaves_at_once(tri: Tri, edge: usize, p: [f64; 2], v: [f64; 2], a: [f64; 2], c: f64, t_max: f64) -> bool {
-    let (cx, cz, which) = tri;
-    let (u, s) = (p[0] / c - cx as f64, p[1] / c - cz as f64);
-    let (nu, ns, d) = edge_functions(which)[edge];
-    let e0 = nu * u + ns * s + d;
-    let l = (nu * v[0] + ns * v[1]) / c;
-    let q = 0.5 * (nu * a[0] + ns * a[1]) / c;
-    first_exit(q, l, e0, t_max) == Some(0.0)
+/// Whether acceleration `a` (horizontal) points out of triangle `tri` across its edge `edge`.
+fn pushes_across((_, _, which): Tri, edge: usize, a: [f64; 2]) -> bool {
+    let (nu, ns, _) = edge_functions(which)[edge];
+    nu * a[0] + ns * a[1] > 0.0
 }
 
 /// How a slide along a line ended.
