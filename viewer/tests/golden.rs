@@ -180,7 +180,9 @@ fn demo_rain_shows_drops_over_the_terrain() {
     let mut b = DemoScene::build(&wet).unwrap();
     b.universe.tick(0, &[]).unwrap();
     let status = b.water_status().unwrap();
-    assert!(status.live > 1000 && status.balance.is_balanced(), "{status:?}");
+    // Most of what fell is still drops (the rest in lakes or off the map).
+    let emitted = status.balance.emitted.drops as usize;
+    assert!(emitted > 1000 && 2 * status.live > emitted && status.balance.is_balanced(), "{status:?}");
     let wet_frame = frame(&mut b.universe, 320, 180);
     let changed: Vec<_> =
         dry_frame.pixels().zip(wet_frame.pixels()).filter(|(d, w)| d.0 != w.0).map(|(_, w)| w.0).collect();
