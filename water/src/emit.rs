@@ -154,18 +154,11 @@ impl Streams {
 
     /// The 16 words of emission `index` of stream `stream`.
     pub(crate) fn draws(&self, stream: u64, index: u64) -> Draws {
-        let mut rng = self.base.clone();
-        rng.set_stream(stream);
-        rng.set_word_pos(index as u128 * 16);
-        let mut w = [0u32; 16];
-        for x in &mut w {
-            *x = rng.next_u32();
-        }
-        Draws(w)
+        self.cursor(stream).draws(index)
     }
 
-    /// A reader of stream `stream` for emissions in rising order (what emitters ask for): [`Cursor::draws`] gives
-    /// the same words as [`Streams::draws`].
+    /// A reader of stream `stream` for emissions in rising order (what emitters ask for): a run of consecutive
+    /// emissions reads on where the last one ended (a test checks the words against fresh positionings).
     pub(crate) fn cursor(&self, stream: u64) -> Cursor {
         let mut rng = self.base.clone();
         rng.set_stream(stream);

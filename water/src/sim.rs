@@ -675,7 +675,7 @@ impl Simulation {
         }
     }
 
-    /// Emits emission `k` of source `s`, whose random words are `d`.
+    /// Emits one drop of source `s` from its emission's random words `d`.
     fn emit_one(&mut self, positions: &mut [f32], s: usize, d: Draws, birth: f64, t1: f64, consts: &[FallConstants]) {
         let src = &self.sources[s];
         let (quanta, class, pos, vel) = match &src.emitter {
