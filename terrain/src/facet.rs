@@ -125,6 +125,8 @@ pub struct Skyline {
     /// The last tile's column and row, as floats (what the lanes clamp to).
     last: [f32; 2],
     max: Vec<f32>,
+    /// The highest tile (infinite when a tile is NaN or touches nodata): a segment above it clears at once.
+    top: f32,
 }
 
 impl Skyline {
@@ -151,7 +153,9 @@ impl Skyline {
         let c = map.cell_size();
         let extent = [c * w.saturating_sub(1) as f32, c * h.saturating_sub(1) as f32];
         let last = [(columns - 1) as f32, (rows - 1) as f32];
-        Skyline { inv_tile: 1.0 / (cells as f32 * c), extent, columns, rows, last, max }
+        let top =
+            max.iter().try_fold(f32::NEG_INFINITY, |t, &m| (!m.is_nan()).then(|| t.max(m))).unwrap_or(f32::INFINITY);
+        Skyline { inv_tile: 1.0 / (cells as f32 * c), extent, columns, rows, last, max, top }
     }
 
     /// Whether the segment `p0 → p1` stays above every tile its horizontal bounding box touches (and so cannot
@@ -163,6 +167,9 @@ impl Skyline {
             return false;
         }
         let low = p0.y.min(p1.y);
+        if low > self.top {
+            return true;
+        }
         // Both ends are inside (non-negative), so truncation is the floor.
         let cell = |v: f32, n: usize| ((v * self.inv_tile) as usize).min(n - 1);
         let (ax, bx) = (cell(p0.x.min(p1.x), self.columns), cell(p0.x.max(p1.x), self.columns));
@@ -191,12 +198,24 @@ impl Skyline {
     /// ```
     #[inline]
     pub fn clears_lanes(&self, p0: [[f32; 8]; 3], p1: [[f32; 8]; 3]) -> u32 {
+        self.clears_x8(p0.map(wide::f32x8::from), p1.map(wide::f32x8::from))
+    }
+
+    /// [`Skyline::clears_lanes`] on SIMD lanes.
+    #[inline]
+    pub fn clears_x8(&self, p0: [wide::f32x8; 3], p1: [wide::f32x8; 3]) -> u32 {
         use wide::f32x8;
-        let (x0, y0, z0) = (f32x8::from(p0[0]), f32x8::from(p0[1]), f32x8::from(p0[2]));
-        let (x1, y1, z1) = (f32x8::from(p1[0]), f32x8::from(p1[1]), f32x8::from(p1[2]));
+        let ([x0, y0, z0], [x1, y1, z1]) = (p0, p1);
         let zero = f32x8::ZERO;
         let (ex, ez) = (f32x8::splat(self.extent[0]), f32x8::splat(self.extent[1]));
         let inside = |x: f32x8, z: f32x8| x.simd_ge(zero) & z.simd_ge(zero) & x.simd_le(ex) & z.simd_le(ez);
+        let both_inside = (inside(x0, z0) & inside(x1, z1)).to_bitmask();
+        let low = y0.min(y1);
+        let above_all = low.simd_gt(f32x8::splat(self.top)).to_bitmask() & both_inside;
+        if above_all == 0xff {
+            // Every lane above the highest tile: no tile read.
+            return above_all;
+        }
         let inv = f32x8::splat(self.inv_tile);
         // Inside the map the coordinates are finite and the products non-negative, so clamping to the last tile
         // and truncating is the scalar cast and clamp; other lanes' tiles are not read.
@@ -205,9 +224,8 @@ impl Skyline {
         let (ax, bx) = (tile(x0.fast_min(x1), last_x), tile(x0.fast_max(x1), last_x));
         let (az, bz) = (tile(z0.fast_min(z1), last_z), tile(z0.fast_max(z1), last_z));
         let one_tile = (ax.simd_eq(bx) & az.simd_eq(bz)).to_bitmask();
-        let single = (inside(x0, z0) & inside(x1, z1)).to_bitmask() & one_tile;
+        let single = both_inside & one_tile;
         let (ax, az) = (ax.to_array(), az.to_array());
-        let low = y0.min(y1);
         if single == 0xff {
             // Every lane in one tile inside the map (a falling drop's step, nearly always): one compare.
             let max = f32x8::from(std::array::from_fn::<f32, 8, _>(|k| {
@@ -216,9 +234,12 @@ impl Skyline {
             return low.simd_gt(max).to_bitmask();
         }
         let low = low.to_array();
+        let (p0, p1) = (p0.map(|l| l.to_array()), p1.map(|l| l.to_array()));
         let mut clear = 0;
         for k in 0..8 {
-            let yes = if single >> k & 1 == 1 {
+            let yes = if above_all >> k & 1 == 1 {
+                true
+            } else if single >> k & 1 == 1 {
                 low[k] > self.max[az[k] as usize * self.columns + ax[k] as usize]
             } else {
                 let end = |p: &[[f32; 8]; 3]| Vec3::new(p[0][k], p[1][k], p[2][k]);
@@ -492,6 +513,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_segment_above_the_highest_tile_clears_however_far_it_reaches_but_not_over_nodata() {
+        let m = bumpy(33);
+        let sky = Skyline::new(&m, 2);
+        let top = m.data().iter().fold(f32::NEG_INFINITY, |t, &h| t.max(h));
+        // Corner to corner, 16 tiles each way: more than the tile walk would read.
+        let (a, b) = (Vec3::new(0.0, top + 0.01, 0.0), Vec3::new(48.0, top + 0.02, 48.0));
+        assert!(sky.clears(a, b));
+        assert_eq!(
+            sky.clears_lanes([[0.0; 8], [top + 0.01; 8], [0.0; 8]], [[48.0; 8], [top + 0.02; 8], [48.0; 8]]),
+            0xff
+        );
+        // At the top it does not (the highest vertex is touched), nor off the map.
+        assert!(!sky.clears(Vec3::new(0.0, top, 0.0), b));
+        assert!(!sky.clears(a, Vec3::new(49.0, top + 1.0, 48.0)));
+        // With a nodata cell the top is unknown: the walk decides, and a long one declines.
+        let mut mask = vec![false; 33 * 33];
+        mask[33 * 16 + 16] = true;
+        let holed = m.clone().with_nodata(mask).unwrap();
+        assert!(!Skyline::new(&holed, 2).clears(a, b));
+        assert!(Skyline::new(&holed, 2).clears(a, Vec3::new(1.0, top + 0.02, 1.0)));
     }
 
     #[test]

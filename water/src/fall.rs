@@ -172,40 +172,90 @@ pub fn fall_step(c: &FallConstants, v: [f32; 3], w: [f32; 2]) -> ([f32; 3], [f32
     (v1, d)
 }
 
-/// [`fall_step`] for eight drops at once, in coordinate lanes (`v[0][k]` is drop `k`'s x velocity), for the
-/// common case: falling (`v_y ≤ 0`), moving with the air across (no horizontal relative velocity), a step short
-/// enough for the series of `ln(1 + x)`. Each lane's result is bit for bit [`fall_step`]'s (the same operations
-/// in the same order, in SIMD lanes); the returned bits say which lanes are in that case (bit `k`: drop `k`), the
-/// others' results are to be ignored.
+/// [`FallConstants`] of eight drops, as lanes (what [`fall_step_x8`] reads).
+#[derive(Clone, Copy, Debug)]
+pub struct FallLanes {
+    vt: wide::f32x8,
+    inv_vt: wide::f32x8,
+    tanh_b: wide::f32x8,
+    length: wide::f32x8,
+    ln_cosh_b: wide::f32x8,
+    dt: wide::f32x8,
+}
+
+impl FallLanes {
+    /// One drop size's constants in every lane.
+    #[inline]
+    pub fn splat(c: &FallConstants) -> Self {
+        use wide::f32x8;
+        FallLanes {
+            vt: f32x8::splat(c.vt),
+            inv_vt: f32x8::splat(c.inv_vt),
+            tanh_b: f32x8::splat(c.tanh_b),
+            length: f32x8::splat(c.length),
+            ln_cosh_b: f32x8::splat(c.ln_cosh_b),
+            dt: f32x8::splat(c.dt),
+        }
+    }
+
+    /// Lane `k` with drop `k`'s constants (one splat when they are all the same).
+    #[inline]
+    pub fn of(c: [&FallConstants; 8]) -> Self {
+        use wide::f32x8;
+        if c.iter().all(|x| std::ptr::eq(*x, c[0])) {
+            return FallLanes::splat(c[0]);
+        }
+        let lanes = |f: fn(&FallConstants) -> f32| f32x8::from(c.map(f));
+        FallLanes {
+            vt: lanes(|c| c.vt),
+            inv_vt: lanes(|c| c.inv_vt),
+            tanh_b: lanes(|c| c.tanh_b),
+            length: lanes(|c| c.length),
+            ln_cosh_b: lanes(|c| c.ln_cosh_b),
+            dt: lanes(|c| c.dt),
+        }
+    }
+}
+
+/// [`fall_step`] for eight drops at once, in coordinate lanes (`v[0]` holds the drops' x velocities, lane `k`
+/// drop `k`), for the common case: falling (`v_y ≤ 0`), moving with the air across (no horizontal relative
+/// velocity), a step short enough for the series of `ln(1 + x)`. Each lane's result is bit for bit
+/// [`fall_step`]'s (the same operations in the same order, in SIMD lanes); the returned bits say which lanes are
+/// in that case (bit `k`: drop `k`), the others' results are to be ignored.
+#[inline]
+pub fn fall_step_x8(
+    c: &FallLanes,
+    [vx, vy, vz]: [wide::f32x8; 3],
+    [wx, wz]: [wide::f32x8; 2],
+) -> ([wide::f32x8; 3], [wide::f32x8; 3], u32) {
+    use wide::f32x8;
+    let (zero, one) = (f32x8::ZERO, f32x8::ONE);
+    let (hx, hz) = (vx - wx, vz - wz);
+    let s0 = -vy;
+    let sigma = s0 * c.inv_vt;
+    let s1 = s0 + (c.vt - s0) * (one + sigma) * c.tanh_b / (one + sigma * c.tanh_b);
+    let x = sigma * c.tanh_b;
+    let series = x
+        * (one
+            - x * (f32x8::splat(0.5)
+                - x * (f32x8::splat(1.0 / 3.0) - x * (f32x8::splat(0.25) - x * f32x8::splat(0.2)))));
+    let dy_down = c.length * (c.ln_cosh_b + series);
+    let ok = s0.simd_ge(zero) & x.abs().simd_lt(f32x8::splat(0.05)) & hx.simd_eq(zero) & hz.simd_eq(zero);
+    // As `fall_step` with no relative motion across: decay 1, travel 0, the relative parts settled to 0.
+    let v1 = [wx + zero, -s1, wz + zero];
+    let d = [wx * c.dt + hx * zero, -dy_down, wz * c.dt + hz * zero];
+    (v1, d, ok.to_bitmask())
+}
+
+/// [`fall_step_x8`] on plain arrays, each drop's constants its own.
 #[inline]
 pub fn fall_step_lanes(
     c: [&FallConstants; 8],
     v: [[f32; 8]; 3],
     w: [[f32; 8]; 2],
 ) -> ([[f32; 8]; 3], [[f32; 8]; 3], u32) {
-    use wide::f32x8;
-    let same = c.iter().all(|x| std::ptr::eq(*x, c[0]));
-    let lanes = |f: fn(&FallConstants) -> f32| if same { f32x8::splat(f(c[0])) } else { f32x8::from(c.map(f)) };
-    let (vt, inv_vt, tanh_b) = (lanes(|c| c.vt), lanes(|c| c.inv_vt), lanes(|c| c.tanh_b));
-    let (length, ln_cosh_b, dt) = (lanes(|c| c.length), lanes(|c| c.ln_cosh_b), lanes(|c| c.dt));
-    let (vx, vy, vz) = (f32x8::from(v[0]), f32x8::from(v[1]), f32x8::from(v[2]));
-    let (wx, wz) = (f32x8::from(w[0]), f32x8::from(w[1]));
-    let (zero, one) = (f32x8::ZERO, f32x8::ONE);
-    let (hx, hz) = (vx - wx, vz - wz);
-    let s0 = -vy;
-    let sigma = s0 * inv_vt;
-    let s1 = s0 + (vt - s0) * (one + sigma) * tanh_b / (one + sigma * tanh_b);
-    let x = sigma * tanh_b;
-    let series = x
-        * (one
-            - x * (f32x8::splat(0.5)
-                - x * (f32x8::splat(1.0 / 3.0) - x * (f32x8::splat(0.25) - x * f32x8::splat(0.2)))));
-    let dy_down = length * (ln_cosh_b + series);
-    let ok = s0.simd_ge(zero) & x.abs().simd_lt(f32x8::splat(0.05)) & hx.simd_eq(zero) & hz.simd_eq(zero);
-    // As `fall_step` with no relative motion across: decay 1, travel 0, the relative parts settled to 0.
-    let v1 = [(wx + zero).to_array(), (-s1).to_array(), (wz + zero).to_array()];
-    let d = [(wx * dt + hx * zero).to_array(), (-dy_down).to_array(), (wz * dt + hz * zero).to_array()];
-    (v1, d, ok.to_bitmask())
+    let (v1, d, ok) = fall_step_x8(&FallLanes::of(c), v.map(wide::f32x8::from), w.map(wide::f32x8::from));
+    (v1.map(|l| l.to_array()), d.map(|l| l.to_array()), ok)
 }
 
 /// The five terms of `ln(1 + x)`'s series [`ln_1p`] uses for |x| < 0.05.

@@ -58,8 +58,15 @@ impl WindField {
     }
 
     /// Whether the wind has gusts.
+    #[inline]
     pub fn gusty(&self) -> bool {
         self.wind.gustiness > 0.0
+    }
+
+    /// The wind everywhere when it has no gusts.
+    #[inline]
+    pub fn steady(&self) -> Option<[f32; 2]> {
+        (!self.gusty()).then_some(self.wind.velocity)
     }
 
     /// The gust field G at (x, z) and time t, evaluated exactly.

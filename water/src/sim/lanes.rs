@@ -10,7 +10,9 @@
 //! stops, settling, the lanes' other cases — are listed, in index order, for the full update.
 
 use super::{CHUNK, Ctx, Phase};
-use crate::fall::{fall_step, fall_step_lanes};
+use wide::{f32x4, f32x8};
+
+use crate::fall::{FallLanes, fall_step, fall_step_x8};
 use crate::params::RunoffModel;
 use crate::runoff::{held_lanes, plane_piece_lanes, plane_two_pieces_lanes};
 
@@ -123,9 +125,61 @@ fn group_of(idx: &[u16]) -> ([usize; N], u32) {
 /// Gathers the group's positions and velocities into coordinate lanes.
 #[inline(always)]
 fn gather(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3], [[f32; N]; 3]) {
+    if let Some(d) = run_of(ix, pos.len()) {
+        let (p, v) = (load_run(pos.as_flattened(), d), load_run(vel.as_flattened(), d));
+        return (p.map(|l| l.to_array()), v.map(|l| l.to_array()));
+    }
     let p = std::array::from_fn(|c| std::array::from_fn(|k| pos[ix[k]][c]));
     let v = std::array::from_fn(|c| std::array::from_fn(|k| vel[ix[k]][c]));
     (p, v)
+}
+
+/// [`gather`] into SIMD lanes.
+#[inline(always)]
+fn gather_x8(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([f32x8; 3], [f32x8; 3]) {
+    if let Some(d) = run_of(ix, pos.len()) {
+        // Eight neighbours in the store, with one more float after them: transposed in registers.
+        return (load_run(pos.as_flattened(), d), load_run(vel.as_flattened(), d));
+    }
+    let p = std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, N, _>(|k| pos[ix[k]][c])));
+    let v = std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, N, _>(|k| vel[ix[k]][c])));
+    (p, v)
+}
+
+/// The group's first drop when the group is eight neighbours in the store and a drop follows them (of `len`). The
+/// indices rise, and a short group repeats its last one, so eight neighbours are the eight lanes spanning seven
+/// with no repeat at the end.
+#[inline(always)]
+fn run_of(ix: &[usize; N], len: usize) -> Option<usize> {
+    (ix[N - 1] == ix[0] + (N - 1) && ix[N - 2] != ix[N - 1] && ix[N - 1] + 1 < len).then_some(ix[0])
+}
+
+/// Drops `d..d + 8` of a flat store of three floats a drop, as three lanes: each drop's three floats and the next
+/// float are loaded as one vector, four such transposed at once.
+#[inline(always)]
+fn load_run(a: &[f32], d: usize) -> [f32x8; 3] {
+    let a = &a[3 * d..3 * d + 3 * N + 1];
+    let window = |k: usize| f32x4::from(<[f32; 4]>::try_from(&a[3 * k..3 * k + 4]).expect("four"));
+    let [x0, y0, z0, _] = f32x4::transpose([window(0), window(1), window(2), window(3)]);
+    let [x1, y1, z1, _] = f32x4::transpose([window(4), window(5), window(6), window(7)]);
+    [[x0, x1], [y0, y1], [z0, z1]].map(wide::bytemuck::cast::<[f32x4; 2], f32x8>)
+}
+
+/// Writes three lanes back as drops `d..d + 8` of a flat store: a drop's three floats and one more are stored as
+/// one vector, in rising order, so that each later store overwrites the extra float; the last one writes back
+/// the float that follows the drops as it was.
+#[inline(always)]
+fn store_run(a: &mut [f32], d: usize, l: &[f32x8; 3]) {
+    let a = &mut a[3 * d..3 * d + 3 * N + 1];
+    let halves = l.map(wide::bytemuck::cast::<f32x8, [f32x4; 2]>);
+    let after = [f32x4::splat(halves[0][1].to_array()[0]), f32x4::splat(a[3 * N])];
+    for half in 0..2 {
+        let rows = f32x4::transpose([halves[0][half], halves[1][half], halves[2][half], after[half]]);
+        for (k, row) in rows.iter().enumerate() {
+            let at = 3 * (4 * half + k);
+            a[at..at + 4].copy_from_slice(&row.to_array());
+        }
+    }
 }
 
 /// Writes the group's first `len` lanes back (without branches: the lanes a path did not move hold the drops as
@@ -140,6 +194,29 @@ fn scatter(
     v: &[[f32; N]; 3],
 ) {
     debug_assert!((1..=N).contains(&len) && ix[len..].iter().all(|&i| i == ix[len - 1]));
+    if let Some(d) = run_of(ix, pos.len()) {
+        store_run(pos.as_flattened_mut(), d, &p.map(f32x8::from));
+        store_run(vel.as_flattened_mut(), d, &v.map(f32x8::from));
+        return;
+    }
+    scatter_lanes(pos, vel, ix, p, v);
+}
+
+/// [`scatter`] from SIMD lanes.
+#[inline(always)]
+fn scatter_x8(pos: &mut [[f32; 3]], vel: &mut [[f32; 3]], ix: &[usize; N], len: usize, p: &[f32x8; 3], v: &[f32x8; 3]) {
+    debug_assert!((1..=N).contains(&len) && ix[len..].iter().all(|&i| i == ix[len - 1]));
+    if let Some(d) = run_of(ix, pos.len()) {
+        store_run(pos.as_flattened_mut(), d, p);
+        store_run(vel.as_flattened_mut(), d, v);
+        return;
+    }
+    scatter_lanes(pos, vel, ix, &p.map(|l| l.to_array()), &v.map(|l| l.to_array()));
+}
+
+/// Writes eight lanes back one drop at a time.
+#[inline(always)]
+fn scatter_lanes(pos: &mut [[f32; 3]], vel: &mut [[f32; 3]], ix: &[usize; N], p: &[[f32; N]; 3], v: &[[f32; N]; 3]) {
     // All eight lanes, last first: a short group's missing lanes repeat its last drop (as gathered, or moved alike
     // when valid), so that drop's own lane, written after them, has the last word (a fixed count unrolls).
     for k in (0..N).rev() {
@@ -158,47 +235,55 @@ fn air_group(
     slow: &mut Vec<(usize, Rest)>,
 ) {
     let (ix, valid) = group_of(idx);
-    let (mut p, mut v) = gather(pos, vel, &ix);
-    let classes: [u8; N] = std::array::from_fn(|k| class[ix[k]]);
+    let (p, v) = gather_x8(pos, vel, &ix);
+    let classes: [u8; N] = match run_of(&ix, class.len()) {
+        Some(d) => class[d..d + N].try_into().expect("eight"),
+        None => std::array::from_fn(|k| class[ix[k]]),
+    };
     let consts = if u64::from_ne_bytes(classes) == classes[0] as u64 * 0x0101_0101_0101_0101 {
-        [&ctx.consts[classes[0] as usize]; N]
+        FallLanes::splat(&ctx.consts[classes[0] as usize])
     } else {
-        classes.map(|c| &ctx.consts[c as usize])
+        FallLanes::of(classes.map(|c| &ctx.consts[c as usize]))
     };
-    let w: [[f32; N]; 2] = if ctx.wind.gusty() {
-        let at: [[f32; 2]; N] = std::array::from_fn(|k| ctx.wind.at(p[0][k], p[2][k]));
-        std::array::from_fn(|c| std::array::from_fn(|k| at[k][c]))
-    } else {
-        let w0 = ctx.wind.at(0.0, 0.0);
-        [[w0[0]; N], [w0[1]; N]]
+    let w: [f32x8; 2] = match ctx.wind.steady() {
+        Some(w) => w.map(f32x8::splat),
+        None => {
+            let (x, z) = (p[0].to_array(), p[2].to_array());
+            let at: [[f32; 2]; N] = std::array::from_fn(|k| ctx.wind.at(x[k], z[k]));
+            std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, N, _>(|k| at[k][c])))
+        }
     };
-    let (v1, d, falls) = fall_step_lanes(consts, v, w);
-    let p1: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| p[c][k] + d[c][k]));
-    let mut clear = ctx.skyline.clears_lanes(p, p1);
+    let (v1, d, falls) = fall_step_x8(&consts, v, w);
+    let p1 = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+    let mut clear = ctx.skyline.clears_x8(p, p1);
     // Near the ground (below the skyline): the exact contact test the full update would make, one lane at a time;
     // a segment that meets nothing is moved here, one that lands goes through the full update.
-    for k in lanes(valid & falls & !clear) {
-        let end = |p: &[[f32; N]; 3]| glam::Vec3::new(p[0][k], p[1][k], p[2][k]);
-        if terrain::facet::segment_contact(ctx.map, end(&p), end(&p1)) == terrain::facet::SegmentContact::Clear {
-            clear |= 1 << k;
+    let near = valid & falls & !clear;
+    if near != 0 {
+        let (a, b) = (p.map(|l| l.to_array()), p1.map(|l| l.to_array()));
+        for k in lanes(near) {
+            let end = |p: &[[f32; N]; 3]| glam::Vec3::new(p[0][k], p[1][k], p[2][k]);
+            if terrain::facet::segment_contact(ctx.map, end(&a), end(&b)) == terrain::facet::SegmentContact::Clear {
+                clear |= 1 << k;
+            }
         }
     }
     let mut moved = valid & falls & clear;
     if let Some(lakes) = ctx.lakes {
         // Ending under a lake's highest level over a vertex that may be flooded: the full update decides (a drop
         // joins a lake where it meets the water).
-        use wide::f32x8;
-        let low = moved & f32x8::from(p1[1]).simd_lt(f32x8::splat(lakes.level_bound())).to_bitmask();
+        let low = moved & p1[1].simd_lt(f32x8::splat(lakes.level_bound())).to_bitmask();
         if low != 0 {
             // Without branches: the lanes' vertices are random, so a test a lane would be mispredicted often.
-            let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0], p1[2]);
+            let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0].to_array(), p1[2].to_array());
             let wet = (0..N).fold(0u32, |b, k| b | (lakes.maybe_wet(vertex[k]) as u32) << k);
             moved &= !(low & (wet | !on));
         }
     }
-    select(moved, &mut p, &p1);
-    select(moved, &mut v, &v1);
-    scatter(pos, vel, &ix, idx.len(), &p, &v);
+    let mask = lane_mask(moved);
+    let p = std::array::from_fn(|c| mask.select(p1[c], p[c]));
+    let v = std::array::from_fn(|c| mask.select(v1[c], v[c]));
+    scatter_x8(pos, vel, &ix, idx.len(), &p, &v);
     // Lanes for the full update; falling lanes in another case than the lanes' one are moved one at a time.
     let mut advance = valid & falls & !moved;
     for k in lanes(valid & !falls) {
@@ -306,15 +391,12 @@ fn lanes(mut bits: u32) -> impl Iterator<Item = usize> {
     })
 }
 
-/// Takes the lanes of `bits` from `new` into `to`, without branches.
+/// The lanes of `bits` as a select mask (all ones where set).
 #[inline]
-fn select(bits: u32, to: &mut [[f32; N]; 3], new: &[[f32; N]; 3]) {
-    use wide::{f32x8, i32x8};
+fn lane_mask(bits: u32) -> f32x8 {
+    use wide::i32x8;
     let lane = i32x8::from([1, 2, 4, 8, 16, 32, 64, 128]);
-    let mask: f32x8 = wide::bytemuck::cast((i32x8::splat(bits as i32) & lane).simd_eq(lane));
-    for c in 0..3 {
-        to[c] = mask.select(f32x8::from(new[c]), f32x8::from(to[c])).to_array();
-    }
+    wide::bytemuck::cast((i32x8::splat(bits as i32) & lane).simd_eq(lane))
 }
 
 /// Each lane's speed, `|v|` as glam computes it.
@@ -369,4 +451,33 @@ fn stays(ctx: &Ctx<'_>, near: Option<(usize, f32)>, y: f32, speed: f32, h: f32, 
         *still = 0;
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_of_eight_is_gathered_and_written_back_as_one_drop_at_a_time() {
+        let store: Vec<[f32; 3]> = (0..20).map(|i| [i as f32, 100.0 + i as f32, 200.0 + i as f32]).collect();
+        let ix: [usize; N] = std::array::from_fn(|k| 5 + k);
+        let (p, v) = gather(&store, &store, &ix);
+        for k in 0..N {
+            assert_eq!([p[0][k], p[1][k], p[2][k]], store[5 + k]);
+            assert_eq!([v[0][k], v[1][k], v[2][k]], store[5 + k]);
+        }
+        // A short group spanning seven is no run: [5, 12] repeats 12 in its last six lanes.
+        let short: [usize; N] = std::array::from_fn(|k| if k == 0 { 5 } else { 12 });
+        assert_eq!(run_of(&short, store.len()), None);
+        assert_eq!(run_of(&ix, store.len()), Some(5));
+        assert_eq!(run_of(&ix, 13), None, "no float after the run");
+        let (mut a, mut b) = (store.clone(), store.clone());
+        let q: [[f32; N]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| -((10 * c + k) as f32)));
+        scatter(&mut a, &mut b, &ix, N, &q, &q);
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            let want =
+                if (5..13).contains(&i) { std::array::from_fn(|c| -((10 * c + i - 5) as f32)) } else { store[i] };
+            assert_eq!((*x, *y), (want, want), "{i}");
+        }
+    }
 }
