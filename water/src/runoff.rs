@@ -16,7 +16,7 @@
 //! (`p ← p + v t + ½ a t²`, `v ← v + a t`, not the thesis's double-counting scheme). At an edge the velocity is
 //! projected onto the next triangle's plane. A drop stays on the surface (a film: no take-off over convex edges).
 //! On an edge both of whose triangles slope into it (a crease: a valley line of the mesh) the drop runs along the
-//! edge as on an inclined line ([`crease`]) rather than crossing it back and forth in pieces of no length.
+//! edge as on an inclined line (`runoff/crease.rs`) rather than crossing it back and forth in pieces of no length.
 //! Leaving through the map's border, or onto a triangle touching nodata, ends the drop's run at the crossing time.
 
 use terrain::HeightMap;

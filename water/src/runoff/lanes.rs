@@ -4,6 +4,8 @@
 use terrain::HeightMap;
 use wide::{f32x8, i32x8};
 
+use crate::lane_masks::lane_mask;
+
 /// Eight lanes' triangles: each cell's corner index and half, gradient and corner height.
 pub(super) struct Tri8 {
     pub(super) cx: i32x8,
@@ -75,13 +77,6 @@ pub(super) fn triangles(map: &HeightMap, cx: [i32; 8], cz: [i32; 8], which0: u32
     let gx = m0.select(h11 - h01, h10 - h00) / c;
     let gz = m0.select(h01 - h00, h11 - h10) / c;
     (Tri8 { cx: i32x8::from(cx), cz: i32x8::from(cz), which0, gx, gz, h00 }, data)
-}
-
-/// Lanes as a float mask from bits.
-#[inline]
-pub(super) fn lane_mask(bits: u32) -> f32x8 {
-    let lane = i32x8::from([1, 2, 4, 8, 16, 32, 64, 128]);
-    wide::bytemuck::cast((i32x8::splat(bits as i32) & lane).simd_eq(lane))
 }
 
 /// The plane model's acceleration of a moving drop on gradient (`gx`, `gz`), as `plane_piece` computes it.

@@ -9,7 +9,8 @@
 use wide::f32x8;
 
 use super::RunoffContext;
-use super::lanes::{accel, lane_mask, locate_lanes, triangles, turns};
+use super::lanes::{accel, locate_lanes, triangles, turns};
+use crate::lane_masks::lane_mask;
 
 /// Start and end of a piece clearly inside an edge, in cells.
 const MARGIN: f32 = 1e-4;

@@ -3,16 +3,18 @@
 //! Most drops in a step are in one of three cases: falling without landing (far above the ground the skyline
 //! clears their segment; nearer, the exact contact test finds nothing), running off inside one triangle, or across
 //! one edge, without settling. They are done here in coordinate lanes, the same operations as the one-drop
-//! functions in the same order and without branches ([`fall_step_lanes`](crate::fall::fall_step_lanes),
-//! [`Skyline::clears_lanes`](terrain::facet::Skyline), [`plane_piece_lanes`](crate::runoff::plane_piece_lanes),
+//! functions in the same order and without branches ([`fall_step_x8`](crate::fall::fall_step_x8),
+//! [`Skyline::clears_x8`](terrain::facet::Skyline), [`plane_piece_lanes`](crate::runoff::plane_piece_lanes),
 //! [`plane_two_pieces_lanes`](crate::runoff::plane_two_pieces_lanes)), so every result is bit for bit the one a drop
 //! would get alone: which path a drop takes never changes what happens to it. The rest — landing, contact, corners,
-//! stops, settling, the lanes' other cases — are listed, in index order, for the full update.
+//! stops, settling, the lanes' other cases — are listed, in index order, for the full update. A group of eight
+//! neighbours in the store is read and written as blocks, transposed in registers; others one drop at a time.
 
 use super::{CHUNK, Ctx, Phase};
 use wide::{f32x4, f32x8};
 
 use crate::fall::{FallLanes, fall_step, fall_step_x8};
+use crate::lane_masks::lane_mask;
 use crate::params::RunoffModel;
 use crate::runoff::{held_lanes, plane_piece_lanes, plane_two_pieces_lanes};
 
@@ -389,14 +391,6 @@ fn lanes(mut bits: u32) -> impl Iterator<Item = usize> {
             k
         })
     })
-}
-
-/// The lanes of `bits` as a select mask (all ones where set).
-#[inline]
-fn lane_mask(bits: u32) -> f32x8 {
-    use wide::i32x8;
-    let lane = i32x8::from([1, 2, 4, 8, 16, 32, 64, 128]);
-    wide::bytemuck::cast((i32x8::splat(bits as i32) & lane).simd_eq(lane))
 }
 
 /// Each lane's speed, `|v|` as glam computes it.
