@@ -272,14 +272,18 @@ fn air_group(
     }
     let mut moved = valid & falls & clear;
     if let Some(lakes) = ctx.lakes {
-        // Ending under a lake's highest level over a vertex that may be flooded: the full update decides (a drop
-        // joins a lake where it meets the water).
+        // Ending under a lake's highest level over a vertex that may be flooded: in the water, the full update
+        // settles it (a drop joins a lake where it meets the water); above it, it moves here as the full update
+        // would move it.
         let low = moved & p1[1].simd_lt(f32x8::splat(lakes.level_bound())).to_bitmask();
         if low != 0 {
             // Without branches: the lanes' vertices are random, so a test a lane would be mispredicted often.
             let (vertex, _, on) = ctx.pits.nearest_lanes(p1[0].to_array(), p1[2].to_array());
             let wet = (0..N).fold(0u32, |b, k| b | (lakes.maybe_wet(vertex[k]) as u32) << k);
-            moved &= !(low & (wet | !on));
+            let y = p1[1].to_array();
+            let in_water =
+                lanes(low & wet & on).fold(0, |b, k| b | (ctx.lake_at(vertex[k], y[k]).is_some() as u32) << k);
+            moved &= !(low & (in_water | !on));
         }
     }
     let mask = lane_mask(moved);
