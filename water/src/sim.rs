@@ -49,6 +49,10 @@ const SPLASH_STREAM: u64 = 1 << 32;
 /// Every this many steps the store is reordered by place, so that neighbouring drops read neighbouring heights.
 const SORT_EVERY: u64 = 32;
 
+/// The store is reordered only when at least one drop in this many is on the ground: the grounded drops read the
+/// height map every step, the falling ones only near the ground (a store of falling drops gains nothing by it).
+const SORT_GROUNDED: u64 = 16;
+
 /// A drop's runtime state of one emitter.
 #[derive(Clone, Debug)]
 struct Source {
@@ -492,7 +496,11 @@ impl Simulation {
             self.balance.in_lakes.quanta = l.stored();
         }
         self.steps += 1;
-        if self.steps.is_multiple_of(SORT_EVERY) && self.drops.len() > 2 * CHUNK {
+        let grounded = self.balance.on_ground.drops + self.balance.resting.drops;
+        if self.steps.is_multiple_of(SORT_EVERY)
+            && self.drops.len() > 2 * CHUNK
+            && grounded * SORT_GROUNDED >= self.drops.len() as u64
+        {
             self.sort_by_place(positions);
         }
         report.live = self.drops.len();
