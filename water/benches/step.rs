@@ -2,7 +2,8 @@
 //! baseline, on the demo's 513 × 513 terrain (1 m cells), dt = 1/60 s.
 //!
 //! - the floor: in-place read-modify-write bandwidth measured here on arrays of the store's size, times the bytes a
-//!   step must touch per drop (position 12 + 12, velocity 12 + 12, phase 1, quanta 2 ≈ 50 B);
+//!   step must touch per drop (position 12 + 12, velocity 12 + 12, phase 1, quanta 2 ≈ 50 B), measured again in
+//!   each round (in turns with ours and the baseline) and its median taken;
 //! - rain at steady state (a recycled system: half the drops in the air, half on the ground, roughly), falling only,
 //!   runoff only, for 1M and 100k drops;
 //! - the baseline, in the same run, taking turns: an array-of-structs loop calling `terrain::grid::surface_at` per
@@ -137,13 +138,15 @@ fn main() {
     // The baseline is single-threaded: ours on one thread too, in the same turns (when there are more).
     let one = (threads > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap());
     for &n in &[1_000_000usize, 100_000] {
-        let bw = bandwidth((n as f64 * per_drop) as usize);
-        let floor_ms = n as f64 * per_drop / bw * 1e3;
+        let bytes = n as f64 * per_drop;
+        // The floor in ms, measured again in every round (this VM's bandwidth moves from minute to minute).
+        let floor = || bytes / bandwidth(bytes as usize) * 1e3;
+        let first = floor();
         println!(
-            "\n{n} drops: in-place RMW bandwidth {:.1} GB/s on {:.0} MB → floor {floor_ms:.2} ms a step \
-             (store {} B/drop resident)",
-            bw / 1e9,
-            n as f64 * per_drop / 1e6,
+            "\n{n} drops: in-place RMW bandwidth {:.1} GB/s on {:.0} MB → floor {first:.2} ms a step, measured again \
+             in each round (store {} B/drop resident)",
+            bytes / first / 1e6,
+            bytes / 1e6,
             Drops::BYTES_PER_DROP
         );
         let only = std::env::var("WATER_BENCH").ok();
@@ -160,7 +163,7 @@ fn main() {
                     ground: sim.drops().phase[i] != Phase::Air,
                 })
                 .collect();
-            let (mut ours, mut ours_one, mut theirs) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut ours, mut ours_one, mut theirs, mut floors) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             let timed = |sim: &mut Simulation, pos: &mut Vec<f32>| {
                 let t = Instant::now();
                 for _ in 0..4 {
@@ -169,7 +172,8 @@ fn main() {
                 t.elapsed().as_secs_f64() / 4.0
             };
             for _ in 0..5 {
-                // Taking turns: all threads, one thread (the baseline's), the baseline.
+                // Taking turns: the floor, all threads, one thread (the baseline's), the baseline.
+                floors.push(floor());
                 ours.push(timed(&mut sim, &mut pos));
                 if n == 1_000_000 {
                     if let Some(one) = &one {
@@ -181,8 +185,11 @@ fn main() {
                 }
             }
             let o = median(ours) * 1e3;
+            let (lo, hi) = floors.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &f| (a.min(f), b.max(f)));
+            let floor_ms = median(floors);
             print!(
-                "  {kind:<7} {o:>8.2} ms a step ({:.2}× the floor; {} in air, {} on ground at start)",
+                "  {kind:<7} {o:>8.2} ms a step ({:.2}× the floor of {floor_ms:.2} ms, {lo:.2}–{hi:.2} over the rounds; \
+                 {} in air, {} on ground at start)",
                 o / floor_ms,
                 b.in_air.drops,
                 b.on_ground.drops
