@@ -58,10 +58,12 @@ pub(super) fn triangles(map: &HeightMap, cx: [i32; 8], cz: [i32; 8], which0: u32
     let cell: [usize; 8] = std::array::from_fn(|k| cz[k] as usize * w + cx[k] as usize);
     // The four corners of each lane's cell, gathered one lane at a time (from a slice of the cell's two rows, so
     // that one bounds check a lane covers its four reads).
-    let corners: [[f32; 4]; 8] = std::array::from_fn(|k| {
-        let rows = &d[cell[k]..cell[k] + w + 2];
-        [rows[0], rows[1], rows[w], rows[w + 1]]
-    });
+    // A plain loop: `array::from_fn` with a fallible slice inside was left as a call a lane.
+    let mut corners = [[0.0f32; 4]; 8];
+    for (corner, &i) in corners.iter_mut().zip(&cell) {
+        let rows = &d[i..i + w + 2];
+        *corner = [rows[0], rows[1], rows[w], rows[w + 1]];
+    }
     let corner = |i: usize| f32x8::from(std::array::from_fn::<f32, 8, _>(|k| corners[k][i]));
     let (h00, h10, h01, h11) = (corner(0), corner(1), corner(2), corner(3));
     let mut data = 0xff;
