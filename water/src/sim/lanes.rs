@@ -127,24 +127,33 @@ fn group_of(idx: &[u16]) -> ([usize; N], u32) {
 /// Gathers the group's positions and velocities into coordinate lanes.
 #[inline(always)]
 fn gather(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3], [[f32; N]; 3]) {
-    if let Some(d) = run_of(ix, pos.len()) {
-        let (p, v) = (load_run(pos.as_flattened(), d), load_run(vel.as_flattened(), d));
-        return (p.map(|l| l.to_array()), v.map(|l| l.to_array()));
+    match run_of(ix, pos.len()) {
+        Some(d) => (
+            load_run(pos.as_flattened(), d).map(|l| l.to_array()),
+            load_run(vel.as_flattened(), d).map(|l| l.to_array()),
+        ),
+        None => gather_lanes(pos, vel, ix),
     }
-    let p = std::array::from_fn(|c| std::array::from_fn(|k| pos[ix[k]][c]));
-    let v = std::array::from_fn(|c| std::array::from_fn(|k| vel[ix[k]][c]));
-    (p, v)
 }
 
 /// [`gather`] into SIMD lanes.
 #[inline(always)]
 fn gather_x8(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([f32x8; 3], [f32x8; 3]) {
-    if let Some(d) = run_of(ix, pos.len()) {
+    match run_of(ix, pos.len()) {
         // Eight neighbours in the store, with one more float after them: transposed in registers.
-        return (load_run(pos.as_flattened(), d), load_run(vel.as_flattened(), d));
+        Some(d) => (load_run(pos.as_flattened(), d), load_run(vel.as_flattened(), d)),
+        None => {
+            let (p, v) = gather_lanes(pos, vel, ix);
+            (p.map(f32x8::from), v.map(f32x8::from))
+        }
     }
-    let p = std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, N, _>(|k| pos[ix[k]][c])));
-    let v = std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, N, _>(|k| vel[ix[k]][c])));
+}
+
+/// Reads eight lanes one drop at a time.
+#[inline(always)]
+fn gather_lanes(pos: &[[f32; 3]], vel: &[[f32; 3]], ix: &[usize; N]) -> ([[f32; N]; 3], [[f32; N]; 3]) {
+    let p = std::array::from_fn(|c| std::array::from_fn(|k| pos[ix[k]][c]));
+    let v = std::array::from_fn(|c| std::array::from_fn(|k| vel[ix[k]][c]));
     (p, v)
 }
 
