@@ -85,8 +85,10 @@ fn by_phase(
     let lanes_run_off =
         ctx.runoff.model == RunoffModel::Plane && ctx.runoff.shear == 0.0 && ctx.params.infiltration == 0.0 && h > 0.0;
     let mut air_slow = Vec::new();
+    // The last size class splatted into lanes: most groups are of one class, most chunks of one class throughout.
+    let mut splatted = None;
     for group in air.chunks(N) {
-        air_group(ctx, pos, vel, class, group, &mut air_slow);
+        air_group(ctx, pos, vel, class, group, &mut splatted, &mut air_slow);
     }
     let (mut ground_slow, mut pending) = (Vec::new(), Vec::new());
     for group in ground.chunks(N) {
@@ -237,12 +239,14 @@ fn scatter_lanes(pos: &mut [[f32; 3]], vel: &mut [[f32; 3]], ix: &[usize; N], p:
 }
 
 /// Falling drops (`idx`: chunk indices, rising): those far above the ground moved in lanes, the others listed.
+/// `splatted` keeps the last size class whose constants filled every lane, for the next group of that class.
 fn air_group(
     ctx: &Ctx<'_>,
     pos: &mut [[f32; 3]],
     vel: &mut [[f32; 3]],
     class: &[u8],
     idx: &[u16],
+    splatted: &mut Option<(u8, FallLanes)>,
     slow: &mut Vec<(usize, Rest)>,
 ) {
     let (ix, valid) = group_of(idx);
@@ -252,7 +256,14 @@ fn air_group(
         None => std::array::from_fn(|k| class[ix[k]]),
     };
     let consts = if u64::from_ne_bytes(classes) == classes[0] as u64 * 0x0101_0101_0101_0101 {
-        FallLanes::splat(&ctx.consts[classes[0] as usize])
+        match *splatted {
+            Some((c, lanes)) if c == classes[0] => lanes,
+            _ => {
+                let lanes = FallLanes::splat(&ctx.consts[classes[0] as usize]);
+                *splatted = Some((classes[0], lanes));
+                lanes
+            }
+        }
     } else {
         FallLanes::of(classes.map(|c| &ctx.consts[c as usize]))
     };
