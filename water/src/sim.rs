@@ -36,6 +36,7 @@ mod interaction;
 mod lanes;
 mod merging;
 mod phase_lists;
+mod place_order;
 mod pool;
 
 /// Drops per parallel chunk (a fixed size, so the split does not depend on the thread count).
@@ -99,6 +100,9 @@ pub struct Simulation {
     /// While the removals of a substep run: settled drops' (pit, quanta), poured together after them.
     batch_pours: bool,
     pending_pours: Vec<(usize, u64)>,
+    /// The reordering by place, its buffers kept from one reordering to the next: the sort's, a spare store the
+    /// fields are gathered into (then exchanged with the store's), and the positions' gather.
+    place: (place_order::PlaceOrder, Drops, Vec<[f32; 3]>),
     /// Counts resets: a consumer drawing lakes starts again when it changes.
     epoch: u64,
     /// Substeps taken (keys the splashes' random numbers).
@@ -233,6 +237,7 @@ impl Simulation {
             lake_changes: Vec::new(),
             batch_pours: false,
             pending_pours: Vec::new(),
+            place: Default::default(),
             epoch: 0,
             substeps: 0,
             grid: NeighbourGrid::default(),
@@ -863,46 +868,38 @@ impl Simulation {
         Ok(Some(id))
     }
 
-    /// Reorders the live drops by the 16 × 16-cell tile they are over, then by cell (a stable, total order: ties
-    /// keep the current order), so that a chunk's drops read a small part of the height map. Ids stay with their
+    /// Reorders the live drops by the 16 × 16-cell tile they are over (stable: the drops of a tile keep their
+    /// order; [`place_order`]), so that a chunk's drops read a small part of the height map. Ids stay with their
     /// drops.
     fn sort_by_place(&mut self, positions: &mut [f32]) {
         let n = self.drops.len();
         let inv = 1.0 / self.map.cell_size();
         let (w, h) = (self.map.width() as u32, self.map.height() as u32);
         let tiles_x = w.div_ceil(16);
-        let mut order: Vec<(u32, u32)> = positions[..3 * n]
-            .par_chunks(3)
-            .enumerate()
-            .map(|(i, p)| {
-                let x = ((p[0] * inv).max(0.0) as u32).min(w - 1);
-                let z = ((p[2] * inv).max(0.0) as u32).min(h - 1);
-                let key = ((z >> 4) * tiles_x + (x >> 4)) << 8 | (z & 15) << 4 | (x & 15);
-                (key, i as u32)
-            })
-            .collect();
-        order.par_sort_unstable();
-        fn permute<T: Copy + Send + Sync>(v: &mut [T], order: &[(u32, u32)]) {
-            let new: Vec<T> = order.par_iter().map(|&(_, i)| v[i as usize]).collect();
-            v.copy_from_slice(&new);
+        let tiles = tiles_x as usize * h.div_ceil(16) as usize;
+        let Self { place: (order, spare, triples), drops: d, .. } = self;
+        let order = order.sort(n, tiles, |i| {
+            let p = &positions[3 * i..3 * i + 3];
+            let x = ((p[0] * inv).max(0.0) as u32).min(w - 1);
+            let z = ((p[2] * inv).max(0.0) as u32).min(h - 1);
+            (z >> 4) * tiles_x + (x >> 4)
+        });
+        // Each field gathered into the spare store's, then the two exchanged (both keep the store's capacity).
+        if spare.capacity() != d.capacity() {
+            *spare = Drops::with_capacity(d.capacity());
         }
-        let d = &mut self.drops;
-        permute(&mut d.velocity, &order);
-        permute(&mut d.phase, &order);
-        permute(&mut d.class, &order);
-        permute(&mut d.source, &order);
-        permute(&mut d.quanta, &order);
-        permute(&mut d.id, &order);
-        permute(&mut d.still_ms, &order);
-        permute(&mut d.soak, &order);
-        let moved: Vec<[f32; 3]> = order
-            .par_iter()
-            .map(|&(_, i)| {
-                let i = i as usize;
-                [positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]]
-            })
-            .collect();
-        positions[..3 * n].copy_from_slice(moved.as_flattened());
+        permute(&mut d.velocity, order, &mut spare.velocity);
+        permute(&mut d.phase, order, &mut spare.phase);
+        permute(&mut d.class, order, &mut spare.class);
+        permute(&mut d.source, order, &mut spare.source);
+        permute(&mut d.quanta, order, &mut spare.quanta);
+        permute(&mut d.id, order, &mut spare.id);
+        permute(&mut d.still_ms, order, &mut spare.still_ms);
+        permute(&mut d.soak, order, &mut spare.soak);
+        // The positions are the caller's: gathered, then copied back.
+        let (positions, _) = positions[..3 * n].as_chunks_mut::<3>();
+        order.par_iter().map(|&i| positions[i as usize]).collect_into_vec(triples);
+        positions.copy_from_slice(triples);
     }
 
     /// Recounts the drops and quanta in each phase (parallel, exact integer sums).
@@ -1214,6 +1211,12 @@ fn settling(ctx: &Ctx<'_>, d: &mut DropRef<'_>, h: f32, out: &mut ChunkOut) -> F
 
 fn event(out: &mut ChunkOut, kind: EventKind, id: u32, position: glam::Vec3, speed: f32, time: f64) {
     out.events.push(Event { kind, id, position: position.to_array(), speed, time });
+}
+
+/// Reorders `v` as `order` says (the old indices, in the new order): gathered into `spare`, then exchanged with it.
+fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32], spare: &mut Vec<T>) {
+    order.par_iter().map(|&i| v[i as usize]).collect_into_vec(spare);
+    std::mem::swap(v, spare);
 }
 
 #[cfg(test)]
