@@ -821,8 +821,22 @@ fn terrain_map(p: &DemoParams, seed: u64, progress: &Progress) -> Result<HeightM
         progress.begin("morphology")?;
         map = terrain::morphology::apply(&map, op, &p.element)?;
     }
+    let (lo, hi) = map.min_max();
+    let reach = lo.abs().max(hi.abs());
+    if reach.is_finite() && reach > MAX_HEIGHT {
+        return Err(format!(
+            "heights reach {reach:e} m: the viewer draws heights within ±{MAX_HEIGHT:e} m (its vertices are f32, a metre \
+             apart there); the terrain and water tools take the map as it is"
+        )
+        .into());
+    }
     Ok(map)
 }
+
+/// The largest height magnitude the viewer draws (m): past it f32 vertices are more than a metre apart (64 m at
+/// 10⁹ m), and the framing fails long before f32's limit (before this check a map at 10¹⁰ m drew nothing, one of
+/// 10¹² m relief on 64 cells nothing either, and 3 × 10³⁸ m stopped with "non-finite value in transform").
+const MAX_HEIGHT: f32 = 1e7;
 
 /// The vertex colours when they are not the plain height ramp: the basins', and the depressions tinted.
 fn vertex_colors(map: &HeightMap, p: &DemoParams, progress: &Progress) -> Result<Option<Vec<f32>>, JobError> {
@@ -1005,6 +1019,27 @@ mod tests {
         assert_eq!(terrain_geometry(&s).vertex_count(), 403 * 344);
         let missing = DemoParams { terrain_file: Some(dem.with_file_name("missing.npy")), ..small() };
         assert!(DemoScene::build(&missing).is_err(), "a missing file is an error, not a panic");
+    }
+
+    /// Heights past what f32 vertices draw are refused with the reason; the largest drawn are drawn.
+    #[test]
+    fn heights_past_the_drawable_range_are_an_error() {
+        let relief = |i: usize| (i % 7) as f32;
+        for (base, ok) in [(-MAX_HEIGHT + 10.0, true), (1e10, false), (-3e38, false)] {
+            let map = HeightMap::new(9, 9, (0..81).map(|i| base + relief(i)).collect(), 1.0).unwrap();
+            let path = std::env::temp_dir().join(format!("viewer-heights-{}-{base}.npy", std::process::id()));
+            terrain::io::save(&map, &path).unwrap();
+            let water = WaterDemo { warmup_s: 0.1, capacity: 100, ..WaterDemo::default() };
+            let built = DemoScene::build(&DemoParams { terrain_file: Some(path.clone()), water, ..small() });
+            std::fs::remove_file(&path).unwrap();
+            match built {
+                Ok(_) => assert!(ok, "{base} m drawn"),
+                Err(e) => {
+                    assert!(!ok, "{base} m: {e}");
+                    assert!(e.to_string().contains("the viewer draws heights within"), "{e}");
+                }
+            }
+        }
     }
 
     #[test]
