@@ -49,6 +49,9 @@ const WET: u8 = 2;
 const TOUCHED: u8 = 4;
 /// All of the node's descendants' cells are marked as maybe wet.
 const BELOW_MARKED: u8 = 8;
+/// The parent's own layer can hold water (both its children full): kept in each child's line, so that finding a
+/// full node's lake reads the parent's line only when the walk goes on to it.
+const UP_MERGED: u8 = 16;
 
 /// One node's water and links, in one cache line: a pour or a refresh reads a line a node it passes.
 #[derive(Clone, Copy, Debug)]
@@ -76,6 +79,9 @@ struct Node {
     /// Children not full (0 for a pit): its own layer holds water only at 0.
     open: u8,
     flags: u8,
+    /// The [`Lakes::jump_epoch`] its `jump` was found in: older shortcuts may pass through a node that is no longer
+    /// full, and are not taken.
+    jump_epoch: u16,
 }
 
 // A node is one cache line.
@@ -110,9 +116,17 @@ pub struct Lakes {
     /// Per node, the fraction of a quantum of evaporation owed (carried to the next step).
     evaporation_carry: Vec<f64>,
     evaporated: u64,
-    /// The nodes whose own layer holds water (flagged [`WET`]), so that evaporation visits the lakes and not
-    /// every node of the tree.
-    wet: Vec<u32>,
+    /// A bit a node, set while its own layer holds water (as its [`WET`] flag), so that evaporation visits the
+    /// lakes and not every node of the tree, in node order (the nodes' lines read in sequence).
+    wet: Vec<u64>,
+    /// Per node, the last [`Lakes::evaporate`] call that walked through it looking for its lake (by `walks`); and
+    /// a bit a node for the lakes that walk found.
+    walked: Vec<u32>,
+    walks: u32,
+    tops: Vec<u64>,
+    /// Bumped whenever a full node stops being full: the overflow shortcuts found before are not taken (a node's
+    /// `jump` counts only in the epoch it was found in; on wrapping, every shortcut is cleared).
+    jump_epoch: u16,
     /// At least every level a pour or a refresh gave a lake (levels only fall between refreshes): nothing at or
     /// above it is under water.
     level_bound: f32,
@@ -173,6 +187,7 @@ impl Lakes {
                 open: if children.is_some() { 2 } else { 0 },
                 // A pit has no descendants to mark.
                 flags: if children.is_some() { 0 } else { BELOW_MARKED },
+                jump_epoch: 0,
             });
         }
         // Each pit's first piece of its volume–level function, the one its first quantum lies in, found here in
@@ -215,7 +230,11 @@ impl Lakes {
             evaporation_carry: vec![0.0; n],
             evaporated: 0,
             level_bound: f32::NEG_INFINITY,
-            wet: Vec::new(),
+            wet: vec![0; n.div_ceil(64)],
+            walked: vec![0; n],
+            tops: vec![0; n.div_ceil(64)],
+            walks: 0,
+            jump_epoch: 0,
             maybe_wet,
             tree,
         }
@@ -271,13 +290,26 @@ impl Lakes {
         node.flags ^= FULL;
         let p = node.parent;
         if p != NIL {
-            let open = &mut self.nodes[p as usize].open;
+            let parent = &mut self.nodes[p as usize];
+            let was = parent.open == 0;
             if full {
-                *open -= 1;
+                parent.open -= 1;
             } else {
-                *open += 1;
+                parent.open += 1;
+            }
+            let (now, children) = (parent.open == 0, parent.children);
+            if now != was {
+                for c in children {
+                    self.nodes[c as usize].flags ^= UP_MERGED;
+                }
             }
         }
+    }
+
+    /// Whether node `n`'s parent's layer is merged ([`UP_MERGED`]; false for a root), from `n`'s own line.
+    #[inline]
+    fn up_merged(&self, n: usize) -> bool {
+        self.nodes[n].flags & UP_MERGED != 0
     }
 
     #[inline]
@@ -319,7 +351,7 @@ impl Lakes {
                 node.own += t;
                 if t > 0 && node.flags & WET == 0 {
                     node.flags |= WET;
-                    self.wet.push(n as u32);
+                    self.wet[n / 64] |= 1 << (n % 64);
                 }
                 let now_full = node.own == node.own_cap;
                 let own_lake = node.up as usize == n;
@@ -347,9 +379,10 @@ impl Lakes {
             }
             // `n` is full: over its saddle (by the shortcut if one is known).
             self.path.push(n as u32);
-            let next = match self.nodes[n].jump {
-                NO_JUMP => self.next_hop(n),
-                j => j,
+            let node = &self.nodes[n];
+            let next = match node.jump {
+                j if j != NO_JUMP && node.jump_epoch == self.jump_epoch => j,
+                _ => self.next_hop(n),
             };
             if next == OFF {
                 self.off_map = self.off_map.saturating_add(q);
@@ -364,6 +397,7 @@ impl Lakes {
             let v = self.path[k] as usize;
             if v as u32 != dest {
                 self.nodes[v].jump = dest;
+                self.nodes[v].jump_epoch = self.jump_epoch;
             }
         }
         out
@@ -416,7 +450,7 @@ impl Lakes {
         node.level = level;
         if node.flags & WET == 0 {
             node.flags |= WET;
-            self.wet.push(pit as u32);
+            self.wet[pit / 64] |= 1 << (pit % 64);
         }
         self.stored = self.stored.saturating_add(quanta);
         self.level_bound = self.level_bound.max(level);
@@ -776,7 +810,7 @@ impl Lakes {
     /// Whether node `n` is a lake's top node (holding water, its layer not merged into its parent's), as of the last
     /// refresh.
     fn is_top_lake(&self, n: usize) -> bool {
-        self.merged(n) && self.water(n) > 0 && self.tree.parent(n).is_none_or(|p| !(self.full(n) && self.merged(p)))
+        self.merged(n) && self.water(n) > 0 && !(self.full(n) && self.up_merged(n))
     }
 
     /// Evaporates `rate` m/s over each lake's flooded area for `dt` s, in whole quanta with each lake's fraction of
@@ -802,31 +836,64 @@ impl Lakes {
             }
         }
         if unfilled {
-            // Routes through nodes that are no longer full are no longer true.
-            self.nodes.iter_mut().for_each(|n| n.jump = NO_JUMP);
+            // Routes through nodes that are no longer full are no longer true: a new epoch, whose shortcuts are
+            // found afresh (every one cleared when the epoch wraps).
+            self.jump_epoch = self.jump_epoch.wrapping_add(1);
+            if self.jump_epoch == 0 {
+                self.nodes.iter_mut().for_each(|n| n.jump = NO_JUMP);
+            }
         }
         self.stored -= removed;
         self.evaporated += removed;
-        // Forget the layers that dried up.
-        let nodes = &mut self.nodes;
-        self.wet.retain(|&w| {
-            let node = &mut nodes[w as usize];
-            if node.own == 0 {
-                node.flags &= !WET;
-            }
-            node.own > 0
-        });
         removed
     }
 
     /// Every top lake holding water, in node order: the lake over each node whose own layer is wet (a lake's
-    /// water is in the own layers of its nodes), without visiting the dry rest of the tree.
-    fn top_lakes(&self) -> Vec<usize> {
-        let mut tops: Vec<usize> =
-            self.wet.iter().map(|&w| self.top(w as usize)).filter(|&t| self.is_top_lake(t)).collect();
-        tops.sort_unstable();
-        tops.dedup();
+    /// water is in the own layers of its nodes), without visiting the dry rest of the tree. The walks up from the
+    /// wet nodes stop where an earlier one passed (it found the same lake), so each node is read once.
+    fn top_lakes(&mut self) -> Vec<usize> {
+        self.walks = self.walks.wrapping_add(1);
+        if self.walks == 0 {
+            self.walked.iter_mut().for_each(|w| *w = 0);
+            self.walks = 1;
+        }
+        for k in 0..self.wet.len() {
+            let mut bits = self.wet[k];
+            while bits != 0 {
+                let n = 64 * k + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if let Some(t) = self.walk_to_lake(n)
+                    && self.is_top_lake(t)
+                {
+                    self.tops[t / 64] |= 1 << (t % 64);
+                }
+            }
+        }
+        // The lakes found, in node order (the bits cleared for the next call).
+        let mut tops = Vec::new();
+        for (k, word) in self.tops.iter_mut().enumerate() {
+            let mut bits = std::mem::take(word);
+            while bits != 0 {
+                tops.push(64 * k + bits.trailing_zeros() as usize);
+                bits &= bits - 1;
+            }
+        }
         tops
+    }
+
+    /// The lake holding node `n`'s water, as [`Lakes::top`] finds it, marking the way for this call's walks
+    /// (`None` where an earlier walk of the call passed: it found the same lake).
+    fn walk_to_lake(&mut self, mut n: usize) -> Option<usize> {
+        loop {
+            if self.walked[n] == self.walks {
+                return None;
+            }
+            self.walked[n] = self.walks;
+            if !self.full(n) || !self.up_merged(n) {
+                return Some(n);
+            }
+            n = self.nodes[n].parent as usize;
+        }
     }
 
     /// Takes up to `k` quanta from merged node `n`'s water: its own layer first, then, when that is empty, from its
@@ -841,7 +908,13 @@ impl Lakes {
         }
         self.touch(n);
         let own = k.min(self.nodes[n].own);
-        self.nodes[n].own -= own;
+        let node = &mut self.nodes[n];
+        node.own -= own;
+        if node.own == 0 && node.flags & WET != 0 {
+            // Its layer dried up: no longer among the wet.
+            node.flags &= !WET;
+            self.wet[n / 64] &= !(1 << (n % 64));
+        }
         let rest = k - own;
         let mut taken = own;
         if rest > 0
@@ -1000,6 +1073,13 @@ mod tests {
                 lakes.refresh();
                 let all: Vec<usize> = (0..tree.len()).filter(|&n| lakes.is_top_lake(n)).collect();
                 assert_eq!(lakes.top_lakes(), all, "round {round}, after evaporation");
+                // What the walks read from a node's own line agrees with the tree: its parent's layer merged, its
+                // own layer wet.
+                for n in 0..tree.len() {
+                    assert_eq!(lakes.up_merged(n), tree.parent(n).is_some_and(|p| lakes.merged(p)), "node {n}");
+                    let wet = lakes.wet[n / 64] >> (n % 64) & 1 != 0;
+                    assert_eq!((wet, lakes.nodes[n].flags & WET != 0), (lakes.nodes[n].own > 0, wet), "node {n}");
+                }
                 for cell in 0..w * h {
                     let z = m.data()[cell];
                     assert!(lakes.maybe_wet(cell) || lakes.at_cell(cell, z).is_none(), "a flooded vertex is marked");
