@@ -119,11 +119,6 @@ pub struct Lakes {
     /// A bit a node, set while its own layer holds water (as its [`WET`] flag), so that evaporation visits the
     /// lakes and not every node of the tree, in node order (the nodes' lines read in sequence).
     wet: Vec<u64>,
-    /// Per node, the last [`Lakes::evaporate`] call that walked through it looking for its lake (by `walks`); and
-    /// a bit a node for the lakes that walk found.
-    walked: Vec<u32>,
-    walks: u32,
-    tops: Vec<u64>,
     /// Bumped whenever a full node stops being full: the overflow shortcuts found before are not taken (a node's
     /// `jump` counts only in the epoch it was found in; on wrapping, every shortcut is cleared).
     jump_epoch: u16,
@@ -231,9 +226,6 @@ impl Lakes {
             evaporated: 0,
             level_bound: f32::NEG_INFINITY,
             wet: vec![0; n.div_ceil(64)],
-            walked: vec![0; n],
-            tops: vec![0; n.div_ceil(64)],
-            walks: 0,
             jump_epoch: 0,
             maybe_wet,
             tree,
@@ -699,44 +691,9 @@ impl Lakes {
     }
 
     /// Every lake holding water (a merged node whose parent is not merged with it), by node, as of the last
-    /// refresh. Found up from the wet layers (a lake's water is in its nodes' own layers), each node walked once,
-    /// not by a pass over the tree: on a 4097² map under water, 329k lakes of 548k nodes, in a fraction of the time.
+    /// refresh (found up from the wet layers, not by a pass over the tree: [`Lakes::lake_tops`]).
     pub fn lakes(&self) -> Vec<Lake> {
-        let words = self.wet.len();
-        let (mut walked, mut found) = (vec![0u64; words], vec![0u64; words]);
-        let bit = |set: &[u64], n: usize| set[n / 64] >> (n % 64) & 1 != 0;
-        for (k, &word) in self.wet.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                let mut n = 64 * k + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                // As `top`, stopping where an earlier walk passed (it found the same lake).
-                let top = loop {
-                    if bit(&walked, n) {
-                        break None;
-                    }
-                    walked[n / 64] |= 1 << (n % 64);
-                    if !(self.full(n) && self.up_merged(n)) {
-                        break Some(n);
-                    }
-                    n = self.nodes[n].parent as usize;
-                };
-                if let Some(t) = top
-                    && self.is_top_lake(t)
-                {
-                    found[t / 64] |= 1 << (t % 64);
-                }
-            }
-        }
-        let mut out = Vec::new();
-        for (k, &word) in found.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                out.push(self.lake(64 * k + bits.trailing_zeros() as usize));
-                bits &= bits - 1;
-            }
-        }
-        out
+        self.lake_tops().into_iter().map(|t| self.lake(t)).collect()
     }
 
     /// Calls `f` with every vertex lake node `n` floods (as of the last refresh): its own cells below its level and
@@ -854,7 +811,7 @@ impl Lakes {
         if !(rate > 0.0 && dt > 0.0 && rate.is_finite() && dt.is_finite()) {
             return 0;
         }
-        let tops = self.top_lakes();
+        let tops = self.lake_tops();
         let mut removed = 0;
         let mut unfilled = false;
         for t in tops {
@@ -881,51 +838,44 @@ impl Lakes {
     }
 
     /// Every top lake holding water, in node order: the lake over each node whose own layer is wet (a lake's
-    /// water is in the own layers of its nodes), without visiting the dry rest of the tree. The walks up from the
-    /// wet nodes stop where an earlier one passed (it found the same lake), so each node is read once.
-    fn top_lakes(&mut self) -> Vec<usize> {
-        self.walks = self.walks.wrapping_add(1);
-        if self.walks == 0 {
-            self.walked.iter_mut().for_each(|w| *w = 0);
-            self.walks = 1;
-        }
-        for k in 0..self.wet.len() {
-            let mut bits = self.wet[k];
+    /// water is in the own layers of its nodes), without visiting the dry rest of the tree. The wet layers are
+    /// read in node order, and a walk up from one stops where an earlier walk passed (it found the same lake), so
+    /// each node is read once; a node's own line says whether the walk goes on to its parent.
+    fn lake_tops(&self) -> Vec<usize> {
+        let words = self.wet.len();
+        let (mut walked, mut found) = (vec![0u64; words], vec![0u64; words]);
+        for (k, &word) in self.wet.iter().enumerate() {
+            let mut bits = word;
             while bits != 0 {
-                let n = 64 * k + bits.trailing_zeros() as usize;
+                let mut n = 64 * k + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                if let Some(t) = self.walk_to_lake(n)
+                // As `top`, marking the way.
+                let top = loop {
+                    if walked[n / 64] >> (n % 64) & 1 != 0 {
+                        break None;
+                    }
+                    walked[n / 64] |= 1 << (n % 64);
+                    if !(self.full(n) && self.up_merged(n)) {
+                        break Some(n);
+                    }
+                    n = self.nodes[n].parent as usize;
+                };
+                if let Some(t) = top
                     && self.is_top_lake(t)
                 {
-                    self.tops[t / 64] |= 1 << (t % 64);
+                    found[t / 64] |= 1 << (t % 64);
                 }
             }
         }
-        // The lakes found, in node order (the bits cleared for the next call).
         let mut tops = Vec::new();
-        for (k, word) in self.tops.iter_mut().enumerate() {
-            let mut bits = std::mem::take(word);
+        for (k, &word) in found.iter().enumerate() {
+            let mut bits = word;
             while bits != 0 {
                 tops.push(64 * k + bits.trailing_zeros() as usize);
                 bits &= bits - 1;
             }
         }
         tops
-    }
-
-    /// The lake holding node `n`'s water, as [`Lakes::top`] finds it, marking the way for this call's walks
-    /// (`None` where an earlier walk of the call passed: it found the same lake).
-    fn walk_to_lake(&mut self, mut n: usize) -> Option<usize> {
-        loop {
-            if self.walked[n] == self.walks {
-                return None;
-            }
-            self.walked[n] = self.walks;
-            if !self.full(n) || !self.up_merged(n) {
-                return Some(n);
-            }
-            n = self.nodes[n].parent as usize;
-        }
     }
 
     /// Takes up to `k` quanta from merged node `n`'s water: its own layer first, then, when that is empty, from its
@@ -1100,11 +1050,11 @@ mod tests {
                 }
                 lakes.refresh();
                 let all: Vec<usize> = (0..tree.len()).filter(|&n| lakes.is_top_lake(n)).collect();
-                assert_eq!(lakes.top_lakes(), all, "round {round}");
+                assert_eq!(lakes.lake_tops(), all, "round {round}");
                 lakes.evaporate(0.002 * (1 + rng.next_u32() % 50) as f64, 1.0);
                 lakes.refresh();
                 let all: Vec<usize> = (0..tree.len()).filter(|&n| lakes.is_top_lake(n)).collect();
-                assert_eq!(lakes.top_lakes(), all, "round {round}, after evaporation");
+                assert_eq!(lakes.lake_tops(), all, "round {round}, after evaporation");
                 let listed: Vec<usize> = lakes.lakes().iter().map(|l| l.node).collect();
                 let scanned = (0..tree.len()).filter(|&n| lakes.merged(n) && lakes.top(n) == n && lakes.water(n) > 0);
                 assert_eq!(listed, scanned.collect::<Vec<_>>(), "round {round}: the lakes, as a scan of the tree");
