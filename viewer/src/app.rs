@@ -120,7 +120,12 @@ struct Running {
     worker: Option<(Worker, u32)>,
     /// Input held back to the next frame.
     pacer: InputPacer<WindowEvent>,
+    /// When the panel's lake figures were last counted.
+    lakes_counted: Option<Instant>,
 }
+
+/// How often the panel counts the lakes again (a count reads every wet layer of the lake tree).
+const LAKES_EVERY: std::time::Duration = std::time::Duration::from_millis(250);
 
 /// How far (pixels) the cursor may move between press and release for a click rather than a drag.
 const CLICK_SLOP: f32 = 4.0;
@@ -198,6 +203,7 @@ impl Running {
             press: None,
             click: None,
             worker: None,
+            lakes_counted: None,
             pacer: InputPacer::default(),
         })
     }
@@ -387,7 +393,14 @@ impl Running {
         self.status.triangles = self.renderer.stats.triangles;
         self.status.draw_calls = self.renderer.stats.draw_calls;
         if let Shown::Demo(d) = &self.scene {
-            self.status.water = d.water_status();
+            // The lakes are counted again at most every LAKES_EVERY (the rest of the figures every frame).
+            let now = Instant::now();
+            let stale = self.lakes_counted.is_none_or(|t| now.duration_since(t) >= LAKES_EVERY);
+            let kept = if stale { None } else { self.status.water.as_ref().and_then(|w| w.lakes) };
+            self.status.water = d.water_status_reusing(kept);
+            if stale {
+                self.lakes_counted = Some(now);
+            }
         }
         self.status.recording = self.recorder.as_ref().map(|r| r.target().display().to_string());
         let surface_texture = match self.surface.get_current_texture() {

@@ -660,6 +660,13 @@ impl DemoScene {
 
     /// The water's live figures, when it rains.
     pub fn water_status(&self) -> Option<crate::panel::WaterStatus> {
+        self.water_status_reusing(None)
+    }
+
+    /// [`DemoScene::water_status`], with the lakes' figures `lakes` (counted earlier) taken as they are where lakes
+    /// are on: counting the lakes reads every wet layer of the tree (tens of milliseconds on a 4097² map under
+    /// water), too much to redo every frame.
+    pub fn water_status_reusing(&self, lakes: Option<(usize, usize, f32, f64)>) -> Option<crate::panel::WaterStatus> {
         let w = self.water.as_ref()?;
         let run = w.run.borrow();
         let sim = &run.sim;
@@ -671,10 +678,12 @@ impl DemoScene {
             live: sim.live(),
             pits: (sim.pits().len(), sim.pits().quanta.iter().filter(|q| **q > 0).count()),
             lakes: sim.lakes().map(|l| {
-                let all = l.lakes();
-                let highest = all.iter().map(|k| k.level).fold(f32::NAN, f32::max);
-                let largest = all.iter().map(|k| k.area).fold(0.0, f64::max);
-                (all.len(), all.iter().filter(|k| k.full).count(), highest, largest)
+                lakes.unwrap_or_else(|| {
+                    let all = l.lakes();
+                    let highest = all.iter().map(|k| k.level).fold(f32::NAN, f32::max);
+                    let largest = all.iter().map(|k| k.area).fold(0.0, f64::max);
+                    (all.len(), all.iter().filter(|k| k.full).count(), highest, largest)
+                })
             }),
             dropped_steps: run.dropped_steps,
             error: run.last_error.clone(),
@@ -1217,6 +1226,12 @@ mod tests {
         }
         let run = s.water_status().unwrap();
         assert!((run.time - 7.0).abs() < 0.02 + 1e-9, "a second of the clock is a second of rain: {}", run.time);
+        // Lake figures counted earlier are taken as they are (the window counts them a few times a second); the
+        // rest is this frame's.
+        let counted = run.lakes.expect("lakes on");
+        let kept = s.water_status_reusing(Some((7, 1, 2.5, 9.0))).unwrap();
+        assert_eq!((kept.lakes, kept.balance, kept.time), (Some((7, 1, 2.5, 9.0)), run.balance, run.time));
+        assert_eq!(s.water_status_reusing(None).unwrap().lakes, Some(counted), "counted again");
         let g = s.water.as_ref().unwrap().geometry;
         assert_eq!(s.universe.geometry(g).unwrap().valid_count(), run.live);
         // Physics change in place; pause stops it; a reset clears it.
