@@ -337,9 +337,13 @@ impl Running {
                     }
                     self.worker = Some((Worker::start(scene.job(&self.params)), self.frames));
                 }
-            } else if let Err(e) = scene.apply(&self.params.clone()) {
-                self.status.message = format!("cannot apply: {e}");
-                self.params = scene.params.clone();
+            } else {
+                if let Err(e) = scene.apply(&self.params.clone()) {
+                    self.status.message = format!("cannot apply: {e}");
+                    self.params = scene.params.clone();
+                }
+                // The water may have changed (a reset, lakes on or off): its lakes are counted again.
+                self.lakes_counted = None;
             }
         }
         self.status.work = None;
@@ -350,6 +354,7 @@ impl Running {
                 let (seconds, meanwhile) = (worker.elapsed(), self.frames - *started);
                 self.worker = None;
                 self.status.work = None;
+                self.lakes_counted = None;
                 match result.map_err(|e| e as Box<dyn std::error::Error>).and_then(|p| scene.install(p)) {
                     Ok(()) => println!(
                         "viewer: made the {}×{} terrain in {seconds:.2} s off the frame loop ({meanwhile} frames drawn \

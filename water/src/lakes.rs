@@ -471,12 +471,8 @@ impl Lakes {
 
     /// The lake node holding pit or node `n`'s water: up while the layer above is merged.
     pub fn top(&self, mut n: usize) -> usize {
-        while self.full(n) {
-            let p = self.nodes[n].parent;
-            if p == NIL || !self.merged(p as usize) {
-                break;
-            }
-            n = p as usize;
+        while self.full(n) && self.up_merged(n) {
+            n = self.nodes[n].parent as usize;
         }
         n
     }
@@ -844,38 +840,25 @@ impl Lakes {
     fn lake_tops(&self) -> Vec<usize> {
         let words = self.wet.len();
         let (mut walked, mut found) = (vec![0u64; words], vec![0u64; words]);
-        for (k, &word) in self.wet.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                let mut n = 64 * k + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                // As `top`, marking the way.
-                let top = loop {
-                    if walked[n / 64] >> (n % 64) & 1 != 0 {
-                        break None;
-                    }
-                    walked[n / 64] |= 1 << (n % 64);
-                    if !(self.full(n) && self.up_merged(n)) {
-                        break Some(n);
-                    }
-                    n = self.nodes[n].parent as usize;
-                };
-                if let Some(t) = top
-                    && self.is_top_lake(t)
-                {
-                    found[t / 64] |= 1 << (t % 64);
+        for mut n in set_bits(&self.wet) {
+            // As `top`, marking the way.
+            let top = loop {
+                if walked[n / 64] >> (n % 64) & 1 != 0 {
+                    break None;
                 }
+                walked[n / 64] |= 1 << (n % 64);
+                if !(self.full(n) && self.up_merged(n)) {
+                    break Some(n);
+                }
+                n = self.nodes[n].parent as usize;
+            };
+            if let Some(t) = top
+                && self.is_top_lake(t)
+            {
+                found[t / 64] |= 1 << (t % 64);
             }
         }
-        let mut tops = Vec::new();
-        for (k, &word) in found.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                tops.push(64 * k + bits.trailing_zeros() as usize);
-                bits &= bits - 1;
-            }
-        }
-        tops
+        set_bits(&found).collect()
     }
 
     /// Takes up to `k` quanta from merged node `n`'s water: its own layer first, then, when that is empty, from its
@@ -927,6 +910,20 @@ impl Lakes {
     pub fn clear(&mut self) {
         *self = Lakes::new(self.tree.clone(), self.quantum);
     }
+}
+
+/// The indices of the set bits of a bitset (bit `i % 64` of word `i / 64`), rising.
+fn set_bits(words: &[u64]) -> impl Iterator<Item = usize> + '_ {
+    words.iter().enumerate().flat_map(|(k, &word)| {
+        let mut bits = word;
+        std::iter::from_fn(move || {
+            (bits != 0).then(|| {
+                let i = 64 * k + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                i
+            })
+        })
+    })
 }
 
 #[cfg(test)]
