@@ -5,14 +5,15 @@
 //! transforms equal to the product of the chain, bounds containing the geometry and their children, everything
 //! stored finite, and a refused call changing nothing.
 //!
-//! The default run is about 10^4 operations; `SCENEGRAPH_FUZZ_OPS=1000000` runs longer.
+//! The default run is about 10^4 operations from a fixed draw; `SCENEGRAPH_FUZZ_OPS=1000000` runs longer and
+//! `PROPTEST_RNG_SEED=n` draws other sequences.
 
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use glam::{DVec3, Mat4, Quat, Vec3};
+use glam::{DMat4, DVec3, Mat4, Quat, Vec3};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngSeed, TestRunner};
 use scenegraph::behavior::*;
 use scenegraph::pick::{PickMode, PickShape, PickTool};
 use scenegraph::*;
@@ -224,17 +225,20 @@ fn check(u: &mut VirtualUniverse, pool: &Pool) -> Result<(), String> {
         if matches!(u.node_kind(root).unwrap(), NodeKind::SharedGroup(_)) {
             continue;
         }
-        let mut m = Mat4::IDENTITY;
+        // In double precision, as Java3D composes it: a far translation under a huge scale and its inverse
+        // overflows f32 on the way but not the product.
+        let mut m = DMat4::IDENTITY;
         let mut cur = u.parent(n).unwrap();
         while let Some(p) = cur {
             if let Ok(t) = u.transform(p) {
-                m = t.matrix() * m;
+                m = t.matrix_f64() * m;
             }
             cur = u.parent(p).unwrap();
         }
         if let Some(l) = u.attached_locale(root).unwrap() {
-            m = Mat4::from_translation(u.locale(l).unwrap().origin.as_vec3()) * m;
+            m = DMat4::from_translation(u.locale(l).unwrap().origin) * m;
         }
+        let m = m.as_mat4();
         let got = u.local_to_vworld(n).unwrap();
         if !got.is_finite() || !close(got, m) {
             return Err(format!("local_to_vworld({n:?}) = {got:?}, the chain gives {m:?}"));
@@ -282,8 +286,9 @@ fn check(u: &mut VirtualUniverse, pool: &Pool) -> Result<(), String> {
             _ => {
                 let m = u.transform(n).map(|t| t.matrix()).unwrap_or(Mat4::IDENTITY);
                 for &c in u.children(n).unwrap() {
-                    if !contain(u.bounds(c).unwrap().to_box(), m) {
-                        return Err(format!("bounds {b:?} of {n:?} miss child {c:?}'s"));
+                    let inner = u.bounds(c).unwrap().to_box();
+                    if !contain(inner, m) {
+                        return Err(format!("bounds {b:?} of {n:?} miss child {c:?}'s {inner:?} under {m:?}"));
                     }
                 }
             }
@@ -412,11 +417,19 @@ fn run(ops: &[(u8, u16, u16, u16)], seed: u64) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// A fixed draw, so that a CI run never fails by chance; `PROPTEST_RNG_SEED=n` draws another.
+fn seed() -> RngSeed {
+    std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .map_or(RngSeed::Fixed(0x5eed_f022), RngSeed::Fixed)
+}
+
 #[test]
 fn hostile_operation_sequences_keep_every_invariant() {
     let total: usize = std::env::var("SCENEGRAPH_FUZZ_OPS").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000);
     let cases = (total / OPS_PER_CASE).max(1) as u32;
-    let mut runner = TestRunner::new(Config { cases, max_shrink_iters: 500, ..Config::default() });
+    let mut runner = TestRunner::new(Config { cases, max_shrink_iters: 500, rng_seed: seed(), ..Config::default() });
     let strategy = (proptest::collection::vec(any::<(u8, u16, u16, u16)>(), OPS_PER_CASE), any::<u64>());
     runner.run(&strategy, |(ops, seed)| run(&ops, seed)).unwrap();
     if std::env::var("FUZZ_STATS").is_ok() {

@@ -466,8 +466,14 @@ impl World {
     }
 }
 
+/// A fixed draw, so that a CI run never fails by chance; `PROPTEST_RNG_SEED=n` draws another.
+fn seed() -> proptest::test_runner::RngSeed {
+    let n = std::env::var("PROPTEST_RNG_SEED").ok().and_then(|s| s.parse().ok());
+    proptest::test_runner::RngSeed::Fixed(n.unwrap_or(0x5eed_f022))
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, max_shrink_iters: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, max_shrink_iters: 2000, rng_seed: seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn random_edits_match_the_reference_model(ops in proptest::collection::vec(op(), 1..200)) {

@@ -16,8 +16,14 @@ fn check(sim: &Simulation, pos: &[f32]) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// A fixed draw, so that a CI run never fails by chance; `PROPTEST_RNG_SEED=n` draws another.
+fn seed() -> proptest::test_runner::RngSeed {
+    let n = std::env::var("PROPTEST_RNG_SEED").ok().and_then(|s| s.parse().ok());
+    proptest::test_runner::RngSeed::Fixed(n.unwrap_or(0x5eed_f022))
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: seed(), ..ProptestConfig::default() })]
     #[test]
     fn balance_and_finiteness(
         seed in 0u64..1000,

@@ -14,6 +14,30 @@ fn saturate(p: glam::DVec3) -> Vec3 {
     p.clamp(glam::DVec3::splat(-f32::MAX as f64), glam::DVec3::splat(f32::MAX as f64)).as_vec3()
 }
 
+/// Four f64 terms summed with Neumaier's compensation: the sum and what rounding left out of it.
+fn sum2(terms: [f64; 4]) -> (f64, f64) {
+    let (mut sum, mut lost) = (0.0f64, 0.0f64);
+    for t in terms {
+        let next = sum + t;
+        lost += if sum.abs() >= t.abs() { (sum - next) + t } else { (t - next) + sum };
+        sum = next;
+    }
+    (sum, lost)
+}
+
+/// The largest f32 at most `sum + lost` (from [`sum2`]), saturated to the finite range.
+fn round_down((sum, lost): (f64, f64)) -> f32 {
+    let f = (sum + lost).clamp(-f32::MAX as f64, f32::MAX as f64) as f32;
+    // f − sum is exact (Sterbenz) for any f near the sum; beyond the range the clamp already rounded down.
+    if (f as f64 - sum) > lost && f > -f32::MAX { f.next_down() } else { f }
+}
+
+/// The smallest f32 at least `sum + lost`, saturated to the finite range.
+fn round_up((sum, lost): (f64, f64)) -> f32 {
+    let f = (sum + lost).clamp(-f32::MAX as f64, f32::MAX as f64) as f32;
+    if (f as f64 - sum) < lost && f < f32::MAX { f.next_up() } else { f }
+}
+
 /// An axis-aligned box. It is empty when `lower > upper` on some axis.
 ///
 /// ```
@@ -133,24 +157,24 @@ impl BoundingBox {
         if self.is_empty() {
             return *self;
         }
-        // Arvo's method: each output axis takes the min/max contribution of every input axis.
-        let c = m.transform_point3(self.center());
-        let e = (self.upper - self.lower) * 0.5;
-        let abs = glam::Mat3::from_cols(m.x_axis.xyz().abs(), m.y_axis.xyz().abs(), m.z_axis.xyz().abs());
-        let r = abs * e;
-        let b = BoundingBox { lower: c - r, upper: c + r };
-        if b.lower.is_finite() && b.upper.is_finite() {
-            return b;
-        }
-        // Near the f32 range (a box spanning ±3e38 under a rotation gives inf − inf): the same in f64, saturated to
-        // ±f32::MAX, so bounds stay finite and still hold every finite point of the image.
+        // Arvo's method, per output axis the smallest and largest contribution of every input axis, summed in f64
+        // (each product of two f32 is exact there) and rounded outward to f32: the box holds the exact image of
+        // every corner, even where the box is huge beside the translation.
         let m = m.as_dmat4();
         let (lo, hi) = (self.lower.as_dvec3(), self.upper.as_dvec3());
-        let c = m.transform_point3((lo + hi) * 0.5);
-        let e = (hi - lo) * 0.5;
-        let abs = glam::DMat3::from_cols(m.x_axis.xyz().abs(), m.y_axis.xyz().abs(), m.z_axis.xyz().abs());
-        let r = abs * e;
-        BoundingBox { lower: saturate(c - r), upper: saturate(c + r) }
+        let cols = [m.x_axis.xyz(), m.y_axis.xyz(), m.z_axis.xyz()];
+        let mut lower = Vec3::ZERO;
+        let mut upper = Vec3::ZERO;
+        for i in 0..3 {
+            let (mut small, mut large) = ([m.w_axis[i]; 4], [m.w_axis[i]; 4]);
+            for (j, col) in cols.iter().enumerate() {
+                let (a, b) = (col[i] * lo[j], col[i] * hi[j]);
+                (small[j + 1], large[j + 1]) = (a.min(b), a.max(b));
+            }
+            lower[i] = round_down(sum2(small));
+            upper[i] = round_up(sum2(large));
+        }
+        BoundingBox { lower, upper }
     }
 
     /// The overlap of two boxes (empty when they do not meet).
@@ -247,16 +271,14 @@ impl BoundingSphere {
         if self.is_empty() {
             return *self;
         }
-        let s = m.x_axis.xyz().length().max(m.y_axis.xyz().length()).max(m.z_axis.xyz().length());
-        let (center, radius) = (m.transform_point3(self.center), self.radius * s);
-        if center.is_finite() && radius.is_finite() {
-            return BoundingSphere { center, radius };
-        }
-        // Saturated as boxes are: computed in f64, clamped to the f32 range.
+        // In f64, the centre rounded to f32 and the radius grown by that rounding, rounded up: the sphere holds the
+        // exact image of the one it moves.
         let m = m.as_dmat4();
-        let center = saturate(m.transform_point3(self.center.as_dvec3()));
+        let exact = m.transform_point3(self.center.as_dvec3());
+        let center = saturate(exact);
         let s = m.x_axis.xyz().length().max(m.y_axis.xyz().length()).max(m.z_axis.xyz().length());
-        BoundingSphere { center, radius: (self.radius as f64 * s).min(f32::MAX as f64) as f32 }
+        let radius = self.radius as f64 * s + (exact - center.as_dvec3()).length();
+        BoundingSphere { center, radius: round_up((radius * (1.0 + 4.0 * f64::EPSILON), 0.0)) }
     }
 
     /// The distance from `p` to the sphere (0 inside).
@@ -576,6 +598,28 @@ mod tests {
         assert!(tb.intersects(&near_box));
         assert!(BoundingPolytope::new(vec![Vec4::X; 3]).is_err());
         assert!(BoundingPolytope::new(vec![Vec4::ZERO; 4]).is_err());
+    }
+
+    #[test]
+    fn a_huge_box_moved_a_little_still_holds_its_corners() {
+        // Centre and half-extent in f32 put the lower x at 0: the translation is below an ulp of 5e19.
+        let b = BoundingBox::new(Vec3::ZERO, Vec3::splat(1e20)).unwrap();
+        let m = Mat4::from_translation(Vec3::new(-41709.0, 1.0, 2.0));
+        let tb = b.transformed(&m);
+        assert!(tb.lower.x <= -41709.0 && tb.lower.y <= 1.0 && tb.lower.z <= 2.0, "{tb:?}");
+        let r = Mat4::from_rotation_z(0.3) * m;
+        let tb = b.transformed(&r);
+        for c in b.corners() {
+            let p = r.as_dmat4().transform_point3(c.as_dvec3());
+            assert!(tb.lower.as_dvec3().cmple(p).all() && p.cmple(tb.upper.as_dvec3()).all(), "{p:?} {tb:?}");
+        }
+        // Exact where f32 is exact: a unit box moved by one stays on the integers.
+        let tb = unit_box().transformed(&Mat4::from_translation(Vec3::ONE));
+        assert_eq!((tb.lower, tb.upper), (unit_box().lower + 1.0, unit_box().upper + 1.0));
+        let s =
+            BoundingSphere::new(Vec3::splat(1e10), 1.0).unwrap().transformed(&Mat4::from_translation(Vec3::X * 0.3));
+        let exact = glam::DVec3::splat(1e10) + glam::DVec3::X * 0.3f32 as f64;
+        assert!(exact.distance(s.center.as_dvec3()) + 1.0 <= s.radius as f64, "{s:?}");
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Exact primitive tests: the watertight ray–triangle test with one tie rule, closest points, and the separating
 //! axis tests used by bounds picks and collision.
 
-use glam::{Vec3, Vec3A, Vec3Swizzles};
+use glam::{DVec3, Vec3, Vec3A, Vec3Swizzles};
 
 /// A ray prepared for the watertight test of Woop, Benthin and Wald (JCGT 2013): the axes are permuted so that the
 /// direction's largest component is z, and a shear maps the ray onto the z axis.
@@ -103,21 +103,25 @@ impl WatertightRay {
 /// Closest points between segments `p0 + s·d0` and `p1 + t·d1`, with `s`, `t` in `[0, s_max]`, `[0, t_max]`
 /// (infinite maxima give rays). Returns `(s, t)`.
 pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, d1: Vec3, t_max: f32) -> (f32, f32) {
+    // In f64: products of dot products of far coordinates overflow f32 (and give NaN) long before f64.
+    let (p0, d0, p1, d1) = (p0.as_dvec3(), d0.as_dvec3(), p1.as_dvec3(), d1.as_dvec3());
+    let (s_max, t_max) = (s_max as f64, t_max as f64);
+    let tiny = f32::EPSILON as f64;
     let r = p0 - p1;
     let a = d0.dot(d0);
     let e = d1.dot(d1);
     let f = d1.dot(r);
-    let clamp_t = |t: f32| t.clamp(0.0, t_max);
-    let clamp_s = |s: f32| s.clamp(0.0, s_max);
-    if a <= f32::EPSILON && e <= f32::EPSILON {
+    let clamp_t = |t: f64| t.clamp(0.0, t_max);
+    let clamp_s = |s: f64| s.clamp(0.0, s_max);
+    if a <= tiny && e <= tiny {
         return (0.0, 0.0);
     }
-    if a <= f32::EPSILON {
-        return (0.0, clamp_t(f / e));
+    if a <= tiny {
+        return (0.0, clamp_t(f / e) as f32);
     }
     let c = d0.dot(r);
-    if e <= f32::EPSILON {
-        return (clamp_s(-c / a), 0.0);
+    if e <= tiny {
+        return (clamp_s(-c / a) as f32, 0.0);
     }
     let b = d0.dot(d1);
     let denom = a * e - b * b;
@@ -130,11 +134,17 @@ pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, 
         t = t_max;
         s = clamp_s((b * t_max - c) / a);
     }
-    (s, t)
+    (s as f32, t as f32)
 }
 
 /// The point of triangle `abc` closest to `p`, with its barycentric weights (Ericson, Real-Time Collision Detection).
+/// Computed in f64, so that triangles spanning the f32 range give a finite point on them.
 pub(crate) fn closest_point_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> (Vec3, [f32; 3]) {
+    let (q, w) = closest_point_triangle_f64(p.as_dvec3(), a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+    (q.as_vec3(), w.map(|w| w as f32))
+}
+
+fn closest_point_triangle_f64(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, [f64; 3]) {
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
@@ -307,6 +317,23 @@ pub(crate) fn segment_box(p: Vec3, d: Vec3, s_max: f32, lo: Vec3, hi: Vec3) -> O
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closest_points_on_triangles_spanning_the_f32_range_are_finite() {
+        let (a, b, c) = (Vec3::splat(-3e38), Vec3::splat(3e38), Vec3::new(3e38, -3e38, 0.0));
+        let (q, w) = closest_point_triangle(Vec3::ZERO, a, b, c);
+        assert!(q.is_finite() && w.iter().all(|w| w.is_finite()), "{q:?} {w:?}");
+        assert!(q.length() < 1e34, "the origin lies on the edge ab: {q:?}");
+        let (s, t) = closest_segment_segment(
+            Vec3::splat(-3e38),
+            Vec3::splat(6e37),
+            10.0,
+            Vec3::new(3e38, -3e38, 0.0),
+            Vec3::new(-6e37, 6e37, 0.0),
+            10.0,
+        );
+        assert!(s.is_finite() && t.is_finite() && (s - 5.0).abs() < 1e-3 && (t - 5.0).abs() < 1e-3, "{s} {t}");
+    }
 
     #[test]
     fn watertight_hits_inside_and_misses_outside() {

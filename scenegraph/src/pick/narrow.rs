@@ -212,7 +212,7 @@ pub(crate) fn narrow_phase(
                 let tri = [rel(v[0]), rel(v[1]), rel(v[2])];
                 if volume_meets_triangle(&vol, tri) {
                     let (p, w) = closest_point_triangle(center, tri[0], tri[1], tri[2]);
-                    push(prim, w.to_vec(), at(p), (p - center).length() as f64);
+                    push(prim, w.to_vec(), at(p), p.as_dvec3().distance(center.as_dvec3()));
                 }
             }
             PrimitiveClass::Lines => {
@@ -221,13 +221,13 @@ pub(crate) fn narrow_phase(
                     let (_, t_closest) = closest_segment_segment(center, Vec3::ZERO, 0.0, a, b - a, 1.0);
                     let t = if vol.contains_point(a + (b - a) * t_closest) { t_closest } else { t };
                     let p = a + (b - a) * t;
-                    push(prim, vec![1.0 - t, t], at(p), (p - center).length() as f64);
+                    push(prim, vec![1.0 - t, t], at(p), p.as_dvec3().distance(center.as_dvec3()));
                 }
             }
             PrimitiveClass::Points => {
                 let p = rel(v[0]);
                 if vol.contains_point(p) {
-                    push(prim, vec![1.0], at(p), (p - center).length() as f64);
+                    push(prim, vec![1.0], at(p), p.as_dvec3().distance(center.as_dvec3()));
                 }
             }
         }
