@@ -378,9 +378,13 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
             strict = false;
             let mut tool = PickTool::new(pick_shape(b));
             tool.set_mode(if c % 2 == 0 { PickMode::Bounds } else { PickMode::Geometry });
+            let shape = pick_shape(b);
             let picked = tool.pick_all(u);
             if let Ok(hits) = &picked {
                 assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f64::is_finite)), "{hits:?}");
+                if let PickShape::Ray { origin, direction } = shape {
+                    hits_lie_on_the_ray(u, hits, origin, direction);
+                }
             }
             let t = u.time_ms().saturating_add([1, 1000, i64::MAX / 4][c as usize % 3]);
             let _ = u.tick(t, &[]);
@@ -388,6 +392,30 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
         }
     };
     (ok, strict)
+}
+
+/// Every geometry hit of a ray lies on the ray at its distance, and its weights give that point on its primitive.
+fn hits_lie_on_the_ray(u: &VirtualUniverse, hits: &[scenegraph::pick::PickInfo], origin: DVec3, direction: DVec3) {
+    let dir = direction.normalize();
+    for h in hits {
+        let Some(world) = h.local_to_vworld else { continue };
+        for i in &h.intersections {
+            let Some(g) = i.geometry else { continue };
+            let Ok(geometry) = u.geometry(g) else { continue };
+            let d = geometry.data();
+            let mut on = DVec3::ZERO;
+            let mut size = origin.abs().max_element();
+            for (&v, &w) in i.vertex_indices.iter().zip(&i.weights) {
+                let p = world.transform_point3(d.coordinate(v as usize).as_dvec3());
+                on += p * w as f64;
+                size = size.max(p.abs().max_element());
+            }
+            let tol = 1e-4 * (1.0 + size);
+            let along = origin + dir * i.distance;
+            assert!(i.point.distance(along) <= tol, "hit {i:?} is not on the ray at its distance ({along:?})");
+            assert!(i.point.distance(on) <= tol, "hit {i:?}: its weights give {on:?}");
+        }
+    }
 }
 
 fn run(ops: &[(u8, u16, u16, u16)], seed: u64) -> Result<(), TestCaseError> {
@@ -400,6 +428,26 @@ fn run(ops: &[(u8, u16, u16, u16)], seed: u64) -> Result<(), TestCaseError> {
     u.add_child(vp_root, vp).unwrap();
     u.add_branch_graph(u.default_locale(), vp_root).unwrap();
     pool.borrow_mut().foreign = (0..4).map(|_| other.new_group()).collect();
+    // A live scene the picks meet from the start (each geometry kind under a writable TransformGroup), which the
+    // operations then move, detach and delete.
+    let scene = u.new_branch_group();
+    let tg = u.new_transform_group(Transform3D::IDENTITY);
+    for n in [scene, tg] {
+        for c in [Capability::AllowChildrenWrite, Capability::AllowChildrenExtend, Capability::AllowDetach] {
+            u.set_capability(n, c).unwrap();
+        }
+    }
+    u.set_capability(tg, Capability::AllowTransformWrite).unwrap();
+    u.add_child(scene, tg).unwrap();
+    for k in 0..4 {
+        let g = u.add_geometry(geometry(k));
+        let shape = u.new_shape(&[g], None).unwrap();
+        u.add_child(tg, shape).unwrap();
+        pool.borrow_mut().geometries.push(g);
+        pool.borrow_mut().nodes.push(shape);
+    }
+    u.add_branch_graph(u.default_locale(), scene).unwrap();
+    pool.borrow_mut().nodes.extend([scene, tg]);
     for (k, &op) in ops.iter().enumerate() {
         let before = fingerprint(&u, &pool.borrow());
         let (ok, strict) = apply(&mut u, &pool, op);

@@ -363,15 +363,19 @@ impl BoundingPolytope {
             // A singular transform flattens the polytope: its image lies inside the image of its box.
             return Self::from_box(&self.to_box().transformed(m));
         };
-        let it = m.inverse().transpose();
-        let planes = self
+        // In f64: the inverse of a large scale times a far plane offset stays finite there.
+        let it = m.as_dmat4().inverse().transpose();
+        let planes: Vec<Vec4> = self
             .planes
             .iter()
             .map(|p| {
-                let q = it * *p;
-                q / q.xyz().length()
+                let q = it * p.as_dvec4();
+                (q / q.xyz().length()).as_vec4()
             })
             .collect();
+        if planes.iter().any(|p| !p.is_finite()) {
+            return Self::from_box(&self.to_box().transformed(m));
+        }
         Self::from_normalized(planes)
     }
 

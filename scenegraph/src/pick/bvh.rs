@@ -276,10 +276,19 @@ impl PrimitiveBvh {
         }
         let mut t = Duration::ZERO;
         let params = BvhBuildParams { max_prims_per_leaf: 4, ..BvhBuildParams::fast_build() };
-        let mut bvh = if kept.len() == boxes.len() {
+        // The builder's centres and Morton scale overflow f32 for boxes beyond a quarter of f32::MAX (and then index
+        // out of bounds): such trees are built on the boxes scaled by 2⁻⁸, which orders them the same, and refitted.
+        let far = kept
+            .iter()
+            .any(|&i| boxes[i as usize].min.abs().max(boxes[i as usize].max.abs()).max_element() > f32::MAX / 4.0);
+        let mut bvh = if kept.len() == boxes.len() && !far {
             build_bvh2(boxes, params, &mut t)
         } else {
-            let subset: Vec<Aabb> = kept.iter().map(|&i| boxes[i as usize]).collect();
+            let shrink = if far { 1.0 / 256.0 } else { 1.0 };
+            let subset: Vec<Aabb> = kept
+                .iter()
+                .map(|&i| Aabb::new(boxes[i as usize].min * shrink, boxes[i as usize].max * shrink))
+                .collect();
             let mut bvh = build_bvh2(&subset, params, &mut t);
             // Slots name primitives by their index among all the boxes.
             for p in &mut bvh.primitive_indices {
@@ -298,7 +307,11 @@ impl PrimitiveBvh {
             }
         }
         let mut me = Self { bvh, wide: Vec::new(), wide_depth: 0, lane_of: Vec::new(), lanes: Vec::new(), leaf_of };
-        me.fold();
+        if far {
+            me.refit(boxes);
+        } else {
+            me.fold();
+        }
         me
     }
 
@@ -694,6 +707,47 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn boxes_near_the_f32_range_build_and_are_all_found() {
+        // Without scaling, obvhs's PLOC indexes out of bounds on these (centres and extent overflow).
+        let mut boxes = vec![
+            Aabb::new(Vec3A::splat(-1.0), Vec3A::splat(1.0)),
+            Aabb::new(Vec3A::splat(-f32::MAX), Vec3A::splat(f32::MAX)),
+            Aabb::new(Vec3A::splat(-3e38), Vec3A::splat(3e38)),
+            Aabb::new(Vec3A::new(3e38, -3e38, 0.0), Vec3A::splat(3.4e38)),
+            Aabb::new(Vec3A::splat(-f32::MAX), Vec3A::splat(-3e38)),
+        ];
+        boxes.extend((0..40).map(|k| Aabb::new(Vec3A::splat(k as f32), Vec3A::splat(k as f32 + 0.5))));
+        for n in 1..6 {
+            assert_eq!(PrimitiveBvh::build(&boxes[..n]).collect(|_, _| true).len(), n);
+            // The same flattened onto x = 0 (under a zero scale).
+            let flat: Vec<Aabb> = boxes[..n]
+                .iter()
+                .map(|b| Aabb::new(b.min * Vec3A::new(0.0, 1.0, 1.0), b.max * Vec3A::new(0.0, 1.0, 1.0)))
+                .collect();
+            assert_eq!(PrimitiveBvh::build(&flat).collect(|_, _| true).len(), n);
+        }
+        let bvh = PrimitiveBvh::build(&boxes);
+        let mut all = bvh.collect(|_, _| true);
+        all.sort_unstable();
+        assert_eq!(all, (0..boxes.len()).collect::<Vec<_>>());
+        let near = |q: Vec3A| {
+            let mut hit = bvh.collect(|lo, hi| lo.cmple(q.into()).all() && Vec3::from(q).cmple(hi).all());
+            hit.sort_unstable();
+            hit
+        };
+        // Candidates: every box holding the point among them (a leaf may bring its neighbours).
+        for q in [Vec3A::splat(10.25), Vec3A::splat(3.2e38), Vec3A::splat(-3.2e38)] {
+            let found = near(q);
+            for (i, b) in boxes.iter().enumerate() {
+                if b.min.cmple(q).all() && q.cmple(b.max).all() {
+                    assert!(found.contains(&i), "{q:?}: box {i} not among {found:?}");
+                }
+            }
+        }
+        assert!(near(Vec3A::splat(3.2e38)).contains(&3) && !near(Vec3A::splat(3.2e38)).contains(&20));
     }
 
     #[test]

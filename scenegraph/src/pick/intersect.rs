@@ -220,29 +220,37 @@ pub(crate) fn closest_segment_triangle(p: Vec3, d: Vec3, s_max: f32, tri: [Vec3;
     (best.1, best.2, best.3)
 }
 
-fn project_interval(axis: Vec3, pts: &[Vec3]) -> (f32, f32) {
-    pts.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+/// The interval of `pts` projected on `axis`, and a bound of the rounding of those projections.
+fn project_interval(axis: DVec3, pts: &[DVec3]) -> (f64, f64, f64) {
+    let abs = axis.abs();
+    pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(lo, hi, err), p| {
         let d = axis.dot(*p);
-        (lo.min(d), hi.max(d))
+        (lo.min(d), hi.max(d), err.max(abs.dot(p.abs())))
     })
 }
 
-fn separated_on(axis: Vec3, a: &[Vec3], b: &[Vec3]) -> bool {
-    if axis.length_squared() <= 1e-20 {
+/// Whether the projections of `a` and `b` on `axis` are apart by more than their rounding: any non-zero axis may
+/// separate, however short (only parallel edges give a zero one), and within rounding the sets count as touching,
+/// so a test across scales (a 1e38 triangle, a 1 m box) errs towards a hit, never a miss.
+fn separated_on(axis: DVec3, a: &[DVec3], b: &[DVec3]) -> bool {
+    if axis == DVec3::ZERO {
         return false;
     }
-    let (a0, a1) = project_interval(axis, a);
-    let (b0, b1) = project_interval(axis, b);
-    a1 < b0 || b1 < a0
+    let (a0, a1, ea) = project_interval(axis, a);
+    let (b0, b1, eb) = project_interval(axis, b);
+    let slack = (ea + eb) * (4.0 * f64::EPSILON);
+    a1 + slack < b0 || b1 + slack < a0
 }
 
 /// Whether two triangles share a point (separating axis test over both normals and the nine edge cross products).
+/// In f64: edges of f32 triangles are exact there, and coordinates across the f32 range do not overflow.
 pub(crate) fn triangles_intersect(t0: [Vec3; 3], t1: [Vec3; 3]) -> bool {
+    let (t0, t1) = (t0.map(Vec3::as_dvec3), t1.map(Vec3::as_dvec3));
     let e0 = [t0[1] - t0[0], t0[2] - t0[1], t0[0] - t0[2]];
     let e1 = [t1[1] - t1[0], t1[2] - t1[1], t1[0] - t1[2]];
     let n0 = e0[0].cross(e0[1]);
     let n1 = e1[0].cross(e1[1]);
-    if n0.length_squared() == 0.0 || n1.length_squared() == 0.0 {
+    if n0 == DVec3::ZERO || n1 == DVec3::ZERO {
         return false;
     }
     if separated_on(n0, &t0, &t1) || separated_on(n1, &t0, &t1) {
@@ -266,21 +274,22 @@ pub(crate) fn triangles_intersect(t0: [Vec3; 3], t1: [Vec3; 3]) -> bool {
     true
 }
 
-/// Whether triangle `tri` overlaps the box `[lo, hi]` (Akenine-Möller's separating axis test).
+/// Whether triangle `tri` overlaps the box `[lo, hi]` (Akenine-Möller's separating axis test), in f64 as
+/// [`triangles_intersect`] is.
 pub(crate) fn triangle_box_overlap(tri: [Vec3; 3], lo: Vec3, hi: Vec3) -> bool {
-    let corners = crate::math::bounds::BoundingBox { lower: lo, upper: hi }.corners();
-    for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+    let corners = crate::math::bounds::BoundingBox { lower: lo, upper: hi }.corners().map(Vec3::as_dvec3);
+    let tri = tri.map(Vec3::as_dvec3);
+    for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
         if separated_on(axis, &tri, &corners) {
             return false;
         }
     }
     let e = [tri[1] - tri[0], tri[2] - tri[1], tri[0] - tri[2]];
-    let n = e[0].cross(e[1]);
-    if n.length_squared() > 0.0 && separated_on(n, &tri, &corners) {
+    if separated_on(e[0].cross(e[1]), &tri, &corners) {
         return false;
     }
     for edge in e {
-        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
             if separated_on(edge.cross(axis), &tri, &corners) {
                 return false;
             }
@@ -317,6 +326,25 @@ pub(crate) fn segment_box(p: Vec3, d: Vec3, s_max: f32, lo: Vec3, hi: Vec3) -> O
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn separating_axes_hold_at_every_scale() {
+        // A tilted triangle (plane z = x + y) and a box above its middle: only the normal separates them.
+        let tri = |s: f32| [Vec3::ZERO, Vec3::new(s, 0.0, s), Vec3::new(0.0, s, s)];
+        for s in [1e-6f32, 1.0, 1e30] {
+            let (c, h) = (Vec3::new(0.25, 0.25, 0.8) * s, Vec3::splat(0.05 * s));
+            assert!(!triangle_box_overlap(tri(s), c - h, c + h), "scale {s}");
+            let on = Vec3::new(0.25, 0.25, 0.5) * s;
+            assert!(triangle_box_overlap(tri(s), on - h, on + h), "scale {s}");
+        }
+        // Edges that overflow f32: the origin lies on the edge ab, (0, 1e37, -1e37) far off the plane.
+        let huge = [Vec3::splat(-3e38), Vec3::splat(3e38), Vec3::new(3e38, -3e38, 0.0)];
+        assert!(triangle_box_overlap(huge, Vec3::splat(-5.0), Vec3::splat(5.0)));
+        let off = Vec3::new(0.0, 1e37, -1e37);
+        assert!(!triangle_box_overlap(huge, off - 1.0, off + 1.0));
+        let small = [Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0)];
+        assert!(triangles_intersect(huge, small) && !triangles_intersect(huge, small.map(|p| p + off)));
+    }
 
     #[test]
     fn closest_points_on_triangles_spanning_the_f32_range_are_finite() {
