@@ -382,9 +382,7 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
             let picked = tool.pick_all(u);
             if let Ok(hits) = &picked {
                 assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f64::is_finite)), "{hits:?}");
-                if let PickShape::Ray { origin, direction } = shape {
-                    hits_lie_on_the_ray(u, hits, origin, direction);
-                }
+                hits_are_where_the_shape_is(u, hits, &shape);
             }
             let t = u.time_ms().saturating_add([1, 1000, i64::MAX / 4][c as usize % 3]);
             let _ = u.tick(t, &[]);
@@ -394,9 +392,9 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
     (ok, strict)
 }
 
-/// Every geometry hit of a ray lies on the ray at its distance, and its weights give that point on its primitive.
-fn hits_lie_on_the_ray(u: &VirtualUniverse, hits: &[scenegraph::pick::PickInfo], origin: DVec3, direction: DVec3) {
-    let dir = direction.normalize();
+/// Every geometry hit's weights give its point on its primitive, and the point is where the shape says: on a ray
+/// at its distance, inside a pick box.
+fn hits_are_where_the_shape_is(u: &VirtualUniverse, hits: &[scenegraph::pick::PickInfo], shape: &PickShape) {
     for h in hits {
         let Some(world) = h.local_to_vworld else { continue };
         for i in &h.intersections {
@@ -404,16 +402,25 @@ fn hits_lie_on_the_ray(u: &VirtualUniverse, hits: &[scenegraph::pick::PickInfo],
             let Ok(geometry) = u.geometry(g) else { continue };
             let d = geometry.data();
             let mut on = DVec3::ZERO;
-            let mut size = origin.abs().max_element();
+            let mut size = 0.0f64;
             for (&v, &w) in i.vertex_indices.iter().zip(&i.weights) {
                 let p = world.transform_point3(d.coordinate(v as usize).as_dvec3());
                 on += p * w as f64;
                 size = size.max(p.abs().max_element());
             }
             let tol = 1e-4 * (1.0 + size);
-            let along = origin + dir * i.distance;
-            assert!(i.point.distance(along) <= tol, "hit {i:?} is not on the ray at its distance ({along:?})");
             assert!(i.point.distance(on) <= tol, "hit {i:?}: its weights give {on:?}");
+            match shape {
+                PickShape::Ray { origin, direction } => {
+                    let along = *origin + direction.normalize() * i.distance;
+                    assert!(i.point.distance(along) <= tol, "hit {i:?} is not on the ray at its distance ({along:?})");
+                }
+                PickShape::Bounds(Bounds::Box(b)) => {
+                    let (lo, hi) = (b.lower.as_dvec3() - tol, b.upper.as_dvec3() + tol);
+                    assert!(lo.cmple(i.point).all() && i.point.cmple(hi).all(), "hit {i:?} is outside {b:?}");
+                }
+                _ => {}
+            }
         }
     }
 }

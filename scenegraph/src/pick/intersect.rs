@@ -104,8 +104,18 @@ impl WatertightRay {
 /// (infinite maxima give rays). Returns `(s, t)`.
 pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, d1: Vec3, t_max: f32) -> (f32, f32) {
     // In f64: products of dot products of far coordinates overflow f32 (and give NaN) long before f64.
-    let (p0, d0, p1, d1) = (p0.as_dvec3(), d0.as_dvec3(), p1.as_dvec3(), d1.as_dvec3());
-    let (s_max, t_max) = (s_max as f64, t_max as f64);
+    let (s, t) = closest_segment_segment_f64(
+        p0.as_dvec3(),
+        d0.as_dvec3(),
+        s_max as f64,
+        p1.as_dvec3(),
+        d1.as_dvec3(),
+        t_max as f64,
+    );
+    (s as f32, t as f32)
+}
+
+fn closest_segment_segment_f64(p0: DVec3, d0: DVec3, s_max: f64, p1: DVec3, d1: DVec3, t_max: f64) -> (f64, f64) {
     let tiny = f32::EPSILON as f64;
     let r = p0 - p1;
     let a = d0.dot(d0);
@@ -117,11 +127,11 @@ pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, 
         return (0.0, 0.0);
     }
     if a <= tiny {
-        return (0.0, clamp_t(f / e) as f32);
+        return (0.0, clamp_t(f / e));
     }
     let c = d0.dot(r);
     if e <= tiny {
-        return (clamp_s(-c / a) as f32, 0.0);
+        return (clamp_s(-c / a), 0.0);
     }
     let b = d0.dot(d1);
     let denom = a * e - b * b;
@@ -134,7 +144,7 @@ pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, 
         t = t_max;
         s = clamp_s((b * t_max - c) / a);
     }
-    (s as f32, t as f32)
+    (s, t)
 }
 
 /// The point of triangle `abc` closest to `p`, with its barycentric weights (Ericson, Real-Time Collision Detection).
@@ -193,31 +203,36 @@ pub(crate) fn closest_segment_triangle(p: Vec3, d: Vec3, s_max: f32, tri: [Vec3;
     if d.length_squared() > 0.0 {
         let wr = WatertightRay::new(p, d);
         if let Some(h) = wr.intersect(a, b, c, 0.0, s_max) {
-            let q = a * h.weights[0] + b * h.weights[1] + c * h.weights[2];
-            return (h.t, q, h.weights);
+            let [wa, wb, wc] = h.weights.map(|w| w as f64);
+            let q = a.as_dvec3() * wa + b.as_dvec3() * wb + c.as_dvec3() * wc;
+            return (h.t, q.as_vec3(), h.weights);
         }
     }
-    let mut best = (f32::INFINITY, 0.0, Vec3::ZERO, [1.0, 0.0, 0.0]);
+    // The closest of the edges' and the ends' candidates, distances in f64 (far vertices overflow f32 squares);
+    // the first candidate stands when every distance is NaN, so the answer is always a point of the triangle.
+    let mut best: Option<(f64, f32, Vec3, [f32; 3])> = None;
     let mut consider = |s: f32, q: Vec3, wts: [f32; 3]| {
-        let dist = (p + d * s - q).length_squared();
-        if dist < best.0 {
-            best = (dist, s, q, wts);
+        let dist = (p.as_dvec3() + d.as_dvec3() * s as f64 - q.as_dvec3()).length_squared();
+        if best.is_none_or(|b| dist < b.0) {
+            best = Some((dist, s, q, wts));
         }
     };
     for (i, (e0, e1)) in [(a, b), (b, c), (c, a)].into_iter().enumerate() {
-        let (s, t) = closest_segment_segment(p, d, s_max, e0, e1 - e0, 1.0);
+        let (e0, e1) = (e0.as_dvec3(), e1.as_dvec3());
+        let (s, t) = closest_segment_segment_f64(p.as_dvec3(), d.as_dvec3(), s_max as f64, e0, e1 - e0, 1.0);
         let mut wts = [0.0; 3];
-        wts[i] = 1.0 - t;
-        wts[(i + 1) % 3] = t;
-        consider(s, e0 + (e1 - e0) * t, wts);
+        wts[i] = (1.0 - t) as f32;
+        wts[(i + 1) % 3] = t as f32;
+        consider(s as f32, (e0 + (e1 - e0) * t).as_vec3(), wts);
     }
     for s in [0.0, s_max] {
         if s.is_finite() {
-            let (q, wts) = closest_point_triangle(p + d * s, a, b, c);
+            let (q, wts) = closest_point_triangle((p.as_dvec3() + d.as_dvec3() * s as f64).as_vec3(), a, b, c);
             consider(s, q, wts);
         }
     }
-    (best.1, best.2, best.3)
+    let (_, s, q, w) = best.expect("three edge candidates");
+    (s, q, w)
 }
 
 /// The interval of `pts` projected on `axis`, and a bound of the rounding of those projections.
@@ -326,6 +341,17 @@ pub(crate) fn segment_box(p: Vec3, d: Vec3, s_max: f32, lo: Vec3, hi: Vec3) -> O
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_segment_beside_a_far_triangle_gets_a_point_of_the_triangle() {
+        // Squared distances overflowed f32: no candidate won and the origin came back as the triangle's point.
+        let m = f32::MAX;
+        let tri = [Vec3::new(-m, m, -m), Vec3::new(m, m, -m), Vec3::new(m, m, m)];
+        let (s, q, w) = closest_segment_triangle(Vec3::ZERO, Vec3::NEG_Z, 10.0, tri);
+        let on = tri[0].as_dvec3() * w[0] as f64 + tri[1].as_dvec3() * w[1] as f64 + tri[2].as_dvec3() * w[2] as f64;
+        assert!((0.0..=10.0).contains(&s) && q.y == m, "{s} {q:?}");
+        assert!(on.distance(q.as_dvec3()) <= 1e-6 * m as f64, "{q:?} {w:?}");
+    }
 
     #[test]
     fn separating_axes_hold_at_every_scale() {
