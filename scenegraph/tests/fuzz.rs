@@ -44,16 +44,27 @@ fn transform(k: u16) -> Transform3D {
 }
 
 fn geometry(k: u16) -> GeometryArray {
-    match k % 4 {
+    match k % 6 {
         0 => color_cube(1.0),
         1 => color_cube(f32::INFINITY),
         2 => GeometryBuilder::new(Primitive::Triangles)
             .coordinates(vec![-3e38, -3e38, -3e38, 3e38, 3e38, 3e38, 3e38, -3e38, 0.0])
             .build()
             .unwrap(),
-        _ => GeometryBuilder::new(Primitive::Triangles)
+        3 => GeometryBuilder::new(Primitive::Triangles)
             .coordinates(vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 2.0, 1.0, 0.0, 1.0, 2.0, 0.0])
             .by_reference()
+            .build()
+            .unwrap(),
+        // Lines and points, tame and spanning the f32 range.
+        4 => GeometryBuilder::new(Primitive::Lines)
+            .coordinates(vec![
+                -2.0, 0.5, 0.0, 2.0, 0.5, 0.0, -3e38, 0.5, 1.0, 3e38, 0.5, 1.0, 0.0, -3e38, 3e38, 0.0, 3e38, -3e38,
+            ])
+            .build()
+            .unwrap(),
+        _ => GeometryBuilder::new(Primitive::Points)
+            .coordinates(vec![0.0, 0.5, 0.0, 1.0, 0.5, 2.0, 3e38, 3e38, 3e38, -1.0, 0.5, -3e38])
             .build()
             .unwrap(),
     }
@@ -72,7 +83,7 @@ fn capability(k: u16) -> Capability {
 
 fn pick_shape(k: u16) -> PickShape {
     let o = Vec3::new((k % 7) as f32 - 3.0, 0.5, 10.0);
-    match k % 8 {
+    match k % 12 {
         0 => PickShape::ray(o, Vec3::NEG_Z).unwrap(),
         1 => PickShape::Ray { origin: Vec3::NAN.into(), direction: Vec3::Z.into() },
         2 => PickShape::Segment { start: o.into(), end: o.into() },
@@ -80,7 +91,11 @@ fn pick_shape(k: u16) -> PickShape {
         4 => PickShape::ConeRay { origin: o.into(), direction: Vec3::ZERO.into(), half_angle: 0.2 },
         5 => PickShape::point(Vec3::new(0.5, 0.5, 0.0)).unwrap(),
         6 => PickShape::Bounds(Bounds::Sphere(BoundingSphere { center: Vec3::INFINITY, radius: 1.0 })),
-        _ => PickShape::cylinder_ray(o, Vec3::NEG_Z, 0.5).unwrap(),
+        7 => PickShape::cylinder_ray(o, Vec3::NEG_Z, 0.5).unwrap(),
+        8 => PickShape::segment(o, o - Vec3::Z * 20.0).unwrap(),
+        9 => PickShape::cone_ray(o, Vec3::new(0.01, 0.0, -1.0), 0.2).unwrap(),
+        10 => PickShape::bounds(BoundingSphere::new(Vec3::new(0.5, 0.5, 0.0), 1.5).unwrap()).unwrap(),
+        _ => PickShape::cylinder_segment(o, o - Vec3::Z * 20.0, 1e-3).unwrap(),
     }
 }
 
@@ -415,6 +430,15 @@ fn hits_are_where_the_shape_is(u: &VirtualUniverse, hits: &[scenegraph::pick::Pi
                     let along = *origin + direction.normalize() * i.distance;
                     assert!(i.point.distance(along) <= tol, "hit {i:?} is not on the ray at its distance ({along:?})");
                 }
+                PickShape::Segment { start, end } => {
+                    let along = *start + (*end - *start).normalize() * i.distance;
+                    assert!(i.point.distance(along) <= tol, "hit {i:?} is not on the segment at its distance");
+                    assert!(i.distance <= start.distance(*end) * (1.0 + 1e-9), "hit {i:?} is past the segment's end");
+                }
+                PickShape::Bounds(Bounds::Sphere(sp)) => {
+                    let off = i.point.distance(sp.center.as_dvec3());
+                    assert!(off <= sp.radius as f64 + tol, "hit {i:?} is outside {sp:?}");
+                }
                 PickShape::Bounds(Bounds::Box(b)) => {
                     let (lo, hi) = (b.lower.as_dvec3() - tol, b.upper.as_dvec3() + tol);
                     assert!(lo.cmple(i.point).all() && i.point.cmple(hi).all(), "hit {i:?} is outside {b:?}");
@@ -446,7 +470,7 @@ fn run(ops: &[(u8, u16, u16, u16)], seed: u64) -> Result<(), TestCaseError> {
     }
     u.set_capability(tg, Capability::AllowTransformWrite).unwrap();
     u.add_child(scene, tg).unwrap();
-    for k in 0..4 {
+    for k in 0..6 {
         let g = u.add_geometry(geometry(k));
         let shape = u.new_shape(&[g], None).unwrap();
         u.add_child(tg, shape).unwrap();

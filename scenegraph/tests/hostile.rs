@@ -5,6 +5,7 @@ use std::rc::Rc;
 
 use glam::Vec3;
 use scenegraph::behavior::*;
+use scenegraph::pick::PickMode;
 use scenegraph::*;
 
 fn big() -> Option<Bounds> {
@@ -505,4 +506,45 @@ fn handles_of_another_universe_are_refused() {
     // Their own handles still work.
     assert!(b.node_kind(nb).is_ok() && b.geometry(gb).is_ok() && a.node_kind(na).is_ok());
     b.check_invariants().unwrap();
+}
+
+#[test]
+fn geometry_spanning_the_f32_range_picks_on_itself_with_finite_distances() {
+    // Each of these gave a NaN distance, the pick's origin as a hit, or a panic in the BVH builder.
+    let (mut u, root) = world();
+    let line =
+        GeometryBuilder::new(Primitive::Lines).coordinates(vec![-3e38, 0.5, 1.0, 3e38, 0.5, 1.0]).build().unwrap();
+    let tri = GeometryBuilder::new(Primitive::Triangles)
+        .coordinates(vec![-3e38, -3e38, -3e38, 3e38, 3e38, 3e38, 3e38, -3e38, 0.0])
+        .build()
+        .unwrap();
+    let cube = color_cube(f32::INFINITY);
+    let mut shapes = Vec::new();
+    for g in [line, tri, cube] {
+        let g = u.add_geometry(g);
+        shapes.push(u.new_shape(&[g], None).unwrap());
+    }
+    branch(&mut u, root, &shapes);
+    let shapes_and_points = [
+        (PickShape::bounds(BoundingBox::new(Vec3::new(-1.0, 0.0, 0.5), Vec3::new(1.0, 1.0, 1.5)).unwrap()).unwrap(), 0),
+        (PickShape::bounds(BoundingSphere::new(Vec3::new(0.2, 0.5, 1.0), 0.5).unwrap()).unwrap(), 0),
+        (PickShape::cylinder_ray(Vec3::new(0.0, 0.5, 10.0), Vec3::NEG_Z, 0.1).unwrap(), 0),
+        (PickShape::segment(Vec3::new(0.0, 0.0, 10.0), Vec3::new(0.0, 0.0, -10.0)).unwrap(), 1),
+    ];
+    for (shape, on) in shapes_and_points {
+        let mut tool = PickTool::new(shape.clone());
+        tool.set_mode(PickMode::Geometry);
+        let hits = tool.pick_all(&u).unwrap();
+        assert!(hits.iter().any(|h| h.node == Some(shapes[on])), "{shape:?}: {hits:?}");
+        for h in &hits {
+            assert!(h.closest_distance.is_some_and(f64::is_finite), "{shape:?}: {h:?}");
+            for i in &h.intersections {
+                assert!(i.point.is_finite() && i.distance.is_finite(), "{shape:?}: {i:?}");
+                // The shape met is met near the origin (the cube's faces lie at ±f32::MAX).
+                if h.node == Some(shapes[on]) {
+                    assert!(i.point.abs().max_element() < 20.0, "{shape:?}: {i:?}");
+                }
+            }
+        }
+    }
 }

@@ -101,21 +101,16 @@ impl WatertightRay {
 }
 
 /// Closest points between segments `p0 + s·d0` and `p1 + t·d1`, with `s`, `t` in `[0, s_max]`, `[0, t_max]`
-/// (infinite maxima give rays). Returns `(s, t)`.
-pub(crate) fn closest_segment_segment(p0: Vec3, d0: Vec3, s_max: f32, p1: Vec3, d1: Vec3, t_max: f32) -> (f32, f32) {
-    // In f64: products of dot products of far coordinates overflow f32 (and give NaN) long before f64.
-    let (s, t) = closest_segment_segment_f64(
-        p0.as_dvec3(),
-        d0.as_dvec3(),
-        s_max as f64,
-        p1.as_dvec3(),
-        d1.as_dvec3(),
-        t_max as f64,
-    );
-    (s as f32, t as f32)
-}
-
-fn closest_segment_segment_f64(p0: DVec3, d0: DVec3, s_max: f64, p1: DVec3, d1: DVec3, t_max: f64) -> (f64, f64) {
+/// (infinite maxima give rays). Returns `(s, t)`. In f64: products of dot products of far coordinates overflow f32
+/// long before f64.
+pub(crate) fn closest_segment_segment(
+    p0: DVec3,
+    d0: DVec3,
+    s_max: f64,
+    p1: DVec3,
+    d1: DVec3,
+    t_max: f64,
+) -> (f64, f64) {
     let tiny = f32::EPSILON as f64;
     let r = p0 - p1;
     let a = d0.dot(d0);
@@ -219,7 +214,7 @@ pub(crate) fn closest_segment_triangle(p: Vec3, d: Vec3, s_max: f32, tri: [Vec3;
     };
     for (i, (e0, e1)) in [(a, b), (b, c), (c, a)].into_iter().enumerate() {
         let (e0, e1) = (e0.as_dvec3(), e1.as_dvec3());
-        let (s, t) = closest_segment_segment_f64(p.as_dvec3(), d.as_dvec3(), s_max as f64, e0, e1 - e0, 1.0);
+        let (s, t) = closest_segment_segment(p.as_dvec3(), d.as_dvec3(), s_max as f64, e0, e1 - e0, 1.0);
         let mut wts = [0.0; 3];
         wts[i] = (1.0 - t) as f32;
         wts[(i + 1) % 3] = t as f32;
@@ -379,11 +374,11 @@ mod tests {
         assert!(q.is_finite() && w.iter().all(|w| w.is_finite()), "{q:?} {w:?}");
         assert!(q.length() < 1e34, "the origin lies on the edge ab: {q:?}");
         let (s, t) = closest_segment_segment(
-            Vec3::splat(-3e38),
-            Vec3::splat(6e37),
+            DVec3::splat(-3e38),
+            DVec3::splat(6e37),
             10.0,
-            Vec3::new(3e38, -3e38, 0.0),
-            Vec3::new(-6e37, 6e37, 0.0),
+            DVec3::new(3e38, -3e38, 0.0),
+            DVec3::new(-6e37, 6e37, 0.0),
             10.0,
         );
         assert!(s.is_finite() && t.is_finite() && (s - 5.0).abs() < 1e-3 && (t - 5.0).abs() < 1e-3, "{s} {t}");
@@ -439,8 +434,14 @@ mod tests {
 
     #[test]
     fn closest_points_and_sat() {
-        let (s, t) =
-            closest_segment_segment(Vec3::new(0.0, 0.0, 1.0), Vec3::X, 2.0, Vec3::new(1.0, -1.0, 0.0), Vec3::Y, 2.0);
+        let (s, t) = closest_segment_segment(
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::X,
+            2.0,
+            DVec3::new(1.0, -1.0, 0.0),
+            DVec3::Y,
+            2.0,
+        );
         assert!((s - 1.0).abs() < 1e-6 && (t - 1.0).abs() < 1e-6);
         let (q, w) = closest_point_triangle(Vec3::new(0.2, 0.2, 3.0), Vec3::ZERO, Vec3::X, Vec3::Y);
         assert!((q - Vec3::new(0.2, 0.2, 0.0)).length() < 1e-6 && (w[0] - 0.6).abs() < 1e-6);

@@ -145,7 +145,8 @@ pub(crate) fn narrow_phase(
         // geometry is placed in f64 and rounded after the origin is taken off, so they keep their precision far
         // from the world's origin.
         let base = axis.precise.origin;
-        let rel = |i: u32| (world64.transform_point3(d.coordinate(i as usize).as_dvec3()) - base).as_vec3();
+        let rel64 = |i: u32| world64.transform_point3(d.coordinate(i as usize).as_dvec3()) - base;
+        let rel = |i: u32| rel64(i).as_vec3();
         let axis_rel = Axis { origin: Vec3::ZERO, ..axis };
         let o = inverse64.transform_point3(base).as_vec3();
         let dir = inverse64.transform_vector3(axis.precise.dir).as_vec3();
@@ -167,17 +168,22 @@ pub(crate) fn narrow_phase(
             match bvh.class {
                 PrimitiveClass::Triangles => {
                     let tri = [rel(v[0]), rel(v[1]), rel(v[2])];
+                    if !tri.iter().all(|p| p.is_finite()) {
+                        continue; // beyond f32 from the axis: as a non-finite corner, met by nothing
+                    }
                     let (s, q, w) = closest_segment_triangle(Vec3::ZERO, axis.dir, axis.len, tri);
                     if (axis_rel.at(s) - q).length() <= axis.radius_at(s) {
                         push(prim, w.to_vec(), at(q), s as f64);
                     }
                 }
                 PrimitiveClass::Lines => {
-                    let (a, b) = (rel(v[0]), rel(v[1]));
-                    let (s, t) = closest_segment_segment(Vec3::ZERO, axis.dir, axis.len, a, b - a, 1.0);
+                    let (a, b) = (rel64(v[0]), rel64(v[1]));
+                    let (dir, len) = (axis.dir.as_dvec3(), axis.len as f64);
+                    let (s, t) = closest_segment_segment(DVec3::ZERO, dir, len, a, b - a, 1.0);
                     let q = a + (b - a) * t;
-                    if (axis_rel.at(s) - q).length() <= axis.radius_at(s).max(tolerance) {
-                        push(prim, vec![1.0 - t, t], at(q), s as f64);
+                    if (axis_rel.at(s as f32).as_dvec3() - q).length() <= axis.radius_at(s as f32).max(tolerance) as f64
+                    {
+                        push(prim, vec![(1.0 - t) as f32, t as f32], base + q, s);
                     }
                 }
                 PrimitiveClass::Points => {
@@ -200,7 +206,8 @@ pub(crate) fn narrow_phase(
         }
         _ => unreachable!("axis shapes handled above"),
     };
-    let rel = |i: u32| (world64.transform_point3(d.coordinate(i as usize).as_dvec3()) - base).as_vec3();
+    let rel64 = |i: u32| world64.transform_point3(d.coordinate(i as usize).as_dvec3()) - base;
+    let rel = |i: u32| rel64(i).as_vec3();
     let at = |q: Vec3| base + q.as_dvec3();
     let center = vol.center();
     let local_q = box_to_local(&q, inverse64);
@@ -210,18 +217,20 @@ pub(crate) fn narrow_phase(
         match bvh.class {
             PrimitiveClass::Triangles => {
                 let tri = [rel(v[0]), rel(v[1]), rel(v[2])];
-                if volume_meets_triangle(&vol, tri) {
+                if tri.iter().all(|p| p.is_finite()) && volume_meets_triangle(&vol, tri) {
                     let (p, w) = closest_point_triangle(center, tri[0], tri[1], tri[2]);
                     push(prim, w.to_vec(), at(p), p.as_dvec3().distance(center.as_dvec3()));
                 }
             }
             PrimitiveClass::Lines => {
-                let (a, b) = (rel(v[0]), rel(v[1]));
+                // In f64: the segment's ends and direction may not be finite in f32.
+                let (a, b) = (rel64(v[0]), rel64(v[1]));
                 if let Some(t) = volume_meets_segment(&vol, a, b) {
-                    let (_, t_closest) = closest_segment_segment(center, Vec3::ZERO, 0.0, a, b - a, 1.0);
-                    let t = if vol.contains_point(a + (b - a) * t_closest) { t_closest } else { t };
-                    let p = a + (b - a) * t;
-                    push(prim, vec![1.0 - t, t], at(p), p.as_dvec3().distance(center.as_dvec3()));
+                    let (d, c) = (b - a, center.as_dvec3());
+                    let (_, t_closest) = closest_segment_segment(c, DVec3::ZERO, 0.0, a, d, 1.0);
+                    let t = if vol.contains_point((a + d * t_closest).as_vec3()) { t_closest } else { t };
+                    let p = a + d * t;
+                    push(prim, vec![(1.0 - t) as f32, t as f32], base + p, p.distance(c));
                 }
             }
             PrimitiveClass::Points => {
@@ -342,37 +351,37 @@ pub(crate) fn volume_meets_triangle(vol: &Bounds, tri: [Vec3; 3]) -> bool {
     }
 }
 
-/// The parameter where a segment enters a bounding volume, if it does.
-pub(crate) fn volume_meets_segment(vol: &Bounds, a: Vec3, b: Vec3) -> Option<f32> {
-    match vol {
-        Bounds::Box(bx) => segment_box(a, b - a, 1.0, bx.lower, bx.upper),
+/// The parameter where a segment enters a bounding volume, if it does, in f64 (a segment between vertices near
+/// ±f32::MAX has no finite f32 direction).
+pub(crate) fn volume_meets_segment(vol: &Bounds, a: DVec3, b: DVec3) -> Option<f64> {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    // Clips [t0, t1] to `n·(a + t d) + w ≤ 0`; false when nothing is left.
+    let mut clip = |n: DVec3, w: f64| {
+        let (da, dd) = (n.dot(a) + w, n.dot(d));
+        if dd == 0.0 {
+            return da <= 0.0;
+        }
+        let t = -da / dd;
+        if dd > 0.0 {
+            t1 = t1.min(t);
+        } else {
+            t0 = t0.max(t);
+        }
+        t0 <= t1
+    };
+    let met = match vol {
+        Bounds::Box(bx) => {
+            let (lo, hi) = (bx.lower.as_dvec3(), bx.upper.as_dvec3());
+            [DVec3::X, DVec3::Y, DVec3::Z].into_iter().enumerate().all(|(k, n)| clip(n, -hi[k]) && clip(-n, lo[k]))
+        }
         Bounds::Sphere(s) => {
-            let (_, t) = closest_segment_segment(s.center, Vec3::ZERO, 0.0, a, b - a, 1.0);
-            ((a + (b - a) * t - s.center).length() <= s.radius).then_some(t)
+            let c = s.center.as_dvec3();
+            let (_, t) = closest_segment_segment(c, DVec3::ZERO, 0.0, a, d, 1.0);
+            t0 = t;
+            (a + d * t - c).length() <= s.radius as f64
         }
-        Bounds::Polytope(p) => {
-            let (mut t0, mut t1) = (0.0f32, 1.0f32);
-            let d = b - a;
-            for pl in p.planes() {
-                let n = pl.truncate();
-                let (da, dd) = (n.dot(a) + pl.w, n.dot(d));
-                if dd == 0.0 {
-                    if da > 0.0 {
-                        return None;
-                    }
-                } else {
-                    let t = -da / dd;
-                    if dd > 0.0 {
-                        t1 = t1.min(t);
-                    } else {
-                        t0 = t0.max(t);
-                    }
-                }
-                if t0 > t1 {
-                    return None;
-                }
-            }
-            Some(t0)
-        }
-    }
+        Bounds::Polytope(p) => p.planes().iter().all(|pl| clip(pl.truncate().as_dvec3(), pl.w as f64)),
+    };
+    met.then_some(t0)
 }
