@@ -15,7 +15,7 @@ use glam::{DMat4, DVec3, Mat4, Quat, Vec3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 use scenegraph::behavior::*;
-use scenegraph::pick::{PickMode, PickShape, PickTool};
+use scenegraph::pick::{CollisionDetector, CollisionMode, PickMode, PickShape, PickTool};
 use scenegraph::*;
 
 const OPS_PER_CASE: usize = 200;
@@ -399,6 +399,7 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
                 assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f64::is_finite)), "{hits:?}");
                 hits_are_where_the_shape_is(u, hits, &shape);
             }
+            collisions_by_geometry_are_collisions_by_bounds(u, na);
             let t = u.time_ms().saturating_add([1, 1000, i64::MAX / 4][c as usize % 3]);
             let _ = u.tick(t, &[]);
             picked.is_ok()
@@ -446,6 +447,17 @@ fn hits_are_where_the_shape_is(u: &VirtualUniverse, hits: &[scenegraph::pick::Pi
                 _ => {}
             }
         }
+    }
+}
+
+/// Collision queries on any node: no panic, and what collides by geometry collides by bounds.
+fn collisions_by_geometry_are_collisions_by_bounds(u: &VirtualUniverse, armed: NodeId) {
+    let mut detector = CollisionDetector::new();
+    let by_bounds = detector.colliding_with_node(u, armed, CollisionMode::Bounds);
+    let by_geometry = detector.colliding_with_node(u, armed, CollisionMode::Geometry);
+    match (by_bounds, by_geometry) {
+        (Ok(b), Ok(g)) => assert!(g.iter().all(|p| b.contains(p)), "by geometry {g:?}, by bounds {b:?}"),
+        (b, g) => assert_eq!(b.is_ok(), g.is_ok(), "{b:?} {g:?}"),
     }
 }
 
