@@ -398,6 +398,15 @@ fn apply(u: &mut VirtualUniverse, pool: &Rc<RefCell<Pool>>, op: (u8, u16, u16, u
             if let Ok(hits) = &picked {
                 assert!(hits.iter().all(|h| h.closest_distance.is_none_or(f64::is_finite)), "{hits:?}");
                 hits_are_where_the_shape_is(u, hits, &shape);
+                // pickAny, pickClosest and pickAllSorted agree with pickAll.
+                let any = tool.pick_any(u).unwrap();
+                assert_eq!(any.is_some(), !hits.is_empty());
+                let closest = tool.pick_closest(u).unwrap();
+                let sorted = tool.pick_all_sorted(u).unwrap();
+                assert_eq!(sorted.len(), hits.len());
+                let least = hits.iter().filter_map(|h| h.closest_distance).min_by(f64::total_cmp);
+                assert_eq!(closest.as_ref().and_then(|c| c.closest_distance), least, "{closest:?} vs {hits:?}");
+                assert!(sorted.windows(2).all(|w| w[0].closest_distance <= w[1].closest_distance), "{sorted:?}");
             }
             collisions_by_geometry_are_collisions_by_bounds(u, na);
             let t = u.time_ms().saturating_add([1, 1000, i64::MAX / 4][c as usize % 3]);
